@@ -1,0 +1,401 @@
+"""The iterative algorithm of section 4 (Steps 1-7): a region grown from the loop itself.
+
+Step 1: ``A_1 = {q_init}``, ``L_0 = inf``. Steps 3-4: fit the family on ``A_c`` (eq. 37 with eq. 23).
+Step 5: track the loop with the augmented Newton scheme (eq. 5), length by eq. (38). Step 6: stop when
+``L_{c-1} - L_c <= delta`` (eq. 39). Step 7: ``A_{c+1}`` = the loop sampled at ``N`` equal steps of ``s``.
+
+:func:`solve` runs it for one entry configuration or a batch (vectorised over the batch; each entry has its
+own region, fit, stop rule and status, exactly as if run alone).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from repik._validation import positive_float, positive_int
+from repik.augmentation import Augmentation, fit_augmentation
+from repik.errors import InvalidArgumentError
+from repik.families import Family, get_family
+from repik.kinematics import Kinematics
+from repik.loops import Loop
+from repik.tracking import STATUS_OK, TrackResult, _options, _track, prepare_loop, prepare_q_init
+
+__all__ = ["BatchSolveResult", "IterationRecord", "SolveResult", "resample_loop", "solve", "solve_many"]
+
+FloatArray = NDArray[np.float64]
+
+DEFAULT_DELTA_DEG = 1e-3
+
+
+@dataclass(frozen=True)
+class IterationRecord:
+    """One pass of Steps 3-6: the criterion of the fit on ``A_c`` and the loop it produced."""
+
+    iteration: int
+    region_size: int
+    criterion: float
+    length: float
+    status: str
+    reason: str
+
+    @property
+    def length_deg(self) -> float:
+        return float(np.rad2deg(self.length))
+
+
+@dataclass(frozen=True)
+class SolveResult:
+    """The shortest loop found by the algorithm of section 4 for one entry configuration.
+
+    ``track`` is the loop (a :class:`TrackResult`), ``augmentation`` the fitted ``k_add`` that produced it,
+    ``history`` one record per iteration. ``status`` is ``"ok"`` when a closed loop was found, otherwise
+    the first iteration's failure; ``stop_reason`` says why the iterations ended.
+    """
+
+    q_init: FloatArray
+    track: TrackResult
+    augmentation: Augmentation
+    history: list[IterationRecord]
+    iterations: int
+    stop_reason: str
+    family: str
+
+    @property
+    def status(self) -> str:
+        return str(self.track.status)
+
+    @property
+    def reason(self) -> str:
+        return str(self.track.reason)
+
+    @property
+    def ok(self) -> bool:
+        return self.status == STATUS_OK
+
+    @property
+    def path(self) -> FloatArray:
+        return self.track.path
+
+    @property
+    def length(self) -> float:
+        return float(self.track.length)
+
+    @property
+    def length_deg(self) -> float:
+        return float(np.rad2deg(self.track.length))
+
+    @property
+    def closure_deg(self) -> float:
+        return float(self.track.closure_deg)
+
+    @property
+    def criterion(self) -> float:
+        best = [h for h in self.history if h.status == STATUS_OK and h.length == self.length]
+        return best[0].criterion if best else float("nan")
+
+
+@dataclass(frozen=True)
+class BatchSolveResult:
+    """:func:`solve` over a batch of entries: arrays with the batch shape, and ``result[i]`` for one entry."""
+
+    q_init: FloatArray
+    track: TrackResult
+    augmentation: Augmentation
+    iterations: NDArray[np.int64]
+    stop_reason: NDArray[Any]
+    history_length: FloatArray
+    history_criterion: FloatArray
+    history_status: NDArray[Any]
+    history_reason: NDArray[Any]
+    region_sizes: list[int]
+    family: str
+    _shape: tuple[int, ...] = field(default=())
+
+    @property
+    def status(self) -> NDArray[Any]:
+        return np.asarray(self.track.status)
+
+    @property
+    def ok(self) -> NDArray[np.bool_]:
+        return self.status == STATUS_OK
+
+    @property
+    def length(self) -> FloatArray:
+        return np.asarray(self.track.length)
+
+    @property
+    def length_deg(self) -> FloatArray:
+        return np.rad2deg(self.length)
+
+    @property
+    def closure_deg(self) -> FloatArray:
+        return np.asarray(self.track.closure_deg)
+
+    def __len__(self) -> int:
+        return int(self.q_init.shape[0])
+
+    def __getitem__(self, index: int | tuple[int, ...]) -> SolveResult:
+        index = index if isinstance(index, tuple) else (index,)
+        c = int(np.asarray(self.iterations)[index])
+        history = [
+            IterationRecord(
+                iteration=j + 1,
+                region_size=self.region_sizes[j],
+                criterion=float(self.history_criterion[index + (j,)]),
+                length=float(self.history_length[index + (j,)]),
+                status=str(self.history_status[index + (j,)]),
+                reason=str(self.history_reason[index + (j,)]),
+            )
+            for j in range(c)
+        ]
+        return SolveResult(
+            q_init=self.q_init[index],
+            track=self.track[index],
+            augmentation=self.augmentation[index],
+            history=history,
+            iterations=c,
+            stop_reason=str(self.stop_reason[index]),
+            family=self.family,
+        )
+
+
+def resample_loop(path: ArrayLike, count: int) -> FloatArray:
+    """Step 7: ``count`` configurations ``q(s_j)``, ``s_j = j / count``, by linear interpolation between the
+    samples of a Q-loop ``(..., S, n)`` -> ``(..., count, n)``."""
+    path = np.asarray(path, dtype=np.float64)
+    S = path.shape[-2]
+    pos = np.arange(count) * (S - 1) / count
+    lo = np.floor(pos).astype(int)
+    hi = np.minimum(lo + 1, S - 1)
+    w = (pos - lo)[:, None]
+    return path[..., lo, :] * (1.0 - w) + path[..., hi, :] * w
+
+
+def _solve_batch(
+    robot: Kinematics,
+    x: FloatArray,
+    q0: FloatArray,
+    fam: Family,
+    *,
+    region_size: int,
+    delta: float,
+    max_iterations: int,
+    track_options: dict[str, Any],
+    alignment: str,
+    progress: Any = None,
+) -> BatchSolveResult:
+    B, n = q0.shape
+    r = robot.n - robot.m
+    P = fam.n_features(n)
+    S = x.shape[0]
+    active = np.ones(B, dtype=bool)
+    L_prev = np.full(B, np.inf)
+    best_len = np.full(B, np.inf)
+    best_path = np.full((B, S, n), np.nan)
+    best_coeffs = np.full((B, r, P), np.nan)
+    best_track: dict[str, NDArray[Any]] = {}
+    iterations = np.zeros(B, dtype=np.int64)
+    stop_reason = np.full(B, "max_iterations", dtype=object)
+    h_len = np.full((B, max_iterations), np.nan)
+    h_crit = np.full((B, max_iterations), np.nan)
+    h_status = np.full((B, max_iterations), "", dtype=object)
+    h_reason = np.full((B, max_iterations), "", dtype=object)
+    region = q0[:, None, :]  # Step 1: A_1 = {q_init}
+    region_sizes: list[int] = []
+    prev_aug: Augmentation | None = None
+    first_track: TrackResult | None = None
+    for c in range(max_iterations):
+        ids = np.flatnonzero(active)
+        if ids.size == 0:
+            break
+        region_sizes.append(region.shape[-2])
+        aug, crit = fit_augmentation(
+            robot,
+            region[ids],
+            fam,
+            reference=None if prev_aug is None else prev_aug[ids],
+            max_alignments=0 if alignment == "previous" else None,
+        )
+        tr = _track(robot, x, q0[ids], aug, **track_options)
+        if first_track is None:
+            first_track = tr
+        iterations[ids] = c + 1
+        ok = np.asarray(tr.status) == STATUS_OK
+        length = np.where(ok, np.asarray(tr.length), np.nan)
+        h_len[ids, c] = length
+        h_crit[ids, c] = crit
+        h_status[ids, c] = np.asarray(tr.status)
+        h_reason[ids, c] = np.asarray(tr.reason)
+        # keep the shortest closed loop of each entry
+        better = ok & (length < best_len[ids])
+        bi = ids[better]
+        best_len[bi] = length[better]
+        best_path[bi] = tr.path[better]
+        best_coeffs[bi] = aug.coefficients[better]
+        for name in (
+            "status",
+            "reason",
+            "failed_sample",
+            "length",
+            "closure",
+            "closure_max",
+            "max_tracking_error",
+            "min_manipulability",
+            "min_singular_value",
+            "newton_iterations",
+        ):
+            vals = np.asarray(getattr(tr, name))
+            if name not in best_track:
+                best_track[name] = np.empty(B, dtype=vals.dtype if vals.dtype != object else object)
+            if c == 0:
+                best_track[name][ids] = vals  # the first iteration's outcome, failure included
+                best_coeffs[ids[~ok]] = aug.coefficients[~ok]
+            else:
+                best_track[name][bi] = vals[better]
+        # Step 6: stop rule (39); a failed tracking also ends the iterations of that entry
+        stop = ~ok | (L_prev[ids] - length <= delta)
+        stop_reason[ids[~ok]] = "tracking failed" if c else "tracking failed at the first iteration"
+        stop_reason[ids[ok & stop]] = "delta"
+        active[ids[stop]] = False
+        L_prev[ids] = np.where(ok, length, L_prev[ids])
+        # Step 7: the next region from the current loop
+        full_region = np.full((B, region_size, n), np.nan)
+        full_region[ids] = resample_loop(np.where(ok[:, None, None], tr.path, 0.0), region_size)
+        region = full_region
+        full_coeffs = np.full((B, r, P), np.nan)
+        full_coeffs[ids] = aug.coefficients
+        prev_aug = Augmentation(fam, full_coeffs)
+        if progress is not None:
+            progress(c + 1, int(active.sum()))
+    assert first_track is not None
+    never = np.isinf(best_len)
+    best_path[never] = np.nan
+    track = TrackResult(
+        path=best_path,
+        s=first_track.s,
+        **{k: v for k, v in best_track.items()},
+    )
+    return BatchSolveResult(
+        q_init=q0,
+        track=track,
+        augmentation=Augmentation(fam, best_coeffs),
+        iterations=iterations,
+        stop_reason=stop_reason,
+        history_length=h_len,
+        history_criterion=h_crit,
+        history_status=h_status,
+        history_reason=h_reason,
+        region_sizes=region_sizes,
+        family=fam.name,
+    )
+
+
+def solve(
+    robot: Kinematics,
+    loop: Loop | ArrayLike,
+    q_init: ArrayLike,
+    *,
+    family: str | Family = "linear",
+    points: int = 360,
+    region_size: int = 100,
+    delta: float = float(np.deg2rad(DEFAULT_DELTA_DEG)),
+    max_iterations: int = 30,
+    xi: float = 1.0,
+    tol: float = 1e-10,
+    max_newton: int = 100,
+    jump_bound: float = 0.5,
+    singular_tol: float = 1e-6,
+    hold_augmented: bool = True,
+    alignment: str = "previous",
+) -> SolveResult | BatchSolveResult:
+    """Shortest repeatable loop from ``q_init`` by the algorithm of section 4.
+
+    ``q_init`` ``(n,)`` radians gives a :class:`SolveResult`; ``(B, n)`` gives a :class:`BatchSolveResult`
+    (see :func:`solve_many`). A ``q_init`` that misses ``x(0)`` by more than ``tol`` is first projected onto
+    it by pseudo-inverse Newton (the projected value is ``result.q_init``).
+
+    Defaults: ``points=360`` equal steps in ``s``, region ``N = region_size = 100``, ``delta`` = 1e-3 degrees
+    (in radians), at most ``max_iterations`` passes. Tracker options as in :func:`~repik.track_augmented`.
+
+    ``alignment`` orients the null-space rows of the region before the fit (NOTES.md): ``"previous"``
+    (default) aligns each configuration's basis once to the previous iteration's fit and fits;
+    ``"settle"`` then alternates alignment and fit until the criterion settles. ``"settle"`` reaches a
+    lower criterion but not always a shorter loop (Table 1, n = 5, longest entry: 316.0 against 311.7 deg).
+    """
+    q = np.asarray(q_init)
+    result = solve_many(
+        robot,
+        loop,
+        q_init if q.ndim != 1 else q[None, :],
+        family=family,
+        points=points,
+        region_size=region_size,
+        delta=delta,
+        max_iterations=max_iterations,
+        xi=xi,
+        tol=tol,
+        max_newton=max_newton,
+        jump_bound=jump_bound,
+        singular_tol=singular_tol,
+        hold_augmented=hold_augmented,
+        alignment=alignment,
+    )
+    return result[0] if q.ndim == 1 else result
+
+
+def solve_many(
+    robot: Kinematics,
+    loop: Loop | ArrayLike,
+    q_inits: ArrayLike,
+    *,
+    family: str | Family = "linear",
+    points: int = 360,
+    region_size: int = 100,
+    delta: float = float(np.deg2rad(DEFAULT_DELTA_DEG)),
+    max_iterations: int = 30,
+    xi: float = 1.0,
+    tol: float = 1e-10,
+    max_newton: int = 100,
+    jump_bound: float = 0.5,
+    singular_tol: float = 1e-6,
+    hold_augmented: bool = True,
+    alignment: str = "previous",
+    progress: Any = None,
+) -> BatchSolveResult:
+    """The algorithm of section 4 for ``B`` entry configurations ``(B, n)`` at once, vectorised over ``B``.
+
+    Every entry runs exactly as :func:`solve` would run it alone (its own region, fit, stop rule and
+    status); arrays of the result carry the batch first, ``result[i]`` is one :class:`SolveResult`.
+    """
+    fam = get_family(family)
+    opts = _options(xi, tol, max_newton, jump_bound, singular_tol)
+    opts["hold_augmented"] = bool(hold_augmented)
+    region_size = positive_int(region_size, "region_size", minimum=1)
+    max_iterations = positive_int(max_iterations, "max_iterations")
+    delta = positive_float(delta, "delta", allow_zero=True)
+    if robot.n - robot.m < 1:
+        raise InvalidArgumentError("robot", f"is not redundant (n = {robot.n}, m = {robot.m})")
+    x = prepare_loop(robot, loop, points)
+    q0 = prepare_q_init(robot, x[0], q_inits, tol=tol)
+    if q0.ndim != 2:
+        raise InvalidArgumentError("q_inits", f"expected shape (B, n), got {q0.shape}")
+    if q0.shape[0] == 0:
+        raise InvalidArgumentError("q_inits", "is empty")
+    if alignment not in ("previous", "settle"):
+        raise InvalidArgumentError("alignment", f"expected 'previous' or 'settle', got {alignment!r}")
+    return _solve_batch(
+        robot,
+        x,
+        q0,
+        fam,
+        region_size=region_size,
+        delta=delta,
+        max_iterations=max_iterations,
+        track_options=opts,
+        alignment=alignment,
+        progress=progress,
+    )

@@ -1,0 +1,118 @@
+"""Parsing and output helpers shared by the commands (degrees at this edge, radians inside)."""
+
+from __future__ import annotations
+
+import json
+import math
+import sys
+from typing import Any
+
+import numpy as np
+from rich.console import Console
+from rich.markup import escape
+from rich.table import Table
+
+from repik.errors import InvalidArgumentError
+from repik.kinematics import PlanarArm
+from repik.loops import Circle, Polyline
+
+console = Console(width=None if sys.stdout.isatty() else 110)
+err_console = Console(stderr=True)
+
+
+def parse_floats(text: str | None, option: str, *, count: int | None = None) -> list[float] | None:
+    """``"1,2.5,-3"`` -> ``[1.0, 2.5, -3.0]``; errors name the option."""
+    if text is None:
+        return None
+    parts = [p.strip() for p in text.split(",")]
+    try:
+        values = [float(p) for p in parts if p != ""]
+    except ValueError:
+        raise InvalidArgumentError(option, f"expected comma-separated numbers, got {text!r}") from None
+    if not values:
+        raise InvalidArgumentError(option, "is empty")
+    if any(not math.isfinite(v) for v in values):
+        raise InvalidArgumentError(option, f"contains a non-finite number: {text!r}")
+    if count is not None and len(values) != count:
+        raise InvalidArgumentError(option, f"expected {count} numbers, got {len(values)} ({text!r})")
+    return values
+
+
+def make_arm(arm: str | None, task: str) -> PlanarArm:
+    if arm is None:
+        raise InvalidArgumentError("--arm", "is required (link lengths, e.g. --arm 1,1,1,1)")
+    links = parse_floats(arm, "--arm")
+    assert links is not None
+    try:
+        return PlanarArm(tuple(links), task=task)  # type: ignore[arg-type]
+    except InvalidArgumentError as exc:
+        name = "--task" if exc.argument == "task" else "--arm"
+        raise InvalidArgumentError(name, str(exc).split(": ", 1)[1]) from None
+
+
+def make_loop(circle: str | None, loop_csv: str | None, task: str, orientation: float | None) -> Any:
+    if (circle is None) == (loop_csv is None):
+        raise InvalidArgumentError("--circle", "give exactly one of --circle CX,CY,R and --loop-csv FILE")
+    if task == "pose" and orientation is None and circle is not None:
+        raise InvalidArgumentError(
+            "--orientation", "a pose task needs --orientation DEG (the constant tip orientation)"
+        )
+    orient = None if orientation is None or task != "pose" else math.radians(orientation)
+    if circle is not None:
+        cx, cy, radius = parse_floats(circle, "--circle", count=3)  # type: ignore[misc]
+        if radius <= 0:
+            raise InvalidArgumentError("--circle", f"radius must be positive, got {radius}")
+        return Circle((cx, cy), radius, orientation=orient)
+    poly = Polyline.from_csv(loop_csv)  # type: ignore[arg-type]
+    if task == "pose":
+        if poly.orientations is None:
+            if orient is None:
+                raise InvalidArgumentError("--loop-csv", "a pose task needs an orientation_deg column or --orientation")
+            poly = Polyline(poly.waypoints[:-1], np.full(len(poly.waypoints) - 1, orient))
+    elif poly.orientations is not None:
+        poly = Polyline(poly.waypoints[:-1])
+    return poly
+
+
+def q_from_deg(text: str | None, option: str, n: int) -> np.ndarray:
+    if text is None:
+        raise InvalidArgumentError(option, f"is required ({n} joint angles in degrees)")
+    vals = parse_floats(text, option, count=n)
+    return np.deg2rad(np.asarray(vals))
+
+
+def to_jsonable(value: Any) -> Any:
+    """Numpy and non-finite values to plain JSON (NaN and inf become null)."""
+    if isinstance(value, dict):
+        return {k: to_jsonable(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [to_jsonable(v) for v in value]
+    if isinstance(value, np.ndarray):
+        return to_jsonable(value.tolist())
+    if isinstance(value, (np.floating, float)):
+        v = float(value)
+        return v if math.isfinite(v) else None
+    if isinstance(value, np.integer):
+        return int(value)
+    if isinstance(value, np.bool_):
+        return bool(value)
+    return value
+
+
+def print_json(payload: dict[str, Any]) -> None:
+    sys.stdout.write(json.dumps(to_jsonable(payload), indent=2) + "\n")
+    sys.stdout.flush()
+
+
+def fmt_deg(values: Any, digits: int = 2) -> str:
+    arr = np.atleast_1d(np.asarray(values, dtype=float))
+    return "(" + ", ".join(f"{v:.{digits}f}" for v in arr) + ")"
+
+
+def kv_table(title: str, rows: list[tuple[str, str]]) -> Table:
+    table = Table(title=title, show_header=False, title_justify="left")
+    table.add_column("quantity", style="bold")
+    table.add_column("value")
+    for k, v in rows:
+        table.add_row(escape(k), escape(v))
+    return table

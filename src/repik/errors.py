@@ -1,0 +1,24 @@
+"""Exceptions of repik.
+
+Only bad arguments raise. A numerical failure while tracking (no convergence, a singular Jacobian, a joint
+jump) is reported as a *status* on the result object, never as an exception.
+"""
+
+from __future__ import annotations
+
+__all__ = ["InvalidArgumentError", "RepikError"]
+
+
+class RepikError(Exception):
+    """Base class of every exception raised by repik."""
+
+
+class InvalidArgumentError(RepikError, ValueError):
+    """An argument has the wrong shape, type or value.
+
+    ``argument`` names the offending argument; the message starts with it.
+    """
+
+    def __init__(self, argument: str, message: str) -> None:
+        self.argument = argument
+        super().__init__(f"{argument}: {message}")

@@ -1,0 +1,154 @@
+"""Robot kinematics: the protocol every robot implements, and planar pendula (eq. 40).
+
+Every function is batch first: ``q`` of shape ``(..., n)`` gives task coordinates ``(..., d)`` and
+Jacobians ``(..., m, n)``. For the planar arm ``d == m``; a robot whose task coordinates live on a manifold
+(a pose with a rotation) may use a larger ``d`` and map differences to ``m`` tangent coordinates with
+:meth:`Kinematics.task_error`.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Literal, Protocol, runtime_checkable
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from repik._validation import as_float_array
+from repik.errors import InvalidArgumentError
+
+__all__ = ["Kinematics", "PlanarArm", "wrap_angle"]
+
+FloatArray = NDArray[np.float64]
+
+
+def wrap_angle(angle: ArrayLike) -> FloatArray:
+    """Map angles to ``[-pi, pi)``."""
+    a = np.asarray(angle, dtype=np.float64)
+    return (a + np.pi) % (2.0 * np.pi) - np.pi
+
+
+@runtime_checkable
+class Kinematics(Protocol):
+    """What the algorithms need of a robot.
+
+    ``n`` joints, ``m`` task coordinates (``r = n - m`` is the redundancy). ``fk`` and ``jacobian`` take any
+    leading batch shape. ``task_error(x_target, x)`` is the ``(..., m)`` difference used by the Newton step;
+    ``J`` must be the derivative of ``fk`` in the same coordinates.
+    """
+
+    @property
+    def n(self) -> int: ...
+
+    @property
+    def m(self) -> int: ...
+
+    def fk(self, q: ArrayLike) -> FloatArray: ...
+
+    def jacobian(self, q: ArrayLike) -> FloatArray: ...
+
+    def task_error(self, x_target: ArrayLike, x: ArrayLike) -> FloatArray: ...
+
+
+@dataclass(frozen=True)
+class PlanarArm:
+    """Planar pendulum with revolute joints and relative joint angles, eq. (40).
+
+    ``task="position"``: ``x = (x, y)`` of the tip, ``m = 2``. ``task="pose"``: adds the tip orientation
+    ``q_1 + ... + q_n`` as a third coordinate, ``m = 3``; orientation differences are wrapped to ``[-pi, pi)``.
+    """
+
+    link_lengths: tuple[float, ...]
+    task: Literal["position", "pose"] = "position"
+    _a: FloatArray = field(init=False, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        a = as_float_array(self.link_lengths, "link_lengths")
+        if a.ndim != 1:
+            raise InvalidArgumentError("link_lengths", f"expected a flat list of lengths, got shape {a.shape}")
+        if a.size < 2:
+            raise InvalidArgumentError("link_lengths", f"a planar arm needs at least 2 links, got {a.size}")
+        if np.any(a <= 0):
+            raise InvalidArgumentError("link_lengths", f"every link length must be positive, got {a.tolist()}")
+        if self.task not in ("position", "pose"):
+            raise InvalidArgumentError("task", f"expected 'position' or 'pose', got {self.task!r}")
+        if self.task == "pose" and a.size < 4:
+            raise InvalidArgumentError("link_lengths", "a pose task (m = 3) needs at least 4 links to be redundant")
+        object.__setattr__(self, "link_lengths", tuple(float(v) for v in a))
+        a.setflags(write=False)
+        object.__setattr__(self, "_a", a)
+
+    # -- sizes -----------------------------------------------------------------------------------------
+    @property
+    def n(self) -> int:
+        return len(self.link_lengths)
+
+    @property
+    def m(self) -> int:
+        return 3 if self.task == "pose" else 2
+
+    @property
+    def reach(self) -> float:
+        """Outer radius of the reachable annulus."""
+        return float(self._a.sum())
+
+    @property
+    def inner_reach(self) -> float:
+        """Inner radius of the reachable annulus (0 when the tip can reach the base)."""
+        return float(max(0.0, 2.0 * self._a.max() - self._a.sum()))
+
+    # -- kinematics ------------------------------------------------------------------------------------
+    def _q(self, q: ArrayLike) -> FloatArray:
+        return as_float_array(q, "q", last_dim=self.n, min_ndim=1)
+
+    def fk(self, q: ArrayLike) -> FloatArray:
+        """Task coordinates, eq. (40): ``(..., n) -> (..., m)``."""
+        theta = np.cumsum(self._q(q), axis=-1)
+        x = np.cos(theta) @ self._a
+        y = np.sin(theta) @ self._a
+        cols = [x, y] if self.task == "position" else [x, y, theta[..., -1]]
+        return np.stack(cols, axis=-1)
+
+    def jacobian(self, q: ArrayLike) -> FloatArray:
+        """Analytic Jacobian ``(..., m, n)``: column i sums the links from i to the tip."""
+        theta = np.cumsum(self._q(q), axis=-1)
+        ac = self._a * np.cos(theta)
+        as_ = self._a * np.sin(theta)
+        # reverse cumulative sums: column i collects links i..n-1
+        jx = -np.flip(np.cumsum(np.flip(as_, -1), -1), -1)
+        jy = np.flip(np.cumsum(np.flip(ac, -1), -1), -1)
+        rows = [jx, jy]
+        if self.task == "pose":
+            rows.append(np.ones_like(jx))
+        return np.stack(rows, axis=-2)
+
+    def task_error(self, x_target: ArrayLike, x: ArrayLike) -> FloatArray:
+        """``x_target - x``, with the orientation difference wrapped for a pose task."""
+        e = np.asarray(x_target, dtype=np.float64) - np.asarray(x, dtype=np.float64)
+        if self.task == "pose":
+            e = e.copy()
+            e[..., 2] = wrap_angle(e[..., 2])
+        return e
+
+    def joint_positions(self, q: ArrayLike) -> FloatArray:
+        """Positions of the base, every joint and the tip: ``(..., n + 1, 2)``."""
+        theta = np.cumsum(self._q(q), axis=-1)
+        seg = np.stack([self._a * np.cos(theta), self._a * np.sin(theta)], axis=-1)
+        zero = np.zeros(seg.shape[:-2] + (1, 2))
+        return np.concatenate([zero, np.cumsum(seg, axis=-2)], axis=-2)
+
+    def in_workspace(self, x: ArrayLike, *, margin: float = 0.0) -> NDArray[np.bool_]:
+        """Whether task points ``(..., m)`` lie in the reachable annulus (orientation is always reachable
+        for the position part alone; for a pose task the wrist point must lie in the annulus of the
+        first n - 1 links)."""
+        x = np.asarray(x, dtype=np.float64)
+        if self.task == "pose":
+            a_last = self._a[-1]
+            p = x[..., :2] - a_last * np.stack([np.cos(x[..., 2]), np.sin(x[..., 2])], axis=-1)
+            rest = self._a[:-1]
+            outer, inner = rest.sum(), max(0.0, 2 * rest.max() - rest.sum())
+        else:
+            p = x[..., :2]
+            outer, inner = self.reach, self.inner_reach
+        d = np.linalg.norm(p, axis=-1)
+        return (d <= outer - margin) & (d >= inner + margin)

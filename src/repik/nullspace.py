@@ -1,0 +1,151 @@
+"""Orthonormal augmentation of the Jacobian (sections 2.2 and 2.3).
+
+The SVD ``J = U [D, 0] V^T`` (eq. 6) gives ``r = n - m`` orthonormal rows spanning null(J): the last ``r``
+rows of ``V^T``. Stacked under ``J`` they form the orthonormally augmented Jacobian of eq. (9), whose
+determinant is the manipulability index (eq. 8) and whose inverse starts with ``J^#`` (eq. 14, 15).
+
+The rows are unique only up to ``O(r)`` (Observation 1, Theorem 1): bases of different configurations are
+brought into one orientation with :func:`align_bases` (orthogonal Procrustes) before they are averaged.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from functools import lru_cache
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+__all__ = [
+    "align_bases",
+    "augmented_jacobian",
+    "gram_schmidt_completion",
+    "manipulability",
+    "null_space_rows",
+    "procrustes",
+    "pseudo_inverse",
+]
+
+FloatArray = NDArray[np.float64]
+
+
+def null_space_rows(J: ArrayLike) -> FloatArray:
+    """Orthonormal rows spanning null(J), from the SVD of eq. (6): ``(..., m, n) -> (..., n - m, n)``."""
+    J = np.asarray(J, dtype=np.float64)
+    m = J.shape[-2]
+    _, _, vh = np.linalg.svd(J, full_matrices=True)
+    return vh[..., m:, :]
+
+
+def augmented_jacobian(J: ArrayLike, rows: ArrayLike | None = None) -> FloatArray:
+    """``J_aug = [J; rows]`` ``(..., n, n)``; with ``rows=None`` the orthonormal completion of eq. (9)."""
+    J = np.asarray(J, dtype=np.float64)
+    rows = null_space_rows(J) if rows is None else np.asarray(rows, dtype=np.float64)
+    rows = np.broadcast_to(rows, J.shape[:-2] + rows.shape[-2:])
+    return np.concatenate([J, rows], axis=-2)
+
+
+def pseudo_inverse(J: ArrayLike) -> FloatArray:
+    """Moore-Penrose inverse of a full-rank ``J``: ``J^T (J J^T)^-1`` ``(..., n, m)`` (eq. 4)."""
+    J = np.asarray(J, dtype=np.float64)
+    jt = np.swapaxes(J, -1, -2)
+    return np.swapaxes(np.linalg.solve(J @ jt, J), -1, -2)
+
+
+def manipulability(J: ArrayLike) -> FloatArray:
+    """Manipulability index ``sqrt(det(J J^T))`` (eq. 8), ``(..., m, n) -> (...)``."""
+    J = np.asarray(J, dtype=np.float64)
+    det = np.linalg.det(J @ np.swapaxes(J, -1, -2))
+    return np.sqrt(np.maximum(det, 0.0))
+
+
+def procrustes(source: ArrayLike, target: ArrayLike) -> FloatArray:
+    """Orthogonal ``R`` ``(..., r, r)`` minimising ``||R @ source - target||_F`` (orthogonal Procrustes).
+
+    ``source`` and ``target`` are ``(..., r, n)``. For ``r = 1`` this is the sign choice.
+    """
+    source = np.asarray(source, dtype=np.float64)
+    target = np.asarray(target, dtype=np.float64)
+    if source.shape[-2] == 1:
+        dot = np.sum(source * target, axis=-1, keepdims=True)
+        return np.where(dot < 0, -1.0, 1.0)
+    u, _, vh = np.linalg.svd(target @ np.swapaxes(source, -1, -2))
+    return u @ vh
+
+
+def align_bases(bases: ArrayLike, reference: ArrayLike) -> FloatArray:
+    """Rotate (or reflect) each basis ``(..., r, n)`` to the ``reference`` ``(..., r, n)`` (broadcast)."""
+    bases = np.asarray(bases, dtype=np.float64)
+    rot = procrustes(bases, reference)
+    return rot @ bases
+
+
+def chain_align(bases: ArrayLike, start: ArrayLike | None = None) -> FloatArray:
+    """Align an ordered sequence of bases ``(..., N, r, n)`` so that each follows its predecessor
+    continuously, the first aligned to ``start`` ``(..., r, n)`` when given."""
+    bases = np.array(bases, dtype=np.float64)
+    if start is not None:
+        bases[..., 0, :, :] = align_bases(bases[..., 0, :, :], start)
+    for w in range(1, bases.shape[-3]):
+        bases[..., w, :, :] = align_bases(bases[..., w, :, :], bases[..., w - 1, :, :])
+    return bases
+
+
+@lru_cache(maxsize=32)
+def _gram_schmidt_lambdified(link_lengths: tuple[float, ...], pose: bool) -> Callable[..., object]:
+    import sympy as sp
+
+    n = len(link_lengths)
+    q = sp.symbols(f"q1:{n + 1}", real=True)
+    theta = [sum(q[: i + 1]) for i in range(n)]
+    x = sum(a * sp.cos(t) for a, t in zip(link_lengths, theta, strict=True))
+    y = sum(a * sp.sin(t) for a, t in zip(link_lengths, theta, strict=True))
+    task = [x, y] + ([theta[-1]] if pose else [])
+    J = sp.Matrix([[sp.diff(k, qi) for qi in q] for k in task])
+    m = J.shape[0]
+    basis: list[sp.Matrix] = []
+
+    def orthonormalise(v: sp.Matrix) -> sp.Matrix:
+        for b in basis:
+            v = v - (b.T * v)[0, 0] * b
+        return v / sp.sqrt((v.T * v)[0, 0])
+
+    for i in range(m):
+        basis.append(orthonormalise(J[i, :].T))
+    rows = []
+    # complete with the unit vectors e_n, e_{n-1}, ... (those least aligned with the Jacobian rows of a
+    # pendulum, whose last columns are the shortest)
+    for j in range(n - m):
+        e = sp.zeros(n, 1)
+        e[n - 1 - j] = 1
+        v = orthonormalise(e)
+        basis.append(v)
+        rows.append(list(v))
+    return sp.lambdify([q], rows, modules="numpy", cse=True)
+
+
+def gram_schmidt_completion(arm: object) -> Callable[[ArrayLike], FloatArray]:
+    """Symbolic Gram-Schmidt completion of the Jacobian of a :class:`~repik.PlanarArm` (section 2.2).
+
+    The rows of ``J`` and then the unit vectors ``e_n, e_{n-1}, ...`` are orthonormalised in symbolic form
+    with sympy and lambdified. Returns ``f(q) -> (..., r, n)``: orthonormal rows spanning null(J(q)), equal
+    to the SVD completion up to a rotation in ``O(r)`` (Observation 2).
+    """
+    from repik.kinematics import PlanarArm
+
+    if not isinstance(arm, PlanarArm):
+        raise TypeError("gram_schmidt_completion needs a PlanarArm")
+    fn = _gram_schmidt_lambdified(arm.link_lengths, arm.task == "pose")
+    n = arm.n
+
+    def completion(q: ArrayLike) -> FloatArray:
+        q = np.asarray(q, dtype=np.float64)
+        cols = np.moveaxis(q, -1, 0)
+        rows = fn(cols)
+        out = np.empty(q.shape[:-1] + (n - arm.m, n))
+        for i, row in enumerate(rows):  # loop over the r x n symbolic entries, not the batch
+            for j, val in enumerate(row):
+                out[..., i, j] = val
+        return out
+
+    return completion

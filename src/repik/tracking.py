@@ -1,0 +1,412 @@
+"""Newton trackers along a sampled X-loop (section 2.1).
+
+:func:`track_pinv` runs the pseudo-inverse Newton scheme of eq. (4) and :func:`track_augmented` the augmented
+scheme of eq. (5) over consecutive samples of the loop, each sample started from the previous result.
+Both are vectorised over any leading batch shape of ``q_init``; a numerical failure of one entry (no
+convergence, a singular Jacobian, a joint jump) stops that entry only and is reported in its status.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, fields
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from repik._validation import as_float_array, positive_float, positive_int
+from repik.augmentation import Augmentation
+from repik.errors import InvalidArgumentError
+from repik.kinematics import Kinematics
+from repik.loops import Loop, sample_loop
+
+__all__ = [
+    "STATUS_OK",
+    "TrackResult",
+    "loop_length",
+    "prepare_loop",
+    "prepare_q_init",
+    "project_to_task",
+    "track_augmented",
+    "track_pinv",
+]
+
+FloatArray = NDArray[np.float64]
+
+STATUS_OK = "ok"
+#: largest distance of a q_init from x(0) that is projected instead of rejected
+PROJECT_LIMIT = 0.1
+
+
+def loop_length(path: ArrayLike) -> FloatArray:
+    """Length of a Q-loop by eq. (38), the sum of joint-space chords: ``(..., S, n) -> (...)`` radians."""
+    path = np.asarray(path, dtype=np.float64)
+    return np.sum(np.linalg.norm(np.diff(path, axis=-2), axis=-1), axis=-1)
+
+
+@dataclass(frozen=True)
+class TrackResult:
+    """One run of a tracker (or a batch of runs: every field then carries the batch shape first).
+
+    ``path`` ``(..., points + 1, n)`` radians (NaN after a failure); ``status`` is ``"ok"`` or a short code
+    (``no_convergence``, ``singular_jacobian``, ``singular_augmented_jacobian``, ``joint_jump``) and
+    ``reason`` says where and why. Lengths and closures are in radians; the ``*_deg`` properties convert.
+    """
+
+    path: FloatArray
+    s: FloatArray
+    status: Any
+    reason: Any
+    failed_sample: Any
+    length: Any
+    closure: Any
+    closure_max: Any
+    max_tracking_error: Any
+    min_manipulability: Any
+    min_singular_value: Any
+    newton_iterations: Any
+
+    @property
+    def ok(self) -> Any:
+        return np.asarray(self.status) == STATUS_OK if np.ndim(self.status) else self.status == STATUS_OK
+
+    @property
+    def length_deg(self) -> Any:
+        return np.rad2deg(self.length)
+
+    @property
+    def closure_deg(self) -> Any:
+        """Largest ``|q_i(1) - q_i(0)|`` in degrees."""
+        return np.rad2deg(self.closure_max)
+
+    @property
+    def q_init(self) -> FloatArray:
+        return self.path[..., 0, :]
+
+    @property
+    def q_end(self) -> FloatArray:
+        return self.path[..., -1, :]
+
+    @property
+    def batch_shape(self) -> tuple[int, ...]:
+        return tuple(self.path.shape[:-2])
+
+    def __getitem__(self, index: Any) -> TrackResult:
+        if not self.batch_shape:
+            raise IndexError("not a batch")
+        vals = {}
+        for f in fields(self):
+            v = getattr(self, f.name)
+            vals[f.name] = v if f.name == "s" else _unwrap(np.asarray(v)[index])
+        return TrackResult(**vals)
+
+
+def _unwrap(v: Any) -> Any:
+    if isinstance(v, np.ndarray):
+        return v.item() if v.ndim == 0 else v
+    return v.item() if isinstance(v, np.generic) else v
+
+
+# -- argument preparation --------------------------------------------------------------------------------
+def prepare_loop(robot: Kinematics, loop: Loop | ArrayLike, points: int) -> FloatArray:
+    """Samples ``(points + 1, d)`` of the X-loop, checked against the robot's task and workspace."""
+    for attr in ("n", "m", "fk", "jacobian", "task_error"):
+        if not hasattr(robot, attr):
+            raise InvalidArgumentError("robot", f"does not implement the Kinematics protocol (no {attr!r})")
+    if callable(loop):
+        x = sample_loop(loop, points)
+    else:
+        x = as_float_array(loop, "loop", min_ndim=2)
+        if x.ndim != 2 or x.shape[0] < 4:
+            raise InvalidArgumentError("loop", f"expected a loop object or samples (S, d), got shape {x.shape}")
+    d = np.asarray(robot.fk(np.zeros(robot.n))).shape[-1]
+    if x.shape[-1] != d:
+        raise InvalidArgumentError(
+            "loop", f"has {x.shape[-1]} task coordinates but the robot's task has {d} (check task/orientation)"
+        )
+    if not np.all(np.isfinite(x)):
+        raise InvalidArgumentError("loop", "evaluates to NaN or infinite values")
+    in_ws = getattr(robot, "in_workspace", None)
+    if in_ws is not None:
+        inside = np.asarray(in_ws(x))
+        if not np.all(inside):
+            k = int(np.argmin(inside))
+            s = k / (x.shape[0] - 1)
+            raise InvalidArgumentError(
+                "loop", f"leaves the workspace at s = {s:.4f} (x = {np.array2string(x[k], precision=4)})"
+            )
+    return x
+
+
+def project_to_task(
+    robot: Kinematics, q: ArrayLike, x: ArrayLike, *, tol: float = 1e-10, max_iterations: int = 200
+) -> tuple[FloatArray, NDArray[np.bool_]]:
+    """Pseudo-inverse Newton (eq. 4, xi = 1) from ``q`` ``(..., n)`` onto ``k(q) = x``: the nearby configuration
+    reaching ``x``. Returns the projected configurations and a convergence mask."""
+    q = np.array(q, dtype=np.float64)
+    x = np.asarray(x, dtype=np.float64)
+    shape = q.shape[:-1]
+    qf = q.reshape(-1, q.shape[-1])
+    xf = np.broadcast_to(x, shape + x.shape[-1:]).reshape(len(qf), -1)
+    done = np.zeros(len(qf), dtype=bool)
+    for _ in range(max_iterations):
+        idx = np.flatnonzero(~done)
+        if idx.size == 0:
+            break
+        e = robot.task_error(xf[idx], robot.fk(qf[idx]))
+        conv = np.linalg.norm(e, axis=-1) < tol
+        done[idx[conv]] = True
+        idx, e = idx[~conv], e[~conv]
+        if idx.size == 0:
+            break
+        J = robot.jacobian(qf[idx])
+        try:
+            dq = np.einsum("bmn,bm->bn", J, np.linalg.solve(J @ np.swapaxes(J, -1, -2), e[..., None])[..., 0])
+        except np.linalg.LinAlgError:
+            dq = np.einsum("bnm,bm->bn", np.linalg.pinv(J), e)
+        qf[idx] += dq
+    return qf.reshape(q.shape), done.reshape(shape)
+
+
+def prepare_q_init(
+    robot: Kinematics, x0: ArrayLike, q_init: ArrayLike, *, tol: float = 1e-10, limit: float = PROJECT_LIMIT
+) -> FloatArray:
+    """Check ``q_init`` ``(..., n)`` and project it onto ``x(0)`` when it misses by more than ``tol``.
+
+    A configuration that misses ``x(0)`` by more than ``limit`` in task space is bad input.
+    """
+    q = as_float_array(q_init, "q_init", last_dim=robot.n, min_ndim=1)
+    miss = np.linalg.norm(robot.task_error(x0, robot.fk(q)), axis=-1)
+    if np.any(miss > limit):
+        k = np.unravel_index(int(np.argmax(miss)), miss.shape) if miss.ndim else ()
+        where = f" (entry {tuple(int(i) for i in k)})" if miss.ndim else ""
+        raise InvalidArgumentError(
+            "q_init", f"misses x(0) by {float(np.max(miss)):.4g}{where}, more than {limit}: not an entry of this loop"
+        )
+    if np.all(miss <= tol):
+        return q.copy()
+    qp, ok = project_to_task(robot, q, x0, tol=tol)
+    if not np.all(ok):
+        raise InvalidArgumentError("q_init", "could not be projected onto x(0) (singular configuration?)")
+    return qp
+
+
+# -- the tracker -----------------------------------------------------------------------------------------
+def _track(
+    robot: Kinematics,
+    x: FloatArray,
+    q0: FloatArray,
+    augmentation: Augmentation | None,
+    *,
+    xi: float,
+    tol: float,
+    max_newton: int,
+    jump_bound: float,
+    singular_tol: float,
+    hold_augmented: bool,
+) -> TrackResult:
+    batch_shape = q0.shape[:-1]
+    n = robot.n
+    m = robot.m
+    q0f = q0.reshape(-1, n)
+    B = q0f.shape[0]
+    S = x.shape[0]
+    coeffs = None
+    fam = None
+    if augmentation is not None:
+        fam = augmentation.family
+        coeffs = np.broadcast_to(augmentation.coefficients, batch_shape + augmentation.coefficients.shape[-2:]).reshape(
+            B, *augmentation.coefficients.shape[-2:]
+        )
+        c0 = fam.value(coeffs, q0f)  # k_add(q_init): held constant along the loop
+    path = np.full((B, S, n), np.nan)
+    path[:, 0] = q0f
+    q = q0f.copy()
+    alive = np.ones(B, dtype=bool)
+    status = np.full(B, STATUS_OK, dtype=object)
+    reason = np.full(B, "", dtype=object)
+    failed = np.full(B, -1, dtype=np.int64)
+    max_err = np.zeros(B)
+    iters = np.zeros(B, dtype=np.int64)
+    min_sv = np.full(B, np.inf)
+    min_manip = np.full(B, np.inf)
+
+    def fail(ids: NDArray[np.intp], k: int, code: str, msgs: list[str]) -> None:
+        alive[ids] = False
+        status[ids] = code
+        failed[ids] = k
+        for i, msg in zip(ids, msgs, strict=True):
+            reason[i] = f"{msg} at s = {k / (S - 1):.4f} (sample {k} of {S - 1})"
+
+    def measure(ids: NDArray[np.intp], qk: FloatArray) -> None:
+        """Singular values and manipulability at the converged configurations of one sample."""
+        J = robot.jacobian(qk)
+        sv = np.linalg.svd(J, compute_uv=False)
+        manip = np.prod(sv, axis=-1)
+        np.minimum.at(min_manip, ids, manip)
+        if augmentation is None:
+            smin = sv[:, -1]
+        else:
+            Ja = np.concatenate([J, fam.gradient(coeffs[ids], qk)], axis=-2)
+            smin = np.linalg.svd(Ja, compute_uv=False)[:, -1]
+        min_sv[ids] = np.minimum(min_sv[ids], smin)
+        bad = smin < singular_tol
+        if np.any(bad):
+            code = "singular_jacobian" if augmentation is None else "singular_augmented_jacobian"
+            label = "singular Jacobian" if augmentation is None else "singular augmented Jacobian"
+            fail(ids[bad], k, code, [f"{label}: smallest singular value {v:.3g}" for v in smin[bad]])
+
+    k = 0
+    measure(np.arange(B), q)
+    for k in range(1, S):
+        target = x[k]
+        todo = np.flatnonzero(alive)
+        if todo.size == 0:
+            break
+        for it in range(max_newton + 1):
+            qk = q[todo]
+            e = robot.task_error(target, robot.fk(qk))
+            if augmentation is not None and hold_augmented:
+                res = np.concatenate([e, c0[todo] - fam.value(coeffs[todo], qk)], axis=-1)
+            else:
+                res = e
+            conv = np.linalg.norm(res, axis=-1) < tol
+            if it == max_newton:
+                bad = todo[~conv]
+                if bad.size:
+                    norms = np.linalg.norm(res[~conv], axis=-1)
+                    fail(
+                        bad,
+                        k,
+                        "no_convergence",
+                        [f"no convergence after {max_newton} Newton iterations (residual {v:.3g})" for v in norms],
+                    )
+                break
+            if np.all(conv):
+                break
+            todo, qk, e = todo[~conv], qk[~conv], e[~conv]
+            res = res[~conv]
+            J = robot.jacobian(qk)
+            iters[todo] += 1
+            if augmentation is None:
+                lhs = J @ np.swapaxes(J, -1, -2)
+                rhs = e
+            else:
+                lhs = np.concatenate([J, fam.gradient(coeffs[todo], qk)], axis=-2)
+                rhs = res if hold_augmented else np.concatenate([e, np.zeros((len(todo), n - m))], axis=-1)
+            try:
+                sol = np.linalg.solve(lhs, rhs[..., None])[..., 0]
+            except np.linalg.LinAlgError:
+                sol = np.einsum("bij,bj->bi", np.linalg.pinv(lhs), rhs)
+            dq = np.einsum("bmn,bm->bn", J, sol) if augmentation is None else sol
+            q[todo] = qk + xi * dq
+        ids = np.flatnonzero(alive)
+        if ids.size == 0:
+            break
+        # joint jump between consecutive samples
+        step = np.linalg.norm(q[ids] - path[ids, k - 1], axis=-1)
+        jump = step > jump_bound
+        if np.any(jump):
+            fail(
+                ids[jump], k, "joint_jump", [f"joint jump of {v:.3g} rad (bound {jump_bound:.3g})" for v in step[jump]]
+            )
+            ids = ids[~jump]
+        if ids.size == 0:
+            continue
+        path[ids, k] = q[ids]
+        err = np.linalg.norm(robot.task_error(target, robot.fk(q[ids])), axis=-1)
+        max_err[ids] = np.maximum(max_err[ids], err)
+        measure(ids, q[ids])
+    ok = status == STATUS_OK
+    length = np.where(ok, loop_length(np.where(ok[:, None, None], path, 0.0)), np.nan)
+    diff = path[:, -1] - path[:, 0]
+    closure = np.where(ok, np.linalg.norm(np.nan_to_num(diff), axis=-1), np.nan)
+    closure_max = np.where(ok, np.max(np.abs(np.nan_to_num(diff)), axis=-1), np.nan)
+
+    def shaped(v: NDArray[Any]) -> Any:
+        return _unwrap(v.reshape(batch_shape + v.shape[1:]))
+
+    return TrackResult(
+        path=path.reshape(batch_shape + (S, n)),
+        s=np.linspace(0.0, 1.0, S),
+        status=shaped(status),
+        reason=shaped(reason),
+        failed_sample=shaped(failed),
+        length=shaped(length),
+        closure=shaped(closure),
+        closure_max=shaped(closure_max),
+        max_tracking_error=shaped(np.where(ok, max_err, np.nan)),
+        min_manipulability=shaped(min_manip),
+        min_singular_value=shaped(min_sv),
+        newton_iterations=shaped(iters),
+    )
+
+
+def _options(xi: float, tol: float, max_newton: int, jump_bound: float, singular_tol: float) -> dict[str, Any]:
+    return {
+        "xi": positive_float(xi, "xi"),
+        "tol": positive_float(tol, "tol"),
+        "max_newton": positive_int(max_newton, "max_newton"),
+        "jump_bound": positive_float(jump_bound, "jump_bound"),
+        "singular_tol": positive_float(singular_tol, "singular_tol", allow_zero=True),
+    }
+
+
+def track_pinv(
+    robot: Kinematics,
+    loop: Loop | ArrayLike,
+    q_init: ArrayLike,
+    *,
+    points: int = 360,
+    xi: float = 1.0,
+    tol: float = 1e-10,
+    max_newton: int = 100,
+    jump_bound: float = 0.5,
+    singular_tol: float = 1e-6,
+) -> TrackResult:
+    """Pseudo-inverse Newton, eq. (4), over ``points`` equal steps of the loop.
+
+    ``q_init`` ``(..., n)`` radians; one that misses ``x(0)`` slightly is projected first. At each sample
+    Newton iterates ``q <- q + xi J^#(q) (x(s) - k(q))`` until ``|x(s) - k(q)| < tol`` (at most ``max_newton``
+    iterations). A step between samples longer than ``jump_bound`` (radians, 2-norm) or a smallest singular
+    value of ``J`` below ``singular_tol`` ends that entry's run with a status.
+    """
+    opts = _options(xi, tol, max_newton, jump_bound, singular_tol)
+    x = prepare_loop(robot, loop, points)
+    q0 = prepare_q_init(robot, x[0], q_init, tol=tol)
+    return _track(robot, x, q0, None, hold_augmented=False, **opts)
+
+
+def track_augmented(
+    robot: Kinematics,
+    loop: Loop | ArrayLike,
+    q_init: ArrayLike,
+    augmentation: Augmentation,
+    *,
+    points: int = 360,
+    xi: float = 1.0,
+    tol: float = 1e-10,
+    max_newton: int = 100,
+    jump_bound: float = 0.5,
+    singular_tol: float = 1e-6,
+    hold_augmented: bool = True,
+) -> TrackResult:
+    """Augmented Newton, eq. (5), with ``J_aug = [J; dk_add/dq]``.
+
+    With ``hold_augmented=True`` (default) Newton solves the full augmented system
+    ``k_aug(q) = (x(s), k_add(q_init))``: the step is ``J_aug^-1 [x(s) - k(q); k_add(q_init) - k_add(q)]``.
+    For the linear family the second block is identically zero and this is eq. (5) exactly; for non-linear
+    families it removes the second-order drift of ``k_add`` that the literal eq. (5) accumulates, so the
+    Q-loop closes (eq. 3). ``hold_augmented=False`` uses the first ``m`` columns of ``J_aug^-1`` only, as
+    eq. (5) reads. ``augmentation`` may carry a batch shape matching ``q_init``'s.
+    """
+    opts = _options(xi, tol, max_newton, jump_bound, singular_tol)
+    if not isinstance(augmentation, Augmentation):
+        raise InvalidArgumentError("augmentation", "expected an Augmentation (see fit_augmentation)")
+    if augmentation.r != robot.n - robot.m:
+        raise InvalidArgumentError(
+            "augmentation", f"has {augmentation.r} rows, the robot's redundancy is {robot.n - robot.m}"
+        )
+    x = prepare_loop(robot, loop, points)
+    q0 = prepare_q_init(robot, x[0], q_init, tol=tol)
+    return _track(robot, x, q0, augmentation, hold_augmented=hold_augmented, **opts)
