@@ -311,6 +311,7 @@ def solve(
     singular_tol: float = 1e-6,
     hold_augmented: bool = True,
     alignment: str = "previous",
+    engine: str = "auto",
 ) -> SolveResult | BatchSolveResult:
     """Shortest repeatable loop from ``q_init`` by the algorithm of section 4.
 
@@ -342,7 +343,7 @@ def solve(
         jump_bound=jump_bound,
         singular_tol=singular_tol,
         hold_augmented=hold_augmented,
-        alignment=alignment,
+        alignment=alignment, engine=engine,
     )
     return result[0] if q.ndim == 1 else result
 
@@ -364,6 +365,7 @@ def solve_many(
     singular_tol: float = 1e-6,
     hold_augmented: bool = True,
     alignment: str = "previous",
+    engine: str = "auto",
     progress: Any = None,
 ) -> BatchSolveResult:
     """The algorithm of section 4 for ``B`` entry configurations ``(B, n)`` at once, vectorised over ``B``.
@@ -372,7 +374,7 @@ def solve_many(
     status); arrays of the result carry the batch first, ``result[i]`` is one :class:`SolveResult`.
     """
     fam = get_family(family)
-    opts = _options(xi, tol, max_newton, jump_bound, singular_tol)
+    opts = _options(xi, tol, max_newton, jump_bound, singular_tol, engine)
     opts["hold_augmented"] = bool(hold_augmented)
     region_size = positive_int(region_size, "region_size", minimum=1)
     max_iterations = positive_int(max_iterations, "max_iterations")

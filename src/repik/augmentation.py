@@ -111,7 +111,7 @@ def fit_augmentation(
     """
     fam = get_family(family)
     region = np.asarray(region, dtype=np.float64)
-    bases = null_space_rows(robot.jacobian(region))  # (..., N, r, n)
+    bases = null_space_rows(robot.jacobian(region), method="qr")  # (..., N, r, n)
     if reference is not None:
         coeffs = np.asarray(reference.coefficients, dtype=np.float64)
         targets = align_bases(bases, reference.family.gradient(coeffs[..., None, :, :], region))

@@ -12,11 +12,13 @@ from typing import Protocol, runtime_checkable
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
+from scipy.interpolate import CubicSpline
+from scipy.spatial.transform import Rotation, Slerp
 
 from repik._validation import as_float_array, positive_float, positive_int
 from repik.errors import InvalidArgumentError
 
-__all__ = ["Circle", "Ellipse", "Loop", "Polyline", "sample_loop"]
+__all__ = ["Circle", "Circle3D", "Ellipse", "Loop", "Polyline", "Spline3D", "rpy_matrix", "sample_loop"]
 
 FloatArray = NDArray[np.float64]
 

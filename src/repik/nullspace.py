@@ -29,10 +29,20 @@ __all__ = [
 FloatArray = NDArray[np.float64]
 
 
-def null_space_rows(J: ArrayLike) -> FloatArray:
-    """Orthonormal rows spanning null(J), from the SVD of eq. (6): ``(..., m, n) -> (..., n - m, n)``."""
+def null_space_rows(J: ArrayLike, *, method: str = "svd") -> FloatArray:
+    """Orthonormal rows spanning null(J): ``(..., m, n) -> (..., n - m, n)``.
+
+    ``method="svd"``: the last ``r`` rows of ``V^T`` of eq. (6). ``method="qr"``: a compiled Householder QR of
+    ``J^T`` (the same space in another orientation, several times faster on large stacks; used by the fit,
+    where the orientation is aligned anyway).
+    """
     J = np.asarray(J, dtype=np.float64)
     m = J.shape[-2]
+    if method == "qr":
+        from repik import _engine
+
+        flat = np.ascontiguousarray(J.reshape(-1, m, J.shape[-1]))
+        return _engine.null_rows(flat).reshape(J.shape[:-2] + (J.shape[-1] - m, J.shape[-1]))
     _, _, vh = np.linalg.svd(J, full_matrices=True)
     return vh[..., m:, :]
 
@@ -69,7 +79,14 @@ def procrustes(source: ArrayLike, target: ArrayLike) -> FloatArray:
     if source.shape[-2] == 1:
         dot = np.sum(source * target, axis=-1, keepdims=True)
         return np.where(dot < 0, -1.0, 1.0)
-    u, _, vh = np.linalg.svd(target @ np.swapaxes(source, -1, -2))
+    M = target @ np.swapaxes(source, -1, -2)
+    if M.ndim >= 3 and M[..., 0, 0].size >= 256:
+        from repik import _engine
+
+        r = M.shape[-1]
+        flat = np.ascontiguousarray(M.reshape(-1, r, r))
+        return _engine.polar_factors(flat).reshape(M.shape)
+    u, _, vh = np.linalg.svd(M)
     return u @ vh
 
 

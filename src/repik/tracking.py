@@ -192,6 +192,150 @@ def prepare_q_init(
 
 
 # -- the tracker -----------------------------------------------------------------------------------------
+_CODES = ["ok", "no_convergence", "singular_jacobian", "singular_augmented_jacobian", "joint_jump"]
+OK, NO_CONVERGENCE, SINGULAR_J, SINGULAR_AUG, JUMP = range(5)
+
+
+def _reason(code: int, k: int, S: int, detail: float, *, max_newton: int, jump_bound: float) -> str:
+    if code == OK:
+        return ""
+    where = f" at s = {k / (S - 1):.4f} (sample {k} of {S - 1})"
+    if code == NO_CONVERGENCE:
+        return f"no convergence after {max_newton} Newton iterations (residual {detail:.3g})" + where
+    if code == SINGULAR_J:
+        return f"singular Jacobian: smallest singular value {detail:.3g}" + where
+    if code == SINGULAR_AUG:
+        return (
+            f"singular augmented Jacobian: smallest singular value of J restricted to null(dk_add/dq) {detail:.3g}"
+            + where
+        )
+    return f"joint jump of {detail:.3g} rad (bound {jump_bound:.3g})" + where
+
+
+def _restricted_null(G: FloatArray) -> FloatArray:
+    """Orthonormal basis ``(..., n, m)`` of null(G) for augmenting rows ``G`` ``(..., r, n)``."""
+    r = G.shape[-2]
+    _, _, vh = np.linalg.svd(G, full_matrices=True)
+    return np.swapaxes(vh[..., r:, :], -1, -2)
+
+
+def _track_numpy(
+    robot: Kinematics,
+    x: FloatArray,
+    q0f: FloatArray,
+    fam: Any,
+    coeffs: FloatArray | None,
+    *,
+    xi: float,
+    tol: float,
+    max_newton: int,
+    jump_bound: float,
+    singular_tol: float,
+    hold_augmented: bool,
+) -> tuple[FloatArray, ...]:
+    """Generic engine: any Kinematics and any family, vectorised over the batch with numpy."""
+    n, m = robot.n, robot.m
+    B = q0f.shape[0]
+    S = x.shape[0]
+    aug = coeffs is not None
+    if aug:
+        c0 = fam.value(coeffs, q0f)  # k_add(q_init): held constant along the loop
+    path = np.full((B, S, n), np.nan)
+    path[:, 0] = q0f
+    q = q0f.copy()
+    alive = np.ones(B, dtype=bool)
+    status = np.zeros(B, dtype=np.int64)
+    failed = np.full(B, -1, dtype=np.int64)
+    detail = np.zeros(B)
+    max_err = np.zeros(B)
+    iters = np.zeros(B, dtype=np.int64)
+    min_sv = np.full(B, np.inf)
+    min_manip = np.full(B, np.inf)
+
+    def fail(ids: NDArray[np.intp], k: int, code: int, values: FloatArray) -> None:
+        alive[ids] = False
+        status[ids] = code
+        failed[ids] = k
+        detail[ids] = values
+        path[ids, k] = np.nan
+
+    def measure(ids: NDArray[np.intp], qk: FloatArray, k: int) -> None:
+        """Manipulability (eq. 8) and the singularity measure at the converged configurations."""
+        J = robot.jacobian(qk)
+        JJt = J @ np.swapaxes(J, -1, -2)
+        min_manip[ids] = np.minimum(min_manip[ids], np.sqrt(np.maximum(np.linalg.det(JJt), 0.0)))
+        if not aug:
+            smin = np.sqrt(np.maximum(np.linalg.eigvalsh(JJt)[:, 0], 0.0))
+        else:
+            # J_aug = [J; G] is singular exactly when J restricted to null(G) is
+            M = J @ _restricted_null(fam.gradient(coeffs[ids], qk))
+            smin = np.linalg.svd(M, compute_uv=False)[:, -1]
+        min_sv[ids] = np.minimum(min_sv[ids], smin)
+        bad = smin < singular_tol
+        if np.any(bad):
+            fail(ids[bad], k, SINGULAR_AUG if aug else SINGULAR_J, smin[bad])
+
+    measure(np.arange(B), q, 0)
+    for k in range(1, S):
+        target = x[k]
+        todo = np.flatnonzero(alive)
+        if todo.size == 0:
+            break
+        if aug and hold_augmented and k >= 2:
+            # first-order predictor: the augmented solution is locally unique, so the start only changes the
+            # number of Newton steps, not where they converge
+            q[todo] = 2.0 * path[todo, k - 1] - path[todo, k - 2]
+        for it in range(max_newton + 1):
+            qk = q[todo]
+            e = robot.task_error(target, robot.fk(qk))
+            res = np.concatenate([e, c0[todo] - fam.value(coeffs[todo], qk)], axis=-1) if aug and hold_augmented else e
+            norms = np.linalg.norm(res, axis=-1)
+            conv = norms < tol
+            if it == max_newton:
+                if not np.all(conv):
+                    fail(todo[~conv], k, NO_CONVERGENCE, norms[~conv])
+                break
+            if np.all(conv):
+                break
+            todo, qk, e, res = todo[~conv], qk[~conv], e[~conv], res[~conv]
+            J = robot.jacobian(qk)
+            iters[todo] += 1
+            if aug:
+                lhs = np.concatenate([J, fam.gradient(coeffs[todo], qk)], axis=-2)
+                rhs = res if hold_augmented else np.concatenate([e, np.zeros((len(todo), n - m))], axis=-1)
+            else:
+                lhs = J @ np.swapaxes(J, -1, -2)
+                rhs = e
+            try:
+                sol = np.linalg.solve(lhs, rhs[..., None])[..., 0]
+            except np.linalg.LinAlgError:
+                sol = np.einsum("bij,bj->bi", np.linalg.pinv(lhs), rhs)
+            dq = sol if aug else np.einsum("bmn,bm->bn", J, sol)
+            q[todo] = qk + xi * dq
+        ids = np.flatnonzero(alive)
+        if ids.size == 0:
+            break
+        step = np.linalg.norm(q[ids] - path[ids, k - 1], axis=-1)
+        jump = step > jump_bound
+        if np.any(jump):
+            fail(ids[jump], k, JUMP, step[jump])
+            ids = ids[~jump]
+        if ids.size == 0:
+            continue
+        path[ids, k] = q[ids]
+        err = np.linalg.norm(robot.task_error(target, robot.fk(q[ids])), axis=-1)
+        max_err[ids] = np.maximum(max_err[ids], err)
+        measure(ids, q[ids], k)
+    return path, status, failed, detail, max_err, min_sv, min_manip, iters
+
+
+def _fast_engine_applies(robot: Kinematics, fam: Any, hold_augmented: bool) -> bool:
+    from repik.families import LinearFamily
+    from repik.kinematics import PlanarArm
+
+    return type(robot) is PlanarArm and (fam is None or (type(fam) is LinearFamily and hold_augmented))
+
+
 def _track(
     robot: Kinematics,
     x: FloatArray,
@@ -204,124 +348,59 @@ def _track(
     jump_bound: float,
     singular_tol: float,
     hold_augmented: bool,
+    engine: str = "auto",
 ) -> TrackResult:
+    """Run the tracker over the samples ``x`` ``(S, d)`` for every entry of ``q0`` ``(..., n)``.
+
+    ``engine``: ``"numba"`` (planar arms with the pseudo-inverse step or a linear augmentation, compiled),
+    ``"numpy"`` (any robot and family) or ``"auto"`` (numba where it applies).
+    """
     batch_shape = q0.shape[:-1]
     n = robot.n
-    m = robot.m
-    q0f = q0.reshape(-1, n)
+    q0f = np.ascontiguousarray(q0.reshape(-1, n), dtype=np.float64)
     B = q0f.shape[0]
     S = x.shape[0]
-    coeffs = None
     fam = None
+    coeffs = None
     if augmentation is not None:
         fam = augmentation.family
-        coeffs = np.broadcast_to(augmentation.coefficients, batch_shape + augmentation.coefficients.shape[-2:]).reshape(
-            B, *augmentation.coefficients.shape[-2:]
-        )
-        c0 = fam.value(coeffs, q0f)  # k_add(q_init): held constant along the loop
-    path = np.full((B, S, n), np.nan)
-    path[:, 0] = q0f
-    q = q0f.copy()
-    alive = np.ones(B, dtype=bool)
-    status = np.full(B, STATUS_OK, dtype=object)
-    reason = np.full(B, "", dtype=object)
-    failed = np.full(B, -1, dtype=np.int64)
-    max_err = np.zeros(B)
-    iters = np.zeros(B, dtype=np.int64)
-    min_sv = np.full(B, np.inf)
-    min_manip = np.full(B, np.inf)
+        shape = augmentation.coefficients.shape[-2:]
+        coeffs = np.broadcast_to(augmentation.coefficients, batch_shape + shape).reshape(B, *shape)
+    if engine not in ("auto", "numba", "numpy"):
+        raise InvalidArgumentError("engine", f"expected 'auto', 'numba' or 'numpy', got {engine!r}")
+    fast = _fast_engine_applies(robot, fam, hold_augmented)
+    if engine == "numba" and not fast:
+        raise InvalidArgumentError("engine", "the numba engine needs a PlanarArm and the pinv or linear tracker")
+    opts = {"xi": xi, "tol": tol, "max_newton": max_newton, "jump_bound": jump_bound, "singular_tol": singular_tol}
+    if fast and engine != "numpy":
+        from repik import _engine
 
-    def fail(ids: NDArray[np.intp], k: int, code: str, msgs: list[str]) -> None:
-        alive[ids] = False
-        status[ids] = code
-        failed[ids] = k
-        for i, msg in zip(ids, msgs, strict=True):
-            reason[i] = f"{msg} at s = {k / (S - 1):.4f} (sample {k} of {S - 1})"
-
-    def measure(ids: NDArray[np.intp], qk: FloatArray) -> None:
-        """Singular values and manipulability at the converged configurations of one sample."""
-        J = robot.jacobian(qk)
-        sv = np.linalg.svd(J, compute_uv=False)
-        manip = np.prod(sv, axis=-1)
-        np.minimum.at(min_manip, ids, manip)
-        if augmentation is None:
-            smin = sv[:, -1]
+        a = np.asarray(robot.link_lengths, dtype=np.float64)  # type: ignore[attr-defined]
+        pose = robot.m == 3
+        if coeffs is not None:
+            N = np.ascontiguousarray(_restricted_null(coeffs))
         else:
-            Ja = np.concatenate([J, fam.gradient(coeffs[ids], qk)], axis=-2)
-            smin = np.linalg.svd(Ja, compute_uv=False)[:, -1]
-        min_sv[ids] = np.minimum(min_sv[ids], smin)
-        bad = smin < singular_tol
-        if np.any(bad):
-            code = "singular_jacobian" if augmentation is None else "singular_augmented_jacobian"
-            label = "singular Jacobian" if augmentation is None else "singular augmented Jacobian"
-            fail(ids[bad], k, code, [f"{label}: smallest singular value {v:.3g}" for v in smin[bad]])
-
-    k = 0
-    measure(np.arange(B), q)
-    for k in range(1, S):
-        target = x[k]
-        todo = np.flatnonzero(alive)
-        if todo.size == 0:
-            break
-        for it in range(max_newton + 1):
-            qk = q[todo]
-            e = robot.task_error(target, robot.fk(qk))
-            if augmentation is not None and hold_augmented:
-                res = np.concatenate([e, c0[todo] - fam.value(coeffs[todo], qk)], axis=-1)
-            else:
-                res = e
-            conv = np.linalg.norm(res, axis=-1) < tol
-            if it == max_newton:
-                bad = todo[~conv]
-                if bad.size:
-                    norms = np.linalg.norm(res[~conv], axis=-1)
-                    fail(
-                        bad,
-                        k,
-                        "no_convergence",
-                        [f"no convergence after {max_newton} Newton iterations (residual {v:.3g})" for v in norms],
-                    )
-                break
-            if np.all(conv):
-                break
-            todo, qk, e = todo[~conv], qk[~conv], e[~conv]
-            res = res[~conv]
-            J = robot.jacobian(qk)
-            iters[todo] += 1
-            if augmentation is None:
-                lhs = J @ np.swapaxes(J, -1, -2)
-                rhs = e
-            else:
-                lhs = np.concatenate([J, fam.gradient(coeffs[todo], qk)], axis=-2)
-                rhs = res if hold_augmented else np.concatenate([e, np.zeros((len(todo), n - m))], axis=-1)
-            try:
-                sol = np.linalg.solve(lhs, rhs[..., None])[..., 0]
-            except np.linalg.LinAlgError:
-                sol = np.einsum("bij,bj->bi", np.linalg.pinv(lhs), rhs)
-            dq = np.einsum("bmn,bm->bn", J, sol) if augmentation is None else sol
-            q[todo] = qk + xi * dq
-        ids = np.flatnonzero(alive)
-        if ids.size == 0:
-            break
-        # joint jump between consecutive samples
-        step = np.linalg.norm(q[ids] - path[ids, k - 1], axis=-1)
-        jump = step > jump_bound
-        if np.any(jump):
-            fail(
-                ids[jump], k, "joint_jump", [f"joint jump of {v:.3g} rad (bound {jump_bound:.3g})" for v in step[jump]]
-            )
-            ids = ids[~jump]
-        if ids.size == 0:
-            continue
-        path[ids, k] = q[ids]
-        err = np.linalg.norm(robot.task_error(target, robot.fk(q[ids])), axis=-1)
-        max_err[ids] = np.maximum(max_err[ids], err)
-        measure(ids, q[ids])
-    ok = status == STATUS_OK
+            N = np.zeros((B, n, robot.m))
+        out = _engine.track_planar(
+            a, pose, np.ascontiguousarray(x), q0f, N, coeffs is not None,
+            xi, tol, max_newton, jump_bound, singular_tol,
+        )  # fmt: skip
+        path, status, failed, detail, max_err, min_sv, min_manip, iters = out
+    else:
+        path, status, failed, detail, max_err, min_sv, min_manip, iters = _track_numpy(
+            robot, x, q0f, fam, coeffs, hold_augmented=hold_augmented, **opts
+        )
+    ok = status == OK
+    reason = np.array(
+        [_reason(int(c), int(k), S, float(d), max_newton=max_newton, jump_bound=jump_bound)
+         for c, k, d in zip(status, failed, detail, strict=True)],
+        dtype=object,
+    )  # fmt: skip
+    codes = np.array(_CODES, dtype=object)[status]
     length = np.where(ok, loop_length(np.where(ok[:, None, None], path, 0.0)), np.nan)
-    diff = path[:, -1] - path[:, 0]
-    closure = np.where(ok, np.linalg.norm(np.nan_to_num(diff), axis=-1), np.nan)
-    closure_max = np.where(ok, np.max(np.abs(np.nan_to_num(diff)), axis=-1), np.nan)
+    diff = np.nan_to_num(path[:, -1] - path[:, 0])
+    closure = np.where(ok, np.linalg.norm(diff, axis=-1), np.nan)
+    closure_max = np.where(ok, np.max(np.abs(diff), axis=-1), np.nan)
 
     def shaped(v: NDArray[Any]) -> Any:
         return _unwrap(v.reshape(batch_shape + v.shape[1:]))
@@ -329,7 +408,7 @@ def _track(
     return TrackResult(
         path=path.reshape(batch_shape + (S, n)),
         s=np.linspace(0.0, 1.0, S),
-        status=shaped(status),
+        status=shaped(codes),
         reason=shaped(reason),
         failed_sample=shaped(failed),
         length=shaped(length),
@@ -342,8 +421,13 @@ def _track(
     )
 
 
-def _options(xi: float, tol: float, max_newton: int, jump_bound: float, singular_tol: float) -> dict[str, Any]:
+def _options(
+    xi: float, tol: float, max_newton: int, jump_bound: float, singular_tol: float, engine: str = "auto"
+) -> dict[str, Any]:
+    if engine not in ("auto", "numba", "numpy"):
+        raise InvalidArgumentError("engine", f"expected 'auto', 'numba' or 'numpy', got {engine!r}")
     return {
+        "engine": engine,
         "xi": positive_float(xi, "xi"),
         "tol": positive_float(tol, "tol"),
         "max_newton": positive_int(max_newton, "max_newton"),
@@ -363,15 +447,17 @@ def track_pinv(
     max_newton: int = 100,
     jump_bound: float = 0.5,
     singular_tol: float = 1e-6,
+    engine: str = "auto",
 ) -> TrackResult:
     """Pseudo-inverse Newton, eq. (4), over ``points`` equal steps of the loop.
 
     ``q_init`` ``(..., n)`` radians; one that misses ``x(0)`` slightly is projected first. At each sample
     Newton iterates ``q <- q + xi J^#(q) (x(s) - k(q))`` until ``|x(s) - k(q)| < tol`` (at most ``max_newton``
     iterations). A step between samples longer than ``jump_bound`` (radians, 2-norm) or a smallest singular
-    value of ``J`` below ``singular_tol`` ends that entry's run with a status.
+    value of ``J`` below ``singular_tol`` ends that entry's run with a status. ``engine``: ``"auto"``
+    (compiled kernel for planar arms), ``"numba"`` or ``"numpy"``; they agree to rounding.
     """
-    opts = _options(xi, tol, max_newton, jump_bound, singular_tol)
+    opts = _options(xi, tol, max_newton, jump_bound, singular_tol, engine)
     x = prepare_loop(robot, loop, points)
     q0 = prepare_q_init(robot, x[0], q_init, tol=tol)
     return _track(robot, x, q0, None, hold_augmented=False, **opts)
@@ -390,6 +476,7 @@ def track_augmented(
     jump_bound: float = 0.5,
     singular_tol: float = 1e-6,
     hold_augmented: bool = True,
+    engine: str = "auto",
 ) -> TrackResult:
     """Augmented Newton, eq. (5), with ``J_aug = [J; dk_add/dq]``.
 
@@ -398,9 +485,11 @@ def track_augmented(
     For the linear family the second block is identically zero and this is eq. (5) exactly; for non-linear
     families it removes the second-order drift of ``k_add`` that the literal eq. (5) accumulates, so the
     Q-loop closes (eq. 3). ``hold_augmented=False`` uses the first ``m`` columns of ``J_aug^-1`` only, as
-    eq. (5) reads. ``augmentation`` may carry a batch shape matching ``q_init``'s.
+    eq. (5) reads. ``augmentation`` may carry a batch shape matching ``q_init``'s. With
+    ``hold_augmented=True`` each sample's Newton iteration starts from a linear extrapolation of the two
+    previous samples: the augmented solution is locally unique, so this saves steps without moving the loop.
     """
-    opts = _options(xi, tol, max_newton, jump_bound, singular_tol)
+    opts = _options(xi, tol, max_newton, jump_bound, singular_tol, engine)
     if not isinstance(augmentation, Augmentation):
         raise InvalidArgumentError("augmentation", "expected an Augmentation (see fit_augmentation)")
     if augmentation.r != robot.n - robot.m:

@@ -1,0 +1,392 @@
+"""Compiled tracking kernels for planar arms (numba).
+
+The Newton trackers of eq. (4) and (5) spend their time in many tiny dense operations (n <= 10, m <= 3),
+where numpy's per-call overhead dominates. For a :class:`~repik.PlanarArm` with the pseudo-inverse step or a
+*linear* augmentation, these kernels run each entry's whole loop in compiled code, in parallel over the batch.
+
+For a linear family the augmenting rows ``P`` are constant, so the augmented step ``J_aug^-1 [e; 0]`` of eq. (5)
+is ``N_P (J N_P)^-1 e`` with ``N_P`` an orthonormal basis of null(P), computed once per fit: an m x m solve per
+Newton step. The same convergence test, jump bound and singularity measures as the numpy engine are used, so
+both give the same loops to rounding (checked in the tests).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numba as nb
+import numpy as np
+
+# status codes shared with repik.tracking
+OK, NO_CONVERGENCE, SINGULAR_J, SINGULAR_AUG, JUMP = 0, 1, 2, 3, 4
+
+
+@nb.njit(cache=True, inline="always")
+def _fk_jac(a, q, pose, x, J, th_acc):  # pragma: no cover - compiled
+    n = q.shape[0]
+    th = 0.0
+    for i in range(n):
+        th += q[i]
+        th_acc[i] = th
+    sx = 0.0
+    sy = 0.0
+    for i in range(n - 1, -1, -1):
+        sx += a[i] * math.sin(th_acc[i])
+        sy += a[i] * math.cos(th_acc[i])
+        J[0, i] = -sx
+        J[1, i] = sy
+        if pose:
+            J[2, i] = 1.0
+    x[0] = sy
+    x[1] = sx
+    if pose:
+        x[2] = th
+
+
+@nb.njit(cache=True, inline="always")
+def _solve_small(A, b, y):  # pragma: no cover - compiled
+    """Gaussian elimination with partial pivoting for a small m x m system; returns False if singular."""
+    m = b.shape[0]
+    M = A.copy()
+    r = b.copy()
+    for c in range(m):
+        p = c
+        best = abs(M[c, c])
+        for i in range(c + 1, m):
+            if abs(M[i, c]) > best:
+                best = abs(M[i, c])
+                p = i
+        if best == 0.0:
+            return False
+        if p != c:
+            for j in range(m):
+                t = M[c, j]
+                M[c, j] = M[p, j]
+                M[p, j] = t
+            t = r[c]
+            r[c] = r[p]
+            r[p] = t
+        for i in range(c + 1, m):
+            f = M[i, c] / M[c, c]
+            for j in range(c, m):
+                M[i, j] -= f * M[c, j]
+            r[i] -= f * r[c]
+    for i in range(m - 1, -1, -1):
+        s = r[i]
+        for j in range(i + 1, m):
+            s -= M[i, j] * y[j]
+        y[i] = s / M[i, i]
+    return True
+
+
+@nb.njit(cache=True, inline="always")
+def _lambda_min_sym(G):  # pragma: no cover - compiled
+    """Smallest eigenvalue of a symmetric 2 x 2 or 3 x 3 matrix."""
+    m = G.shape[0]
+    if m == 1:
+        return G[0, 0]
+    if m == 2:
+        tr = G[0, 0] + G[1, 1]
+        det = G[0, 0] * G[1, 1] - G[0, 1] * G[1, 0]
+        disc = max(tr * tr * 0.25 - det, 0.0)
+        return tr * 0.5 - math.sqrt(disc)
+    return np.linalg.eigvalsh(G)[0]
+
+
+@nb.njit(cache=True, inline="always")
+def _det_sym(G):  # pragma: no cover - compiled
+    m = G.shape[0]
+    if m == 1:
+        return G[0, 0]
+    if m == 2:
+        return G[0, 0] * G[1, 1] - G[0, 1] * G[1, 0]
+    return (
+        G[0, 0] * (G[1, 1] * G[2, 2] - G[1, 2] * G[2, 1])
+        - G[0, 1] * (G[1, 0] * G[2, 2] - G[1, 2] * G[2, 0])
+        + G[0, 2] * (G[1, 0] * G[2, 1] - G[1, 1] * G[2, 0])
+    )
+
+
+@nb.njit(cache=True, parallel=True)
+def track_planar(a, pose, x, q0, N, use_aug, xi, tol, max_newton, jump_bound, singular_tol):  # pragma: no cover
+    """Track the samples ``x`` (S, d) from each ``q0[b]``; ``N`` (B, n, m) null(P) bases when ``use_aug``.
+
+    Returns path (B, S, n), status (B,), failed sample (B,), detail (B,), largest task error (B,), smallest
+    singular measure (B,), smallest manipulability (B,), Newton iterations (B,).
+    """
+    B, n = q0.shape
+    S = x.shape[0]
+    m = 3 if pose else 2
+    path = np.full((B, S, n), np.nan)
+    status = np.zeros(B, np.int64)
+    failed = np.full(B, -1, np.int64)
+    detail = np.zeros(B)
+    max_err = np.zeros(B)
+    min_sv = np.full(B, np.inf)
+    min_manip = np.full(B, np.inf)
+    iters = np.zeros(B, np.int64)
+    two_pi = 2.0 * math.pi
+    for b in nb.prange(B):
+        q = q0[b].copy()
+        xk = np.empty(m)
+        J = np.empty((m, n))
+        th = np.empty(n)
+        e = np.empty(m)
+        y = np.empty(m)
+        M = np.empty((m, m))
+        G = np.empty((m, m))
+        dq = np.empty(n)
+        for k in range(S):
+            if k == 0:
+                _fk_jac(a, q, pose, xk, J, th)
+            else:
+                if use_aug and k >= 2:
+                    # first-order predictor: the augmented solution is locally unique, so the start only
+                    # changes the number of Newton steps, not where they converge
+                    for c in range(n):
+                        q[c] = 2.0 * path[b, k - 1, c] - path[b, k - 2, c]
+                converged = False
+                for it in range(max_newton + 1):
+                    _fk_jac(a, q, pose, xk, J, th)
+                    nrm = 0.0
+                    for i in range(m):
+                        e[i] = x[k, i] - xk[i]
+                    if pose:
+                        e[2] = (e[2] + math.pi) % two_pi - math.pi
+                    for i in range(m):
+                        nrm += e[i] * e[i]
+                    nrm = math.sqrt(nrm)
+                    if nrm < tol:
+                        converged = True
+                        break
+                    if it == max_newton:
+                        detail[b] = nrm
+                        break
+                    iters[b] += 1
+                    if use_aug:
+                        for i in range(m):
+                            for j in range(m):
+                                s = 0.0
+                                for c in range(n):
+                                    s += J[i, c] * N[b, c, j]
+                                M[i, j] = s
+                    else:
+                        for i in range(m):
+                            for j in range(m):
+                                s = 0.0
+                                for c in range(n):
+                                    s += J[i, c] * J[j, c]
+                                M[i, j] = s
+                    if not _solve_small(M, e, y):
+                        detail[b] = 0.0
+                        break
+                    if use_aug:
+                        for c in range(n):
+                            s = 0.0
+                            for j in range(m):
+                                s += N[b, c, j] * y[j]
+                            dq[c] = s
+                    else:
+                        for c in range(n):
+                            s = 0.0
+                            for j in range(m):
+                                s += J[j, c] * y[j]
+                            dq[c] = s
+                    for c in range(n):
+                        q[c] += xi * dq[c]
+                if not converged:
+                    if detail[b] == 0.0:
+                        status[b] = SINGULAR_AUG if use_aug else SINGULAR_J
+                    else:
+                        status[b] = NO_CONVERGENCE
+                    failed[b] = k
+                    break
+                step = 0.0
+                for c in range(n):
+                    d = q[c] - path[b, k - 1, c]
+                    step += d * d
+                step = math.sqrt(step)
+                if step > jump_bound:
+                    status[b] = JUMP
+                    failed[b] = k
+                    detail[b] = step
+                    break
+                if nrm > max_err[b]:
+                    max_err[b] = nrm
+            for c in range(n):
+                path[b, k, c] = q[c]
+            # manipulability sqrt(det(J J^T)) (eq. 8) and the singularity measure
+            for i in range(m):
+                for j in range(m):
+                    s = 0.0
+                    for c in range(n):
+                        s += J[i, c] * J[j, c]
+                    G[i, j] = s
+            manip = math.sqrt(max(_det_sym(G), 0.0))
+            if manip < min_manip[b]:
+                min_manip[b] = manip
+            if use_aug:
+                for i in range(m):
+                    for j in range(m):
+                        s = 0.0
+                        for c in range(n):
+                            s += J[i, c] * N[b, c, j]
+                        M[i, j] = s
+                for i in range(m):
+                    for j in range(m):
+                        s = 0.0
+                        for c in range(m):
+                            s += M[c, i] * M[c, j]
+                        G[i, j] = s
+            sv = math.sqrt(max(_lambda_min_sym(G), 0.0))
+            if sv < min_sv[b]:
+                min_sv[b] = sv
+            if sv < singular_tol:
+                status[b] = SINGULAR_AUG if use_aug else SINGULAR_J
+                failed[b] = k
+                detail[b] = sv
+                for c in range(n):
+                    path[b, k, c] = np.nan
+                break
+    return path, status, failed, detail, max_err, min_sv, min_manip, iters
+
+
+def warm_up() -> None:
+    """Compile the kernels (cached on disk by numba after the first run)."""
+    a = np.ones(3)
+    x = np.array([[2.4, 0.5], [2.39, 0.55], [2.38, 0.6]])
+    q0 = np.zeros((1, 3))
+    N = np.zeros((1, 3, 2))
+    track_planar(a, False, x, q0, N, False, 1.0, 1e-10, 2, 0.5, 1e-6)
+
+
+@nb.njit(cache=True, parallel=True)
+def null_rows(J):  # pragma: no cover - compiled
+    """Orthonormal rows spanning null(J) for a stack ``J`` (K, m, n), by Householder QR of ``J^T``."""
+    K, m, n = J.shape
+    r = n - m
+    out = np.empty((K, r, n))
+    for k in nb.prange(K):
+        A = np.empty((n, m))
+        for i in range(n):
+            for j in range(m):
+                A[i, j] = J[k, j, i]
+        V = np.zeros((m, n))
+        for c in range(m):
+            nrm = 0.0
+            for i in range(c, n):
+                nrm += A[i, c] * A[i, c]
+            nrm = math.sqrt(nrm)
+            alpha = -nrm if A[c, c] >= 0 else nrm
+            vn = 0.0
+            for i in range(c, n):
+                V[c, i] = A[i, c]
+            V[c, c] -= alpha
+            for i in range(c, n):
+                vn += V[c, i] * V[c, i]
+            vn = math.sqrt(vn)
+            if vn > 0:
+                for i in range(c, n):
+                    V[c, i] /= vn
+            # apply H_c to the remaining columns of A
+            for j in range(c, m):
+                d = 0.0
+                for i in range(c, n):
+                    d += V[c, i] * A[i, j]
+                for i in range(c, n):
+                    A[i, j] -= 2.0 * V[c, i] * d
+        # Q[:, m:] = H_1 ... H_m [0; I_r]
+        for t in range(r):
+            e = np.zeros(n)
+            e[m + t] = 1.0
+            for c in range(m - 1, -1, -1):
+                d = 0.0
+                for i in range(c, n):
+                    d += V[c, i] * e[i]
+                for i in range(c, n):
+                    e[i] -= 2.0 * V[c, i] * d
+            for i in range(n):
+                out[k, t, i] = e[i]
+    return out
+
+
+@nb.njit(cache=True, inline="always")
+def _inv3(X, Y):  # pragma: no cover - compiled
+    a, b, c = X[0, 0], X[0, 1], X[0, 2]
+    d, e, f = X[1, 0], X[1, 1], X[1, 2]
+    g, h, i = X[2, 0], X[2, 1], X[2, 2]
+    A = e * i - f * h
+    Bc = -(d * i - f * g)
+    C = d * h - e * g
+    det = a * A + b * Bc + c * C
+    if det == 0.0:
+        return 0.0
+    inv = 1.0 / det
+    Y[0, 0] = A * inv
+    Y[1, 0] = Bc * inv
+    Y[2, 0] = C * inv
+    Y[0, 1] = -(b * i - c * h) * inv
+    Y[1, 1] = (a * i - c * g) * inv
+    Y[2, 1] = -(a * h - b * g) * inv
+    Y[0, 2] = (b * f - c * e) * inv
+    Y[1, 2] = -(a * f - c * d) * inv
+    Y[2, 2] = (a * e - b * d) * inv
+    return det
+
+
+@nb.njit(cache=True, parallel=True)
+def polar_factors(M):  # pragma: no cover - compiled
+    """Orthogonal polar factors ``U V^T`` of a stack of small square matrices ``M`` (K, r, r).
+
+    2 x 2: closed form (a rotation or a reflection); 3 x 3: Higham's scaled Newton iteration
+    ``X <- (g X + X^-T / g) / 2``; an ill-conditioned matrix falls back to the SVD.
+    """
+    K, r, _ = M.shape
+    out = np.empty((K, r, r))
+    for k in nb.prange(K):
+        if r == 2:
+            a, b, c, d = M[k, 0, 0], M[k, 0, 1], M[k, 1, 0], M[k, 1, 1]
+            if a * d - b * c >= 0.0:
+                t = math.atan2(c - b, a + d)
+                ct, st = math.cos(t), math.sin(t)
+                out[k, 0, 0], out[k, 0, 1], out[k, 1, 0], out[k, 1, 1] = ct, -st, st, ct
+            else:
+                t = math.atan2(c + b, a - d)
+                ct, st = math.cos(t), math.sin(t)
+                out[k, 0, 0], out[k, 0, 1], out[k, 1, 0], out[k, 1, 1] = ct, st, st, -ct
+            continue
+        done = False
+        if r == 3:
+            X = M[k].copy()
+            Y = np.empty((3, 3))
+            scale = 0.0
+            for i in range(3):
+                for j in range(3):
+                    scale += X[i, j] * X[i, j]
+            if scale > 0.0:
+                for it in range(40):
+                    det = _inv3(X, Y)
+                    nx = 0.0
+                    ny = 0.0
+                    for i in range(3):
+                        for j in range(3):
+                            nx += X[i, j] * X[i, j]
+                            ny += Y[i, j] * Y[i, j]
+                    if abs(det) < 1e-10 * nx**1.5 or ny == 0.0:
+                        break
+                    g = math.sqrt(math.sqrt(ny / nx))
+                    diff = 0.0
+                    for i in range(3):
+                        for j in range(3):
+                            v = 0.5 * (g * X[i, j] + Y[j, i] / g)
+                            diff += (v - X[i, j]) ** 2
+                            X[i, j] = v
+                    if diff < 1e-28 * 3.0:
+                        done = True
+                        break
+            if done:
+                out[k] = X
+        if not done:
+            u, _, vh = np.linalg.svd(M[k])
+            out[k] = u @ vh
+    return out

@@ -1,0 +1,569 @@
+"""Serial manipulators described by a URDF: the kinematics protocol of :mod:`repik.kinematics` for any chain of
+revolute, continuous or prismatic joints between a base frame and a tip frame.
+
+Pinocchio (PyPI package ``pin``) parses the URDF and names the frames; the serial chain (joint placements and
+axes) is then extracted once and the forward kinematics (eq. 1) and the geometric Jacobian are evaluated
+vectorised in numpy over any leading batch shape (the tests check them against Pinocchio to 1e-12).
+
+Task coordinates (``axes``), all expressed in the base frame:
+
+* position ``x, y, z`` of the tip frame's origin;
+* orientation, either all three ``rx, ry, rz`` (``fk`` carries the rotation matrix, flattened row by row, and
+  ``task_error`` returns the world-frame rotation error ``log3(R_target R^T)``: the Jacobian rows are the
+  angular velocity in the base frame, so Newton steps (eq. 4, 5) converge quadratically on rotations), or a
+  single axis of a chain whose revolute joints all turn about that axis (a planar arm): the absolute angle,
+  unwrapped, as :class:`~repik.kinematics.PlanarArm` uses it, wrapped in ``task_error``.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import os
+import re
+import sys
+import tempfile
+import xml.etree.ElementTree as ET
+from collections.abc import Iterator
+from importlib import resources
+from pathlib import Path
+from typing import Any, Literal
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+from scipy.spatial.transform import Rotation
+
+from repik._validation import as_float_array
+from repik.errors import InvalidArgumentError
+from repik.kinematics import wrap_angle
+
+__all__ = ["UrdfArm", "packaged_urdf", "packaged_urdfs", "parse_axes"]
+
+FloatArray = NDArray[np.float64]
+
+_POSITION_NAMES = ("x", "y", "z")
+_ROTATION_NAMES = ("rx", "ry", "rz")
+_ROTATION_FLAT_NAMES = tuple(f"r{i}{j}" for i in range(1, 4) for j in range(1, 4))
+
+#: Pinocchio joint models on a chain this module handles: revolute (bounded), continuous and prismatic
+_REVOLUTE = {"JointModelRX", "JointModelRY", "JointModelRZ", "JointModelRevoluteUnaligned"}
+_CONTINUOUS = {"JointModelRUBX", "JointModelRUBY", "JointModelRUBZ", "JointModelRevoluteUnboundedUnaligned"}
+_PRISMATIC = {"JointModelPX", "JointModelPY", "JointModelPZ", "JointModelPrismaticUnaligned"}
+
+#: an axis of a single-rotation (planar) task must be this close to parallel to every revolute joint axis
+_PARALLEL_TOL = 1e-9
+
+
+# -- packaged robots -------------------------------------------------------------------------------------
+def packaged_urdfs() -> list[str]:
+    """Names of the URDFs shipped with repik (``panda``, ``pendulum3``, ``pendulum4``, ``pendulum5``)."""
+    root = resources.files("repik").joinpath("data")
+    return sorted(p.name[: -len(".urdf")] for p in root.iterdir() if p.name.endswith(".urdf"))
+
+
+def packaged_urdf(name: str) -> Path:
+    """Path of a URDF shipped with repik as package data, e.g. ``packaged_urdf("panda")``.
+
+    ``panda``: a 7-joint arm from the Franka Emika Panda's published modified DH table, with its joint limits
+    (tips ``panda_link8``, the flange, and ``panda_hand_tcp``). ``pendulum3/4/5``: the planar pendula of the
+    paper, unit links, unlimited joints (tip ``tip``).
+    """
+    if not isinstance(name, str):
+        raise InvalidArgumentError("name", f"expected the name of a packaged URDF, got {name!r}")
+    stem = name[: -len(".urdf")] if name.endswith(".urdf") else name
+    available = packaged_urdfs()
+    if stem not in available:
+        raise InvalidArgumentError("name", f"no packaged URDF {name!r}; available: {', '.join(available)}")
+    return Path(str(resources.files("repik").joinpath("data", f"{stem}.urdf")))
+
+
+# -- task coordinates ------------------------------------------------------------------------------------
+def parse_axes(axes: str) -> tuple[tuple[int, ...], tuple[int, ...]]:
+    """``"xy,rz"`` -> position indices ``(0, 1)`` and rotation indices ``(2,)`` (canonical order x, y, z).
+
+    Tokens are ``x``, ``y``, ``z``, ``rx``, ``ry``, ``rz``, written together or separated by commas or spaces
+    (``"xyz,rxryrz"``, ``"x y rz"``); each at most once.
+    """
+    if not isinstance(axes, str) or not axes.strip():
+        raise InvalidArgumentError("axes", f"expected task coordinates such as 'xy', 'xy,rz' or 'xyz', got {axes!r}")
+    tokens: list[str] = []
+    for chunk in re.split(r"[\s,]+", axes.strip().lower()):
+        if not chunk:
+            continue
+        if not re.fullmatch(r"(r?[xyz])+", chunk):
+            raise InvalidArgumentError("axes", f"cannot read {chunk!r} in {axes!r}: use x, y, z, rx, ry, rz")
+        tokens += re.findall(r"r?[xyz]", chunk)
+    dup = sorted({t for t in tokens if tokens.count(t) > 1})
+    if dup:
+        raise InvalidArgumentError("axes", f"{', '.join(dup)} given more than once in {axes!r}")
+    pos = tuple(i for i, a in enumerate(_POSITION_NAMES) if a in tokens)
+    rot = tuple(i for i, a in enumerate(_ROTATION_NAMES) if a in tokens)
+    return pos, rot
+
+
+def _axes_text(pos: tuple[int, ...], rot: tuple[int, ...]) -> str:
+    parts = ["".join(_POSITION_NAMES[i] for i in pos), "".join(_ROTATION_NAMES[i] for i in rot)]
+    return ",".join(p for p in parts if p)
+
+
+# -- parsing ---------------------------------------------------------------------------------------------
+@contextlib.contextmanager
+def _captured_stderr() -> Iterator[list[str]]:
+    """Collect what C++ code writes on file descriptor 2 (urdfdom reports its parse errors there)."""
+    lines: list[str] = []
+    with tempfile.TemporaryFile() as tmp:
+        sys.stderr.flush()
+        saved = os.dup(2)
+        os.dup2(tmp.fileno(), 2)
+        try:
+            yield lines
+        finally:
+            os.dup2(saved, 2)
+            os.close(saved)
+            tmp.seek(0)
+            lines += tmp.read().decode(errors="replace").splitlines()
+
+
+def _urdfdom_reason(lines: list[str]) -> str:
+    msgs = []
+    for line in lines:
+        text = line.strip()
+        if not text or text.startswith("at line"):
+            continue
+        text = re.sub(r"^Error:\s*", "", text)
+        msgs.append(text)
+    return "; ".join(msgs)
+
+
+def _build_model(xml: str, where: str) -> Any:
+    """Pinocchio model from URDF text; malformed input raises :class:`InvalidArgumentError` naming ``path``."""
+    import pinocchio as pin
+
+    try:
+        root = ET.fromstring(xml)
+    except ET.ParseError as exc:
+        raise InvalidArgumentError("path", f"{where} is not well-formed XML ({exc})") from None
+    if root.tag != "robot":
+        raise InvalidArgumentError("path", f"{where}: the root element is <{root.tag}>, a URDF needs <robot>")
+    with _captured_stderr() as lines:
+        try:
+            model = pin.buildModelFromXML(xml)
+        except (ValueError, RuntimeError) as exc:
+            model, error = None, str(exc)
+    if model is None:
+        reason = _urdfdom_reason(lines) or error
+        raise InvalidArgumentError("path", f"{where} is not a valid URDF: {reason}")
+    return model
+
+
+def _skew(a: FloatArray) -> FloatArray:
+    return np.array([[0.0, -a[2], a[1]], [a[2], 0.0, -a[0]], [-a[1], a[0], 0.0]])
+
+
+def _frame_parent(frame: Any) -> int:
+    return int(getattr(frame, "parentJoint", getattr(frame, "parent", 0)))
+
+
+# -- the robot -------------------------------------------------------------------------------------------
+class UrdfArm:
+    """A serial chain from a URDF, implementing :class:`~repik.kinematics.Kinematics` (batch first).
+
+    ``path``: the URDF file (:func:`packaged_urdf` for the robots shipped with repik; :meth:`from_xml` for
+    text). ``tip``: the frame whose origin (and orientation) is the task; ``base``: the frame the task is
+    expressed in (default: the URDF's root, Pinocchio's world). The joints ``q`` are those on the path from
+    ``base`` to ``tip``, in order from the base; other branches of the tree stay at their neutral position.
+
+    ``task="position"``: ``axes`` default ``"xyz"`` (m = 3); ``task="pose"``: default ``"xyz,rxryrz"``
+    (m = 6, ``fk`` gives d = 12 numbers: position, then the rotation matrix row by row). ``axes`` keeps a
+    subset, e.g. ``"xy"`` (m = 2) or ``"xy,rz"`` (m = 3): a planar pendulum described by a URDF is then the same
+    robot as ``PlanarArm(..., task="position")`` or ``task="pose"``. A single rotation axis requires every
+    revolute joint of the chain to turn about it (its coordinate is the absolute angle of the tip frame about
+    that axis, unwrapped: ``atan2`` at ``q = 0`` plus the signed sum of the joint angles).
+
+    Joints: revolute (URDF limits in :attr:`joint_limits`), continuous (one angle per joint, unlimited;
+    Pinocchio's ``(cos, sin)`` pair is hidden, see :meth:`to_pinocchio`) and prismatic (metres). Any other
+    joint type on the chain (floating, planar, spherical, mimic...) is refused with an error naming the joint.
+    """
+
+    def __init__(
+        self,
+        path: str | os.PathLike[str],
+        tip: str,
+        *,
+        base: str | None = None,
+        task: Literal["position", "pose"] = "position",
+        axes: str | None = None,
+    ) -> None:
+        if not isinstance(path, (str, os.PathLike)):
+            raise InvalidArgumentError("path", f"expected a path to a URDF file, got {type(path).__name__}")
+        p = Path(path)
+        if not p.is_file():
+            raise InvalidArgumentError("path", f"no URDF file at {p}")
+        try:
+            xml = p.read_text(encoding="utf-8")
+        except (OSError, UnicodeDecodeError) as exc:
+            raise InvalidArgumentError("path", f"cannot read {p}: {exc}") from None
+        self._init(xml, str(p), tip, base=base, task=task, axes=axes, path=p)
+
+    @classmethod
+    def from_xml(
+        cls,
+        xml: str,
+        tip: str,
+        *,
+        base: str | None = None,
+        task: Literal["position", "pose"] = "position",
+        axes: str | None = None,
+    ) -> UrdfArm:
+        """The same robot from URDF text instead of a file."""
+        if not isinstance(xml, str):
+            raise InvalidArgumentError("path", f"expected URDF text, got {type(xml).__name__}")
+        self = cls.__new__(cls)
+        self._init(xml, "the URDF text", tip, base=base, task=task, axes=axes, path=None)
+        return self
+
+    def __reduce__(self) -> tuple[Any, tuple[Any, ...]]:
+        # rebuilt from the URDF text (the Pinocchio model itself is not needed to pickle the robot)
+        return _rebuild, (self._xml, self.tip, self.base, self.task, self.axes, self.path)
+
+    # -- construction ----------------------------------------------------------------------------------
+    def _init(
+        self,
+        xml: str,
+        where: str,
+        tip: str,
+        *,
+        base: str | None,
+        task: str,
+        axes: str | None,
+        path: Path | None,
+    ) -> None:
+        if task not in ("position", "pose"):
+            raise InvalidArgumentError("task", f"expected 'position' or 'pose', got {task!r}")
+        model = _build_model(xml, where)
+        self._xml = xml
+        self.path = path
+        self.model = model
+        self.task = task
+        frame_names = [f.name for f in model.frames]
+
+        def frame_id(name: str | None, argument: str) -> int:
+            if not isinstance(name, str) or not model.existFrame(name):
+                bodies = [f.name for f in model.frames if str(f.type) == "BODY"]
+                shown = ", ".join(bodies[:8]) + (", ..." if len(bodies) > 8 else "")
+                raise InvalidArgumentError(
+                    argument,
+                    f"no frame named {name!r} in robot {model.name!r}; its links are: {shown} "
+                    f"({len(frame_names)} frames in all, joints included)",
+                )
+            return int(model.getFrameId(name))
+
+        tip_id = frame_id(tip, "tip")
+        tip_frame = model.frames[tip_id]
+        if base is None:
+            base_joint, base_placement = 0, None
+        else:
+            base_frame = model.frames[frame_id(base, "base")]
+            base_joint, base_placement = _frame_parent(base_frame), base_frame.placement
+        self.tip = tip
+        self.base = base
+
+        # the chain: joints from the tip's joint up to (not including) the base's joint
+        chain: list[int] = []
+        j = _frame_parent(tip_frame)
+        while j != base_joint:
+            if j == 0:
+                raise InvalidArgumentError(
+                    "base", f"frame {base!r} is not on the path from the root of {model.name!r} to tip {tip!r}"
+                )
+            chain.append(j)
+            j = int(model.parents[j])
+        chain.reverse()
+        if not chain:
+            raise InvalidArgumentError("tip", f"no joint moves {tip!r} relative to the base {base or 'world'!r}")
+
+        import pinocchio as pin
+
+        data = model.createData()
+        pin.forwardKinematics(model, data, pin.neutral(model))
+        kinds, rot_p, trans_p, axis, lower, upper, names = [], [], [], [], [], [], []
+        for j in chain:
+            jm = model.joints[j]
+            short = jm.shortname()
+            name = model.names[j]
+            S = np.asarray(data.joints[j].S, dtype=np.float64).reshape(6)
+            if short in _REVOLUTE or short in _CONTINUOUS:
+                kind, a = "revolute", S[3:]
+            elif short in _PRISMATIC:
+                kind, a = "prismatic", S[:3]
+            else:
+                raise InvalidArgumentError(
+                    "path",
+                    f"joint {name!r} on the chain to {tip!r} is a {short.removeprefix('JointModel')} joint: "
+                    "only revolute, continuous and prismatic joints are supported",
+                )
+            if short in _CONTINUOUS:
+                lo, hi = -np.inf, np.inf
+            else:
+                lo, hi = float(model.lowerPositionLimit[jm.idx_q]), float(model.upperPositionLimit[jm.idx_q])
+                lo = -np.inf if lo <= -1e300 else lo
+                hi = np.inf if hi >= 1e300 else hi
+            M = model.jointPlacements[j]
+            kinds.append(kind)
+            rot_p.append(np.asarray(M.rotation, dtype=np.float64))
+            trans_p.append(np.asarray(M.translation, dtype=np.float64))
+            axis.append(a / np.linalg.norm(a))
+            lower.append(lo)
+            upper.append(hi)
+            names.append(name)
+        self._chain = tuple(chain)
+        self.joint_names = tuple(names)
+        self.joint_types = tuple(
+            "continuous" if model.joints[j].shortname() in _CONTINUOUS else k for j, k in zip(chain, kinds, strict=True)
+        )
+        self._revolute = np.array([k == "revolute" for k in kinds])
+        self._rot_p = np.stack(rot_p)
+        self._trans_p = np.stack(trans_p)
+        self._axis = np.stack(axis)
+        self._K = np.stack([_skew(a) for a in self._axis])
+        self._K2 = self._K @ self._K
+        self._tip_R = np.asarray(tip_frame.placement.rotation, dtype=np.float64)
+        self._tip_t = np.asarray(tip_frame.placement.translation, dtype=np.float64)
+        if base_placement is None:
+            self._base_R, self._base_t = np.eye(3), np.zeros(3)
+        else:  # the task is expressed in the base frame: start from its inverse
+            Rb = np.asarray(base_placement.rotation, dtype=np.float64)
+            self._base_R, self._base_t = Rb.T, -Rb.T @ np.asarray(base_placement.translation, dtype=np.float64)
+        lower_a, upper_a = np.array(lower), np.array(upper)
+        lower_a.setflags(write=False)
+        upper_a.setflags(write=False)
+        self.joint_limits: tuple[FloatArray, FloatArray] | None = (
+            None if np.all(np.isinf(lower_a) & np.isinf(upper_a)) else (lower_a, upper_a)
+        )
+        self._lower, self._upper = lower_a, upper_a
+
+        # task coordinates
+        default = "xyz" if task == "position" else "xyz,rxryrz"
+        pos, rot = parse_axes(default if axes is None else axes)
+        if task == "position" and rot:
+            raise InvalidArgumentError("axes", f"{axes!r} keeps rotation axes: they need task='pose'")
+        if task == "pose" and not rot:
+            raise InvalidArgumentError("axes", f"{axes!r} keeps no rotation axis: use task='position'")
+        if len(rot) == 2:
+            raise InvalidArgumentError(
+                "axes", f"{axes!r} keeps two rotation axes: keep all three (rxryrz) or one axis of a planar chain"
+            )
+        self._pos = pos
+        self._rot = rot
+        self.axes = _axes_text(pos, rot)
+        self._rows = pos + tuple(3 + i for i in rot)
+        origins, zs, _, R0 = self._chain_state(np.zeros(self.n))
+        # ball of reach about the first joint's origin (fixed in the base frame): links' lengths plus travel
+        travel = np.where(self._revolute, 0.0, np.maximum(np.abs(self._lower), np.abs(self._upper)))
+        self._center = origins[0].copy()
+        self._reach = float(
+            np.linalg.norm(self._trans_p[1:], axis=-1).sum() + np.linalg.norm(self._tip_t) + travel.sum()
+        )
+        self._angle_axis: int | None = None
+        if len(rot) == 1:
+            k = rot[0]
+            zr = zs[self._revolute]
+            bad = np.flatnonzero(np.abs(zr[:, k]) < 1.0 - _PARALLEL_TOL)
+            if bad.size:
+                i = int(np.flatnonzero(self._revolute)[bad[0]])
+                raise InvalidArgumentError(
+                    "axes",
+                    f"{_ROTATION_NAMES[k]} alone needs every revolute joint to turn about {_POSITION_NAMES[k]}, but "
+                    f"{self.joint_names[i]!r} turns about {np.array2string(zs[i], precision=3)} at q = 0: use rxryrz",
+                )
+            c, b = (k + 1) % 3, (k + 2) % 3
+            if np.hypot(R0[c, c], R0[b, c]) < 1e-6:
+                raise InvalidArgumentError(
+                    "axes", f"the tip frame's {_POSITION_NAMES[c]} axis is parallel to {_POSITION_NAMES[k]}: no angle"
+                )
+            self._angle_axis = k
+            self._angle0 = float(np.arctan2(R0[b, c], R0[c, c]))
+            self._angle_sign = np.where(self._revolute, np.sign(zs[:, k]), 0.0)
+
+    # -- sizes and descriptions ------------------------------------------------------------------------
+    @property
+    def n(self) -> int:
+        return len(self._chain)
+
+    @property
+    def m(self) -> int:
+        return len(self._rows)
+
+    @property
+    def d(self) -> int:
+        """Number of task coordinates ``fk`` returns (``m``, or ``m + 6`` with a full rotation)."""
+        return len(self.coordinates)
+
+    @property
+    def coordinates(self) -> tuple[str, ...]:
+        """Names of the ``fk`` columns, e.g. ``("x", "y", "rz")`` or ``("x", "y", "z", "r11", ..., "r33")``."""
+        names = tuple(_POSITION_NAMES[i] for i in self._pos)
+        if len(self._rot) == 3:
+            return names + _ROTATION_FLAT_NAMES
+        return names + tuple(_ROTATION_NAMES[i] for i in self._rot)
+
+    @property
+    def error_coordinates(self) -> tuple[str, ...]:
+        """Names of the ``m`` rows of the Jacobian and of ``task_error``."""
+        return tuple(_POSITION_NAMES[i] for i in self._pos) + tuple(_ROTATION_NAMES[i] for i in self._rot)
+
+    @property
+    def position_axes(self) -> tuple[int, ...]:
+        """Indices (0 = x, 1 = y, 2 = z) of the position coordinates kept, in ``fk`` order."""
+        return self._pos
+
+    @property
+    def rotation_axes(self) -> tuple[int, ...]:
+        return self._rot
+
+    @property
+    def reach(self) -> float:
+        """Radius of a ball about the first joint's origin that contains every tip position (the sum of the
+        chain's link lengths plus the prismatic travel): the cheap test of :meth:`in_workspace`."""
+        return self._reach
+
+    @property
+    def reach_center(self) -> FloatArray:
+        """Centre of that ball (the first joint's origin, base frame)."""
+        return self._center.copy()
+
+    def __repr__(self) -> str:
+        src = self.path.name if self.path is not None else self.model.name
+        base = f", base={self.base!r}" if self.base is not None else ""
+        return (
+            f"UrdfArm({src!r}, tip={self.tip!r}{base}, task={self.task!r}, axes={self.axes!r}, n={self.n}, m={self.m})"
+        )
+
+    # -- kinematics ------------------------------------------------------------------------------------
+    def _q(self, q: ArrayLike) -> FloatArray:
+        return as_float_array(q, "q", last_dim=self.n, min_ndim=1)
+
+    def _chain_state(self, q: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
+        """Joint origins ``(..., n, 3)``, joint axes ``(..., n, 3)``, tip position ``(..., 3)`` and rotation
+        ``(..., 3, 3)``, all in the base frame: ``T = B^-1 prod_i (M_i exp(a_i q_i)) F_tip``."""
+        batch = q.shape[:-1]
+        R = np.broadcast_to(self._base_R, batch + (3, 3))
+        p = np.broadcast_to(self._base_t, batch + (3,))
+        origins = np.empty(batch + (self.n, 3))
+        zs = np.empty(batch + (self.n, 3))
+        eye = np.eye(3)
+        for i in range(self.n):
+            p = p + R @ self._trans_p[i]
+            R = R @ self._rot_p[i]
+            z = R @ self._axis[i]
+            origins[..., i, :] = p
+            zs[..., i, :] = z
+            qi = q[..., i, None, None]
+            if self._revolute[i]:
+                R = R @ (eye + np.sin(qi) * self._K[i] + (1.0 - np.cos(qi)) * self._K2[i])
+            else:
+                p = p + z * q[..., i, None]
+        tip_p = p + R @ self._tip_t
+        tip_R = R @ self._tip_R
+        return origins, zs, tip_p, tip_R
+
+    def frame_pose(self, q: ArrayLike) -> FloatArray:
+        """Homogeneous pose of the tip frame in the base frame, ``(..., n) -> (..., 4, 4)``."""
+        _, _, p, R = self._chain_state(self._q(q))
+        T = np.zeros(p.shape[:-1] + (4, 4))
+        T[..., :3, :3] = R
+        T[..., :3, 3] = p
+        T[..., 3, 3] = 1.0
+        return T
+
+    def fk(self, q: ArrayLike) -> FloatArray:
+        """Forward kinematics (eq. 1), ``(..., n) -> (..., d)``: the kept position coordinates, then the
+        rotation matrix row by row (three rotation axes) or the unwrapped angle (one axis)."""
+        q = self._q(q)
+        _, _, p, R = self._chain_state(q)
+        cols = [p[..., list(self._pos)]]
+        if len(self._rot) == 3:
+            cols.append(R.reshape(R.shape[:-2] + (9,)))
+        elif self._angle_axis is not None:
+            cols.append((self._angle0 + q @ self._angle_sign)[..., None])
+        return np.concatenate(cols, axis=-1)
+
+    def jacobian(self, q: ArrayLike) -> FloatArray:
+        """Geometric Jacobian ``(..., m, n)`` in the base frame (Pinocchio's LOCAL_WORLD_ALIGNED): linear
+        velocity of the tip's origin and angular velocity, the rows of the kept axes."""
+        q = self._q(q)
+        origins, zs, p, _ = self._chain_state(q)
+        rev = self._revolute[:, None]
+        lin = np.where(rev, np.cross(zs, p[..., None, :] - origins), zs)
+        ang = np.where(rev, zs, 0.0)
+        J6 = np.concatenate([lin, ang], axis=-1)  # (..., n, 6)
+        return np.swapaxes(J6[..., list(self._rows)], -1, -2)
+
+    def task_error(self, x_target: ArrayLike, x: ArrayLike) -> FloatArray:
+        """Newton residual ``(..., m)``: position difference, then the rotation error ``log3(R_target R^T)``
+        (world frame; three rotation axes) or the wrapped angle difference (one axis)."""
+        xt = np.asarray(x_target, dtype=np.float64)
+        xc = np.asarray(x, dtype=np.float64)
+        p = len(self._pos)
+        e_pos = xt[..., :p] - xc[..., :p]
+        if not self._rot:
+            return e_pos
+        if self._angle_axis is not None:
+            return np.concatenate([e_pos, wrap_angle(xt[..., p:] - xc[..., p:])], axis=-1)
+        Rt = xt[..., p : p + 9].reshape(xt.shape[:-1] + (3, 3))
+        Rc = xc[..., p : p + 9].reshape(xc.shape[:-1] + (3, 3))
+        M = Rt @ np.swapaxes(Rc, -1, -2)
+        rv = Rotation.from_matrix(M.reshape(-1, 3, 3)).as_rotvec().reshape(M.shape[:-2] + (3,))
+        e_pos, rv = np.broadcast_arrays(e_pos, rv)
+        return np.concatenate([e_pos, rv], axis=-1)
+
+    def in_workspace(self, x: ArrayLike, *, margin: float = 0.0) -> NDArray[np.bool_]:
+        """Whether the position part of task points ``(..., d)`` lies within :attr:`reach` of the first joint
+        (a necessary condition only: a point inside may still be out of reach, which the trackers then report
+        as a status). Orientations are not checked."""
+        x = np.asarray(x, dtype=np.float64)
+        pos = list(self._pos)
+        if not pos:
+            return np.ones(x.shape[:-1], dtype=bool)
+        dist = np.linalg.norm(x[..., : len(pos)] - self._center[pos], axis=-1)
+        return dist <= self._reach - margin + 1e-12 * max(1.0, self._reach)
+
+    def joint_positions(self, q: ArrayLike) -> FloatArray:
+        """Base origin, every joint's origin and the tip, ``(..., n + 2, 3)`` in the base frame (the
+        stroboscopic plots draw their x, y projection)."""
+        origins, _, p, _ = self._chain_state(self._q(q))
+        zero = np.zeros(p.shape[:-1] + (1, 3))
+        return np.concatenate([zero, origins, p[..., None, :]], axis=-2)
+
+    def within_limits(self, q: ArrayLike, *, margin: float = 0.0) -> NDArray[np.bool_]:
+        """Whether configurations ``(..., n)`` respect the URDF joint limits (shrunk by ``margin``)."""
+        q = self._q(q)
+        return np.all((q >= self._lower + margin) & (q <= self._upper - margin), axis=-1)
+
+    def to_pinocchio(self, q: ArrayLike) -> FloatArray:
+        """Pinocchio configurations ``(..., model.nq)`` for ``q`` ``(..., n)``: chain joints set (a continuous
+        joint as ``(cos, sin)``), every other joint at its neutral value."""
+        import pinocchio as pin
+
+        q = self._q(q)
+        out = np.broadcast_to(np.asarray(pin.neutral(self.model), dtype=np.float64), q.shape[:-1] + (self.model.nq,))
+        out = out.copy()
+        for i, j in enumerate(self._chain):
+            jm = self.model.joints[j]
+            if jm.nq == 2:
+                out[..., jm.idx_q] = np.cos(q[..., i])
+                out[..., jm.idx_q + 1] = np.sin(q[..., i])
+            else:
+                out[..., jm.idx_q] = q[..., i]
+        return out
+
+    @property
+    def pinocchio_joint_ids(self) -> tuple[int, ...]:
+        """Pinocchio joint indices of the chain, in the order of ``q`` (``model.joints[j].idx_v`` gives the
+        column of a Pinocchio Jacobian)."""
+        return self._chain
+
+
+def _rebuild(xml: str, tip: str, base: str | None, task: str, axes: str, path: Path | None) -> UrdfArm:
+    arm = UrdfArm.from_xml(xml, tip, base=base, task=task, axes=axes)  # type: ignore[arg-type]
+    arm.path = path
+    return arm
