@@ -56,10 +56,13 @@ class PlanarArm:
 
     ``task="position"``: ``x = (x, y)`` of the tip, ``m = 2``. ``task="pose"``: adds the tip orientation
     ``q_1 + ... + q_n`` as a third coordinate, ``m = 3``; orientation differences are wrapped to ``[-pi, pi)``.
+    ``joint_limits``: optional ``(lower, upper)`` in radians, used by the acceptability checks of
+    :mod:`repik.entry` (the trackers themselves do not clip).
     """
 
     link_lengths: tuple[float, ...]
     task: Literal["position", "pose"] = "position"
+    joint_limits: tuple[tuple[float, ...], tuple[float, ...]] | None = None
     _a: FloatArray = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
@@ -75,6 +78,15 @@ class PlanarArm:
         if self.task == "pose" and a.size < 4:
             raise InvalidArgumentError("link_lengths", "a pose task (m = 3) needs at least 4 links to be redundant")
         object.__setattr__(self, "link_lengths", tuple(float(v) for v in a))
+        if self.joint_limits is not None:
+            lim = as_float_array(self.joint_limits, "joint_limits")
+            if lim.shape == (2,):
+                lim = np.stack([np.full(a.size, lim[0]), np.full(a.size, lim[1])])
+            if lim.shape != (2, a.size) or np.any(lim[0] >= lim[1]):
+                raise InvalidArgumentError(
+                    "joint_limits", f"expected (lower, upper) with lower < upper for {a.size} joints, got {lim.tolist()}"
+                )
+            object.__setattr__(self, "joint_limits", (tuple(lim[0].tolist()), tuple(lim[1].tolist())))
         a.setflags(write=False)
         object.__setattr__(self, "_a", a)
 

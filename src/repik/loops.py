@@ -216,3 +216,240 @@ class Polyline:
             if data.shape[1] == 3:
                 orient = np.deg2rad(data[:, 2])
         return cls(data[:, pos_cols], orient)
+
+
+# -- spatial loops (x, y, z), optionally with an orientation for pose tasks ------------------------------
+def rpy_matrix(roll: float, pitch: float, yaw: float, *, degrees: bool = False) -> FloatArray:
+    """Rotation matrix of URDF roll-pitch-yaw angles (fixed axes x, y, z): ``Rz(yaw) Ry(pitch) Rx(roll)``."""
+    return Rotation.from_euler("xyz", [roll, pitch, yaw], degrees=degrees).as_matrix()
+
+
+def _rotation_matrices(value: object, name: str) -> FloatArray:
+    """A rotation (``scipy.spatial.transform.Rotation`` or a ``(3, 3)`` matrix) or several ``(K, 3, 3)``, checked
+    to be proper rotations and returned as read-only matrices."""
+    if isinstance(value, Rotation):
+        mats = value.as_matrix()
+    else:
+        mats = as_float_array(value, name, min_ndim=2)
+        if mats.shape[-2:] != (3, 3) or mats.ndim > 3:
+            raise InvalidArgumentError(name, f"expected a rotation matrix (3, 3) or (K, 3, 3), got shape {mats.shape}")
+        err = np.abs(mats @ np.swapaxes(mats, -1, -2) - np.eye(3)).max()
+        if err > 1e-6 or np.any(np.linalg.det(mats) <= 0):
+            raise InvalidArgumentError(name, f"is not a rotation matrix (|R R^T - I| = {err:.2g} or det R <= 0)")
+        mats = Rotation.from_matrix(mats).as_matrix()  # the nearest exact rotation
+    mats = np.array(mats, dtype=np.float64)
+    mats.setflags(write=False)
+    return mats
+
+
+def _flat_s(s: ArrayLike) -> tuple[FloatArray, tuple[int, ...]]:
+    """``s`` reduced to ``[0, 1]`` (1 stays 1), flattened; and its shape."""
+    s = np.asarray(s, dtype=np.float64)
+    flat = np.mod(s.ravel(), 1.0)
+    flat[s.ravel() == 1.0] = 1.0
+    return flat, s.shape
+
+
+@dataclass(frozen=True)
+class Circle3D:
+    """Circle in space: ``x(s) = c + R (cos(2 pi s) u + sin(2 pi s) (n x u))``, counter-clockwise about the unit
+    ``normal`` n (right-hand rule); with ``normal = (0, 0, 1)`` it is the planar :class:`Circle` at height
+    ``c_z``. ``u`` is the base frame's x axis projected onto the circle's plane (its y axis when the normal is
+    along x), so ``x(0) = c + R u``.
+
+    ``orientation`` (a ``scipy.spatial.transform.Rotation`` or a rotation matrix), when given, is held constant
+    and appended row by row (9 numbers) for a pose task of :class:`~repik.urdf.UrdfArm`: ``dim`` is then 12.
+    """
+
+    center: tuple[float, float, float]
+    normal: tuple[float, float, float]
+    radius: float
+    orientation: FloatArray | None = None
+    _u: FloatArray = field(init=False, repr=False, compare=False)
+    _v: FloatArray = field(init=False, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        c = as_float_array(self.center, "center", last_dim=3)
+        nv = as_float_array(self.normal, "normal", last_dim=3)
+        if c.ndim != 1:
+            raise InvalidArgumentError("center", f"expected (x, y, z), got shape {c.shape}")
+        if nv.ndim != 1:
+            raise InvalidArgumentError("normal", f"expected (nx, ny, nz), got shape {nv.shape}")
+        norm = float(np.linalg.norm(nv))
+        if norm < 1e-12:
+            raise InvalidArgumentError("normal", f"must be a non-zero vector, got {nv.tolist()}")
+        nv = nv / norm
+        u = np.array([1.0, 0.0, 0.0]) - nv[0] * nv
+        if np.linalg.norm(u) < 1e-6:
+            u = np.array([0.0, 1.0, 0.0]) - nv[1] * nv
+        u /= np.linalg.norm(u)
+        v = np.cross(nv, u)
+        object.__setattr__(self, "center", (float(c[0]), float(c[1]), float(c[2])))
+        object.__setattr__(self, "normal", (float(nv[0]), float(nv[1]), float(nv[2])))
+        object.__setattr__(self, "radius", positive_float(self.radius, "radius"))
+        if self.orientation is not None:
+            o = _rotation_matrices(self.orientation, "orientation")
+            if o.shape != (3, 3):
+                raise InvalidArgumentError("orientation", f"expected one rotation (3, 3), got shape {o.shape}")
+            object.__setattr__(self, "orientation", o)
+        object.__setattr__(self, "_u", u)
+        object.__setattr__(self, "_v", v)
+
+    @property
+    def dim(self) -> int:
+        return 3 if self.orientation is None else 12
+
+    @property
+    def start_direction(self) -> FloatArray:
+        """``u``: ``x(0) = center + radius * u``."""
+        return self._u.copy()
+
+    def __call__(self, s: ArrayLike) -> FloatArray:
+        s = np.asarray(s, dtype=np.float64)
+        ang = 2.0 * np.pi * s[..., None]
+        x = np.asarray(self.center) + self.radius * (np.cos(ang) * self._u + np.sin(ang) * self._v)
+        if self.orientation is None:
+            return x
+        rot = np.broadcast_to(self.orientation.reshape(9), s.shape + (9,))
+        return np.concatenate([x, rot], axis=-1)
+
+
+@dataclass(frozen=True)
+class Spline3D:
+    """Closed curve through 3D ``waypoints`` ``(K, 3)``; the first waypoint is ``x(0)``, and the curve closes
+    back to it. ``s`` is the normalised chord length of the closed polygon: waypoint ``k`` is reached at
+    ``knots[k]``. ``interpolation="spline"``: periodic cubic spline (``scipy.interpolate.CubicSpline``,
+    continuous to the second derivative across ``s = 0``); ``"linear"``: the closed polyline.
+
+    ``orientations``: ``None``; one rotation (``scipy.spatial.transform.Rotation`` or a ``(3, 3)`` matrix), held
+    constant; or ``K`` rotations (``(K, 3, 3)`` or a ``Rotation`` of length K), one per waypoint, interpolated
+    along the loop by spherical linear interpolation (``Slerp``, the shorter arc between waypoints). With an
+    orientation each sample appends the rotation matrix row by row (``dim`` 12), the pose representation of
+    :class:`~repik.urdf.UrdfArm`.
+    """
+
+    waypoints: FloatArray
+    orientations: FloatArray | None = None
+    interpolation: str = "spline"
+    _knots: FloatArray = field(init=False, repr=False, compare=False)
+    _spline: CubicSpline | None = field(init=False, repr=False, compare=False)
+    _slerp: Slerp | None = field(init=False, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        w = as_float_array(self.waypoints, "waypoints", min_ndim=2)
+        if w.ndim != 2 or w.shape[1] != 3:
+            raise InvalidArgumentError("waypoints", f"expected shape (K, 3), got {w.shape}")
+        explicitly_closed = w.shape[0] > 1 and np.allclose(w[-1], w[0])
+        if explicitly_closed:
+            w = w[:-1]
+        if w.shape[0] < 3:
+            raise InvalidArgumentError("waypoints", f"a closed loop needs at least 3 waypoints, got {w.shape[0]}")
+        if self.interpolation not in ("spline", "linear"):
+            raise InvalidArgumentError("interpolation", f"expected 'spline' or 'linear', got {self.interpolation!r}")
+        closed = np.vstack([w, w[:1]])
+        seg = np.linalg.norm(np.diff(closed, axis=0), axis=1)
+        if np.any(seg <= 1e-12):
+            k = int(np.argmax(seg <= 1e-12))
+            raise InvalidArgumentError("waypoints", f"waypoints {k} and {(k + 1) % len(w)} coincide")
+        knots = np.concatenate([[0.0], np.cumsum(seg)])
+        knots /= knots[-1]
+        slerp = None
+        orient = None
+        if self.orientations is not None:
+            orient = _rotation_matrices(self.orientations, "orientations")
+            if orient.ndim == 3:
+                if orient.shape[0] == len(w) + 1 and explicitly_closed:
+                    orient = orient[:-1]
+                if orient.shape[0] == 1:
+                    orient = orient[0]
+                elif orient.shape[0] != len(w):
+                    raise InvalidArgumentError(
+                        "orientations", f"expected one rotation or one per waypoint ({len(w)}), got {orient.shape[0]}"
+                    )
+            if orient.ndim == 3:
+                keys = Rotation.from_matrix(np.concatenate([orient, orient[:1]]))
+                slerp = Slerp(knots, keys)
+        closed.setflags(write=False)
+        knots.setflags(write=False)
+        object.__setattr__(self, "waypoints", closed)
+        object.__setattr__(self, "orientations", orient)
+        object.__setattr__(self, "_knots", knots)
+        spline = CubicSpline(knots, closed, bc_type="periodic", axis=0) if self.interpolation == "spline" else None
+        object.__setattr__(self, "_spline", spline)
+        object.__setattr__(self, "_slerp", slerp)
+
+    @property
+    def dim(self) -> int:
+        return 3 if self.orientations is None else 12
+
+    @property
+    def knots(self) -> FloatArray:
+        """``s`` of each waypoint ``(K + 1,)``, from 0 to 1 (the last is the first waypoint again)."""
+        return self._knots
+
+    def __call__(self, s: ArrayLike) -> FloatArray:
+        flat, shape = _flat_s(s)
+        if self._spline is not None:
+            x = self._spline(flat)
+        else:
+            x = np.stack([np.interp(flat, self._knots, self.waypoints[:, k]) for k in range(3)], axis=-1)
+        if self.orientations is not None:
+            if self._slerp is not None:
+                rot = self._slerp(flat).as_matrix().reshape(-1, 9)
+            else:
+                rot = np.broadcast_to(self.orientations.reshape(9), (flat.size, 9))
+            x = np.concatenate([x, rot], axis=-1)
+        return x.reshape(shape + (x.shape[-1],))
+
+    @classmethod
+    def from_csv(cls, path: str | Path, *, interpolation: str = "spline") -> Spline3D:
+        """Waypoints from CSV: columns ``x,y,z`` and optionally ``roll_deg,pitch_deg,yaw_deg`` (URDF
+        roll-pitch-yaw in degrees, one orientation per waypoint); a header row naming them is optional (without
+        one the columns are read in this order, 3 or 6 of them). The first row is ``x(0)``."""
+        path = Path(path)
+        try:
+            text = path.read_text()
+        except OSError as exc:
+            raise InvalidArgumentError("loop_csv", f"cannot read {path}: {exc.strerror}") from None
+        rows = [r for r in csv.reader(text.splitlines()) if r and any(c.strip() for c in r)]
+        if not rows:
+            raise InvalidArgumentError("loop_csv", f"{path} has no rows")
+        header = None
+        try:
+            [float(c) for c in rows[0]]
+        except ValueError:
+            header = [c.strip().lower() for c in rows[0]]
+            rows = rows[1:]
+        if any(len(r) != len(rows[0]) for r in rows):
+            raise InvalidArgumentError("loop_csv", f"{path}: rows have different numbers of columns")
+        try:
+            data = np.array([[float(c) for c in r] for r in rows], dtype=np.float64).reshape(len(rows), -1)
+        except ValueError as exc:
+            raise InvalidArgumentError("loop_csv", f"{path}: a row is not numeric ({exc})") from None
+        rpy_names = ("roll_deg", "pitch_deg", "yaw_deg")
+        if header is not None:
+            if len(header) != data.shape[1]:
+                raise InvalidArgumentError(
+                    "loop_csv", f"{path}: the header has {len(header)} columns, rows {data.shape[1]}"
+                )
+            missing = [c for c in ("x", "y", "z") if c not in header]
+            if missing:
+                raise InvalidArgumentError("loop_csv", f"{path}: header lacks column(s) {', '.join(missing)}")
+            found = [c for c in rpy_names if c in header]
+            if found and len(found) != 3:
+                lacking = [c for c in rpy_names if c not in header]
+                raise InvalidArgumentError(
+                    "loop_csv",
+                    f"{path}: orientation needs all of roll_deg,pitch_deg,yaw_deg (lacks {', '.join(lacking)})",
+                )
+            pos = data[:, [header.index(c) for c in ("x", "y", "z")]]
+            rpy = data[:, [header.index(c) for c in rpy_names]] if found else None
+        else:
+            if data.shape[1] not in (3, 6):
+                raise InvalidArgumentError(
+                    "loop_csv", f"{path}: expected columns x,y,z[,roll_deg,pitch_deg,yaw_deg], got {data.shape[1]}"
+                )
+            pos = data[:, :3]
+            rpy = data[:, 3:] if data.shape[1] == 6 else None
+        orient = None if rpy is None else Rotation.from_euler("xyz", rpy, degrees=True).as_matrix()
+        return cls(pos, orient, interpolation=interpolation)

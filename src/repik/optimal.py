@@ -307,9 +307,13 @@ class _Descent:
     min_eig: float
 
 
-def _min_eigen(prob: _Problem, geo: _Geometry) -> tuple[float, FloatArray]:
+def _min_eigen(prob: _Problem, geo: _Geometry, *, vector: bool = False) -> tuple[float, FloatArray | None]:
+    """Smallest eigenvalue of the reduced Hessian (and its eigenvector, which costs O(N^2), on request)."""
     S, r, _ = geo.diag.shape
     ab = prob.band(geo, 0.0)
+    if not vector:
+        w = sla.eig_banded(ab, lower=True, eigvals_only=True, select="i", select_range=(0, 0))
+        return float(w[0]), None
     w, vec = sla.eig_banded(ab, lower=True, select="i", select_range=(0, 0))
     return float(w[0]), prob.from_band_vector(vec[:, 0], S, r)
 
@@ -328,8 +332,12 @@ def _descend(prob: _Problem, Q: FloatArray, *, gtol: float, max_iterations: int)
         gnorm = geo.gnorm
         if gnorm <= gtol:
             # second-order check; leave a saddle along its most negative curvature direction
-            min_eig, w = _min_eigen(prob, geo)
-            escaped = None if min_eig >= -1e-8 * scale else _escape(prob, Q, geo, w)
+            min_eig, _ = _min_eigen(prob, geo)
+            escaped = None
+            if min_eig < -1e-8 * scale:
+                w = _min_eigen(prob, geo, vector=True)[1]
+                assert w is not None
+                escaped = _escape(prob, Q, geo, w)
             if escaped is None:
                 status, reason = STATUS_OK, f"projected gradient {gnorm:.3g} <= gtol {gtol:.3g}"
                 if min_eig < -1e-8 * scale:

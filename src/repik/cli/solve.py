@@ -10,7 +10,17 @@ import typer
 
 from repik.algorithm import SolveResult, solve
 from repik.cli import app
-from repik.cli._common import console, fmt_deg, kv_table, make_arm, make_loop, print_json, q_from_deg
+from repik.cli._common import console, fmt_deg, kv_table, print_json, q_from_deg
+from repik.cli._robot import (
+    AxesOpt,
+    BaseOpt,
+    Circle3DOpt,
+    InterpolationOpt,
+    RpyOpt,
+    TipOpt,
+    UrdfOpt,
+    make_robot_and_loop,
+)
 from repik.errors import InvalidArgumentError
 from repik.families import FAMILIES
 from repik.kinematics import PlanarArm
@@ -20,9 +30,16 @@ from repik.tracking import TrackResult, track_pinv
 
 ArmOpt = Annotated[str | None, typer.Option("--arm", help="Link lengths of a planar arm, e.g. 1,1,1,1.")]
 CircleOpt = Annotated[str | None, typer.Option("--circle", help="Circle CX,CY,R (eq. 41).")]
-CsvOpt = Annotated[str | None, typer.Option("--loop-csv", help="Closed polyline: rows x,y[,orientation_deg].")]
+CsvOpt = Annotated[
+    str | None,
+    typer.Option(
+        "--loop-csv", help="Closed loop: rows x,y[,orientation_deg]; URDF xyz: x,y,z[,roll_deg,pitch_deg,yaw_deg]."
+    ),
+]
 QOpt = Annotated[str | None, typer.Option("--q-init", help="Entry configuration in degrees, comma-separated.")]
-TaskOpt = Annotated[str, typer.Option("--task", help="position (m = 2) or pose (m = 3).")]
+TaskOpt = Annotated[
+    str, typer.Option("--task", help="position or pose (planar: m = 2 or 3; URDF: m = 3 or 6 before --axes).")
+]
 OrientOpt = Annotated[float | None, typer.Option("--orientation", help="Constant tip orientation (deg), pose task.")]
 
 
@@ -97,11 +114,18 @@ def _print_table(payload: dict[str, Any], title: str) -> None:
 @app.command("solve")
 def solve_cmd(
     arm: ArmOpt = None,
+    urdf: UrdfOpt = None,
+    tip: TipOpt = None,
+    base: BaseOpt = None,
+    axes: AxesOpt = None,
     circle: CircleOpt = None,
+    circle3d: Circle3DOpt = None,
     loop_csv: CsvOpt = None,
+    interpolation: InterpolationOpt = "linear",
     q_init: QOpt = None,
     task: TaskOpt = "position",
     orientation: OrientOpt = None,
+    rpy: RpyOpt = None,
     method: Annotated[str, typer.Option("--method", help="augmented (section 4) or pinv (eq. 4).")] = "augmented",
     family: Annotated[
         str, typer.Option("--family", help="linear | diagonal-quadratic | quadratic | harmonic")
@@ -120,8 +144,20 @@ def solve_cmd(
         raise InvalidArgumentError("--family", f"unknown family {family!r}; choose one of {', '.join(FAMILIES)}")
     if task not in ("position", "pose"):
         raise InvalidArgumentError("--task", f"expected position or pose, got {task!r}")
-    robot = make_arm(arm, task)
-    loop = make_loop(circle, loop_csv, task, orientation)
+    robot, loop = make_robot_and_loop(
+        arm=arm,
+        urdf=urdf,
+        tip=tip,
+        base=base,
+        axes=axes,
+        task=task,
+        circle=circle,
+        circle3d=circle3d,
+        loop_csv=loop_csv,
+        orientation=orientation,
+        rpy=rpy,
+        interpolation=interpolation,
+    )
     q0 = q_from_deg(q_init, "--q-init", robot.n)
     if method == "pinv":
         result: SolveResult | TrackResult = track_pinv(robot, loop, q0, points=points)

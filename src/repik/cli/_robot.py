@@ -1,0 +1,235 @@
+"""Robot and loop from the command-line options, shared by the commands (planar ``--arm`` or ``--urdf``).
+
+Every command that takes a robot and an X-loop declares the options below and calls
+:func:`make_robot_and_loop` with the raw strings; errors name the option (exit code 2 through ``main``).
+
+Planar arm: ``--arm 1,1,1 [--task pose --orientation DEG] (--circle CX,CY,R | --loop-csv FILE)``.
+URDF: ``--urdf FILE --tip FRAME [--base FRAME] [--task position|pose] [--axes ...]`` with
+
+- a planar task (two position axes, e.g. ``--axes xy``, or ``xy,rz`` for a pose): ``--circle`` or
+  ``--loop-csv`` (columns x,y[,orientation_deg]) exactly as for ``--arm``;
+- a spatial task (``xyz``, or ``xyz,rxryrz`` for a pose, the defaults): ``--circle3d CX,CY,CZ,NX,NY,NZ,R`` or
+  ``--loop-csv`` (columns x,y,z[,roll_deg,pitch_deg,yaw_deg]); a pose task takes its orientation from the CSV
+  or, constant, from ``--rpy ROLL,PITCH,YAW`` (degrees, URDF convention).
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+from typing import Annotated, Any
+
+import numpy as np
+import typer
+
+from repik.cli._common import make_arm, make_loop, parse_floats
+from repik.errors import InvalidArgumentError
+from repik.kinematics import Kinematics
+from repik.loops import Circle3D, Spline3D, rpy_matrix
+from repik.urdf import UrdfArm, packaged_urdf, packaged_urdfs
+
+__all__ = [
+    "AxesOpt",
+    "BaseOpt",
+    "Circle3DOpt",
+    "InterpolationOpt",
+    "RpyOpt",
+    "TipOpt",
+    "UrdfOpt",
+    "make_robot",
+    "make_robot_and_loop",
+    "make_task_loop",
+]
+
+UrdfOpt = Annotated[
+    str | None,
+    typer.Option("--urdf", help="URDF file in place of --arm, or a URDF shipped with repik: panda, pendulum3/4/5."),
+]
+TipOpt = Annotated[str | None, typer.Option("--tip", help="Tip frame of the URDF chain, e.g. panda_link8.")]
+BaseOpt = Annotated[str | None, typer.Option("--base", help="Base frame of the URDF chain (default: the root).")]
+AxesOpt = Annotated[
+    str | None,
+    typer.Option("--axes", help="URDF task coordinates kept: xy, xy,rz, xyz (position default), xyz,rxryrz (pose)."),
+]
+Circle3DOpt = Annotated[
+    str | None, typer.Option("--circle3d", help="Spatial circle CX,CY,CZ,NX,NY,NZ,R (URDF arms, base frame).")
+]
+RpyOpt = Annotated[
+    str | None, typer.Option("--rpy", help="Constant tool orientation ROLL,PITCH,YAW (deg, URDF) for a pose task.")
+]
+InterpolationOpt = Annotated[
+    str, typer.Option("--interpolation", help="Spatial --loop-csv: linear (closed polyline) or spline (periodic).")
+]
+
+_URDF_ARGS = {"path": "--urdf", "tip": "--tip", "base": "--base", "axes": "--axes", "task": "--task"}
+
+
+def _renamed(exc: InvalidArgumentError, mapping: dict[str, str], default: str) -> InvalidArgumentError:
+    message = str(exc).split(": ", 1)[1] if ": " in str(exc) else str(exc)
+    return InvalidArgumentError(mapping.get(exc.argument, default), message)
+
+
+def _urdf_path(urdf: str) -> Path:
+    """A file path, or the name of a packaged URDF when no such file exists."""
+    p = Path(urdf)
+    if p.exists():
+        return p
+    stem = urdf[: -len(".urdf")] if urdf.endswith(".urdf") else urdf
+    if stem in packaged_urdfs() and p.parent == Path("."):
+        return packaged_urdf(stem)
+    raise InvalidArgumentError("--urdf", f"no URDF file at {urdf} (packaged robots: {', '.join(packaged_urdfs())})")
+
+
+def make_robot(
+    *,
+    arm: str | None = None,
+    urdf: str | None = None,
+    tip: str | None = None,
+    base: str | None = None,
+    axes: str | None = None,
+    task: str = "position",
+) -> Kinematics:
+    """The robot of ``--arm`` (a :class:`~repik.PlanarArm`) or of ``--urdf/--tip/--base/--axes`` (a
+    :class:`~repik.UrdfArm`, revolute and continuous joints only: the CLI reads joint angles in degrees)."""
+    if task not in ("position", "pose"):
+        raise InvalidArgumentError("--task", f"expected position or pose, got {task!r}")
+    if urdf is None:
+        for value, option in ((tip, "--tip"), (base, "--base"), (axes, "--axes")):
+            if value is not None:
+                raise InvalidArgumentError(option, "belongs to a URDF robot: give --urdf FILE (or use --arm alone)")
+        return make_arm(arm, task)
+    if arm is not None:
+        raise InvalidArgumentError("--urdf", "give either --arm (planar link lengths) or --urdf FILE, not both")
+    if tip is None:
+        raise InvalidArgumentError("--tip", "is required with --urdf (the frame that traces the loop)")
+    try:
+        robot = UrdfArm(_urdf_path(urdf), tip, base=base, task=task, axes=axes)  # type: ignore[arg-type]
+    except InvalidArgumentError as exc:
+        raise _renamed(exc, _URDF_ARGS, "--urdf") from None
+    prismatic = [name for name, kind in zip(robot.joint_names, robot.joint_types, strict=True) if kind == "prismatic"]
+    if prismatic:
+        raise InvalidArgumentError(
+            "--urdf",
+            f"prismatic joint(s) {', '.join(prismatic)} on the chain: the CLI reads joint angles in degrees; "
+            "use repik.UrdfArm from Python for such chains",
+        )
+    return robot
+
+
+def _rpy(rpy: str | None) -> np.ndarray | None:
+    if rpy is None:
+        return None
+    roll, pitch, yaw = parse_floats(rpy, "--rpy", count=3)  # type: ignore[misc]
+    return rpy_matrix(roll, pitch, yaw, degrees=True)
+
+
+def make_task_loop(
+    robot: Kinematics,
+    *,
+    circle: str | None = None,
+    circle3d: str | None = None,
+    loop_csv: str | None = None,
+    orientation: float | None = None,
+    rpy: str | None = None,
+    interpolation: str = "linear",
+    task: str = "position",
+) -> Any:
+    """The X-loop of ``--circle``, ``--circle3d`` or ``--loop-csv`` (exactly one), in the task coordinates of
+    ``robot`` (see the module docstring for which loop fits which task)."""
+    options = (("--circle", circle), ("--circle3d", circle3d), ("--loop-csv", loop_csv))
+    given = [name for name, value in options if value is not None]
+    if len(given) != 1:
+        which = "none" if not given else " and ".join(given)
+        raise InvalidArgumentError(
+            given[1] if len(given) > 1 else "--circle",
+            f"give exactly one of --circle CX,CY,R, --circle3d CX,CY,CZ,NX,NY,NZ,R and --loop-csv FILE (got {which})",
+        )
+    if interpolation not in ("linear", "spline"):
+        raise InvalidArgumentError("--interpolation", f"expected linear or spline, got {interpolation!r}")
+    if not isinstance(robot, UrdfArm):
+        if circle3d is not None:
+            raise InvalidArgumentError("--circle3d", "a planar arm (--arm) traces planar loops: use --circle")
+        if rpy is not None:
+            raise InvalidArgumentError("--rpy", "a planar arm's pose task takes --orientation DEG")
+        return make_loop(circle, loop_csv, task, orientation)
+    pos, rot = robot.position_axes, robot.rotation_axes
+    planar = len(pos) == 2 and len(rot) <= 1
+    spatial = len(pos) == 3 and len(rot) in (0, 3)
+    if planar:
+        if circle3d is not None:
+            raise InvalidArgumentError(
+                "--circle3d", f"the task has the planar coordinates {robot.axes}: use --circle (or --axes xyz)"
+            )
+        if rpy is not None:
+            raise InvalidArgumentError("--rpy", f"the task {robot.axes} has one angle: give --orientation DEG")
+        return make_loop(circle, loop_csv, robot.task, orientation)
+    if not spatial:
+        raise InvalidArgumentError(
+            "--axes",
+            f"the CLI builds loops for planar tasks (xy or xy,rz style) and spatial ones (xyz, xyz,rxryrz), "
+            f"not {robot.axes}",
+        )
+    if circle is not None:
+        raise InvalidArgumentError(
+            "--circle", f"the task has the coordinates {robot.axes}: use --circle3d (or --axes xy for a planar arm)"
+        )
+    if orientation is not None:
+        raise InvalidArgumentError("--orientation", "a spatial pose takes --rpy ROLL,PITCH,YAW (degrees)")
+    pose = len(rot) == 3
+    R = _rpy(rpy)
+    if R is not None and not pose:
+        raise InvalidArgumentError("--rpy", "only a pose task (--task pose) has an orientation")
+    if circle3d is not None:
+        if pose and R is None:
+            raise InvalidArgumentError(
+                "--rpy", "a pose task needs --rpy ROLL,PITCH,YAW (the constant tool orientation)"
+            )
+        cx, cy, cz, nx, ny, nz, radius = parse_floats(circle3d, "--circle3d", count=7)  # type: ignore[misc]
+        if radius <= 0:
+            raise InvalidArgumentError("--circle3d", f"radius must be positive, got {radius}")
+        if math.hypot(nx, ny, nz) == 0:
+            raise InvalidArgumentError("--circle3d", "the normal NX,NY,NZ must not be zero")
+        return Circle3D((cx, cy, cz), (nx, ny, nz), radius, orientation=R)
+    loop = Spline3D.from_csv(loop_csv, interpolation=interpolation)  # type: ignore[arg-type]
+    if pose:
+        if loop.orientations is None:
+            if R is None:
+                raise InvalidArgumentError(
+                    "--loop-csv", "a pose task needs roll_deg,pitch_deg,yaw_deg columns or --rpy ROLL,PITCH,YAW"
+                )
+            loop = Spline3D(loop.waypoints[:-1], R, interpolation=interpolation)
+        elif R is not None:
+            raise InvalidArgumentError("--rpy", "the CSV already gives an orientation per waypoint")
+    elif loop.orientations is not None:
+        loop = Spline3D(loop.waypoints[:-1], interpolation=interpolation)
+    return loop
+
+
+def make_robot_and_loop(
+    *,
+    arm: str | None = None,
+    urdf: str | None = None,
+    tip: str | None = None,
+    base: str | None = None,
+    axes: str | None = None,
+    task: str = "position",
+    circle: str | None = None,
+    circle3d: str | None = None,
+    loop_csv: str | None = None,
+    orientation: float | None = None,
+    rpy: str | None = None,
+    interpolation: str = "linear",
+) -> tuple[Kinematics, Any]:
+    """``(robot, loop)`` from the raw option values of a command (``None`` where an option was not given)."""
+    robot = make_robot(arm=arm, urdf=urdf, tip=tip, base=base, axes=axes, task=task)
+    loop = make_task_loop(
+        robot,
+        circle=circle,
+        circle3d=circle3d,
+        loop_csv=loop_csv,
+        orientation=orientation,
+        rpy=rpy,
+        interpolation=interpolation,
+        task=task,
+    )
+    return robot, loop
