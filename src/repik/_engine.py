@@ -364,7 +364,7 @@ def polar_factors(M):  # pragma: no cover - compiled
                 for j in range(3):
                     scale += X[i, j] * X[i, j]
             if scale > 0.0:
-                for it in range(40):
+                for _it in range(40):
                     det = _inv3(X, Y)
                     nx = 0.0
                     ny = 0.0

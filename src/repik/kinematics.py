@@ -84,7 +84,8 @@ class PlanarArm:
                 lim = np.stack([np.full(a.size, lim[0]), np.full(a.size, lim[1])])
             if lim.shape != (2, a.size) or np.any(lim[0] >= lim[1]):
                 raise InvalidArgumentError(
-                    "joint_limits", f"expected (lower, upper) with lower < upper for {a.size} joints, got {lim.tolist()}"
+                    "joint_limits",
+                    f"expected (lower, upper) with lower < upper for {a.size} joints, got {lim.tolist()}",
                 )
             object.__setattr__(self, "joint_limits", (tuple(lim[0].tolist()), tuple(lim[1].tolist())))
         a.setflags(write=False)
