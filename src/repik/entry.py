@@ -378,8 +378,12 @@ def search(
         robot, entry_set.q, joint_limits=joint_limits, self_collision=self_collision
     )
     q_acc = entry_set.q[accepted_mask]
-    opts = {"family": family, "joint_limits": joint_limits, "self_collision": self_collision,
-            "solve_options": solve_options}  # fmt: skip
+    opts = {
+        "family": family,
+        "joint_limits": joint_limits,
+        "self_collision": self_collision,
+        "solve_options": solve_options,
+    }
     lengths = np.full(len(q_acc), np.nan)
     status = np.full(len(q_acc), "", dtype=object)
     reason = np.full(len(q_acc), "", dtype=object)
@@ -411,18 +415,35 @@ def search(
         if refine:
             centres = _distinct(q_acc[order[:passed]], refine)
             best_ref, refinement, n_eval = _refine(
-                robot, loop, x0, centres, np.array([lengths[np.flatnonzero((q_acc == c).all(-1))[0]] for c in centres]),
-                step=np.deg2rad(refine_step_deg), min_step=np.deg2rad(refine_min_step_deg), rounds=refine_rounds,
-                progress=progress, **opts,
-            )  # fmt: skip
+                robot,
+                loop,
+                x0,
+                centres,
+                np.array([lengths[np.flatnonzero((q_acc == c).all(-1))[0]] for c in centres]),
+                step=np.deg2rad(refine_step_deg),
+                min_step=np.deg2rad(refine_min_step_deg),
+                rounds=refine_rounds,
+                progress=progress,
+                **opts,
+            )
             evaluations += n_eval
             if best_ref is not None and best_ref.length < best.length:
                 best = best_ref
     return SearchResult(
-        best=best, worst=worst, generated=entry_set.generated, accepted=int(accepted_mask.sum()), passed=passed,
-        entries=q_acc, lengths=lengths, status=status, reason=reason, refinement=refinement,
-        evaluations=evaluations, seconds=time.perf_counter() - t0, batch=batches[0][1] if len(batches) == 1 else None,
-    )  # fmt: skip
+        best=best,
+        worst=worst,
+        generated=entry_set.generated,
+        accepted=int(accepted_mask.sum()),
+        passed=passed,
+        entries=q_acc,
+        lengths=lengths,
+        status=status,
+        reason=reason,
+        refinement=refinement,
+        evaluations=evaluations,
+        seconds=time.perf_counter() - t0,
+        batch=batches[0][1] if len(batches) == 1 else None,
+    )
 
 
 def _distinct(q_sorted: FloatArray, count: int, *, min_dist: float = np.deg2rad(5.0)) -> FloatArray:
@@ -472,8 +493,9 @@ def _refine(
         results: dict[int, Any] = {}
         ids = np.flatnonzero(valid)
         if ids.size:
-            acc, _ = check_configurations(robot, cand[ids], joint_limits=opts["joint_limits"],
-                                          self_collision=opts["self_collision"])  # fmt: skip
+            acc, _ = check_configurations(
+                robot, cand[ids], joint_limits=opts["joint_limits"], self_collision=opts["self_collision"]
+            )
             ids = ids[acc]
         if ids.size:
             res, Lv, _, _ = _evaluate(robot, loop, cand[ids], **opts)
@@ -492,8 +514,9 @@ def _refine(
                 centres[k] = cand[flat]
             else:
                 steps[k] *= 0.5
-        history.append({"round": rnd + 1, "best_length_deg": float(np.rad2deg(np.nanmin(best_len))),
-                        "active": int(active.size)})  # fmt: skip
+        history.append(
+            {"round": rnd + 1, "best_length_deg": float(np.rad2deg(np.nanmin(best_len))), "active": int(active.size)}
+        )
         if progress is not None:
             progress("refine", rnd + 1, rounds)
     found = [(best_len[k], best_res[k]) for k in range(K) if best_res[k] is not None]

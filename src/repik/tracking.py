@@ -382,9 +382,18 @@ def _track(
         else:
             N = np.zeros((B, n, robot.m))
         out = _engine.track_planar(
-            a, pose, np.ascontiguousarray(x), q0f, N, coeffs is not None,
-            xi, tol, max_newton, jump_bound, singular_tol,
-        )  # fmt: skip
+            a,
+            pose,
+            np.ascontiguousarray(x),
+            q0f,
+            N,
+            coeffs is not None,
+            xi,
+            tol,
+            max_newton,
+            jump_bound,
+            singular_tol,
+        )
         path, status, failed, detail, max_err, min_sv, min_manip, iters = out
     else:
         path, status, failed, detail, max_err, min_sv, min_manip, iters = _track_numpy(
@@ -392,10 +401,12 @@ def _track(
         )
     ok = status == OK
     reason = np.array(
-        [_reason(int(c), int(k), S, float(d), max_newton=max_newton, jump_bound=jump_bound)
-         for c, k, d in zip(status, failed, detail, strict=True)],
+        [
+            _reason(int(c), int(k), S, float(d), max_newton=max_newton, jump_bound=jump_bound)
+            for c, k, d in zip(status, failed, detail, strict=True)
+        ],
         dtype=object,
-    )  # fmt: skip
+    )
     codes = np.array(_CODES, dtype=object)[status]
     length = np.where(ok, loop_length(np.where(ok[:, None, None], path, 0.0)), np.nan)
     diff = np.nan_to_num(path[:, -1] - path[:, 0])

@@ -25,9 +25,13 @@ def progress_bar(enabled: bool) -> Any:
         yield None
         return
     with Progress(
-        TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),
-        console=err_console, transient=True,
-    ) as bar:  # fmt: skip
+        TextColumn("{task.description}"),
+        BarColumn(),
+        MofNCompleteColumn(),
+        TimeElapsedColumn(),
+        console=err_console,
+        transient=True,
+    ) as bar:
         tasks: dict[str, Any] = {}
 
         def update(stage: str, done: int, total: int) -> None:
@@ -103,9 +107,20 @@ def search_cmd(
     limits = None if joint_limit is None else (-np.deg2rad(joint_limit), np.deg2rad(joint_limit))
     try:
         with progress_bar(err_console.is_terminal) as update:
-            result = search(robot, loop, family=family, method=method, samples=samples, seed=seed,
-                            grid_step_deg=grid_step, refine=refine, joint_limits=limits,
-                            self_collision=not no_collision, points=points, progress=update)  # fmt: skip
+            result = search(
+                robot,
+                loop,
+                family=family,
+                method=method,
+                samples=samples,
+                seed=seed,
+                grid_step_deg=grid_step,
+                refine=refine,
+                joint_limits=limits,
+                self_collision=not no_collision,
+                points=points,
+                progress=update,
+            )
     except InvalidArgumentError as exc:
         if exc.argument == "entries":
             raise InvalidArgumentError("--samples", str(exc).split(": ", 1)[1]) from None
