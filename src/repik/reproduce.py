@@ -294,7 +294,7 @@ class Reproduction:
             "q(0) ours (projected)",
             "q(1) ours",
             "len ours",
-            "drift |q(1)-q(0)|max",
+            "drift max abs(q(1) - q(0))",
             "shortest pinv entry (our candidates)",
             "its len",
         ]
@@ -304,6 +304,13 @@ class Reproduction:
 
     # -- Table 3 --------------------------------------------------------------------------------------------
     def _table3(self) -> dict[str, Any]:
+        """Linear against diagonal quadratic on the same grid entries (the paper's last simulation).
+
+        The paper's "accepted" counts equal the number of *reachable* grid entries in all six cells, so the
+        primary columns use the reachable entries and count as passed an entry for which both families give a
+        closed loop. The self-collision check of :mod:`repik.entry` (at the entry and along the loop) is
+        reported beside them.
+        """
         rows = []
         out_rows = []
         cells = PAPER["table3"]
@@ -312,28 +319,40 @@ class Reproduction:
             loop = Circle(CENTRE, R)
             x0 = sample_loop(loop, 360)[0]
             entries = grid_entries(arm, x0, step_deg=TABLE3_GRID_STEP[n])
-            acc, _ = check_configurations(arm, entries.q)
-            q = entries.q[acc]
+            q = entries.q
+            free_entry, _ = check_configurations(arm, q)
             lengths = {}
+            free_loop = np.ones(len(q), dtype=bool)
             for fam in ("linear", "diagonal-quadratic"):
                 res = solve_many(arm, loop, q, family=fam)
                 okp, _ = check_paths(arm, res.track.path)
-                lengths[fam] = np.where(res.ok & okp, res.length_deg, np.nan)
+                free_loop &= okp
+                lengths[fam] = np.where(res.ok, res.length_deg, np.nan)
             both = np.isfinite(lengths["linear"]) & np.isfinite(lengths["diagonal-quadratic"])
-            delta = (lengths["diagonal-quadratic"] - lengths["linear"])[both]
+            free = both & free_entry & free_loop
+            delta_all = lengths["diagonal-quadratic"] - lengths["linear"]
+            delta = delta_all[both]
+            delta_free = delta_all[free]
+
+            def stat(v: np.ndarray, fn: Any) -> float:
+                return float(fn(v)) if v.size else float("nan")
+
             row = {
                 "n": n,
                 "R": R,
                 "generated": entries.generated,
-                "reachable": len(entries),
-                "accepted": int(acc.sum()),
+                "accepted": len(q),
+                "accepted_collision_free": int(free_entry.sum()),
                 "passed": int(both.sum()),
+                "passed_collision_free": int(free.sum()),
                 "passed_linear": int(np.isfinite(lengths["linear"]).sum()),
                 "passed_quadratic": int(np.isfinite(lengths["diagonal-quadratic"]).sum()),
-                "delta_min_deg": float(delta.min()) if delta.size else float("nan"),
-                "delta_max_deg": float(delta.max()) if delta.size else float("nan"),
-                "delta_median_deg": float(np.median(delta)) if delta.size else float("nan"),
-                "fraction_linear_better": float(np.mean(delta > 0)) if delta.size else float("nan"),
+                "delta_min_deg": stat(delta, np.min),
+                "delta_max_deg": stat(delta, np.max),
+                "delta_median_deg": stat(delta, np.median),
+                "delta_min_collision_free_deg": stat(delta_free, np.min),
+                "delta_max_collision_free_deg": stat(delta_free, np.max),
+                "fraction_linear_shorter": stat(delta, lambda v: np.mean(v > 0)),
                 "delta_deg": delta,
                 "paper": {"delta_min": dmin_p, "delta_max": dmax_p, "all": all_p, "accepted": acc_p, "passed": pass_p},
             }
@@ -342,14 +361,18 @@ class Reproduction:
                 [
                     n,
                     R,
-                    float(row["delta_min_deg"]),
+                    row["delta_min_deg"],
                     float(dmin_p),
-                    float(row["delta_max_deg"]),
+                    row["delta_max_deg"],
                     float(dmax_p),
                     f"{entries.generated} ({all_p})",
-                    f"{row['accepted']} ({acc_p})",
+                    f"{len(q)} ({acc_p})",
                     f"{row['passed']} ({pass_p})",
-                    f"{100 * row['fraction_linear_better']:.0f} %",
+                    f"{100 * row['fraction_linear_shorter']:.0f} %",
+                    row["accepted_collision_free"],
+                    row["passed_collision_free"],
+                    row["delta_min_collision_free_deg"],
+                    row["delta_max_collision_free_deg"],
                 ]
             )
             self._tick("table3 cells", i + 1, len(cells))
@@ -364,6 +387,10 @@ class Reproduction:
             "accepted ours (paper)",
             "passed ours (paper)",
             "Δ > 0 (linear shorter)",
+            "collision-free entries",
+            "passed, collision-free loops",
+            "Δmin collision-free",
+            "Δmax collision-free",
         ]
         _write_csv(self.out / "table3.csv", header, out_rows)
         (self.out / "table3.md").write_text(_md_table(header, out_rows))

@@ -107,7 +107,7 @@ def _print_table(payload: dict[str, Any], title: str) -> None:
             str(payload["iterations"]) + (f" (stop: {payload['stop_reason']})" if payload["stop_reason"] else ""),
         ),
     ]
-    rows += [(f"augmenting k{i + 1}", f) for i, f in enumerate(payload["functions"])]
+    rows += [("augmenting function", f) for f in payload["functions"]]
     console.print(kv_table(title, rows))
 
 
