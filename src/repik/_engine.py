@@ -112,7 +112,7 @@ def track_planar(a, pose, x, q0, N, use_aug, xi, tol, max_newton, jump_bound, si
     """Track the samples ``x`` (S, d) from each ``q0[b]``; ``N`` (B, n, m) null(P) bases when ``use_aug``.
 
     Returns path (B, S, n), status (B,), failed sample (B,), detail (B,), largest task error (B,), smallest
-    singular measure (B,), smallest manipulability (B,), Newton iterations (B,).
+    singular measure (B,), smallest manipulability (B,), Newton iterations (B,), loop length (B,) (eq. 38).
     """
     B, n = q0.shape
     S = x.shape[0]
@@ -125,6 +125,7 @@ def track_planar(a, pose, x, q0, N, use_aug, xi, tol, max_newton, jump_bound, si
     min_sv = np.full(B, np.inf)
     min_manip = np.full(B, np.inf)
     iters = np.zeros(B, np.int64)
+    length = np.zeros(B)
     two_pi = 2.0 * math.pi
     for b in nb.prange(B):
         q = q0[b].copy()
@@ -140,9 +141,12 @@ def track_planar(a, pose, x, q0, N, use_aug, xi, tol, max_newton, jump_bound, si
             if k == 0:
                 _fk_jac(a, q, pose, xk, J, th)
             else:
-                if use_aug and k >= 2:
-                    # first-order predictor: the augmented solution is locally unique, so the start only
-                    # changes the number of Newton steps, not where they converge
+                if use_aug and k >= 3:
+                    # quadratic extrapolation of the three previous samples: the augmented solution is locally
+                    # unique, so the start only changes the number of Newton steps, not where they converge
+                    for c in range(n):
+                        q[c] = 3.0 * (path[b, k - 1, c] - path[b, k - 2, c]) + path[b, k - 3, c]
+                elif use_aug and k == 2:
                     for c in range(n):
                         q[c] = 2.0 * path[b, k - 1, c] - path[b, k - 2, c]
                 converged = False
@@ -213,6 +217,7 @@ def track_planar(a, pose, x, q0, N, use_aug, xi, tol, max_newton, jump_bound, si
                     break
                 if nrm > max_err[b]:
                     max_err[b] = nrm
+                length[b] += step
             for c in range(n):
                 path[b, k, c] = q[c]
             # manipulability sqrt(det(J J^T)) (eq. 8) and the singularity measure
@@ -248,7 +253,7 @@ def track_planar(a, pose, x, q0, N, use_aug, xi, tol, max_newton, jump_bound, si
                 for c in range(n):
                     path[b, k, c] = np.nan
                 break
-    return path, status, failed, detail, max_err, min_sv, min_manip, iters
+    return path, status, failed, detail, max_err, min_sv, min_manip, iters, length
 
 
 def warm_up() -> None:

@@ -282,9 +282,12 @@ def _track_numpy(
         if todo.size == 0:
             break
         if aug and hold_augmented and k >= 2:
-            # first-order predictor: the augmented solution is locally unique, so the start only changes the
-            # number of Newton steps, not where they converge
-            q[todo] = 2.0 * path[todo, k - 1] - path[todo, k - 2]
+            # extrapolation of the previous samples (quadratic from the third sample on): the augmented solution
+            # is locally unique, so the start only changes the number of Newton steps, not where they converge
+            if k >= 3:
+                q[todo] = 3.0 * (path[todo, k - 1] - path[todo, k - 2]) + path[todo, k - 3]
+            else:
+                q[todo] = 2.0 * path[todo, k - 1] - path[todo, k - 2]
         for it in range(max_newton + 1):
             qk = q[todo]
             e = robot.task_error(target, robot.fk(qk))
@@ -394,21 +397,22 @@ def _track(
             jump_bound,
             singular_tol,
         )
-        path, status, failed, detail, max_err, min_sv, min_manip, iters = out
+        path, status, failed, detail, max_err, min_sv, min_manip, iters, length = out
+        ok = status == OK
+        length = np.where(ok, length, np.nan)
     else:
         path, status, failed, detail, max_err, min_sv, min_manip, iters = _track_numpy(
             robot, x, q0f, fam, coeffs, hold_augmented=hold_augmented, **opts
         )
-    ok = status == OK
-    reason = np.array(
-        [
-            _reason(int(c), int(k), S, float(d), max_newton=max_newton, jump_bound=jump_bound)
-            for c, k, d in zip(status, failed, detail, strict=True)
-        ],
-        dtype=object,
-    )
+        ok = status == OK
+        length = np.full(B, np.nan)
+        length[ok] = loop_length(path[ok])
+    reason = np.full(B, "", dtype=object)
+    for i in np.flatnonzero(~ok):
+        reason[i] = _reason(
+            int(status[i]), int(failed[i]), S, float(detail[i]), max_newton=max_newton, jump_bound=jump_bound
+        )
     codes = np.array(_CODES, dtype=object)[status]
-    length = np.where(ok, loop_length(np.where(ok[:, None, None], path, 0.0)), np.nan)
     diff = np.nan_to_num(path[:, -1] - path[:, 0])
     closure = np.where(ok, np.linalg.norm(diff, axis=-1), np.nan)
     closure_max = np.where(ok, np.max(np.abs(diff), axis=-1), np.nan)
