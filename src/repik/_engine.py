@@ -108,8 +108,11 @@ def _det_sym(G):  # pragma: no cover - compiled
 
 
 @nb.njit(cache=True, parallel=True)
-def track_planar(a, pose, x, q0, N, use_aug, xi, tol, max_newton, jump_bound, singular_tol):  # pragma: no cover
-    """Track the samples ``x`` (S, d) from each ``q0[b]``; ``N`` (B, n, m) null(P) bases when ``use_aug``.
+def track_planar(
+    a, pose, x, q0, N, P, Ppinv, use_aug, xi, tol, max_newton, jump_bound, singular_tol
+):  # pragma: no cover
+    """Track the samples ``x`` (S, d) from each ``q0[b]``; ``N`` (B, n, m) null(P) bases when ``use_aug``,
+    ``P`` (B, r, n) the augmenting rows and ``Ppinv`` (B, n, r) their pseudo-inverse.
 
     Returns path (B, S, n), status (B,), failed sample (B,), detail (B,), largest task error (B,), smallest
     singular measure (B,), smallest manipulability (B,), Newton iterations (B,), loop length (B,) (eq. 38).
@@ -137,6 +140,7 @@ def track_planar(a, pose, x, q0, N, use_aug, xi, tol, max_newton, jump_bound, si
         M = np.empty((m, m))
         G = np.empty((m, m))
         dq = np.empty(n)
+        w = np.empty(max(P.shape[1], 1))
         for k in range(S):
             if k == 0:
                 _fk_jac(a, q, pose, xk, J, th)
@@ -149,6 +153,19 @@ def track_planar(a, pose, x, q0, N, use_aug, xi, tol, max_newton, jump_bound, si
                 elif use_aug and k == 2:
                     for c in range(n):
                         q[c] = 2.0 * path[b, k - 1, c] - path[b, k - 2, c]
+                if use_aug and k >= 2:
+                    # back onto P q = P q_init: the extrapolation would otherwise let rounding grow like k^2
+                    r = P.shape[1]
+                    for i in range(r):
+                        s = 0.0
+                        for c in range(n):
+                            s += P[b, i, c] * (q0[b, c] - q[c])
+                        w[i] = s
+                    for c in range(n):
+                        s = 0.0
+                        for i in range(r):
+                            s += Ppinv[b, c, i] * w[i]
+                        q[c] += s
                 converged = False
                 for it in range(max_newton + 1):
                     _fk_jac(a, q, pose, xk, J, th)
@@ -162,6 +179,21 @@ def track_planar(a, pose, x, q0, N, use_aug, xi, tol, max_newton, jump_bound, si
                     nrm = math.sqrt(nrm)
                     if nrm < tol:
                         converged = True
+                        if use_aug and nrm > 0.0:
+                            # polish with the Jacobian already at hand (no new evaluation): the residual
+                            # drops to rounding, so the loop closes to machine precision
+                            for i in range(m):
+                                for j in range(m):
+                                    s = 0.0
+                                    for c in range(n):
+                                        s += J[i, c] * N[b, c, j]
+                                    M[i, j] = s
+                            if _solve_small(M, e, y):
+                                for c in range(n):
+                                    s = 0.0
+                                    for j in range(m):
+                                        s += N[b, c, j] * y[j]
+                                    q[c] += s
                         break
                     if it == max_newton:
                         detail[b] = nrm
@@ -262,7 +294,8 @@ def warm_up() -> None:
     x = np.array([[2.4, 0.5], [2.39, 0.55], [2.38, 0.6]])
     q0 = np.zeros((1, 3))
     N = np.zeros((1, 3, 2))
-    track_planar(a, False, x, q0, N, False, 1.0, 1e-10, 2, 0.5, 1e-6)
+    P = np.zeros((1, 1, 3))
+    track_planar(a, False, x, q0, N, P, np.zeros((1, 3, 1)), False, 1.0, 1e-10, 2, 0.5, 1e-6)
 
 
 @nb.njit(cache=True, parallel=True)

@@ -50,7 +50,8 @@ class TrackResult:
 
     ``path`` ``(..., points + 1, n)`` radians (NaN after a failure); ``status`` is ``"ok"`` or a short code
     (``no_convergence``, ``singular_jacobian``, ``singular_augmented_jacobian``, ``joint_jump``) and
-    ``reason`` says where and why. Lengths and closures are in radians; the ``*_deg`` properties convert.
+    ``reason`` says where and why; an augmented loop that ends on another branch (``not_closed``) is a failure
+    too. Lengths and closures are in radians; the ``*_deg`` properties convert.
     """
 
     path: FloatArray
@@ -188,12 +189,16 @@ def prepare_q_init(
     qp, ok = project_to_task(robot, q, x0, tol=tol)
     if not np.all(ok):
         raise InvalidArgumentError("q_init", "could not be projected onto x(0) (singular configuration?)")
-    return qp
+    # polish well below the tracking tolerance, so that the closure |q(1) - q(0)| is not limited by it
+    polished, _ = project_to_task(robot, qp, x0, tol=1e-15, max_iterations=3)
+    return polished
 
 
 # -- the tracker -----------------------------------------------------------------------------------------
-_CODES = ["ok", "no_convergence", "singular_jacobian", "singular_augmented_jacobian", "joint_jump"]
-OK, NO_CONVERGENCE, SINGULAR_J, SINGULAR_AUG, JUMP = range(5)
+_CODES = ["ok", "no_convergence", "singular_jacobian", "singular_augmented_jacobian", "joint_jump", "not_closed"]
+OK, NO_CONVERGENCE, SINGULAR_J, SINGULAR_AUG, JUMP, NOT_CLOSED = range(6)
+#: an augmented loop whose ends differ by more than this (radians, max-norm) has left its branch
+CLOSURE_TOL = 1e-6
 
 
 def _reason(code: int, k: int, S: int, detail: float, *, max_newton: int, jump_bound: float) -> str:
@@ -208,6 +213,11 @@ def _reason(code: int, k: int, S: int, detail: float, *, max_newton: int, jump_b
         return (
             f"singular augmented Jacobian: smallest singular value of J restricted to null(dk_add/dq) {detail:.3g}"
             + where
+        )
+    if code == NOT_CLOSED:
+        return (
+            f"the augmented loop does not close: max |q_i(1) - q_i(0)| = {np.rad2deg(detail):.3g} deg (it crossed "
+            "to another branch of the augmented kinematics near an algorithmic singularity)"
         )
     return f"joint jump of {detail:.3g} rad (bound {jump_bound:.3g})" + where
 
@@ -298,6 +308,14 @@ def _track_numpy(
                 if not np.all(conv):
                     fail(todo[~conv], k, NO_CONVERGENCE, norms[~conv])
                 break
+            if aug and hold_augmented and np.any(conv):
+                # polish the converged entries with one more Newton step: the residual drops to rounding
+                done = todo[conv]
+                lhs = np.concatenate([robot.jacobian(qk[conv]), fam.gradient(coeffs[done], qk[conv])], axis=-2)
+                try:
+                    q[done] = qk[conv] + np.linalg.solve(lhs, res[conv][..., None])[..., 0]
+                except np.linalg.LinAlgError:
+                    pass
             if np.all(conv):
                 break
             todo, qk, e, res = todo[~conv], qk[~conv], e[~conv], res[~conv]
@@ -381,15 +399,21 @@ def _track(
         a = np.asarray(robot.link_lengths, dtype=np.float64)  # type: ignore[attr-defined]
         pose = robot.m == 3
         if coeffs is not None:
-            N = np.ascontiguousarray(_restricted_null(coeffs))
+            P = np.ascontiguousarray(coeffs, dtype=np.float64)
+            N = np.ascontiguousarray(_restricted_null(P))
+            Ppinv = np.ascontiguousarray(np.linalg.pinv(P))
         else:
             N = np.zeros((B, n, robot.m))
+            P = np.zeros((B, 1, n))
+            Ppinv = np.zeros((B, n, 1))
         out = _engine.track_planar(
             a,
             pose,
             np.ascontiguousarray(x),
             q0f,
             N,
+            P,
+            Ppinv,
             coeffs is not None,
             xi,
             tol,
@@ -407,6 +431,16 @@ def _track(
         ok = status == OK
         length = np.full(B, np.nan)
         length[ok] = loop_length(path[ok])
+    if augmentation is not None and hold_augmented:
+        # the augmented kinematics is locally invertible, not globally: a loop that ends elsewhere is no
+        # repeatable loop (eq. 3), so it is reported, not returned as ok
+        gap = np.max(np.abs(np.nan_to_num(path[:, -1] - path[:, 0])), axis=-1)
+        open_loop = ok & (gap > CLOSURE_TOL)
+        status[open_loop] = NOT_CLOSED
+        failed[open_loop] = S - 1
+        detail[open_loop] = gap[open_loop]
+        length[open_loop] = np.nan
+        ok = status == OK
     reason = np.full(B, "", dtype=object)
     for i in np.flatnonzero(~ok):
         reason[i] = _reason(
