@@ -180,7 +180,7 @@ def prepare_q_init(
     miss = np.linalg.norm(robot.task_error(x0, robot.fk(q)), axis=-1)
     if np.any(miss > limit):
         k = np.unravel_index(int(np.argmax(miss)), miss.shape) if miss.ndim else ()
-        where = f" (entry {tuple(int(i) for i in k)})" if miss.ndim else ""
+        where = f" (entry {tuple(int(i) for i in k)})" if miss.size > 1 else ""
         raise InvalidArgumentError(
             "q_init", f"misses x(0) by {float(np.max(miss)):.4g}{where}, more than {limit}: not an entry of this loop"
         )
