@@ -215,7 +215,11 @@ class Polyline:
             pos_cols = [0, 1]
             if data.shape[1] == 3:
                 orient = np.deg2rad(data[:, 2])
-        return cls(data[:, pos_cols], orient)
+        try:
+            return cls(data[:, pos_cols], orient)
+        except InvalidArgumentError as exc:
+            detail = str(exc).split(": ", 1)[1]
+            raise InvalidArgumentError("loop_csv", f"{path}: {exc.argument} {detail}") from None
 
 
 # -- spatial loops (x, y, z), optionally with an orientation for pose tasks ------------------------------
@@ -282,6 +286,8 @@ class Circle3D:
         u = np.array([1.0, 0.0, 0.0]) - nv[0] * nv
         if np.linalg.norm(u) < 1e-6:
             u = np.array([0.0, 1.0, 0.0]) - nv[1] * nv
+        u /= np.linalg.norm(u)
+        u -= (u @ nv) * nv  # second Gram-Schmidt pass: exact orthogonality when the normal is nearly along x
         u /= np.linalg.norm(u)
         v = np.cross(nv, u)
         object.__setattr__(self, "center", (float(c[0]), float(c[1]), float(c[2])))

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from functools import lru_cache
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -108,8 +109,14 @@ def chain_align(bases: ArrayLike, start: ArrayLike | None = None) -> FloatArray:
     return bases
 
 
-@lru_cache(maxsize=32)
-def _gram_schmidt_lambdified(link_lengths: tuple[float, ...], pose: bool) -> Callable[..., object]:
+def gram_schmidt_program(link_lengths: tuple[float, ...], pose: bool = False) -> tuple[list[Any], list[Any], Any]:
+    """Symbolic Gram-Schmidt completion of a planar pendulum's Jacobian (section 2.2), as a straight-line
+    program: ``(definitions, rows, q)`` where ``definitions`` is an ordered list of ``(symbol, expression)``
+    (each dot product, norm and unit vector of the procedure gets its own symbol, so the expressions stay
+    small instead of growing into millions of operations), ``rows`` the ``r x n`` augmenting rows in terms
+    of those symbols, and ``q`` the joint symbols. The rows of ``J`` and then the unit vectors
+    ``e_n, e_{n-1}, ...`` are orthonormalised in that order.
+    """
     import sympy as sp
 
     n = len(link_lengths)
@@ -118,27 +125,44 @@ def _gram_schmidt_lambdified(link_lengths: tuple[float, ...], pose: bool) -> Cal
     x = sum(a * sp.cos(t) for a, t in zip(link_lengths, theta, strict=True))
     y = sum(a * sp.sin(t) for a, t in zip(link_lengths, theta, strict=True))
     task = [x, y] + ([theta[-1]] if pose else [])
-    J = sp.Matrix([[sp.diff(k, qi) for qi in q] for k in task])
-    m = J.shape[0]
-    basis: list[sp.Matrix] = []
+    J = [[sp.diff(k, qi) for qi in q] for k in task]
+    m = len(J)
+    defs: list[tuple[Any, Any]] = []
 
-    def orthonormalise(v: sp.Matrix) -> sp.Matrix:
+    def name(expr: Any, label: str) -> Any:
+        sym = sp.Symbol(f"{label}_{len(defs)}", real=True)
+        defs.append((sym, expr))
+        return sym
+
+    basis: list[list[Any]] = []
+
+    def orthonormalise(v: list[Any]) -> list[Any]:
         for b in basis:
-            v = v - (b.T * v)[0, 0] * b
-        return v / sp.sqrt((v.T * v)[0, 0])
+            c = name(sum(bi * vi for bi, vi in zip(b, v, strict=True)), "dot")
+            v = [vi - c * bi for vi, bi in zip(v, b, strict=True)]
+        v = [name(vi, "w") for vi in v]
+        norm = name(sp.sqrt(sum(vi**2 for vi in v)), "norm")
+        return [name(vi / norm, "u") for vi in v]
 
     for i in range(m):
-        basis.append(orthonormalise(J[i, :].T))
+        basis.append(orthonormalise([name(Jij, "J") for Jij in J[i]]))
     rows = []
-    # complete with the unit vectors e_n, e_{n-1}, ... (those least aligned with the Jacobian rows of a
-    # pendulum, whose last columns are the shortest)
     for j in range(n - m):
-        e = sp.zeros(n, 1)
-        e[n - 1 - j] = 1
-        v = orthonormalise(e)
-        basis.append(v)
-        rows.append(list(v))
-    return sp.lambdify([q], rows, modules="numpy", cse=True)
+        e = [sp.Integer(0)] * n
+        e[n - 1 - j] = sp.Integer(1)
+        row = orthonormalise(e)
+        basis.append(row)
+        rows.append(row)
+    return defs, rows, q
+
+
+@lru_cache(maxsize=32)
+def _gram_schmidt_lambdified(link_lengths: tuple[float, ...], pose: bool) -> Callable[..., object]:
+    import sympy as sp
+
+    defs, rows, q = gram_schmidt_program(link_lengths, pose)
+    # the program's own definitions play the role of common subexpressions
+    return sp.lambdify([q], rows, modules="numpy", cse=lambda exprs: (defs, exprs))
 
 
 def gram_schmidt_completion(arm: object) -> Callable[[ArrayLike], FloatArray]:
