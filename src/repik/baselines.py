@@ -85,10 +85,11 @@ def track_drift_compensated(
     singular_tol = positive_float(singular_tol, "singular_tol", allow_zero=True)
     x = prepare_loop(robot, loop, points)
     q0 = prepare_q_init(robot, x[0], q_init, tol=tol)
+    steps = x.shape[0] - 1  # = points, or the number of steps of a loop given as samples
     k_arr = as_float_array(gain, "gain")
-    if np.any(k_arr < 0) or np.any(k_arr > points):
+    if np.any(k_arr < 0) or np.any(k_arr > steps):
         raise InvalidArgumentError(
-            "gain", f"must lie in [0, points] = [0, {points}] (the predictor contracts by 1 - gain/points), got {gain!r}"
+            "gain", f"must lie in [0, points] = [0, {steps}] (the predictor contracts by 1 - gain/points), got {gain!r}"
         )
     try:
         shape = np.broadcast_shapes(q0.shape[:-1], k_arr.shape)
@@ -99,7 +100,7 @@ def track_drift_compensated(
     n = robot.n
     S = x.shape[0]
     qf = np.broadcast_to(q0, shape + (n,)).reshape(-1, n).copy()
-    alpha = np.broadcast_to(k_arr, shape).reshape(-1) / points
+    alpha = np.broadcast_to(k_arr, shape).reshape(-1) / steps
     B = qf.shape[0]
     q_ref = qf.copy()
     path = np.full((B, S, n), np.nan)
@@ -120,26 +121,26 @@ def track_drift_compensated(
         for i, msg in zip(ids, msgs, strict=True):
             reason[i] = f"{msg} at s = {k / (S - 1):.4f} (sample {k} of {S - 1})"
 
-    def measure(ids: NDArray[np.intp], sv: FloatArray, k: int) -> NDArray[np.intp]:
+    def measure(ids: NDArray[np.intp], sv: FloatArray, k: int) -> None:
         np.minimum.at(min_manip, ids, np.prod(sv, axis=-1))
         min_sv[ids] = np.minimum(min_sv[ids], sv[:, -1])
         bad = sv[:, -1] < singular_tol
         if np.any(bad):
-            fail(ids[bad], k, "singular_jacobian", [f"singular Jacobian: smallest singular value {v:.3g}" for v in sv[bad, -1]])
-        return ids[~bad]
+            fail(
+                ids[bad],
+                k,
+                "singular_jacobian",
+                [f"singular Jacobian: smallest singular value {v:.3g}" for v in sv[bad, -1]],
+            )
 
     q = qf
+    measure(np.arange(B), np.linalg.svd(np.asarray(robot.jacobian(q)), compute_uv=False), 0)
     for k in range(1, S):
         ids = np.flatnonzero(alive)
         if ids.size == 0:
             break
         # 1. null-space predictor at q_k
-        J = np.asarray(robot.jacobian(q[ids]))
-        _, null_proj, sv = _pinv_and_null(J)
-        if k == 1:
-            keep = measure(ids, sv, 0)
-            null_proj = null_proj[np.isin(ids, keep)]
-            ids = keep
+        _, null_proj, _ = _pinv_and_null(np.asarray(robot.jacobian(q[ids])))
         q[ids] += alpha[ids, None] * np.einsum("bnp,bp->bn", null_proj, q_ref[ids] - q[ids])
         # 2. pseudo-inverse Newton corrector onto x(s_k), eq. (4)
         todo = ids
@@ -169,7 +170,9 @@ def track_drift_compensated(
         step = np.linalg.norm(q[ids] - path[ids, k - 1], axis=-1)
         jump = step > jump_bound
         if np.any(jump):
-            fail(ids[jump], k, "joint_jump", [f"joint jump of {v:.3g} rad (bound {jump_bound:.3g})" for v in step[jump]])
+            fail(
+                ids[jump], k, "joint_jump", [f"joint jump of {v:.3g} rad (bound {jump_bound:.3g})" for v in step[jump]]
+            )
             ids = ids[~jump]
         if ids.size == 0:
             continue

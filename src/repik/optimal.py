@@ -23,7 +23,8 @@ so every iterate satisfies forward kinematics to the projection tolerance.
   ``0, 1, S-1, 2, S-2, ...`` makes it banded (bandwidth ``3r - 1``), factorised by LAPACK's banded
   Cholesky (``scipy.linalg.cholesky_banded``), whose failure signals an indefinite matrix and raises the
   damping. The smallest eigenvalue at the end (``scipy.linalg.eig_banded``) is the second-order check:
-  positive means a strict local minimum.
+  positive means a strict local minimum. At a stationary point with negative curvature (a saddle) the method
+  steps along the most negative eigenvector and goes on.
 
 It is a local method. :func:`optimal_loop` runs it from several starts (repeatable loops of the section-4
 algorithm and pseudo-inverse loops closed up) and keeps the shortest; no result is ever longer than the loop
@@ -46,7 +47,7 @@ from repik._validation import as_float_array, positive_float, positive_int
 from repik.algorithm import solve_many
 from repik.errors import InvalidArgumentError
 from repik.families import Family, get_family
-from repik.kinematics import Kinematics
+from repik.kinematics import Kinematics, wrap_angle
 from repik.loops import Loop
 from repik.tracking import STATUS_OK, loop_length, prepare_loop, prepare_q_init, project_to_task, track_pinv
 
@@ -56,6 +57,8 @@ FloatArray = NDArray[np.float64]
 
 #: central-difference step (radians) for the curvature of the forward kinematics
 FD_STEP = 1e-5
+#: random entries of the automatic start search
+DEFAULT_SEARCH_ENTRIES = 32
 #: a start sample farther than this from its X-loop point (task units) is bad input, not projected
 START_LIMIT = 0.1
 
@@ -95,13 +98,16 @@ class OptimalResult:
 
     ``path`` ``(points + 1, n)`` radians with ``path[-1] == path[0]`` exactly; ``length`` (eq. 38, radians),
     ``closure`` / ``closure_max`` (2-norm and largest component of ``q(1) - q(0)``, zero by construction),
-    ``max_tracking_error`` (largest ``|x(s_k) - k(q_k)|`` over the samples), ``max_joint_step`` (longest chord),
+    ``max_tracking_error`` (largest ``|x(s_k) - k(q_k)|`` over the samples), ``max_joint_step`` (largest change of
+    one joint between consecutive samples),
     ``optimality`` (2-norm over all samples of the projected gradient = KKT residual; ``optimality_max`` the
     largest per-sample value), ``min_hessian_eigenvalue`` (smallest eigenvalue of the reduced Hessian of the
     Lagrangian: positive at a strict local minimum), ``min_singular_value`` of ``J`` along the loop.
     ``status``: ``"ok"`` when ``optimality <= gtol``, otherwise the winning start's status (``"max_iterations"``,
     ``"stalled"``) or ``"no_start"`` when no closed loop could be built at all. ``start`` is the record of the
     winning start, ``starts`` those of all starts; ``time`` the wall time of the whole call in seconds.
+    Joint limits are not constraints of the transcription: ``within_joint_limits`` says whether the loop
+    respects the robot's ``joint_limits`` (None when it has none).
     """
 
     path: FloatArray
@@ -120,6 +126,7 @@ class OptimalResult:
     iterations: int
     time: float
     fix_entry: bool
+    within_joint_limits: bool | None
     start: StartRecord | None
     starts: tuple[StartRecord, ...] = field(default=())
 
@@ -221,9 +228,10 @@ class _Problem:
     def tracking_error(self, Q: FloatArray) -> float:
         return float(np.max(np.linalg.norm(self.robot.task_error(self.x, self.robot.fk(Q)), axis=-1)))
 
-    def evaluate(self, Q: FloatArray, *, hessian: bool = True) -> _Geometry:
+    def evaluate(self, Q: FloatArray) -> _Geometry:
+        """Chords, tangent bases, projected gradient and reduced Hessian of the Lagrangian at ``Q`` ``(S, n)``."""
         robot = self.robot
-        S, n = Q.shape
+        n = Q.shape[-1]
         m = robot.m
         r = n - m
         D = np.roll(Q, -1, axis=0) - Q
@@ -231,28 +239,27 @@ class _Problem:
         U = D / ell[:, None]
         g = np.roll(U, 1, axis=0) - U  # dL/dq_k = u_{k-1} - u_k
         J = np.asarray(robot.jacobian(Q))
-        _, sv, vh = np.linalg.svd(J, full_matrices=True)
+        u, sv, vh = np.linalg.svd(J, full_matrices=True)
         N = vh[:, m:, :]
         G = np.einsum("srn,sn->sr", N, g)
-        diag = off = np.empty((S, r, r))
-        if hessian:
-            lam = np.linalg.solve(J @ np.swapaxes(J, -1, -2), np.einsum("smn,sn->sm", J, g)[..., None])[..., 0]
-            P = (np.eye(n) - U[:, :, None] * U[:, None, :]) / ell[:, None, None]  # Hessian of |q_{k+1} - q_k|
-            NP = N @ P
-            diag = NP @ np.swapaxes(N, -1, -2) + N @ np.roll(P, 1, axis=0) @ np.swapaxes(N, -1, -2)
-            off = -NP @ np.swapaxes(np.roll(N, -1, axis=0), -1, -2)
-            # curvature of the constraints: sum_i lambda_i d^2 k_i along the tangent directions
-            h = FD_STEP
-            dJ = (np.asarray(robot.jacobian(Q[:, None, :] + h * N)) - np.asarray(robot.jacobian(Q[:, None, :] - h * N)))
-            dJ /= 2.0 * h  # (S, r, m, n): derivative of J along N_j
-            C = np.einsum("sin,sjmn,sm->sij", N, dJ, lam)
-            diag = diag - 0.5 * (C + np.swapaxes(C, -1, -2))
-        if self.fix_entry:
+        # least-squares multipliers lambda_k = (J_k^T)^+ g_k, by the SVD (a singular J gives no curvature term)
+        inv = np.divide(1.0, sv, out=np.zeros_like(sv), where=sv > 1e-12 * max(1.0, float(sv.max())))
+        lam = np.einsum("smk,sk,skn,sn->sm", u, inv, vh[:, :m, :], g)
+        P = (np.eye(n) - U[:, :, None] * U[:, None, :]) / ell[:, None, None]  # Hessian of |q_{k+1} - q_k|
+        NP = N @ P
+        diag = NP @ np.swapaxes(N, -1, -2) + N @ np.roll(P, 1, axis=0) @ np.swapaxes(N, -1, -2)
+        off = -NP @ np.swapaxes(np.roll(N, -1, axis=0), -1, -2)
+        # curvature of the constraints: sum_i lambda_i d^2 k_i along the tangent directions
+        h = FD_STEP
+        dJ = np.asarray(robot.jacobian(Q[:, None, :] + h * N)) - np.asarray(robot.jacobian(Q[:, None, :] - h * N))
+        dJ /= 2.0 * h  # (S, r, m, n): derivative of J along N_j
+        C = np.einsum("sin,sjmn,sm->sij", N, dJ, lam)
+        diag = diag - 0.5 * (C + np.swapaxes(C, -1, -2))
+        if self.fix_entry:  # q_0 is no variable: v_0 = 0
             G[0] = 0.0
-            if hessian:
-                diag[0] = np.eye(r)
-                off[0] = 0.0
-                off[-1] = 0.0
+            diag[0] = np.eye(r)
+            off[0] = 0.0
+            off[-1] = 0.0
         return _Geometry(float(ell.sum()), D, N, G, diag, off, float(sv[:, -1].min()))
 
     def band(self, geo: _Geometry, mu: float) -> FloatArray:
@@ -289,7 +296,7 @@ class _Problem:
 
 
 def _decrease(Q: FloatArray, Qn: FloatArray, geo: _Geometry) -> float:
-    """``L(Q) - L(Qn)`` summed chord by chord without cancellation: ``|d| - |d'| = (d - d').(d + d') / (|d| + |d'|)``."""
+    """``L(Q) - L(Qn)`` chord by chord, free of cancellation: ``|d| - |d'| = (d - d').(d + d') / (|d| + |d'|)``."""
     Dn = np.roll(Qn, -1, axis=0) - Qn
     delta = geo.chords - Dn
     num = np.einsum("sn,sn->s", delta, geo.chords + Dn)
@@ -325,10 +332,10 @@ def _descend(prob: _Problem, Q: FloatArray, *, gtol: float, max_iterations: int)
     scale = float(np.mean(np.abs(np.diagonal(geo.diag, axis1=-2, axis2=-1))))
     mu_floor = 1e-10 * scale
     mu = 0.0
-    status, reason = "max_iterations", f"stopped after {max_iterations} iterations"
+    status, reason = "max_iterations", ""
     it = 0
     min_eig = float("nan")
-    while it < max_iterations:
+    while True:
         gnorm = geo.gnorm
         if gnorm <= gtol:
             # second-order check; leave a saddle along its most negative curvature direction
@@ -347,6 +354,9 @@ def _descend(prob: _Problem, Q: FloatArray, *, gtol: float, max_iterations: int)
             geo = prob.evaluate(Q)
             it += 1
             continue
+        if it >= max_iterations:
+            reason = f"projected gradient {gnorm:.3g} > gtol {gtol:.3g} after {max_iterations} iterations"
+            break
         accepted = False
         for _ in range(60):
             try:
@@ -406,9 +416,14 @@ def close_up(robot: Kinematics, x: ArrayLike, path: ArrayLike) -> tuple[FloatArr
     S = path.shape[-2] - 1
     w = (np.arange(S + 1) / S)[:, None]
     blended = path - w * (path[..., -1:, :] - path[..., :1, :])
-    q, ok = project_to_task(robot, blended[..., :-1, :], x[:-1], tol=1e-12, max_iterations=50)
+    finite = np.all(np.isfinite(path), axis=(-1, -2))  # a failed run (NaN samples) is not closed up
+    q = np.full(path.shape[:-2] + (S, path.shape[-1]), np.nan)
+    ok = np.zeros(path.shape[:-2], dtype=bool)
+    if np.any(finite):
+        q[finite], conv = project_to_task(robot, blended[finite][..., :-1, :], x[:-1], tol=1e-12, max_iterations=50)
+        ok[finite] = np.all(conv, axis=-1)
     closed = np.concatenate([q, q[..., :1, :]], axis=-2)
-    return closed, np.all(ok, axis=-1) & np.all(np.isfinite(path), axis=(-1, -2))
+    return closed, ok
 
 
 def _read_starts(starts: Any, n: int, S: int) -> tuple[list[FloatArray], list[FloatArray]]:
@@ -420,12 +435,11 @@ def _read_starts(starts: Any, n: int, S: int) -> tuple[list[FloatArray], list[Fl
     entries: list[FloatArray] = []
     paths: list[FloatArray] = []
     for item in items:
-        if hasattr(item, "path") and not isinstance(item, np.ndarray):
-            item = item.path
-        arr = as_float_array(item, "starts", last_dim=n, min_ndim=1)
+        from_result = hasattr(item, "path") and not isinstance(item, np.ndarray)
+        arr = as_float_array(item.path if from_result else item, "starts", last_dim=n, min_ndim=1)
         if arr.ndim == 1:
             entries.append(arr)
-        elif arr.ndim == 2 and not isinstance(starts, (list, tuple)):
+        elif arr.ndim == 2 and not from_result and not isinstance(starts, (list, tuple)):
             if arr.shape[0] == S + 1 and np.allclose(arr[0], arr[-1]):
                 raise InvalidArgumentError(
                     "starts",
@@ -436,6 +450,10 @@ def _read_starts(starts: Any, n: int, S: int) -> tuple[list[FloatArray], list[Fl
         elif arr.ndim == 2:
             if arr.shape[0] == S + 1 or arr.shape[0] == S:
                 paths.append(arr)
+            elif from_result:
+                raise InvalidArgumentError(
+                    "starts", f"a result with {arr.shape[0]} samples does not match points = {S} ({S + 1} samples)"
+                )
             else:
                 entries.extend(arr)
         elif arr.ndim == 3:
@@ -485,17 +503,47 @@ def _failed(label: str, reason: str, status: str = "failed") -> StartRecord:
     return StartRecord(label, status, reason, nan, nan, nan, 0, 0.0)
 
 
-def _search_entries(robot: Kinematics, x0: FloatArray, count: int, seed: int) -> FloatArray:
-    """``count`` random configurations (fixed ``seed``) projected onto the self-motion manifold at ``x(0)``."""
-    rng = np.random.default_rng(seed)
+def _periodic_joints(robot: Kinematics, q: FloatArray) -> NDArray[np.bool_]:
+    """Joints (without finite limits) along which the kinematics repeats after a full turn, checked at ``q``."""
+    n = robot.n
+    err = np.linalg.norm(robot.task_error(robot.fk(q), robot.fk(q + 2.0 * np.pi * np.eye(n))), axis=-1)
+    periodic = err < 1e-9
     limits = getattr(robot, "joint_limits", None)
     if limits is not None:
-        lo, hi = (np.broadcast_to(np.asarray(v, dtype=np.float64), (robot.n,)) for v in limits)
-    else:
-        lo, hi = np.full(robot.n, -np.pi), np.full(robot.n, np.pi)
+        lo, hi = (np.broadcast_to(np.asarray(v, dtype=np.float64), (n,)) for v in limits)
+        periodic &= ~(np.isfinite(lo) | np.isfinite(hi))
+    return periodic
+
+
+def _wrap_periodic(robot: Kinematics, path: FloatArray) -> FloatArray:
+    """Shift periodic joints of a loop ``(..., S, n)`` by whole turns so that its entry lies in ``[-pi, pi)``."""
+    periodic = _periodic_joints(robot, path.reshape(-1, path.shape[-1])[0])
+    q0 = path[..., :1, :]
+    return path + np.where(periodic, wrap_angle(q0) - q0, 0.0)
+
+
+def _search_entries(robot: Kinematics, x0: FloatArray, count: int, seed: int) -> FloatArray:
+    """``count`` random configurations (fixed ``seed``) projected onto the self-motion manifold at ``x(0)``
+    (periodic joints wrapped into ``[-pi, pi)``)."""
+    rng = np.random.default_rng(seed)
+    limits = getattr(robot, "joint_limits", None)
+    lo, hi = np.full(robot.n, -np.pi), np.full(robot.n, np.pi)
+    if limits is not None:
+        lo_l, hi_l = (np.broadcast_to(np.asarray(v, dtype=np.float64), (robot.n,)) for v in limits)
+        finite = np.isfinite(lo_l) & np.isfinite(hi_l)
+        lo, hi = np.where(finite, lo_l, lo), np.where(finite, hi_l, hi)
     q = rng.uniform(lo, hi, size=(count, robot.n))
     qp, ok = project_to_task(robot, q, x0, tol=1e-12)
-    return qp[ok]
+    qp = qp[ok]
+    return _wrap_periodic(robot, qp[:, None, :])[:, 0, :] if len(qp) else qp
+
+
+def _within_limits(robot: Kinematics, path: FloatArray) -> bool | None:
+    limits = getattr(robot, "joint_limits", None)
+    if limits is None:
+        return None
+    lo, hi = (np.asarray(v, dtype=np.float64) for v in limits)
+    return bool(np.all((path >= lo) & (path <= hi)))
 
 
 # -- the public function ---------------------------------------------------------------------------------
@@ -507,7 +555,7 @@ def optimal_loop(
     starts: Any = None,
     fix_entry: bool = False,
     family: str | Family = "linear",
-    search_entries: int = 32,
+    search_entries: int | None = None,
     max_starts: int = 4,
     seed: int = 0,
     gtol: float = 1e-9,
@@ -518,8 +566,9 @@ def optimal_loop(
 
     ``points`` equal steps in ``s`` (``points + 1`` samples, the last equal to the first). ``starts``:
 
-    - ``None``: ``search_entries`` random configurations (``seed``) projected onto the self-motion manifold at
-      ``x(0)``, each giving two closed loops (below);
+    - ``None``: ``search_entries`` (default 32) random configurations (``seed``; uniform in the joint limits,
+      or in ``[-pi, pi)``) projected onto the self-motion manifold at ``x(0)``, each giving two closed loops
+      as an entry does (below); with ``starts`` given, ``search_entries`` (default 0) adds such entries;
     - entry configurations ``(n,)`` or ``(B, n)`` radians (projected onto ``x(0)`` if slightly off): each gives
       the repeatable loop of the section-4 algorithm with ``family`` and its pseudo-inverse loop (eq. 4)
       closed up by :func:`close_up`;
@@ -528,7 +577,8 @@ def optimal_loop(
       X-loop point;
     - a list mixing these.
 
-    The ``max_starts`` shortest starts are optimised and the shortest result is returned. With
+    The ``max_starts`` shortest starts are optimised and the shortest result is returned, its joints that repeat
+    after a full turn shifted by whole turns so that ``q(0)`` lies in ``[-pi, pi)``. With
     ``fix_entry=True`` the first sample stays at the start's entry (the shortest closed loop *through* that
     entry). The descent stops when the projected gradient's 2-norm is at most ``gtol`` or after
     ``max_iterations`` Newton iterations per start; every sample satisfies forward kinematics to ``tol``.
@@ -539,7 +589,9 @@ def optimal_loop(
     tol = positive_float(tol, "tol")
     max_iterations = positive_int(max_iterations, "max_iterations")
     max_starts = positive_int(max_starts, "max_starts")
-    search_entries = positive_int(search_entries, "search_entries")
+    if search_entries is None:
+        search_entries = DEFAULT_SEARCH_ENTRIES if starts is None else 0
+    search_entries = positive_int(search_entries, "search_entries", minimum=0 if starts is not None else 1)
     if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)):
         raise InvalidArgumentError("seed", f"expected an integer, got {seed!r}")
     if not isinstance(fix_entry, (bool, np.bool_)):
@@ -552,16 +604,18 @@ def optimal_loop(
     n = robot.n
 
     # 1. candidate closed loops
-    if starts is None:
-        entries_arr = _search_entries(robot, x[0], search_entries, int(seed))
-        labels = [f"search entry {i} {_fmt(q)}" for i, q in enumerate(entries_arr)]
-        paths: list[FloatArray] = []
-    else:
-        entry_list, paths = _read_starts(starts, n, S)
-        entries_arr = (
-            prepare_q_init(robot, x[0], np.asarray(entry_list), tol=tol) if entry_list else np.empty((0, n))
-        )
-        labels = [f"entry {_fmt(q)}" for q in entries_arr]
+    entry_list, paths = ([], []) if starts is None else _read_starts(starts, n, S)
+    entries_arr = np.empty((0, n))
+    if entry_list:
+        try:
+            entries_arr = prepare_q_init(robot, x[0], np.asarray(entry_list), tol=tol)
+        except InvalidArgumentError as exc:
+            raise InvalidArgumentError("starts", f"entry configurations: {str(exc).split(': ', 1)[-1]}") from None
+    labels = [f"entry {_fmt(q)}" for q in entries_arr]
+    if search_entries:
+        found = _search_entries(robot, x[0], search_entries, int(seed))
+        labels += [f"search entry {i} {_fmt(q)}" for i, q in enumerate(found)]
+        entries_arr = np.concatenate([entries_arr, found])
     candidates: list[tuple[str, FloatArray]] = []
     records: list[StartRecord] = []
     if len(entries_arr):
@@ -577,7 +631,9 @@ def optimal_loop(
                 "starts", f"path {i} misses the X-loop by {miss[k]:.3g} at sample {k}: not a loop of this X-loop"
             )
         if p.shape[0] == S + 1 and not np.allclose(p[0], p[-1], atol=1e-6):
-            raise InvalidArgumentError("starts", f"path {i} is not closed (|q(1) - q(0)| = {np.abs(p[-1] - p[0]).max():.3g})")
+            raise InvalidArgumentError(
+                "starts", f"path {i} is not closed (|q(1) - q(0)| = {np.abs(p[-1] - p[0]).max():.3g})"
+            )
         candidates.append((f"path {i}", np.concatenate([q, q[:1]])))
 
     prob = _Problem(robot, x[:S], bool(fix_entry), tol)
@@ -597,7 +653,11 @@ def optimal_loop(
     best: tuple[_Descent, StartRecord] | None = None
     for j, (L0, label, q) in enumerate(ranked):
         if j >= max_starts:
-            records.append(StartRecord(label, "skipped", f"not among the {max_starts} shortest starts", L0, L0, float("nan"), 0, 0.0))
+            records.append(
+                StartRecord(
+                    label, "skipped", f"not among the {max_starts} shortest starts", L0, L0, float("nan"), 0, 0.0
+                )
+            )
             continue
         t1 = time.perf_counter()
         d = _descend(prob, q, gtol=gtol, max_iterations=max_iterations)
@@ -618,11 +678,12 @@ def optimal_loop(
             path=np.full((S + 1, n), np.nan), s=s, status="no_start", reason=f"no closed loop to start from ({why})",
             length=nan, closure=nan, closure_max=nan, max_tracking_error=nan, max_joint_step=nan, optimality=nan,
             optimality_max=nan, min_hessian_eigenvalue=nan, min_singular_value=nan, iterations=0,
-            time=time.perf_counter() - t0, fix_entry=bool(fix_entry), start=None, starts=tuple(records),
+            time=time.perf_counter() - t0, fix_entry=bool(fix_entry), within_joint_limits=None, start=None,
+            starts=tuple(records),
         )  # fmt: skip
     d, rec = best
-    path = np.concatenate([d.Q, d.Q[:1]])
-    step = np.linalg.norm(np.diff(path, axis=0), axis=-1)
+    path = _wrap_periodic(robot, np.concatenate([d.Q, d.Q[:1]]))
+    step = np.abs(np.diff(path, axis=0))
     per_sample = np.linalg.norm(d.geo.G, axis=-1)
     return OptimalResult(
         path=path,
@@ -630,9 +691,9 @@ def optimal_loop(
         status=d.status,
         reason=f"{d.reason} (start: {rec.label})",
         length=float(loop_length(path)),
-        closure=0.0,
-        closure_max=0.0,
-        max_tracking_error=prob.tracking_error(d.Q),
+        closure=float(np.linalg.norm(path[-1] - path[0])),
+        closure_max=float(np.max(np.abs(path[-1] - path[0]))),
+        max_tracking_error=prob.tracking_error(path[:-1]),
         max_joint_step=float(step.max()),
         optimality=d.geo.gnorm,
         optimality_max=float(per_sample.max()),
@@ -641,6 +702,7 @@ def optimal_loop(
         iterations=d.iterations,
         time=time.perf_counter() - t0,
         fix_entry=bool(fix_entry),
+        within_joint_limits=_within_limits(robot, path),
         start=rec,
         starts=tuple(records),
     )

@@ -112,7 +112,11 @@ def _captured_stderr() -> Iterator[list[str]]:
     lines: list[str] = []
     with tempfile.TemporaryFile() as tmp:
         sys.stderr.flush()
-        saved = os.dup(2)
+        try:
+            saved = os.dup(2)
+        except OSError:  # no descriptor 2 to redirect: parse without the details
+            yield lines
+            return
         os.dup2(tmp.fileno(), 2)
         try:
             yield lines
@@ -160,7 +164,7 @@ def _skew(a: FloatArray) -> FloatArray:
 
 
 def _frame_parent(frame: Any) -> int:
-    return int(getattr(frame, "parentJoint", getattr(frame, "parent", 0)))
+    return int(frame.parentJoint if hasattr(frame, "parentJoint") else frame.parent)
 
 
 # -- the robot -------------------------------------------------------------------------------------------
@@ -249,7 +253,7 @@ class UrdfArm:
         def frame_id(name: str | None, argument: str) -> int:
             if not isinstance(name, str) or not model.existFrame(name):
                 bodies = [f.name for f in model.frames if str(f.type) == "BODY"]
-                shown = ", ".join(bodies[:8]) + (", ..." if len(bodies) > 8 else "")
+                shown = ", ".join(bodies if len(bodies) <= 16 else [*bodies[:6], "...", *bodies[-6:]])
                 raise InvalidArgumentError(
                     argument,
                     f"no frame named {name!r} in robot {model.name!r}; its links are: {shown} "
@@ -290,17 +294,14 @@ class UrdfArm:
             jm = model.joints[j]
             short = jm.shortname()
             name = model.names[j]
-            S = np.asarray(data.joints[j].S, dtype=np.float64).reshape(6)
-            if short in _REVOLUTE or short in _CONTINUOUS:
-                kind, a = "revolute", S[3:]
-            elif short in _PRISMATIC:
-                kind, a = "prismatic", S[:3]
-            else:
+            if not (short in _REVOLUTE or short in _CONTINUOUS or short in _PRISMATIC):
                 raise InvalidArgumentError(
                     "path",
                     f"joint {name!r} on the chain to {tip!r} is a {short.removeprefix('JointModel')} joint: "
                     "only revolute, continuous and prismatic joints are supported",
                 )
+            S = np.asarray(data.joints[j].S, dtype=np.float64).reshape(6)  # motion subspace (linear; angular)
+            kind, a = ("prismatic", S[:3]) if short in _PRISMATIC else ("revolute", S[3:])
             if short in _CONTINUOUS:
                 lo, hi = -np.inf, np.inf
             else:
@@ -356,13 +357,22 @@ class UrdfArm:
         self._rot = rot
         self.axes = _axes_text(pos, rot)
         self._rows = pos + tuple(3 + i for i in rot)
-        origins, zs, _, R0 = self._chain_state(np.zeros(self.n))
+        origins, zs, tip0, R0 = self._chain_state(np.zeros(self.n))
         # ball of reach about the first joint's origin (fixed in the base frame): links' lengths plus travel
         travel = np.where(self._revolute, 0.0, np.maximum(np.abs(self._lower), np.abs(self._upper)))
         self._center = origins[0].copy()
         self._reach = float(
             np.linalg.norm(self._trans_p[1:], axis=-1).sum() + np.linalg.norm(self._tip_t) + travel.sum()
         )
+        self._planar = False
+        if len(pos) == 2:
+            k = 3 - sum(pos)  # the normal of the plane of the two kept position axes
+            heights = np.append(origins[:, k], tip0[k])
+            turns = np.abs(zs[:, k]) >= 1.0 - _PARALLEL_TOL
+            slides = np.abs(zs[:, k]) <= _PARALLEL_TOL
+            self._planar = bool(
+                np.all(np.where(self._revolute, turns, slides)) and np.ptp(heights) <= 1e-12 * max(1.0, self._reach)
+            )
         self._angle_axis: int | None = None
         if len(rot) == 1:
             k = rot[0]
@@ -527,12 +537,37 @@ class UrdfArm:
         dist = np.linalg.norm(x[..., : len(pos)] - self._center[pos], axis=-1)
         return dist <= self._reach - margin + 1e-12 * max(1.0, self._reach)
 
-    def joint_positions(self, q: ArrayLike) -> FloatArray:
-        """Base origin, every joint's origin and the tip, ``(..., n + 2, 3)`` in the base frame (the
-        stroboscopic plots draw their x, y projection)."""
+    def joint_origins(self, q: ArrayLike) -> FloatArray:
+        """Base origin, every joint's origin and the tip, ``(..., n + 2, 3)`` in the base frame."""
         origins, _, p, _ = self._chain_state(self._q(q))
         zero = np.zeros(p.shape[:-1] + (1, 3))
         return np.concatenate([zero, origins, p[..., None, :]], axis=-2)
+
+    @property
+    def planar(self) -> bool:
+        """Whether the chain moves in the plane of its two position axes: every revolute joint turns about the
+        plane's normal, every prismatic joint slides in the plane, and all joint origins and the tip lie in
+        one plane parallel to it (as for the pendula of the paper)."""
+        return self._planar
+
+    @property
+    def joint_positions(self) -> Any:
+        """For a :attr:`planar` chain, ``joint_positions(q)``: the first joint's origin, the following joints'
+        origins and the tip in the two position coordinates, ``(..., n + 1, 2)``, as
+        :meth:`PlanarArm.joint_positions <repik.kinematics.PlanarArm.joint_positions>` gives them (plots and
+        the planar self-collision test use it). A spatial chain has no such attribute (``hasattr`` is false):
+        use :meth:`joint_origins`."""
+        if not self._planar:
+            raise AttributeError(
+                f"joint_positions: the chain of {self.model.name!r} with axes {self.axes!r} is not planar; "
+                "use joint_origins(q) for its 3D joint positions"
+            )
+        return self._joint_positions_2d
+
+    def _joint_positions_2d(self, q: ArrayLike) -> FloatArray:
+        origins, _, p, _ = self._chain_state(self._q(q))
+        pts = np.concatenate([origins, p[..., None, :]], axis=-2)
+        return pts[..., list(self._pos)]
 
     def within_limits(self, q: ArrayLike, *, margin: float = 0.0) -> NDArray[np.bool_]:
         """Whether configurations ``(..., n)`` respect the URDF joint limits (shrunk by ``margin``)."""

@@ -146,7 +146,11 @@ def make_task_loop(
         )
     if interpolation not in ("linear", "spline"):
         raise InvalidArgumentError("--interpolation", f"expected linear or spline, got {interpolation!r}")
+    if interpolation == "spline" and loop_csv is None:
+        raise InvalidArgumentError("--interpolation", "applies to --loop-csv only")
     if not isinstance(robot, UrdfArm):
+        if interpolation == "spline":
+            raise InvalidArgumentError("--interpolation", "spline applies to spatial CSV loops (x,y,z columns)")
         if circle3d is not None:
             raise InvalidArgumentError("--circle3d", "a planar arm (--arm) traces planar loops: use --circle")
         if rpy is not None:
@@ -162,6 +166,8 @@ def make_task_loop(
             )
         if rpy is not None:
             raise InvalidArgumentError("--rpy", f"the task {robot.axes} has one angle: give --orientation DEG")
+        if interpolation == "spline":
+            raise InvalidArgumentError("--interpolation", "spline applies to spatial CSV loops (x,y,z columns)")
         return make_loop(circle, loop_csv, robot.task, orientation)
     if not spatial:
         raise InvalidArgumentError(

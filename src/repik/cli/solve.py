@@ -158,6 +158,10 @@ def solve_cmd(
         rpy=rpy,
         interpolation=interpolation,
     )
+    if plot is not None and not hasattr(robot, "joint_positions"):
+        raise InvalidArgumentError(
+            "--plot", "stroboscopic views need a planar chain (--arm, or a planar URDF, --axes xy)"
+        )
     q0 = q_from_deg(q_init, "--q-init", robot.n)
     if method == "pinv":
         result: SolveResult | TrackResult = track_pinv(robot, loop, q0, points=points)
