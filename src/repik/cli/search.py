@@ -11,11 +11,22 @@ import typer
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 
 from repik.cli import app
-from repik.cli._common import err_console, fmt_deg, kv_table, make_arm, make_loop, print_json
+from repik.cli._common import err_console, fmt_deg, kv_table, print_json
+from repik.cli._robot import (
+    AxesOpt,
+    BaseOpt,
+    Circle3DOpt,
+    InterpolationOpt,
+    RpyOpt,
+    TipOpt,
+    UrdfOpt,
+    make_robot_and_loop,
+)
 from repik.cli.solve import ArmOpt, CircleOpt, CsvOpt, OrientOpt, TaskOpt
 from repik.entry import SearchResult, search
 from repik.errors import InvalidArgumentError
 from repik.families import FAMILIES
+from repik.kinematics import PlanarArm
 
 
 @contextmanager
@@ -71,10 +82,17 @@ def search_payload(result: SearchResult) -> dict[str, Any]:
 @app.command("search")
 def search_cmd(
     arm: ArmOpt = None,
+    urdf: UrdfOpt = None,
+    tip: TipOpt = None,
+    base: BaseOpt = None,
+    axes: AxesOpt = None,
     circle: CircleOpt = None,
+    circle3d: Circle3DOpt = None,
     loop_csv: CsvOpt = None,
+    interpolation: InterpolationOpt = "linear",
     task: TaskOpt = "position",
     orientation: OrientOpt = None,
+    rpy: RpyOpt = None,
     family: Annotated[
         str, typer.Option("--family", help="linear | diagonal-quadratic | quadratic | harmonic")
     ] = "linear",
@@ -102,8 +120,24 @@ def search_cmd(
         raise InvalidArgumentError("--grid-step", f"must be positive, got {grid_step}")
     if joint_limit is not None and joint_limit <= 0:
         raise InvalidArgumentError("--joint-limit", f"must be positive, got {joint_limit}")
-    robot = make_arm(arm, task)
-    loop = make_loop(circle, loop_csv, task, orientation)
+    robot, loop = make_robot_and_loop(
+        arm=arm,
+        urdf=urdf,
+        tip=tip,
+        base=base,
+        axes=axes,
+        task=task,
+        circle=circle,
+        circle3d=circle3d,
+        loop_csv=loop_csv,
+        orientation=orientation,
+        rpy=rpy,
+        interpolation=interpolation,
+    )
+    if method == "grid" and not isinstance(robot, PlanarArm):
+        raise InvalidArgumentError("--method", "grid entries need a planar --arm; use --method random for URDF arms")
+    if plot is not None and not hasattr(robot, "joint_positions"):
+        raise InvalidArgumentError("--plot", "stroboscopic views need a planar chain (--arm, or a planar URDF)")
     limits = None if joint_limit is None else (-np.deg2rad(joint_limit), np.deg2rad(joint_limit))
     try:
         with progress_bar(err_console.is_terminal) as update:
