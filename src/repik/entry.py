@@ -35,6 +35,7 @@ __all__ = [
     "dedupe",
     "given_entries",
     "grid_entries",
+    "periodic_joints",
     "random_entries",
     "search",
     "segment_distances",
@@ -56,26 +57,46 @@ class EntrySet:
         return int(self.q.shape[0])
 
 
-def dedupe(q: ArrayLike, *, tol: float = 1e-6) -> FloatArray:
-    """Remove configurations equal to an earlier one within ``tol`` (max-norm, angles modulo 2 pi)."""
-    q = np.asarray(q, dtype=np.float64)
-    if len(q) == 0:
-        return q
+def periodic_joints(robot: Kinematics, q: ArrayLike | None = None) -> NDArray[np.bool_]:
+    """Joints without finite limits along which the kinematics repeats after a full turn (revolute joints),
+    checked numerically at ``q`` (default: zeros); a prismatic joint is never periodic."""
+    n = robot.n
+    q = np.zeros(n) if q is None else np.asarray(q, dtype=np.float64).reshape(-1, n)[0]
+    err = np.linalg.norm(robot.task_error(robot.fk(q), robot.fk(q + 2.0 * np.pi * np.eye(n))), axis=-1)
+    lo, hi = _limits(robot, None)
+    return (err < 1e-9) & ~(np.isfinite(lo) | np.isfinite(hi))
+
+
+def _wrap(q: FloatArray, periodic: NDArray[np.bool_] | None) -> FloatArray:
     wrapped = (q + np.pi) % (2 * np.pi) - np.pi
-    keys = np.round(wrapped / tol).astype(np.int64)
-    _, first = np.unique(keys, axis=0, return_index=True)
-    keep = np.sort(first)
-    # rounding can split two near-equal configurations across a cell boundary: check neighbours exactly
-    out: list[int] = []
-    kept = wrapped[keep]
-    for i, idx in enumerate(keep):
-        if out:
-            d = np.abs(kept[:i][np.isin(keep[:i], out)] - kept[i])
-            d = np.minimum(d, 2 * np.pi - d)
-            if d.size and np.any(np.max(d, axis=-1) <= tol):
-                continue
-        out.append(int(idx))
-    return q[np.array(out, dtype=np.intp)]
+    return wrapped if periodic is None else np.where(periodic, wrapped, q)
+
+
+def dedupe(q: ArrayLike, *, tol: float = 1e-6, periodic: ArrayLike | None = None) -> FloatArray:
+    """Remove configurations equal to an earlier one within ``tol`` (max-norm); angles of the ``periodic``
+    joints (default: all) are compared modulo 2 pi. Uses a periodic k-d tree (scipy), so it scales to large
+    candidate sets; the first of each group of duplicates is kept, order preserved."""
+    from scipy.spatial import cKDTree
+
+    q = np.asarray(q, dtype=np.float64)
+    if len(q) <= 1:
+        return q
+    per = np.ones(q.shape[-1], dtype=bool) if periodic is None else np.asarray(periodic, dtype=bool)
+    two_pi = 2.0 * np.pi
+    lo = q.min(axis=0)
+    span = q.max(axis=0) - lo
+    data = np.where(per, np.mod(q, two_pi), q - lo)
+    box = np.where(per, two_pi, span + 4.0 * tol + 1.0)
+    data = np.where(data >= box, data - box, data)
+    pairs = cKDTree(data, boxsize=box).query_pairs(r=tol, p=np.inf, output_type="ndarray")
+    keep = np.ones(len(q), dtype=bool)
+    if len(pairs):
+        pairs = np.sort(pairs, axis=1)
+        pairs = pairs[np.lexsort((pairs[:, 1], pairs[:, 0]))]
+        for i, j in pairs:
+            if keep[i]:
+                keep[j] = False
+    return q[keep]
 
 
 def _two_link(p: FloatArray, target: FloatArray, a1: float, a2: float, base_angle: FloatArray) -> list[FloatArray]:
@@ -159,8 +180,9 @@ def random_entries(
     q = rng.uniform(lo, hi, size=(samples, robot.n))
     qp, ok = project_to_task(robot, q, np.asarray(x0, dtype=np.float64), tol=tol)
     qp = qp[ok]
-    qp = (qp + np.pi) % (2 * np.pi) - np.pi
-    return EntrySet(dedupe(qp, tol=dedupe_tol), samples, "random")
+    periodic = periodic_joints(robot)
+    qp = _wrap(qp, periodic)
+    return EntrySet(dedupe(qp, tol=dedupe_tol, periodic=periodic), samples, "random")
 
 
 def given_entries(robot: Kinematics, x0: ArrayLike, q: ArrayLike, *, tol: float = 1e-10) -> EntrySet:
@@ -170,7 +192,8 @@ def given_entries(robot: Kinematics, x0: ArrayLike, q: ArrayLike, *, tol: float 
         raise InvalidArgumentError("q_inits", "is empty")
     from repik.tracking import prepare_q_init
 
-    return EntrySet(dedupe(prepare_q_init(robot, x0, q, tol=tol)), len(q), "given")
+    q0 = prepare_q_init(robot, x0, q, tol=tol)
+    return EntrySet(dedupe(q0, periodic=periodic_joints(robot)), len(q), "given")
 
 
 # -- acceptability -----------------------------------------------------------------------------------------
