@@ -234,6 +234,8 @@ def _solve_batch(
         better = ok & (length < best_len[ids])
         bi = ids[better]
         best_len[bi] = length[better]
+        if c == 0:
+            best_path[ids] = tr.path  # a failed first iteration keeps its path (NaN after the failure)
         best_path[bi] = tr.path[better]
         best_coeffs[bi] = aug.coefficients[better]
         for name in (
@@ -272,8 +274,6 @@ def _solve_batch(
         if progress is not None:
             progress(c + 1, int(active.sum()))
     assert first_track is not None
-    never = np.isinf(best_len)
-    best_path[never] = np.nan
     track = TrackResult(
         path=best_path,
         s=first_track.s,

@@ -39,6 +39,7 @@ __all__ = [
     "random_entries",
     "search",
     "segment_distances",
+    "wrap_entries",
 ]
 
 FloatArray = NDArray[np.float64]
@@ -58,13 +59,26 @@ class EntrySet:
 
 
 def periodic_joints(robot: Kinematics, q: ArrayLike | None = None) -> NDArray[np.bool_]:
-    """Joints without finite limits along which the kinematics repeats after a full turn (revolute joints),
-    checked numerically at ``q`` (default: zeros); a prismatic joint is never periodic."""
+    """Joints along which the kinematics repeats after a full turn (revolute joints), checked numerically at
+    ``q`` (default: zeros); a prismatic joint is never periodic."""
     n = robot.n
     q = np.zeros(n) if q is None else np.asarray(q, dtype=np.float64).reshape(-1, n)[0]
     err = np.linalg.norm(robot.task_error(robot.fk(q), robot.fk(q + 2.0 * np.pi * np.eye(n))), axis=-1)
-    lo, hi = _limits(robot, None)
-    return (err < 1e-9) & ~(np.isfinite(lo) | np.isfinite(hi))
+    return err < 1e-9
+
+
+def wrap_entries(robot: Kinematics, q: ArrayLike, *, joint_limits: Any = None) -> FloatArray:
+    """The representative of each configuration ``(..., n)`` modulo full turns of its periodic joints: in
+    ``[-pi, pi)``, or shifted by a whole turn into the joint limits where that brings it inside them."""
+    q = np.asarray(q, dtype=np.float64)
+    periodic = periodic_joints(robot)
+    lo, hi = _limits(robot, joint_limits)
+    wrapped = _wrap(q, periodic)
+    for shift in (2.0 * np.pi, -2.0 * np.pi):
+        outside = (wrapped < lo) | (wrapped > hi)
+        moved = wrapped + shift
+        wrapped = np.where(periodic & outside & (moved >= lo) & (moved <= hi), moved, wrapped)
+    return wrapped
 
 
 def _wrap(q: FloatArray, periodic: NDArray[np.bool_] | None) -> FloatArray:
@@ -179,10 +193,8 @@ def random_entries(
     hi = np.where(np.isfinite(hi), hi, np.pi)
     q = rng.uniform(lo, hi, size=(samples, robot.n))
     qp, ok = project_to_task(robot, q, np.asarray(x0, dtype=np.float64), tol=tol)
-    qp = qp[ok]
-    periodic = periodic_joints(robot)
-    qp = _wrap(qp, periodic)
-    return EntrySet(dedupe(qp, tol=dedupe_tol, periodic=periodic), samples, "random")
+    qp = wrap_entries(robot, qp[ok])
+    return EntrySet(dedupe(qp, tol=dedupe_tol, periodic=periodic_joints(robot)), samples, "random")
 
 
 def given_entries(robot: Kinematics, x0: ArrayLike, q: ArrayLike, *, tol: float = 1e-10) -> EntrySet:
