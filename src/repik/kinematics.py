@@ -75,8 +75,6 @@ class PlanarArm:
             raise InvalidArgumentError("link_lengths", f"every link length must be positive, got {a.tolist()}")
         if self.task not in ("position", "pose"):
             raise InvalidArgumentError("task", f"expected 'position' or 'pose', got {self.task!r}")
-        if self.task == "pose" and a.size < 4:
-            raise InvalidArgumentError("link_lengths", "a pose task (m = 3) needs at least 4 links to be redundant")
         object.__setattr__(self, "link_lengths", tuple(float(v) for v in a))
         if self.joint_limits is not None:
             lim = as_float_array(self.joint_limits, "joint_limits")
