@@ -181,25 +181,17 @@ def track_drift_compensated(
         max_err[ids] = np.maximum(max_err[ids], err)
         measure(ids, np.linalg.svd(np.asarray(robot.jacobian(q[ids])), compute_uv=False), k)
     ok = status == STATUS_OK
-    length = np.where(ok, loop_length(np.where(ok[:, None, None], path, 0.0)), np.nan)
-    diff = np.nan_to_num(path[:, -1] - path[:, 0])
-    closure = np.where(ok, np.linalg.norm(diff, axis=-1), np.nan)
-    closure_max = np.where(ok, np.max(np.abs(diff), axis=-1), np.nan)
-
-    def shaped(v: NDArray[Any]) -> Any:
-        return _unwrap(v.reshape(shape + v.shape[1:]))
-
-    return TrackResult(
-        path=path.reshape(shape + (S, n)),
-        s=np.linspace(0.0, 1.0, S),
-        status=shaped(status),
-        reason=shaped(reason),
-        failed_sample=shaped(failed),
-        length=shaped(length),
-        closure=shaped(closure),
-        closure_max=shaped(closure_max),
-        max_tracking_error=shaped(np.where(ok, max_err, np.nan)),
-        min_manipulability=shaped(min_manip),
-        min_singular_value=shaped(min_sv),
-        newton_iterations=shaped(iters),
+    length = np.full(B, np.nan)
+    length[ok] = loop_length(path[ok])
+    return TrackResult.from_arrays(
+        path,
+        shape,
+        status=status,
+        reason=reason,
+        failed=failed,
+        length=length,
+        max_err=max_err,
+        min_manip=min_manip,
+        min_sv=min_sv,
+        iters=iters,
     )

@@ -92,6 +92,45 @@ class TrackResult:
     def batch_shape(self) -> tuple[int, ...]:
         return tuple(self.path.shape[:-2])
 
+    @classmethod
+    def from_arrays(
+        cls,
+        path: FloatArray,
+        batch_shape: tuple[int, ...],
+        *,
+        status: NDArray[Any],
+        reason: NDArray[Any],
+        failed: NDArray[np.int64],
+        length: FloatArray,
+        max_err: FloatArray,
+        min_manip: FloatArray,
+        min_sv: FloatArray,
+        iters: NDArray[np.int64],
+    ) -> TrackResult:
+        """Assemble a result from flat per-entry arrays ``(B, ...)`` of a tracker (closures computed here;
+        lengths, closures and errors of failed entries become NaN), reshaped to ``batch_shape``."""
+        _, S, n = path.shape
+        ok = np.asarray(status) == STATUS_OK
+        diff = np.nan_to_num(path[:, -1] - path[:, 0])
+
+        def shaped(v: NDArray[Any]) -> Any:
+            return _unwrap(v.reshape(batch_shape + v.shape[1:]))
+
+        return cls(
+            path=path.reshape(batch_shape + (S, n)),
+            s=np.linspace(0.0, 1.0, S),
+            status=shaped(np.asarray(status, dtype=object)),
+            reason=shaped(np.asarray(reason, dtype=object)),
+            failed_sample=shaped(failed),
+            length=shaped(np.where(ok, length, np.nan)),
+            closure=shaped(np.where(ok, np.linalg.norm(diff, axis=-1), np.nan)),
+            closure_max=shaped(np.where(ok, np.max(np.abs(diff), axis=-1), np.nan)),
+            max_tracking_error=shaped(np.where(ok, max_err, np.nan)),
+            min_manipulability=shaped(min_manip),
+            min_singular_value=shaped(min_sv),
+            newton_iterations=shaped(iters),
+        )
+
     def __getitem__(self, index: Any) -> TrackResult:
         if not self.batch_shape:
             raise IndexError("not a batch")
@@ -447,26 +486,17 @@ def _track(
             int(status[i]), int(failed[i]), S, float(detail[i]), max_newton=max_newton, jump_bound=jump_bound
         )
     codes = np.array(_CODES, dtype=object)[status]
-    diff = np.nan_to_num(path[:, -1] - path[:, 0])
-    closure = np.where(ok, np.linalg.norm(diff, axis=-1), np.nan)
-    closure_max = np.where(ok, np.max(np.abs(diff), axis=-1), np.nan)
-
-    def shaped(v: NDArray[Any]) -> Any:
-        return _unwrap(v.reshape(batch_shape + v.shape[1:]))
-
-    return TrackResult(
-        path=path.reshape(batch_shape + (S, n)),
-        s=np.linspace(0.0, 1.0, S),
-        status=shaped(codes),
-        reason=shaped(reason),
-        failed_sample=shaped(failed),
-        length=shaped(length),
-        closure=shaped(closure),
-        closure_max=shaped(closure_max),
-        max_tracking_error=shaped(np.where(ok, max_err, np.nan)),
-        min_manipulability=shaped(min_manip),
-        min_singular_value=shaped(min_sv),
-        newton_iterations=shaped(iters),
+    return TrackResult.from_arrays(
+        path,
+        batch_shape,
+        status=codes,
+        reason=reason,
+        failed=failed,
+        length=length,
+        max_err=max_err,
+        min_manip=min_manip,
+        min_sv=min_sv,
+        iters=iters,
     )
 
 
