@@ -6,6 +6,7 @@ robot manipulators", Bull. Pol. Ac.: Tech. 65(2), 2017. Radians inside, degrees 
 
 from repik.algorithm import BatchSolveResult, IterationRecord, SolveResult, solve, solve_many
 from repik.augmentation import Augmentation, criterion, fit_augmentation
+from repik.baselines import track_drift_compensated
 from repik.errors import InvalidArgumentError, RepikError
 from repik.families import (
     DiagonalQuadraticFamily,
@@ -16,9 +17,13 @@ from repik.families import (
     get_family,
 )
 from repik.kinematics import Kinematics, PlanarArm
-from repik.loops import Circle, Ellipse, Loop, Polyline, sample_loop
+from repik.loops import Circle, Circle3D, Ellipse, Loop, Polyline, Spline3D, sample_loop
 from repik.nullspace import augmented_jacobian, gram_schmidt_completion, manipulability, null_space_rows, pseudo_inverse
+from repik.optimal import OptimalResult, StartRecord, close_up, optimal_loop
+from repik.study import Study, load_study, parse_study
+from repik.sweep import SweepReport, read_summary, run_sweep
 from repik.tracking import TrackResult, loop_length, project_to_task, track_augmented, track_pinv
+from repik.urdf import UrdfArm, packaged_urdf
 
 __version__ = "0.1.0"
 
@@ -26,6 +31,7 @@ __all__ = [
     "Augmentation",
     "BatchSolveResult",
     "Circle",
+    "Circle3D",
     "DiagonalQuadraticFamily",
     "Ellipse",
     "Family",
@@ -35,25 +41,39 @@ __all__ = [
     "Kinematics",
     "LinearFamily",
     "Loop",
+    "OptimalResult",
     "PlanarArm",
     "Polyline",
     "QuadraticFamily",
     "RepikError",
     "SolveResult",
+    "Spline3D",
+    "StartRecord",
+    "Study",
+    "SweepReport",
     "TrackResult",
+    "UrdfArm",
     "augmented_jacobian",
+    "close_up",
     "criterion",
     "fit_augmentation",
     "get_family",
     "gram_schmidt_completion",
+    "load_study",
     "loop_length",
     "manipulability",
     "null_space_rows",
+    "optimal_loop",
+    "packaged_urdf",
+    "parse_study",
     "project_to_task",
     "pseudo_inverse",
+    "read_summary",
+    "run_sweep",
     "sample_loop",
     "solve",
     "solve_many",
     "track_augmented",
+    "track_drift_compensated",
     "track_pinv",
 ]

@@ -13,6 +13,11 @@ both give the same loops to rounding (checked in the tests).
 from __future__ import annotations
 
 import math
+import os
+
+# OpenMP threads that spin while waiting cost ~60 ms per parallel call on a loaded machine (measured on the
+# 2-core CI machine with another process running); passive waiting costs nothing measurable on large batches.
+os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
 
 import numba as nb
 import numpy as np

@@ -12,7 +12,7 @@ import sys
 import click
 import typer
 
-from repik.errors import RepikError
+from repik.errors import InvalidArgumentError, RepikError
 
 app = typer.Typer(
     name="repik",
@@ -23,10 +23,31 @@ app = typer.Typer(
 )
 
 #: modules that register commands on ``app`` (one concept a module)
-COMMAND_MODULES = ["solve", "search", "reproduce", "compare"]
+COMMAND_MODULES = ["solve", "search", "reproduce", "compare", "study"]
 
 for _name in COMMAND_MODULES:
     importlib.import_module(f"repik.cli.{_name}")
+
+
+#: library argument names -> command-line options, for error messages
+_OPTION_NAMES = {
+    "q_init": "--q-init",
+    "q_inits": "--q-init",
+    "loop": "loop (--circle/--loop-csv)",
+    "loop_csv": "--loop-csv",
+    "link_lengths": "--arm",
+    "samples": "--samples",
+    "points": "--points",
+    "region_size": "--region-size",
+    "max_iterations": "--max-iterations",
+}
+
+# typer 0.2x vendors its own copy of click: catch both families of exceptions
+_CLICK_ERRORS = tuple(
+    {click.exceptions.ClickException, *(c for c in typer.BadParameter.__mro__ if c.__name__ == "ClickException")}
+)
+_EXITS = tuple({click.exceptions.Exit, typer.Exit})
+_ABORTS = tuple({click.exceptions.Abort, typer.Abort})
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -34,17 +55,24 @@ def main(argv: list[str] | None = None) -> int:
     args = sys.argv[1:] if argv is None else argv
     try:
         rv = app(args=args, prog_name="repik", standalone_mode=False)
-    except click.exceptions.UsageError as exc:
-        msg = exc.format_message().replace("\n", " ")
-        print(f"repik: error: {msg}", file=sys.stderr)
-        return 2
-    except click.exceptions.Exit as exc:
-        return int(exc.exit_code)
-    except click.exceptions.Abort:
+    except _EXITS as exc:
+        return int(getattr(exc, "exit_code", 0))
+    except _ABORTS:
         print("repik: aborted", file=sys.stderr)
         return 130
+    except _CLICK_ERRORS as exc:
+        msg = " ".join(exc.format_message().split())
+        if msg:  # an empty message (no arguments at all): the usage was printed already
+            print(f"repik: error: {msg}", file=sys.stderr)
+        return int(getattr(exc, "exit_code", 2))
+    except InvalidArgumentError as exc:
+        # name the command-line option rather than the library's argument where they differ
+        option = _OPTION_NAMES.get(exc.argument, exc.argument)
+        detail = str(exc).split(": ", 1)[1] if ": " in str(exc) else str(exc)
+        print(f"repik: error: {option}: {' '.join(detail.split())}", file=sys.stderr)
+        return 2
     except RepikError as exc:
-        print(f"repik: error: {exc}", file=sys.stderr)
+        print(f"repik: error: {' '.join(str(exc).split())}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         print("repik: interrupted", file=sys.stderr)

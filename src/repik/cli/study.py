@@ -1,0 +1,197 @@
+"""``repik sweep`` and ``repik results``: a study file run into an SQLite database, and its results."""
+
+from __future__ import annotations
+
+import sys
+from contextlib import contextmanager
+from pathlib import Path
+from typing import Annotated, Any
+
+import typer
+from rich.markup import escape
+from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
+from rich.table import Table
+
+from repik.cli import app
+from repik.cli._common import console, err_console, kv_table, print_json
+from repik.errors import InvalidArgumentError
+from repik.study import load_study
+from repik.sweep import export_results, plot_results, read_summary, run_sweep
+
+#: library argument names -> options of these commands
+_OPTIONS = {"db": "--db", "dask": "--dask", "workers": "--workers", "max_chunks": "--max-chunks"}
+
+
+def _as_option(exc: InvalidArgumentError, mapping: dict[str, str]) -> InvalidArgumentError:
+    if exc.argument not in mapping:
+        return exc
+    return InvalidArgumentError(mapping[exc.argument], str(exc).split(": ", 1)[-1])
+
+
+@contextmanager
+def _entries_bar(enabled: bool, title: str) -> Any:
+    """A rich progress bar on stderr counting entries (rows) with the time left; yields ``update(done, total)``."""
+    if not enabled:
+        yield None
+        return
+    with Progress(
+        TextColumn("{task.description}"),
+        BarColumn(),
+        TextColumn("{task.completed}/{task.total} entries"),
+        TimeElapsedColumn(),
+        TextColumn("left"),
+        TimeRemainingColumn(),
+        console=err_console,
+        transient=True,
+    ) as bar:
+        tasks: list[Any] = []
+
+        def update(done: int, total: int) -> None:
+            if not tasks:  # the first call, once the plan (and so the total) is known
+                tasks.append(bar.add_task(escape(title), total=total, completed=done))
+            bar.update(tasks[0], completed=done, total=total)
+
+        yield update
+
+
+@app.command("sweep")
+def sweep_cmd(
+    study: Annotated[Path, typer.Argument(help="The study file (TOML), e.g. examples/radius-sweep.toml.")],
+    db: Annotated[Path | None, typer.Option("--db", help="SQLite database (default: STUDY with .db).")] = None,
+    dask: Annotated[
+        str | None, typer.Option("--dask", help="'local' (a LocalCluster here) or a scheduler, tcp://host:8786.")
+    ] = None,
+    workers: Annotated[int | None, typer.Option("--workers", help="Workers of --dask local (default: CPUs).")] = None,
+    max_chunks: Annotated[int | None, typer.Option("--max-chunks", help="Stop after N chunks this run.")] = None,
+    json_out: Annotated[bool, typer.Option("--json", help="Print one JSON object.")] = False,
+) -> int:
+    """Run a study into an SQLite database: resumable (rerun the same command), safe to kill, on Dask if asked."""
+    spec = load_study(study)
+    db_path = db if db is not None else study.with_suffix(".db")
+    if workers is not None and dask != "local":
+        raise InvalidArgumentError("--workers", "is for --dask local")
+    if max_chunks is not None and max_chunks < 0:
+        raise InvalidArgumentError("--max-chunks", f"must be non-negative, got {max_chunks}")
+    try:
+        with _entries_bar(err_console.is_terminal, f"sweep {spec.name}") as update:
+            report = run_sweep(spec, db_path, dask=dask, workers=workers, max_chunks=max_chunks, progress=update)
+    except InvalidArgumentError as exc:
+        raise _as_option(exc, _OPTIONS) from None
+    payload = report.as_dict()
+    if json_out:
+        print_json(payload)
+    else:
+        rows = [
+            ("study", report.study),
+            ("database", report.db),
+            ("backend", f"{report.backend} ({report.workers} worker{'s' if report.workers != 1 else ''})"),
+            ("cells", str(report.cells)),
+            ("chunks done / total", f"{report.chunks_done} / {report.chunks_total} ({report.chunks_run} this run)"),
+            ("entries done / total", f"{report.entries_done} / {report.entries_total}"),
+            ("time this run [s]", f"{report.seconds:.1f}"),
+        ]
+        if report.entries_run:
+            rows.append(("entries per second", f"{report.entries_per_second:.2f}"))
+        console.print(kv_table("repik sweep", rows))
+    if report.interrupted:
+        print(
+            f"repik: interrupted after committing {report.chunks_run} chunk(s) this run; "
+            "rerun the same command to resume",
+            file=sys.stderr,
+        )
+        return 130
+    return 0
+
+
+def _fmt(v: Any, digits: int = 2) -> str:
+    return "—" if v is None else f"{v:.{digits}f}"
+
+
+def _cells_table(summary: dict[str, Any]) -> Table:
+    table = Table(title=f"{summary['study']}: cells", title_justify="left")
+    for col in ("#", "arm", "loop", "family", "generated", "accepted", "passed", "best [deg]", "worst [deg]"):
+        table.add_column(escape(col), justify="right" if col not in ("arm", "loop", "family") else "left")
+    for c in summary["cells"]:
+        loop = c["loop"]
+        if c["loop_kind"] == "circle":
+            where = f"circle ({loop['center'][0]:g},{loop['center'][1]:g}) R={loop['radius']:g}"
+        elif c["loop_kind"] == "ellipse":
+            where = f"ellipse ({loop['center'][0]:g}, {loop['center'][1]:g}) {loop['semi_axes']}"
+        else:
+            where = f"polyline ({len(loop['waypoints'])} points)"
+        done = "" if c["rows"] == c["entries"] else f" ({c['rows']}/{c['entries']} rows)"
+        table.add_row(
+            str(c["cell_index"]),
+            ",".join(f"{v:g}" for v in c["arm_links"]),
+            escape(where),
+            c["family"] + done,
+            str(c["generated"]),
+            str(c["accepted"]),
+            str(c["passed"]),
+            _fmt(c["best_length_deg"]),
+            _fmt(c["worst_length_deg"]),
+        )
+    return table
+
+
+def _deltas_table(summary: dict[str, Any]) -> Table:
+    table = Table(title="Δ = len(family 2) − len(family 1) on the same entries (Table 3)", title_justify="left")
+    for col in ("n", "loop", "families", "Δmin [deg]", "Δmax [deg]", "generated", "accepted", "passed both"):
+        table.add_column(escape(col), justify="left" if col in ("loop", "families") else "right")
+    for d in summary["deltas"]:
+        loop = d["loop"]
+        where = f"R={loop['radius']:g}" if "radius" in loop else loop["kind"]
+        table.add_row(
+            str(len(d["arm_links"])),
+            where,
+            " → ".join(d["families"]),
+            _fmt(d["delta_min_deg"]),
+            _fmt(d["delta_max_deg"]),
+            str(d["generated"]),
+            str(d["accepted"]),
+            str(d["passed_both"]),
+        )
+    return table
+
+
+@app.command("results")
+def results_cmd(
+    db: Annotated[Path, typer.Argument(help="The database written by repik sweep.")],
+    json_out: Annotated[bool, typer.Option("--json", help="Print one JSON object.")] = False,
+    out: Annotated[Path | None, typer.Option("--out", help="Folder for CSV, Parquet and the plots (PNG).")] = None,
+) -> int:
+    """Per cell the best and worst loops and the counts; Δ between families; exports and plots with --out."""
+    try:
+        summary = read_summary(db)
+    except InvalidArgumentError as exc:
+        raise _as_option(exc, {"db": "DB"}) from None
+    files: list[str] = []
+    skipped: list[str] = []
+    if out is not None:
+        try:
+            out.mkdir(parents=True, exist_ok=True)
+            probe = out / ".write-test"
+            probe.write_text("")
+            probe.unlink()
+        except OSError as exc:
+            raise InvalidArgumentError("--out", f"cannot write to {out}: {exc.strerror}") from None
+        exported = export_results(db, out, summary=summary)
+        files = exported["files"] + plot_results(summary, out)
+        skipped = exported["skipped"]
+    if json_out:
+        payload = dict(summary)
+        payload["deltas"] = [{k: v for k, v in d.items() if k != "delta_values_deg"} for d in summary["deltas"]]
+        payload["files"] = files
+        payload["skipped"] = skipped
+        print_json(payload)
+        return 0
+    state = "complete" if summary["complete"] else f"{summary['chunks_done']}/{summary['chunks_total']} chunks done"
+    console.print(f"[bold]{escape(summary['study'])}[/bold]: {summary['entries']} rows, {state}", highlight=False)
+    console.print(_cells_table(summary))
+    if summary["deltas"]:
+        console.print(_deltas_table(summary))
+    for f in files:
+        console.print(f"wrote {escape(f)}", highlight=False)
+    for s in skipped:
+        console.print(f"skipped {escape(s)}", highlight=False)
+    return 0
