@@ -21,4 +21,5 @@ class InvalidArgumentError(RepikError, ValueError):
 
     def __init__(self, argument: str, message: str) -> None:
         self.argument = argument
+        self.message = message
         super().__init__(f"{argument}: {message}")

@@ -68,8 +68,7 @@ def main(argv: list[str] | None = None) -> int:
     except InvalidArgumentError as exc:
         # name the command-line option rather than the library's argument where they differ
         option = _OPTION_NAMES.get(exc.argument, exc.argument)
-        detail = str(exc).split(": ", 1)[1] if ": " in str(exc) else str(exc)
-        print(f"repik: error: {option}: {' '.join(detail.split())}", file=sys.stderr)
+        print(f"repik: error: {option}: {' '.join(exc.message.split())}", file=sys.stderr)
         return 2
     except RepikError as exc:
         print(f"repik: error: {' '.join(str(exc).split())}", file=sys.stderr)
