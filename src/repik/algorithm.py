@@ -22,7 +22,15 @@ from repik.errors import InvalidArgumentError
 from repik.families import Family, get_family
 from repik.kinematics import Kinematics
 from repik.loops import Loop
-from repik.tracking import STATUS_OK, TrackResult, _options, _track, prepare_loop, prepare_q_init
+from repik.tracking import (
+    STATUS_OK,
+    TrackResult,
+    _options,
+    _track,
+    prepare_loop,
+    prepare_q_init,
+    with_measured_error,
+)
 
 __all__ = ["BatchSolveResult", "IterationRecord", "SolveResult", "resample_loop", "solve", "solve_many"]
 
@@ -274,11 +282,7 @@ def _solve_batch(
         if progress is not None:
             progress(c + 1, int(active.sum()))
     assert first_track is not None
-    track = TrackResult(
-        path=best_path,
-        s=first_track.s,
-        **{k: v for k, v in best_track.items()},
-    )
+    track = with_measured_error(robot, x, TrackResult(path=best_path, s=first_track.s, **best_track))
     return BatchSolveResult(
         q_init=q0,
         track=track,
@@ -343,7 +347,8 @@ def solve(
         jump_bound=jump_bound,
         singular_tol=singular_tol,
         hold_augmented=hold_augmented,
-        alignment=alignment, engine=engine,
+        alignment=alignment,
+        engine=engine,
     )
     return result[0] if q.ndim == 1 else result
 

@@ -8,6 +8,7 @@ convergence, a singular Jacobian, a joint jump) stops that entry only and is rep
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass, fields
 from typing import Any
 
@@ -500,6 +501,17 @@ def _track(
     )
 
 
+def with_measured_error(robot: Kinematics, x: FloatArray, result: TrackResult) -> TrackResult:
+    """``result`` with ``max_tracking_error`` measured on the returned path, ``max_s |x(s) - k(q(s))|``.
+
+    The compiled engine polishes each converged sample with one more Newton step and reports the residual
+    before it (a bound below ``tol``); this evaluates the loop actually returned."""
+    path = np.asarray(result.path)
+    err = np.linalg.norm(robot.task_error(x, robot.fk(np.nan_to_num(path))), axis=-1).max(axis=-1)
+    measured = np.where(np.asarray(result.ok), err, np.nan)
+    return dataclasses.replace(result, max_tracking_error=_unwrap(measured))
+
+
 def _options(
     xi: float, tol: float, max_newton: int, jump_bound: float, singular_tol: float, engine: str = "auto"
 ) -> dict[str, Any]:
@@ -539,7 +551,7 @@ def track_pinv(
     opts = _options(xi, tol, max_newton, jump_bound, singular_tol, engine)
     x = prepare_loop(robot, loop, points)
     q0 = prepare_q_init(robot, x[0], q_init, tol=tol)
-    return _track(robot, x, q0, None, hold_augmented=False, **opts)
+    return with_measured_error(robot, x, _track(robot, x, q0, None, hold_augmented=False, **opts))
 
 
 def track_augmented(
@@ -577,4 +589,4 @@ def track_augmented(
         )
     x = prepare_loop(robot, loop, points)
     q0 = prepare_q_init(robot, x[0], q_init, tol=tol)
-    return _track(robot, x, q0, augmentation, hold_augmented=hold_augmented, **opts)
+    return with_measured_error(robot, x, _track(robot, x, q0, augmentation, hold_augmented=hold_augmented, **opts))
