@@ -504,12 +504,19 @@ def _track(
 def with_measured_error(robot: Kinematics, x: FloatArray, result: TrackResult) -> TrackResult:
     """``result`` with ``max_tracking_error`` measured on the returned path, ``max_s |x(s) - k(q(s))|``.
 
-    The compiled engine polishes each converged sample with one more Newton step and reports the residual
-    before it (a bound below ``tol``); this evaluates the loop actually returned."""
+    The compiled augmented engine polishes each converged sample with one more Newton step and reports the
+    residual before it (a bound below ``tol``); this evaluates the loop actually returned. (The pseudo-inverse
+    tracker does not polish: its reported residual is the final one.)"""
     path = np.asarray(result.path)
-    err = np.linalg.norm(robot.task_error(x, robot.fk(np.nan_to_num(path))), axis=-1).max(axis=-1)
-    measured = np.where(np.asarray(result.ok), err, np.nan)
-    return dataclasses.replace(result, max_tracking_error=_unwrap(measured))
+    flat = path.reshape(-1, *path.shape[-2:])
+    ok = np.asarray(result.ok).reshape(-1)
+    measured = np.full(len(flat), np.nan)
+    for start in range(0, len(flat), 512):  # in pieces: a batch of 10,000 loops would need ~0.5 GB at once
+        ids = start + np.flatnonzero(ok[start : start + 512])
+        if ids.size:
+            e = robot.task_error(x, robot.fk(flat[ids]))
+            measured[ids] = np.linalg.norm(e, axis=-1).max(axis=-1)
+    return dataclasses.replace(result, max_tracking_error=_unwrap(measured.reshape(path.shape[:-2])))
 
 
 def _options(
@@ -551,7 +558,7 @@ def track_pinv(
     opts = _options(xi, tol, max_newton, jump_bound, singular_tol, engine)
     x = prepare_loop(robot, loop, points)
     q0 = prepare_q_init(robot, x[0], q_init, tol=tol)
-    return with_measured_error(robot, x, _track(robot, x, q0, None, hold_augmented=False, **opts))
+    return _track(robot, x, q0, None, hold_augmented=False, **opts)
 
 
 def track_augmented(
