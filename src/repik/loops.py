@@ -33,6 +33,33 @@ class Loop(Protocol):
     def __call__(self, s: ArrayLike) -> FloatArray: ...
 
 
+def read_csv_table(path: Path) -> tuple[list[str] | None, FloatArray]:
+    """Numeric CSV of waypoints: ``(header or None, data (K, columns))``; blank lines skipped, a first row that
+    is not numeric taken as the header (lower-cased); errors name ``loop_csv``."""
+    try:
+        text = path.read_text()
+    except OSError as exc:
+        raise InvalidArgumentError("loop_csv", f"cannot read {path}: {exc.strerror}") from None
+    rows = [r for r in csv.reader(text.splitlines()) if r and any(c.strip() for c in r)]
+    if not rows:
+        raise InvalidArgumentError("loop_csv", f"{path} has no rows")
+    header = None
+    try:
+        [float(c) for c in rows[0]]
+    except ValueError:
+        header = [c.strip().lower() for c in rows[0]]
+        rows = rows[1:]
+    if not rows:
+        raise InvalidArgumentError("loop_csv", f"{path} has a header but no waypoints")
+    if any(len(r) != len(rows[0]) for r in rows):
+        raise InvalidArgumentError("loop_csv", f"{path}: rows have different numbers of columns")
+    try:
+        data = np.array([[float(c) for c in r] for r in rows], dtype=np.float64).reshape(len(rows), -1)
+    except ValueError as exc:
+        raise InvalidArgumentError("loop_csv", f"{path}: a row is not numeric ({exc})") from None
+    return header, data
+
+
 def sample_loop(loop: Loop, points: int) -> FloatArray:
     """``points + 1`` equally spaced samples ``(points + 1, d)``; the last is exactly the first."""
     points = positive_int(points, "points", minimum=3)
@@ -180,25 +207,7 @@ class Polyline:
         """Read waypoints from CSV: columns ``x,y`` (or ``x,y,z``) and optionally an orientation in degrees;
         a header row is allowed."""
         path = Path(path)
-        try:
-            text = path.read_text()
-        except OSError as exc:
-            raise InvalidArgumentError("loop_csv", f"cannot read {path}: {exc.strerror}") from None
-        rows = [r for r in csv.reader(text.splitlines()) if r and any(c.strip() for c in r)]
-        if not rows:
-            raise InvalidArgumentError("loop_csv", f"{path} has no rows")
-        header = None
-        try:
-            [float(c) for c in rows[0]]
-        except ValueError:
-            header = [c.strip().lower() for c in rows[0]]
-            rows = rows[1:]
-        try:
-            data = np.array([[float(c) for c in r] for r in rows], dtype=np.float64)
-        except ValueError as exc:
-            raise InvalidArgumentError("loop_csv", f"{path}: a row is not numeric ({exc})") from None
-        if data.ndim != 2:
-            raise InvalidArgumentError("loop_csv", f"{path}: rows have different numbers of columns")
+        header, data = read_csv_table(path)
         orient = None
         if header is not None:
             missing = [c for c in ("x", "y") if c not in header]
@@ -413,25 +422,7 @@ class Spline3D:
         roll-pitch-yaw in degrees, one orientation per waypoint); a header row naming them is optional (without
         one the columns are read in this order, 3 or 6 of them). The first row is ``x(0)``."""
         path = Path(path)
-        try:
-            text = path.read_text()
-        except OSError as exc:
-            raise InvalidArgumentError("loop_csv", f"cannot read {path}: {exc.strerror}") from None
-        rows = [r for r in csv.reader(text.splitlines()) if r and any(c.strip() for c in r)]
-        if not rows:
-            raise InvalidArgumentError("loop_csv", f"{path} has no rows")
-        header = None
-        try:
-            [float(c) for c in rows[0]]
-        except ValueError:
-            header = [c.strip().lower() for c in rows[0]]
-            rows = rows[1:]
-        if any(len(r) != len(rows[0]) for r in rows):
-            raise InvalidArgumentError("loop_csv", f"{path}: rows have different numbers of columns")
-        try:
-            data = np.array([[float(c) for c in r] for r in rows], dtype=np.float64).reshape(len(rows), -1)
-        except ValueError as exc:
-            raise InvalidArgumentError("loop_csv", f"{path}: a row is not numeric ({exc})") from None
+        header, data = read_csv_table(path)
         rpy_names = ("roll_deg", "pitch_deg", "yaw_deg")
         if header is not None:
             if len(header) != data.shape[1]:
