@@ -9,7 +9,6 @@ from __future__ import annotations
 import importlib
 import sys
 
-import click
 import typer
 
 from repik.errors import InvalidArgumentError, RepikError
@@ -42,12 +41,11 @@ _OPTION_NAMES = {
     "max_iterations": "--max-iterations",
 }
 
-# typer 0.2x vendors its own copy of click: catch both families of exceptions
-_CLICK_ERRORS = tuple(
-    {click.exceptions.ClickException, *(c for c in typer.BadParameter.__mro__ if c.__name__ == "ClickException")}
-)
-_EXITS = tuple({click.exceptions.Exit, typer.Exit})
-_ABORTS = tuple({click.exceptions.Abort, typer.Abort})
+# typer's exceptions come from click (older typer) or from its own copy of click (typer >= 0.2x): take them
+# from typer itself, so that both work without importing click
+_CLICK_ERRORS = tuple(c for c in typer.BadParameter.__mro__ if c.__name__ == "ClickException")
+_EXITS = (typer.Exit,)
+_ABORTS = (typer.Abort,)
 
 
 def main(argv: list[str] | None = None) -> int:
