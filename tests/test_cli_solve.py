@@ -261,3 +261,18 @@ def test_demo_writes_the_picture(capsys: pytest.CaptureFixture[str], tmp_path: P
     api = solve(PlanarArm((1.0,) * 4), Circle((2.5, 0.5), 1.25), np.deg2rad([28.3, -6.7, -21.6, -20.0]))
     assert f"{api.length_deg:.2f}" in out  # type: ignore[union-attr]
     assert abs(api.length_deg - 242.3) / 242.3 < 0.015  # type: ignore[union-attr]
+
+
+def test_the_cli_needs_only_the_core_dependencies() -> None:
+    """``make demo`` installs repik without the test extras: importing the CLI must not need click (typer >= 0.2x
+    vendors it; click came only through dask), dask, pyarrow, or load the heavy libraries eagerly."""
+    import subprocess
+    import sys
+
+    code = (
+        "import sys, repik.cli\n"
+        "heavy = [m for m in ('click', 'dask', 'distributed', 'pyarrow') if m in sys.modules]\n"
+        "print(','.join(heavy))\n"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout.strip()
+    assert out == ""
