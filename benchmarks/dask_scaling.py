@@ -59,8 +59,8 @@ families = ["linear", "diagonal-quadratic"]
 
 def _warm_up() -> int:
     """Run a tiny chunk on a worker: imports, numba's cached kernels, the numpy path of the quadratic family."""
-    from repik.study import parse_study
-    from repik.sweep import compute_chunk
+    from repik.studies.spec import parse_study
+    from repik.studies.sweep import compute_chunk
 
     plan = parse_study(STUDY.format(samples=2, chunk=2).replace("radius = [0.5, 0.75, 1.0, 1.25]", "radius = 0.5"))
     for chunk in plan.plan().chunks:
@@ -99,8 +99,8 @@ def _unpin_threads() -> None:
 def run_dask(study_text: str, workers: int, folder: Path, tag: str, *, pin: bool = False) -> dict[str, Any]:
     from distributed import Client, LocalCluster
 
-    from repik.study import parse_study
-    from repik.sweep import WORKER_ENV, run_sweep
+    from repik.studies.spec import parse_study
+    from repik.studies.sweep import WORKER_ENV, run_sweep
 
     study = parse_study(study_text)
     t_start = time.perf_counter()
@@ -156,8 +156,8 @@ def _numba_threads() -> dict[str, int]:
 def run_local(study_text: str, folder: Path, tag: str) -> dict[str, Any]:
     import numba
 
-    from repik.study import parse_study
-    from repik.sweep import run_sweep
+    from repik.studies.spec import parse_study
+    from repik.studies.sweep import run_sweep
 
     _warm_up()
     db = folder / f"{tag}.db"

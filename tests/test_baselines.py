@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 from repik import Circle, InvalidArgumentError, PlanarArm, track_drift_compensated, track_pinv
-from repik.baselines import DEFAULT_GAIN
 from repik.nullspace import null_space_rows
+from repik.tracking.drift import DEFAULT_GAIN
 
 LOOP = Circle((1.5, 0.5), 0.9)
 Q4 = np.deg2rad((72.0, -23.0, -69.0, -40.0))  # Table 1, n = 4

@@ -130,7 +130,7 @@ def test_compare_table_and_default_entry(capsys: pytest.CaptureFixture[str]) -> 
 def test_compare_on_a_urdf_arm(capsys: pytest.CaptureFixture[str]) -> None:
     """The 7-joint Panda on a spatial circle through its ready pose (position task, redundancy 4)."""
     from repik.loops import Circle3D
-    from repik.urdf import UrdfArm, packaged_urdf
+    from repik.robots.urdf import UrdfArm, packaged_urdf
 
     q_ready = np.array([0.0, -0.3, 0.0, -2.2, 0.0, 2.0, 0.78])
     x0 = UrdfArm(packaged_urdf("panda"), "panda_link8").fk(q_ready)

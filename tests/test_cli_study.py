@@ -207,11 +207,11 @@ def test_results_of_a_missing_or_foreign_db(tmp_path: Path, capsys: pytest.Captu
 def test_ctrl_c_exits_130_with_one_line(
     tmp_path: Path, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch
 ) -> None:
-    import repik.sweep
+    import repik.studies.sweep
 
     study = tmp_path / "s.toml"
     study.write_text(STUDY)
-    original = repik.sweep.compute_chunk
+    original = repik.studies.sweep.compute_chunk
     calls = []
 
     def interrupted_on_the_third(chunk: Any) -> Any:

@@ -13,9 +13,9 @@ from scipy.spatial.transform import Rotation
 from repik.cli import main
 from repik.cli._robot import make_robot_and_loop
 from repik.errors import InvalidArgumentError
-from repik.kinematics import PlanarArm
 from repik.loops import Circle, Circle3D, Polyline, Spline3D
-from repik.urdf import UrdfArm, packaged_urdf
+from repik.robots.planar import PlanarArm
+from repik.robots.urdf import UrdfArm, packaged_urdf
 
 Q_READY = np.array([0.0, -0.3, 0.0, -2.2, 0.0, 2.0, 0.78])
 

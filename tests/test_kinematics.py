@@ -10,7 +10,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from repik import InvalidArgumentError, Kinematics, PlanarArm
-from repik.kinematics import wrap_angle
+from repik.robots.base import wrap_angle
 
 ANGLE = st.floats(-2 * math.pi, 2 * math.pi, allow_nan=False, allow_infinity=False)
 LINK = st.floats(0.05, 3.0, allow_nan=False, allow_infinity=False)

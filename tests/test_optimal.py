@@ -9,8 +9,8 @@ from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 
 from repik import Circle, InvalidArgumentError, PlanarArm, loop_length, optimal_loop, solve, track_pinv
-from repik.optimal import _band_layout, _decrease, _Problem, close_up
-from repik.tracking import prepare_loop, project_to_task
+from repik.optimal.loop import _band_layout, _decrease, _Problem, close_up
+from repik.task import prepare_loop, project_to_task
 
 LOOP = Circle((1.5, 0.5), 0.9)
 #: Table 1 of the paper, shortest loops (degrees)
@@ -364,7 +364,7 @@ class _Ellipses:
 
 
 def test_a_saddle_is_left_along_negative_curvature() -> None:
-    from repik.optimal import _min_eigen
+    from repik.optimal.loop import _min_eigen
 
     robot = _Ellipses()
     S = 40

@@ -15,7 +15,7 @@ from repik.augmentation import fit_augmentation
 from repik.errors import InvalidArgumentError
 from repik.families import FAMILIES
 from repik.loops import Circle3D, Spline3D, rpy_matrix, sample_loop
-from repik.urdf import UrdfArm, packaged_urdf
+from repik.robots.urdf import UrdfArm, packaged_urdf
 
 PANDA = packaged_urdf("panda")
 #: an entry inside the Panda's joint limits (the "ready" posture of the robotics toolbox, with q6 = 2.0)

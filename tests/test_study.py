@@ -11,7 +11,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from repik import InvalidArgumentError, PlanarArm
-from repik.study import load_study, parse_study, stable_hash
+from repik.studies.spec import load_study, parse_study, stable_hash
 
 EXAMPLE = Path(__file__).resolve().parents[1] / "examples" / "radius-sweep.toml"
 

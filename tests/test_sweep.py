@@ -25,8 +25,8 @@ import pytest
 from repik import Circle, InvalidArgumentError, PlanarArm, solve_many
 from repik.cli import main
 from repik.entry import check_configurations, check_paths
-from repik.study import parse_study
-from repik.sweep import (
+from repik.studies.spec import parse_study
+from repik.studies.sweep import (
     RESULT_COLUMNS,
     ChunkResult,
     compute_chunk,
@@ -218,7 +218,7 @@ def test_families_of_a_geometry_run_on_the_same_entries(reference: Path) -> None
 
 
 def test_compute_chunk_is_a_pure_function_of_the_chunk(study_file: Path) -> None:
-    from repik.study import load_study
+    from repik.studies.spec import load_study
 
     chunk = load_study(study_file).plan().chunks[3]
     a, b = compute_chunk(chunk), compute_chunk(chunk)
@@ -348,7 +348,7 @@ def test_ctrl_c_stops_after_committing_what_finished(
     study_file: Path, reference: Path, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
     """A real SIGINT while a chunk is being committed: the commit completes, then the sweep stops."""
-    from repik.sweep import StudyDatabase
+    from repik.studies.sweep import StudyDatabase
 
     db = tmp_path / "interrupted.db"
     original = StudyDatabase.commit_chunk
@@ -383,7 +383,7 @@ def test_ctrl_c_stops_after_committing_what_finished(
 def test_rows_do_not_depend_on_the_numba_threads(study_file: Path) -> None:
     import numba
 
-    from repik.study import load_study
+    from repik.studies.spec import load_study
 
     chunk = next(c for c in load_study(study_file).plan().chunks if c.cell.family == "linear")
     before = numba.get_num_threads()

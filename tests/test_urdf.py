@@ -16,7 +16,7 @@ from scipy.spatial.transform import Rotation
 
 import repik
 from repik.errors import InvalidArgumentError
-from repik.urdf import UrdfArm, packaged_urdf, packaged_urdfs, parse_axes
+from repik.robots.urdf import UrdfArm, packaged_urdf, packaged_urdfs, parse_axes
 
 PANDA = packaged_urdf("panda")
 

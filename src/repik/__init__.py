@@ -6,7 +6,6 @@ robot manipulators", Bull. Pol. Ac.: Tech. 65(2), 2017. Radians inside, degrees 
 
 from repik.algorithm import BatchSolveResult, IterationRecord, SolveResult, solve, solve_many
 from repik.augmentation import Augmentation, criterion, fit_augmentation
-from repik.baselines import track_drift_compensated
 from repik.errors import InvalidArgumentError, RepikError
 from repik.families import (
     DiagonalQuadraticFamily,
@@ -16,14 +15,18 @@ from repik.families import (
     QuadraticFamily,
     get_family,
 )
-from repik.kinematics import Kinematics, PlanarArm
 from repik.loops import Circle, Circle3D, Ellipse, Loop, Polyline, Spline3D, sample_loop
 from repik.nullspace import augmented_jacobian, gram_schmidt_completion, manipulability, null_space_rows, pseudo_inverse
-from repik.optimal import OptimalResult, StartRecord, close_up, optimal_loop
-from repik.study import Study, load_study, parse_study
-from repik.sweep import SweepReport, read_summary, run_sweep
-from repik.tracking import TrackResult, loop_length, project_to_task, track_augmented, track_pinv
-from repik.urdf import UrdfArm, packaged_urdf
+from repik.optimal.loop import OptimalResult, StartRecord, close_up, optimal_loop
+from repik.robots.base import Kinematics
+from repik.robots.planar import PlanarArm
+from repik.robots.urdf import UrdfArm, packaged_urdf
+from repik.studies.spec import Study, load_study, parse_study
+from repik.studies.sweep import SweepReport, read_summary, run_sweep
+from repik.task import project_to_task
+from repik.tracking.drift import track_drift_compensated
+from repik.tracking.result import TrackResult, loop_length
+from repik.tracking.trackers import track_augmented, track_pinv
 
 __version__ = "0.1.0"
 

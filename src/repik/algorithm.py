@@ -20,17 +20,11 @@ from repik._validation import positive_float, positive_int
 from repik.augmentation import Augmentation, fit_augmentation
 from repik.errors import InvalidArgumentError
 from repik.families import Family, get_family
-from repik.kinematics import Kinematics
 from repik.loops import Loop
-from repik.tracking import (
-    STATUS_OK,
-    TrackResult,
-    _options,
-    _track,
-    prepare_loop,
-    prepare_q_init,
-    with_measured_error,
-)
+from repik.robots.base import Kinematics
+from repik.task import prepare_loop, prepare_q_init
+from repik.tracking.result import STATUS_OK, TrackResult
+from repik.tracking.trackers import _options, _track, with_measured_error
 
 __all__ = ["BatchSolveResult", "IterationRecord", "SolveResult", "resample_loop", "solve", "solve_many"]
 

@@ -14,8 +14,8 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from repik.families import Family, get_family
-from repik.kinematics import Kinematics
 from repik.nullspace import align_bases, chain_align, null_space_rows
+from repik.robots.base import Kinematics
 
 __all__ = ["Augmentation", "criterion", "fit_augmentation"]
 

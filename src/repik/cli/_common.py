@@ -13,8 +13,8 @@ from rich.markup import escape
 from rich.table import Table
 
 from repik.errors import InvalidArgumentError
-from repik.kinematics import PlanarArm
 from repik.loops import Circle, Polyline
+from repik.robots.planar import PlanarArm
 
 console = Console(width=None if sys.stdout.isatty() else 110)
 err_console = Console(stderr=True)

@@ -24,9 +24,9 @@ import typer
 
 from repik.cli._common import make_arm, make_loop, parse_floats
 from repik.errors import InvalidArgumentError
-from repik.kinematics import Kinematics
 from repik.loops import Circle3D, Spline3D, rpy_matrix
-from repik.urdf import UrdfArm, packaged_urdf, packaged_urdfs
+from repik.robots.base import Kinematics
+from repik.robots.urdf import UrdfArm, packaged_urdf, packaged_urdfs
 
 __all__ = [
     "AxesOpt",

@@ -13,7 +13,6 @@ from rich.markup import escape
 from rich.table import Table
 
 from repik.algorithm import solve, solve_many
-from repik.baselines import DEFAULT_GAIN, track_drift_compensated
 from repik.cli import app
 from repik.cli._common import console, fmt_deg, kv_table, parse_floats, print_json, q_from_deg
 from repik.cli._robot import (
@@ -30,9 +29,12 @@ from repik.cli.solve import ArmOpt, CircleOpt, CsvOpt, OrientOpt, TaskOpt
 from repik.entry import check_paths
 from repik.errors import InvalidArgumentError
 from repik.families import FAMILIES
-from repik.kinematics import Kinematics
-from repik.optimal import DEFAULT_SEARCH_ENTRIES, OptimalResult, StartRecord, _search_entries, optimal_loop
-from repik.tracking import STATUS_OK, TrackResult, prepare_loop, prepare_q_init, track_pinv
+from repik.optimal.loop import DEFAULT_SEARCH_ENTRIES, OptimalResult, StartRecord, _search_entries, optimal_loop
+from repik.robots.base import Kinematics
+from repik.task import prepare_loop, prepare_q_init
+from repik.tracking.drift import DEFAULT_GAIN, track_drift_compensated
+from repik.tracking.result import STATUS_OK, TrackResult
+from repik.tracking.trackers import track_pinv
 
 PointsOpt = Annotated[int, typer.Option("--points", help="Equal steps in s.")]
 SeedOpt = Annotated[int, typer.Option("--seed", help="Seed of the random entries of the start search.")]

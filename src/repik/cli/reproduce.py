@@ -11,7 +11,7 @@ from repik.cli import app
 from repik.cli._common import console, err_console, print_json
 from repik.cli.search import progress_bar
 from repik.errors import InvalidArgumentError
-from repik.reproduce import TARGETS, Reproduction, summary
+from repik.paper.reproduce import TARGETS, Reproduction, summary
 
 
 @app.command("reproduce")

@@ -26,7 +26,7 @@ from repik.cli.solve import ArmOpt, CircleOpt, CsvOpt, OrientOpt, TaskOpt
 from repik.entry import SearchResult, search
 from repik.errors import InvalidArgumentError
 from repik.families import FAMILIES
-from repik.kinematics import PlanarArm
+from repik.robots.planar import PlanarArm
 
 
 @contextmanager

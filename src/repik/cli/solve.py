@@ -23,10 +23,11 @@ from repik.cli._robot import (
 )
 from repik.errors import InvalidArgumentError
 from repik.families import FAMILIES
-from repik.kinematics import PlanarArm
 from repik.loops import Circle, sample_loop
 from repik.nullspace import procrustes
-from repik.tracking import TrackResult, track_pinv
+from repik.robots.planar import PlanarArm
+from repik.tracking.result import TrackResult
+from repik.tracking.trackers import track_pinv
 
 ArmOpt = Annotated[str | None, typer.Option("--arm", help="Link lengths of a planar arm, e.g. 1,1,1,1.")]
 CircleOpt = Annotated[str | None, typer.Option("--circle", help="Circle CX,CY,R (eq. 41).")]

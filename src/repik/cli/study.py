@@ -15,8 +15,8 @@ from rich.table import Table
 from repik.cli import app
 from repik.cli._common import console, err_console, kv_table, print_json
 from repik.errors import InvalidArgumentError
-from repik.study import load_study
-from repik.sweep import export_results, plot_results, read_summary, run_sweep
+from repik.studies.spec import load_study
+from repik.studies.sweep import export_results, plot_results, read_summary, run_sweep
 
 #: library argument names -> options of these commands
 _OPTIONS = {"db": "--db", "dask": "--dask", "workers": "--workers", "max_chunks": "--max-chunks"}

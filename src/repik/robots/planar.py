@@ -1,54 +1,18 @@
-"""Robot kinematics: the protocol every robot implements, and planar pendula (eq. 40).
-
-Every function is batch first: ``q`` of shape ``(..., n)`` gives task coordinates ``(..., d)`` and
-Jacobians ``(..., m, n)``. For the planar arm ``d == m``; a robot whose task coordinates live on a manifold
-(a pose with a rotation) may use a larger ``d`` and map differences to ``m`` tangent coordinates with
-:meth:`Kinematics.task_error`.
-"""
+"""Planar pendula with relative joint angles (eq. 40 of the paper)."""
 
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Literal, Protocol, runtime_checkable
+from typing import Literal
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from repik._validation import as_float_array
 from repik.errors import InvalidArgumentError
-
-__all__ = ["Kinematics", "PlanarArm", "wrap_angle"]
+from repik.robots.base import wrap_angle
 
 FloatArray = NDArray[np.float64]
-
-
-def wrap_angle(angle: ArrayLike) -> FloatArray:
-    """Map angles to ``[-pi, pi)``."""
-    a = np.asarray(angle, dtype=np.float64)
-    return (a + np.pi) % (2.0 * np.pi) - np.pi
-
-
-@runtime_checkable
-class Kinematics(Protocol):
-    """What the algorithms need of a robot.
-
-    ``n`` joints, ``m`` task coordinates (``r = n - m`` is the redundancy). ``fk`` and ``jacobian`` take any
-    leading batch shape. ``task_error(x_target, x)`` is the ``(..., m)`` difference used by the Newton step;
-    ``J`` must be the derivative of ``fk`` in the same coordinates.
-    """
-
-    @property
-    def n(self) -> int: ...
-
-    @property
-    def m(self) -> int: ...
-
-    def fk(self, q: ArrayLike) -> FloatArray: ...
-
-    def jacobian(self, q: ArrayLike) -> FloatArray: ...
-
-    def task_error(self, x_target: ArrayLike, x: ArrayLike) -> FloatArray: ...
-
 
 @dataclass(frozen=True)
 class PlanarArm:

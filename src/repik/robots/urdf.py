@@ -34,7 +34,7 @@ from scipy.spatial.transform import Rotation
 
 from repik._validation import as_float_array
 from repik.errors import InvalidArgumentError
-from repik.kinematics import wrap_angle
+from repik.robots.base import wrap_angle
 
 __all__ = ["UrdfArm", "packaged_urdf", "packaged_urdfs", "parse_axes"]
 
@@ -56,7 +56,7 @@ _PARALLEL_TOL = 1e-9
 # -- packaged robots -------------------------------------------------------------------------------------
 def packaged_urdfs() -> list[str]:
     """Names of the URDFs shipped with repik (``panda``, ``pendulum3``, ``pendulum4``, ``pendulum5``)."""
-    root = resources.files("repik").joinpath("data")
+    root = resources.files("repik.robots").joinpath("data")
     return sorted(p.name[: -len(".urdf")] for p in root.iterdir() if p.name.endswith(".urdf"))
 
 
@@ -73,7 +73,7 @@ def packaged_urdf(name: str) -> Path:
     available = packaged_urdfs()
     if stem not in available:
         raise InvalidArgumentError("name", f"no packaged URDF {name!r}; available: {', '.join(available)}")
-    return Path(str(resources.files("repik").joinpath("data", f"{stem}.urdf")))
+    return Path(str(resources.files("repik.robots").joinpath("data", f"{stem}.urdf")))
 
 
 # -- task coordinates ------------------------------------------------------------------------------------

@@ -28,9 +28,10 @@ from numpy.typing import ArrayLike, NDArray
 
 from repik._validation import as_float_array, positive_float, positive_int
 from repik.errors import InvalidArgumentError
-from repik.kinematics import Kinematics
 from repik.loops import Loop
-from repik.tracking import STATUS_OK, TrackResult, loop_length, prepare_loop, prepare_q_init
+from repik.robots.base import Kinematics
+from repik.task import prepare_loop, prepare_q_init
+from repik.tracking.result import STATUS_OK, TrackResult, loop_length
 
 __all__ = ["DEFAULT_GAIN", "track_drift_compensated"]
 

@@ -55,9 +55,9 @@ from repik.algorithm import DEFAULT_DELTA_DEG
 from repik.entry import EntrySet, grid_entries, random_entries
 from repik.errors import InvalidArgumentError
 from repik.families import FAMILIES
-from repik.kinematics import PlanarArm
 from repik.loops import Circle, Ellipse, Loop, Polyline
-from repik.tracking import prepare_loop
+from repik.robots.planar import PlanarArm
+from repik.task import prepare_loop
 
 __all__ = [
     "ArmSpec",

@@ -47,9 +47,11 @@ from repik._validation import as_float_array, positive_float, positive_int
 from repik.algorithm import solve_many
 from repik.errors import InvalidArgumentError
 from repik.families import Family, get_family
-from repik.kinematics import Kinematics, wrap_angle
 from repik.loops import Loop
-from repik.tracking import STATUS_OK, loop_length, prepare_loop, prepare_q_init, project_to_task, track_pinv
+from repik.robots.base import Kinematics, wrap_angle
+from repik.task import prepare_loop, prepare_q_init, project_to_task
+from repik.tracking.result import STATUS_OK, loop_length
+from repik.tracking.trackers import track_pinv
 
 __all__ = ["OptimalResult", "StartRecord", "close_up", "optimal_loop"]
 

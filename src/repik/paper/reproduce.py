@@ -18,9 +18,9 @@ import numpy as np
 
 from repik.algorithm import solve_many
 from repik.entry import SearchResult, check_configurations, check_paths, grid_entries, search
-from repik.kinematics import PlanarArm
 from repik.loops import Circle, sample_loop
-from repik.tracking import track_pinv
+from repik.robots.planar import PlanarArm
+from repik.tracking.trackers import track_pinv
 
 __all__ = ["PAPER", "TARGETS", "Reproduction"]
 

@@ -42,7 +42,7 @@ from typing import Any
 import numpy as np
 
 from repik.errors import InvalidArgumentError
-from repik.study import Chunk, Plan, Study, load_study
+from repik.studies.spec import Chunk, Plan, Study, load_study
 
 __all__ = [
     "RESULT_COLUMNS",

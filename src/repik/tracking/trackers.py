@@ -9,229 +9,20 @@ convergence, a singular Jacobian, a joint jump) stops that entry only and is rep
 from __future__ import annotations
 
 import dataclasses
-from dataclasses import dataclass, fields
 from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from repik._validation import as_float_array, positive_float, positive_int
+from repik._validation import positive_float, positive_int
 from repik.augmentation import Augmentation
 from repik.errors import InvalidArgumentError
-from repik.kinematics import Kinematics
-from repik.loops import Loop, sample_loop
-
-__all__ = [
-    "STATUS_OK",
-    "TrackResult",
-    "loop_length",
-    "prepare_loop",
-    "prepare_q_init",
-    "project_to_task",
-    "track_augmented",
-    "track_pinv",
-]
+from repik.loops import Loop
+from repik.robots.base import Kinematics
+from repik.task import prepare_loop, prepare_q_init
+from repik.tracking.result import TrackResult, loop_length, unwrap_scalar
 
 FloatArray = NDArray[np.float64]
-
-STATUS_OK = "ok"
-#: largest distance of a q_init from x(0) that is projected instead of rejected
-PROJECT_LIMIT = 0.1
-
-
-def loop_length(path: ArrayLike) -> FloatArray:
-    """Length of a Q-loop by eq. (38), the sum of joint-space chords: ``(..., S, n) -> (...)`` radians."""
-    path = np.asarray(path, dtype=np.float64)
-    return np.sum(np.linalg.norm(np.diff(path, axis=-2), axis=-1), axis=-1)
-
-
-@dataclass(frozen=True)
-class TrackResult:
-    """One run of a tracker (or a batch of runs: every field then carries the batch shape first).
-
-    ``path`` ``(..., points + 1, n)`` radians (NaN after a failure); ``status`` is ``"ok"`` or a short code
-    (``no_convergence``, ``singular_jacobian``, ``singular_augmented_jacobian``, ``joint_jump``) and
-    ``reason`` says where and why; an augmented loop that ends on another branch (``not_closed``) is a failure
-    too. Lengths and closures are in radians; the ``*_deg`` properties convert.
-    """
-
-    path: FloatArray
-    s: FloatArray
-    status: Any
-    reason: Any
-    failed_sample: Any
-    length: Any
-    closure: Any
-    closure_max: Any
-    max_tracking_error: Any
-    min_manipulability: Any
-    min_singular_value: Any
-    newton_iterations: Any
-
-    @property
-    def ok(self) -> Any:
-        return np.asarray(self.status) == STATUS_OK if np.ndim(self.status) else self.status == STATUS_OK
-
-    @property
-    def length_deg(self) -> Any:
-        return np.rad2deg(self.length)
-
-    @property
-    def closure_deg(self) -> Any:
-        """Largest ``|q_i(1) - q_i(0)|`` in degrees."""
-        return np.rad2deg(self.closure_max)
-
-    @property
-    def q_init(self) -> FloatArray:
-        return self.path[..., 0, :]
-
-    @property
-    def q_end(self) -> FloatArray:
-        return self.path[..., -1, :]
-
-    @property
-    def batch_shape(self) -> tuple[int, ...]:
-        return tuple(self.path.shape[:-2])
-
-    @classmethod
-    def from_arrays(
-        cls,
-        path: FloatArray,
-        batch_shape: tuple[int, ...],
-        *,
-        status: NDArray[Any],
-        reason: NDArray[Any],
-        failed: NDArray[np.int64],
-        length: FloatArray,
-        max_err: FloatArray,
-        min_manip: FloatArray,
-        min_sv: FloatArray,
-        iters: NDArray[np.int64],
-    ) -> TrackResult:
-        """Assemble a result from flat per-entry arrays ``(B, ...)`` of a tracker (closures computed here;
-        lengths, closures and errors of failed entries become NaN), reshaped to ``batch_shape``."""
-        _, S, n = path.shape
-        ok = np.asarray(status) == STATUS_OK
-        diff = np.nan_to_num(path[:, -1] - path[:, 0])
-
-        def shaped(v: NDArray[Any]) -> Any:
-            return _unwrap(v.reshape(batch_shape + v.shape[1:]))
-
-        return cls(
-            path=path.reshape(batch_shape + (S, n)),
-            s=np.linspace(0.0, 1.0, S),
-            status=shaped(np.asarray(status, dtype=object)),
-            reason=shaped(np.asarray(reason, dtype=object)),
-            failed_sample=shaped(failed),
-            length=shaped(np.where(ok, length, np.nan)),
-            closure=shaped(np.where(ok, np.linalg.norm(diff, axis=-1), np.nan)),
-            closure_max=shaped(np.where(ok, np.max(np.abs(diff), axis=-1), np.nan)),
-            max_tracking_error=shaped(np.where(ok, max_err, np.nan)),
-            min_manipulability=shaped(min_manip),
-            min_singular_value=shaped(min_sv),
-            newton_iterations=shaped(iters),
-        )
-
-    def __getitem__(self, index: Any) -> TrackResult:
-        if not self.batch_shape:
-            raise IndexError("not a batch")
-        vals = {}
-        for f in fields(self):
-            v = getattr(self, f.name)
-            vals[f.name] = v if f.name == "s" else _unwrap(np.asarray(v)[index])
-        return TrackResult(**vals)
-
-
-def _unwrap(v: Any) -> Any:
-    if isinstance(v, np.ndarray):
-        return v.item() if v.ndim == 0 else v
-    return v.item() if isinstance(v, np.generic) else v
-
-
-# -- argument preparation --------------------------------------------------------------------------------
-def prepare_loop(robot: Kinematics, loop: Loop | ArrayLike, points: int) -> FloatArray:
-    """Samples ``(points + 1, d)`` of the X-loop, checked against the robot's task and workspace."""
-    for attr in ("n", "m", "fk", "jacobian", "task_error"):
-        if not hasattr(robot, attr):
-            raise InvalidArgumentError("robot", f"does not implement the Kinematics protocol (no {attr!r})")
-    if callable(loop):
-        x = sample_loop(loop, points)
-    else:
-        x = as_float_array(loop, "loop", min_ndim=2)
-        if x.ndim != 2 or x.shape[0] < 4:
-            raise InvalidArgumentError("loop", f"expected a loop object or samples (S, d), got shape {x.shape}")
-    d = np.asarray(robot.fk(np.zeros(robot.n))).shape[-1]
-    if x.shape[-1] != d:
-        raise InvalidArgumentError(
-            "loop", f"has {x.shape[-1]} task coordinates but the robot's task has {d} (check task/orientation)"
-        )
-    if not np.all(np.isfinite(x)):
-        raise InvalidArgumentError("loop", "evaluates to NaN or infinite values")
-    in_ws = getattr(robot, "in_workspace", None)
-    if in_ws is not None:
-        inside = np.asarray(in_ws(x))
-        if not np.all(inside):
-            k = int(np.argmin(inside))
-            s = k / (x.shape[0] - 1)
-            raise InvalidArgumentError(
-                "loop", f"leaves the workspace at s = {s:.4f} (x = {np.array2string(x[k], precision=4)})"
-            )
-    return x
-
-
-def project_to_task(
-    robot: Kinematics, q: ArrayLike, x: ArrayLike, *, tol: float = 1e-10, max_iterations: int = 200
-) -> tuple[FloatArray, NDArray[np.bool_]]:
-    """Pseudo-inverse Newton (eq. 4, xi = 1) from ``q`` ``(..., n)`` onto ``k(q) = x``: the nearby configuration
-    reaching ``x``. Returns the projected configurations and a convergence mask."""
-    q = np.array(q, dtype=np.float64)
-    x = np.asarray(x, dtype=np.float64)
-    shape = q.shape[:-1]
-    qf = q.reshape(-1, q.shape[-1])
-    xf = np.broadcast_to(x, shape + x.shape[-1:]).reshape(len(qf), -1)
-    done = np.zeros(len(qf), dtype=bool)
-    for _ in range(max_iterations):
-        idx = np.flatnonzero(~done)
-        if idx.size == 0:
-            break
-        e = robot.task_error(xf[idx], robot.fk(qf[idx]))
-        conv = np.linalg.norm(e, axis=-1) < tol
-        done[idx[conv]] = True
-        idx, e = idx[~conv], e[~conv]
-        if idx.size == 0:
-            break
-        J = robot.jacobian(qf[idx])
-        try:
-            dq = np.einsum("bmn,bm->bn", J, np.linalg.solve(J @ np.swapaxes(J, -1, -2), e[..., None])[..., 0])
-        except np.linalg.LinAlgError:
-            dq = np.einsum("bnm,bm->bn", np.linalg.pinv(J), e)
-        qf[idx] += dq
-    return qf.reshape(q.shape), done.reshape(shape)
-
-
-def prepare_q_init(
-    robot: Kinematics, x0: ArrayLike, q_init: ArrayLike, *, tol: float = 1e-10, limit: float = PROJECT_LIMIT
-) -> FloatArray:
-    """Check ``q_init`` ``(..., n)`` and project it onto ``x(0)`` when it misses by more than ``tol``.
-
-    A configuration that misses ``x(0)`` by more than ``limit`` in task space is bad input.
-    """
-    q = as_float_array(q_init, "q_init", last_dim=robot.n, min_ndim=1)
-    miss = np.linalg.norm(robot.task_error(x0, robot.fk(q)), axis=-1)
-    if np.any(miss > limit):
-        k = np.unravel_index(int(np.argmax(miss)), miss.shape) if miss.ndim else ()
-        where = f" (entry {tuple(int(i) for i in k)})" if miss.size > 1 else ""
-        raise InvalidArgumentError(
-            "q_init", f"misses x(0) by {float(np.max(miss)):.4g}{where}, more than {limit}: not an entry of this loop"
-        )
-    if np.all(miss <= tol):
-        return q.copy()
-    qp, ok = project_to_task(robot, q, x0, tol=tol)
-    if not np.all(ok):
-        raise InvalidArgumentError("q_init", "could not be projected onto x(0) (singular configuration?)")
-    # polish well below the tracking tolerance, so that the closure |q(1) - q(0)| is not limited by it
-    polished, _ = project_to_task(robot, qp, x0, tol=1e-15, max_iterations=3)
-    return polished
 
 
 # -- the tracker -----------------------------------------------------------------------------------------
@@ -392,7 +183,7 @@ def _track_numpy(
 
 def _fast_engine_applies(robot: Kinematics, fam: Any, hold_augmented: bool) -> bool:
     from repik.families import LinearFamily
-    from repik.kinematics import PlanarArm
+    from repik.robots.planar import PlanarArm
 
     return type(robot) is PlanarArm and (fam is None or (type(fam) is LinearFamily and hold_augmented))
 
@@ -434,7 +225,7 @@ def _track(
         raise InvalidArgumentError("engine", "the numba engine needs a PlanarArm and the pinv or linear tracker")
     opts = {"xi": xi, "tol": tol, "max_newton": max_newton, "jump_bound": jump_bound, "singular_tol": singular_tol}
     if fast and engine != "numpy":
-        from repik import _engine
+        from repik.tracking import compiled as _engine
 
         a = np.asarray(robot.link_lengths, dtype=np.float64)  # type: ignore[attr-defined]
         pose = robot.m == 3
@@ -516,7 +307,7 @@ def with_measured_error(robot: Kinematics, x: FloatArray, result: TrackResult) -
         if ids.size:
             e = robot.task_error(x, robot.fk(flat[ids]))
             measured[ids] = np.linalg.norm(e, axis=-1).max(axis=-1)
-    return dataclasses.replace(result, max_tracking_error=_unwrap(measured.reshape(path.shape[:-2])))
+    return dataclasses.replace(result, max_tracking_error=unwrap_scalar(measured.reshape(path.shape[:-2])))
 
 
 def _options(

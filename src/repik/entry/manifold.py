@@ -1,0 +1,191 @@
+"""Entry configurations on the self-motion manifold ``{q : k(q) = x(0)}`` (grid, random, given),
+deduplicated modulo 2 pi on the periodic joints.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from repik._validation import as_float_array, positive_float, positive_int
+from repik.errors import InvalidArgumentError
+from repik.robots.base import Kinematics
+from repik.robots.planar import PlanarArm
+from repik.task import project_to_task
+
+FloatArray = NDArray[np.float64]
+
+
+@dataclass(frozen=True)
+class EntrySet:
+    """Entry configurations ``q`` ``(K, n)`` reaching ``x(0)``; ``generated`` counts every candidate tried
+    (grid points times elbow branches, or random draws), before unreachable ones and duplicates were dropped."""
+
+    q: FloatArray
+    generated: int
+    method: str
+
+    def __len__(self) -> int:
+        return int(self.q.shape[0])
+
+
+def periodic_joints(robot: Kinematics, q: ArrayLike | None = None) -> NDArray[np.bool_]:
+    """Joints along which the kinematics repeats after a full turn (revolute joints), checked numerically at
+    ``q`` (default: zeros); a prismatic joint is never periodic."""
+    n = robot.n
+    q = np.zeros(n) if q is None else np.asarray(q, dtype=np.float64).reshape(-1, n)[0]
+    err = np.linalg.norm(robot.task_error(robot.fk(q), robot.fk(q + 2.0 * np.pi * np.eye(n))), axis=-1)
+    return err < 1e-9
+
+
+def wrap_entries(robot: Kinematics, q: ArrayLike, *, joint_limits: Any = None) -> FloatArray:
+    """The representative of each configuration ``(..., n)`` modulo full turns of its periodic joints: in
+    ``[-pi, pi)``, or shifted by a whole turn into the joint limits where that brings it inside them."""
+    q = np.asarray(q, dtype=np.float64)
+    periodic = periodic_joints(robot)
+    lo, hi = joint_limit_arrays(robot, joint_limits)
+    wrapped = _wrap(q, periodic)
+    for shift in (2.0 * np.pi, -2.0 * np.pi):
+        outside = (wrapped < lo) | (wrapped > hi)
+        moved = wrapped + shift
+        wrapped = np.where(periodic & outside & (moved >= lo) & (moved <= hi), moved, wrapped)
+    return wrapped
+
+
+def _wrap(q: FloatArray, periodic: NDArray[np.bool_] | None) -> FloatArray:
+    wrapped = (q + np.pi) % (2 * np.pi) - np.pi
+    return wrapped if periodic is None else np.where(periodic, wrapped, q)
+
+
+def dedupe(q: ArrayLike, *, tol: float = 1e-6, periodic: ArrayLike | None = None) -> FloatArray:
+    """Remove configurations equal to an earlier one within ``tol`` (max-norm); angles of the ``periodic``
+    joints (default: all) are compared modulo 2 pi. Uses a periodic k-d tree (scipy), so it scales to large
+    candidate sets; the first of each group of duplicates is kept, order preserved."""
+    from scipy.spatial import cKDTree
+
+    q = np.asarray(q, dtype=np.float64)
+    if len(q) <= 1:
+        return q
+    per = np.ones(q.shape[-1], dtype=bool) if periodic is None else np.asarray(periodic, dtype=bool)
+    two_pi = 2.0 * np.pi
+    lo = q.min(axis=0)
+    span = q.max(axis=0) - lo
+    data = np.where(per, np.mod(q, two_pi), q - lo)
+    box = np.where(per, two_pi, span + 4.0 * tol + 1.0)
+    data = np.where(data >= box, data - box, data)
+    pairs = cKDTree(data, boxsize=box).query_pairs(r=tol, p=np.inf, output_type="ndarray")
+    keep = np.ones(len(q), dtype=bool)
+    if len(pairs):
+        pairs = np.sort(pairs, axis=1)
+        pairs = pairs[np.lexsort((pairs[:, 1], pairs[:, 0]))]
+        for i, j in pairs:
+            if keep[i]:
+                keep[j] = False
+    return q[keep]
+
+
+def _two_link(p: FloatArray, target: FloatArray, a1: float, a2: float, base_angle: FloatArray) -> list[FloatArray]:
+    """Both elbow branches of a 2-link chain from points ``p`` ``(K, 2)`` (absolute angle ``base_angle``) to
+    ``target``: relative joint angles ``(K, 2)`` per branch, NaN where unreachable."""
+    d = target - p
+    dist2 = np.sum(d**2, axis=-1)
+    c2 = (dist2 - a1**2 - a2**2) / (2 * a1 * a2)
+    reach = np.abs(c2) <= 1.0
+    c2 = np.clip(c2, -1.0, 1.0)
+    out = []
+    for sign in (1.0, -1.0):
+        q2 = sign * np.arccos(c2)
+        phi = np.arctan2(d[:, 1], d[:, 0]) - np.arctan2(a2 * np.sin(q2), a1 + a2 * np.cos(q2))
+        q1 = (phi - base_angle + np.pi) % (2 * np.pi) - np.pi
+        branch = np.stack([q1, q2], axis=-1)
+        branch[~reach] = np.nan
+        out.append(branch)
+    return out
+
+
+def grid_entries(arm: PlanarArm, x0: ArrayLike, *, step_deg: float = 30.0, tol: float = 1e-6) -> EntrySet:
+    """The paper's grid: the first ``n - 2`` joints (``n - 3`` for a pose task) on a grid of ``step_deg``
+    over ``[-180, 180)``, the last two solved in closed form with both elbow branches (for a pose task the
+    last joint then sets the orientation); unreachable points dropped, duplicates removed.
+
+    ``generated`` = grid points x 2 branches (Table 3's "all q_init": 288 for n = 3 with 2.5 deg steps, 648
+    for n = 4 with 20 deg, 2000 for n = 5 with 36 deg).
+    """
+    if not isinstance(arm, PlanarArm):
+        raise InvalidArgumentError("arm", "grid entries need a PlanarArm (use random_entries for other robots)")
+    step = positive_float(step_deg, "step_deg")
+    x0 = as_float_array(x0, "x0", last_dim=arm.m)
+    a = np.asarray(arm.link_lengths)
+    n = arm.n
+    free = n - 2 if arm.task == "position" else n - 3
+    values = np.deg2rad(np.arange(-180.0, 180.0 - 1e-9, step))
+    if free > 0:
+        grids = np.meshgrid(*([values] * free), indexing="ij")
+        head = np.stack([g.ravel() for g in grids], axis=-1)
+    else:
+        head = np.zeros((1, 0))
+    theta = np.cumsum(head, axis=-1)
+    p = np.stack([np.cos(theta) @ a[:free], np.sin(theta) @ a[:free]], axis=-1) if free else np.zeros((1, 2))
+    base = theta[:, -1] if free else np.zeros(1)
+    target = x0[:2]
+    if arm.task == "pose":
+        target = x0[:2] - a[-1] * np.array([np.cos(x0[2]), np.sin(x0[2])])
+    i = free
+    branches = _two_link(p, target, a[i], a[i + 1], base)
+    rows = []
+    for br in branches:
+        q = np.concatenate([head, br], axis=-1)
+        if arm.task == "pose":
+            last = (x0[2] - np.sum(q, axis=-1) + np.pi) % (2 * np.pi) - np.pi
+            q = np.concatenate([q, last[:, None]], axis=-1)
+        rows.append(q)
+    q = np.concatenate(rows)
+    generated = len(q)
+    q = q[np.all(np.isfinite(q), axis=-1)]
+    return EntrySet(dedupe(q, tol=tol), generated, "grid")
+
+
+def random_entries(
+    robot: Kinematics,
+    x0: ArrayLike,
+    *,
+    samples: int,
+    seed: int = 0,
+    tol: float = 1e-10,
+    dedupe_tol: float = 1e-6,
+) -> EntrySet:
+    """``samples`` configurations drawn uniformly (within the robot's joint limits, else in [-pi, pi)) and
+    projected onto ``x(0)`` by pseudo-inverse Newton; those that do not converge are dropped, duplicates
+    removed. Works for any kinematics."""
+    samples = positive_int(samples, "samples")
+    rng = np.random.default_rng(seed)
+    lo, hi = joint_limit_arrays(robot, None)
+    lo = np.where(np.isfinite(lo), lo, -np.pi)
+    hi = np.where(np.isfinite(hi), hi, np.pi)
+    q = rng.uniform(lo, hi, size=(samples, robot.n))
+    qp, ok = project_to_task(robot, q, np.asarray(x0, dtype=np.float64), tol=tol)
+    qp = wrap_entries(robot, qp[ok])
+    return EntrySet(dedupe(qp, tol=dedupe_tol, periodic=periodic_joints(robot)), samples, "random")
+
+
+def given_entries(robot: Kinematics, x0: ArrayLike, q: ArrayLike, *, tol: float = 1e-10) -> EntrySet:
+    """A given list ``(K, n)`` (radians), each projected onto ``x(0)``; one far from it is bad input."""
+    q = as_float_array(q, "q_inits", last_dim=robot.n, min_ndim=2)
+    if len(q) == 0:
+        raise InvalidArgumentError("q_inits", "is empty")
+    from repik.task import prepare_q_init
+
+    q0 = prepare_q_init(robot, x0, q, tol=tol)
+    return EntrySet(dedupe(q0, periodic=periodic_joints(robot)), len(q), "given")
+
+
+def joint_limit_arrays(robot: Kinematics, joint_limits: Any) -> tuple[FloatArray, FloatArray]:
+    """Lower and upper joint limits ``(n,)`` each: ``joint_limits`` if given, else the robot's, else infinite."""
+    lim = joint_limits if joint_limits is not None else getattr(robot, "joint_limits", None)
+    if lim is None:
+        return np.full(robot.n, -np.inf), np.full(robot.n, np.inf)
+    lo, hi = (np.broadcast_to(np.asarray(v, dtype=np.float64), (robot.n,)) for v in lim)
+    return lo, hi

@@ -1,0 +1,285 @@
+"""The free entry configuration (section 4, outer loop): sampled entries evaluated with the full algorithm
+(batched), the best ones refined continuously over the self-motion manifold.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from repik._validation import positive_int
+from repik.algorithm import BatchSolveResult, SolveResult, solve_many
+from repik.entry.acceptability import check_configurations, check_paths
+from repik.entry.manifold import (
+    EntrySet,
+    given_entries,
+    grid_entries,
+    random_entries,
+)
+from repik.errors import InvalidArgumentError
+from repik.loops import Loop
+from repik.nullspace import null_space_rows
+from repik.robots.base import Kinematics
+from repik.task import PROJECT_LIMIT, prepare_loop, project_to_task
+
+FloatArray = NDArray[np.float64]
+
+# -- entry search ------------------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class SearchResult:
+    """Outcome of :func:`search`.
+
+    ``best``/``worst``: the shortest and longest acceptable closed loops (SolveResult) among the evaluated
+    entries (``best`` after refinement). Counts as in Table 3: ``generated`` candidates, ``accepted`` at the
+    entry, ``passed`` (a closed loop that stays acceptable along the whole loop). ``entries``/``lengths``/
+    ``status``/``reason`` describe every accepted entry of the first evaluation.
+    """
+
+    best: SolveResult | None
+    worst: SolveResult | None
+    generated: int
+    accepted: int
+    passed: int
+    entries: FloatArray
+    lengths: FloatArray
+    status: NDArray[Any]
+    reason: NDArray[Any]
+    refinement: list[dict[str, Any]] = field(default_factory=list)
+    evaluations: int = 0
+    seconds: float = 0.0
+    batch: BatchSolveResult | None = None
+
+    @property
+    def best_length_deg(self) -> float:
+        return float("nan") if self.best is None else self.best.length_deg
+
+
+def _evaluate(
+    robot: Kinematics,
+    loop: Any,
+    q: FloatArray,
+    *,
+    family: Any,
+    joint_limits: Any,
+    self_collision: bool,
+    solve_options: dict[str, Any],
+) -> tuple[BatchSolveResult, FloatArray, NDArray[Any], NDArray[Any]]:
+    """Run the algorithm on ``q`` (B, n); a loop that violates the constraints counts as failed."""
+    res = solve_many(robot, loop, q, family=family, **solve_options)
+    lengths = np.where(res.ok, res.length, np.nan)
+    status = res.status.astype(object).copy()
+    reason = np.asarray(res.track.reason, dtype=object).copy()
+    ok_path, why = check_paths(robot, res.track.path, joint_limits=joint_limits, self_collision=self_collision)
+    conflict = res.ok & ~ok_path
+    lengths[conflict] = np.nan
+    status[conflict] = "rejected"
+    reason[conflict] = why[conflict]
+    return res, lengths, status, reason
+
+
+def search(
+    robot: Kinematics,
+    loop: Loop,
+    *,
+    family: str = "linear",
+    entries: EntrySet | ArrayLike | None = None,
+    method: str = "random",
+    samples: int = 300,
+    seed: int = 0,
+    grid_step_deg: float = 30.0,
+    refine: int = 6,
+    refine_rounds: int = 40,
+    refine_step_deg: float = 8.0,
+    refine_min_step_deg: float = 0.05,
+    joint_limits: Any = None,
+    self_collision: bool = True,
+    chunk: int = 2000,
+    progress: Callable[[str, int, int], None] | None = None,
+    **solve_options: Any,
+) -> SearchResult:
+    """Free entry configuration: the outer loop of section 4.
+
+    1. Candidates on the self-motion manifold at ``x(0)``: ``entries`` when given, else ``method="random"``
+       (``samples`` draws projected by Newton, any robot) or ``"grid"`` (planar arms, ``grid_step_deg``).
+    2. Acceptability at the entry (joint limits, self-collision); the full algorithm (:func:`solve_many`) on
+       every accepted entry, in chunks of ``chunk``; a loop that meets a conflict anywhere is not passed.
+    3. Refinement of the ``refine`` best distinct entries by a batched compass search over the manifold:
+       each round moves every centre by +-``step`` along an orthonormal basis of its tangent space (the null
+       space of ``J``), projects the moves back onto ``x(0)``, evaluates them all with the full algorithm and
+       keeps an improvement; otherwise the step halves, down to ``refine_min_step_deg``.
+
+    ``progress(stage, done, total)`` is called as work completes. Other keyword options go to
+    :func:`solve_many`.
+    """
+    t0 = time.perf_counter()
+    x = prepare_loop(robot, loop, int(solve_options.get("points", 360)))
+    x0 = x[0]
+    if entries is None:
+        if method == "random":
+            entry_set = random_entries(robot, x0, samples=samples, seed=seed)
+        elif method == "grid":
+            entry_set = grid_entries(robot, x0, step_deg=grid_step_deg)  # type: ignore[arg-type]
+        else:
+            raise InvalidArgumentError("method", f"expected 'random' or 'grid', got {method!r}")
+    elif isinstance(entries, EntrySet):
+        entry_set = entries
+    else:
+        entry_set = given_entries(robot, x0, entries)
+    if len(entry_set) == 0:
+        raise InvalidArgumentError("entries", "the candidate set is empty (x(0) unreachable, or no sample converged)")
+    refine = positive_int(refine, "refine", minimum=0)
+    chunk = positive_int(chunk, "chunk")
+    accepted_mask, _ = check_configurations(
+        robot, entry_set.q, joint_limits=joint_limits, self_collision=self_collision
+    )
+    q_acc = entry_set.q[accepted_mask]
+    opts = {
+        "family": family,
+        "joint_limits": joint_limits,
+        "self_collision": self_collision,
+        "solve_options": solve_options,
+    }
+    lengths = np.full(len(q_acc), np.nan)
+    status = np.full(len(q_acc), "", dtype=object)
+    reason = np.full(len(q_acc), "", dtype=object)
+    batches: list[tuple[int, BatchSolveResult]] = []
+    for start in range(0, len(q_acc), chunk):
+        part = q_acc[start : start + chunk]
+        res, L, st, why = _evaluate(robot, loop, part, **opts)
+        lengths[start : start + len(part)] = L
+        status[start : start + len(part)] = st
+        reason[start : start + len(part)] = why
+        batches.append((start, res))
+        if progress is not None:
+            progress("entries", min(start + chunk, len(q_acc)), len(q_acc))
+    evaluations = len(q_acc)
+
+    def pick(i: int) -> SolveResult:
+        for start, res in batches:
+            if start <= i < start + len(res):
+                return res[i - start]
+        raise IndexError(i)
+
+    passed = int(np.sum(np.isfinite(lengths)))
+    best = worst = None
+    refinement: list[dict[str, Any]] = []
+    if passed:
+        order = np.argsort(np.where(np.isfinite(lengths), lengths, np.inf))
+        worst = pick(int(np.nanargmax(lengths)))
+        best = pick(int(order[0]))
+        if refine:
+            centres = _distinct(q_acc[order[:passed]], refine)
+            best_ref, refinement, n_eval = _refine(
+                robot,
+                loop,
+                x0,
+                centres,
+                np.array([lengths[np.flatnonzero((q_acc == c).all(-1))[0]] for c in centres]),
+                step=np.deg2rad(refine_step_deg),
+                min_step=np.deg2rad(refine_min_step_deg),
+                rounds=refine_rounds,
+                progress=progress,
+                **opts,
+            )
+            evaluations += n_eval
+            if best_ref is not None and best_ref.length < best.length:
+                best = best_ref
+    return SearchResult(
+        best=best,
+        worst=worst,
+        generated=entry_set.generated,
+        accepted=int(accepted_mask.sum()),
+        passed=passed,
+        entries=q_acc,
+        lengths=lengths,
+        status=status,
+        reason=reason,
+        refinement=refinement,
+        evaluations=evaluations,
+        seconds=time.perf_counter() - t0,
+        batch=batches[0][1] if len(batches) == 1 else None,
+    )
+
+
+def _distinct(q_sorted: FloatArray, count: int, *, min_dist: float = np.deg2rad(5.0)) -> FloatArray:
+    """The first ``count`` configurations that are at least ``min_dist`` apart (max-norm, modulo 2 pi)."""
+    chosen: list[FloatArray] = []
+    for q in q_sorted:
+        if all(np.max(np.abs((q - c + np.pi) % (2 * np.pi) - np.pi)) >= min_dist for c in chosen):
+            chosen.append(q)
+        if len(chosen) == count:
+            break
+    return np.array(chosen)
+
+
+def _refine(
+    robot: Kinematics,
+    loop: Any,
+    x0: FloatArray,
+    centres: FloatArray,
+    lengths: FloatArray,
+    *,
+    step: float,
+    min_step: float,
+    rounds: int,
+    progress: Any,
+    **opts: Any,
+) -> tuple[SolveResult | None, list[dict[str, Any]], int]:
+    """Batched compass search over the self-motion manifold from several centres at once."""
+    K, n = centres.shape
+    centres = centres.copy()
+    best_len = lengths.astype(np.float64).copy()
+    best_res: list[SolveResult | None] = [None] * K
+    steps = np.full(K, step)
+    history: list[dict[str, Any]] = []
+    evaluations = 0
+    for rnd in range(rounds):
+        active = np.flatnonzero(steps >= min_step)
+        if active.size == 0:
+            break
+        T = null_space_rows(robot.jacobian(centres[active]))  # (A, r, n) tangent basis of the manifold
+        r = T.shape[-2]
+        moves = np.concatenate([T, -T], axis=-2) * steps[active, None, None]  # (A, 2r, n)
+        cand = (centres[active, None, :] + moves).reshape(-1, n)
+        cand, conv = project_to_task(robot, cand, x0)
+        far = np.linalg.norm(robot.task_error(x0, robot.fk(cand)), axis=-1) > PROJECT_LIMIT
+        valid = conv & ~far
+        L = np.full(len(cand), np.nan)
+        results: dict[int, Any] = {}
+        ids = np.flatnonzero(valid)
+        if ids.size:
+            acc, _ = check_configurations(
+                robot, cand[ids], joint_limits=opts["joint_limits"], self_collision=opts["self_collision"]
+            )
+            ids = ids[acc]
+        if ids.size:
+            res, Lv, _, _ = _evaluate(robot, loop, cand[ids], **opts)
+            L[ids] = Lv
+            results = {int(i): (res, j) for j, i in enumerate(ids)}
+            evaluations += ids.size
+        L = L.reshape(len(active), 2 * r)
+        for a_i, k in enumerate(active):
+            row = L[a_i]
+            if np.any(np.isfinite(row)) and np.nanmin(row) < best_len[k] - 1e-12:
+                j = int(np.nanargmin(row))
+                flat = a_i * 2 * r + j
+                res, jj = results[flat]
+                best_len[k] = row[j]
+                best_res[k] = res[jj]
+                centres[k] = cand[flat]
+            else:
+                steps[k] *= 0.5
+        history.append(
+            {"round": rnd + 1, "best_length_deg": float(np.rad2deg(np.nanmin(best_len))), "active": int(active.size)}
+        )
+        if progress is not None:
+            progress("refine", rnd + 1, rounds)
+    found = [(best_len[k], best_res[k]) for k in range(K) if best_res[k] is not None]
+    if not found:
+        return None, history, evaluations
+    return min(found, key=lambda t: t[0])[1], history, evaluations

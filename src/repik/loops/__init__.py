@@ -1,0 +1,17 @@
+"""Closed task-space loops x(s), s in [0, 1] (the X-loop of eq. 2): planar and spatial."""
+
+from repik.loops.base import Loop, read_csv_table, sample_loop
+from repik.loops.planar import Circle, Ellipse, Polyline
+from repik.loops.spatial import Circle3D, Spline3D, rpy_matrix
+
+__all__ = [
+    "Circle",
+    "Circle3D",
+    "Ellipse",
+    "Loop",
+    "Polyline",
+    "Spline3D",
+    "read_csv_table",
+    "rpy_matrix",
+    "sample_loop",
+]

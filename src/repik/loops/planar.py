@@ -1,0 +1,171 @@
+"""Planar loops: circles (eq. 41), ellipses and closed polylines."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from repik._validation import as_float_array, positive_float
+from repik.errors import InvalidArgumentError
+from repik.loops.base import check_orientation, read_csv_table
+
+FloatArray = NDArray[np.float64]
+
+
+@dataclass(frozen=True)
+class Circle:
+    """Circle of eq. (41): ``x(s) = c + R (cos 2 pi s, sin 2 pi s)``, counter-clockwise from angle 0.
+
+    ``orientation`` (radians), when given, is appended as a constant third coordinate for a pose task.
+    """
+
+    center: tuple[float, float]
+    radius: float
+    orientation: float | None = None
+
+    def __post_init__(self) -> None:
+        c = as_float_array(self.center, "center", last_dim=2)
+        if c.ndim != 1:
+            raise InvalidArgumentError("center", f"expected (x, y), got shape {c.shape}")
+        object.__setattr__(self, "center", (float(c[0]), float(c[1])))
+        object.__setattr__(self, "radius", positive_float(self.radius, "radius"))
+        object.__setattr__(self, "orientation", check_orientation(self.orientation))
+
+    @property
+    def dim(self) -> int:
+        return 2 if self.orientation is None else 3
+
+    def __call__(self, s: ArrayLike) -> FloatArray:
+        s = np.asarray(s, dtype=np.float64)
+        ang = 2.0 * np.pi * s
+        cols = [self.center[0] + self.radius * np.cos(ang), self.center[1] + self.radius * np.sin(ang)]
+        if self.orientation is not None:
+            cols.append(np.full_like(s, self.orientation))
+        return np.stack(cols, axis=-1)
+
+
+@dataclass(frozen=True)
+class Ellipse:
+    """Ellipse with semi-axes ``(a, b)`` rotated by ``angle`` (radians) about its centre, starting on the
+    end of the ``a`` axis and running counter-clockwise."""
+
+    center: tuple[float, float]
+    semi_axes: tuple[float, float]
+    angle: float = 0.0
+    orientation: float | None = None
+
+    def __post_init__(self) -> None:
+        c = as_float_array(self.center, "center", last_dim=2)
+        ax = as_float_array(self.semi_axes, "semi_axes", last_dim=2)
+        if np.any(ax <= 0):
+            raise InvalidArgumentError("semi_axes", f"must be positive, got {ax.tolist()}")
+        object.__setattr__(self, "center", (float(c[0]), float(c[1])))
+        object.__setattr__(self, "semi_axes", (float(ax[0]), float(ax[1])))
+        object.__setattr__(self, "angle", float(self.angle))
+        object.__setattr__(self, "orientation", check_orientation(self.orientation))
+
+    @property
+    def dim(self) -> int:
+        return 2 if self.orientation is None else 3
+
+    def __call__(self, s: ArrayLike) -> FloatArray:
+        s = np.asarray(s, dtype=np.float64)
+        t = 2.0 * np.pi * s
+        u, v = self.semi_axes[0] * np.cos(t), self.semi_axes[1] * np.sin(t)
+        ca, sa = np.cos(self.angle), np.sin(self.angle)
+        cols = [self.center[0] + ca * u - sa * v, self.center[1] + sa * u + ca * v]
+        if self.orientation is not None:
+            cols.append(np.full_like(s, self.orientation))
+        return np.stack(cols, axis=-1)
+
+
+@dataclass(frozen=True)
+class Polyline:
+    """Closed polyline through ``waypoints`` ``(K, p)`` (p = 2 or 3 positional coordinates), closed back to
+    the first waypoint, which is ``x(0)``; parametrised by normalised arc length of the positions.
+
+    ``orientations`` ``(K,)`` (radians), when given, are interpolated linearly along the loop (taking the
+    shorter way round between waypoints) and appended as the last coordinate, for pose tasks.
+    """
+
+    waypoints: FloatArray
+    orientations: FloatArray | None = None
+    _cum: FloatArray = field(init=False, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        w = as_float_array(self.waypoints, "waypoints", min_ndim=2)
+        if w.ndim != 2 or w.shape[1] not in (2, 3):
+            raise InvalidArgumentError("waypoints", f"expected shape (K, 2) or (K, 3), got {w.shape}")
+        if w.shape[0] < 3:
+            raise InvalidArgumentError("waypoints", f"a closed polyline needs at least 3 waypoints, got {w.shape[0]}")
+        if np.allclose(w[-1], w[0]):
+            w = w[:-1]  # already closed explicitly
+        closed = np.vstack([w, w[:1]])
+        seg = np.linalg.norm(np.diff(closed, axis=0), axis=1)
+        if np.any(seg <= 1e-12):
+            k = int(np.argmax(seg <= 1e-12))
+            raise InvalidArgumentError("waypoints", f"waypoints {k} and {(k + 1) % len(w)} coincide")
+        cum = np.concatenate([[0.0], np.cumsum(seg)])
+        cum /= cum[-1]
+        if self.orientations is not None:
+            o = as_float_array(self.orientations, "orientations")
+            if o.ndim != 1 or o.shape[0] not in (len(w), len(w) + 1):
+                raise InvalidArgumentError("orientations", f"expected one angle per waypoint ({len(w)}), got {o.shape}")
+            o = o[: len(w)]
+            # unwrap so that interpolation takes the shorter way round
+            o_closed = np.unwrap(np.concatenate([o, o[:1]]))
+            o_closed[-1] = o_closed[0] + np.round((o_closed[-1] - o_closed[0]) / (2 * np.pi)) * 2 * np.pi
+            object.__setattr__(self, "orientations", o_closed)
+        closed.setflags(write=False)
+        object.__setattr__(self, "waypoints", closed)
+        object.__setattr__(self, "_cum", cum)
+
+    @property
+    def dim(self) -> int:
+        return self.waypoints.shape[1] + (self.orientations is not None)
+
+    @property
+    def perimeter(self) -> float:
+        return float(np.linalg.norm(np.diff(self.waypoints, axis=0), axis=1).sum())
+
+    def __call__(self, s: ArrayLike) -> FloatArray:
+        s = np.asarray(s, dtype=np.float64)
+        flat = np.mod(s.ravel(), 1.0)
+        flat[s.ravel() == 1.0] = 1.0
+        cols = [np.interp(flat, self._cum, self.waypoints[:, k]) for k in range(self.waypoints.shape[1])]
+        if self.orientations is not None:
+            cols.append(np.interp(flat, self._cum, self.orientations))
+        return np.stack(cols, axis=-1).reshape(s.shape + (len(cols),))
+
+    @classmethod
+    def from_csv(cls, path: str | Path, *, orientation_column: str = "orientation_deg") -> Polyline:
+        """Read waypoints from CSV: columns ``x,y`` (or ``x,y,z``) and optionally an orientation in degrees;
+        a header row is allowed."""
+        path = Path(path)
+        header, data = read_csv_table(path)
+        orient = None
+        if header is not None:
+            missing = [c for c in ("x", "y") if c not in header]
+            if missing:
+                raise InvalidArgumentError("loop_csv", f"{path}: header lacks column(s) {', '.join(missing)}")
+            pos_cols = [header.index(c) for c in ("x", "y", "z") if c in header]
+            if orientation_column in header:
+                orient = np.deg2rad(data[:, header.index(orientation_column)])
+        else:
+            if data.shape[1] not in (2, 3):
+                raise InvalidArgumentError(
+                    "loop_csv", f"{path}: expected columns x,y[,orientation_deg], got {data.shape[1]}"
+                )
+            pos_cols = [0, 1]
+            if data.shape[1] == 3:
+                orient = np.deg2rad(data[:, 2])
+        try:
+            return cls(data[:, pos_cols], orient)
+        except InvalidArgumentError as exc:
+            detail = str(exc).split(": ", 1)[1]
+            raise InvalidArgumentError("loop_csv", f"{path}: {exc.argument} {detail}") from None
+
+

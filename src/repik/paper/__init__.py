@@ -1,0 +1,1 @@
+"""Reproduction of section 5 of the paper: every table and figure."""

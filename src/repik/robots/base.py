@@ -1,0 +1,45 @@
+"""What the algorithms need of a robot: the :class:`Kinematics` protocol.
+
+Every function is batch first: ``q`` of shape ``(..., n)`` gives task coordinates ``(..., d)`` and
+Jacobians ``(..., m, n)``. A robot whose task coordinates live on a manifold (a pose with a rotation) may use
+a larger ``d`` than ``m`` and map differences to ``m`` tangent coordinates with :meth:`Kinematics.task_error`.
+"""
+
+from __future__ import annotations
+
+from typing import Protocol, runtime_checkable
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+FloatArray = NDArray[np.float64]
+
+
+def wrap_angle(angle: ArrayLike) -> FloatArray:
+    """Map angles to ``[-pi, pi)``."""
+    a = np.asarray(angle, dtype=np.float64)
+    return (a + np.pi) % (2.0 * np.pi) - np.pi
+
+
+@runtime_checkable
+class Kinematics(Protocol):
+    """What the algorithms need of a robot.
+
+    ``n`` joints, ``m`` task coordinates (``r = n - m`` is the redundancy). ``fk`` and ``jacobian`` take any
+    leading batch shape. ``task_error(x_target, x)`` is the ``(..., m)`` difference used by the Newton step;
+    ``J`` must be the derivative of ``fk`` in the same coordinates.
+    """
+
+    @property
+    def n(self) -> int: ...
+
+    @property
+    def m(self) -> int: ...
+
+    def fk(self, q: ArrayLike) -> FloatArray: ...
+
+    def jacobian(self, q: ArrayLike) -> FloatArray: ...
+
+    def task_error(self, x_target: ArrayLike, x: ArrayLike) -> FloatArray: ...
+
+

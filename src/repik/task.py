@@ -1,0 +1,105 @@
+"""A robot and a loop together: the loop sampled for the robot's task, entries projected onto x(0).
+
+This is the robot/loop side of the data flow; trackers, the region algorithm and the entry search call it.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from repik._validation import as_float_array
+from repik.errors import InvalidArgumentError
+from repik.loops import Loop, sample_loop
+from repik.robots.base import Kinematics
+
+FloatArray = NDArray[np.float64]
+
+#: largest distance of a q_init from x(0) that is projected instead of rejected
+PROJECT_LIMIT = 0.1
+
+# -- argument preparation --------------------------------------------------------------------------------
+def prepare_loop(robot: Kinematics, loop: Loop | ArrayLike, points: int) -> FloatArray:
+    """Samples ``(points + 1, d)`` of the X-loop, checked against the robot's task and workspace."""
+    for attr in ("n", "m", "fk", "jacobian", "task_error"):
+        if not hasattr(robot, attr):
+            raise InvalidArgumentError("robot", f"does not implement the Kinematics protocol (no {attr!r})")
+    if callable(loop):
+        x = sample_loop(loop, points)
+    else:
+        x = as_float_array(loop, "loop", min_ndim=2)
+        if x.ndim != 2 or x.shape[0] < 4:
+            raise InvalidArgumentError("loop", f"expected a loop object or samples (S, d), got shape {x.shape}")
+    d = np.asarray(robot.fk(np.zeros(robot.n))).shape[-1]
+    if x.shape[-1] != d:
+        raise InvalidArgumentError(
+            "loop", f"has {x.shape[-1]} task coordinates but the robot's task has {d} (check task/orientation)"
+        )
+    if not np.all(np.isfinite(x)):
+        raise InvalidArgumentError("loop", "evaluates to NaN or infinite values")
+    in_ws = getattr(robot, "in_workspace", None)
+    if in_ws is not None:
+        inside = np.asarray(in_ws(x))
+        if not np.all(inside):
+            k = int(np.argmin(inside))
+            s = k / (x.shape[0] - 1)
+            raise InvalidArgumentError(
+                "loop", f"leaves the workspace at s = {s:.4f} (x = {np.array2string(x[k], precision=4)})"
+            )
+    return x
+
+
+def project_to_task(
+    robot: Kinematics, q: ArrayLike, x: ArrayLike, *, tol: float = 1e-10, max_iterations: int = 200
+) -> tuple[FloatArray, NDArray[np.bool_]]:
+    """Pseudo-inverse Newton (eq. 4, xi = 1) from ``q`` ``(..., n)`` onto ``k(q) = x``: the nearby configuration
+    reaching ``x``. Returns the projected configurations and a convergence mask."""
+    q = np.array(q, dtype=np.float64)
+    x = np.asarray(x, dtype=np.float64)
+    shape = q.shape[:-1]
+    qf = q.reshape(-1, q.shape[-1])
+    xf = np.broadcast_to(x, shape + x.shape[-1:]).reshape(len(qf), -1)
+    done = np.zeros(len(qf), dtype=bool)
+    for _ in range(max_iterations):
+        idx = np.flatnonzero(~done)
+        if idx.size == 0:
+            break
+        e = robot.task_error(xf[idx], robot.fk(qf[idx]))
+        conv = np.linalg.norm(e, axis=-1) < tol
+        done[idx[conv]] = True
+        idx, e = idx[~conv], e[~conv]
+        if idx.size == 0:
+            break
+        J = robot.jacobian(qf[idx])
+        try:
+            dq = np.einsum("bmn,bm->bn", J, np.linalg.solve(J @ np.swapaxes(J, -1, -2), e[..., None])[..., 0])
+        except np.linalg.LinAlgError:
+            dq = np.einsum("bnm,bm->bn", np.linalg.pinv(J), e)
+        qf[idx] += dq
+    return qf.reshape(q.shape), done.reshape(shape)
+
+
+def prepare_q_init(
+    robot: Kinematics, x0: ArrayLike, q_init: ArrayLike, *, tol: float = 1e-10, limit: float = PROJECT_LIMIT
+) -> FloatArray:
+    """Check ``q_init`` ``(..., n)`` and project it onto ``x(0)`` when it misses by more than ``tol``.
+
+    A configuration that misses ``x(0)`` by more than ``limit`` in task space is bad input.
+    """
+    q = as_float_array(q_init, "q_init", last_dim=robot.n, min_ndim=1)
+    miss = np.linalg.norm(robot.task_error(x0, robot.fk(q)), axis=-1)
+    if np.any(miss > limit):
+        k = np.unravel_index(int(np.argmax(miss)), miss.shape) if miss.ndim else ()
+        where = f" (entry {tuple(int(i) for i in k)})" if miss.size > 1 else ""
+        raise InvalidArgumentError(
+            "q_init", f"misses x(0) by {float(np.max(miss)):.4g}{where}, more than {limit}: not an entry of this loop"
+        )
+    if np.all(miss <= tol):
+        return q.copy()
+    qp, ok = project_to_task(robot, q, x0, tol=tol)
+    if not np.all(ok):
+        raise InvalidArgumentError("q_init", "could not be projected onto x(0) (singular configuration?)")
+    # polish well below the tracking tolerance, so that the closure |q(1) - q(0)| is not limited by it
+    polished, _ = project_to_task(robot, qp, x0, tol=1e-15, max_iterations=3)
+    return polished
+

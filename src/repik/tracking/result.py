@@ -1,0 +1,125 @@
+"""The result of a tracker run, and the loop length of eq. (38)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, fields
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+FloatArray = NDArray[np.float64]
+
+
+STATUS_OK = "ok"
+
+
+def loop_length(path: ArrayLike) -> FloatArray:
+    """Length of a Q-loop by eq. (38), the sum of joint-space chords: ``(..., S, n) -> (...)`` radians."""
+    path = np.asarray(path, dtype=np.float64)
+    return np.sum(np.linalg.norm(np.diff(path, axis=-2), axis=-1), axis=-1)
+
+
+@dataclass(frozen=True)
+class TrackResult:
+    """One run of a tracker (or a batch of runs: every field then carries the batch shape first).
+
+    ``path`` ``(..., points + 1, n)`` radians (NaN after a failure); ``status`` is ``"ok"`` or a short code
+    (``no_convergence``, ``singular_jacobian``, ``singular_augmented_jacobian``, ``joint_jump``) and
+    ``reason`` says where and why; an augmented loop that ends on another branch (``not_closed``) is a failure
+    too. Lengths and closures are in radians; the ``*_deg`` properties convert.
+    """
+
+    path: FloatArray
+    s: FloatArray
+    status: Any
+    reason: Any
+    failed_sample: Any
+    length: Any
+    closure: Any
+    closure_max: Any
+    max_tracking_error: Any
+    min_manipulability: Any
+    min_singular_value: Any
+    newton_iterations: Any
+
+    @property
+    def ok(self) -> Any:
+        return np.asarray(self.status) == STATUS_OK if np.ndim(self.status) else self.status == STATUS_OK
+
+    @property
+    def length_deg(self) -> Any:
+        return np.rad2deg(self.length)
+
+    @property
+    def closure_deg(self) -> Any:
+        """Largest ``|q_i(1) - q_i(0)|`` in degrees."""
+        return np.rad2deg(self.closure_max)
+
+    @property
+    def q_init(self) -> FloatArray:
+        return self.path[..., 0, :]
+
+    @property
+    def q_end(self) -> FloatArray:
+        return self.path[..., -1, :]
+
+    @property
+    def batch_shape(self) -> tuple[int, ...]:
+        return tuple(self.path.shape[:-2])
+
+    @classmethod
+    def from_arrays(
+        cls,
+        path: FloatArray,
+        batch_shape: tuple[int, ...],
+        *,
+        status: NDArray[Any],
+        reason: NDArray[Any],
+        failed: NDArray[np.int64],
+        length: FloatArray,
+        max_err: FloatArray,
+        min_manip: FloatArray,
+        min_sv: FloatArray,
+        iters: NDArray[np.int64],
+    ) -> TrackResult:
+        """Assemble a result from flat per-entry arrays ``(B, ...)`` of a tracker (closures computed here;
+        lengths, closures and errors of failed entries become NaN), reshaped to ``batch_shape``."""
+        _, S, n = path.shape
+        ok = np.asarray(status) == STATUS_OK
+        diff = np.nan_to_num(path[:, -1] - path[:, 0])
+
+        def shaped(v: NDArray[Any]) -> Any:
+            return unwrap_scalar(v.reshape(batch_shape + v.shape[1:]))
+
+        return cls(
+            path=path.reshape(batch_shape + (S, n)),
+            s=np.linspace(0.0, 1.0, S),
+            status=shaped(np.asarray(status, dtype=object)),
+            reason=shaped(np.asarray(reason, dtype=object)),
+            failed_sample=shaped(failed),
+            length=shaped(np.where(ok, length, np.nan)),
+            closure=shaped(np.where(ok, np.linalg.norm(diff, axis=-1), np.nan)),
+            closure_max=shaped(np.where(ok, np.max(np.abs(diff), axis=-1), np.nan)),
+            max_tracking_error=shaped(np.where(ok, max_err, np.nan)),
+            min_manipulability=shaped(min_manip),
+            min_singular_value=shaped(min_sv),
+            newton_iterations=shaped(iters),
+        )
+
+    def __getitem__(self, index: Any) -> TrackResult:
+        if not self.batch_shape:
+            raise IndexError("not a batch")
+        vals = {}
+        for f in fields(self):
+            v = getattr(self, f.name)
+            vals[f.name] = v if f.name == "s" else unwrap_scalar(np.asarray(v)[index])
+        return TrackResult(**vals)
+
+
+def unwrap_scalar(v: Any) -> Any:
+    if isinstance(v, np.ndarray):
+        return v.item() if v.ndim == 0 else v
+    return v.item() if isinstance(v, np.generic) else v
+
+
