@@ -23,6 +23,7 @@ from repik import (
 )
 from repik.algorithm import resample_loop
 from repik.families import FAMILIES
+from repik.options import AlgorithmOptions, TrackerOptions
 
 LOOP = Circle((1.5, 0.5), 0.9)
 ARM3 = PlanarArm((1.0, 1.0, 1.0))
@@ -138,15 +139,16 @@ def test_max_iterations_is_respected(cap: int) -> None:
         assert res.stop_reason in {"max_iterations", "delta"}
 
 
-def test_defaults_are_documented_in_the_signature() -> None:
+def test_defaults_are_documented_in_the_options() -> None:
+    tracker, algorithm = TrackerOptions(), AlgorithmOptions()
+    assert tracker.points == 360 and tracker.tol == 1e-10
+    assert algorithm.region_size == 100
+    assert algorithm.delta == pytest.approx(np.deg2rad(1e-3), rel=1e-15)
+    assert algorithm.max_iterations >= 1
     for fn in (solve, solve_many):
         params = inspect.signature(fn).parameters
-        assert params["points"].default == 360
-        assert params["region_size"].default == 100
-        assert params["delta"].default == pytest.approx(np.deg2rad(1e-3), rel=1e-15)
         assert params["family"].default == "linear"
-        assert params["max_iterations"].default >= 1
-        for name in ("family", "points", "region_size", "delta", "max_iterations"):
+        for name in ("family", "tracker", "algorithm"):
             assert params[name].kind is inspect.Parameter.KEYWORD_ONLY
     doc = inspect.getdoc(solve) or ""
     assert "360" in doc and "100" in doc and "1e-3" in doc
@@ -176,8 +178,26 @@ def test_solve_many_equals_solve_entry_by_entry(family: str) -> None:
         )
 
 
-def test_solve_with_a_batch_returns_a_batch_result() -> None:
-    res = solve(ARM3, LOOP, ENTRIES3[:2], points=POINTS)
+def test_keywords_and_options_objects_build_the_same_run() -> None:
+    by_keyword = solve(ARM3, LOOP, ENTRIES3[0], points=POINTS, region_size=50, tol=1e-9)
+    by_object = solve(
+        ARM3,
+        LOOP,
+        ENTRIES3[0],
+        tracker=TrackerOptions(points=POINTS, tol=1e-9),
+        algorithm=AlgorithmOptions(region_size=50),
+    )
+    assert by_keyword.length == by_object.length
+    with pytest.raises(InvalidArgumentError) as info:
+        solve(ARM3, LOOP, ENTRIES3[0], point=POINTS)
+    assert info.value.argument == "point"
+
+
+def test_solve_takes_one_entry_and_solve_many_a_batch() -> None:
+    with pytest.raises(InvalidArgumentError, match="solve_many") as info:
+        solve(ARM3, LOOP, ENTRIES3[:2], points=POINTS)
+    assert info.value.argument == "q_init"
+    res = solve_many(ARM3, LOOP, ENTRIES3[:2], points=POINTS)
     assert isinstance(res, BatchSolveResult)
     assert isinstance(res[1], SolveResult)
     np.testing.assert_array_equal(res.ok, [True, True])

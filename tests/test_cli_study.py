@@ -220,14 +220,14 @@ def test_ctrl_c_exits_130_with_one_line(
             os.kill(os.getpid(), signal.SIGINT)
         return original(chunk)
 
-    monkeypatch.setattr(repik.sweep, "compute_chunk", interrupted_on_the_third)
+    monkeypatch.setattr(repik.studies.sweep, "compute_chunk", interrupted_on_the_third)
     code, out, err = run(capsys, "sweep", str(study), "--json")
     assert code == 130
     assert out["interrupted"] and out["chunks_run"] == 2 and not out["complete"]
     assert err.strip().splitlines() == [
         "repik: interrupted after committing 2 chunk(s) this run; rerun the same command to resume"
     ]
-    monkeypatch.setattr(repik.sweep, "compute_chunk", original)
+    monkeypatch.setattr(repik.studies.sweep, "compute_chunk", original)
     code, out, _ = run(capsys, "sweep", str(study), "--json")
     assert code == 0 and out["chunks_before"] == 2 and out["complete"]
 

@@ -253,7 +253,7 @@ def test_pendulum_urdf_is_the_planar_arm(n: int) -> None:
         np.testing.assert_allclose(arm_pose.jacobian(q), planar_pose.jacobian(q), atol=1e-12)
         np.testing.assert_allclose(arm_pose.task_error(x[:1] + 7.0, x), planar_pose.task_error(x[:1] + 7.0, x))
         R = arm_pose.frame_pose(q)[..., :3, :3]
-        wrapped = repik.kinematics.wrap_angle(x[:, 2] - np.arctan2(R[:, 1, 0], R[:, 0, 0]))
+        wrapped = repik.robots.wrap_angle(x[:, 2] - np.arctan2(R[:, 1, 0], R[:, 0, 0]))
         np.testing.assert_allclose(wrapped, 0.0, atol=1e-12)
 
 

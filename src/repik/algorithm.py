@@ -4,8 +4,8 @@ Step 1: ``A_1 = {q_init}``, ``L_0 = inf``. Steps 3-4: fit the family on ``A_c`` 
 Step 5: track the loop with the augmented Newton scheme (eq. 5), length by eq. (38). Step 6: stop when
 ``L_{c-1} - L_c <= delta`` (eq. 39). Step 7: ``A_{c+1}`` = the loop sampled at ``N`` equal steps of ``s``.
 
-:func:`solve` runs it for one entry configuration or a batch (vectorised over the batch; each entry has its
-own region, fit, stop rule and status, exactly as if run alone).
+:func:`solve` runs it for one entry configuration, :func:`solve_many` for a batch (vectorised over the batch;
+each entry has its own region, fit, stop rule and status, exactly as if run alone).
 """
 
 from __future__ import annotations
@@ -16,21 +16,21 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from repik._validation import positive_float, positive_int
 from repik.augmentation import Augmentation, fit_augmentation
 from repik.errors import InvalidArgumentError
 from repik.families import Family, get_family
 from repik.loops import Loop
+from repik.options import AlgorithmOptions, TrackerOptions, split_options
 from repik.robots.base import Kinematics
+from repik.status import Status
 from repik.task import prepare_loop, prepare_q_init
-from repik.tracking.result import STATUS_OK, TrackResult
-from repik.tracking.trackers import _options, _track, with_measured_error
+from repik.tracking.result import TrackResult
+from repik.tracking.trackers import run_tracker, with_measured_error
 
 __all__ = ["BatchSolveResult", "IterationRecord", "SolveResult", "resample_loop", "solve", "solve_many"]
 
 FloatArray = NDArray[np.float64]
 
-DEFAULT_DELTA_DEG = 1e-3
 
 
 @dataclass(frozen=True)
@@ -76,7 +76,7 @@ class SolveResult:
 
     @property
     def ok(self) -> bool:
-        return self.status == STATUS_OK
+        return self.status == Status.OK
 
     @property
     def path(self) -> FloatArray:
@@ -96,7 +96,7 @@ class SolveResult:
 
     @property
     def criterion(self) -> float:
-        best = [h for h in self.history if h.status == STATUS_OK and h.length == self.length]
+        best = [h for h in self.history if h.status == Status.OK and h.length == self.length]
         return best[0].criterion if best else float("nan")
 
 
@@ -123,7 +123,7 @@ class BatchSolveResult:
 
     @property
     def ok(self) -> NDArray[np.bool_]:
-        return self.status == STATUS_OK
+        return self.status == Status.OK
 
     @property
     def length(self) -> FloatArray:
@@ -182,14 +182,12 @@ def _solve_batch(
     x: FloatArray,
     q0: FloatArray,
     fam: Family,
+    topts: TrackerOptions,
+    aopts: AlgorithmOptions,
     *,
-    region_size: int,
-    delta: float,
-    max_iterations: int,
-    track_options: dict[str, Any],
-    alignment: str,
     progress: Any = None,
 ) -> BatchSolveResult:
+    region_size, delta, max_iterations = aopts.region_size, aopts.delta, aopts.max_iterations
     B, n = q0.shape
     r = robot.n - robot.m
     P = fam.n_features(n)
@@ -220,13 +218,13 @@ def _solve_batch(
             region[ids],
             fam,
             reference=None if prev_aug is None else prev_aug[ids],
-            max_alignments=0 if alignment == "previous" else None,
+            max_alignments=0 if aopts.alignment == "previous" else None,
         )
-        tr = _track(robot, x, q0[ids], aug, **track_options)
+        tr = run_tracker(robot, x, q0[ids], aug, topts)
         if first_track is None:
             first_track = tr
         iterations[ids] = c + 1
-        ok = np.asarray(tr.status) == STATUS_OK
+        ok = np.asarray(tr.status) == Status.OK
         length = np.where(ok, np.asarray(tr.length), np.nan)
         h_len[ids, c] = length
         h_crit[ids, c] = crit
@@ -298,53 +296,27 @@ def solve(
     q_init: ArrayLike,
     *,
     family: str | Family = "linear",
-    points: int = 360,
-    region_size: int = 100,
-    delta: float = float(np.deg2rad(DEFAULT_DELTA_DEG)),
-    max_iterations: int = 30,
-    xi: float = 1.0,
-    tol: float = 1e-10,
-    max_newton: int = 100,
-    jump_bound: float = 0.5,
-    singular_tol: float = 1e-6,
-    hold_augmented: bool = True,
-    alignment: str = "previous",
-    engine: str = "auto",
-) -> SolveResult | BatchSolveResult:
-    """Shortest repeatable loop from ``q_init`` by the algorithm of section 4.
+    tracker: TrackerOptions | None = None,
+    algorithm: AlgorithmOptions | None = None,
+    **overrides: Any,
+) -> SolveResult:
+    """Shortest repeatable loop from one entry configuration ``q_init`` ``(n,)`` by the algorithm of section 4.
 
-    ``q_init`` ``(n,)`` radians gives a :class:`SolveResult`; ``(B, n)`` gives a :class:`BatchSolveResult`
-    (see :func:`solve_many`). A ``q_init`` that misses ``x(0)`` by more than ``tol`` is first projected onto
-    it by pseudo-inverse Newton (the projected value is ``result.q_init``).
+    One entry gives one :class:`SolveResult`; a batch ``(B, n)`` goes to :func:`solve_many`. A ``q_init`` that
+    misses ``x(0)`` by more than ``tol`` is first projected onto it by pseudo-inverse Newton (the projected
+    value is ``result.q_init``).
 
-    Defaults: ``points=360`` equal steps in ``s``, region ``N = region_size = 100``, ``delta`` = 1e-3 degrees
-    (in radians), at most ``max_iterations`` passes. Tracker options as in :func:`~repik.track_augmented`.
-
-    ``alignment`` orients the null-space rows of the region before the fit (NOTES.md): ``"previous"``
-    (default) aligns each configuration's basis once to the previous iteration's fit and fits;
-    ``"settle"`` then alternates alignment and fit until the criterion settles. ``"settle"`` reaches a
-    lower criterion but not always a shorter loop (Table 1, n = 5, longest entry: 316.0 against 311.7 deg).
+    Options: :class:`~repik.TrackerOptions` (``points=360`` equal steps in ``s``, Newton ``tol=1e-10``, ...)
+    and :class:`~repik.AlgorithmOptions` (region ``N = region_size = 100``, ``delta`` = 1e-3 degrees in
+    radians, at most ``max_iterations = 30`` passes, ``alignment``), as objects or as their fields by keyword:
+    ``solve(arm, loop, q, tol=1e-6, family="quadratic")``.
     """
-    q = np.asarray(q_init)
-    result = solve_many(
-        robot,
-        loop,
-        q_init if q.ndim != 1 else q[None, :],
-        family=family,
-        points=points,
-        region_size=region_size,
-        delta=delta,
-        max_iterations=max_iterations,
-        xi=xi,
-        tol=tol,
-        max_newton=max_newton,
-        jump_bound=jump_bound,
-        singular_tol=singular_tol,
-        hold_augmented=hold_augmented,
-        alignment=alignment,
-        engine=engine,
-    )
-    return result[0] if q.ndim == 1 else result
+    q = np.asarray(q_init) if not isinstance(q_init, np.ndarray) else q_init
+    if q.ndim != 1:
+        raise InvalidArgumentError(
+            "q_init", f"expected one entry configuration (n,), got shape {q.shape}; use solve_many for a batch"
+        )
+    return solve_many(robot, loop, q[None, :], family=family, tracker=tracker, algorithm=algorithm, **overrides)[0]
 
 
 def solve_many(
@@ -353,50 +325,25 @@ def solve_many(
     q_inits: ArrayLike,
     *,
     family: str | Family = "linear",
-    points: int = 360,
-    region_size: int = 100,
-    delta: float = float(np.deg2rad(DEFAULT_DELTA_DEG)),
-    max_iterations: int = 30,
-    xi: float = 1.0,
-    tol: float = 1e-10,
-    max_newton: int = 100,
-    jump_bound: float = 0.5,
-    singular_tol: float = 1e-6,
-    hold_augmented: bool = True,
-    alignment: str = "previous",
-    engine: str = "auto",
+    tracker: TrackerOptions | None = None,
+    algorithm: AlgorithmOptions | None = None,
     progress: Any = None,
+    **overrides: Any,
 ) -> BatchSolveResult:
     """The algorithm of section 4 for ``B`` entry configurations ``(B, n)`` at once, vectorised over ``B``.
 
     Every entry runs exactly as :func:`solve` would run it alone (its own region, fit, stop rule and
-    status); arrays of the result carry the batch first, ``result[i]`` is one :class:`SolveResult`.
+    status); arrays of the result carry the batch first, ``result[i]`` is one :class:`SolveResult`. Options as
+    for :func:`solve`; ``progress(iteration, active)`` is called after each pass.
     """
     fam = get_family(family)
-    opts = _options(xi, tol, max_newton, jump_bound, singular_tol, engine)
-    opts["hold_augmented"] = bool(hold_augmented)
-    region_size = positive_int(region_size, "region_size", minimum=1)
-    max_iterations = positive_int(max_iterations, "max_iterations")
-    delta = positive_float(delta, "delta", allow_zero=True)
+    topts, aopts = split_options(overrides, tracker=tracker, algorithm=algorithm, where="solve")
     if robot.n - robot.m < 1:
         raise InvalidArgumentError("robot", f"is not redundant (n = {robot.n}, m = {robot.m})")
-    x = prepare_loop(robot, loop, points)
-    q0 = prepare_q_init(robot, x[0], q_inits, tol=tol)
+    x = prepare_loop(robot, loop, topts.points)
+    q0 = prepare_q_init(robot, x[0], q_inits, tol=topts.tol)
     if q0.ndim != 2:
         raise InvalidArgumentError("q_inits", f"expected shape (B, n), got {q0.shape}")
     if q0.shape[0] == 0:
         raise InvalidArgumentError("q_inits", "is empty")
-    if alignment not in ("previous", "settle"):
-        raise InvalidArgumentError("alignment", f"expected 'previous' or 'settle', got {alignment!r}")
-    return _solve_batch(
-        robot,
-        x,
-        q0,
-        fam,
-        region_size=region_size,
-        delta=delta,
-        max_iterations=max_iterations,
-        track_options=opts,
-        alignment=alignment,
-        progress=progress,
-    )
+    return _solve_batch(robot, x, q0, fam, topts, aopts, progress=progress)

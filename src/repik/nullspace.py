@@ -40,7 +40,7 @@ def null_space_rows(J: ArrayLike, *, method: str = "svd") -> FloatArray:
     J = np.asarray(J, dtype=np.float64)
     m = J.shape[-2]
     if method == "qr":
-        from repik import _linalg_kernels as _engine
+        import repik._linalg_kernels as _engine
 
         flat = np.ascontiguousarray(J.reshape(-1, m, J.shape[-1]))
         return _engine.null_rows(flat).reshape(J.shape[:-2] + (J.shape[-1] - m, J.shape[-1]))
@@ -82,7 +82,7 @@ def procrustes(source: ArrayLike, target: ArrayLike) -> FloatArray:
         return np.where(dot < 0, -1.0, 1.0)
     M = target @ np.swapaxes(source, -1, -2)
     if M.ndim >= 3 and M[..., 0, 0].size >= 256:
-        from repik import _linalg_kernels as _engine
+        import repik._linalg_kernels as _engine
 
         r = M.shape[-1]
         flat = np.ascontiguousarray(M.reshape(-1, r, r))

@@ -29,16 +29,29 @@ for _name in COMMAND_MODULES:
 
 
 #: library argument names -> command-line options, for error messages
+#: (the one place where library names become option names: commands pass the library's errors through)
 _OPTION_NAMES = {
     "q_init": "--q-init",
     "q_inits": "--q-init",
-    "loop": "loop (--circle/--loop-csv)",
+    "loop": "loop (--circle/--circle3d/--loop-csv)",
     "loop_csv": "--loop-csv",
     "link_lengths": "--arm",
+    "entries": "--samples",
     "samples": "--samples",
+    "seed": "--seed",
+    "method": "--method",
+    "grid_step_deg": "--grid-step",
+    "refine": "--refine",
     "points": "--points",
     "region_size": "--region-size",
     "max_iterations": "--max-iterations",
+    "family": "--family",
+    "gain": "--gain",
+    "families": "--families",
+    "search_entries": "--search-entries",
+    "max_starts": "--starts",
+    "gtol": "--gtol",
+    "starts": "--q-init",
 }
 
 # typer's exceptions come from click (older typer) or from its own copy of click (typer >= 0.2x): take them

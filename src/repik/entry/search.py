@@ -12,7 +12,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from repik._validation import positive_int
+from repik._validation import positive_float, positive_int
 from repik.algorithm import BatchSolveResult, SolveResult, solve_many
 from repik.entry.acceptability import check_configurations, check_paths
 from repik.entry.manifold import (
@@ -24,7 +24,9 @@ from repik.entry.manifold import (
 from repik.errors import InvalidArgumentError
 from repik.loops import Loop
 from repik.nullspace import null_space_rows
+from repik.options import AlgorithmOptions, TrackerOptions, split_options
 from repik.robots.base import Kinematics
+from repik.robots.planar import PlanarArm
 from repik.task import PROJECT_LIMIT, prepare_loop, project_to_task
 
 FloatArray = NDArray[np.float64]
@@ -100,7 +102,9 @@ def search(
     self_collision: bool = True,
     chunk: int = 2000,
     progress: Callable[[str, int, int], None] | None = None,
-    **solve_options: Any,
+    tracker: TrackerOptions | None = None,
+    algorithm: AlgorithmOptions | None = None,
+    **overrides: Any,
 ) -> SearchResult:
     """Free entry configuration: the outer loop of section 4.
 
@@ -113,11 +117,20 @@ def search(
        space of ``J``), projects the moves back onto ``x(0)``, evaluates them all with the full algorithm and
        keeps an improvement; otherwise the step halves, down to ``refine_min_step_deg``.
 
-    ``progress(stage, done, total)`` is called as work completes. Other keyword options go to
-    :func:`solve_many`.
+    ``progress(stage, done, total)`` is called as work completes. Tracker and algorithm options as for
+    :func:`~repik.solve` (objects or their fields by keyword); every candidate runs with the same ones.
     """
     t0 = time.perf_counter()
-    x = prepare_loop(robot, loop, int(solve_options.get("points", 360)))
+    topts, aopts = split_options(overrides, tracker=tracker, algorithm=algorithm, where="search")
+    samples = positive_int(samples, "samples")
+    seed = positive_int(seed, "seed", minimum=0)
+    grid_step_deg = positive_float(grid_step_deg, "grid_step_deg")
+    if method not in ("random", "grid"):
+        raise InvalidArgumentError("method", f"expected 'random' or 'grid', got {method!r}")
+    if method == "grid" and entries is None and not isinstance(robot, PlanarArm):
+        raise InvalidArgumentError("method", "grid entries need a planar arm; use method='random' for other robots")
+    solve_options: dict[str, Any] = {"tracker": topts, "algorithm": aopts}
+    x = prepare_loop(robot, loop, topts.points)
     x0 = x[0]
     if entries is None:
         if method == "random":

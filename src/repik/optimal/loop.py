@@ -49,8 +49,9 @@ from repik.errors import InvalidArgumentError
 from repik.families import Family, get_family
 from repik.loops import Loop
 from repik.robots.base import Kinematics, wrap_angle
+from repik.status import Status
 from repik.task import prepare_loop, prepare_q_init, project_to_task
-from repik.tracking.result import STATUS_OK, loop_length
+from repik.tracking.result import loop_length
 from repik.tracking.trackers import track_pinv
 
 __all__ = ["OptimalResult", "StartRecord", "close_up", "optimal_loop"]
@@ -134,7 +135,7 @@ class OptimalResult:
 
     @property
     def ok(self) -> bool:
-        return self.status == STATUS_OK
+        return self.status == Status.OK
 
     @property
     def length_deg(self) -> float:
@@ -348,7 +349,7 @@ def _descend(prob: _Problem, Q: FloatArray, *, gtol: float, max_iterations: int)
                 assert w is not None
                 escaped = _escape(prob, Q, geo, w)
             if escaped is None:
-                status, reason = STATUS_OK, f"projected gradient {gnorm:.3g} <= gtol {gtol:.3g}"
+                status, reason = Status.OK, f"projected gradient {gnorm:.3g} <= gtol {gtol:.3g}"
                 if min_eig < -1e-8 * scale:
                     reason += f"; a saddle point (smallest Hessian eigenvalue {min_eig:.3g})"
                 break
@@ -489,7 +490,7 @@ def _starts_from_entries(
             failed.append(_failed(label, str(np.asarray(sol.track.reason)[i])))
     pinv = track_pinv(robot, x, entries)
     closed, ok = close_up(robot, x, pinv.path)
-    pinv_ok = np.asarray(pinv.status) == STATUS_OK
+    pinv_ok = np.asarray(pinv.status) == Status.OK
     for i in range(len(entries)):
         label = f"pinv closed up from {labels[i]}"
         if pinv_ok[i] and ok[i]:

@@ -51,11 +51,11 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from repik.algorithm import DEFAULT_DELTA_DEG
 from repik.entry import EntrySet, grid_entries, random_entries
 from repik.errors import InvalidArgumentError
 from repik.families import FAMILIES
 from repik.loops import Circle, Ellipse, Loop, Polyline
+from repik.options import DEFAULT_DELTA_DEG
 from repik.robots.planar import PlanarArm
 from repik.task import prepare_loop
 

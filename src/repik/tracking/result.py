@@ -8,10 +8,14 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from repik.status import Status
+
 FloatArray = NDArray[np.float64]
-
-
-STATUS_OK = "ok"
+#: a per-entry value: a Python scalar for a single run, an array of the batch shape for a batch
+Scalar = float | FloatArray
+StatusValue = Status | NDArray[np.object_]
+TextValue = str | NDArray[np.object_]
+IntValue = int | NDArray[np.int64]
 
 
 def loop_length(path: ArrayLike) -> FloatArray:
@@ -22,7 +26,11 @@ def loop_length(path: ArrayLike) -> FloatArray:
 
 @dataclass(frozen=True)
 class TrackResult:
-    """One run of a tracker (or a batch of runs: every field then carries the batch shape first).
+    """One run of a tracker, or a batch of runs.
+
+    The trackers are batch first: ``q_init`` of shape ``(..., n)`` gives a result whose per-entry fields carry
+    the batch shape ``(...)`` (a Python scalar when ``q_init`` is one configuration ``(n,)``); ``result[i]``
+    picks one run of a batch.
 
     ``path`` ``(..., points + 1, n)`` radians (NaN after a failure); ``status`` is ``"ok"`` or a short code
     (``no_convergence``, ``singular_jacobian``, ``singular_augmented_jacobian``, ``joint_jump``) and
@@ -32,27 +40,27 @@ class TrackResult:
 
     path: FloatArray
     s: FloatArray
-    status: Any
-    reason: Any
-    failed_sample: Any
-    length: Any
-    closure: Any
-    closure_max: Any
-    max_tracking_error: Any
-    min_manipulability: Any
-    min_singular_value: Any
-    newton_iterations: Any
+    status: StatusValue
+    reason: TextValue
+    failed_sample: IntValue
+    length: Scalar
+    closure: Scalar
+    closure_max: Scalar
+    max_tracking_error: Scalar
+    min_manipulability: Scalar
+    min_singular_value: Scalar
+    newton_iterations: IntValue
 
     @property
-    def ok(self) -> Any:
-        return np.asarray(self.status) == STATUS_OK if np.ndim(self.status) else self.status == STATUS_OK
+    def ok(self) -> bool | NDArray[np.bool_]:
+        return np.asarray(self.status) == Status.OK if np.ndim(self.status) else self.status == Status.OK
 
     @property
-    def length_deg(self) -> Any:
+    def length_deg(self) -> Scalar:
         return np.rad2deg(self.length)
 
     @property
-    def closure_deg(self) -> Any:
+    def closure_deg(self) -> Scalar:
         """Largest ``|q_i(1) - q_i(0)|`` in degrees."""
         return np.rad2deg(self.closure_max)
 
@@ -86,7 +94,7 @@ class TrackResult:
         """Assemble a result from flat per-entry arrays ``(B, ...)`` of a tracker (closures computed here;
         lengths, closures and errors of failed entries become NaN), reshaped to ``batch_shape``."""
         _, S, n = path.shape
-        ok = np.asarray(status) == STATUS_OK
+        ok = np.asarray(status) == Status.OK
         diff = np.nan_to_num(path[:, -1] - path[:, 0])
 
         def shaped(v: NDArray[Any]) -> Any:

@@ -14,11 +14,12 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from repik._validation import positive_float, positive_int
 from repik.augmentation import Augmentation
 from repik.errors import InvalidArgumentError
 from repik.loops import Loop
+from repik.options import TrackerOptions, split_options
 from repik.robots.base import Kinematics
+from repik.status import TRACKER_CODES
 from repik.task import prepare_loop, prepare_q_init
 from repik.tracking.result import TrackResult, loop_length, unwrap_scalar
 
@@ -26,8 +27,7 @@ FloatArray = NDArray[np.float64]
 
 
 # -- the tracker -----------------------------------------------------------------------------------------
-_CODES = ["ok", "no_convergence", "singular_jacobian", "singular_augmented_jacobian", "joint_jump", "not_closed"]
-OK, NO_CONVERGENCE, SINGULAR_J, SINGULAR_AUG, JUMP, NOT_CLOSED = range(6)
+OK, NO_CONVERGENCE, SINGULAR_J, SINGULAR_AUG, JUMP, NOT_CLOSED = range(len(TRACKER_CODES))
 #: an augmented loop whose ends differ by more than this (radians, max-norm) has left its branch
 CLOSURE_TOL = 1e-6
 
@@ -53,28 +53,30 @@ def _reason(code: int, k: int, S: int, detail: float, *, max_newton: int, jump_b
     return f"joint jump of {detail:.3g} rad (bound {jump_bound:.3g})" + where
 
 
-def _restricted_null(G: FloatArray) -> FloatArray:
+def restricted_null(G: FloatArray) -> FloatArray:
     """Orthonormal basis ``(..., n, m)`` of null(G) for augmenting rows ``G`` ``(..., r, n)``."""
     r = G.shape[-2]
     _, _, vh = np.linalg.svd(G, full_matrices=True)
     return np.swapaxes(vh[..., r:, :], -1, -2)
 
 
-def _track_numpy(
+def track_numpy(
     robot: Kinematics,
     x: FloatArray,
     q0f: FloatArray,
     fam: Any,
     coeffs: FloatArray | None,
+    opts: TrackerOptions,
     *,
-    xi: float,
-    tol: float,
-    max_newton: int,
-    jump_bound: float,
-    singular_tol: float,
-    hold_augmented: bool,
+    pull: tuple[FloatArray, FloatArray] | None = None,
 ) -> tuple[FloatArray, ...]:
-    """Generic engine: any Kinematics and any family, vectorised over the batch with numpy."""
+    """Generic engine: any Kinematics and any family, vectorised over the batch with numpy.
+
+    ``pull = (alpha (B,), q_ref (B, n))`` adds the null-space predictor of the drift-compensated baseline before
+    each sample's Newton iteration: ``q <- q + alpha (I - J^# J)(q_ref - q)``.
+    """
+    xi, tol, max_newton = opts.xi, opts.tol, opts.max_newton
+    jump_bound, singular_tol, hold_augmented = opts.jump_bound, opts.singular_tol, opts.hold_augmented
     n, m = robot.n, robot.m
     B = q0f.shape[0]
     S = x.shape[0]
@@ -109,7 +111,7 @@ def _track_numpy(
             smin = np.sqrt(np.maximum(np.linalg.eigvalsh(JJt)[:, 0], 0.0))
         else:
             # J_aug = [J; G] is singular exactly when J restricted to null(G) is
-            M = J @ _restricted_null(fam.gradient(coeffs[ids], qk))
+            M = J @ restricted_null(fam.gradient(coeffs[ids], qk))
             smin = np.linalg.svd(M, compute_uv=False)[:, -1]
         min_sv[ids] = np.minimum(min_sv[ids], smin)
         bad = smin < singular_tol
@@ -122,6 +124,11 @@ def _track_numpy(
         todo = np.flatnonzero(alive)
         if todo.size == 0:
             break
+        if pull is not None:
+            alpha, q_ref = pull
+            J = robot.jacobian(q[todo])
+            null_proj = np.eye(n) - np.linalg.pinv(J) @ J
+            q[todo] += alpha[todo, None] * np.einsum("bnp,bp->bn", null_proj, q_ref[todo] - q[todo])
         if aug and hold_augmented and k >= 2:
             # extrapolation of the previous samples (quadratic from the third sample on): the augmented solution
             # is locally unique, so the start only changes the number of Newton steps, not where they converge
@@ -181,31 +188,29 @@ def _track_numpy(
     return path, status, failed, detail, max_err, min_sv, min_manip, iters
 
 
-def _fast_engine_applies(robot: Kinematics, fam: Any, hold_augmented: bool) -> bool:
+def compiled_engine_applies(robot: Kinematics, fam: Any, hold_augmented: bool) -> bool:
+    """Whether the compiled kernels run this robot and family (planar arms, pseudo-inverse or linear)."""
     from repik.families import LinearFamily
     from repik.robots.planar import PlanarArm
 
     return type(robot) is PlanarArm and (fam is None or (type(fam) is LinearFamily and hold_augmented))
 
 
-def _track(
+def run_tracker(
     robot: Kinematics,
     x: FloatArray,
     q0: FloatArray,
     augmentation: Augmentation | None,
+    opts: TrackerOptions,
     *,
-    xi: float,
-    tol: float,
-    max_newton: int,
-    jump_bound: float,
-    singular_tol: float,
-    hold_augmented: bool,
-    engine: str = "auto",
+    pull: tuple[FloatArray, FloatArray] | None = None,
 ) -> TrackResult:
-    """Run the tracker over the samples ``x`` ``(S, d)`` for every entry of ``q0`` ``(..., n)``.
+    """Run the tracker over the samples ``x`` ``(S, d)`` for every entry of ``q0`` ``(..., n)`` (prepared).
 
-    ``engine``: ``"numba"`` (planar arms with the pseudo-inverse step or a linear augmentation, compiled),
-    ``"numpy"`` (any robot and family) or ``"auto"`` (numba where it applies).
+    ``augmentation=None`` is the pseudo-inverse step (eq. 4), otherwise the augmented step (eq. 5); ``pull`` the
+    null-space predictor of the drift-compensated baseline (numpy engine). ``opts.engine``: ``"numba"``
+    (compiled: planar arms with the pseudo-inverse step or a linear augmentation), ``"numpy"`` (any robot and
+    family) or ``"auto"`` (compiled where it applies).
     """
     batch_shape = q0.shape[:-1]
     n = robot.n
@@ -218,51 +223,23 @@ def _track(
         fam = augmentation.family
         shape = augmentation.coefficients.shape[-2:]
         coeffs = np.broadcast_to(augmentation.coefficients, batch_shape + shape).reshape(B, *shape)
-    if engine not in ("auto", "numba", "numpy"):
-        raise InvalidArgumentError("engine", f"expected 'auto', 'numba' or 'numpy', got {engine!r}")
-    fast = _fast_engine_applies(robot, fam, hold_augmented)
-    if engine == "numba" and not fast:
+    fast = pull is None and compiled_engine_applies(robot, fam, opts.hold_augmented)
+    if opts.engine == "numba" and not fast:
         raise InvalidArgumentError("engine", "the numba engine needs a PlanarArm and the pinv or linear tracker")
-    opts = {"xi": xi, "tol": tol, "max_newton": max_newton, "jump_bound": jump_bound, "singular_tol": singular_tol}
-    if fast and engine != "numpy":
-        from repik.tracking import compiled as _engine
-
-        a = np.asarray(robot.link_lengths, dtype=np.float64)  # type: ignore[attr-defined]
-        pose = robot.m == 3
-        if coeffs is not None:
-            P = np.ascontiguousarray(coeffs, dtype=np.float64)
-            N = np.ascontiguousarray(_restricted_null(P))
-            Ppinv = np.ascontiguousarray(np.linalg.pinv(P))
-        else:
-            N = np.zeros((B, n, robot.m))
-            P = np.zeros((B, 1, n))
-            Ppinv = np.zeros((B, n, 1))
-        out = _engine.track_planar(
-            a,
-            pose,
-            np.ascontiguousarray(x),
-            q0f,
-            N,
-            P,
-            Ppinv,
-            coeffs is not None,
-            xi,
-            tol,
-            max_newton,
-            jump_bound,
-            singular_tol,
+    if fast and opts.engine != "numpy":
+        path, status, failed, detail, max_err, min_sv, min_manip, iters, length = _run_compiled(
+            robot, x, q0f, coeffs, opts
         )
-        path, status, failed, detail, max_err, min_sv, min_manip, iters, length = out
-        ok = status == OK
+        ok = status == 0
         length = np.where(ok, length, np.nan)
     else:
-        path, status, failed, detail, max_err, min_sv, min_manip, iters = _track_numpy(
-            robot, x, q0f, fam, coeffs, hold_augmented=hold_augmented, **opts
+        path, status, failed, detail, max_err, min_sv, min_manip, iters = track_numpy(
+            robot, x, q0f, fam, coeffs, opts, pull=pull
         )
-        ok = status == OK
+        ok = status == 0
         length = np.full(B, np.nan)
         length[ok] = loop_length(path[ok])
-    if augmentation is not None and hold_augmented:
+    if augmentation is not None and opts.hold_augmented:
         # the augmented kinematics is locally invertible, not globally: a loop that ends elsewhere is no
         # repeatable loop (eq. 3), so it is reported, not returned as ok
         gap = np.max(np.abs(np.nan_to_num(path[:, -1] - path[:, 0])), axis=-1)
@@ -271,13 +248,13 @@ def _track(
         failed[open_loop] = S - 1
         detail[open_loop] = gap[open_loop]
         length[open_loop] = np.nan
-        ok = status == OK
+        ok = status == 0
     reason = np.full(B, "", dtype=object)
     for i in np.flatnonzero(~ok):
         reason[i] = _reason(
-            int(status[i]), int(failed[i]), S, float(detail[i]), max_newton=max_newton, jump_bound=jump_bound
+            int(status[i]), int(failed[i]), S, float(detail[i]), max_newton=opts.max_newton, jump_bound=opts.jump_bound
         )
-    codes = np.array(_CODES, dtype=object)[status]
+    codes = np.array(TRACKER_CODES, dtype=object)[status]
     return TrackResult.from_arrays(
         path,
         batch_shape,
@@ -289,6 +266,39 @@ def _track(
         min_manip=min_manip,
         min_sv=min_sv,
         iters=iters,
+    )
+
+
+def _run_compiled(
+    robot: Kinematics, x: FloatArray, q0f: FloatArray, coeffs: FloatArray | None, opts: TrackerOptions
+) -> tuple[Any, ...]:
+    """The compiled planar kernel; for a linear family ``P`` is constant and the step is ``N_P (J N_P)^-1 e``."""
+    from repik.tracking import compiled
+
+    B, n = q0f.shape
+    a = np.asarray(robot.link_lengths, dtype=np.float64)  # type: ignore[attr-defined]
+    if coeffs is not None:
+        P = np.ascontiguousarray(coeffs, dtype=np.float64)
+        N = np.ascontiguousarray(restricted_null(P))
+        Ppinv = np.ascontiguousarray(np.linalg.pinv(P))
+    else:
+        N = np.zeros((B, n, robot.m))
+        P = np.zeros((B, 1, n))
+        Ppinv = np.zeros((B, n, 1))
+    return compiled.track_planar(
+        a,
+        robot.m == 3,
+        np.ascontiguousarray(x),
+        q0f,
+        N,
+        P,
+        Ppinv,
+        coeffs is not None,
+        opts.xi,
+        opts.tol,
+        opts.max_newton,
+        opts.jump_bound,
+        opts.singular_tol,
     )
 
 
@@ -310,46 +320,24 @@ def with_measured_error(robot: Kinematics, x: FloatArray, result: TrackResult) -
     return dataclasses.replace(result, max_tracking_error=unwrap_scalar(measured.reshape(path.shape[:-2])))
 
 
-def _options(
-    xi: float, tol: float, max_newton: int, jump_bound: float, singular_tol: float, engine: str = "auto"
-) -> dict[str, Any]:
-    if engine not in ("auto", "numba", "numpy"):
-        raise InvalidArgumentError("engine", f"expected 'auto', 'numba' or 'numpy', got {engine!r}")
-    return {
-        "engine": engine,
-        "xi": positive_float(xi, "xi"),
-        "tol": positive_float(tol, "tol"),
-        "max_newton": positive_int(max_newton, "max_newton"),
-        "jump_bound": positive_float(jump_bound, "jump_bound"),
-        "singular_tol": positive_float(singular_tol, "singular_tol", allow_zero=True),
-    }
-
-
 def track_pinv(
     robot: Kinematics,
     loop: Loop | ArrayLike,
     q_init: ArrayLike,
     *,
-    points: int = 360,
-    xi: float = 1.0,
-    tol: float = 1e-10,
-    max_newton: int = 100,
-    jump_bound: float = 0.5,
-    singular_tol: float = 1e-6,
-    engine: str = "auto",
+    options: TrackerOptions | None = None,
+    **overrides: Any,
 ) -> TrackResult:
     """Pseudo-inverse Newton, eq. (4), over ``points`` equal steps of the loop.
 
     ``q_init`` ``(..., n)`` radians; one that misses ``x(0)`` slightly is projected first. At each sample
-    Newton iterates ``q <- q + xi J^#(q) (x(s) - k(q))`` until ``|x(s) - k(q)| < tol`` (at most ``max_newton``
-    iterations). A step between samples longer than ``jump_bound`` (radians, 2-norm) or a smallest singular
-    value of ``J`` below ``singular_tol`` ends that entry's run with a status. ``engine``: ``"auto"``
-    (compiled kernel for planar arms), ``"numba"`` or ``"numpy"``; they agree to rounding.
+    Newton iterates ``q <- q + xi J^#(q) (x(s) - k(q))`` until ``|x(s) - k(q)| < tol``. Options: a
+    :class:`~repik.TrackerOptions` or its fields as keywords (``points=360, tol=1e-10, ...``).
     """
-    opts = _options(xi, tol, max_newton, jump_bound, singular_tol, engine)
-    x = prepare_loop(robot, loop, points)
-    q0 = prepare_q_init(robot, x[0], q_init, tol=tol)
-    return _track(robot, x, q0, None, hold_augmented=False, **opts)
+    opts, _ = split_options(overrides, tracker=options, accept_algorithm=False, where="track_pinv")
+    x = prepare_loop(robot, loop, opts.points)
+    q0 = prepare_q_init(robot, x[0], q_init, tol=opts.tol)
+    return run_tracker(robot, x, q0, None, dataclasses.replace(opts, hold_augmented=False))
 
 
 def track_augmented(
@@ -358,14 +346,8 @@ def track_augmented(
     q_init: ArrayLike,
     augmentation: Augmentation,
     *,
-    points: int = 360,
-    xi: float = 1.0,
-    tol: float = 1e-10,
-    max_newton: int = 100,
-    jump_bound: float = 0.5,
-    singular_tol: float = 1e-6,
-    hold_augmented: bool = True,
-    engine: str = "auto",
+    options: TrackerOptions | None = None,
+    **overrides: Any,
 ) -> TrackResult:
     """Augmented Newton, eq. (5), with ``J_aug = [J; dk_add/dq]``.
 
@@ -375,16 +357,17 @@ def track_augmented(
     families it removes the second-order drift of ``k_add`` that the literal eq. (5) accumulates, so the
     Q-loop closes (eq. 3). ``hold_augmented=False`` uses the first ``m`` columns of ``J_aug^-1`` only, as
     eq. (5) reads. ``augmentation`` may carry a batch shape matching ``q_init``'s. With
-    ``hold_augmented=True`` each sample's Newton iteration starts from a linear extrapolation of the two
-    previous samples: the augmented solution is locally unique, so this saves steps without moving the loop.
+    ``hold_augmented=True`` each sample's Newton iteration starts from an extrapolation of the previous samples
+    (linear from the second sample, quadratic from the third): the augmented solution is locally unique, so
+    this saves steps without moving the loop. Options as for :func:`track_pinv`.
     """
-    opts = _options(xi, tol, max_newton, jump_bound, singular_tol, engine)
+    opts, _ = split_options(overrides, tracker=options, accept_algorithm=False, where="track_augmented")
     if not isinstance(augmentation, Augmentation):
         raise InvalidArgumentError("augmentation", "expected an Augmentation (see fit_augmentation)")
     if augmentation.r != robot.n - robot.m:
         raise InvalidArgumentError(
             "augmentation", f"has {augmentation.r} rows, the robot's redundancy is {robot.n - robot.m}"
         )
-    x = prepare_loop(robot, loop, points)
-    q0 = prepare_q_init(robot, x[0], q_init, tol=tol)
-    return with_measured_error(robot, x, _track(robot, x, q0, augmentation, hold_augmented=hold_augmented, **opts))
+    x = prepare_loop(robot, loop, opts.points)
+    q0 = prepare_q_init(robot, x[0], q_init, tol=opts.tol)
+    return with_measured_error(robot, x, run_tracker(robot, x, q0, augmentation, opts))

@@ -1,0 +1,237 @@
+"""One way to declare command-line options: option groups as dataclasses, expanded by :func:`command`.
+
+A group is a dataclass whose fields carry their ``typer.Option`` in an ``Annotated`` type. A command function
+takes a group as one parameter annotated with the class; :func:`command` registers it on the app with the
+group's fields as options and calls the function with the group built from them::
+
+    @command("solve")
+    def solve_cmd(problem: Problem, entry: Entry, run: RunOptions, out: Output) -> int: ...
+
+Groups shared by several commands live here (robot and loop, entry, tracker/algorithm settings, outputs);
+a command's own options stay ordinary typer parameters.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import functools
+import inspect
+import math
+import typing
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Annotated, Any
+
+import numpy as np
+import typer
+
+from repik.cli import app
+from repik.cli._common import parse_floats, q_from_deg
+from repik.cli._robot import make_robot_and_loop
+from repik.errors import InvalidArgumentError
+from repik.families import FAMILIES
+from repik.options import AlgorithmOptions, TrackerOptions
+from repik.robots.base import Kinematics
+
+__all__ = ["Algorithm", "Entry", "Output", "Problem", "Tracking", "check_output_path", "command"]
+
+
+def _expand(fn: Callable[..., Any]) -> Callable[..., Any]:
+    """``fn`` with each dataclass-typed parameter replaced by the dataclass's fields (keyword options)."""
+    hints = typing.get_type_hints(fn, include_extras=True)
+    params: list[inspect.Parameter] = []
+    groups: dict[str, tuple[type, list[str]]] = {}
+    for name, p in inspect.signature(fn).parameters.items():
+        ann = hints.get(name, p.annotation)
+        if isinstance(ann, type) and dataclasses.is_dataclass(ann):
+            fields = dataclasses.fields(ann)
+            ghints = typing.get_type_hints(ann, include_extras=True)
+            groups[name] = (ann, [f.name for f in fields])
+            for f in fields:
+                if any(q.name == f.name for q in params):
+                    raise TypeError(f"option {f.name!r} declared twice in {fn.__name__}")
+                params.append(
+                    inspect.Parameter(
+                        f.name, inspect.Parameter.KEYWORD_ONLY, default=f.default, annotation=ghints[f.name]
+                    )
+                )
+        else:
+            params.append(p.replace(kind=inspect.Parameter.KEYWORD_ONLY, annotation=ann))
+
+    @functools.wraps(fn)
+    def wrapper(**kwargs: Any) -> Any:
+        for name, (cls, names) in groups.items():
+            kwargs[name] = cls(**{n: kwargs.pop(n) for n in names})
+        return fn(**kwargs)
+
+    wrapper.__signature__ = inspect.Signature(params)  # type: ignore[attr-defined]
+    wrapper.__annotations__ = {p.name: p.annotation for p in params}
+    del wrapper.__wrapped__  # typer reads the expanded signature, not the original one
+    return wrapper
+
+
+def command(name: str) -> Callable[[Callable[..., Any]], Callable[..., Any]]:
+    """Register ``fn`` as the command ``name`` with its option groups expanded."""
+
+    def deco(fn: Callable[..., Any]) -> Callable[..., Any]:
+        app.command(name)(_expand(fn))
+        return fn
+
+    return deco
+
+
+# -- shared groups ----------------------------------------------------------------------------------------
+@dataclass
+class Problem:
+    """The robot (planar ``--arm`` or ``--urdf``) and the X-loop it traces."""
+
+    arm: Annotated[str | None, typer.Option("--arm", help="Link lengths of a planar arm, e.g. 1,1,1,1.")] = None
+    urdf: Annotated[
+        str | None,
+        typer.Option("--urdf", help="URDF file in place of --arm, or a URDF shipped with repik: panda, pendulum3/4/5."),
+    ] = None
+    tip: Annotated[str | None, typer.Option("--tip", help="Tip frame of the URDF chain, e.g. panda_link8.")] = None
+    base: Annotated[str | None, typer.Option("--base", help="Base frame of the URDF chain (default: the root).")] = None
+    axes: Annotated[
+        str | None,
+        typer.Option(
+            "--axes", help="URDF task coordinates kept: xy, xy,rz, xyz (position default), xyz,rxryrz (pose)."
+        ),
+    ] = None
+    task: Annotated[
+        str, typer.Option("--task", help="position or pose (planar: m = 2 or 3; URDF: m = 3 or 6 before --axes).")
+    ] = "position"
+    circle: Annotated[str | None, typer.Option("--circle", help="Circle CX,CY,R (eq. 41).")] = None
+    circle3d: Annotated[
+        str | None, typer.Option("--circle3d", help="Spatial circle CX,CY,CZ,NX,NY,NZ,R (URDF arms, base frame).")
+    ] = None
+    loop_csv: Annotated[
+        str | None,
+        typer.Option(
+            "--loop-csv", help="Closed loop: rows x,y[,orientation_deg]; URDF xyz: x,y,z[,roll_deg,pitch_deg,yaw_deg]."
+        ),
+    ] = None
+    interpolation: Annotated[
+        str, typer.Option("--interpolation", help="Spatial --loop-csv: linear (closed polyline) or spline (periodic).")
+    ] = "linear"
+    orientation: Annotated[
+        float | None, typer.Option("--orientation", help="Constant tip orientation (deg), pose task.")
+    ] = None
+    rpy: Annotated[
+        str | None, typer.Option("--rpy", help="Constant tool orientation ROLL,PITCH,YAW (deg, URDF) for a pose task.")
+    ] = None
+
+    def build(self) -> tuple[Kinematics, Any]:
+        """``(robot, loop)``; errors name the option."""
+        if self.orientation is not None and not math.isfinite(self.orientation):
+            raise InvalidArgumentError("--orientation", f"must be finite, got {self.orientation}")
+        return make_robot_and_loop(**dataclasses.asdict(self))
+
+    @property
+    def loop_option(self) -> str:
+        """The option that gave the loop, for error messages."""
+        return "--circle" if self.circle else "--circle3d" if self.circle3d else "--loop-csv"
+
+    def inputs(self) -> dict[str, Any]:
+        """The robot and loop as the user gave them (numbers parsed), for a JSON record of the run."""
+        return {
+            "arm": parse_floats(self.arm, "--arm") if self.arm else None,
+            "urdf": self.urdf,
+            "tip": self.tip,
+            "base": self.base,
+            "axes": self.axes,
+            "task": self.task,
+            "circle": parse_floats(self.circle, "--circle") if self.circle else None,
+            "circle3d": parse_floats(self.circle3d, "--circle3d") if self.circle3d else None,
+            "loop_csv": self.loop_csv,
+            "rpy_deg": parse_floats(self.rpy, "--rpy") if self.rpy else None,
+            "orientation_deg": self.orientation,
+        }
+
+
+@dataclass
+class Entry:
+    """One entry configuration in degrees."""
+
+    q_init: Annotated[str | None, typer.Option("--q-init", help="Entry configuration in degrees, comma-separated.")] = (
+        None
+    )
+
+    def build(self, robot: Kinematics) -> np.ndarray:
+        return q_from_deg(self.q_init, "--q-init", robot.n)
+
+
+@dataclass
+class Tracking:
+    """Sampling of the loop (every command that tracks)."""
+
+    points: Annotated[int, typer.Option("--points", help="Equal steps in s.")] = 360
+
+    def tracker(self) -> TrackerOptions:
+        return _named(lambda: TrackerOptions(points=self.points), {"points": "--points"})
+
+
+@dataclass
+class Algorithm:
+    """The augmenting family and the region algorithm of section 4."""
+
+    family: Annotated[str, typer.Option("--family", help="linear | diagonal-quadratic | quadratic | harmonic")] = (
+        "linear"
+    )
+    region_size: Annotated[int, typer.Option("--region-size", help="Region N of Step 7.")] = 100
+    delta_deg: Annotated[float, typer.Option("--delta", help="Stop threshold of eq. (39), degrees.")] = 1e-3
+    max_iterations: Annotated[int, typer.Option("--max-iterations", help="Iteration cap.")] = 30
+
+    def algorithm(self) -> AlgorithmOptions:
+        if self.family not in FAMILIES:
+            raise InvalidArgumentError(
+                "--family", f"unknown family {self.family!r}; choose one of {', '.join(FAMILIES)}"
+            )
+        if not math.isfinite(self.delta_deg) or self.delta_deg < 0:
+            raise InvalidArgumentError("--delta", f"must be a non-negative number of degrees, got {self.delta_deg}")
+        return _named(
+            lambda: AlgorithmOptions(
+                region_size=self.region_size, delta=math.radians(self.delta_deg), max_iterations=self.max_iterations
+            ),
+            {"region_size": "--region-size", "max_iterations": "--max-iterations"},
+        )
+
+
+@dataclass
+class Output:
+    """What a command prints and writes."""
+
+    json_out: Annotated[bool, typer.Option("--json", help="Print one JSON object.")] = False
+    plot: Annotated[Path | None, typer.Option("--plot", help="Write a stroboscopic PNG.")] = None
+
+    def check(self) -> None:
+        """Output paths are checked before any work."""
+        if self.plot is not None:
+            check_output_path(self.plot, "--plot", suffixes=(".png",))
+
+
+def check_output_path(path: Path, option: str, *, suffixes: tuple[str, ...]) -> None:
+    """A file the command will write: the right suffix, in an existing writable directory, not a directory."""
+    if path.is_dir():
+        raise InvalidArgumentError(option, f"{path} is a directory; give a file name ending in {'/'.join(suffixes)}")
+    if path.suffix.lower() not in suffixes:
+        raise InvalidArgumentError(option, f"expected a file name ending in {'/'.join(suffixes)}, got {path}")
+    parent = path.parent if str(path.parent) else Path(".")
+    if not parent.is_dir():
+        raise InvalidArgumentError(option, f"the directory {parent} does not exist")
+    import os
+
+    if not os.access(parent, os.W_OK):
+        raise InvalidArgumentError(option, f"the directory {parent} is not writable")
+
+
+def _named(fn: Callable[[], Any], names: dict[str, str]) -> Any:
+    """Run ``fn``; a library InvalidArgumentError is re-raised under the command-line option's name."""
+    try:
+        return fn()
+    except InvalidArgumentError as exc:
+        raise InvalidArgumentError(names.get(exc.argument, exc.argument), exc.message) from None
+
+
+named_errors = _named

@@ -1,0 +1,213 @@
+"""Every method side by side on one X-loop from one entry: the pseudo-inverse (eq. 4), drift compensation, the
+augmented algorithm with each family (section 4), and the optimal closed loops through the entry and free.
+
+:func:`compare` returns a :class:`Comparison`; the CLI renders it and ``--json`` serialises ``as_dict()``.
+Times are wall-clock seconds of each method after the compiled kernels are loaded.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from repik.algorithm import solve, solve_many
+from repik.entry.acceptability import check_paths
+from repik.entry.manifold import random_entries
+from repik.errors import InvalidArgumentError
+from repik.families import FAMILIES
+from repik.loops import Loop
+from repik.optimal import OptimalResult, optimal_loop
+from repik.robots.base import Kinematics
+from repik.task import prepare_loop, prepare_q_init
+from repik.tracking.drift import DEFAULT_GAIN, track_drift_compensated
+from repik.tracking.result import TrackResult
+from repik.tracking.trackers import track_pinv
+
+__all__ = ["Comparison", "MethodRow", "compare", "default_entry"]
+
+FloatArray = NDArray[np.float64]
+#: random entries searched for the default entry and the free-entry optimum
+DEFAULT_SEARCH_ENTRIES = 32
+
+
+@dataclass(frozen=True)
+class MethodRow:
+    """One method's loop: lengths and closures in radians, ``acceptable`` by the joint limits and (planar
+    chains) self-collision along the loop (``None`` when there is no loop)."""
+
+    method: str
+    label: str
+    path: FloatArray
+    status: str
+    reason: str
+    length: float
+    closure_max: float
+    max_tracking_error: float
+    seconds: float
+    acceptable: bool | None
+    acceptability: str
+    extra: dict[str, Any] = field(default_factory=dict)
+
+    def as_dict(self) -> dict[str, Any]:
+        finite = bool(np.all(np.isfinite(self.path)))
+        steps = np.abs(np.diff(self.path, axis=0)) if finite else np.full((1,), np.nan)
+        return {
+            "method": self.method,
+            "label": self.label,
+            "status": str(self.status),
+            "reason": self.reason,
+            "length_deg": float(np.rad2deg(self.length)),
+            "closure_deg": float(np.rad2deg(self.closure_max)),
+            "max_joint_step_deg": float(np.rad2deg(np.max(steps))),
+            "max_tracking_error": float(self.max_tracking_error),
+            "time_s": self.seconds,
+            "q_init_deg": np.rad2deg(self.path[0]),
+            "q_end_deg": np.rad2deg(self.path[-1]),
+            **self.extra,
+            "acceptable": self.acceptable,
+            "acceptability": self.acceptability,
+        }
+
+
+@dataclass(frozen=True)
+class Comparison:
+    q_init: FloatArray
+    q_init_source: str
+    rows: list[MethodRow]
+    gains: list[float]
+    families: list[str]
+    search_entries: int
+    seed: int
+    points: int
+
+    @property
+    def ok(self) -> bool:
+        return all(r.status == "ok" for r in self.rows)
+
+    @property
+    def paths(self) -> dict[str, FloatArray]:
+        return {r.label: r.path for r in self.rows}
+
+    def as_dict(self) -> dict[str, Any]:
+        return {
+            "inputs": {
+                "points": self.points,
+                "q_init_deg": np.rad2deg(self.q_init),
+                "q_init_source": self.q_init_source,
+                "gains": self.gains,
+                "families": self.families,
+                "search_entries": self.search_entries,
+                "seed": self.seed,
+            },
+            "methods": [r.as_dict() for r in self.rows],
+        }
+
+
+def _acceptability(robot: Kinematics, path: FloatArray) -> tuple[bool | None, str]:
+    if not np.all(np.isfinite(path)):
+        return None, "no loop"
+    ok, why = check_paths(robot, path[None])
+    return bool(ok[0]), str(why[0])
+
+
+def _track_row(robot: Kinematics, method: str, label: str, tr: TrackResult, seconds: float, **extra: Any) -> MethodRow:
+    acceptable, why = _acceptability(robot, tr.path)
+    return MethodRow(
+        method, label, tr.path, str(tr.status), str(tr.reason), float(tr.length), float(tr.closure_max),
+        float(tr.max_tracking_error), seconds, acceptable, why, extra,
+    )  # fmt: skip
+
+
+def _optimal_row(robot: Kinematics, label: str, res: OptimalResult) -> MethodRow:
+    acceptable, why = _acceptability(robot, res.path)
+    extra = {
+        "fix_entry": res.fix_entry,
+        "optimality": res.optimality,
+        "min_hessian_eigenvalue": res.min_hessian_eigenvalue,
+    }
+    return MethodRow(
+        "optimal", label, res.path, str(res.status), res.reason, res.length, res.closure_max, res.max_tracking_error,
+        res.time, acceptable, why, extra,
+    )  # fmt: skip
+
+
+def default_entry(robot: Kinematics, x: FloatArray, count: int, seed: int) -> tuple[FloatArray, str]:
+    """The entry of the shortest repeatable (linear) loop among ``count`` random entries (the first entry when
+    none closes), and a sentence saying so."""
+    entries = random_entries(robot, x[0], samples=count, seed=seed).q
+    if len(entries) == 0:
+        raise InvalidArgumentError("q_init", "no random configuration reaches x(0); give an entry configuration")
+    res = solve_many(robot, x, entries)
+    lengths = np.where(res.ok, res.length, np.inf)
+    if not np.any(np.isfinite(lengths)):  # the rows will say how each method fares from it
+        return res.q_init[0], f"first of {len(entries)} random entries (seed {seed}; none gave a repeatable loop)"
+    i = int(np.argmin(lengths))
+    return res.q_init[i], f"shortest linear loop of {len(entries)} random entries (seed {seed})"
+
+
+def _check(points: int, gains: Sequence[float], families: Sequence[str], search_entries: int, q_init: Any) -> None:
+    if any(not np.isfinite(g) or g < 0 or g > points for g in gains) or not gains:
+        raise InvalidArgumentError("gain", f"every gain must lie in [0, points] = [0, {points}], got {list(gains)}")
+    unknown = [f for f in families if f not in FAMILIES]
+    if unknown or not families:
+        raise InvalidArgumentError(
+            "families", f"unknown {unknown or list(families)}; choose from {', '.join(FAMILIES)}"
+        )
+    if isinstance(search_entries, bool) or not isinstance(search_entries, int) or search_entries < 0:
+        raise InvalidArgumentError("search_entries", f"must be a non-negative integer, got {search_entries!r}")
+    if q_init is None and search_entries == 0:
+        raise InvalidArgumentError("q_init", "is required when search_entries is 0")
+
+
+def compare(
+    robot: Kinematics,
+    loop: Loop | ArrayLike,
+    q_init: ArrayLike | None = None,
+    *,
+    points: int = 360,
+    gains: Sequence[float] = (DEFAULT_GAIN,),
+    families: Sequence[str] = FAMILIES,
+    search_entries: int = DEFAULT_SEARCH_ENTRIES,
+    seed: int = 0,
+) -> Comparison:
+    """Run every method on ``loop`` from ``q_init`` (default: the entry of the shortest linear loop among
+    ``search_entries`` random entries). The free-entry optimum starts from every closed loop found, the loop
+    through the entry included, so it is never longer than the optimum through the entry."""
+    gains, families = [float(g) for g in gains], list(families)
+    _check(points, gains, families, search_entries, q_init)
+    x = prepare_loop(robot, loop, points)
+    if q_init is None:
+        q0, source = default_entry(robot, x, search_entries, seed)
+    else:
+        q0, source = prepare_q_init(robot, x[0], q_init), "given (projected onto x(0))"
+    track_pinv(robot, x[:4], q0)  # warm-up: the compiled kernels load (or compile once) outside the timed rows
+    rows: list[MethodRow] = []
+    t = time.perf_counter()
+    rows.append(_track_row(robot, "pinv", "pinv (eq. 4)", track_pinv(robot, x, q0), time.perf_counter() - t))
+    for k in gains:
+        t = time.perf_counter()
+        dc = track_drift_compensated(robot, x, q0, gain=k)
+        rows.append(
+            _track_row(robot, "drift_compensation", f"drift compensation k={k:g}", dc, time.perf_counter() - t, gain=k)
+        )
+    closed: list[FloatArray] = []
+    for name in families:
+        t = time.perf_counter()
+        res = solve(robot, x, q0, family=name)
+        rows.append(
+            _track_row(robot, "augmented", f"augmented {name}", res.track, time.perf_counter() - t, family=name)
+        )
+        if res.ok:
+            closed.append(res.path)
+    starts = [q0, *closed]
+    fixed = optimal_loop(robot, x, starts=starts, fix_entry=True, search_entries=0)
+    rows.append(_optimal_row(robot, "optimal, entry fixed", fixed))
+    free_starts = starts + ([fixed.path] if fixed.start is not None else [])
+    free = optimal_loop(robot, x, starts=free_starts, search_entries=search_entries, seed=seed)
+    rows.append(_optimal_row(robot, "optimal, free entry", free))
+    return Comparison(q0, source, rows, gains, families, search_entries, seed, points)
