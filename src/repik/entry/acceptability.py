@@ -9,43 +9,15 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from repik.constraints.planar import segment_distances
 from repik.entry.manifold import joint_limit_arrays
 from repik.robots.base import Kinematics
 
 FloatArray = NDArray[np.float64]
 
+__all__ = ["check_configurations", "check_paths", "segment_distances"]
+
 # -- acceptability -----------------------------------------------------------------------------------------
-def segment_distances(p: ArrayLike) -> tuple[FloatArray, NDArray[np.intp]]:
-    """Distances between non-adjacent links of planar chains with joint points ``p`` ``(..., n + 1, 2)``.
-
-    Returns ``(..., P)`` distances and the ``(P, 2)`` link index pairs ``(i, j)``, ``j >= i + 2``.
-    """
-    p = np.asarray(p, dtype=np.float64)
-    n = p.shape[-2] - 1
-    pairs = np.array([(i, j) for i in range(n) for j in range(i + 2, n)], dtype=np.intp).reshape(-1, 2)
-    if len(pairs) == 0:
-        return np.zeros(p.shape[:-2] + (0,)), pairs
-    a0, a1 = p[..., pairs[:, 0], :], p[..., pairs[:, 0] + 1, :]
-    b0, b1 = p[..., pairs[:, 1], :], p[..., pairs[:, 1] + 1, :]
-
-    def cross(u: FloatArray, v: FloatArray) -> FloatArray:
-        return u[..., 0] * v[..., 1] - u[..., 1] * v[..., 0]
-
-    def point_seg(pt: FloatArray, s0: FloatArray, s1: FloatArray) -> FloatArray:
-        d = s1 - s0
-        t = np.clip(np.sum((pt - s0) * d, axis=-1) / np.maximum(np.sum(d * d, axis=-1), 1e-300), 0.0, 1.0)
-        return np.linalg.norm(pt - (s0 + t[..., None] * d), axis=-1)
-
-    da, db = a1 - a0, b1 - b0
-    d1, d2 = cross(da, b0 - a0), cross(da, b1 - a0)
-    d3, d4 = cross(db, a0 - b0), cross(db, a1 - b0)
-    crossing = (d1 * d2 < 0) & (d3 * d4 < 0)
-    dist = np.minimum.reduce(
-        [point_seg(a0, b0, b1), point_seg(a1, b0, b1), point_seg(b0, a0, a1), point_seg(b1, a0, a1)]
-    )
-    return np.where(crossing, 0.0, dist), pairs
-
-
 def check_configurations(
     robot: Kinematics,
     q: ArrayLike,

@@ -159,6 +159,17 @@ def _build_model(xml: str, where: str) -> Any:
     return model
 
 
+def _mimic_joints(xml: str) -> dict[str, str]:
+    """URDF joints with a ``<mimic>`` element, mapped to the joint they follow."""
+    root = ET.fromstring(xml)
+    out = {}
+    for joint in root.iter("joint"):
+        mimic = joint.find("mimic")
+        if mimic is not None:
+            out[str(joint.get("name"))] = str(mimic.get("joint"))
+    return out
+
+
 def _skew(a: FloatArray) -> FloatArray:
     return np.array([[0.0, -a[2], a[1]], [a[2], 0.0, -a[0]], [-a[1], a[0], 0.0]])
 
@@ -185,7 +196,9 @@ class UrdfArm:
 
     Joints: revolute (URDF limits in :attr:`joint_limits`), continuous (one angle per joint, unlimited;
     Pinocchio's ``(cos, sin)`` pair is hidden, see :meth:`to_pinocchio`) and prismatic (metres). Any other
-    joint type on the chain (floating, planar, spherical, mimic...) is refused with an error naming the joint.
+    joint type on the chain (floating, planar, spherical...) and a joint that mimics another are refused
+    with an error naming the joint. The collision geometry is not read here (see
+    :class:`~repik.robots.geometry.CollisionGeometry`): the kinematics never need it.
     """
 
     def __init__(
@@ -284,6 +297,15 @@ class UrdfArm:
         chain.reverse()
         if not chain:
             raise InvalidArgumentError("tip", f"no joint moves {tip!r} relative to the base {base or 'world'!r}")
+
+        mimics = _mimic_joints(xml)
+        for j in chain:
+            if model.names[j] in mimics:
+                raise InvalidArgumentError(
+                    "tip",
+                    f"joint {model.names[j]!r} on the chain to {tip!r} mimics {mimics[model.names[j]]!r}: "
+                    "mimic joints are not supported (choose a tip before it)",
+                )
 
         import pinocchio as pin
 
@@ -570,9 +592,17 @@ class UrdfArm:
         return pts[..., list(self._pos)]
 
     def within_limits(self, q: ArrayLike, *, margin: float = 0.0) -> NDArray[np.bool_]:
-        """Whether configurations ``(..., n)`` respect the URDF joint limits (shrunk by ``margin``)."""
-        q = self._q(q)
-        return np.all((q >= self._lower + margin) & (q <= self._upper - margin), axis=-1)
+        """Whether configurations ``(..., n)`` respect the URDF joint limits (shrunk by ``margin``); False
+        for a row with a NaN or infinite value (the tail of a failed run)."""
+        q = np.asarray(q, dtype=np.float64)
+        if q.ndim < 1 or q.shape[-1] != self.n:
+            raise InvalidArgumentError("q", f"expected shape (..., {self.n}), got {q.shape}")
+        return np.all(np.isfinite(q) & (q >= self._lower + margin) & (q <= self._upper - margin), axis=-1)
+
+    @property
+    def urdf_xml(self) -> str:
+        """The URDF text the robot was built from (its collision geometry is read from it)."""
+        return self._xml
 
     def to_pinocchio(self, q: ArrayLike) -> FloatArray:
         """Pinocchio configurations ``(..., model.nq)`` for ``q`` ``(..., n)``: chain joints set (a continuous

@@ -1,0 +1,24 @@
+"""Constraints on joint paths, one protocol (:class:`Constraint`: ``check(path) -> Violation``): joint
+limits, self-collision and obstacles, checked along whole loops by the trackers, the entry search, the
+optimum and the studies."""
+
+from repik.constraints.base import Constraint, Violation, check_all
+from repik.constraints.collision import Obstacles, SelfCollision
+from repik.constraints.limits import JointLimits
+from repik.constraints.obstacles import Box, Capsule, Circle, Obstacle, Sphere, load_obstacles, parse_obstacles
+
+__all__ = [
+    "Box",
+    "Capsule",
+    "Circle",
+    "Constraint",
+    "JointLimits",
+    "Obstacle",
+    "Obstacles",
+    "SelfCollision",
+    "Sphere",
+    "Violation",
+    "check_all",
+    "load_obstacles",
+    "parse_obstacles",
+]

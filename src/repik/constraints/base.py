@@ -1,0 +1,170 @@
+"""What every constraint offers: :class:`Constraint` checks a batch of joint paths and returns a
+:class:`Violation` saying, for each path, whether and where it first breaks the constraint.
+
+A path is ``(..., S, n)`` configurations along ``s = 0 .. 1`` (the trackers' ``path``). Rows that are not
+finite (the NaN tail of a failed run) are skipped: a constraint speaks only about configurations that exist.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable, Sequence
+from dataclasses import dataclass
+from typing import Any, Protocol, runtime_checkable
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from repik.errors import InvalidArgumentError
+
+__all__ = ["Constraint", "Violation", "as_paths", "check_all"]
+
+FloatArray = NDArray[np.float64]
+
+STATUS_OK = "ok"
+
+
+def _scalar(v: NDArray[Any]) -> Any:
+    return v.item() if v.ndim == 0 else v
+
+
+@dataclass(frozen=True)
+class Violation:
+    """The first violation of one constraint (or of a list of them, :func:`check_all`) along each path.
+
+    Every field has the batch shape of the paths (a scalar for one path). ``status`` is ``"ok"`` or the
+    constraint's status (``joint_limit``, ``self_collision``, ``collision``); ``sample`` (``-1`` when ok) and
+    ``s`` (NaN) say where the path first leaves; ``joint`` names the joint (``""``) and ``bodies`` the two
+    bodies (``None``) concerned; ``amount`` is how far beyond the limit (radians or metres) at its worst for
+    that joint, or the penetration depth in metres; ``min_clearance`` is the smallest distance in metres
+    between the bodies the constraint watches over the whole path (NaN when it measures no distance or
+    nothing was checked). ``checked`` is False when the constraint could not look at all (a robot without
+    collision geometry); ``note`` then says why.
+    """
+
+    status: Any
+    reason: Any
+    sample: Any
+    s: Any
+    joint: Any
+    bodies: Any
+    amount: Any
+    min_clearance: Any
+    checked: bool = True
+    note: str = ""
+
+    @property
+    def ok(self) -> Any:
+        st = np.asarray(self.status, dtype=object)
+        return _scalar(st == STATUS_OK)
+
+    @classmethod
+    def empty(cls, batch_shape: tuple[int, ...], *, checked: bool = True, note: str = "") -> Violation:
+        """No violation anywhere (``min_clearance`` NaN)."""
+        return cls.from_arrays(
+            batch_shape,
+            status=np.full(batch_shape, STATUS_OK, dtype=object),
+            reason=np.full(batch_shape, "", dtype=object),
+            sample=np.full(batch_shape, -1, dtype=np.int64),
+            s=np.full(batch_shape, np.nan),
+            joint=np.full(batch_shape, "", dtype=object),
+            bodies=np.full(batch_shape, None, dtype=object),
+            amount=np.full(batch_shape, np.nan),
+            min_clearance=np.full(batch_shape, np.nan),
+            checked=checked,
+            note=note,
+        )
+
+    @classmethod
+    def from_arrays(
+        cls, batch_shape: tuple[int, ...], *, checked: bool = True, note: str = "", **arrays: Any
+    ) -> Violation:
+        return cls(
+            **{k: _scalar(np.asarray(v).reshape(batch_shape)) for k, v in arrays.items()}, checked=checked, note=note
+        )
+
+    def arrays(self) -> dict[str, NDArray[Any]]:
+        """The batched fields as arrays (object arrays for the text fields)."""
+        out = {}
+        for name in ("status", "reason", "joint", "bodies"):
+            v = getattr(self, name)
+            a = np.empty(np.shape(v) if isinstance(v, np.ndarray) else (), dtype=object)
+            a[...] = v if isinstance(v, np.ndarray) else _boxed(v)
+            out[name] = a
+        out["sample"] = np.asarray(self.sample, dtype=np.int64)
+        for name in ("s", "amount", "min_clearance"):
+            out[name] = np.asarray(getattr(self, name), dtype=np.float64)
+        return out
+
+    def __getitem__(self, index: Any) -> Violation:
+        a = self.arrays()
+        if a["status"].ndim == 0:
+            raise IndexError("not a batch")
+        vals = {k: v[index] for k, v in a.items()}
+        shape = np.shape(vals["status"])
+        return Violation.from_arrays(shape, checked=self.checked, note=self.note, **vals)
+
+
+def _boxed(v: Any) -> Any:
+    box = np.empty((), dtype=object)
+    box[()] = v
+    return box
+
+
+@runtime_checkable
+class Constraint(Protocol):
+    """A condition on the configurations of a path: ``check(path (..., S, n)) -> Violation``."""
+
+    #: the status a path that breaks it gets (``joint_limit``, ``self_collision``, ``collision``)
+    status: str
+
+    def check(self, path: ArrayLike) -> Violation: ...
+
+
+def as_paths(path: ArrayLike, n: int, *, argument: str = "path") -> tuple[FloatArray, tuple[int, ...]]:
+    """``(..., S, n)`` -> flat ``(B, S, n)`` float array and the batch shape (NaN rows allowed)."""
+    try:
+        p = np.asarray(path, dtype=np.float64)
+    except (TypeError, ValueError) as exc:
+        raise InvalidArgumentError(argument, f"cannot be read as an array of numbers ({exc})") from None
+    if p.ndim < 2 or p.shape[-1] != n:
+        raise InvalidArgumentError(argument, f"expected shape (..., S, {n}), got {p.shape}")
+    batch = p.shape[:-2]
+    return p.reshape((-1,) + p.shape[-2:]), batch
+
+
+def s_of(sample: int, samples: int) -> float:
+    return sample / max(samples - 1, 1)
+
+
+def check_all(constraints: Iterable[Constraint] | Constraint | None, path: ArrayLike) -> Violation:
+    """The earliest violation along each path over a list of constraints (the first in the list wins a tie
+    at the same sample); ``min_clearance`` is the smallest over the constraints that measure one; the notes
+    of constraints that could not check are joined. With no constraint: every path is ok."""
+    if constraints is None:
+        items: Sequence[Constraint] = ()
+    elif isinstance(constraints, Constraint):
+        items = (constraints,)
+    else:
+        items = tuple(constraints)
+    for c in items:
+        if not isinstance(c, Constraint):
+            raise InvalidArgumentError("constraints", f"expected constraint objects with check(path), got {c!r}")
+    p = np.asarray(path, dtype=np.float64)
+    if p.ndim < 2:
+        raise InvalidArgumentError("path", f"expected shape (..., S, n), got {p.shape}")
+    batch = p.shape[:-2]
+    if not items:
+        return Violation.empty(batch)
+    results = [c.check(p) for c in items]
+    arrays = [r.arrays() for r in results]
+    out = {k: v.copy() for k, v in arrays[0].items()}
+    first = np.where(out["sample"] >= 0, out["sample"], np.iinfo(np.int64).max)
+    for a in arrays[1:]:
+        cand = np.where(a["sample"] >= 0, a["sample"], np.iinfo(np.int64).max)
+        take = cand < first
+        for k in ("status", "reason", "sample", "s", "joint", "bodies", "amount"):
+            out[k] = np.where(take, a[k], out[k])
+        first = np.minimum(first, cand)
+        out["min_clearance"] = np.fmin(out["min_clearance"], a["min_clearance"])
+    notes = "; ".join(r.note for r in results if r.note)
+    return Violation.from_arrays(batch, checked=all(r.checked for r in results), note=notes, **out)

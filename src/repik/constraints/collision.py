@@ -1,0 +1,220 @@
+"""Self-collision and obstacles as constraints.
+
+A :class:`~repik.UrdfArm` with collision geometry is checked with Pinocchio's geometry model and coal
+(:class:`~repik.robots.geometry.CollisionGeometry`: convex hulls of the meshes, adjacent links left out, an
+SRDF's disabled pairs honoured). A planar chain (a :class:`~repik.PlanarArm`, or a planar URDF arm without
+collision geometry) keeps the segment test of its links, and meets circular obstacles. A robot with neither
+is not checked, and the :class:`~repik.constraints.Violation` says so (``checked=False`` and a ``note``).
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from repik.constraints.base import Violation, as_paths, s_of
+from repik.constraints.obstacles import Circle, Obstacle
+from repik.constraints.planar import circle_distances, segment_distances
+from repik.errors import InvalidArgumentError
+
+__all__ = ["Obstacles", "SelfCollision"]
+
+FloatArray = NDArray[np.float64]
+
+
+def _geometry(robot: Any, geometry: Any, package_dirs: Any, srdf: Any) -> Any:
+    """The robot's collision geometry (built here unless given), or None for a robot without a URDF."""
+    if geometry is not None:
+        return geometry
+    if not hasattr(robot, "pinocchio_joint_ids"):
+        if package_dirs or srdf is not None:
+            raise InvalidArgumentError("srdf" if srdf is not None else "package_dir", "only URDF arms have meshes")
+        return None
+    from repik.robots.geometry import CollisionGeometry
+
+    return CollisionGeometry(robot, package_dirs=package_dirs, srdf=srdf)
+
+
+def _is_planar(robot: Any) -> bool:
+    try:
+        return callable(robot.joint_positions)
+    except AttributeError:
+        return False
+
+
+def _first_contact(dist: FloatArray, names: list[tuple[str, str]], status: str, what: str) -> tuple[NDArray[Any], ...]:
+    """From distances ``(B, S, P)`` (NaN rows skipped): the first sample where a pair touches (``<= 0``)."""
+    B, S, P = dist.shape
+    st = np.full(B, "ok", dtype=object)
+    reason = np.full(B, "", dtype=object)
+    sample = np.full(B, -1, dtype=np.int64)
+    s = np.full(B, np.nan)
+    bodies = np.full(B, None, dtype=object)
+    amount = np.full(B, np.nan)
+    with np.errstate(invalid="ignore"):
+        clearance = np.min(np.where(np.isnan(dist), np.inf, dist), axis=(1, 2)) if P else np.full(B, np.inf)
+    clearance = np.where(np.isinf(clearance), np.nan, clearance)
+    hit = np.nan_to_num(dist, nan=1.0) <= 0.0
+    for b in np.flatnonzero(hit.any(axis=(1, 2))):
+        k = int(np.argmax(hit[b].any(axis=-1)))
+        j = int(np.argmin(np.where(hit[b, k], dist[b, k], np.inf)))
+        depth = float(-np.nanmin(dist[b, :, j]))
+        st[b], sample[b], s[b], bodies[b], amount[b] = status, k, s_of(k, S), names[j], max(depth, 0.0)
+        reason[b] = (
+            f"{what} between {names[j][0]} and {names[j][1]} at s = {s[b]:.4f} (sample {k}), "
+            f"{1000 * max(depth, 0.0):.1f} mm deep at most"
+        )
+    return st, reason, sample, s, bodies, amount, clearance
+
+
+def _violation(batch: tuple[int, ...], B: int, parts: tuple[NDArray[Any], ...]) -> Violation:
+    st, reason, sample, s, bodies, amount, clearance = parts
+    return Violation.from_arrays(
+        batch,
+        status=st,
+        reason=reason,
+        sample=sample,
+        s=s,
+        joint=np.full(B, "", dtype=object),
+        bodies=bodies,
+        amount=amount,
+        min_clearance=clearance,
+    )
+
+
+class SelfCollision:
+    """No two bodies of the robot touch along the path.
+
+    URDF arm: ``geometry`` (a :class:`~repik.robots.geometry.CollisionGeometry`, shared with an
+    :class:`Obstacles`) or one built here from ``package_dirs`` and ``srdf``. Planar chain: links are
+    segments, non-adjacent ones must not come closer than ``clearance`` (in the arm's length unit).
+    """
+
+    status = "self_collision"
+
+    def __init__(
+        self,
+        robot: Any,
+        *,
+        geometry: Any = None,
+        package_dirs: Sequence[str | os.PathLike[str]] = (),
+        srdf: str | os.PathLike[str] | None = None,
+        clearance: float = 1e-9,
+    ) -> None:
+        self.robot = robot
+        self.clearance = float(clearance)
+        self.geometry = _geometry(robot, geometry, package_dirs, srdf)
+        self._gm = None
+        self.mode = "none"
+        if self.geometry is not None and self.geometry.available:
+            self.mode = "coal"
+            self._gm = self.geometry.self_model()
+            self._names = self.geometry.pair_names(self.geometry.self_pairs)
+        elif _is_planar(robot):
+            self.mode = "segments"
+        self.note = "" if self.mode != "none" else f"self-collision not checked: {_no_geometry(robot)}"
+
+    def __repr__(self) -> str:
+        return f"SelfCollision({self.robot!r}, mode={self.mode!r})"
+
+    def check(self, path: ArrayLike) -> Violation:
+        p, batch = as_paths(path, self.robot.n)
+        B, S, _ = p.shape
+        if self.mode == "none":
+            return Violation.empty(batch, checked=False, note=self.note)
+        if self.mode == "coal":
+            dist = np.stack([self.geometry.distances(self._gm, p[b]) for b in range(B)]) if B else np.zeros((0, S, 0))
+            return _violation(batch, B, _first_contact(dist, self._names, self.status, "self-collision"))
+        finite = np.all(np.isfinite(p), axis=-1)
+        pts = self.robot.joint_positions(np.where(finite[..., None], p, 0.0))
+        dist, pairs = segment_distances(pts)
+        dist = np.where(finite[..., None], dist - self.clearance, np.nan)
+        names = [(f"link {i + 1}", f"link {j + 1}") for i, j in pairs]
+        parts = list(_first_contact(dist, names, self.status, "self-collision"))
+        parts[-1] = parts[-1] + self.clearance  # report the distance itself
+        return _violation(batch, B, tuple(parts))
+
+
+class Obstacles:
+    """No body of the robot touches any of ``obstacles`` (base frame) along the path; ``min_clearance`` is
+    the smallest robot-obstacle distance. Spheres, boxes, capsules for a URDF arm with collision geometry;
+    circles for a planar chain (its links as segments)."""
+
+    status = "collision"
+
+    def __init__(
+        self,
+        robot: Any,
+        obstacles: Sequence[Obstacle],
+        *,
+        geometry: Any = None,
+        package_dirs: Sequence[str | os.PathLike[str]] = (),
+        srdf: str | os.PathLike[str] | None = None,
+    ) -> None:
+        obstacles = tuple(obstacles)
+        for ob in obstacles:
+            if not hasattr(ob, "kind"):
+                raise InvalidArgumentError("obstacles", f"expected Sphere, Box, Capsule or Circle, got {ob!r}")
+        self.robot = robot
+        self.obstacles = obstacles
+        circles = [o for o in obstacles if isinstance(o, Circle)]
+        solids = [o for o in obstacles if not isinstance(o, Circle)]
+        self.geometry = None
+        self.mode = "none"
+        if solids:
+            if circles:
+                raise InvalidArgumentError("obstacles", "circles (planar) and solids (spatial) cannot be mixed")
+            self.geometry = _geometry(robot, geometry, package_dirs, srdf)
+            if self.geometry is not None and self.geometry.available:
+                self.mode = "coal"
+                self._gm, names = self.geometry.with_obstacles(solids)
+                robot_names = self.geometry.body_names
+                self._names = [
+                    (robot_names[int(cp.first)], names[int(cp.second) - len(robot_names)])
+                    for cp in self._gm.collisionPairs
+                ]
+            elif self.geometry is None and _is_planar(robot):
+                raise InvalidArgumentError(
+                    "obstacles", f"{solids[0].name}: a planar arm meets circles ([[circle]]), not {solids[0].kind}s"
+                )
+        elif circles:
+            if not _is_planar(robot):
+                raise InvalidArgumentError("obstacles", f"{circles[0].name}: circles are for planar arms")
+            self.mode = "circles"
+            self._centers = np.array([c.center for c in circles])
+            self._radii = np.array([c.radius for c in circles])
+        else:
+            self.mode = "empty"
+        self.note = "" if self.mode != "none" else f"obstacles not checked: {_no_geometry(robot)}"
+
+    def __repr__(self) -> str:
+        return f"Obstacles({len(self.obstacles)} obstacles, mode={self.mode!r})"
+
+    def check(self, path: ArrayLike) -> Violation:
+        p, batch = as_paths(path, self.robot.n)
+        B, S, n = p.shape
+        if self.mode == "none":
+            return Violation.empty(batch, checked=False, note=self.note)
+        if self.mode == "empty":
+            return Violation.empty(batch)
+        if self.mode == "coal":
+            dist = np.stack([self.geometry.distances(self._gm, p[b]) for b in range(B)]) if B else np.zeros((0, S, 0))
+            return _violation(batch, B, _first_contact(dist, self._names, self.status, "collision"))
+        finite = np.all(np.isfinite(p), axis=-1)
+        pts = self.robot.joint_positions(np.where(finite[..., None], p, 0.0))
+        d = circle_distances(pts, self._centers, self._radii)  # (B, S, n, C)
+        d = np.where(finite[..., None, None], d, np.nan).reshape(B, S, -1)
+        circles = [o.name for o in self.obstacles]
+        names = [(f"link {i + 1}", c) for i in range(n) for c in circles]
+        return _violation(batch, B, _first_contact(d, names, self.status, "collision"))
+
+
+def _no_geometry(robot: Any) -> str:
+    if hasattr(robot, "pinocchio_joint_ids"):
+        src = robot.path.name if getattr(robot, "path", None) is not None else robot.model.name
+        return f"{src} has no <collision> geometry"
+    return f"{type(robot).__name__} has no collision geometry"

@@ -1,0 +1,206 @@
+"""Obstacles in the robot's base frame (metres): spheres, boxes and capsules for spatial arms, circles for
+planar ones; from Python or from a TOML file::
+
+    [[sphere]]
+    center = [0.5, 0.0, 0.3]
+    radius = 0.05
+    [[box]]
+    center = [0.5, 0.0, -0.01]
+    size = [1.0, 1.0, 0.02]      # full extents; optional rpy_deg = [r, p, y]
+    [[capsule]]
+    a = [0.3, 0.3, 0.0]
+    b = [0.3, 0.3, 0.6]
+    radius = 0.04
+    [[circle]]                   # planar arms
+    center = [1.0, 0.5]
+    radius = 0.2
+
+Each entry may carry a ``name`` (default ``sphere 1``, ``box 1``...). Unknown keys are an error naming them.
+"""
+
+from __future__ import annotations
+
+import os
+import tomllib
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+from scipy.spatial.transform import Rotation
+
+from repik.errors import InvalidArgumentError
+
+__all__ = ["Box", "Capsule", "Circle", "Obstacle", "Sphere", "load_obstacles", "parse_obstacles"]
+
+FloatArray = NDArray[np.float64]
+
+
+def _vec(v: Any, size: int, what: str, argument: str) -> tuple[float, ...]:
+    try:
+        a = np.asarray(v, dtype=np.float64)
+    except (TypeError, ValueError):
+        raise InvalidArgumentError(argument, f"{what}: expected {size} numbers, got {v!r}") from None
+    if a.shape != (size,) or not np.all(np.isfinite(a)):
+        raise InvalidArgumentError(argument, f"{what}: expected {size} finite numbers, got {v!r}")
+    return tuple(float(x) for x in a)
+
+
+def _positive(v: Any, what: str, argument: str) -> float:
+    if isinstance(v, bool) or not isinstance(v, (int, float, np.floating, np.integer)):
+        raise InvalidArgumentError(argument, f"{what}: expected a number, got {v!r}")
+    if not np.isfinite(v) or v <= 0:
+        raise InvalidArgumentError(argument, f"{what}: must be positive, got {v!r}")
+    return float(v)
+
+
+@dataclass(frozen=True)
+class Sphere:
+    """A ball of ``radius`` about ``center`` (base frame, metres)."""
+
+    center: tuple[float, float, float]
+    radius: float
+    name: str = "sphere"
+    kind: str = field(default="sphere", init=False, repr=False)
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "center", _vec(self.center, 3, f"{self.name}: center", "obstacles"))
+        object.__setattr__(self, "radius", _positive(self.radius, f"{self.name}: radius", "obstacles"))
+
+
+@dataclass(frozen=True)
+class Box:
+    """A box of full extents ``size`` about ``center``, turned by ``rpy_deg`` (roll, pitch, yaw about the base
+    frame's fixed x, y, z axes, as in a URDF ``origin``)."""
+
+    center: tuple[float, float, float]
+    size: tuple[float, float, float]
+    rpy_deg: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    name: str = "box"
+    kind: str = field(default="box", init=False, repr=False)
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "center", _vec(self.center, 3, f"{self.name}: center", "obstacles"))
+        size = _vec(self.size, 3, f"{self.name}: size", "obstacles")
+        for v in size:
+            _positive(v, f"{self.name}: size", "obstacles")
+        object.__setattr__(self, "size", size)
+        object.__setattr__(self, "rpy_deg", _vec(self.rpy_deg, 3, f"{self.name}: rpy_deg", "obstacles"))
+
+    @property
+    def rotation(self) -> FloatArray:
+        return Rotation.from_euler("xyz", self.rpy_deg, degrees=True).as_matrix()
+
+
+@dataclass(frozen=True)
+class Capsule:
+    """The points within ``radius`` of the segment ``a``-``b`` (base frame, metres)."""
+
+    a: tuple[float, float, float]
+    b: tuple[float, float, float]
+    radius: float
+    name: str = "capsule"
+    kind: str = field(default="capsule", init=False, repr=False)
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "a", _vec(self.a, 3, f"{self.name}: a", "obstacles"))
+        object.__setattr__(self, "b", _vec(self.b, 3, f"{self.name}: b", "obstacles"))
+        object.__setattr__(self, "radius", _positive(self.radius, f"{self.name}: radius", "obstacles"))
+
+    @property
+    def length(self) -> float:
+        return float(np.linalg.norm(np.subtract(self.b, self.a)))
+
+    @property
+    def rotation(self) -> FloatArray:
+        """A rotation whose z axis runs from ``a`` to ``b`` (identity for a zero-length capsule)."""
+        d = np.subtract(self.b, self.a)
+        norm = np.linalg.norm(d)
+        if norm == 0:
+            return np.eye(3)
+        z = d / norm
+        rot, _ = Rotation.align_vectors([z], [[0.0, 0.0, 1.0]])
+        return rot.as_matrix()
+
+
+@dataclass(frozen=True)
+class Circle:
+    """A disc of ``radius`` about ``center`` in the plane of a planar arm (its two task coordinates)."""
+
+    center: tuple[float, float]
+    radius: float
+    name: str = "circle"
+    kind: str = field(default="circle", init=False, repr=False)
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "center", _vec(self.center, 2, f"{self.name}: center", "obstacles"))
+        object.__setattr__(self, "radius", _positive(self.radius, f"{self.name}: radius", "obstacles"))
+
+
+Obstacle = Sphere | Box | Capsule | Circle
+
+_KINDS: dict[str, tuple[type, tuple[str, ...], tuple[str, ...]]] = {
+    # kind: (class, required keys, optional keys)
+    "sphere": (Sphere, ("center", "radius"), ("name",)),
+    "box": (Box, ("center", "size"), ("rpy_deg", "name")),
+    "capsule": (Capsule, ("a", "b", "radius"), ("name",)),
+    "circle": (Circle, ("center", "radius"), ("name",)),
+}
+
+
+def parse_obstacles(data: Any, *, where: str = "the obstacles", argument: str = "obstacles") -> tuple[Obstacle, ...]:
+    """Obstacles from the parsed TOML mapping ``{"sphere": [{...}, ...], "box": [...], ...}``."""
+    if not isinstance(data, dict):
+        raise InvalidArgumentError(argument, f"{where}: expected tables [[sphere]], [[box]], [[capsule]], [[circle]]")
+    out: list[Obstacle] = []
+    for kind, entries in data.items():
+        if kind not in _KINDS:
+            raise InvalidArgumentError(
+                argument, f"{where}: unknown key {kind!r} (expected {', '.join(repr(k) for k in _KINDS)})"
+            )
+        if isinstance(entries, dict):
+            entries = [entries]
+        if not isinstance(entries, list):
+            raise InvalidArgumentError(argument, f"{where}: {kind!r} must be a list of tables ([[{kind}]])")
+        cls, required, optional = _KINDS[kind]
+        for i, entry in enumerate(entries):
+            label = f"{kind} {i + 1}"
+            if not isinstance(entry, dict):
+                raise InvalidArgumentError(argument, f"{where}: {label} must be a table, got {entry!r}")
+            unknown = [k for k in entry if k not in required + optional]
+            if unknown:
+                raise InvalidArgumentError(
+                    argument,
+                    f"{where}: {label}: unknown key {unknown[0]!r} (expected {', '.join(required + optional)})",
+                )
+            missing = [k for k in required if k not in entry]
+            if missing:
+                raise InvalidArgumentError(argument, f"{where}: {label}: missing key {missing[0]!r}")
+            name = entry.get("name", label)
+            if not isinstance(name, str) or not name:
+                raise InvalidArgumentError(argument, f"{where}: {label}: name must be a non-empty string")
+            kwargs = {k: entry[k] for k in required + optional if k in entry and k != "name"}
+            try:
+                out.append(cls(**kwargs, name=name))
+            except InvalidArgumentError as exc:
+                raise InvalidArgumentError(argument, f"{where}: {exc.message}") from None
+    names = [o.name for o in out]
+    dup = sorted({v for v in names if names.count(v) > 1})
+    if dup:
+        raise InvalidArgumentError(argument, f"{where}: obstacle name {dup[0]!r} used more than once")
+    return tuple(out)
+
+
+def load_obstacles(path: str | os.PathLike[str], *, argument: str = "obstacles") -> tuple[Obstacle, ...]:
+    """Obstacles from a TOML file (the form in this module's docstring); errors name ``argument``."""
+    p = Path(path)
+    if not p.is_file():
+        raise InvalidArgumentError(argument, f"no obstacle file at {p}")
+    try:
+        data = tomllib.loads(p.read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError) as exc:
+        raise InvalidArgumentError(argument, f"cannot read {p}: {exc}") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise InvalidArgumentError(argument, f"{p} is not valid TOML: {exc}") from None
+    return parse_obstacles(data, where=str(p), argument=argument)

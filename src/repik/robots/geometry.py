@@ -1,0 +1,216 @@
+"""Collision geometry of a URDF arm, apart from its kinematics (as Pinocchio keeps a ``GeometryModel`` apart
+from its ``Model``): the URDF's ``<collision>`` elements, meshes found through ``package://`` paths and
+package directories, the pairs to check (adjacent links and rigidly joined bodies left out, an SRDF's
+disabled pairs removed) and batched distances along joint paths, computed by coal.
+
+Meshes are replaced by their convex hulls (coal builds them): the distance between two convex bodies is one
+GJK/EPA query, signed (negative inside), instead of a traversal of two triangle trees. A hull contains its
+mesh, so the test is conservative: it may report a contact the true mesh does not have, never miss one.
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from repik.errors import InvalidArgumentError
+
+__all__ = ["CollisionGeometry", "example_robot_data"]
+
+FloatArray = NDArray[np.float64]
+
+
+def example_robot_data(robot: str = "panda") -> tuple[Path, Path | None, Path]:
+    """``(urdf, srdf or None, package_dir)`` of a robot of the example-robot-data package (PyPI
+    ``example-robot-data``, the optional extra ``robots``), e.g. its Franka Panda with collision meshes.
+
+    Raises :class:`~repik.InvalidArgumentError` naming ``robot`` when the package or the robot is missing.
+    """
+    import importlib.metadata
+
+    try:
+        dist = importlib.metadata.distribution("example-robot-data")
+    except importlib.metadata.PackageNotFoundError:
+        raise InvalidArgumentError(
+            "robot", "example-robot-data is not installed (pip install example-robot-data)"
+        ) from None
+    share = Path(str(dist.locate_file("cmeel.prefix/share")))
+    desc = share / "example-robot-data" / "robots" / f"{robot}_description"
+    urdf = desc / "urdf" / f"{robot}.urdf"
+    if not urdf.is_file():
+        raise InvalidArgumentError("robot", f"no {robot}.urdf in example-robot-data at {desc}")
+    srdf = desc / "srdf" / f"{robot}.srdf"
+    return urdf, (srdf if srdf.is_file() else None), share
+
+
+def _default_dirs(urdf_path: Path | None) -> list[str]:
+    """The URDF's folder and its ancestors: a ``package://NAME/...`` path resolves when one of them holds
+    ``NAME`` (as for a URDF inside its own package tree)."""
+    if urdf_path is None:
+        return []
+    p = urdf_path.resolve().parent
+    return [str(p), *(str(a) for a in p.parents)]
+
+
+class CollisionGeometry:
+    """The collision bodies of ``arm`` (a :class:`~repik.UrdfArm`), built once.
+
+    ``package_dirs``: folders where ``package://NAME/...`` mesh paths are looked up (``NAME`` a sub-folder of
+    one of them), tried before the URDF's own folder and its ancestors. ``srdf``: an SRDF file whose
+    ``<disable_collisions>`` pairs are not checked. ``convex``: replace meshes by their convex hulls (the
+    default, see the module docstring); primitives (boxes, spheres, cylinders, capsules) are kept as they are.
+
+    :attr:`available` is False when the URDF has no collision geometry (then no distance can be computed and
+    the constraints built on it say so). :attr:`self_pairs` are the body pairs a self-collision test checks.
+    """
+
+    def __init__(
+        self,
+        arm: Any,
+        *,
+        package_dirs: Sequence[str | os.PathLike[str]] = (),
+        srdf: str | os.PathLike[str] | None = None,
+        convex: bool = True,
+    ) -> None:
+        import pinocchio as pin
+
+        if isinstance(package_dirs, (str, os.PathLike)):
+            package_dirs = [package_dirs]
+        dirs = []
+        for d in package_dirs:
+            if not Path(d).is_dir():
+                raise InvalidArgumentError("package_dir", f"no folder at {d}")
+            dirs.append(str(Path(d).resolve()))
+        self.arm = arm
+        self.model = arm.model
+        self.srdf = None if srdf is None else Path(srdf)
+        self.convex = convex
+        try:
+            geom = pin.buildGeomFromUrdfString(
+                self.model, arm.urdf_xml, pin.GeometryType.COLLISION, package_dirs=dirs + _default_dirs(arm.path)
+            )
+        except (ValueError, RuntimeError, OSError) as exc:
+            raise InvalidArgumentError(
+                "package_dir",
+                f"cannot load the collision geometry of {arm.model.name!r}: {exc}. Give the folder that holds the "
+                "mesh packages (the one with the package's name as a sub-folder)",
+            ) from None
+        if convex:
+            for obj in geom.geometryObjects:
+                g = obj.geometry
+                if hasattr(g, "buildConvexRepresentation"):
+                    g.buildConvexRepresentation(False)
+                    obj.geometry = g.convex
+        self.geometry_model = geom
+        frames = self.model.frames
+        self.body_names = tuple(str(frames[obj.parentFrame].name) for obj in geom.geometryObjects)
+        self.available = geom.ngeoms > 0
+
+        # pairs: not on the same body, not on adjacent bodies, not rigidly joined for this chain
+        chain = set(arm.pinocchio_joint_ids)
+        parents = [int(p) for p in self.model.parents]
+
+        def movers(j: int) -> frozenset[int]:
+            out = set()
+            while j != 0:
+                if j in chain:
+                    out.add(j)
+                j = parents[j]
+            return frozenset(out)
+
+        joints = [int(obj.parentJoint) for obj in geom.geometryObjects]
+        pairs = []
+        for a in range(geom.ngeoms):
+            for b in range(a + 1, geom.ngeoms):
+                ja, jb = joints[a], joints[b]
+                if ja == jb or parents[ja] == jb or parents[jb] == ja or movers(ja) == movers(jb):
+                    continue
+                if self.body_names[a] == self.body_names[b]:
+                    continue
+                geom.addCollisionPair(pin.CollisionPair(a, b))
+        if srdf is not None:
+            if not Path(srdf).is_file():
+                raise InvalidArgumentError("srdf", f"no SRDF file at {srdf}")
+            try:
+                pin.removeCollisionPairs(self.model, geom, str(srdf), False)
+            except (ValueError, RuntimeError) as exc:
+                raise InvalidArgumentError("srdf", f"cannot read {srdf}: {exc}") from None
+        pairs = [(int(cp.first), int(cp.second)) for cp in geom.collisionPairs]
+        self.self_pairs: tuple[tuple[int, int], ...] = tuple(pairs)
+        geom.removeAllCollisionPairs()
+
+        data = self.model.createData()
+        pin.framesForwardKinematics(self.model, data, pin.neutral(self.model))
+        if arm.base is None:
+            self._world_base = pin.SE3.Identity()
+        else:
+            self._world_base = pin.SE3(data.oMf[self.model.getFrameId(arm.base)])
+
+    def __repr__(self) -> str:
+        return (
+            f"CollisionGeometry({self.model.name!r}, bodies={len(set(self.body_names))}, "
+            f"objects={self.geometry_model.ngeoms}, self_pairs={len(self.self_pairs)}, convex={self.convex})"
+        )
+
+    def pair_names(self, pairs: Sequence[tuple[int, int]]) -> list[tuple[str, str]]:
+        return [(self.body_names[a], self.body_names[b]) for a, b in pairs]
+
+    def with_obstacles(self, obstacles: Sequence[Any]) -> tuple[Any, list[str]]:
+        """A copy of the geometry model with ``obstacles`` (base frame) fixed to the world, paired with every
+        robot body; returns the model and the obstacles' names."""
+        import coal
+        import pinocchio as pin
+
+        gm = self.geometry_model.copy()
+        names = []
+        first = gm.ngeoms
+        for ob in obstacles:
+            if ob.kind == "sphere":
+                shape, R, t = coal.Sphere(ob.radius), np.eye(3), np.asarray(ob.center)
+            elif ob.kind == "box":
+                shape, R, t = coal.Box(*ob.size), ob.rotation, np.asarray(ob.center)
+            elif ob.kind == "capsule":
+                shape, R = coal.Capsule(ob.radius, ob.length), ob.rotation
+                t = 0.5 * (np.asarray(ob.a) + np.asarray(ob.b))
+            else:
+                raise InvalidArgumentError("obstacles", f"{ob.name}: a {ob.kind} belongs to a planar arm")
+            placement = self._world_base * pin.SE3(R, t)
+            gm.addGeometryObject(pin.GeometryObject(f"obstacle:{ob.name}", 0, 0, placement, shape))
+            names.append(ob.name)
+        for g in range(first):
+            for o in range(first, gm.ngeoms):
+                gm.addCollisionPair(pin.CollisionPair(g, o))
+        return gm, names
+
+    def self_model(self) -> Any:
+        """A copy of the geometry model whose pairs are :attr:`self_pairs`."""
+        import pinocchio as pin
+
+        gm = self.geometry_model.copy()
+        for a, b in self.self_pairs:
+            gm.addCollisionPair(pin.CollisionPair(a, b))
+        return gm
+
+    def distances(self, geometry_model: Any, q: ArrayLike) -> FloatArray:
+        """Signed distances (metres, negative inside) of every pair of ``geometry_model`` at configurations
+        ``q`` ``(S, n)``: ``(S, P)``; rows of ``q`` that are not finite give NaN."""
+        import pinocchio as pin
+
+        q = np.asarray(q, dtype=np.float64)
+        P = len(geometry_model.collisionPairs)
+        out = np.full((q.shape[0], P), np.nan)
+        if P == 0:
+            return out
+        gd = geometry_model.createData()
+        data = self.model.createData()
+        finite = np.all(np.isfinite(q), axis=-1)
+        qp = self.arm.to_pinocchio(np.where(finite[:, None], q, 0.0))
+        for k in np.flatnonzero(finite):
+            pin.computeDistances(self.model, data, geometry_model, gd, qp[k])
+            out[k] = [r.min_distance for r in gd.distanceResults]
+        return out
