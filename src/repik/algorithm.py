@@ -10,6 +10,7 @@ each entry has its own region, fit, stop rule and status, exactly as if run alon
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -17,6 +18,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from repik.augmentation import Augmentation, fit_augmentation
+from repik.constraints.apply import apply_constraints, check_entries, resolve_constraints
 from repik.errors import InvalidArgumentError
 from repik.families import Family, get_family
 from repik.loops import Loop
@@ -298,6 +300,7 @@ def solve(
     family: str | Family = "linear",
     tracker: TrackerOptions | None = None,
     algorithm: AlgorithmOptions | None = None,
+    constraints: Any = None,
     **overrides: Any,
 ) -> SolveResult:
     """Shortest repeatable loop from one entry configuration ``q_init`` ``(n,)`` by the algorithm of section 4.
@@ -310,13 +313,27 @@ def solve(
     and :class:`~repik.AlgorithmOptions` (region ``N = region_size = 100``, ``delta`` = 1e-3 degrees in
     radians, at most ``max_iterations = 30`` passes, ``alignment``), as objects or as their fields by keyword:
     ``solve(arm, loop, q, tol=1e-6, family="quadratic")``.
+
+    ``constraints``: :mod:`repik.constraints` objects checked along the returned loop (the robot's own joint
+    limits always, unless the list brings a ``JointLimits``). An entry outside the joint limits is an
+    :class:`~repik.InvalidArgumentError` naming ``q_init`` and the joint; a loop that breaks a constraint has
+    the status ``joint_limit``, ``self_collision`` or ``collision`` with ``reason`` saying where.
     """
     q = np.asarray(q_init) if not isinstance(q_init, np.ndarray) else q_init
     if q.ndim != 1:
         raise InvalidArgumentError(
             "q_init", f"expected one entry configuration (n,), got shape {q.shape}; use solve_many for a batch"
         )
-    return solve_many(robot, loop, q[None, :], family=family, tracker=tracker, algorithm=algorithm, **overrides)[0]
+    return solve_many(
+        robot,
+        loop,
+        q[None, :],
+        family=family,
+        tracker=tracker,
+        algorithm=algorithm,
+        constraints=constraints,
+        **overrides,
+    )[0]
 
 
 def solve_many(
@@ -328,16 +345,18 @@ def solve_many(
     tracker: TrackerOptions | None = None,
     algorithm: AlgorithmOptions | None = None,
     progress: Any = None,
+    constraints: Any = None,
     **overrides: Any,
 ) -> BatchSolveResult:
     """The algorithm of section 4 for ``B`` entry configurations ``(B, n)`` at once, vectorised over ``B``.
 
     Every entry runs exactly as :func:`solve` would run it alone (its own region, fit, stop rule and
-    status); arrays of the result carry the batch first, ``result[i]`` is one :class:`SolveResult`. Options as
-    for :func:`solve`; ``progress(iteration, active)`` is called after each pass.
+    status); arrays of the result carry the batch first, ``result[i]`` is one :class:`SolveResult`. Options and
+    ``constraints`` as for :func:`solve`; ``progress(iteration, active)`` is called after each pass.
     """
     fam = get_family(family)
     topts, aopts = split_options(overrides, tracker=tracker, algorithm=algorithm, where="solve")
+    cons = resolve_constraints(robot, constraints)
     if robot.n - robot.m < 1:
         raise InvalidArgumentError("robot", f"is not redundant (n = {robot.n}, m = {robot.m})")
     x = prepare_loop(robot, loop, topts.points)
@@ -346,4 +365,6 @@ def solve_many(
         raise InvalidArgumentError("q_inits", f"expected shape (B, n), got {q0.shape}")
     if q0.shape[0] == 0:
         raise InvalidArgumentError("q_inits", "is empty")
-    return _solve_batch(robot, x, q0, fam, topts, aopts, progress=progress)
+    check_entries(cons, q0)
+    result = _solve_batch(robot, x, q0, fam, topts, aopts, progress=progress)
+    return dataclasses.replace(result, track=apply_constraints(result.track, cons)) if cons else result

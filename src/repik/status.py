@@ -33,6 +33,12 @@ class Status(StrEnum):
     STALLED = "stalled"
     #: no closed loop could be built from a start of the optimum
     FAILED = "failed"
+    #: the loop leaves the joint limits (``reason``: the joint, the first s, by how much)
+    JOINT_LIMIT = "joint_limit"
+    #: two bodies of the robot touch along the loop (``reason``: the bodies and s)
+    SELF_COLLISION = "self_collision"
+    #: a body of the robot touches an obstacle along the loop (``reason``: the body, the obstacle and s)
+    COLLISION = "collision"
 
     @property
     def ok(self) -> bool:

@@ -23,7 +23,8 @@ FloatArray = NDArray[np.float64]
 STATUS_OK = "ok"
 
 
-def _scalar(v: NDArray[Any]) -> Any:
+def scalar_value(v: NDArray[Any]) -> Any:
+    """A 0-d array as its Python value, any other array unchanged."""
     return v.item() if v.ndim == 0 else v
 
 
@@ -55,7 +56,7 @@ class Violation:
     @property
     def ok(self) -> Any:
         st = np.asarray(self.status, dtype=object)
-        return _scalar(st == STATUS_OK)
+        return scalar_value(st == STATUS_OK)
 
     @classmethod
     def empty(cls, batch_shape: tuple[int, ...], *, checked: bool = True, note: str = "") -> Violation:
@@ -79,7 +80,7 @@ class Violation:
         cls, batch_shape: tuple[int, ...], *, checked: bool = True, note: str = "", **arrays: Any
     ) -> Violation:
         return cls(
-            **{k: _scalar(np.asarray(v).reshape(batch_shape)) for k, v in arrays.items()}, checked=checked, note=note
+            **{k: scalar_value(np.asarray(v).reshape(batch_shape)) for k, v in arrays.items()}, checked=checked, note=note
         )
 
     def arrays(self) -> dict[str, NDArray[Any]]:

@@ -14,7 +14,8 @@ from numpy.typing import ArrayLike, NDArray
 
 from repik._validation import positive_float, positive_int
 from repik.algorithm import BatchSolveResult, SolveResult, solve_many
-from repik.entry.acceptability import check_configurations, check_paths
+from repik.constraints import JointLimits, SelfCollision, check_all
+from repik.constraints.apply import resolve_constraints
 from repik.entry.manifold import (
     EntrySet,
     given_entries,
@@ -38,8 +39,13 @@ class SearchResult:
 
     ``best``/``worst``: the shortest and longest acceptable closed loops (SolveResult) among the evaluated
     entries (``best`` after refinement). Counts as in Table 3: ``generated`` candidates, ``accepted`` at the
-    entry, ``passed`` (a closed loop that stays acceptable along the whole loop). ``entries``/``lengths``/
-    ``status``/``reason`` describe every accepted entry of the first evaluation.
+    entry, ``passed`` (a closed loop that stays acceptable along the whole loop). ``rejected`` maps each
+    reason a candidate was dropped for to its count (``unreachable_or_duplicate``: the draw did not reach
+    ``x(0)`` or repeated another; ``outside_limits_at_entry``; then the status of its loop: ``joint_limit``,
+    ``self_collision``, ``collision`` or a tracker failure such as ``no_convergence``); with ``passed`` they
+    add up to ``generated``. ``most_often`` names, for the constraint reasons, the joint or the pair of bodies
+    met most often. ``entries``/``lengths``/``status``/``reason`` describe every accepted entry of the first
+    evaluation. ``message`` sums it up in a sentence.
     """
 
     best: SolveResult | None
@@ -55,10 +61,37 @@ class SearchResult:
     evaluations: int = 0
     seconds: float = 0.0
     batch: BatchSolveResult | None = None
+    rejected: dict[str, int] = field(default_factory=dict)
+    most_often: dict[str, str] = field(default_factory=dict)
+    unchecked: str = ""
 
     @property
     def best_length_deg(self) -> float:
         return float("nan") if self.best is None else self.best.length_deg
+
+    @property
+    def message(self) -> str:
+        """One sentence: how many passed, or which reason removed the candidates."""
+        if self.passed:
+            return f"{self.passed} of {self.generated} candidates passed"
+        counts = sorted(((c, r) for r, c in self.rejected.items() if c), reverse=True)
+        parts = []
+        for count, why in counts:
+            text = _REASON_TEXT.get(why, f"failed with {why}")
+            often = f" (most often {self.most_often[why]})" if why in self.most_often else ""
+            parts.append(f"{count} {text}{often}")
+        if len(counts) == 1 and counts[0][0] == self.generated:
+            return f"all {self.generated} candidates " + parts[0].split(" ", 1)[1]
+        return f"none of the {self.generated} candidates passed: " + ", ".join(parts)
+
+
+_REASON_TEXT = {
+    "unreachable_or_duplicate": "did not reach x(0) or repeated another",
+    "outside_limits_at_entry": "were outside the joint limits at the entry",
+    "joint_limit": "left the joint limits",
+    "self_collision": "self-collided",
+    "collision": "hit an obstacle",
+}
 
 
 def _evaluate(
@@ -67,21 +100,57 @@ def _evaluate(
     q: FloatArray,
     *,
     family: Any,
-    joint_limits: Any,
-    self_collision: bool,
+    constraints: tuple[Any, ...],
     solve_options: dict[str, Any],
 ) -> tuple[BatchSolveResult, FloatArray, NDArray[Any], NDArray[Any]]:
-    """Run the algorithm on ``q`` (B, n); a loop that violates the constraints counts as failed."""
-    res = solve_many(robot, loop, q, family=family, **solve_options)
+    """Run the algorithm on ``q`` (B, n), every loop checked against ``constraints`` (its status says which
+    one it broke); only the lengths of acceptable closed loops are finite."""
+    res = solve_many(robot, loop, q, family=family, constraints=constraints, **solve_options)
     lengths = np.where(res.ok, res.length, np.nan)
-    status = res.status.astype(object).copy()
+    status = np.array([str(v) for v in res.status.reshape(-1)], dtype=object)
     reason = np.asarray(res.track.reason, dtype=object).copy()
-    ok_path, why = check_paths(robot, res.track.path, joint_limits=joint_limits, self_collision=self_collision)
-    conflict = res.ok & ~ok_path
-    lengths[conflict] = np.nan
-    status[conflict] = "rejected"
-    reason[conflict] = why[conflict]
     return res, lengths, status, reason
+
+
+def _entry_filter(constraints: tuple[Any, ...], q: FloatArray) -> tuple[NDArray[np.bool_], NDArray[Any]]:
+    """Candidates ``(K, n)`` acceptable at the entry; the reason key of each rejected one."""
+    why = np.full(len(q), "", dtype=object)
+    if not len(q):
+        return np.zeros(0, dtype=bool), why
+    v = check_all(constraints, q[:, None, :]).arrays()
+    bad = v["status"] != "ok"
+    why[bad] = v["status"][bad]
+    why[why == "joint_limit"] = "outside_limits_at_entry"
+    return ~bad, why
+
+
+def _search_constraints(robot: Kinematics, constraints: Any, joint_limits: Any, self_collision: bool) -> tuple:
+    """The list of a search: ``constraints``, the robot's (or ``joint_limits``') limits, and a self-collision
+    test when ``self_collision`` and the list has none."""
+    items = list(resolve_constraints(robot, constraints))
+    if joint_limits is not None:
+        lo, hi = joint_limits
+        items = [c for c in items if not isinstance(c, JointLimits)]
+        items.insert(0, JointLimits.of(robot, lower=lo, upper=hi))
+    if self_collision and not any(isinstance(c, SelfCollision) for c in items):
+        items.append(SelfCollision(robot))
+    return tuple(items)
+
+
+def _most_often(constraints: tuple[Any, ...], paths: FloatArray, status: NDArray[Any]) -> dict[str, str]:
+    """The joint (or pair of bodies) that removed most candidates, for each constraint status."""
+    out: dict[str, str] = {}
+    for c in constraints:
+        ids = np.flatnonzero(status == c.status)
+        if not ids.size or c.status in out:
+            continue
+        v = c.check(paths[ids]).arrays()
+        hit = v["status"] != "ok"
+        what = v["joint"][hit] if c.status == "joint_limit" else [" and ".join(b) for b in v["bodies"][hit]]
+        if len(what):
+            names, counts = np.unique(np.asarray(what, dtype=str), return_counts=True)
+            out[c.status] = str(names[int(np.argmax(counts))])
+    return out
 
 
 def search(
@@ -100,6 +169,7 @@ def search(
     refine_min_step_deg: float = 0.05,
     joint_limits: Any = None,
     self_collision: bool = True,
+    constraints: Any = None,
     chunk: int = 2000,
     progress: Callable[[str, int, int], None] | None = None,
     tracker: TrackerOptions | None = None,
@@ -110,8 +180,14 @@ def search(
 
     1. Candidates on the self-motion manifold at ``x(0)``: ``entries`` when given, else ``method="random"``
        (``samples`` draws projected by Newton, any robot) or ``"grid"`` (planar arms, ``grid_step_deg``).
-    2. Acceptability at the entry (joint limits, self-collision); the full algorithm (:func:`solve_many`) on
-       every accepted entry, in chunks of ``chunk``; a loop that meets a conflict anywhere is not passed.
+    2. Acceptability at the entry (joint limits, self-collision, obstacles); the full algorithm
+       (:func:`solve_many`) on every accepted entry, in chunks of ``chunk``; a loop that breaks a constraint
+       anywhere is not passed (its status says which: ``joint_limit``, ``self_collision``, ``collision``).
+
+    Constraints: ``constraints`` (a list of :mod:`repik.constraints` objects), the robot's joint limits (or
+    ``joint_limits = (lower, upper)`` in their place) and, with ``self_collision``, a
+    :class:`~repik.constraints.SelfCollision` of the robot when the list has none (the segment test of a
+    planar chain; a URDF arm's collision geometry, or a note in ``unchecked`` when it has none).
     3. Refinement of the ``refine`` best distinct entries by a batched compass search over the manifold:
        each round moves every centre by +-``step`` along an orthonormal basis of its tangent space (the null
        space of ``J``), projects the moves back onto ``x(0)``, evaluates them all with the full algorithm and
@@ -147,16 +223,10 @@ def search(
         raise InvalidArgumentError("entries", "the candidate set is empty (x(0) unreachable, or no sample converged)")
     refine = positive_int(refine, "refine", minimum=0)
     chunk = positive_int(chunk, "chunk")
-    accepted_mask, _ = check_configurations(
-        robot, entry_set.q, joint_limits=joint_limits, self_collision=self_collision
-    )
+    cons = _search_constraints(robot, constraints, joint_limits, self_collision)
+    accepted_mask, entry_why = _entry_filter(cons, entry_set.q)
     q_acc = entry_set.q[accepted_mask]
-    opts = {
-        "family": family,
-        "joint_limits": joint_limits,
-        "self_collision": self_collision,
-        "solve_options": solve_options,
-    }
+    opts = {"family": family, "constraints": cons, "solve_options": solve_options}
     lengths = np.full(len(q_acc), np.nan)
     status = np.full(len(q_acc), "", dtype=object)
     reason = np.full(len(q_acc), "", dtype=object)
@@ -202,7 +272,26 @@ def search(
             evaluations += n_eval
             if best_ref is not None and best_ref.length < best.length:
                 best = best_ref
+    rejected = {"unreachable_or_duplicate": entry_set.generated - len(entry_set)}
+    for key in entry_why[~accepted_mask]:
+        rejected[key] = rejected.get(key, 0) + 1
+    for key in status[~np.isfinite(lengths)]:
+        rejected[str(key)] = rejected.get(str(key), 0) + 1
+    rejected = {k: v for k, v in rejected.items() if v}
+    paths = np.concatenate([np.asarray(res.track.path) for _, res in batches]) if batches else np.zeros((0, 1, robot.n))
+    most_often = {}
+    if not passed:
+        most_often = _most_often(cons, paths, status)
+        limits = [c for c in cons if isinstance(c, JointLimits)]
+        if limits and entry_why.size and np.any(entry_why == "outside_limits_at_entry"):
+            v = limits[0].check(entry_set.q[entry_why == "outside_limits_at_entry"][:, None, :]).arrays()
+            names, counts = np.unique(v["joint"].astype(str), return_counts=True)
+            most_often["outside_limits_at_entry"] = str(names[int(np.argmax(counts))])
+    unchecked = "; ".join(getattr(c, "note", "") for c in cons if getattr(c, "note", ""))
     return SearchResult(
+        rejected=rejected,
+        most_often=most_often,
+        unchecked=unchecked,
         best=best,
         worst=worst,
         generated=entry_set.generated,
@@ -266,9 +355,7 @@ def _refine(
         results: dict[int, Any] = {}
         ids = np.flatnonzero(valid)
         if ids.size:
-            acc, _ = check_configurations(
-                robot, cand[ids], joint_limits=opts["joint_limits"], self_collision=opts["self_collision"]
-            )
+            acc, _ = _entry_filter(opts["constraints"], cand[ids])
             ids = ids[acc]
         if ids.size:
             res, Lv, _, _ = _evaluate(robot, loop, cand[ids], **opts)

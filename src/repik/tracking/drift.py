@@ -28,6 +28,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from repik._validation import as_float_array
+from repik.constraints.apply import apply_constraints, check_entries, resolve_constraints
 from repik.errors import InvalidArgumentError
 from repik.loops import Loop
 from repik.options import TrackerOptions, split_options
@@ -49,6 +50,7 @@ def track_drift_compensated(
     *,
     gain: ArrayLike = DEFAULT_GAIN,
     options: TrackerOptions | None = None,
+    constraints: Any = None,
     **overrides: Any,
 ) -> TrackResult:
     """Pseudo-inverse tracking with null-space drift compensation ``k (I - J^# J)(q_init - q)`` (module docstring).
@@ -58,11 +60,14 @@ def track_drift_compensated(
     ``[0, points]``. Other options as in :func:`~repik.tracking.track_pinv`; a step between samples longer than
     ``jump_bound`` or a smallest singular value below ``singular_tol`` ends that run with a status. Returns a
     :class:`~repik.tracking.TrackResult` whose ``closure`` / ``closure_deg`` measure how far ``q(1)`` is from
-    ``q_init``.
+    ``q_init``. ``constraints`` as for :func:`~repik.tracking.track_pinv` (checked along every run, which need
+    not close).
     """
     opts, _ = split_options(overrides, tracker=options, accept_algorithm=False, where="track_drift_compensated")
+    cons = resolve_constraints(robot, constraints)
     x = prepare_loop(robot, loop, opts.points)
     q0 = prepare_q_init(robot, x[0], q_init, tol=opts.tol)
+    check_entries(cons, q0)
     steps = x.shape[0] - 1  # = points, or the number of steps of a loop given as samples
     k_arr = as_float_array(gain, "gain")
     if np.any(k_arr < 0) or np.any(k_arr > steps):
@@ -79,4 +84,6 @@ def track_drift_compensated(
     qf = np.broadcast_to(q0, shape + (n,)).reshape(-1, n).copy()
     alpha = np.broadcast_to(k_arr, shape).reshape(-1) / steps
     numpy_opts = dataclasses.replace(opts, hold_augmented=False, engine="numpy")
-    return run_tracker(robot, x, qf.reshape(shape + (n,)), None, numpy_opts, pull=(alpha, qf.copy()))
+    return apply_constraints(
+        run_tracker(robot, x, qf.reshape(shape + (n,)), None, numpy_opts, pull=(alpha, qf.copy())), cons
+    )

@@ -35,7 +35,11 @@ class TrackResult:
     ``path`` ``(..., points + 1, n)`` radians (NaN after a failure); ``status`` is ``"ok"`` or a short code
     (``no_convergence``, ``singular_jacobian``, ``singular_augmented_jacobian``, ``joint_jump``) and
     ``reason`` says where and why; an augmented loop that ends on another branch (``not_closed``) is a failure
-    too. Lengths and closures are in radians; the ``*_deg`` properties convert.
+    too, and so is a closed loop that breaks a constraint (``joint_limit``, ``self_collision``, ``collision``:
+    it keeps its path and length, ``failed_sample`` is where it first breaks it). ``min_clearance_m`` is the
+    smallest distance in metres between the bodies the collision constraints watch along the loop (NaN when
+    none measured one); ``unchecked`` says what a constraint could not check. Lengths and closures are in
+    radians; the ``*_deg`` properties convert.
     """
 
     path: FloatArray
@@ -50,6 +54,10 @@ class TrackResult:
     min_manipulability: Scalar
     min_singular_value: Scalar
     newton_iterations: IntValue
+    #: smallest distance (m) between watched bodies along the loop (NaN: no collision constraint measured one)
+    min_clearance_m: Scalar = float("nan")
+    #: what a constraint could not check (e.g. a URDF without collision geometry); "" when all were checked
+    unchecked: str = ""
 
     @property
     def ok(self) -> bool | NDArray[np.bool_]:
@@ -121,7 +129,8 @@ class TrackResult:
         vals = {}
         for f in fields(self):
             v = getattr(self, f.name)
-            vals[f.name] = v if f.name == "s" else unwrap_scalar(np.asarray(v)[index])
+            shared = f.name in ("s", "unchecked") or (f.name == "min_clearance_m" and np.ndim(v) == 0)
+            vals[f.name] = v if shared else unwrap_scalar(np.asarray(v)[index])
         return TrackResult(**vals)
 
 

@@ -15,6 +15,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from repik.augmentation import Augmentation
+from repik.constraints.apply import apply_constraints, check_entries, resolve_constraints
 from repik.errors import InvalidArgumentError
 from repik.loops import Loop
 from repik.options import TrackerOptions, split_options
@@ -326,6 +327,7 @@ def track_pinv(
     q_init: ArrayLike,
     *,
     options: TrackerOptions | None = None,
+    constraints: Any = None,
     **overrides: Any,
 ) -> TrackResult:
     """Pseudo-inverse Newton, eq. (4), over ``points`` equal steps of the loop.
@@ -333,11 +335,18 @@ def track_pinv(
     ``q_init`` ``(..., n)`` radians; one that misses ``x(0)`` slightly is projected first. At each sample
     Newton iterates ``q <- q + xi J^#(q) (x(s) - k(q))`` until ``|x(s) - k(q)| < tol``. Options: a
     :class:`~repik.TrackerOptions` or its fields as keywords (``points=360, tol=1e-10, ...``).
+
+    ``constraints``: a list of :mod:`repik.constraints` objects checked along each closed loop (the robot's own
+    joint limits always, unless the list brings a ``JointLimits``); an entry outside the joint limits is an
+    error naming ``q_init`` and the joint, a loop that breaks one gets its status (``joint_limit``,
+    ``self_collision``, ``collision``).
     """
     opts, _ = split_options(overrides, tracker=options, accept_algorithm=False, where="track_pinv")
+    cons = resolve_constraints(robot, constraints)
     x = prepare_loop(robot, loop, opts.points)
     q0 = prepare_q_init(robot, x[0], q_init, tol=opts.tol)
-    return run_tracker(robot, x, q0, None, dataclasses.replace(opts, hold_augmented=False))
+    check_entries(cons, q0)
+    return apply_constraints(run_tracker(robot, x, q0, None, dataclasses.replace(opts, hold_augmented=False)), cons)
 
 
 def track_augmented(
@@ -347,6 +356,7 @@ def track_augmented(
     augmentation: Augmentation,
     *,
     options: TrackerOptions | None = None,
+    constraints: Any = None,
     **overrides: Any,
 ) -> TrackResult:
     """Augmented Newton, eq. (5), with ``J_aug = [J; dk_add/dq]``.
@@ -359,9 +369,10 @@ def track_augmented(
     eq. (5) reads. ``augmentation`` may carry a batch shape matching ``q_init``'s. With
     ``hold_augmented=True`` each sample's Newton iteration starts from an extrapolation of the previous samples
     (linear from the second sample, quadratic from the third): the augmented solution is locally unique, so
-    this saves steps without moving the loop. Options as for :func:`track_pinv`.
+    this saves steps without moving the loop. Options and ``constraints`` as for :func:`track_pinv`.
     """
     opts, _ = split_options(overrides, tracker=options, accept_algorithm=False, where="track_augmented")
+    cons = resolve_constraints(robot, constraints)
     if not isinstance(augmentation, Augmentation):
         raise InvalidArgumentError("augmentation", "expected an Augmentation (see fit_augmentation)")
     if augmentation.r != robot.n - robot.m:
@@ -370,4 +381,5 @@ def track_augmented(
         )
     x = prepare_loop(robot, loop, opts.points)
     q0 = prepare_q_init(robot, x[0], q_init, tol=opts.tol)
-    return with_measured_error(robot, x, run_tracker(robot, x, q0, augmentation, opts))
+    check_entries(cons, q0)
+    return apply_constraints(with_measured_error(robot, x, run_tracker(robot, x, q0, augmentation, opts)), cons)
