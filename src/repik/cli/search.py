@@ -11,6 +11,7 @@ import typer
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 
 from repik.cli._common import console, err_console, fmt_deg, kv_table, print_json
+from repik.cli.checks import Checks
 from repik.cli.options import Algorithm, Output, Problem, Tracking, command
 from repik.cli.solve import check_planar_plot
 from repik.entry import SearchResult, search
@@ -60,6 +61,11 @@ def search_payload(result: SearchResult) -> dict[str, Any]:
         "generated": result.generated,
         "accepted": result.accepted,
         "passed": result.passed,
+        "rejected": result.rejected,
+        "most_often": result.most_often,
+        "message": result.message,
+        "min_clearance_m": None if result.best is None else result.best.track.min_clearance_m,
+        "unchecked": result.unchecked,
         "evaluations": result.evaluations,
         "seconds": result.seconds,
         "refinement": result.refinement,
@@ -68,6 +74,16 @@ def search_payload(result: SearchResult) -> dict[str, Any]:
 
 def print_search_table(result: SearchResult, payload: dict[str, Any]) -> None:
     rows = [("candidates generated / accepted / passed", f"{result.generated} / {result.accepted} / {result.passed}")]
+    for why, count in sorted(result.rejected.items(), key=lambda kv: -kv[1]):
+        often = f" (most often {result.most_often[why]})" if why in result.most_often else ""
+        rows.append((f"rejected: {why}", f"{count}{often}"))
+    if not result.passed:
+        rows.append(("outcome", result.message))
+    clearance = payload.get("min_clearance_m")
+    if clearance is not None and np.isfinite(clearance):
+        rows.append(("best loop min clearance [m]", f"{clearance:.4f}"))
+    if result.unchecked:
+        rows.append(("not checked", result.unchecked))
     for name in ("best", "worst"):
         s = payload[name]
         if s is not None:
@@ -96,6 +112,7 @@ def search_cmd(
     problem: Problem,
     tracking: Tracking,
     algo: Algorithm,
+    checks: Checks,
     out: Output,
     samples: Annotated[int, typer.Option("--samples", help="Random entries drawn on the manifold.")] = 300,
     seed: Annotated[int, typer.Option("--seed", help="Seed of the random entries.")] = 0,
@@ -111,11 +128,12 @@ def search_cmd(
     robot, loop = problem.build()
     check_planar_plot(robot, out)
     limits = None if joint_limit is None else (-np.deg2rad(joint_limit), np.deg2rad(joint_limit))
+    constraints = checks.build(robot, self_collision=not no_collision)
     with progress_bar(err_console.is_terminal) as update:
         result = search(
             robot, loop, family=algo.family, method=method, samples=samples, seed=seed, grid_step_deg=grid_step,
             refine=refine, joint_limits=limits, self_collision=not no_collision, progress=update, tracker=tracker,
-            algorithm=algorithm,
+            algorithm=algorithm, constraints=constraints,
         )  # fmt: skip
     payload = search_payload(result)
     if out.plot is not None and result.best is not None:
@@ -125,4 +143,6 @@ def search_cmd(
         print_json(payload)
     else:
         print_search_table(result, payload)
+    if result.best is None:
+        err_console.print(f"repik search: {result.message}")
     return 0 if result.best is not None else 1

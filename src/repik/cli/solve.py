@@ -10,7 +10,8 @@ import typer
 
 from repik.algorithm import SolveResult, solve
 from repik.cli._common import console, fmt_deg, kv_table, print_json
-from repik.cli.options import Algorithm, Entry, Output, Problem, Tracking, check_output_path, command
+from repik.cli.checks import Checks
+from repik.cli.options import Algorithm, Entry, Output, Problem, Tracking, check_output_path, command, named_errors
 from repik.errors import InvalidArgumentError
 from repik.tracking.result import TrackResult
 from repik.tracking.trackers import track_pinv
@@ -62,6 +63,8 @@ def result_payload(result: SolveResult | TrackResult, *, method: str, m: int) ->
             "max_tracking_error": tr.max_tracking_error,
             "min_manipulability": tr.min_manipulability,
             "min_singular_value": tr.min_singular_value,
+            "min_clearance_m": tr.min_clearance_m,
+            "unchecked": tr.unchecked,
             "points": int(tr.path.shape[-2] - 1),
         }
     )
@@ -83,6 +86,10 @@ def print_solve_table(payload: dict[str, Any], title: str) -> None:
             str(payload["iterations"]) + (f" (stop: {payload['stop_reason']})" if payload["stop_reason"] else ""),
         ),
     ]
+    if np.isfinite(payload.get("min_clearance_m", np.nan)):
+        rows.append(("min clearance [m]", f"{payload['min_clearance_m']:.4f}"))
+    if payload.get("unchecked"):
+        rows.append(("not checked", payload["unchecked"]))
     rows += [("augmenting function", f) for f in payload["functions"]]
     console.print(kv_table(title, rows))
 
@@ -96,7 +103,13 @@ def check_planar_plot(robot: Any, out: Output) -> None:
 
 @command("solve")
 def solve_cmd(
-    problem: Problem, entry: Entry, tracking: Tracking, algo: Algorithm, out: Output, method: MethodOpt = "augmented"
+    problem: Problem,
+    entry: Entry,
+    tracking: Tracking,
+    algo: Algorithm,
+    checks: Checks,
+    out: Output,
+    method: MethodOpt = "augmented",
 ) -> int:
     """Track one X-loop from one entry configuration (angles in degrees)."""
     if method not in ("augmented", "pinv"):
@@ -105,11 +118,19 @@ def solve_cmd(
     out.check()
     robot, loop = problem.build()
     check_planar_plot(robot, out)
+    constraints = checks.build(robot)
     q0 = entry.build(robot)
     if method == "pinv":
-        result: SolveResult | TrackResult = track_pinv(robot, loop, q0, options=tracker)
+        result: SolveResult | TrackResult = named_errors(
+            lambda: track_pinv(robot, loop, q0, options=tracker, constraints=constraints), {"q_init": "--q-init"}
+        )
     else:
-        result = solve(robot, loop, q0, family=algo.family, tracker=tracker, algorithm=algorithm)
+        result = named_errors(
+            lambda: solve(
+                robot, loop, q0, family=algo.family, tracker=tracker, algorithm=algorithm, constraints=constraints
+            ),
+            {"q_init": "--q-init"},
+        )
     payload = result_payload(result, method=method, m=robot.m)
     if out.plot is not None:
         from repik.plotting import save_stroboscopic

@@ -11,7 +11,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from numpy.typing import ArrayLike
 
-from repik.constraints.base import Constraint, scalar_value, check_all
+from repik.constraints.base import Constraint, check_all, scalar_value
 from repik.constraints.limits import JointLimits
 from repik.errors import InvalidArgumentError
 from repik.status import Status

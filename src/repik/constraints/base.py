@@ -80,7 +80,9 @@ class Violation:
         cls, batch_shape: tuple[int, ...], *, checked: bool = True, note: str = "", **arrays: Any
     ) -> Violation:
         return cls(
-            **{k: scalar_value(np.asarray(v).reshape(batch_shape)) for k, v in arrays.items()}, checked=checked, note=note
+            **{k: scalar_value(np.asarray(v).reshape(batch_shape)) for k, v in arrays.items()},
+            checked=checked,
+            note=note,
         )
 
     def arrays(self) -> dict[str, NDArray[Any]]:

@@ -141,8 +141,12 @@ class SelfCollision:
 
 class Obstacles:
     """No body of the robot touches any of ``obstacles`` (base frame) along the path; ``min_clearance`` is
-    the smallest robot-obstacle distance. Spheres, boxes, capsules for a URDF arm with collision geometry;
-    circles for a planar chain (its links as segments)."""
+    the smallest distance between an obstacle and a body the chain moves. Spheres, boxes, capsules for a URDF
+    arm with collision geometry; circles for a planar chain (its links as segments).
+
+    Bodies the chain does not move (a URDF's base link) keep the same distances along every loop: they are
+    measured once (:attr:`static_clearance`, e.g. the base standing on a table), and a contact there makes
+    every loop collide at ``s = 0``."""
 
     status = "collision"
 
@@ -165,18 +169,20 @@ class Obstacles:
         solids = [o for o in obstacles if not isinstance(o, Circle)]
         self.geometry = None
         self.mode = "none"
+        self.static_clearance = float("nan")
         if solids:
             if circles:
                 raise InvalidArgumentError("obstacles", "circles (planar) and solids (spatial) cannot be mixed")
             self.geometry = _geometry(robot, geometry, package_dirs, srdf)
             if self.geometry is not None and self.geometry.available:
                 self.mode = "coal"
-                self._gm, names = self.geometry.with_obstacles(solids)
-                robot_names = self.geometry.body_names
-                self._names = [
-                    (robot_names[int(cp.first)], names[int(cp.second) - len(robot_names)])
-                    for cp in self._gm.collisionPairs
-                ]
+                self._gm, self._names = self._pairs(solids, moving=True)
+                # bodies fixed to the base (link 0 on its table): their distances are the same all along the
+                # loop, so they are measured once; a contact there is a collision at s = 0 of every loop
+                gm, names = self._pairs(solids, moving=False)
+                d = self.geometry.distances(gm, np.zeros((1, robot.n)))[0]
+                self._static = _first_contact(d[None, None, :], names, self.status, "collision")
+                self.static_clearance = float(np.min(d)) if d.size else float("nan")
             elif self.geometry is None and _is_planar(robot):
                 raise InvalidArgumentError(
                     "obstacles", f"{solids[0].name}: a planar arm meets circles ([[circle]]), not {solids[0].kind}s"
@@ -191,6 +197,12 @@ class Obstacles:
             self.mode = "empty"
         self.note = "" if self.mode != "none" else f"obstacles not checked: {_no_geometry(robot)}"
 
+    def _pairs(self, solids: list[Obstacle], *, moving: bool) -> tuple[Any, list[tuple[str, str]]]:
+        gm, names = self.geometry.with_obstacles(solids, moving=moving)
+        robot_names = self.geometry.body_names
+        pairs = [(robot_names[int(cp.first)], names[int(cp.second) - len(robot_names)]) for cp in gm.collisionPairs]
+        return gm, pairs
+
     def __repr__(self) -> str:
         return f"Obstacles({len(self.obstacles)} obstacles, mode={self.mode!r})"
 
@@ -203,7 +215,13 @@ class Obstacles:
             return Violation.empty(batch)
         if self.mode == "coal":
             dist = np.stack([self.geometry.distances(self._gm, p[b]) for b in range(B)]) if B else np.zeros((0, S, 0))
-            return _violation(batch, B, _first_contact(dist, self._names, self.status, "collision"))
+            parts = _first_contact(dist, self._names, self.status, "collision")
+            st, reason, sample, s, bodies, amount, _ = self._static
+            if st[0] != "ok":  # a body fixed to the base in an obstacle: every existing loop collides at s = 0
+                exists = np.all(np.isfinite(p[:, 0]), axis=-1)
+                for arr, val in zip(parts[:6], (st, reason, sample, s, bodies, amount), strict=True):
+                    arr[exists] = val[0]
+            return _violation(batch, B, parts)
         finite = np.all(np.isfinite(p), axis=-1)
         pts = self.robot.joint_positions(np.where(finite[..., None], p, 0.0))
         d = circle_distances(pts, self._centers, self._radii)  # (B, S, n, C)

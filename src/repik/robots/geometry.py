@@ -124,6 +124,8 @@ class CollisionGeometry:
             return frozenset(out)
 
         joints = [int(obj.parentJoint) for obj in geom.geometryObjects]
+        #: whether a joint of the chain moves each collision object (False: fixed to the base, e.g. link 0)
+        self.moving = tuple(bool(movers(j)) for j in joints)
         pairs = []
         for a in range(geom.ngeoms):
             for b in range(a + 1, geom.ngeoms):
@@ -160,9 +162,10 @@ class CollisionGeometry:
     def pair_names(self, pairs: Sequence[tuple[int, int]]) -> list[tuple[str, str]]:
         return [(self.body_names[a], self.body_names[b]) for a, b in pairs]
 
-    def with_obstacles(self, obstacles: Sequence[Any]) -> tuple[Any, list[str]]:
+    def with_obstacles(self, obstacles: Sequence[Any], *, moving: bool = True) -> tuple[Any, list[str]]:
         """A copy of the geometry model with ``obstacles`` (base frame) fixed to the world, paired with every
-        robot body; returns the model and the obstacles' names."""
+        robot body the chain moves (``moving=False``: with every body fixed to the base instead, whose
+        distances do not change along a loop); returns the model and the obstacles' names."""
         import coal
         import pinocchio as pin
 
@@ -183,6 +186,8 @@ class CollisionGeometry:
             gm.addGeometryObject(pin.GeometryObject(f"obstacle:{ob.name}", 0, 0, placement, shape))
             names.append(ob.name)
         for g in range(first):
+            if self.moving[g] != moving:
+                continue
             for o in range(first, gm.ngeoms):
                 gm.addCollisionPair(pin.CollisionPair(g, o))
         return gm, names

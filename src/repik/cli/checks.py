@@ -1,0 +1,71 @@
+"""The constraint options of the commands that track (``solve``, ``search``, ``optimal``, ``compare``):
+``--obstacles FILE.toml``, ``--package-dir DIR`` (where a URDF's meshes are), ``--srdf FILE`` (disabled pairs).
+
+For a URDF arm the collision geometry of the URDF is always loaded (self-collision is checked when it has
+any; the output says so when it has none); a planar arm meets ``[[circle]]`` obstacles.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Annotated, Any
+
+import typer
+
+from repik.constraints import Obstacles, SelfCollision, load_obstacles
+from repik.errors import InvalidArgumentError
+
+__all__ = ["Checks"]
+
+_OPTIONS = {"obstacles": "--obstacles", "package_dir": "--package-dir", "srdf": "--srdf"}
+
+
+@dataclass
+class Checks:
+    """Obstacles and collision geometry."""
+
+    obstacles: Annotated[
+        Path | None,
+        typer.Option(
+            "--obstacles", help="TOML file of obstacles ([[sphere]], [[box]], [[capsule]]; [[circle]] planar)."
+        ),
+    ] = None
+    package_dir: Annotated[
+        list[Path] | None,
+        typer.Option("--package-dir", help="Folder holding the URDF's mesh packages (package://NAME/...); repeatable."),
+    ] = None
+    srdf: Annotated[
+        Path | None, typer.Option("--srdf", help="SRDF file whose disabled collision pairs are skipped.")
+    ] = None
+
+    def build(self, robot: Any, *, self_collision: bool = True) -> list[Any]:
+        """The constraint objects (joint limits are added by the library); errors name the option."""
+        try:
+            return self._build(robot, self_collision=self_collision)
+        except InvalidArgumentError as exc:
+            raise InvalidArgumentError(_OPTIONS.get(exc.argument, "--obstacles"), exc.message) from None
+
+    def _build(self, robot: Any, *, self_collision: bool) -> list[Any]:
+        obstacles = load_obstacles(self.obstacles) if self.obstacles is not None else ()
+        urdf = hasattr(robot, "pinocchio_joint_ids")
+        if not urdf:
+            if self.package_dir or self.srdf is not None:
+                raise InvalidArgumentError(
+                    "srdf" if self.srdf is not None else "package_dir", "applies to --urdf robots"
+                )
+            return [Obstacles(robot, obstacles)] if obstacles else []
+        from repik.robots.geometry import CollisionGeometry
+
+        geometry = CollisionGeometry(robot, package_dirs=self.package_dir or (), srdf=self.srdf)
+        out: list[Any] = [SelfCollision(robot, geometry=geometry)] if self_collision else []
+        if obstacles:
+            out.append(Obstacles(robot, obstacles, geometry=geometry))
+        return out
+
+    def inputs(self) -> dict[str, Any]:
+        return {
+            "obstacles": None if self.obstacles is None else str(self.obstacles),
+            "package_dir": [str(p) for p in self.package_dir or ()],
+            "srdf": None if self.srdf is None else str(self.srdf),
+        }
