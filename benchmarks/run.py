@@ -149,6 +149,9 @@ def main() -> int:
         console.print(f"optimal_loop, n = 5, 180 samples: {t_opt:.2f} s, length {opt.length_deg:.2f} deg")
         record["optimal_loop_seconds"] = t_opt
         record["optimal_loop_length_deg"] = opt.length_deg
+    from collision import collision_benchmark
+
+    record["collision_check"] = collision_benchmark(console, repeat=1 if args.quick else 3)
     if not args.quick:
         count, peak, before, ok = peak_memory_subprocess(10_000)
         console.print(

@@ -113,7 +113,7 @@ class SelfCollision:
         if self.geometry is not None and self.geometry.available:
             self.mode = "coal"
             self._gm = self.geometry.self_model()
-            self._names = self.geometry.pair_names(self.geometry.self_pairs)
+            self.pairs = self.geometry.pair_names(self.geometry.self_pairs)
         elif _is_planar(robot):
             self.mode = "segments"
         self.note = "" if self.mode != "none" else f"self-collision not checked: {_no_geometry(robot)}"
@@ -128,7 +128,7 @@ class SelfCollision:
             return Violation.empty(batch, checked=False, note=self.note)
         if self.mode == "coal":
             dist = np.stack([self.geometry.distances(self._gm, p[b]) for b in range(B)]) if B else np.zeros((0, S, 0))
-            return _violation(batch, B, _first_contact(dist, self._names, self.status, "self-collision"))
+            return _violation(batch, B, _first_contact(dist, self.pairs, self.status, "self-collision"))
         finite = np.all(np.isfinite(p), axis=-1)
         pts = self.robot.joint_positions(np.where(finite[..., None], p, 0.0))
         dist, pairs = segment_distances(pts)
@@ -176,7 +176,7 @@ class Obstacles:
             self.geometry = _geometry(robot, geometry, package_dirs, srdf)
             if self.geometry is not None and self.geometry.available:
                 self.mode = "coal"
-                self._gm, self._names = self._pairs(solids, moving=True)
+                self._gm, self.pairs = self._pairs(solids, moving=True)
                 # bodies fixed to the base (link 0 on its table): their distances are the same all along the
                 # loop, so they are measured once; a contact there is a collision at s = 0 of every loop
                 gm, names = self._pairs(solids, moving=False)
@@ -215,7 +215,7 @@ class Obstacles:
             return Violation.empty(batch)
         if self.mode == "coal":
             dist = np.stack([self.geometry.distances(self._gm, p[b]) for b in range(B)]) if B else np.zeros((0, S, 0))
-            parts = _first_contact(dist, self._names, self.status, "collision")
+            parts = _first_contact(dist, self.pairs, self.status, "collision")
             st, reason, sample, s, bodies, amount, _ = self._static
             if st[0] != "ok":  # a body fixed to the base in an obstacle: every existing loop collides at s = 0
                 exists = np.all(np.isfinite(p[:, 0]), axis=-1)
