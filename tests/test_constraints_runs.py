@@ -155,3 +155,20 @@ def test_cli_json_carries_clearance_and_unchecked(tmp_path, capsys):
     payload = json.loads(capsys.readouterr().out)
     assert payload["passed"] + sum(payload["rejected"].values()) == payload["generated"] == 12
     assert "message" in payload and "min_clearance_m" in payload
+
+
+def test_optimal_loop_keeps_the_loop_inside_the_limits():
+    from repik import optimal_loop
+
+    free = optimal_loop(PlanarArm((1.0, 1.0, 1.0)), LOOP, points=120, starts=Q0)
+    top = float(free.path[:, 2].max())
+    assert free.ok and top > np.deg2rad(110.0)  # the unconstrained optimum goes up to 113 deg on joint 3
+    upper = top - np.deg2rad(5.0)
+    arm = PlanarArm((1.0, 1.0, 1.0), joint_limits=((-np.pi, -np.pi, 0.0), (np.pi, np.pi, upper)))
+    res = optimal_loop(arm, LOOP, points=120, search_entries=32)
+    assert res.ok and res.within_joint_limits
+    assert res.path[:, 2].max() <= upper and res.path[:, 2].max() > upper - 1e-4  # on the bound, from inside
+    assert res.length > free.length  # the bound costs length
+    assert any(r.status == Status.JOINT_LIMIT for r in res.starts)  # starts that left the limits were dropped
+    none = optimal_loop(arm, LOOP, points=60, starts=Q0)  # Q0 has q3 = 111.7 deg, above the bound
+    assert none.status == Status.JOINT_LIMIT and "outside the joint limits" in none.reason

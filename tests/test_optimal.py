@@ -402,12 +402,12 @@ class _Limited:
         return self._arm.task_error(x_target, x)
 
 
-def test_joint_limits_are_reported_not_imposed() -> None:
+def test_joint_limits_are_imposed() -> None:
     q0 = np.deg2rad(TABLE1[3])
     wide = optimal_loop(_Limited(3, np.pi), LOOP, points=40, starts=q0)  # type: ignore[arg-type]
     assert wide.within_joint_limits is True
     assert np.all(np.abs(wide.path) <= np.pi)
+    # the unconstrained optimum reaches q1 = 111 deg, q3 = -124 deg: with |q| <= 55 deg no start stays inside
     tight = optimal_loop(_Limited(3, np.deg2rad(55.0)), LOOP, points=40, starts=q0)  # type: ignore[arg-type]
-    assert tight.length == pytest.approx(wide.length, abs=1e-12)  # the same loop: limits are no constraints
-    assert tight.within_joint_limits is False  # q1 of the optimum reaches 111 deg, q3 -124 deg
+    assert tight.status == "joint_limit" and not tight.ok
     assert optimal_loop(PlanarArm((1.0,) * 3), LOOP, points=40, starts=q0).within_joint_limits is None

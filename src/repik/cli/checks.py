@@ -2,7 +2,9 @@
 ``--obstacles FILE.toml``, ``--package-dir DIR`` (where a URDF's meshes are), ``--srdf FILE`` (disabled pairs).
 
 For a URDF arm the collision geometry of the URDF is always loaded (self-collision is checked when it has
-any; the output says so when it has none); a planar arm meets ``[[circle]]`` obstacles.
+any; a planar chain without any keeps the segment test of its links; otherwise the output says that
+self-collision was not checked); a planar arm (``--arm``) has the segment test and meets ``[[circle]]``
+obstacles.
 """
 
 from __future__ import annotations
@@ -54,7 +56,8 @@ class Checks:
                 raise InvalidArgumentError(
                     "srdf" if self.srdf is not None else "package_dir", "applies to --urdf robots"
                 )
-            return [Obstacles(robot, obstacles)] if obstacles else []
+            out = [SelfCollision(robot)] if self_collision else []
+            return out + ([Obstacles(robot, obstacles)] if obstacles else [])
         from repik.robots.geometry import CollisionGeometry
 
         geometry = CollisionGeometry(robot, package_dirs=self.package_dir or (), srdf=self.srdf)

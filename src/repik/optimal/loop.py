@@ -45,6 +45,8 @@ from numpy.typing import ArrayLike, NDArray
 
 from repik._validation import as_float_array, positive_float, positive_int
 from repik.algorithm import solve_many
+from repik.constraints import JointLimits, check_all
+from repik.constraints.apply import resolve_constraints
 from repik.errors import InvalidArgumentError
 from repik.families import Family, get_family
 from repik.loops import Loop
@@ -64,6 +66,9 @@ FD_STEP = 1e-5
 DEFAULT_SEARCH_ENTRIES = 32
 #: a start sample farther than this from its X-loop point (task units) is bad input, not projected
 START_LIMIT = 0.1
+#: weight of the logarithmic barrier that keeps every sample inside the joint limits (radians): the optimum
+#: then stands off an active bound by about BARRIER_WEIGHT / |dL/dq|, a few thousandths of a degree here
+BARRIER_WEIGHT = 1e-6
 
 
 # -- results ---------------------------------------------------------------------------------------------
@@ -109,8 +114,10 @@ class OptimalResult:
     ``status``: ``"ok"`` when ``optimality <= gtol``, otherwise the winning start's status (``"max_iterations"``,
     ``"stalled"``) or ``"no_start"`` when no closed loop could be built at all. ``start`` is the record of the
     winning start, ``starts`` those of all starts; ``time`` the wall time of the whole call in seconds.
-    Joint limits are not constraints of the transcription: ``within_joint_limits`` says whether the loop
-    respects the robot's ``joint_limits`` (None when it has none).
+    Joint limits are bounds of the transcription (a logarithmic barrier in the objective, and no step may
+    leave them): ``within_joint_limits`` says whether the loop respects them (None when there are none).
+    ``min_clearance_m`` and ``unchecked`` as on a :class:`~repik.TrackResult` (collision constraints are
+    checked on the returned loop: status ``self_collision`` or ``collision`` when it breaks one).
     """
 
     path: FloatArray
@@ -132,6 +139,8 @@ class OptimalResult:
     within_joint_limits: bool | None
     start: StartRecord | None
     starts: tuple[StartRecord, ...] = field(default=())
+    min_clearance_m: float = float("nan")
+    unchecked: str = ""
 
     @property
     def ok(self) -> bool:
@@ -218,6 +227,10 @@ class _Problem:
     x: FloatArray  # (S, d) the X-loop samples of q_0 .. q_{S-1}
     fix_entry: bool
     proj_tol: float
+    #: joint limits ``(n,)`` each (infinite where none), kept by a logarithmic barrier of weight ``barrier``
+    lower: FloatArray | None = None
+    upper: FloatArray | None = None
+    barrier: float = 0.0
 
     @property
     def S(self) -> int:
@@ -227,6 +240,34 @@ class _Problem:
         """Pseudo-inverse Newton (eq. 4) of every sample onto its point of the X-loop."""
         Qp, ok = project_to_task(self.robot, Q, self.x, tol=self.proj_tol, max_iterations=50)
         return Qp, bool(np.all(ok))
+
+    def inside(self, Q: FloatArray) -> bool:
+        """Whether every sample lies strictly inside the joint limits."""
+        if self.lower is None or self.upper is None:
+            return True
+        return bool(np.all((Q > self.lower) & (Q < self.upper)))
+
+    def barrier_terms(self, Q: FloatArray) -> tuple[float, FloatArray, FloatArray]:
+        """Value, gradient ``(S, n)`` and Hessian diagonal ``(S, n)`` of ``-w sum log(q - lo) + log(hi - q)``."""
+        if self.lower is None or self.upper is None or self.barrier == 0.0:
+            z = np.zeros_like(Q)
+            return 0.0, z, z
+        w = self.barrier
+        with np.errstate(divide="ignore", invalid="ignore"):
+            a = np.where(np.isfinite(self.lower), Q - self.lower, np.inf)
+            b = np.where(np.isfinite(self.upper), self.upper - Q, np.inf)
+            if np.any(a <= 0) or np.any(b <= 0):
+                return float("inf"), np.zeros_like(Q), np.zeros_like(Q)
+            value = -w * float(np.sum(np.log(a[np.isfinite(a)])) + np.sum(np.log(b[np.isfinite(b)])))
+            grad = -w / a + w / b
+            hess = w / a**2 + w / b**2
+        return value, grad, hess
+
+    def decrease(self, Q: FloatArray, Qn: FloatArray, geo: _Geometry) -> float:
+        """Decrease of the objective (length plus barrier) from ``Q`` to ``Qn``."""
+        if not self.inside(Qn):
+            return -float("inf")
+        return _decrease(Q, Qn, geo) + self.barrier_terms(Q)[0] - self.barrier_terms(Qn)[0]
 
     def tracking_error(self, Q: FloatArray) -> float:
         return float(np.max(np.linalg.norm(self.robot.task_error(self.x, self.robot.fk(Q)), axis=-1)))
@@ -258,6 +299,10 @@ class _Problem:
         dJ /= 2.0 * h  # (S, r, m, n): derivative of J along N_j
         C = np.einsum("sin,sjmn,sm->sij", N, dJ, lam)
         diag = diag - 0.5 * (C + np.swapaxes(C, -1, -2))
+        _, gb, hb = self.barrier_terms(Q)
+        if self.barrier:  # the joint-limit barrier, restricted to the tangent spaces
+            G = G + np.einsum("srn,sn->sr", N, gb)
+            diag = diag + np.einsum("sin,sn,sjn->sij", N, hb, N)
         if self.fix_entry:  # q_0 is no variable: v_0 = 0
             G[0] = 0.0
             diag[0] = np.eye(r)
@@ -295,7 +340,7 @@ class _Problem:
         Qn, ok = self.project(Q + np.einsum("sr,srn->sn", v, geo.N))
         if self.fix_entry:
             Qn[0] = Q[0]
-        return Qn, ok
+        return Qn, ok and self.inside(Qn)
 
 
 def _decrease(Q: FloatArray, Qn: FloatArray, geo: _Geometry) -> float:
@@ -375,7 +420,7 @@ def _descend(prob: _Problem, Q: FloatArray, *, gtol: float, max_iterations: int)
             if not ok:
                 mu = max(4.0 * mu, mu_floor * 1e4)
                 continue
-            actual = _decrease(Q, Qn, geo)
+            actual = prob.decrease(Q, Qn, geo)
             rho = actual / pred
             if actual > 0.0 and (rho > 0.1 or pred < 1e-15 * geo.length):
                 Q = Qn
@@ -403,7 +448,7 @@ def _escape(prob: _Problem, Q: FloatArray, geo: _Geometry, w: FloatArray) -> Flo
     for alpha in (1e-1, 3e-2, 1e-2, 3e-3, 1e-3):
         for sign in (1.0, -1.0):
             Qn, ok = prob.retract(Q, geo, sign * alpha * w)
-            if ok and _decrease(Q, Qn, geo) > 0.0:
+            if ok and prob.decrease(Q, Qn, geo) > 0.0:
                 return Qn
     return None
 
@@ -475,20 +520,25 @@ def _fmt(q: FloatArray) -> str:
 
 
 def _starts_from_entries(
-    robot: Kinematics, x: FloatArray, entries: FloatArray, family: Family, labels: Sequence[str]
+    robot: Kinematics,
+    x: FloatArray,
+    entries: FloatArray,
+    family: Family,
+    labels: Sequence[str],
+    limits: Sequence[Any] = (),
 ) -> tuple[list[tuple[str, FloatArray]], list[StartRecord]]:
     """Closed loops from entry configurations ``(B, n)``: the section-4 algorithm with ``family`` and the
     pseudo-inverse loop closed up (:func:`close_up`)."""
     good: list[tuple[str, FloatArray]] = []
     failed: list[StartRecord] = []
-    sol = solve_many(robot, x, entries, family=family)
+    sol = solve_many(robot, x, entries, family=family, constraints=limits)
     for i in range(len(entries)):
         label = f"{family.name} from {labels[i]}"
         if bool(sol.ok[i]):
             good.append((label, sol.track.path[i]))
         else:
-            failed.append(_failed(label, str(np.asarray(sol.track.reason)[i])))
-    pinv = track_pinv(robot, x, entries)
+            failed.append(_failed(label, str(np.asarray(sol.track.reason)[i]), str(sol.status[i])))
+    pinv = track_pinv(robot, x, entries, constraints=limits)
     closed, ok = close_up(robot, x, pinv.path)
     pinv_ok = np.asarray(pinv.status) == Status.OK
     for i in range(len(entries)):
@@ -497,7 +547,7 @@ def _starts_from_entries(
             good.append((label, closed[i]))
         else:
             why = str(np.asarray(pinv.reason)[i]) if not pinv_ok[i] else "closing projection did not converge"
-            failed.append(_failed(label, why))
+            failed.append(_failed(label, why, str(np.asarray(pinv.status)[i]) if not pinv_ok[i] else "failed"))
     return good, failed
 
 
@@ -564,6 +614,7 @@ def optimal_loop(
     gtol: float = 1e-9,
     max_iterations: int = 300,
     tol: float = 1e-12,
+    constraints: Any = None,
 ) -> OptimalResult:
     """Shortest closed Q-loop tracing ``loop`` (a local optimum of eq. 38 subject to eq. 3), by direct transcription.
 
@@ -585,6 +636,11 @@ def optimal_loop(
     ``fix_entry=True`` the first sample stays at the start's entry (the shortest closed loop *through* that
     entry). The descent stops when the projected gradient's 2-norm is at most ``gtol`` or after
     ``max_iterations`` Newton iterations per start; every sample satisfies forward kinematics to ``tol``.
+
+    ``constraints`` (:mod:`repik.constraints`; the robot's joint limits always, unless the list brings a
+    ``JointLimits``): the joint limits are bounds of the optimisation (starts that leave them are dropped with
+    the status ``joint_limit``; a logarithmic barrier of weight :data:`BARRIER_WEIGHT` keeps every iterate
+    strictly inside); the other constraints are checked on the returned loop.
     """
     t0 = time.perf_counter()
     points = positive_int(points, "points", minimum=4)
@@ -600,6 +656,9 @@ def optimal_loop(
     if not isinstance(fix_entry, (bool, np.bool_)):
         raise InvalidArgumentError("fix_entry", f"expected True or False, got {fix_entry!r}")
     fam = get_family(family)
+    cons = resolve_constraints(robot, constraints)
+    limit_list = [c for c in cons if isinstance(c, JointLimits)]
+    others = [c for c in cons if not isinstance(c, JointLimits)]
     x = prepare_loop(robot, loop, points)
     if robot.n - robot.m < 1:
         raise InvalidArgumentError("robot", f"is not redundant (n = {robot.n}, m = {robot.m})")
@@ -621,8 +680,14 @@ def optimal_loop(
         entries_arr = np.concatenate([entries_arr, found])
     candidates: list[tuple[str, FloatArray]] = []
     records: list[StartRecord] = []
+    if len(entries_arr) and limit_list:  # an entry outside the limits gives no start
+        inside = limit_list[0].within(entries_arr)
+        records += [_failed(lab, "entry outside the joint limits", Status.JOINT_LIMIT)
+                    for lab, ok in zip(labels, inside, strict=True) if not ok]  # fmt: skip
+        labels = [lab for lab, ok in zip(labels, inside, strict=True) if ok]
+        entries_arr = entries_arr[inside]
     if len(entries_arr):
-        good, failed = _starts_from_entries(robot, x, entries_arr, fam, labels)
+        good, failed = _starts_from_entries(robot, x, entries_arr, fam, labels, limit_list)
         candidates += good
         records += failed
     for i, p in enumerate(paths):
@@ -639,7 +704,10 @@ def optimal_loop(
             )
         candidates.append((f"path {i}", np.concatenate([q, q[:1]])))
 
-    prob = _Problem(robot, x[:S], bool(fix_entry), tol)
+    lower = upper = None
+    if limit_list:
+        lower, upper = limit_list[0].bounds
+    prob = _Problem(robot, x[:S], bool(fix_entry), tol, lower, upper, BARRIER_WEIGHT if limit_list else 0.0)
     # 2. project every candidate tightly and rank by length
     ranked: list[tuple[float, str, FloatArray]] = []
     for label, p in candidates:
@@ -648,6 +716,10 @@ def optimal_loop(
             q[0] = p[0]
         if not ok or not np.all(np.isfinite(q)):
             records.append(_failed(label, "projection of its samples onto the X-loop did not converge"))
+            continue
+        if not prob.inside(q):
+            why = limit_list[0].check(q).reason if limit_list else ""
+            records.append(_failed(label, why or "on a joint limit", Status.JOINT_LIMIT))
             continue
         ranked.append((float(loop_length(np.concatenate([q, q[:1]]))), label, q))
     ranked.sort(key=lambda t: t[0])
@@ -677,8 +749,10 @@ def optimal_loop(
     if best is None:
         why = "; ".join(f"{r.label}: {r.reason}" for r in records) or "no starts"
         nan = float("nan")
+        limited = bool(records) and all(r.status == Status.JOINT_LIMIT for r in records)
         return OptimalResult(
-            path=np.full((S + 1, n), np.nan), s=s, status="no_start", reason=f"no closed loop to start from ({why})",
+            path=np.full((S + 1, n), np.nan), s=s, status=Status.JOINT_LIMIT if limited else "no_start",
+            reason=f"no closed loop to start from ({why})",
             length=nan, closure=nan, closure_max=nan, max_tracking_error=nan, max_joint_step=nan, optimality=nan,
             optimality_max=nan, min_hessian_eigenvalue=nan, min_singular_value=nan, iterations=0,
             time=time.perf_counter() - t0, fix_entry=bool(fix_entry), within_joint_limits=None, start=None,
@@ -688,11 +762,17 @@ def optimal_loop(
     path = _wrap_periodic(robot, np.concatenate([d.Q, d.Q[:1]]))
     step = np.abs(np.diff(path, axis=0))
     per_sample = np.linalg.norm(d.geo.G, axis=-1)
+    status, reason = d.status, f"{d.reason} (start: {rec.label})"
+    v = check_all(others, path)
+    if v.status != Status.OK:
+        status, reason = Status(v.status), f"{v.reason} (start: {rec.label})"
     return OptimalResult(
+        min_clearance_m=float(v.min_clearance),
+        unchecked=v.note,
         path=path,
         s=s,
-        status=d.status,
-        reason=f"{d.reason} (start: {rec.label})",
+        status=status,
+        reason=reason,
         length=float(loop_length(path)),
         closure=float(np.linalg.norm(path[-1] - path[0])),
         closure_max=float(np.max(np.abs(path[-1] - path[0]))),
@@ -705,7 +785,7 @@ def optimal_loop(
         iterations=d.iterations,
         time=time.perf_counter() - t0,
         fix_entry=bool(fix_entry),
-        within_joint_limits=_within_limits(robot, path),
+        within_joint_limits=bool(limit_list[0].within(path).all()) if limit_list else _within_limits(robot, path),
         start=rec,
         starts=tuple(records),
     )
