@@ -16,7 +16,8 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from repik.algorithm import solve, solve_many
-from repik.entry.acceptability import check_paths
+from repik.constraints import check_all
+from repik.constraints.apply import resolve_constraints
 from repik.entry.manifold import random_entries
 from repik.errors import InvalidArgumentError
 from repik.families import FAMILIES
@@ -37,8 +38,9 @@ DEFAULT_SEARCH_ENTRIES = 32
 
 @dataclass(frozen=True)
 class MethodRow:
-    """One method's loop: lengths and closures in radians, ``acceptable`` by the joint limits and (planar
-    chains) self-collision along the loop (``None`` when there is no loop)."""
+    """One method's loop: lengths and closures in radians, ``acceptable`` by the constraints of the comparison
+    (the joint limits, and the collision constraints given) along the loop (``None`` when there is no loop),
+    ``min_clearance_m`` the smallest distance they measured."""
 
     method: str
     label: str
@@ -52,6 +54,7 @@ class MethodRow:
     acceptable: bool | None
     acceptability: str
     extra: dict[str, Any] = field(default_factory=dict)
+    min_clearance_m: float = float("nan")
 
     def as_dict(self) -> dict[str, Any]:
         finite = bool(np.all(np.isfinite(self.path)))
@@ -71,6 +74,7 @@ class MethodRow:
             **self.extra,
             "acceptable": self.acceptable,
             "acceptability": self.acceptability,
+            "min_clearance_m": self.min_clearance_m,
         }
 
 
@@ -108,23 +112,26 @@ class Comparison:
         }
 
 
-def _acceptability(robot: Kinematics, path: FloatArray) -> tuple[bool | None, str]:
+def _acceptability(cons: Sequence[Any], path: FloatArray) -> tuple[bool | None, str, float]:
     if not np.all(np.isfinite(path)):
-        return None, "no loop"
-    ok, why = check_paths(robot, path[None])
-    return bool(ok[0]), str(why[0])
+        return None, "no loop", float("nan")
+    v = check_all(cons, path)
+    why = v.reason or ("" if v.checked else v.note)
+    return bool(v.status == "ok"), str(why), float(v.min_clearance)
 
 
-def _track_row(robot: Kinematics, method: str, label: str, tr: TrackResult, seconds: float, **extra: Any) -> MethodRow:
-    acceptable, why = _acceptability(robot, tr.path)
+def _track_row(
+    cons: Sequence[Any], method: str, label: str, tr: TrackResult, seconds: float, **extra: Any
+) -> MethodRow:
+    acceptable, why, clearance = _acceptability(cons, tr.path)
     return MethodRow(
         method, label, tr.path, str(tr.status), str(tr.reason), float(tr.length), float(tr.closure_max),
-        float(tr.max_tracking_error), seconds, acceptable, why, extra,
+        float(tr.max_tracking_error), seconds, acceptable, why, extra, clearance,
     )  # fmt: skip
 
 
-def _optimal_row(robot: Kinematics, label: str, res: OptimalResult) -> MethodRow:
-    acceptable, why = _acceptability(robot, res.path)
+def _optimal_row(cons: Sequence[Any], label: str, res: OptimalResult) -> MethodRow:
+    acceptable, why, clearance = _acceptability(cons, res.path)
     extra = {
         "fix_entry": res.fix_entry,
         "optimality": res.optimality,
@@ -132,7 +139,7 @@ def _optimal_row(robot: Kinematics, label: str, res: OptimalResult) -> MethodRow
     }
     return MethodRow(
         "optimal", label, res.path, str(res.status), res.reason, res.length, res.closure_max, res.max_tracking_error,
-        res.time, acceptable, why, extra,
+        res.time, acceptable, why, extra, clearance,
     )  # fmt: skip
 
 
@@ -140,8 +147,13 @@ def default_entry(robot: Kinematics, x: FloatArray, count: int, seed: int) -> tu
     """The entry of the shortest repeatable (linear) loop among ``count`` random entries (the first entry when
     none closes), and a sentence saying so."""
     entries = random_entries(robot, x[0], samples=count, seed=seed).q
+    limits = [c for c in resolve_constraints(robot, None) if hasattr(c, "within")]
+    if limits:
+        entries = entries[limits[0].within(entries)]
     if len(entries) == 0:
-        raise InvalidArgumentError("q_init", "no random configuration reaches x(0); give an entry configuration")
+        raise InvalidArgumentError(
+            "q_init", "no random configuration reaches x(0) inside the joint limits; give an entry configuration"
+        )
     res = solve_many(robot, x, entries)
     lengths = np.where(res.ok, res.length, np.inf)
     if not np.any(np.isfinite(lengths)):  # the rows will say how each method fares from it
@@ -174,40 +186,47 @@ def compare(
     families: Sequence[str] = FAMILIES,
     search_entries: int = DEFAULT_SEARCH_ENTRIES,
     seed: int = 0,
+    constraints: Any = None,
 ) -> Comparison:
     """Run every method on ``loop`` from ``q_init`` (default: the entry of the shortest linear loop among
     ``search_entries`` random entries). The free-entry optimum starts from every closed loop found, the loop
-    through the entry included, so it is never longer than the optimum through the entry."""
+    through the entry included, so it is never longer than the optimum through the entry. ``constraints`` (the
+    robot's joint limits always) go to every method and decide ``acceptable``; an entry outside the joint
+    limits is an error naming ``q_init``."""
     gains, families = [float(g) for g in gains], list(families)
     _check(points, gains, families, search_entries, q_init)
+    cons = resolve_constraints(robot, constraints)
     x = prepare_loop(robot, loop, points)
     if q_init is None:
         q0, source = default_entry(robot, x, search_entries, seed)
     else:
         q0, source = prepare_q_init(robot, x[0], q_init), "given (projected onto x(0))"
-    track_pinv(robot, x[:4], q0)  # warm-up: the compiled kernels load (or compile once) outside the timed rows
+    # warm-up: the compiled kernels load (or compile once) outside the timed rows
+    track_pinv(robot, x[:4], q0, constraints=cons)
     rows: list[MethodRow] = []
     t = time.perf_counter()
-    rows.append(_track_row(robot, "pinv", "pinv (eq. 4)", track_pinv(robot, x, q0), time.perf_counter() - t))
+    rows.append(
+        _track_row(cons, "pinv", "pinv (eq. 4)", track_pinv(robot, x, q0, constraints=cons), time.perf_counter() - t)
+    )
     for k in gains:
         t = time.perf_counter()
-        dc = track_drift_compensated(robot, x, q0, gain=k)
+        dc = track_drift_compensated(robot, x, q0, gain=k, constraints=cons)
         rows.append(
-            _track_row(robot, "drift_compensation", f"drift compensation k={k:g}", dc, time.perf_counter() - t, gain=k)
+            _track_row(cons, "drift_compensation", f"drift compensation k={k:g}", dc, time.perf_counter() - t, gain=k)
         )
     closed: list[FloatArray] = []
     for name in families:
         t = time.perf_counter()
-        res = solve(robot, x, q0, family=name)
+        res = solve(robot, x, q0, family=name, constraints=cons)
         rows.append(
-            _track_row(robot, "augmented", f"augmented {name}", res.track, time.perf_counter() - t, family=name)
+            _track_row(cons, "augmented", f"augmented {name}", res.track, time.perf_counter() - t, family=name)
         )
         if res.ok:
             closed.append(res.path)
     starts = [q0, *closed]
-    fixed = optimal_loop(robot, x, starts=starts, fix_entry=True, search_entries=0)
-    rows.append(_optimal_row(robot, "optimal, entry fixed", fixed))
+    fixed = optimal_loop(robot, x, starts=starts, fix_entry=True, search_entries=0, constraints=cons)
+    rows.append(_optimal_row(cons, "optimal, entry fixed", fixed))
     free_starts = starts + ([fixed.path] if fixed.start is not None else [])
-    free = optimal_loop(robot, x, starts=free_starts, search_entries=search_entries, seed=seed)
-    rows.append(_optimal_row(robot, "optimal, free entry", free))
+    free = optimal_loop(robot, x, starts=free_starts, search_entries=search_entries, seed=seed, constraints=cons)
+    rows.append(_optimal_row(cons, "optimal, free entry", free))
     return Comparison(q0, source, rows, gains, families, search_entries, seed, points)

@@ -12,9 +12,11 @@ from rich.markup import escape
 from rich.table import Table
 
 from repik.cli._common import console, fmt_deg, kv_table, parse_floats, print_json, q_from_deg
+from repik.cli.checks import Checks
 from repik.cli.options import Output, Problem, Tracking, check_output_path, command, named_errors
 from repik.compare import DEFAULT_SEARCH_ENTRIES, Comparison, compare
-from repik.entry.acceptability import check_paths
+from repik.constraints import check_all
+from repik.constraints.apply import resolve_constraints
 from repik.errors import InvalidArgumentError
 from repik.families import FAMILIES
 from repik.optimal import OptimalResult, StartRecord, optimal_loop
@@ -59,6 +61,8 @@ def optimal_payload(res: OptimalResult) -> dict[str, Any]:
         "min_hessian_eigenvalue": res.min_hessian_eigenvalue,
         "min_singular_value": res.min_singular_value,
         "within_joint_limits": res.within_joint_limits,
+        "min_clearance_m": res.min_clearance_m,
+        "unchecked": res.unchecked,
         "iterations": res.iterations,
         "time_s": res.time,
         "points": int(res.path.shape[0] - 1),
@@ -89,24 +93,26 @@ def print_optimal_table(res: OptimalResult, payload: dict[str, Any]) -> None:
         ("optimality (projected gradient)", f"{res.optimality:.3g}"),
         ("smallest Hessian eigenvalue", f"{res.min_hessian_eigenvalue:.3g}"),
         ("Newton iterations", str(res.iterations)),
-        ("acceptable (limits, self-collision)", str(payload["acceptable"]) + f" {payload['acceptability']}".rstrip()),
+        ("acceptable (limits, collisions)", str(payload["acceptable"]) + f" {payload['acceptability']}".rstrip()),
+        ("min clearance [m]", "-" if not np.isfinite(res.min_clearance_m) else f"{res.min_clearance_m:.4f}"),
         ("start", "-" if res.start is None else f"{res.start.label}: {res.start.initial_length_deg:.3f} deg"),
         ("time [s]", f"{res.time:.2f}"),
     ]
     console.print(kv_table("repik optimal", rows))
 
 
-def acceptability(robot: Any, path: np.ndarray) -> tuple[bool | None, str]:
+def acceptability(robot: Any, path: np.ndarray, constraints: Any = None) -> tuple[bool | None, str]:
     if not np.all(np.isfinite(path)):
         return None, "no loop"
-    ok, why = check_paths(robot, path[None])
-    return bool(ok[0]), str(why[0])
+    v = check_all(resolve_constraints(robot, constraints), path)
+    return bool(v.status == "ok"), str(v.reason or ("" if v.checked else v.note))
 
 
 @command("optimal")
 def optimal_cmd(
     problem: Problem,
     tracking: Tracking,
+    checks: Checks,
     out: Output,
     q_init: Annotated[
         list[str] | None,
@@ -132,14 +138,15 @@ def optimal_cmd(
     if path_csv is not None:
         check_output_path(path_csv, "--path-csv", suffixes=(".csv",))
     robot, loop = problem.build()
+    constraints = checks.build(robot)
     x = named_errors(lambda: prepare_loop(robot, loop, tracker.points), {"loop": problem.loop_option})
     entries = [q_from_deg(q, "--q-init", robot.n) for q in q_init] if q_init else None
     res = optimal_loop(
         robot, x, points=tracker.points, starts=entries, fix_entry=fix_entry, search_entries=search_entries,
-        max_starts=starts, seed=seed, gtol=gtol, max_iterations=max_iterations,
+        max_starts=starts, seed=seed, gtol=gtol, max_iterations=max_iterations, constraints=constraints,
     )  # fmt: skip
     payload = optimal_payload(res)
-    payload["acceptable"], payload["acceptability"] = acceptability(robot, res.path)
+    payload["acceptable"], payload["acceptability"] = acceptability(robot, res.path, constraints)
     if path_csv is not None and res.start is not None:
         _write_path_csv(path_csv, res.path, res.s)
         payload["path_csv"] = str(path_csv)
@@ -187,6 +194,7 @@ def print_comparison_table(result: Comparison, rows: list[dict[str, Any]]) -> No
 def compare_cmd(
     problem: Problem,
     tracking: Tracking,
+    checks: Checks,
     q_init: Annotated[
         str | None, typer.Option("--q-init", help="Entry configuration (deg); default: found by a start search.")
     ] = None,
@@ -210,10 +218,14 @@ def compare_cmd(
         check_output_path(plot, "--plot", suffixes=(".png",))
     gains = parse_floats(gain, "--gain")
     robot, loop = problem.build()
+    constraints = checks.build(robot)
     q0 = None if q_init is None else q_from_deg(q_init, "--q-init", robot.n)
     fams = [f.strip() for f in families.split(",")]
-    result = compare(robot, loop, q0, points=tracker.points, gains=gains or [], families=fams,
-                     search_entries=search_entries, seed=seed)  # fmt: skip
+    result = named_errors(
+        lambda: compare(robot, loop, q0, points=tracker.points, gains=gains or [], families=fams,
+                        search_entries=search_entries, seed=seed, constraints=constraints),
+        {"q_init": "--q-init"},
+    )  # fmt: skip
     payload = result.as_dict()
     payload["inputs"] = {**problem.inputs(), **payload["inputs"]}
     if plot is not None:
