@@ -172,3 +172,33 @@ def test_optimal_loop_keeps_the_loop_inside_the_limits():
     assert any(r.status == Status.JOINT_LIMIT for r in res.starts)  # starts that left the limits were dropped
     none = optimal_loop(arm, LOOP, points=60, starts=Q0)  # Q0 has q3 = 111.7 deg, above the bound
     assert none.status == Status.JOINT_LIMIT and "outside the joint limits" in none.reason
+
+
+# -- studies ---------------------------------------------------------------------------------------------
+STUDY = """
+[[arms]]
+links = [1, 1, 1]
+[[loops]]
+circle = { center = [1.5, 0.5], radius = 0.5 }
+[entries]
+samples = 12
+[method]
+families = ["linear"]
+max_iterations = 2
+"""
+
+
+def test_study_obstacles_reach_the_rows():
+    from repik.studies.spec import parse_study
+    from repik.studies.sweep import compute_chunk
+
+    plain = parse_study(STUDY)
+    with_obstacle = parse_study(STUDY + "[[obstacles.circle]]\nname = \"ball\"\ncenter = [1.0, 1.0]\nradius = 0.4\n")
+    assert with_obstacle.cells[0].obstacles[0].name == "ball" and plain.cells[0].obstacles == ()
+    assert with_obstacle.cells[0].key != plain.cells[0].key and "obstacles" not in plain.canonical
+    chunk = with_obstacle.plan().chunks[0]
+    text = " ".join(str(v) for row in compute_chunk(chunk).rows for v in row)
+    assert "ball" in text  # an entry or a loop met the obstacle, and its row says so
+    with pytest.raises(InvalidArgumentError) as e:
+        parse_study(STUDY + "[[obstacles.circle]]\ncentre = [1.0, 1.0]\nradius = 0.4\n")
+    assert e.value.argument == "obstacles" and "'centre'" in e.value.message

@@ -51,6 +51,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from repik.constraints import parse_obstacles
 from repik.entry import EntrySet, grid_entries, random_entries
 from repik.errors import InvalidArgumentError
 from repik.families import FAMILIES
@@ -76,7 +77,7 @@ __all__ = [
 FloatArray = NDArray[np.float64]
 
 #: keys allowed in each table of a study file
-SECTIONS = ("study", "arms", "loops", "entries", "method", "acceptability")
+SECTIONS = ("study", "arms", "loops", "entries", "method", "acceptability", "obstacles")
 LOOP_KINDS = ("circle", "ellipse", "polyline")
 DEFAULT_SAMPLES = 300
 DEFAULT_CHUNK_SIZE = 50
@@ -182,6 +183,13 @@ class EntrySpec:
         return out
 
 
+def obstacle_params(obstacles: Iterable[Any]) -> list[dict[str, Any]]:
+    """Obstacles as JSON-ready records (kind, then their fields)."""
+    import dataclasses
+
+    return [{"kind": o.kind, **{k: v for k, v in dataclasses.asdict(o).items() if k != "kind"}} for o in obstacles]
+
+
 @dataclass(frozen=True)
 class Cell:
     """One cell of the study: an arm, a loop instance, a family and the method settings.
@@ -203,10 +211,13 @@ class Cell:
     max_iterations: int
     self_collision: bool
     entries: EntrySpec
+    #: circles in the plane of the arm (a study file's ``[obstacles]`` table), checked like self-collision
+    obstacles: tuple[Any, ...] = ()
 
     def params(self) -> dict[str, Any]:
         """The cell's parameters (JSON-ready, study units: degrees)."""
-        return {
+        extra = {"obstacles": obstacle_params(self.obstacles)} if self.obstacles else {}
+        return extra | {
             "arm": self.arm.params(),
             "loop": {"kind": self.loop.kind, **dict(self.loop.params)},
             "family": self.family,
@@ -674,6 +685,12 @@ def parse_study(
     self_collision = acc.get("self_collision", True)
     if not isinstance(self_collision, bool):
         raise InvalidArgumentError("acceptability.self_collision", f"expected true or false, {_got(self_collision)}")
+    obstacles = parse_obstacles(_table(doc.get("obstacles", {}), "obstacles"), where="obstacles")
+    solid = [o.name for o in obstacles if o.kind != "circle"]
+    if solid:
+        raise InvalidArgumentError(
+            "obstacles", f"{solid[0]}: the planar arms of a study meet circles ([[obstacles.circle]])"
+        )
 
     cells: list[Cell] = []
     seen: set[str] = set()
@@ -697,6 +714,7 @@ def parse_study(
                     max_iterations=method["max_iterations"],
                     self_collision=self_collision,
                     entries=entries,
+                    obstacles=obstacles,
                 )
                 if cell.key in seen:  # e.g. an orientation sweep seen by a position-task arm
                     continue
@@ -716,6 +734,8 @@ def parse_study(
         "method": method,
         "acceptability": {"self_collision": self_collision},
     }
+    if obstacles:
+        canonical["obstacles"] = obstacle_params(obstacles)
     return Study(
         name=study_name,
         description=description,

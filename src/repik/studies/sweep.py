@@ -214,6 +214,16 @@ def compute_chunk(chunk: Chunk) -> ChunkResult:
     q = np.asarray(chunk.q, dtype=np.float64)
     K = len(q)
     accepted, accept_reason = check_configurations(robot, q, self_collision=cell.self_collision)
+    constraints = []
+    if cell.obstacles:
+        from repik.constraints import Obstacles
+
+        constraints = [Obstacles(robot, cell.obstacles)]
+        at_entry = constraints[0].check(q[:, None, :])
+        hit = accepted & (np.asarray(at_entry.status).reshape(-1) != "ok")
+        accepted = accepted & ~hit
+        accept_reason = np.asarray(accept_reason, dtype=object).copy()
+        accept_reason[hit] = np.asarray(at_entry.reason, dtype=object).reshape(-1)[hit]
     status = np.full(K, "rejected", dtype=object)
     reason = np.asarray(accept_reason, dtype=object).copy()
     length = np.full(K, np.nan)
@@ -222,7 +232,7 @@ def compute_chunk(chunk: Chunk) -> ChunkResult:
     coefficients: list[str | None] = [None] * K
     ids = np.flatnonzero(accepted)
     if ids.size:
-        res = solve_many(robot, cell.loop.make(), q[ids], **cell.solve_options())
+        res = solve_many(robot, cell.loop.make(), q[ids], constraints=constraints, **cell.solve_options())
         st = np.asarray(res.status, dtype=object).copy()
         why = np.asarray(res.track.reason, dtype=object).reshape(-1).copy()
         ok_path, path_why = check_paths(robot, res.track.path, self_collision=cell.self_collision)
