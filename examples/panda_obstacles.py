@@ -37,8 +37,9 @@ def main() -> None:
     print(f"search: {found.message}; rejected {found.rejected}")
     if found.best is not None:
         best = found.best
-        print(f"  shortest collision-free loop {best.length_deg:.2f} deg from q_init (deg) "
-              f"{np.round(np.rad2deg(best.q_init), 2).tolist()}, min clearance {best.track.min_clearance_m:.4f} m")  # fmt: skip
+        q_deg = np.round(np.rad2deg(best.q_init), 2).tolist()
+        print(f"  shortest collision-free loop {best.length_deg:.2f} deg from q_init {q_deg} deg")
+        print(f"  min clearance {best.track.min_clearance_m:.4f} m")
 
 
 if __name__ == "__main__":
