@@ -7,19 +7,10 @@ import pytest
 from scipy.stats import ortho_group
 
 import repik.augmentation as augmentation_module
-from repik import (
-    Augmentation,
-    Circle,
-    DiagonalQuadraticFamily,
-    LinearFamily,
-    PlanarArm,
-    QuadraticFamily,
-    criterion,
-    fit_augmentation,
-    track_pinv,
-)
+from repik import Augmentation, Circle, PlanarArm, fit_augmentation, track_pinv
 from repik.algorithm import resample_loop
-from repik.families import FAMILIES
+from repik.augmentation import criterion
+from repik.families import FAMILIES, DiagonalQuadraticFamily, LinearFamily, QuadraticFamily
 from repik.nullspace import null_space_rows
 
 ENTRIES = {

@@ -14,16 +14,8 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from repik import (
-    DiagonalQuadraticFamily,
-    Family,
-    HarmonicFamily,
-    InvalidArgumentError,
-    LinearFamily,
-    QuadraticFamily,
-    get_family,
-)
-from repik.families import FAMILIES
+from repik import Family, InvalidArgumentError, get_family
+from repik.families import FAMILIES, DiagonalQuadraticFamily, HarmonicFamily, LinearFamily, QuadraticFamily
 
 ALL = [LinearFamily(), DiagonalQuadraticFamily(), QuadraticFamily(), HarmonicFamily()]
 IDS = [f.name for f in ALL]

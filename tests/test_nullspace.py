@@ -23,24 +23,15 @@ from numpy.typing import ArrayLike, NDArray
 from scipy.linalg import expm
 from scipy.stats import ortho_group
 
-from repik import (
-    Circle,
-    Kinematics,
-    PlanarArm,
-    criterion,
-    fit_augmentation,
-    gram_schmidt_completion,
-    project_to_task,
-    solve,
-    track_augmented,
-    track_pinv,
-)
+from repik import Circle, Kinematics, PlanarArm, fit_augmentation, project_to_task, solve, track_augmented, track_pinv
 from repik.algorithm import resample_loop
+from repik.augmentation import criterion
 from repik.families import FAMILIES
 from repik.nullspace import (
     align_bases,
     augmented_jacobian,
     chain_align,
+    gram_schmidt_completion,
     manipulability,
     null_space_rows,
     procrustes,
@@ -188,7 +179,8 @@ GS_CASES = [(3, "position"), (4, "position"), (5, "position"), (4, "pose"), (5, 
 _GS_SCRIPT = """
 import json, sys
 import numpy as np
-from repik import PlanarArm, gram_schmidt_completion
+from repik import PlanarArm
+from repik.nullspace import gram_schmidt_completion
 n, task, links, q = int(sys.argv[1]), sys.argv[2], json.loads(sys.argv[3]), np.array(json.loads(sys.argv[4]))
 print(json.dumps(gram_schmidt_completion(PlanarArm(tuple(links[:n]), task=task))(q).tolist()))
 """

@@ -11,7 +11,6 @@ from repik import (
     Augmentation,
     Circle,
     InvalidArgumentError,
-    LinearFamily,
     PlanarArm,
     Polyline,
     TrackResult,
@@ -23,6 +22,7 @@ from repik import (
     track_pinv,
 )
 from repik.algorithm import resample_loop
+from repik.families import LinearFamily
 from repik.nullspace import null_space_rows
 
 ENGINES = ["auto", "numpy"]

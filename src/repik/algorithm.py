@@ -10,7 +10,7 @@ each entry has its own region, fit, stop rule and status, exactly as if run alon
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -115,7 +115,6 @@ class BatchSolveResult:
     history_reason: NDArray[Any]
     region_sizes: list[int]
     family: str
-    _shape: tuple[int, ...] = field(default=())
 
     @property
     def status(self) -> NDArray[Any]:

@@ -47,7 +47,7 @@ def make_arm(arm: str | None, task: str) -> PlanarArm:
         return PlanarArm(tuple(links), task=task)  # type: ignore[arg-type]
     except InvalidArgumentError as exc:
         name = "--task" if exc.argument == "task" else "--arm"
-        raise InvalidArgumentError(name, str(exc).split(": ", 1)[1]) from None
+        raise InvalidArgumentError(name, exc.message) from None
 
 
 def make_loop(circle: str | None, loop_csv: str | None, task: str, orientation: float | None) -> Any:

@@ -17,10 +17,9 @@ from __future__ import annotations
 
 import math
 from pathlib import Path
-from typing import Annotated, Any
+from typing import Any
 
 import numpy as np
-import typer
 
 from repik.cli._common import make_arm, make_loop, parse_floats
 from repik.errors import InvalidArgumentError
@@ -28,45 +27,13 @@ from repik.loops import Circle3D, Spline3D, rpy_matrix
 from repik.robots.base import Kinematics
 from repik.robots.urdf import UrdfArm, packaged_urdf, packaged_urdfs
 
-__all__ = [
-    "AxesOpt",
-    "BaseOpt",
-    "Circle3DOpt",
-    "InterpolationOpt",
-    "RpyOpt",
-    "TipOpt",
-    "UrdfOpt",
-    "make_robot",
-    "make_robot_and_loop",
-    "make_task_loop",
-]
-
-UrdfOpt = Annotated[
-    str | None,
-    typer.Option("--urdf", help="URDF file in place of --arm, or a URDF shipped with repik: panda, pendulum3/4/5."),
-]
-TipOpt = Annotated[str | None, typer.Option("--tip", help="Tip frame of the URDF chain, e.g. panda_link8.")]
-BaseOpt = Annotated[str | None, typer.Option("--base", help="Base frame of the URDF chain (default: the root).")]
-AxesOpt = Annotated[
-    str | None,
-    typer.Option("--axes", help="URDF task coordinates kept: xy, xy,rz, xyz (position default), xyz,rxryrz (pose)."),
-]
-Circle3DOpt = Annotated[
-    str | None, typer.Option("--circle3d", help="Spatial circle CX,CY,CZ,NX,NY,NZ,R (URDF arms, base frame).")
-]
-RpyOpt = Annotated[
-    str | None, typer.Option("--rpy", help="Constant tool orientation ROLL,PITCH,YAW (deg, URDF) for a pose task.")
-]
-InterpolationOpt = Annotated[
-    str, typer.Option("--interpolation", help="Spatial --loop-csv: linear (closed polyline) or spline (periodic).")
-]
+__all__ = ["make_robot", "make_robot_and_loop", "make_task_loop"]
 
 _URDF_ARGS = {"path": "--urdf", "tip": "--tip", "base": "--base", "axes": "--axes", "task": "--task"}
 
 
 def _renamed(exc: InvalidArgumentError, mapping: dict[str, str], default: str) -> InvalidArgumentError:
-    message = str(exc).split(": ", 1)[1] if ": " in str(exc) else str(exc)
-    return InvalidArgumentError(mapping.get(exc.argument, default), message)
+    return InvalidArgumentError(mapping.get(exc.argument, default), exc.message)
 
 
 def _urdf_path(urdf: str) -> Path:
@@ -211,31 +178,10 @@ def make_task_loop(
     return loop
 
 
-def make_robot_and_loop(
-    *,
-    arm: str | None = None,
-    urdf: str | None = None,
-    tip: str | None = None,
-    base: str | None = None,
-    axes: str | None = None,
-    task: str = "position",
-    circle: str | None = None,
-    circle3d: str | None = None,
-    loop_csv: str | None = None,
-    orientation: float | None = None,
-    rpy: str | None = None,
-    interpolation: str = "linear",
-) -> tuple[Kinematics, Any]:
-    """``(robot, loop)`` from the raw option values of a command (``None`` where an option was not given)."""
-    robot = make_robot(arm=arm, urdf=urdf, tip=tip, base=base, axes=axes, task=task)
-    loop = make_task_loop(
-        robot,
-        circle=circle,
-        circle3d=circle3d,
-        loop_csv=loop_csv,
-        orientation=orientation,
-        rpy=rpy,
-        interpolation=interpolation,
-        task=task,
-    )
-    return robot, loop
+def make_robot_and_loop(**options: Any) -> tuple[Kinematics, Any]:
+    """``(robot, loop)`` from the raw option values of a command (``None`` where an option was not given): the
+    keywords of :func:`make_robot` and :func:`make_task_loop`."""
+    robot_keys = ("arm", "urdf", "tip", "base", "axes", "task")
+    robot = make_robot(**{k: v for k, v in options.items() if k in robot_keys})
+    loop_options = {k: v for k, v in options.items() if k not in robot_keys[:-1]}
+    return robot, make_task_loop(robot, **loop_options)

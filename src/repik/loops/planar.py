@@ -165,7 +165,7 @@ class Polyline:
         try:
             return cls(data[:, pos_cols], orient)
         except InvalidArgumentError as exc:
-            detail = str(exc).split(": ", 1)[1]
+            detail = exc.message
             raise InvalidArgumentError("loop_csv", f"{path}: {exc.argument} {detail}") from None
 
 

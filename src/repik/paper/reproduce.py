@@ -26,7 +26,8 @@ __all__ = ["PAPER", "TARGETS", "Reproduction"]
 
 TARGETS = ("fig2", "table1", "table2", "table3", "fig3", "fig4", "fig5")
 
-#: the paper's printed numbers (degrees); Table 1/2 use centre (1.5, 0.5) (NOTES.md: misprint in the text)
+#: the paper's printed numbers (degrees). Tables 1 and 2 use the centre (1.5, 0.5): the text misprints it as
+#: (0.5, 1.5), but every printed q_init reaches x(0) = (2.4, 0.5)
 PAPER: dict[str, Any] = {
     "table1": {
         3: {"shortest": ((51, -34, -52), 238), "longest": ((-33.8, 86.7, -37.9), 338)},
