@@ -140,7 +140,7 @@ def main() -> int:
     console.print(table)
     record["rows"] = rows
     try:
-        from repik.optimal.loop import optimal_loop
+        from repik.optimal import optimal_loop
     except ImportError:
         console.print("optimal_loop: not available")
     else:

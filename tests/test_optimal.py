@@ -9,7 +9,8 @@ from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 
 from repik import Circle, InvalidArgumentError, PlanarArm, loop_length, optimal_loop, solve, track_pinv
-from repik.optimal.loop import _band_layout, _decrease, _Problem, close_up
+from repik.optimal import close_up
+from repik.optimal.problem import Problem, band_layout, decrease, min_eigen
 from repik.task import prepare_loop, project_to_task
 
 LOOP = Circle((1.5, 0.5), 0.9)
@@ -40,11 +41,11 @@ def _kkt_residual(arm: PlanarArm, path: np.ndarray) -> np.ndarray:
     return np.asarray(res)
 
 
-def _problem(n: int, points: int = POINTS, *, perturb: float = 0.0) -> tuple[_Problem, np.ndarray]:
+def _problem(n: int, points: int = POINTS, *, perturb: float = 0.0) -> tuple[Problem, np.ndarray]:
     arm = PlanarArm((1.0,) * n)
     x = prepare_loop(arm, LOOP, points)
     res = solve(arm, x, np.deg2rad(TABLE1[n]))
-    prob = _Problem(arm, x[:-1], False, 1e-14)
+    prob = Problem(arm, x[:-1], False, 1e-14)
     Q, ok = prob.project(res.path[:-1])
     assert ok
     if perturb:
@@ -57,7 +58,7 @@ def _problem(n: int, points: int = POINTS, *, perturb: float = 0.0) -> tuple[_Pr
 # -- the reduced problem ---------------------------------------------------------------------------------
 @pytest.mark.parametrize("S", [7, 8, 30])
 @pytest.mark.parametrize("r", [1, 3])
-def test_band_layout_holds_the_block_cyclic_matrix(S: int, r: int) -> None:
+def testband_layout_holds_the_block_cyclic_matrix(S: int, r: int) -> None:
     rng = np.random.default_rng(S + r)
     diag = rng.standard_normal((S, r, r))
     diag = diag + np.swapaxes(diag, -1, -2)
@@ -74,12 +75,12 @@ def test_band_layout_holds_the_block_cyclic_matrix(S: int, r: int) -> None:
 
     geo = Geo()
     geo.diag, geo.off = diag, off  # type: ignore[attr-defined]
-    prob = _Problem(PlanarArm((1.0,) * (r + 2)), np.zeros((S, 2)), False, 1e-12)
+    prob = Problem(PlanarArm((1.0,) * (r + 2)), np.zeros((S, 2)), False, 1e-12)
     ab = prob.band(geo, 0.0)  # type: ignore[arg-type]
     kd = ab.shape[0] - 1
     assert kd == 3 * r - 1
     # back from band storage, in sample order
-    var = _band_layout(S, r)[-1]
+    var = band_layout(S, r)[-1]
     perm = np.empty(S * r, dtype=int)
     perm[var] = np.arange(S * r)
     banded = np.zeros((S * r, S * r))
@@ -118,7 +119,7 @@ def test_gradient_and_hessian_are_the_derivatives_along_the_retraction(n: int, s
         Qp, okp = prob.retract(Q, geo, eps * v)
         Qm, okm = prob.retract(Q, geo, -eps * v)
         assert okp and okm
-        up, down = -_decrease(Q, Qp, geo), -_decrease(Q, Qm, geo)  # L(c(+eps)) - L, L(c(-eps)) - L
+        up, down = -decrease(Q, Qp, geo), -decrease(Q, Qm, geo)  # L(c(+eps)) - L, L(c(-eps)) - L
         first.append((up - down) / (2 * eps))
         second.append((up + down) / eps**2)
     grad_dir = float(np.sum(geo.G * v))
@@ -287,9 +288,11 @@ def test_close_up_closes_and_tracks() -> None:
 
 
 def test_any_kinematics_the_urdf_pendulum_gives_the_same_optimum() -> None:
-    urdf = pytest.importorskip("repik.urdf")
+    pytest.importorskip("pinocchio", reason="URDF arms need Pinocchio (PyPI package pin)")
+    from repik.robots.urdf import UrdfArm, packaged_urdf
+
     planar = PlanarArm((1.0,) * 4)
-    chain = urdf.UrdfArm(urdf.packaged_urdf("pendulum4"), "tip", axes="xy")
+    chain = UrdfArm(packaged_urdf("pendulum4"), "tip", axes="xy")
     q0 = np.deg2rad(TABLE1[4])
     a = optimal_loop(planar, LOOP, points=40, starts=q0)
     b = optimal_loop(chain, LOOP, points=40, starts=q0)
@@ -364,18 +367,16 @@ class _Ellipses:
 
 
 def test_a_saddle_is_left_along_negative_curvature() -> None:
-    from repik.optimal.loop import _min_eigen
-
     robot = _Ellipses()
     S = 40
     s = np.linspace(0.0, 1.0, S + 1)
     x = (1.0 + 0.5 * np.sin(2 * np.pi * s))[:, None]
     x[-1] = x[0]
     saddle = np.stack([np.sqrt(x[:, 0]), np.zeros(S + 1)], axis=-1)
-    prob = _Problem(robot, x[:-1], False, 1e-12)  # type: ignore[arg-type]
+    prob = Problem(robot, x[:-1], False, 1e-12)  # type: ignore[arg-type]
     geo = prob.evaluate(saddle[:-1])
     assert geo.gnorm < 1e-12  # stationary
-    assert _min_eigen(prob, geo)[0] < -0.1  # but not a minimum
+    assert min_eigen(prob, geo)[0] < -0.1  # but not a minimum
     res = optimal_loop(robot, x, starts=[saddle])  # type: ignore[arg-type]
     assert res.ok and "saddle" not in res.reason
     assert res.start.initial_length == pytest.approx(2 * (np.sqrt(1.5) - np.sqrt(0.5)), abs=1e-12)

@@ -17,7 +17,7 @@ from repik.families import (
 )
 from repik.loops import Circle, Circle3D, Ellipse, Loop, Polyline, Spline3D, sample_loop
 from repik.nullspace import augmented_jacobian, gram_schmidt_completion, manipulability, null_space_rows, pseudo_inverse
-from repik.optimal.loop import OptimalResult, StartRecord, close_up, optimal_loop
+from repik.optimal import OptimalResult, StartRecord, close_up, optimal_loop
 from repik.robots.base import Kinematics
 from repik.robots.planar import PlanarArm
 from repik.robots.urdf import UrdfArm, packaged_urdf

@@ -29,7 +29,7 @@ from repik.cli.solve import ArmOpt, CircleOpt, CsvOpt, OrientOpt, TaskOpt
 from repik.entry import check_paths
 from repik.errors import InvalidArgumentError
 from repik.families import FAMILIES
-from repik.optimal.loop import DEFAULT_SEARCH_ENTRIES, OptimalResult, StartRecord, _search_entries, optimal_loop
+from repik.optimal import DEFAULT_SEARCH_ENTRIES, OptimalResult, StartRecord, optimal_loop, start_entries
 from repik.robots.base import Kinematics
 from repik.task import prepare_loop, prepare_q_init
 from repik.tracking.drift import DEFAULT_GAIN, track_drift_compensated
@@ -270,7 +270,7 @@ def _optimal_row(label: str, res: OptimalResult, **extra: Any) -> dict[str, Any]
 def _default_entry(robot: Kinematics, x: np.ndarray, count: int, seed: int) -> tuple[np.ndarray, str]:
     """The entry of the shortest repeatable (linear) loop among ``count`` random entries (the first entry when
     none closes)."""
-    entries = _search_entries(robot, x[0], count, seed)
+    entries = start_entries(robot, x[0], count=count, seed=seed)
     if len(entries) == 0:
         raise InvalidArgumentError("--q-init", "no random configuration reaches x(0); give --q-init")
     res = solve_many(robot, x, entries)

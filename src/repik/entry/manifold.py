@@ -12,7 +12,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from repik._validation import as_float_array, positive_float, positive_int
 from repik.errors import InvalidArgumentError
-from repik.robots.base import Kinematics
+from repik.robots.base import Kinematics, wrap_angle
 from repik.robots.planar import PlanarArm
 from repik.task import project_to_task
 
@@ -43,21 +43,18 @@ def periodic_joints(robot: Kinematics, q: ArrayLike | None = None) -> NDArray[np
 
 def wrap_entries(robot: Kinematics, q: ArrayLike, *, joint_limits: Any = None) -> FloatArray:
     """The representative of each configuration ``(..., n)`` modulo full turns of its periodic joints: in
-    ``[-pi, pi)``, or shifted by a whole turn into the joint limits where that brings it inside them."""
+    ``[-pi, pi)``, or shifted by a whole turn into the joint limits where that brings it inside them. A joint
+    value inside its limits is never moved outside them (it stays as it is when no whole turn keeps it inside)."""
     q = np.asarray(q, dtype=np.float64)
     periodic = periodic_joints(robot)
     lo, hi = joint_limit_arrays(robot, joint_limits)
-    wrapped = _wrap(q, periodic)
+    wrapped = np.where(periodic, wrap_angle(q), q)
     for shift in (2.0 * np.pi, -2.0 * np.pi):
         outside = (wrapped < lo) | (wrapped > hi)
         moved = wrapped + shift
         wrapped = np.where(periodic & outside & (moved >= lo) & (moved <= hi), moved, wrapped)
-    return wrapped
-
-
-def _wrap(q: FloatArray, periodic: NDArray[np.bool_] | None) -> FloatArray:
-    wrapped = (q + np.pi) % (2 * np.pi) - np.pi
-    return wrapped if periodic is None else np.where(periodic, wrapped, q)
+    was_inside = (q >= lo) & (q <= hi)
+    return np.where(was_inside & ((wrapped < lo) | (wrapped > hi)), q, wrapped)
 
 
 def dedupe(q: ArrayLike, *, tol: float = 1e-6, periodic: ArrayLike | None = None) -> FloatArray:

@@ -1,0 +1,120 @@
+"""The result objects of :func:`~repik.optimal.optimal_loop`: one record per start and the optimum itself."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+from numpy.typing import NDArray
+
+from repik.tracking.result import STATUS_OK
+
+__all__ = ["OptimalResult", "StartRecord", "failed_start"]
+
+FloatArray = NDArray[np.float64]
+
+
+@dataclass(frozen=True)
+class StartRecord:
+    """One start of :func:`optimal_loop`: where it came from and where the descent took it.
+
+    ``status``: ``"ok"`` (projected gradient below ``gtol``), ``"max_iterations"``, ``"stalled"`` (no step
+    decreased the length although the gradient is above ``gtol``), ``"skipped"`` (not among the
+    ``max_starts`` shortest starts) or ``"failed"`` (no closed loop could be built from it; see ``reason``).
+    Lengths in radians.
+    """
+
+    label: str
+    status: str
+    reason: str
+    initial_length: float
+    length: float
+    optimality: float
+    iterations: int
+    time: float
+
+    @property
+    def initial_length_deg(self) -> float:
+        return float(np.rad2deg(self.initial_length))
+
+    @property
+    def length_deg(self) -> float:
+        return float(np.rad2deg(self.length))
+
+
+@dataclass(frozen=True)
+class OptimalResult:
+    """The shortest closed Q-loop found by :func:`optimal_loop`.
+
+    ``path`` ``(points + 1, n)`` radians with ``path[-1] == path[0]`` exactly; ``length`` (eq. 38, radians),
+    ``closure`` / ``closure_max`` (2-norm and largest component of ``q(1) - q(0)``, zero by construction),
+    ``max_tracking_error`` (largest ``|x(s_k) - k(q_k)|`` over the samples), ``max_joint_step`` (largest change of
+    one joint between consecutive samples),
+    ``optimality`` (2-norm over all samples of the projected gradient = KKT residual; ``optimality_max`` the
+    largest per-sample value), ``min_hessian_eigenvalue`` (smallest eigenvalue of the reduced Hessian of the
+    Lagrangian: positive at a strict local minimum), ``min_singular_value`` of ``J`` along the loop.
+    ``status``: ``"ok"`` when ``optimality <= gtol``, otherwise the winning start's status (``"max_iterations"``,
+    ``"stalled"``) or ``"no_start"`` when no closed loop could be built at all. ``start`` is the record of the
+    winning start, ``starts`` those of all starts; ``time`` the wall time of the whole call in seconds.
+    Joint limits are not constraints of the transcription: ``within_joint_limits`` says whether the loop
+    respects the robot's ``joint_limits`` (None when it has none).
+    """
+
+    path: FloatArray
+    s: FloatArray
+    status: str
+    reason: str
+    length: float
+    closure: float
+    closure_max: float
+    max_tracking_error: float
+    max_joint_step: float
+    optimality: float
+    optimality_max: float
+    min_hessian_eigenvalue: float
+    min_singular_value: float
+    iterations: int
+    time: float
+    fix_entry: bool
+    within_joint_limits: bool | None
+    start: StartRecord | None
+    starts: tuple[StartRecord, ...] = field(default=())
+
+    @property
+    def ok(self) -> bool:
+        return self.status == STATUS_OK
+
+    @property
+    def length_deg(self) -> float:
+        return float(np.rad2deg(self.length))
+
+    @property
+    def closure_deg(self) -> float:
+        """Largest ``|q_i(1) - q_i(0)|`` in degrees."""
+        return float(np.rad2deg(self.closure_max))
+
+    @property
+    def max_joint_step_deg(self) -> float:
+        return float(np.rad2deg(self.max_joint_step))
+
+    @property
+    def q_init(self) -> FloatArray:
+        return self.path[0]
+
+    @property
+    def q_end(self) -> FloatArray:
+        return self.path[-1]
+
+    @property
+    def start_length(self) -> float:
+        return float("nan") if self.start is None else self.start.initial_length
+
+    @property
+    def start_length_deg(self) -> float:
+        return float(np.rad2deg(self.start_length))
+
+
+def failed_start(label: str, reason: str, status: str = "failed") -> StartRecord:
+    """The record of a start that gave no closed loop (or was not optimised): lengths NaN, no iterations."""
+    nan = float("nan")
+    return StartRecord(label, status, reason, nan, nan, nan, 0, 0.0)

@@ -1,0 +1,196 @@
+"""The shortest closed Q-loop tracing an X-loop: the yardstick for every method.
+
+Direct transcription of the repeatable task (eq. 3) with the length of eq. (38), the constraints eliminated,
+not penalised: the optimiser walks on the product of the samples' self-motion manifolds
+(:mod:`repik.optimal.problem`) by a Riemannian Newton method (:mod:`repik.optimal.descent`), so every iterate
+satisfies forward kinematics to the projection tolerance. It is a local method: :func:`optimal_loop` runs it
+from several starts (:mod:`repik.optimal.starts`) and keeps the shortest; no result is ever longer than the
+loop it started from.
+"""
+
+from __future__ import annotations
+
+import time
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from repik._validation import positive_float, positive_int
+from repik.entry.acceptability import check_configurations
+from repik.entry.manifold import wrap_entries
+from repik.errors import InvalidArgumentError
+from repik.families import Family, get_family
+from repik.loops import Loop
+from repik.optimal.descent import Descent, descend
+from repik.optimal.problem import Problem
+from repik.optimal.results import OptimalResult, StartRecord, failed_start
+from repik.optimal.starts import DEFAULT_SEARCH_ENTRIES, collect_starts
+from repik.robots.base import Kinematics
+from repik.task import prepare_loop
+from repik.tracking.result import loop_length
+
+__all__ = ["optimal_loop"]
+
+FloatArray = NDArray[np.float64]
+Ranked = list[tuple[float, str, FloatArray]]
+
+
+def optimal_loop(
+    robot: Kinematics,
+    loop: Loop | ArrayLike,
+    *,
+    points: int = 360,
+    starts: Any = None,
+    fix_entry: bool = False,
+    family: str | Family = "linear",
+    search_entries: int | None = None,
+    max_starts: int = 4,
+    seed: int = 0,
+    gtol: float = 1e-9,
+    max_iterations: int = 300,
+    tol: float = 1e-12,
+) -> OptimalResult:
+    """Shortest closed Q-loop tracing ``loop`` (a local optimum of eq. 38 subject to eq. 3), by direct transcription.
+
+    ``points`` equal steps in ``s`` (``points + 1`` samples, the last equal to the first). ``starts``:
+
+    - ``None``: ``search_entries`` (default 32) random configurations (``seed``; uniform in the joint limits,
+      or in ``[-pi, pi)``) projected onto the self-motion manifold at ``x(0)``, those within the joint limits
+      each giving two closed loops as an entry does (below); with ``starts`` given, ``search_entries``
+      (default 0) adds such entries;
+    - entry configurations ``(n,)`` or ``(B, n)`` radians (projected onto ``x(0)`` if slightly off): each gives
+      the repeatable loop of the section-4 algorithm with ``family`` and its pseudo-inverse loop (eq. 4)
+      closed up by :func:`~repik.optimal.starts.close_up`;
+    - closed paths ``(points + 1, n)`` (in a list) or ``(B, points + 1, n)``, or result objects with a
+      ``path`` (``TrackResult``, ``SolveResult``, ``OptimalResult``); each sample is first projected onto its
+      X-loop point;
+    - a list mixing these.
+
+    The ``max_starts`` shortest starts are optimised and the shortest result is returned, its periodic joints
+    shifted by whole turns as :func:`~repik.entry.manifold.wrap_entries` places ``q(0)`` (into ``[-pi, pi)``,
+    or into the joint limits). With ``fix_entry=True`` the first sample stays at the start's entry (the
+    shortest closed loop *through* that entry). The descent stops when the projected gradient's 2-norm is at
+    most ``gtol`` or after ``max_iterations`` Newton iterations per start; every sample satisfies forward
+    kinematics to ``tol``.
+    """
+    t0 = time.perf_counter()
+    points = positive_int(points, "points", minimum=4)
+    gtol = positive_float(gtol, "gtol")
+    tol = positive_float(tol, "tol")
+    max_iterations = positive_int(max_iterations, "max_iterations")
+    max_starts = positive_int(max_starts, "max_starts")
+    search_entries = _search_count(search_entries, starts)
+    _check_flags(seed, fix_entry)
+    fam = get_family(family)
+    x = prepare_loop(robot, loop, points)
+    if robot.n - robot.m < 1:
+        raise InvalidArgumentError("robot", f"is not redundant (n = {robot.n}, m = {robot.m})")
+
+    candidates, records = collect_starts(
+        robot, x, starts, family=fam, search_entries=search_entries, seed=int(seed), tol=tol
+    )
+    prob = Problem(robot, x[:-1], bool(fix_entry), tol)
+    ranked = _rank(prob, candidates, records)
+    best = _descend_shortest(prob, ranked, records, max_starts=max_starts, gtol=gtol, max_iterations=max_iterations)
+    if best is None:
+        return _no_start(prob, records, time.perf_counter() - t0)
+    return _result(prob, *best, records, t0)
+
+
+def _search_count(search_entries: int | None, starts: Any) -> int:
+    if search_entries is None:
+        return DEFAULT_SEARCH_ENTRIES if starts is None else 0
+    return positive_int(search_entries, "search_entries", minimum=0 if starts is not None else 1)
+
+
+def _check_flags(seed: Any, fix_entry: Any) -> None:
+    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)):
+        raise InvalidArgumentError("seed", f"expected an integer, got {seed!r}")
+    if not isinstance(fix_entry, (bool, np.bool_)):
+        raise InvalidArgumentError("fix_entry", f"expected True or False, got {fix_entry!r}")
+
+
+def _rank(prob: Problem, candidates: list[tuple[str, FloatArray]], records: list[StartRecord]) -> Ranked:
+    """Project every candidate's samples tightly onto the X-loop and sort by length; a candidate whose
+    projection fails is recorded in ``records``."""
+    S = prob.S
+    ranked: Ranked = []
+    for label, p in candidates:
+        q, ok = prob.project(np.array(p[:S]))
+        if prob.fix_entry:
+            q[0] = p[0]
+        if not ok or not np.all(np.isfinite(q)):
+            records.append(failed_start(label, "projection of its samples onto the X-loop did not converge"))
+            continue
+        ranked.append((float(loop_length(np.concatenate([q, q[:1]]))), label, q))
+    ranked.sort(key=lambda t: t[0])
+    return ranked
+
+
+def _descend_shortest(
+    prob: Problem, ranked: Ranked, records: list[StartRecord], *, max_starts: int, gtol: float, max_iterations: int
+) -> tuple[Descent, StartRecord] | None:
+    """Descend from the ``max_starts`` shortest starts (the others recorded as skipped); the shortest result."""
+    best: tuple[Descent, StartRecord] | None = None
+    for j, (L0, label, q) in enumerate(ranked):
+        if j >= max_starts:
+            reason = f"not among the {max_starts} shortest starts"
+            records.append(StartRecord(label, "skipped", reason, L0, L0, float("nan"), 0, 0.0))
+            continue
+        t1 = time.perf_counter()
+        d = descend(prob, q, gtol=gtol, max_iterations=max_iterations)
+        L = d.geo.length
+        if L > L0:  # rounding only: never return a loop longer than its start
+            d = Descent(q, d.status, d.reason, d.iterations, prob.evaluate(q), d.min_eig)
+            L = L0
+        rec = StartRecord(label, d.status, d.reason, L0, L, d.geo.gnorm, d.iterations, time.perf_counter() - t1)
+        records.append(rec)
+        if best is None or L < best[0].geo.length:
+            best = (d, rec)
+    return best
+
+
+def _no_start(prob: Problem, records: list[StartRecord], seconds: float) -> OptimalResult:
+    why = "; ".join(f"{r.label}: {r.reason}" for r in records) or "no starts"
+    nan = float("nan")
+    S, n = prob.S, prob.robot.n
+    return OptimalResult(
+        path=np.full((S + 1, n), np.nan), s=np.linspace(0.0, 1.0, S + 1), status="no_start",
+        reason=f"no closed loop to start from ({why})", length=nan, closure=nan, closure_max=nan,
+        max_tracking_error=nan, max_joint_step=nan, optimality=nan, optimality_max=nan, min_hessian_eigenvalue=nan,
+        min_singular_value=nan, iterations=0, time=seconds, fix_entry=prob.fix_entry, within_joint_limits=None,
+        start=None, starts=tuple(records),
+    )  # fmt: skip
+
+
+def _result(prob: Problem, d: Descent, rec: StartRecord, records: list[StartRecord], t0: float) -> OptimalResult:
+    robot = prob.robot
+    closed = np.concatenate([d.Q, d.Q[:1]])
+    path = closed + (wrap_entries(robot, closed[0]) - closed[0])  # whole turns of the periodic joints
+    step = np.abs(np.diff(path, axis=0))
+    per_sample = np.linalg.norm(d.geo.G, axis=-1)
+    has_limits = getattr(robot, "joint_limits", None) is not None
+    return OptimalResult(
+        path=path,
+        s=np.linspace(0.0, 1.0, prob.S + 1),
+        status=d.status,
+        reason=f"{d.reason} (start: {rec.label})",
+        length=float(loop_length(path)),
+        closure=float(np.linalg.norm(path[-1] - path[0])),
+        closure_max=float(np.max(np.abs(path[-1] - path[0]))),
+        max_tracking_error=prob.tracking_error(path[:-1]),
+        max_joint_step=float(step.max()),
+        optimality=d.geo.gnorm,
+        optimality_max=float(per_sample.max()),
+        min_hessian_eigenvalue=d.min_eig,
+        min_singular_value=d.geo.sv_min,
+        iterations=d.iterations,
+        time=time.perf_counter() - t0,
+        fix_entry=prob.fix_entry,
+        within_joint_limits=bool(check_configurations(robot, path, self_collision=False)[0].all())
+        if has_limits
+        else None,
+        start=rec,
+        starts=tuple(records),
+    )
