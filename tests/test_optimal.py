@@ -412,3 +412,58 @@ def test_joint_limits_are_reported_not_imposed() -> None:
     assert tight.length == pytest.approx(wide.length, abs=1e-12)  # the same loop: limits are no constraints
     assert tight.within_joint_limits is False  # q1 of the optimum reaches 111 deg, q3 -124 deg
     assert optimal_loop(PlanarArm((1.0,) * 3), LOOP, points=40, starts=q0).within_joint_limits is None
+
+
+class _WithIdleJoint:
+    """A planar arm with a fourth joint that moves nothing (like a flange rotation under a position task):
+    its column of the Jacobian is zero everywhere, so the free problem is unchanged by a shift of that joint."""
+
+    def __init__(self, n: int) -> None:
+        self._arm = PlanarArm((1.0,) * n)
+        self.n, self.m = n + 1, 2
+
+    def fk(self, q: np.ndarray) -> np.ndarray:
+        return self._arm.fk(np.asarray(q)[..., :-1])
+
+    def jacobian(self, q: np.ndarray) -> np.ndarray:
+        J = self._arm.jacobian(np.asarray(q)[..., :-1])
+        return np.concatenate([J, np.zeros(J.shape[:-1] + (1,))], axis=-1)
+
+    def task_error(self, x_target: np.ndarray, x: np.ndarray) -> np.ndarray:
+        return self._arm.task_error(x_target, x)
+
+
+@pytest.mark.parametrize("fix_entry", [False, True])
+def test_a_joint_that_moves_nothing_keeps_its_value(fix_entry: bool) -> None:
+    """The shift of the idle joint is a continuum of optima (a singular Hessian); the descent must not wander
+    along it (the Panda's joint 7 once drifted six turns): it keeps the start's value, and the optimum of
+    the other joints is the arm's own."""
+    q0 = np.deg2rad(TABLE1[3])
+    plain = optimal_loop(PlanarArm((1.0,) * 3), LOOP, points=40, starts=q0, fix_entry=fix_entry)
+    idle = optimal_loop(_WithIdleJoint(3), LOOP, points=40, starts=np.append(q0, 0.7), fix_entry=fix_entry)  # type: ignore[arg-type]
+    assert idle.ok, idle.reason
+    np.testing.assert_allclose(idle.path[:, -1], 0.7, atol=1e-12)
+    assert idle.length == pytest.approx(plain.length, abs=1e-9)
+    np.testing.assert_allclose(idle.path[:, :-1], plain.path, atol=1e-6)
+    assert idle.min_hessian_eigenvalue > 1e-6  # a strict local minimum (unpinned, the shift gave 3e-15)
+
+
+def test_start_entries_and_the_optimum_respect_the_joint_limits() -> None:
+    """Random entries are drawn in the limits, projected, wrapped by whole turns into the limits where that
+    brings them inside, and dropped where it does not."""
+    from repik.entry import wrap_entries
+    from repik.optimal import start_entries
+
+    robot = _Limited(3, np.deg2rad(80.0))
+    x0 = prepare_loop(robot, LOOP, 40)[0]  # type: ignore[arg-type]
+    entries = start_entries(robot, x0, count=64, seed=1)  # type: ignore[arg-type]
+    assert 0 < len(entries) < 64  # some projections end beyond 80 deg and no whole turn brings them back
+    assert np.all(np.abs(entries) <= np.deg2rad(80.0))
+    np.testing.assert_allclose(robot.fk(entries), np.broadcast_to(x0, (len(entries), 2)), atol=1e-11)
+    # a joint value inside its limits is never wrapped outside them (200 deg in [-10, 250] deg stays; 550 deg in
+    # [500, 600] deg has no representative in [-180, 180) within them and stays), one outside is turned in
+    asym = _Limited(3, np.pi)
+    asym.joint_limits = (np.deg2rad([-10.0, -180.0, 500.0]), np.deg2rad([250.0, 180.0, 600.0]))
+    q = np.deg2rad([[200.0, 190.0, -30.0], [-120.0, 10.0, 550.0]])
+    wrapped = np.rad2deg(wrap_entries(asym, q))  # type: ignore[arg-type]
+    np.testing.assert_allclose(wrapped, [[200.0, -170.0, -30.0], [240.0, 10.0, 550.0]], atol=1e-9)
