@@ -460,6 +460,8 @@ def test_start_entries_and_the_optimum_respect_the_joint_limits() -> None:
     assert 0 < len(entries) < 64  # some projections end beyond 80 deg and no whole turn brings them back
     assert np.all(np.abs(entries) <= np.deg2rad(80.0))
     np.testing.assert_allclose(robot.fk(entries), np.broadcast_to(x0, (len(entries), 2)), atol=1e-11)
+    none = optimal_loop(_Limited(3, np.deg2rad(5.0)), LOOP, points=40, search_entries=8)  # type: ignore[arg-type]
+    assert none.status == "no_start" and "none of 8 random configurations" in none.reason
     # a joint value inside its limits is never wrapped outside them (200 deg in [-10, 250] deg stays; 550 deg in
     # [500, 600] deg has no representative in [-180, 180) within them and stays), one outside is turned in
     asym = _Limited(3, np.pi)

@@ -162,6 +162,9 @@ def collect_starts(
     records: list[StartRecord] = []
     if len(entries):
         candidates, records = _starts_from_entries(robot, x, entries, family, labels)
+    if search_entries and not any(label.startswith("search entry") for label in labels):
+        why = f"none of {search_entries} random configurations reaches x(0) within the joint limits"
+        records.append(failed_start("search entries", why))
     for i, p in enumerate(paths):
         candidates.append((f"path {i}", _checked_path(robot, x, p, i)))
     return candidates, records
