@@ -17,11 +17,10 @@ from numpy.typing import ArrayLike, NDArray
 
 from repik.algorithm import solve, solve_many
 from repik.entry.acceptability import check_paths
-from repik.entry.manifold import random_entries
 from repik.errors import InvalidArgumentError
 from repik.families import FAMILIES
 from repik.loops import Loop
-from repik.optimal import OptimalResult, optimal_loop
+from repik.optimal import DEFAULT_SEARCH_ENTRIES, OptimalResult, optimal_loop, start_entries
 from repik.robots.base import Kinematics
 from repik.task import prepare_loop, prepare_q_init
 from repik.tracking.drift import DEFAULT_GAIN, track_drift_compensated
@@ -31,8 +30,6 @@ from repik.tracking.trackers import track_pinv
 __all__ = ["Comparison", "MethodRow", "compare", "default_entry"]
 
 FloatArray = NDArray[np.float64]
-#: random entries searched for the default entry and the free-entry optimum
-DEFAULT_SEARCH_ENTRIES = 32
 
 
 @dataclass(frozen=True)
@@ -139,7 +136,7 @@ def _optimal_row(robot: Kinematics, label: str, res: OptimalResult) -> MethodRow
 def default_entry(robot: Kinematics, x: FloatArray, count: int, seed: int) -> tuple[FloatArray, str]:
     """The entry of the shortest repeatable (linear) loop among ``count`` random entries (the first entry when
     none closes), and a sentence saying so."""
-    entries = random_entries(robot, x[0], samples=count, seed=seed).q
+    entries = start_entries(robot, x[0], count=count, seed=seed)
     if len(entries) == 0:
         raise InvalidArgumentError("q_init", "no random configuration reaches x(0); give an entry configuration")
     res = solve_many(robot, x, entries)

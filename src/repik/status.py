@@ -33,6 +33,8 @@ class Status(StrEnum):
     STALLED = "stalled"
     #: no closed loop could be built from a start of the optimum
     FAILED = "failed"
+    #: the optimum had no start at all (no entry reaches x(0) within the joint limits)
+    NO_START = "no_start"
 
     @property
     def ok(self) -> bool:
