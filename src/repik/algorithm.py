@@ -32,7 +32,6 @@ __all__ = ["BatchSolveResult", "IterationRecord", "SolveResult", "resample_loop"
 FloatArray = NDArray[np.float64]
 
 
-
 @dataclass(frozen=True)
 class IterationRecord:
     """One pass of Steps 3-6: the criterion of the fit on ``A_c`` and the loop it produced."""
@@ -176,6 +175,50 @@ def resample_loop(path: ArrayLike, count: int) -> FloatArray:
     return path[..., lo, :] * (1.0 - w) + path[..., hi, :] * w
 
 
+_TRACK_FIELDS = (
+    "status",
+    "reason",
+    "failed_sample",
+    "length",
+    "closure",
+    "closure_max",
+    "max_tracking_error",
+    "min_manipulability",
+    "min_singular_value",
+    "newton_iterations",
+)
+
+
+class _Best:
+    """The shortest closed loop of each entry so far (the first iteration's outcome, failure included, until a
+    closed loop replaces it), with its fit and tracker fields."""
+
+    def __init__(self, B: int, S: int, n: int, r: int, P: int) -> None:
+        self.length = np.full(B, np.inf)
+        self.path = np.full((B, S, n), np.nan)
+        self.coeffs = np.full((B, r, P), np.nan)
+        self.track: dict[str, NDArray[Any]] = {}
+
+    def update(self, c: int, ids: NDArray[np.intp], tr: TrackResult, aug: Augmentation, length: FloatArray) -> None:
+        ok = np.asarray(tr.status) == Status.OK
+        better = ok & (length < self.length[ids])
+        bi = ids[better]
+        self.length[bi] = length[better]
+        if c == 0:
+            self.path[ids] = tr.path  # a failed first iteration keeps its path (NaN after the failure)
+            self.coeffs[ids[~ok]] = aug.coefficients[~ok]
+        self.path[bi] = tr.path[better]
+        self.coeffs[bi] = aug.coefficients[better]
+        for name in _TRACK_FIELDS:
+            vals = np.asarray(getattr(tr, name))
+            if name not in self.track:
+                self.track[name] = np.empty(len(self.length), dtype=vals.dtype if vals.dtype != object else object)
+            if c == 0:
+                self.track[name][ids] = vals
+            else:
+                self.track[name][bi] = vals[better]
+
+
 def _solve_batch(
     robot: Kinematics,
     x: FloatArray,
@@ -186,98 +229,57 @@ def _solve_batch(
     *,
     progress: Any = None,
 ) -> BatchSolveResult:
-    region_size, delta, max_iterations = aopts.region_size, aopts.delta, aopts.max_iterations
     B, n = q0.shape
-    r = robot.n - robot.m
-    P = fam.n_features(n)
-    S = x.shape[0]
+    r, P, S, C = robot.n - robot.m, fam.n_features(n), x.shape[0], aopts.max_iterations
     active = np.ones(B, dtype=bool)
     L_prev = np.full(B, np.inf)
-    best_len = np.full(B, np.inf)
-    best_path = np.full((B, S, n), np.nan)
-    best_coeffs = np.full((B, r, P), np.nan)
-    best_track: dict[str, NDArray[Any]] = {}
+    best = _Best(B, S, n, r, P)
     iterations = np.zeros(B, dtype=np.int64)
     stop_reason = np.full(B, "max_iterations", dtype=object)
-    h_len = np.full((B, max_iterations), np.nan)
-    h_crit = np.full((B, max_iterations), np.nan)
-    h_status = np.full((B, max_iterations), "", dtype=object)
-    h_reason = np.full((B, max_iterations), "", dtype=object)
+    h_len, h_crit = np.full((B, C), np.nan), np.full((B, C), np.nan)
+    h_status, h_reason = np.full((B, C), "", dtype=object), np.full((B, C), "", dtype=object)
     region = q0[:, None, :]  # Step 1: A_1 = {q_init}
     region_sizes: list[int] = []
     prev_aug: Augmentation | None = None
-    first_track: TrackResult | None = None
-    for c in range(max_iterations):
+    s = np.linspace(0.0, 1.0, S)
+    for c in range(C):
         ids = np.flatnonzero(active)
         if ids.size == 0:
             break
         region_sizes.append(region.shape[-2])
-        aug, crit = fit_augmentation(
+        aug, crit = fit_augmentation(  # Steps 3-4
             robot,
             region[ids],
             fam,
             reference=None if prev_aug is None else prev_aug[ids],
             max_alignments=0 if aopts.alignment == "previous" else None,
         )
-        tr = run_tracker(robot, x, q0[ids], aug, topts)
-        if first_track is None:
-            first_track = tr
+        tr = run_tracker(robot, x, q0[ids], aug, topts)  # Step 5
         iterations[ids] = c + 1
         ok = np.asarray(tr.status) == Status.OK
         length = np.where(ok, np.asarray(tr.length), np.nan)
-        h_len[ids, c] = length
-        h_crit[ids, c] = crit
-        h_status[ids, c] = np.asarray(tr.status)
-        h_reason[ids, c] = np.asarray(tr.reason)
-        # keep the shortest closed loop of each entry
-        better = ok & (length < best_len[ids])
-        bi = ids[better]
-        best_len[bi] = length[better]
-        if c == 0:
-            best_path[ids] = tr.path  # a failed first iteration keeps its path (NaN after the failure)
-        best_path[bi] = tr.path[better]
-        best_coeffs[bi] = aug.coefficients[better]
-        for name in (
-            "status",
-            "reason",
-            "failed_sample",
-            "length",
-            "closure",
-            "closure_max",
-            "max_tracking_error",
-            "min_manipulability",
-            "min_singular_value",
-            "newton_iterations",
-        ):
-            vals = np.asarray(getattr(tr, name))
-            if name not in best_track:
-                best_track[name] = np.empty(B, dtype=vals.dtype if vals.dtype != object else object)
-            if c == 0:
-                best_track[name][ids] = vals  # the first iteration's outcome, failure included
-                best_coeffs[ids[~ok]] = aug.coefficients[~ok]
-            else:
-                best_track[name][bi] = vals[better]
+        h_len[ids, c], h_crit[ids, c] = length, crit
+        h_status[ids, c], h_reason[ids, c] = np.asarray(tr.status), np.asarray(tr.reason)
+        best.update(c, ids, tr, aug, length)
         # Step 6: stop rule (39); a failed tracking also ends the iterations of that entry
-        stop = ~ok | (L_prev[ids] - length <= delta)
+        stop = ~ok | (L_prev[ids] - length <= aopts.delta)
         stop_reason[ids[~ok]] = "tracking failed" if c else "tracking failed at the first iteration"
         stop_reason[ids[ok & stop]] = "delta"
         active[ids[stop]] = False
         L_prev[ids] = np.where(ok, length, L_prev[ids])
         # Step 7: the next region from the current loop
-        full_region = np.full((B, region_size, n), np.nan)
-        full_region[ids] = resample_loop(np.where(ok[:, None, None], tr.path, 0.0), region_size)
-        region = full_region
+        region = np.full((B, aopts.region_size, n), np.nan)
+        region[ids] = resample_loop(np.where(ok[:, None, None], tr.path, 0.0), aopts.region_size)
         full_coeffs = np.full((B, r, P), np.nan)
         full_coeffs[ids] = aug.coefficients
         prev_aug = Augmentation(fam, full_coeffs)
         if progress is not None:
             progress(c + 1, int(active.sum()))
-    assert first_track is not None
-    track = with_measured_error(robot, x, TrackResult(path=best_path, s=first_track.s, **best_track))
+    track = with_measured_error(robot, x, TrackResult(path=best.path, s=s, **best.track))
     return BatchSolveResult(
         q_init=q0,
         track=track,
-        augmentation=Augmentation(fam, best_coeffs),
+        augmentation=Augmentation(fam, best.coeffs),
         iterations=iterations,
         stop_reason=stop_reason,
         history_length=h_len,

@@ -21,171 +21,14 @@ from repik.options import TrackerOptions, split_options
 from repik.robots.base import Kinematics
 from repik.status import TRACKER_CODES
 from repik.task import prepare_loop, prepare_q_init
+from repik.tracking.numpy_engine import NOT_CLOSED, failure_reason, restricted_null, track_numpy
 from repik.tracking.result import TrackResult, loop_length, unwrap_scalar
 
 FloatArray = NDArray[np.float64]
 
 
-# -- the tracker -----------------------------------------------------------------------------------------
-OK, NO_CONVERGENCE, SINGULAR_J, SINGULAR_AUG, JUMP, NOT_CLOSED = range(len(TRACKER_CODES))
 #: an augmented loop whose ends differ by more than this (radians, max-norm) has left its branch
 CLOSURE_TOL = 1e-6
-
-
-def _reason(code: int, k: int, S: int, detail: float, *, max_newton: int, jump_bound: float) -> str:
-    if code == OK:
-        return ""
-    where = f" at s = {k / (S - 1):.4f} (sample {k} of {S - 1})"
-    if code == NO_CONVERGENCE:
-        return f"no convergence after {max_newton} Newton iterations (residual {detail:.3g})" + where
-    if code == SINGULAR_J:
-        return f"singular Jacobian: smallest singular value {detail:.3g}" + where
-    if code == SINGULAR_AUG:
-        return (
-            f"singular augmented Jacobian: smallest singular value of J restricted to null(dk_add/dq) {detail:.3g}"
-            + where
-        )
-    if code == NOT_CLOSED:
-        return (
-            f"the augmented loop does not close: max |q_i(1) - q_i(0)| = {np.rad2deg(detail):.3g} deg (it crossed "
-            "to another branch of the augmented kinematics near an algorithmic singularity)"
-        )
-    return f"joint jump of {detail:.3g} rad (bound {jump_bound:.3g})" + where
-
-
-def restricted_null(G: FloatArray) -> FloatArray:
-    """Orthonormal basis ``(..., n, m)`` of null(G) for augmenting rows ``G`` ``(..., r, n)``."""
-    r = G.shape[-2]
-    _, _, vh = np.linalg.svd(G, full_matrices=True)
-    return np.swapaxes(vh[..., r:, :], -1, -2)
-
-
-def track_numpy(
-    robot: Kinematics,
-    x: FloatArray,
-    q0f: FloatArray,
-    fam: Any,
-    coeffs: FloatArray | None,
-    opts: TrackerOptions,
-    *,
-    pull: tuple[FloatArray, FloatArray] | None = None,
-) -> tuple[FloatArray, ...]:
-    """Generic engine: any Kinematics and any family, vectorised over the batch with numpy.
-
-    ``pull = (alpha (B,), q_ref (B, n))`` adds the null-space predictor of the drift-compensated baseline before
-    each sample's Newton iteration: ``q <- q + alpha (I - J^# J)(q_ref - q)``.
-    """
-    xi, tol, max_newton = opts.xi, opts.tol, opts.max_newton
-    jump_bound, singular_tol, hold_augmented = opts.jump_bound, opts.singular_tol, opts.hold_augmented
-    n, m = robot.n, robot.m
-    B = q0f.shape[0]
-    S = x.shape[0]
-    aug = coeffs is not None
-    if aug:
-        c0 = fam.value(coeffs, q0f)  # k_add(q_init): held constant along the loop
-    path = np.full((B, S, n), np.nan)
-    path[:, 0] = q0f
-    q = q0f.copy()
-    alive = np.ones(B, dtype=bool)
-    status = np.zeros(B, dtype=np.int64)
-    failed = np.full(B, -1, dtype=np.int64)
-    detail = np.zeros(B)
-    max_err = np.zeros(B)
-    iters = np.zeros(B, dtype=np.int64)
-    min_sv = np.full(B, np.inf)
-    min_manip = np.full(B, np.inf)
-
-    def fail(ids: NDArray[np.intp], k: int, code: int, values: FloatArray) -> None:
-        alive[ids] = False
-        status[ids] = code
-        failed[ids] = k
-        detail[ids] = values
-        path[ids, k] = np.nan
-
-    def measure(ids: NDArray[np.intp], qk: FloatArray, k: int) -> None:
-        """Manipulability (eq. 8) and the singularity measure at the converged configurations."""
-        J = robot.jacobian(qk)
-        JJt = J @ np.swapaxes(J, -1, -2)
-        min_manip[ids] = np.minimum(min_manip[ids], np.sqrt(np.maximum(np.linalg.det(JJt), 0.0)))
-        if not aug:
-            smin = np.sqrt(np.maximum(np.linalg.eigvalsh(JJt)[:, 0], 0.0))
-        else:
-            # J_aug = [J; G] is singular exactly when J restricted to null(G) is
-            M = J @ restricted_null(fam.gradient(coeffs[ids], qk))
-            smin = np.linalg.svd(M, compute_uv=False)[:, -1]
-        min_sv[ids] = np.minimum(min_sv[ids], smin)
-        bad = smin < singular_tol
-        if np.any(bad):
-            fail(ids[bad], k, SINGULAR_AUG if aug else SINGULAR_J, smin[bad])
-
-    measure(np.arange(B), q, 0)
-    for k in range(1, S):
-        target = x[k]
-        todo = np.flatnonzero(alive)
-        if todo.size == 0:
-            break
-        if pull is not None:
-            alpha, q_ref = pull
-            J = robot.jacobian(q[todo])
-            null_proj = np.eye(n) - np.linalg.pinv(J) @ J
-            q[todo] += alpha[todo, None] * np.einsum("bnp,bp->bn", null_proj, q_ref[todo] - q[todo])
-        if aug and hold_augmented and k >= 2:
-            # extrapolation of the previous samples (quadratic from the third sample on): the augmented solution
-            # is locally unique, so the start only changes the number of Newton steps, not where they converge
-            if k >= 3:
-                q[todo] = 3.0 * (path[todo, k - 1] - path[todo, k - 2]) + path[todo, k - 3]
-            else:
-                q[todo] = 2.0 * path[todo, k - 1] - path[todo, k - 2]
-        for it in range(max_newton + 1):
-            qk = q[todo]
-            e = robot.task_error(target, robot.fk(qk))
-            res = np.concatenate([e, c0[todo] - fam.value(coeffs[todo], qk)], axis=-1) if aug and hold_augmented else e
-            norms = np.linalg.norm(res, axis=-1)
-            conv = norms < tol
-            if it == max_newton:
-                if not np.all(conv):
-                    fail(todo[~conv], k, NO_CONVERGENCE, norms[~conv])
-                break
-            if aug and hold_augmented and np.any(conv):
-                # polish the converged entries with one more Newton step: the residual drops to rounding
-                done = todo[conv]
-                lhs = np.concatenate([robot.jacobian(qk[conv]), fam.gradient(coeffs[done], qk[conv])], axis=-2)
-                try:
-                    q[done] = qk[conv] + np.linalg.solve(lhs, res[conv][..., None])[..., 0]
-                except np.linalg.LinAlgError:
-                    pass
-            if np.all(conv):
-                break
-            todo, qk, e, res = todo[~conv], qk[~conv], e[~conv], res[~conv]
-            J = robot.jacobian(qk)
-            iters[todo] += 1
-            if aug:
-                lhs = np.concatenate([J, fam.gradient(coeffs[todo], qk)], axis=-2)
-                rhs = res if hold_augmented else np.concatenate([e, np.zeros((len(todo), n - m))], axis=-1)
-            else:
-                lhs = J @ np.swapaxes(J, -1, -2)
-                rhs = e
-            try:
-                sol = np.linalg.solve(lhs, rhs[..., None])[..., 0]
-            except np.linalg.LinAlgError:
-                sol = np.einsum("bij,bj->bi", np.linalg.pinv(lhs), rhs)
-            dq = sol if aug else np.einsum("bmn,bm->bn", J, sol)
-            q[todo] = qk + xi * dq
-        ids = np.flatnonzero(alive)
-        if ids.size == 0:
-            break
-        step = np.linalg.norm(q[ids] - path[ids, k - 1], axis=-1)
-        jump = step > jump_bound
-        if np.any(jump):
-            fail(ids[jump], k, JUMP, step[jump])
-            ids = ids[~jump]
-        if ids.size == 0:
-            continue
-        path[ids, k] = q[ids]
-        err = np.linalg.norm(robot.task_error(target, robot.fk(q[ids])), axis=-1)
-        max_err[ids] = np.maximum(max_err[ids], err)
-        measure(ids, q[ids], k)
-    return path, status, failed, detail, max_err, min_sv, min_manip, iters
 
 
 def compiled_engine_applies(robot: Kinematics, fam: Any, hold_augmented: bool) -> bool:
@@ -251,7 +94,7 @@ def run_tracker(
         ok = status == 0
     reason = np.full(B, "", dtype=object)
     for i in np.flatnonzero(~ok):
-        reason[i] = _reason(
+        reason[i] = failure_reason(
             int(status[i]), int(failed[i]), S, float(detail[i]), max_newton=opts.max_newton, jump_bound=opts.jump_bound
         )
     codes = np.array(TRACKER_CODES, dtype=object)[status]
