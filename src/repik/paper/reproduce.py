@@ -313,88 +313,13 @@ class Reproduction:
         reported beside them.
         """
         rows = []
-        out_rows = []
         cells = PAPER["table3"]
-        for i, (n, R, dmin_p, dmax_p, all_p, acc_p, pass_p) in enumerate(cells):
-            arm = PlanarArm((1.0,) * n)
-            loop = Circle(CENTRE, R)
-            x0 = sample_loop(loop, 360)[0]
-            entries = grid_entries(arm, x0, step_deg=TABLE3_GRID_STEP[n])
-            q = entries.q
-            free_entry, _ = check_configurations(arm, q)
-            lengths = {}
-            free_loop = np.ones(len(q), dtype=bool)
-            for fam in ("linear", "diagonal-quadratic"):
-                res = solve_many(arm, loop, q, family=fam)
-                okp, _ = check_paths(arm, res.track.path)
-                free_loop &= okp
-                lengths[fam] = np.where(res.ok, res.length_deg, np.nan)
-            both = np.isfinite(lengths["linear"]) & np.isfinite(lengths["diagonal-quadratic"])
-            free = both & free_entry & free_loop
-            delta_all = lengths["diagonal-quadratic"] - lengths["linear"]
-            delta = delta_all[both]
-            delta_free = delta_all[free]
-
-            def stat(v: np.ndarray, fn: Any) -> float:
-                return float(fn(v)) if v.size else float("nan")
-
-            row = {
-                "n": n,
-                "R": R,
-                "generated": entries.generated,
-                "accepted": len(q),
-                "accepted_collision_free": int(free_entry.sum()),
-                "passed": int(both.sum()),
-                "passed_collision_free": int(free.sum()),
-                "passed_linear": int(np.isfinite(lengths["linear"]).sum()),
-                "passed_quadratic": int(np.isfinite(lengths["diagonal-quadratic"]).sum()),
-                "delta_min_deg": stat(delta, np.min),
-                "delta_max_deg": stat(delta, np.max),
-                "delta_median_deg": stat(delta, np.median),
-                "delta_min_collision_free_deg": stat(delta_free, np.min),
-                "delta_max_collision_free_deg": stat(delta_free, np.max),
-                "fraction_linear_shorter": stat(delta, lambda v: np.mean(v > 0)),
-                "delta_deg": delta,
-                "paper": {"delta_min": dmin_p, "delta_max": dmax_p, "all": all_p, "accepted": acc_p, "passed": pass_p},
-            }
-            rows.append(row)
-            out_rows.append(
-                [
-                    n,
-                    R,
-                    row["delta_min_deg"],
-                    float(dmin_p),
-                    row["delta_max_deg"],
-                    float(dmax_p),
-                    f"{entries.generated} ({all_p})",
-                    f"{len(q)} ({acc_p})",
-                    f"{row['passed']} ({pass_p})",
-                    f"{100 * row['fraction_linear_shorter']:.0f} %",
-                    row["accepted_collision_free"],
-                    row["passed_collision_free"],
-                    row["delta_min_collision_free_deg"],
-                    row["delta_max_collision_free_deg"],
-                ]
-            )
+        for i, cell in enumerate(cells):
+            rows.append(_table3_cell(*cell))
             self._tick("table3 cells", i + 1, len(cells))
-        header = [
-            "n",
-            "R",
-            "Δmin ours",
-            "Δmin paper",
-            "Δmax ours",
-            "Δmax paper",
-            "all q_init ours (paper)",
-            "accepted ours (paper)",
-            "passed ours (paper)",
-            "Δ > 0 (linear shorter)",
-            "collision-free entries",
-            "passed, collision-free loops",
-            "Δmin collision-free",
-            "Δmax collision-free",
-        ]
-        _write_csv(self.out / "table3.csv", header, out_rows)
-        (self.out / "table3.md").write_text(_md_table(header, out_rows))
+        out_rows = [_table3_line(row) for row in rows]
+        _write_csv(self.out / "table3.csv", TABLE3_HEADER, out_rows)
+        (self.out / "table3.md").write_text(_md_table(TABLE3_HEADER, out_rows))
         return {"rows": rows, "files": ["table3.md", "table3.csv"]}
 
     # -- Figures 3, 4, 5 ------------------------------------------------------------------------------------
@@ -475,3 +400,84 @@ def summary(result: dict[str, Any]) -> dict[str, Any]:
     if "rows" in out:
         out["rows"] = [{k: v for k, v in row.items() if k != "delta_deg"} for row in out["rows"]]
     return out
+
+
+TABLE3_HEADER = [
+    "n",
+    "R",
+    "Δmin ours",
+    "Δmin paper",
+    "Δmax ours",
+    "Δmax paper",
+    "all q_init ours (paper)",
+    "accepted ours (paper)",
+    "passed ours (paper)",
+    "Δ > 0 (linear shorter)",
+    "collision-free entries",
+    "passed, collision-free loops",
+    "Δmin collision-free",
+    "Δmax collision-free",
+]
+
+
+def _stat(v: np.ndarray, fn: Any) -> float:
+    return float(fn(v)) if v.size else float("nan")
+
+
+def _table3_cell(n: int, R: float, dmin_p: float, dmax_p: float, all_p: int, acc_p: int, pass_p: int) -> dict[str, Any]:
+    """One cell of Table 3: both families on the reachable grid entries of one arm and radius."""
+    arm = PlanarArm((1.0,) * n)
+    loop = Circle(CENTRE, R)
+    entries = grid_entries(arm, sample_loop(loop, 360)[0], step_deg=TABLE3_GRID_STEP[n])
+    q = entries.q
+    free_entry, _ = check_configurations(arm, q)
+    lengths = {}
+    free_loop = np.ones(len(q), dtype=bool)
+    for fam in ("linear", "diagonal-quadratic"):
+        res = solve_many(arm, loop, q, family=fam)
+        okp, _ = check_paths(arm, res.track.path)
+        free_loop &= okp
+        lengths[fam] = np.where(res.ok, res.length_deg, np.nan)
+    both = np.isfinite(lengths["linear"]) & np.isfinite(lengths["diagonal-quadratic"])
+    free = both & free_entry & free_loop
+    delta_all = lengths["diagonal-quadratic"] - lengths["linear"]
+    delta, delta_free = delta_all[both], delta_all[free]
+    return {
+        "n": n,
+        "R": R,
+        "generated": entries.generated,
+        "accepted": len(q),
+        "accepted_collision_free": int(free_entry.sum()),
+        "passed": int(both.sum()),
+        "passed_collision_free": int(free.sum()),
+        "passed_linear": int(np.isfinite(lengths["linear"]).sum()),
+        "passed_quadratic": int(np.isfinite(lengths["diagonal-quadratic"]).sum()),
+        "delta_min_deg": _stat(delta, np.min),
+        "delta_max_deg": _stat(delta, np.max),
+        "delta_median_deg": _stat(delta, np.median),
+        "delta_min_collision_free_deg": _stat(delta_free, np.min),
+        "delta_max_collision_free_deg": _stat(delta_free, np.max),
+        "fraction_linear_shorter": _stat(delta, lambda v: np.mean(v > 0)),
+        "delta_deg": delta,
+        "paper": {"delta_min": dmin_p, "delta_max": dmax_p, "all": all_p, "accepted": acc_p, "passed": pass_p},
+    }
+
+
+def _table3_line(row: dict[str, Any]) -> list[Any]:
+    p = row["paper"]
+    return [
+        row["n"],
+        row["R"],
+        row["delta_min_deg"],
+        float(p["delta_min"]),
+        row["delta_max_deg"],
+        float(p["delta_max"]),
+        f"{row['generated']} ({p['all']})",
+        f"{row['accepted']} ({p['accepted']})",
+        f"{row['passed']} ({p['passed']})",
+        f"{100 * row['fraction_linear_shorter']:.0f} %",
+        row["accepted_collision_free"],
+        row["passed_collision_free"],
+        row["delta_min_collision_free_deg"],
+        row["delta_max_collision_free_deg"],
+    ]
