@@ -18,11 +18,10 @@ from numpy.typing import ArrayLike, NDArray
 from repik.algorithm import solve, solve_many
 from repik.constraints import check_all
 from repik.constraints.apply import resolve_constraints
-from repik.entry.manifold import random_entries
 from repik.errors import InvalidArgumentError
 from repik.families import FAMILIES
 from repik.loops import Loop
-from repik.optimal import OptimalResult, optimal_loop
+from repik.optimal import DEFAULT_SEARCH_ENTRIES, OptimalResult, optimal_loop, start_entries
 from repik.robots.base import Kinematics
 from repik.task import prepare_loop, prepare_q_init
 from repik.tracking.drift import DEFAULT_GAIN, track_drift_compensated
@@ -32,8 +31,6 @@ from repik.tracking.trackers import track_pinv
 __all__ = ["Comparison", "MethodRow", "compare", "default_entry"]
 
 FloatArray = NDArray[np.float64]
-#: random entries searched for the default entry and the free-entry optimum
-DEFAULT_SEARCH_ENTRIES = 32
 
 
 @dataclass(frozen=True)
@@ -146,10 +143,7 @@ def _optimal_row(cons: Sequence[Any], label: str, res: OptimalResult) -> MethodR
 def default_entry(robot: Kinematics, x: FloatArray, count: int, seed: int) -> tuple[FloatArray, str]:
     """The entry of the shortest repeatable (linear) loop among ``count`` random entries (the first entry when
     none closes), and a sentence saying so."""
-    entries = random_entries(robot, x[0], samples=count, seed=seed).q
-    limits = [c for c in resolve_constraints(robot, None) if hasattr(c, "within")]
-    if limits:
-        entries = entries[limits[0].within(entries)]
+    entries = start_entries(robot, x[0], count=count, seed=seed)  # within the robot's joint limits
     if len(entries) == 0:
         raise InvalidArgumentError(
             "q_init", "no random configuration reaches x(0) inside the joint limits; give an entry configuration"

@@ -33,6 +33,8 @@ class Status(StrEnum):
     STALLED = "stalled"
     #: no closed loop could be built from a start of the optimum
     FAILED = "failed"
+    #: the optimum had no start at all (no entry reaches x(0) within the joint limits)
+    NO_START = "no_start"
     #: the loop leaves the joint limits (``reason``: the joint, the first s, by how much)
     JOINT_LIMIT = "joint_limit"
     #: two bodies of the robot touch along the loop (``reason``: the bodies and s)
