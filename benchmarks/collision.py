@@ -58,8 +58,8 @@ def collision_benchmark(console: Any, *, repeat: int = 3) -> dict[str, Any]:
         rows.append({"geometry": name, "check_s": t_check, "pairs": pairs, "status": str(v.status),
                      "min_clearance_m": float(v.min_clearance)})  # fmt: skip
     table = Table(title="collision check along a 360-step loop, Panda with its collision geometry (docs/URDF.md)")
-    for col in ("geometry", "pairs", "check [ms]", "pinv tracking [ms]", "check / pinv", "check / algorithm",
-                "status", "min clearance [m]"):  # fmt: skip
+    for col in ("geometry", "pairs", "check (ms)", "pinv tracking (ms)", "check / pinv", "check / algorithm",
+                "status", "min clearance (m)"):  # fmt: skip
         table.add_column(col, justify="right")
     for r in rows:
         table.add_row(
