@@ -1,0 +1,115 @@
+"""Inputs of the viewer checked and brought to frames: output paths, joint paths resampled to the animation's
+frames, and the task loop's points in 3-D."""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from repik.errors import InvalidArgumentError
+
+__all__ = ["as_paths", "check_out", "frame_paths", "loop_points"]
+
+FloatArray = NDArray[np.float64]
+
+#: samples taken of a loop given as a function of s
+LOOP_SAMPLES = 256
+
+
+def check_out(out: Any, suffixes: Sequence[str], argument: str) -> Path:
+    """``out`` as a :class:`~pathlib.Path` ending in one of ``suffixes`` in an existing folder (checked before
+    any work); errors name ``argument``."""
+    if not isinstance(out, (str, os.PathLike)) or not str(out):
+        raise InvalidArgumentError(argument, f"expected a file name ending in {' or '.join(suffixes)}, got {out!r}")
+    p = Path(out)
+    if p.suffix.lower() not in suffixes:
+        raise InvalidArgumentError(argument, f"{p} must end in {' or '.join(suffixes)}")
+    if p.is_dir():
+        raise InvalidArgumentError(argument, f"{p} is a folder")
+    parent = p.parent if str(p.parent) else Path(".")
+    if not parent.is_dir():
+        raise InvalidArgumentError(argument, f"the folder {parent} does not exist")
+    if not os.access(parent, os.W_OK):
+        raise InvalidArgumentError(argument, f"cannot write in the folder {parent}")
+    return p
+
+
+def as_paths(paths: Any, n: int) -> list[FloatArray]:
+    """The joint paths in ``paths`` (one ``(S, n)`` array, a ``TrackResult``, a batch ``(B, S, n)`` or a list of
+    these), each cut at its first non-finite sample (a failed run); errors name ``paths``."""
+    if hasattr(paths, "path") and not isinstance(paths, np.ndarray):
+        items: list[Any] = [paths]
+    elif isinstance(paths, (list, tuple)) and paths and (hasattr(paths[0], "path") or np.ndim(paths[0]) == 2):
+        items = list(paths)
+    else:
+        items = [paths]
+    out: list[FloatArray] = []
+    for item in items:
+        raw = item.path if hasattr(item, "path") and not isinstance(item, np.ndarray) else item
+        try:
+            arr = np.asarray(raw, dtype=np.float64)
+        except (TypeError, ValueError):
+            raise InvalidArgumentError("paths", f"cannot read a joint path from {type(raw).__name__}") from None
+        if arr.ndim == 3:
+            out += [a for a in arr]
+        elif arr.ndim == 2:
+            out.append(arr)
+        else:
+            raise InvalidArgumentError("paths", f"expected joint paths of shape (S, {n}), got shape {arr.shape}")
+    if not out:
+        raise InvalidArgumentError("paths", "no joint path given")
+    cut = []
+    for i, arr in enumerate(out):
+        if arr.shape[-1] != n:
+            raise InvalidArgumentError("paths", f"path {i} has {arr.shape[-1]} joints, the robot has {n}")
+        bad = np.flatnonzero(~np.all(np.isfinite(arr), axis=-1))
+        arr = arr[: bad[0]] if bad.size else arr
+        if len(arr) < 2:
+            raise InvalidArgumentError("paths", f"path {i} has fewer than 2 finite samples")
+        cut.append(arr)
+    return cut
+
+
+def frame_paths(robot: Any, paths: Any, frames: int) -> list[FloatArray]:
+    """Each joint path resampled (linearly, in joint space) to ``frames`` configurations ``(frames, n)``."""
+    out = []
+    for arr in as_paths(paths, int(robot.n)):
+        t = np.linspace(0.0, len(arr) - 1.0, frames)
+        idx = np.arange(len(arr))
+        out.append(np.stack([np.interp(t, idx, arr[:, j]) for j in range(arr.shape[1])], axis=-1))
+    return out
+
+
+def loop_points(robot: Any, loop: Any) -> FloatArray:
+    """The position part of the task loop ``(K, 3)`` in the base frame: ``loop`` is a function of s (a
+    :class:`~repik.loops.Loop`) or samples ``(K, d)``. A planar arm's loop lies in z = 0; a URDF robot's kept
+    position axes are filled in, the others taken from the tip at ``q = 0`` (the plane of a planar chain)."""
+    if callable(loop):
+        x = np.asarray(loop(np.linspace(0.0, 1.0, LOOP_SAMPLES + 1)), dtype=np.float64)
+    else:
+        try:
+            x = np.asarray(loop, dtype=np.float64)
+        except (TypeError, ValueError):
+            raise InvalidArgumentError(
+                "loop", f"expected a loop or samples (K, d), got {type(loop).__name__}"
+            ) from None
+    if x.ndim != 2 or x.shape[0] < 2:
+        raise InvalidArgumentError("loop", f"expected samples of shape (K, d), got {x.shape}")
+    pos_axes = getattr(robot, "position_axes", None)
+    if pos_axes is None:  # a planar arm: x, y first
+        if x.shape[1] < 2:
+            raise InvalidArgumentError("loop", f"a planar loop needs x and y, got {x.shape[1]} column(s)")
+        return np.concatenate([x[:, :2], np.zeros((len(x), 1))], axis=-1)
+    pos_axes = tuple(pos_axes)
+    if x.shape[1] < len(pos_axes):
+        raise InvalidArgumentError("loop", f"expected at least {len(pos_axes)} columns, got {x.shape[1]}")
+    tip0 = np.asarray(robot.joint_origins(np.zeros(robot.n)), dtype=np.float64)[-1]
+    pts = np.broadcast_to(tip0, (len(x), 3)).copy()
+    for col, axis in enumerate(pos_axes):
+        pts[:, axis] = x[:, col]
+    return pts
