@@ -1,6 +1,12 @@
-"""See the loop: an animated 3-D scene in one self-contained web page (meshcat) and GIF/MP4 animations
-(matplotlib)."""
+"""See the loop: an animated 3-D scene of joint paths in one self-contained web page (meshcat's viewer) and
+GIF/MP4 animations (matplotlib).
 
+``write_html(robot, paths, out=..., loop=..., obstacles=...)`` needs the ``meshcat`` package (the ``viewer``
+extra); ``animate(robot, paths, out="loop.gif" | "loop.mp4")`` needs only matplotlib (and ``ffmpeg`` for MP4).
+"""
+
+from repik.viewer.bodies import example_robot_urdf
 from repik.viewer.html import scene_html, write_html
+from repik.viewer.movie import animate
 
-__all__ = ["scene_html", "write_html"]
+__all__ = ["animate", "example_robot_urdf", "scene_html", "write_html"]

@@ -21,7 +21,15 @@ from numpy.typing import NDArray
 
 from repik.errors import InvalidArgumentError
 
-__all__ = ["Body", "Part", "has_visual_geometry", "robot_bodies", "tip_positions", "urdf_package_dirs"]
+__all__ = [
+    "Body",
+    "Part",
+    "example_robot_urdf",
+    "has_visual_geometry",
+    "robot_bodies",
+    "tip_positions",
+    "urdf_package_dirs",
+]
 
 FloatArray = NDArray[np.float64]
 
@@ -72,6 +80,23 @@ def urdf_package_dirs(urdf: str | os.PathLike[str], extra: list[str | os.PathLik
     here = Path(urdf).resolve().parent
     dirs += [str(p) for p in (here, *here.parents)]
     return dirs
+
+
+def example_robot_urdf(name: str = "panda") -> Path:
+    """The URDF of a robot of the ``example-robot-data`` package (installed, with its meshes, by
+    ``pip install example-robot-data``): ``robots/NAME_description/urdf/NAME.urdf`` of its data folder. Its
+    ``package://example-robot-data/...`` URIs resolve from the folders above it (see :func:`urdf_package_dirs`)."""
+    from importlib import metadata
+
+    try:
+        dist = metadata.distribution("example-robot-data")
+    except metadata.PackageNotFoundError:
+        raise InvalidArgumentError("name", "the example-robot-data package is not installed") from None
+    rel = f"cmeel.prefix/share/example-robot-data/robots/{name}_description/urdf/{name}.urdf"
+    path = Path(str(dist.locate_file(rel)))
+    if not path.is_file():
+        raise InvalidArgumentError("name", f"example-robot-data has no {name}_description/urdf/{name}.urdf")
+    return path
 
 
 def tip_positions(robot: Any, q: FloatArray) -> FloatArray:
