@@ -357,7 +357,7 @@ body {{ margin: 0; }}
 <div id="repik-legend"><b>{html_text.escape(title)}</b>{html_text.escape(note)}{items}
 <div><span style="background:#{_hex(LOOP_COLOR):06x}"></span>task loop</div>
 <small>{"translucent: the entry configuration; " if ghost else ""}one pass: {duration:g} s, looping<br>
-controls (play, pause, time slider, timeScale = speed): Open Controls, top right</small></div>
+controls (play, pause, time slider, timeScale = speed): top right</small></div>
 <script>
 {script}
 </script>
@@ -373,7 +373,8 @@ for (var i = 0; i < repikCommands.length; i++) {{
   viewer.handle_command_bytearray(bytes);
 }}
 repikCommands = null;
-viewer.gui.open();
+viewer.gui.open();  // the animation controls shown; the scene tree folded away
+if (viewer.scene_tree && viewer.scene_tree.folder) {{ viewer.scene_tree.folder.close(); }}
 document.title = document.title + " (loaded)";
 </script>
 </body>
