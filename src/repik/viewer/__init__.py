@@ -6,7 +6,8 @@ extra); ``animate(robot, paths, out="loop.gif" | "loop.mp4")`` needs only matplo
 """
 
 from repik.viewer.bodies import example_robot_urdf
+from repik.viewer.frames import chain_cycles
 from repik.viewer.html import scene_html, write_html
 from repik.viewer.movie import animate
 
-__all__ = ["animate", "example_robot_urdf", "scene_html", "write_html"]
+__all__ = ["animate", "chain_cycles", "example_robot_urdf", "scene_html", "write_html"]

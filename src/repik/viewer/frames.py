@@ -4,16 +4,17 @@ frames, and the task loop's points in 3-D."""
 from __future__ import annotations
 
 import os
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
+from repik._validation import positive_int
 from repik.errors import InvalidArgumentError
 
-__all__ = ["as_paths", "check_out", "frame_paths", "loop_points"]
+__all__ = ["as_paths", "chain_cycles", "check_out", "frame_paths", "loop_points"]
 
 FloatArray = NDArray[np.float64]
 
@@ -73,6 +74,23 @@ def as_paths(paths: Any, n: int) -> list[FloatArray]:
             raise InvalidArgumentError("paths", f"path {i} has fewer than 2 finite samples")
         cut.append(arr)
     return cut
+
+
+def chain_cycles(run: Callable[[FloatArray], Any], q_init: Any, cycles: int) -> FloatArray:
+    """``cycles`` passes of a loop, each from where the previous ended: ``run(q)`` tracks one pass from ``q``
+    (e.g. ``lambda q: track_pinv(robot, loop, q)``) and returns a result with a ``path`` ``(S, n)``. The passes
+    are joined into one path ``(cycles (S - 1) + 1, n)``; a failed pass ends the path where it failed (NaN
+    samples after it are cut by :func:`as_paths`)."""
+    cycles = positive_int(cycles, "cycles")
+    q = np.asarray(q_init, dtype=np.float64)
+    pieces: list[FloatArray] = []
+    for c in range(cycles):
+        path = np.asarray(run(q).path, dtype=np.float64)
+        pieces.append(path if c == 0 else path[1:])
+        q = path[-1]
+        if not np.all(np.isfinite(q)):
+            break
+    return np.concatenate(pieces, axis=0)
 
 
 def frame_paths(robot: Any, paths: Any, frames: int) -> list[FloatArray]:

@@ -159,7 +159,7 @@ def scene_html(
     root.set_transform(_translation(-center))
     floor_z = min(0.0, float(lo[2])) - (0.01 * diag if planar else 0.0)  # below a planar arm's plane
     _set_floor(root["floor"], lo, hi, floor_z, diag)
-    view = np.array([0.0, -0.45, 1.0]) if planar else np.array([1.0, -0.3, 0.45])
+    view = np.array([0.0, -0.45, 1.0]) if planar else np.array([1.0, -0.3, 0.3])
     eye = view / np.linalg.norm(view) * (0.45 * diag / math.tan(math.radians(_FOV_DEG) / 2.0))
     # the camera sits in meshcat's y-up frame "rotated" (x, z, -y of the world)
     vis["/Cameras/default/rotated/<object>"].set_property("position", [float(eye[0]), float(eye[2]), float(-eye[1])])
@@ -266,8 +266,8 @@ def _set_floor(vis: Any, lo: FloatArray, hi: FloatArray, z: float, diag: float) 
     import meshcat.geometry as mg
 
     step = 10.0 ** math.floor(math.log10(diag / 6.0))
-    x0, x1 = (math.floor((lo[0] - 0.15 * diag) / step) * step, math.ceil((hi[0] + 0.15 * diag) / step) * step)
-    y0, y1 = (math.floor((lo[1] - 0.15 * diag) / step) * step, math.ceil((hi[1] + 0.15 * diag) / step) * step)
+    x0, x1 = (math.floor((lo[0] - 0.08 * diag) / step) * step, math.ceil((hi[0] + 0.08 * diag) / step) * step)
+    y0, y1 = (math.floor((lo[1] - 0.08 * diag) / step) * step, math.ceil((hi[1] + 0.08 * diag) / step) * step)
     seg = [((x, y0), (x, y1)) for x in np.arange(x0, x1 + 0.5 * step, step)]
     seg += [((x0, y), (x1, y)) for y in np.arange(y0, y1 + 0.5 * step, step)]
     p = np.array([[a[0], a[1], z] for pair in seg for a in pair], dtype=np.float32).T
@@ -356,7 +356,7 @@ body {{ margin: 0; }}
 <div id="meshcat-pane"></div>
 <div id="repik-legend"><b>{html_text.escape(title)}</b>{html_text.escape(note)}{items}
 <div><span style="background:#{_hex(LOOP_COLOR):06x}"></span>task loop</div>
-<small>{"translucent: the entry configuration; " if ghost else ""}one pass: {duration:g} s, looping<br>
+<small>{"translucent: the entry configuration; " if ghost else ""}the animation: {duration:g} s, looping<br>
 controls (play, pause, time slider, timeScale = speed): top right</small></div>
 <script>
 {script}
