@@ -267,3 +267,17 @@ def test_gif_has_the_frames_and_moves(tmp_path: Path, spatial: bool) -> None:
 def test_mp4_is_written_with_ffmpeg(tmp_path: Path) -> None:
     out = animate(PLANAR, swing(Q0), out=tmp_path / "a.mp4", duration=1.0, fps=5, dpi=40)
     assert out.stat().st_size > 1000
+
+
+def test_chain_cycles_starts_each_pass_where_the_last_ended() -> None:
+    from repik.viewer import chain_cycles
+
+    loop = repik.Circle((2.5, 0.5), 1.25)
+    one = repik.track_pinv(PLANAR, loop, Q0, points=60)
+    three = chain_cycles(lambda q: repik.track_pinv(PLANAR, loop, q, points=60), Q0, 3)
+    assert three.shape == (3 * 60 + 1, 4)
+    np.testing.assert_allclose(three[:61], one.path)  # the first pass is the single run
+    second = repik.track_pinv(PLANAR, loop, one.path[-1], points=60)
+    np.testing.assert_allclose(three[60:121], second.path)  # the second starts where the first ended
+    # the pseudo-inverse drifts: after three passes it is further from the entry than after one
+    assert np.max(np.abs(three[-1] - Q0)) > np.max(np.abs(one.path[-1] - Q0))
