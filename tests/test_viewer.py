@@ -86,14 +86,14 @@ def test_bad_arguments_are_named_and_nothing_is_written(tmp_path: Path, kwargs: 
     assert list(tmp_path.iterdir()) == []
 
 
-def test_animate_checks_its_output_before_computing(tmp_path: Path) -> None:
+def test_animate_checks_its_output_before_computing(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
     with pytest.raises(InvalidArgumentError) as info:
         animate(PLANAR, swing(Q0), out=tmp_path / "x.avi")
     assert info.value.argument == "out"
-    if shutil.which("ffmpeg") is None:
-        with pytest.raises(InvalidArgumentError, match="ffmpeg") as info:
-            animate(PLANAR, swing(Q0), out=tmp_path / "x.mp4")
-        assert info.value.argument == "out"
+    monkeypatch.setattr(shutil, "which", lambda name: None)  # as on a machine without ffmpeg
+    with pytest.raises(InvalidArgumentError, match="ffmpeg") as info:
+        animate(PLANAR, swing(Q0), out=tmp_path / "x.mp4")
+    assert info.value.argument == "out"
     assert list(tmp_path.iterdir()) == []
 
 

@@ -12,7 +12,7 @@ from rich.markup import escape
 from rich.table import Table
 
 from repik.cli._common import console, fmt_deg, kv_table, parse_floats, print_json, q_from_deg
-from repik.cli.options import Output, Problem, Tracking, check_output_path, command, named_errors
+from repik.cli.options import Output, Problem, Tracking, Views, check_output_path, command, named_errors
 from repik.compare import DEFAULT_SEARCH_ENTRIES, Comparison, compare
 from repik.entry.acceptability import check_paths
 from repik.errors import InvalidArgumentError
@@ -20,6 +20,7 @@ from repik.families import FAMILIES
 from repik.optimal import OptimalResult, StartRecord, optimal_loop
 from repik.task import prepare_loop
 from repik.tracking.drift import DEFAULT_GAIN
+from repik.tracking.trackers import track_pinv
 
 SeedOpt = Annotated[int, typer.Option("--seed", help="Seed of the random entries of the start search.")]
 SearchEntriesOpt = Annotated[
@@ -108,6 +109,7 @@ def optimal_cmd(
     problem: Problem,
     tracking: Tracking,
     out: Output,
+    views: Views,
     q_init: Annotated[
         list[str] | None,
         typer.Option("--q-init", help="Entry configuration (deg, comma-separated) to start from; repeatable."),
@@ -129,6 +131,7 @@ def optimal_cmd(
     """The shortest closed Q-loop tracing the X-loop (a local optimum from several starts; angles in degrees)."""
     tracker = tracking.tracker()
     out.check()
+    views.check()
     if path_csv is not None:
         check_output_path(path_csv, "--path-csv", suffixes=(".csv",))
     robot, loop = problem.build()
@@ -150,6 +153,9 @@ def optimal_cmd(
             out.plot, robot, [res.path], x_loop=x, titles=[f"optimal closed loop: {res.length_deg:.2f} deg"]
         )
         payload["plot"] = str(out.plot)
+    if res.start is not None:
+        label = f"optimal closed loop: {res.length_deg:.2f} deg"
+        views.write(robot, x, [(label, res.path, None)], title="repik optimal", payload=payload)
     print_json(payload) if out.json_out else print_optimal_table(res, payload)
     return 0 if res.ok else 1
 
@@ -183,10 +189,25 @@ def print_comparison_table(result: Comparison, rows: list[dict[str, Any]]) -> No
     console.print(table)
 
 
+def _write_views(views: Views, robot: Any, loop: Any, tracker: Any, result: Comparison, payload: dict) -> None:
+    """The shortest closed augmented loop beside the pseudo-inverse loop, tracked again pass after pass."""
+    x = prepare_loop(robot, loop, tracker.points)
+    closed = [r for r in result.rows if r.method == "augmented" and r.status == "ok"]
+    shows = []
+    if closed:
+        best = min(closed, key=lambda r: r.length)
+        shows.append((f"{best.label}: closes ({np.rad2deg(best.closure_max):.1g} deg)", best.path, None))
+    pinv = next(r for r in result.rows if r.method == "pinv")
+    drift = "drifts" if pinv.status == "ok" else str(pinv.status)
+    shows.append((f"{pinv.label}: {drift}", pinv.path, lambda q: track_pinv(robot, x, q, options=tracker)))
+    views.write(robot, x, shows, title="repik compare", payload=payload)
+
+
 @command("compare")
 def compare_cmd(
     problem: Problem,
     tracking: Tracking,
+    views: Views,
     q_init: Annotated[
         str | None, typer.Option("--q-init", help="Entry configuration (deg); default: found by a start search.")
     ] = None,
@@ -208,6 +229,7 @@ def compare_cmd(
     tracker = tracking.tracker()
     if plot is not None:
         check_output_path(plot, "--plot", suffixes=(".png",))
+    views.check()
     gains = parse_floats(gain, "--gain")
     robot, loop = problem.build()
     q0 = None if q_init is None else q_from_deg(q_init, "--q-init", robot.n)
@@ -221,6 +243,8 @@ def compare_cmd(
 
         plot_joints(plot, result.paths, title=f"joint trajectories, entry {fmt_deg(np.rad2deg(result.q_init), 1)} deg")
         payload["plot"] = str(plot)
+    if views.wanted:
+        _write_views(views, robot, loop, tracker, result, payload)
     if json_out:
         print_json(payload)
     else:

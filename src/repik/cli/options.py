@@ -34,7 +34,7 @@ from repik.families import FAMILIES
 from repik.options import AlgorithmOptions, TrackerOptions
 from repik.robots.base import Kinematics
 
-__all__ = ["Algorithm", "Entry", "Output", "Problem", "Tracking", "check_output_path", "command"]
+__all__ = ["Algorithm", "Entry", "Output", "Problem", "Tracking", "Views", "check_output_path", "command"]
 
 
 def _expand(fn: Callable[..., Any]) -> Callable[..., Any]:
@@ -209,6 +209,84 @@ class Output:
         """Output paths are checked before any work."""
         if self.plot is not None:
             check_output_path(self.plot, "--plot", suffixes=(".png",))
+
+
+@dataclass
+class Views:
+    """The loop in motion: an animated 3-D web page and a GIF/MP4 animation (``solve``, ``search``, ``optimal``,
+    ``compare``). A closed loop is repeated; a drifting (pseudo-inverse) one is tracked again from where each
+    pass ended."""
+
+    html: Annotated[
+        Path | None,
+        typer.Option("--html", help="Write the animated 3-D scene as one self-contained web page (FILE.html)."),
+    ] = None
+    animate: Annotated[
+        Path | None, typer.Option("--animate", help="Write an animation: FILE.gif, or FILE.mp4 (needs ffmpeg).")
+    ] = None
+    cycles: Annotated[int, typer.Option("--cycles", help="Passes of the loop shown by --html and --animate.")] = 3
+
+    def check(self) -> None:
+        """Output paths (and what writing them needs) are checked before any work."""
+        import importlib.util
+        import shutil
+
+        if self.cycles < 1:
+            raise InvalidArgumentError("--cycles", f"must be at least 1, got {self.cycles}")
+        if self.html is not None:
+            check_output_path(self.html, "--html", suffixes=(".html", ".htm"))
+            if importlib.util.find_spec("meshcat") is None:
+                raise InvalidArgumentError("--html", "needs the meshcat package: pip install 'repik[viewer]'")
+        if self.animate is not None:
+            check_output_path(self.animate, "--animate", suffixes=(".gif", ".mp4"))
+            if self.animate.suffix.lower() == ".mp4" and shutil.which("ffmpeg") is None:
+                raise InvalidArgumentError(
+                    "--animate", "an MP4 needs the program ffmpeg, which is not on PATH: install it or write a .gif"
+                )
+
+    @property
+    def wanted(self) -> bool:
+        return self.html is not None or self.animate is not None
+
+    def write(
+        self,
+        robot: Kinematics,
+        x_loop: Any,
+        shows: list[tuple[str, Any, Callable[[Any], Any] | None]],
+        *,
+        title: str,
+        payload: dict[str, Any],
+    ) -> None:
+        """Write the page and/or the animation of ``shows``: ``(label, path (S, n), rerun)`` where ``rerun(q)``
+        tracks one more pass from ``q`` (a loop that drifts) or is None (a closed loop, repeated as it is).
+        Paths without a finite sample are left out. Records the files in ``payload``."""
+        if not self.wanted:
+            return
+        from repik.viewer import animate, chain_cycles, write_html
+
+        labels, paths = [], []
+        for label, path, rerun in shows:
+            path = np.asarray(path, dtype=np.float64)
+            if not np.all(np.isfinite(path[:2])):
+                continue
+            if self.cycles > 1 and rerun is not None:
+                path = chain_cycles(rerun, path[0], self.cycles)
+            elif self.cycles > 1:
+                path = np.concatenate([path] + [path[1:]] * (self.cycles - 1), axis=0)
+            labels.append(label)
+            paths.append(path)
+        if not paths:
+            return
+        names = {"package_dirs": "--urdf", "loop": "--circle"}
+        common = {"loop": x_loop, "path_labels": labels, "title": title}
+        if self.html is not None:  # 6 s a pass in the page, 4 s in the animation (12 frames a second)
+            html = self.html
+            _named(lambda: write_html(robot, paths, out=html, duration=6.0 * self.cycles, **common), names)
+            payload["html"] = str(html)
+        if self.animate is not None:
+            film = self.animate
+            _named(lambda: animate(robot, paths, out=film, duration=4.0 * self.cycles, fps=12, **common), names)
+            payload["animation"] = str(film)
 
 
 def check_output_path(path: Path, option: str, *, suffixes: tuple[str, ...]) -> None:

@@ -11,7 +11,7 @@ import typer
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 
 from repik.cli._common import console, err_console, fmt_deg, kv_table, print_json
-from repik.cli.options import Algorithm, Output, Problem, Tracking, command
+from repik.cli.options import Algorithm, Output, Problem, Tracking, Views, command
 from repik.cli.solve import check_planar_plot
 from repik.entry import SearchResult, search
 
@@ -97,6 +97,7 @@ def search_cmd(
     tracking: Tracking,
     algo: Algorithm,
     out: Output,
+    views: Views,
     samples: Annotated[int, typer.Option("--samples", help="Random entries drawn on the manifold.")] = 300,
     seed: Annotated[int, typer.Option("--seed", help="Seed of the random entries.")] = 0,
     method: Annotated[str, typer.Option("--method", help="random (any robot) or grid (planar).")] = "random",
@@ -108,6 +109,7 @@ def search_cmd(
     """Search the entry configuration: shortest and longest repeatable loops and the counts of Table 3."""
     tracker, algorithm = tracking.tracker(), algo.algorithm()
     out.check()
+    views.check()
     robot, loop = problem.build()
     check_planar_plot(robot, out)
     limits = None if joint_limit is None else (-np.deg2rad(joint_limit), np.deg2rad(joint_limit))
@@ -121,6 +123,14 @@ def search_cmd(
     if out.plot is not None and result.best is not None:
         _save_plot(out.plot, robot, loop, tracker.points, result)
         payload["plot"] = str(out.plot)
+    if views.wanted and result.best is not None:
+        from repik.task import prepare_loop
+
+        shows = [(f"shortest: {result.best.length_deg:.1f} deg", result.best.path, None)]
+        if result.worst is not None:
+            shows.append((f"longest: {result.worst.length_deg:.1f} deg", result.worst.path, None))
+        x = prepare_loop(robot, loop, tracker.points)
+        views.write(robot, x, shows, title="repik search", payload=payload)
     if out.json_out:
         print_json(payload)
     else:

@@ -10,10 +10,10 @@ import typer
 
 from repik.algorithm import SolveResult, solve
 from repik.cli._common import console, fmt_deg, kv_table, print_json
-from repik.cli.options import Algorithm, Entry, Output, Problem, Tracking, check_output_path, command
+from repik.cli.options import Algorithm, Entry, Output, Problem, Tracking, Views, check_output_path, command
 from repik.errors import InvalidArgumentError
 from repik.tracking.result import TrackResult
-from repik.tracking.trackers import track_pinv
+from repik.tracking.trackers import track_augmented, track_pinv
 
 EQ42_TEXT = "k3 = 0.49 q1 - 0.76 q2 + 0.16 q3 + 0.39 q4; k4 = 0.046 q1 + 0.26 q2 - 0.65 q3 + 0.71 q4"
 MethodOpt = Annotated[str, typer.Option("--method", help="augmented (section 4) or pinv (eq. 4).")]
@@ -96,13 +96,20 @@ def check_planar_plot(robot: Any, out: Output) -> None:
 
 @command("solve")
 def solve_cmd(
-    problem: Problem, entry: Entry, tracking: Tracking, algo: Algorithm, out: Output, method: MethodOpt = "augmented"
+    problem: Problem,
+    entry: Entry,
+    tracking: Tracking,
+    algo: Algorithm,
+    out: Output,
+    views: Views,
+    method: MethodOpt = "augmented",
 ) -> int:
     """Track one X-loop from one entry configuration (angles in degrees)."""
     if method not in ("augmented", "pinv"):
         raise InvalidArgumentError("--method", f"expected augmented or pinv, got {method!r}")
     tracker, algorithm = tracking.tracker(), algo.algorithm()
     out.check()
+    views.check()
     robot, loop = problem.build()
     check_planar_plot(robot, out)
     q0 = entry.build(robot)
@@ -120,6 +127,17 @@ def solve_cmd(
             out.plot, robot, [result.path], x_loop=prepare_loop(robot, loop, tracker.points), titles=[title]
         )
         payload["plot"] = str(out.plot)
+    if views.wanted:
+        from repik.task import prepare_loop
+
+        if isinstance(result, SolveResult):
+            aug = result.augmentation
+            rerun = None if result.ok else (lambda q: track_augmented(robot, loop, q, aug, options=tracker))
+        else:
+            rerun = lambda q: track_pinv(robot, loop, q, options=tracker)  # noqa: E731
+        label = f"{method}: {payload['length_deg']:.1f} deg, closure {payload['closure_deg']:.2g} deg"
+        x = prepare_loop(robot, loop, tracker.points)
+        views.write(robot, x, [(label, result.path, rerun)], title="repik solve", payload=payload)
     if out.json_out:
         print_json(payload)
     else:
