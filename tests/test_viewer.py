@@ -281,3 +281,36 @@ def test_chain_cycles_starts_each_pass_where_the_last_ended() -> None:
     np.testing.assert_allclose(three[60:121], second.path)  # the second starts where the first ended
     # the pseudo-inverse drifts: after three passes it is further from the entry than after one
     assert np.max(np.abs(three[-1] - Q0)) > np.max(np.abs(one.path[-1] - Q0))
+
+
+def test_panda_meshes_in_a_base_frame() -> None:
+    """With ``base="panda_link1"`` the scene is in link 1's frame: its mesh stays at the origin."""
+    arm = repik.UrdfArm(panda_urdf(), tip="panda_link8", base="panda_link1")
+    q = swing(np.deg2rad([-17.19, 0, -126.05, 0, 114.59, 44.69]), samples=4, amplitude=0.4)
+    (bodies,) = robot_bodies(arm, [q])
+    meshes = {b.name: b for b in bodies}
+    np.testing.assert_allclose(meshes["panda_link1_0"].poses, np.broadcast_to(np.eye(4), (4, 4, 4)), atol=1e-12)
+    origins = arm.joint_origins(q)  # base (link 1), joints 2..7, flange
+    for k in range(2, 8):
+        np.testing.assert_allclose(meshes[f"panda_link{k}_0"].poses[:, :3, 3], origins[:, k - 1], atol=1e-12)
+
+
+def test_overlay_puts_the_paths_in_one_place_the_later_ones_translucent() -> None:
+    import umsgpack
+
+    text = scene_html(PLANAR, [swing(Q0), swing(Q0, amplitude=0.3)], layout="overlay", ghost=False)
+    cmds = [umsgpack.unpackb(base64.b64decode(c)) for c in re.findall(r'^"([A-Za-z0-9+/=]+)",?$', text, re.M)]
+    placed = {c["path"]: c["matrix"] for c in cmds if c["type"] == "set_transform"}
+    np.testing.assert_allclose(placed["/meshcat/repik/path0"], placed["/meshcat/repik/path1"])
+    opacity = {
+        c["path"]: c["object"]["materials"][0]["opacity"]
+        for c in cmds
+        if c["type"] == "set_object" and c["path"].endswith("/robot/tip/p0")
+    }
+    assert opacity["/meshcat/repik/path0/robot/tip/p0"] == 1.0
+    assert opacity["/meshcat/repik/path1/robot/tip/p0"] < 1.0
+    side = scene_html(PLANAR, [swing(Q0), swing(Q0, amplitude=0.3)], ghost=False)
+    cmds = [umsgpack.unpackb(base64.b64decode(c)) for c in re.findall(r'^"([A-Za-z0-9+/=]+)",?$', side, re.M)]
+    placed = {c["path"]: np.reshape(c["matrix"], (4, 4)).T for c in cmds if c["type"] == "set_transform"}
+    gap = placed["/meshcat/repik/path1"][:3, 3] - placed["/meshcat/repik/path0"][:3, 3]
+    assert gap[0] > PLANAR.reach and abs(gap[1]) == 0.0 == abs(gap[2])  # side by side along x, apart
