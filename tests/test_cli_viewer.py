@@ -6,13 +6,13 @@ from __future__ import annotations
 import json
 import re
 import shutil
-import time
 from pathlib import Path
 from typing import Any
 
 import pytest
 
 from repik.cli import main
+from repik.cli.options import Problem
 
 pytest.importorskip("meshcat", reason="--html needs meshcat (pip install 'repik[viewer]')")
 
@@ -49,16 +49,23 @@ def run(capsys: pytest.CaptureFixture[str], *args: str) -> tuple[int, Any, str]:
     ],
 )
 def test_bad_output_paths_exit_2_before_any_work(
-    capsys: pytest.CaptureFixture[str], tmp_path: Path, command: str, extra: tuple[str, ...], option: str
+    capsys: pytest.CaptureFixture[str],
+    tmp_path: Path,
+    monkeypatch: pytest.MonkeyPatch,
+    command: str,
+    extra: tuple[str, ...],
+    option: str,
 ) -> None:
-    args = [*QUICK[command][:1], *QUICK[command][1:], *(e.replace("{tmp}", str(tmp_path)) for e in extra)]
-    t = time.perf_counter()
+    def no_work(self: Problem) -> None:
+        raise AssertionError("the robot was built before the output paths were checked")
+
+    monkeypatch.setattr(Problem, "build", no_work)  # every command builds its robot first, then computes
+    args = [*QUICK[command], *(e.replace("{tmp}", str(tmp_path)) for e in extra)]
     code, _, err = run(capsys, *args, "--points", "60")
     assert code == 2
     assert err.startswith(f"repik: error: {option}")
     assert err.count("\n") == 1
     assert list(tmp_path.iterdir()) == []
-    assert time.perf_counter() - t < 5.0  # refused before tracking anything (a loose bound, not a timing test)
 
 
 def test_mp4_without_ffmpeg_names_the_program(
