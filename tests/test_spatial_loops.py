@@ -11,6 +11,7 @@ from hypothesis.extra.numpy import arrays
 from scipy.spatial.transform import Rotation
 
 import repik
+import repik.nullspace
 from repik.augmentation import fit_augmentation
 from repik.errors import InvalidArgumentError
 from repik.families import FAMILIES
@@ -219,7 +220,7 @@ def test_solve_many_on_the_panda_matches_single_runs() -> None:
     x0 = arm.fk(Q_READY)
     loop = _circle_through(x0, (0.0, 0.0, 1.0), 0.1)
     # a second entry on the same self-motion manifold: move along the null space, project back
-    N = repik.null_space_rows(arm.jacobian(Q_READY))
+    N = repik.nullspace.null_space_rows(arm.jacobian(Q_READY))
     q_other, ok = repik.project_to_task(arm, Q_READY + 0.3 * N[0], x0)
     assert ok
     batch = repik.solve_many(arm, loop, np.stack([Q_READY, q_other]), points=90)

@@ -15,6 +15,7 @@ from hypothesis.extra.numpy import arrays
 from scipy.spatial.transform import Rotation
 
 import repik
+import repik.nullspace
 from repik.errors import InvalidArgumentError
 from repik.robots.urdf import UrdfArm, packaged_urdf, packaged_urdfs, parse_axes
 
@@ -220,7 +221,7 @@ def test_newton_converges_quadratically_on_rotations() -> None:
             errors.append(float(np.linalg.norm(e)))
             if errors[-1] < 1e-14:
                 break
-            q = q + repik.pseudo_inverse(arm.jacobian(q)) @ e
+            q = q + repik.nullspace.pseudo_inverse(arm.jacobian(q)) @ e
         assert errors[-1] < 1e-13, errors
         assert len(errors) <= 8, errors
         pairs = [(a, b) for a, b in itertools.pairwise(errors) if a < 1e-3 and b > 1e-14]
