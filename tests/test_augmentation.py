@@ -37,6 +37,7 @@ def cloud(arm: PlanarArm, seed: int, size: int = 80) -> np.ndarray:
     return q[np.linalg.det(J @ np.swapaxes(J, -1, -2)) > 0.05][:size]
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("family", sorted(FAMILIES))
 @pytest.mark.parametrize("where", ["loop", "cloud"])
 def test_alternating_alignment_never_increases_the_criterion(

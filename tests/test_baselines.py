@@ -46,6 +46,7 @@ def test_closure_improves_as_the_gain_grows_and_costs_length() -> None:
     assert length[4] > length[3]
 
 
+@pytest.mark.slow
 def test_discrete_scheme_converges_with_the_samples() -> None:
     """The discrete form integrates q' = J# x' + k (I - J# J)(q_init - q): the closure at fixed k settles as
     the number of samples grows (differences shrink at least twofold per doubling)."""

@@ -52,6 +52,7 @@ def test_optimal_json_contract(capsys: pytest.CaptureFixture[str], tmp_path: Pat
     assert np.abs(PlanarArm((1.0,) * 3).fk(q) - x).max() < 1e-9
 
 
+@pytest.mark.slow
 def test_optimal_default_search_and_table(capsys: pytest.CaptureFixture[str], tmp_path: Path) -> None:
     png = tmp_path / "opt.png"
     code, out, _ = run(capsys, "optimal", *ARM3, "--points", "40", "--search-entries", "6", "--plot", str(png))
@@ -74,6 +75,7 @@ def test_optimal_unfinished_run_exits_1_with_json(capsys: pytest.CaptureFixture[
 
 
 # -- repik compare ---------------------------------------------------------------------------------------
+@pytest.mark.slow
 def test_compare_json_rows_and_plot(capsys: pytest.CaptureFixture[str], tmp_path: Path) -> None:
     png = tmp_path / "cmp.png"
     code, p, _ = run(
@@ -117,6 +119,7 @@ def test_compare_json_rows_and_plot(capsys: pytest.CaptureFixture[str], tmp_path
     assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and p["plot"] == str(png)
 
 
+@pytest.mark.slow
 def test_compare_table_and_default_entry(capsys: pytest.CaptureFixture[str]) -> None:
     code, out, _ = run(
         capsys, "compare", *ARM3, "--points", "40", "--families", "linear", "--search-entries", "16"
@@ -127,6 +130,7 @@ def test_compare_table_and_default_entry(capsys: pytest.CaptureFixture[str]) -> 
     assert "random entries (seed 0)" in out
 
 
+@pytest.mark.slow
 def test_compare_on_a_urdf_arm(capsys: pytest.CaptureFixture[str]) -> None:
     """The 7-joint Panda on a spatial circle through its ready pose (position task, redundancy 4)."""
     from repik.loops import Circle3D

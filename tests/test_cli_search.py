@@ -28,6 +28,7 @@ def test_search_five_links_default_settings(capsys: pytest.CaptureFixture[str]) 
     assert len(data["best"]["q_init_deg"]) == 5
 
 
+@pytest.mark.slow
 def test_search_small_run_json_and_plot(capsys: pytest.CaptureFixture[str], tmp_path) -> None:
     png = tmp_path / "search.png"
     code, out, _ = run(
@@ -76,6 +77,7 @@ def test_search_grid_method_and_table(capsys: pytest.CaptureFixture[str]) -> Non
     assert "72 /" in out  # 36 grid values x 2 elbow branches
 
 
+@pytest.mark.slow
 def test_search_on_a_urdf_pendulum(capsys: pytest.CaptureFixture[str]) -> None:
     code, out, _ = run(
         capsys,
@@ -136,6 +138,7 @@ def test_reproduce_table1_acceptance(capsys: pytest.CaptureFixture[str], tmp_pat
     assert (tmp_path / "table1.md").exists() and (tmp_path / "table1.csv").exists()
 
 
+@pytest.mark.slow
 def test_reproduce_table2_matches_the_paper(capsys: pytest.CaptureFixture[str], tmp_path) -> None:
     code, out, _ = run(capsys, "reproduce", "table2", "--out", str(tmp_path), "--samples", "20", "--json")
     assert code == 0

@@ -85,6 +85,7 @@ def _panda_circle(task: str = "position") -> tuple[UrdfArm, Circle3D, str]:
     return arm, Circle3D(center, normal, radius), spec
 
 
+@pytest.mark.slow
 def test_circle3d_on_the_panda(capsys) -> None:
     arm, _, spec = _panda_circle()
     code, payload, _ = run(
@@ -114,6 +115,7 @@ def test_pose_task_with_rpy_on_the_panda(capsys) -> None:
     assert code == 2 and "--rpy" in err
 
 
+@pytest.mark.slow
 def test_loop_csv_on_the_panda(capsys, tmp_path) -> None:
     arm = UrdfArm(packaged_urdf("panda"), "panda_link8")
     x0 = arm.fk(Q_READY)

@@ -14,6 +14,8 @@ import pytest
 from repik.cli import main
 from repik.cli.options import Problem
 
+pytestmark = pytest.mark.slow
+
 pytest.importorskip("meshcat", reason="--html needs meshcat (pip install 'repik[viewer]')")
 
 ARM3 = ("--arm", "1,1,1", "--circle", "1.5,0.5,0.9")

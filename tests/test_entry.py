@@ -140,6 +140,7 @@ def test_solve_many_equals_solve_one_by_one() -> None:
             np.testing.assert_allclose(single.path, batch[i].path, atol=1e-9)
 
 
+@pytest.mark.slow
 def test_search_counts_and_refinement_on_three_links() -> None:
     arm = PlanarArm((1.0, 1.0, 1.0))
     res = search(arm, CIRCLE, samples=60, seed=0, refine=2, refine_rounds=10, points=180)

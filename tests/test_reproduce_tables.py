@@ -15,6 +15,8 @@ from repik import Circle, PlanarArm, SolveResult, sample_loop, solve, track_pinv
 from repik.cli import main
 from repik.families import FAMILIES
 
+pytestmark = pytest.mark.slow
+
 LOOP = Circle((1.5, 0.5), 0.9)
 FAILURES = {"no_convergence", "singular_jacobian", "singular_augmented_jacobian", "joint_jump", "not_closed"}
 NONLINEAR = sorted(set(FAMILIES) - {"linear"})

@@ -171,6 +171,7 @@ def test_spline_argument_errors() -> None:
 
 
 # -- every algorithm on the 7-joint arm ------------------------------------------------------------------
+@pytest.mark.slow
 def test_panda_position_task_augmented_loop_closes_pinv_drifts() -> None:
     """Acceptance: position task (m = 3, r = 4), a tilted 3D circle inside the workspace."""
     arm = UrdfArm(PANDA, "panda_link8")
@@ -185,6 +186,7 @@ def test_panda_position_task_augmented_loop_closes_pinv_drifts() -> None:
     assert arm.within_limits(res.path).all()
 
 
+@pytest.mark.slow
 def test_panda_pose_task_augmented_loop_closes_pinv_drifts() -> None:
     """Acceptance: pose task (m = 6, r = 1), the same kind of circle with the tool orientation held."""
     arm = UrdfArm(PANDA, "panda_link8", task="pose")
@@ -200,6 +202,7 @@ def test_panda_pose_task_augmented_loop_closes_pinv_drifts() -> None:
     assert pinv.closure_deg > 0.1  # measured 12.9 deg
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("family", sorted(FAMILIES))
 def test_every_family_closes_on_the_panda(family: str) -> None:
     arm = UrdfArm(PANDA, "panda_link8")
@@ -256,6 +259,7 @@ def test_unreachable_point_inside_the_reach_ball_is_a_status() -> None:
         assert "at s = " in result.reason
 
 
+@pytest.mark.slow
 def test_entry_search_runs_on_the_panda() -> None:
     """Random entries projected by Newton onto x(0), the joint limits as acceptability, the full algorithm on
     each accepted entry, refinement on the self-motion manifold: the best loop is closed and within limits."""
@@ -271,6 +275,7 @@ def test_entry_search_runs_on_the_panda() -> None:
     np.testing.assert_allclose(arm.fk(res.best.path), sample_loop(loop, 60), atol=1e-9)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("task", ["position", "pose"])
 def test_optimal_loop_runs_on_the_panda(task: str) -> None:
     """The constraint form (direct transcription) on the 7-joint arm: a closed loop on the X-loop, no longer than

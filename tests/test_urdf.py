@@ -261,6 +261,7 @@ def test_pendulum_urdf_is_the_planar_arm(n: int) -> None:
 TABLE1 = {3: (51.0, -34.0, -52.0), 4: (72.0, -23.0, -69.0, -40.0), 5: (-106.0, 92.0, 14.0, 45.0, 45.0)}
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("n", [3, 4, 5])
 def test_pendulum_urdf_loop_lengths_match_planar_arm(n: int) -> None:
     """Table 1 entries, circle (1.5, 0.5), R = 0.9 (NOTES.md): pinv (eq. 4) and the section-4 algorithm give the
@@ -281,6 +282,7 @@ def test_pendulum_urdf_loop_lengths_match_planar_arm(n: int) -> None:
     assert a.closure_deg <= 1e-8
 
 
+@pytest.mark.slow
 def test_pendulum_pose_task_loops_match_planar_arm() -> None:
     arm = UrdfArm(packaged_urdf("pendulum5"), "tip", task="pose", axes="xy,rz")
     planar = repik.PlanarArm((1.0,) * 5, task="pose")

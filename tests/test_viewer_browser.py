@@ -23,9 +23,12 @@ from repik.viewer.browser import CHROMIUM_NAMES, find_chromium, screenshot  # no
 ARTEFACTS = Path(__file__).resolve().parents[1] / "out" / "browser"
 SIZE = (1000, 700)
 
-pytestmark = pytest.mark.skipif(
-    find_chromium() is None, reason=f"no Chromium to run the page in (none of {', '.join(CHROMIUM_NAMES)} on PATH)"
-)
+pytestmark = [
+    pytest.mark.slow,
+    pytest.mark.skipif(
+        find_chromium() is None, reason=f"no Chromium to run the page in (none of {', '.join(CHROMIUM_NAMES)} on PATH)"
+    ),
+]
 
 
 def swing(q0: np.ndarray, samples: int = 61, amplitude: float = 0.6) -> np.ndarray:
