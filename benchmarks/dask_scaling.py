@@ -1,4 +1,4 @@
-"""Throughput of ``repik sweep --dask local``: 2 workers against 1 worker on the same study (issue 7).
+"""Throughput of ``repik sweep --dask local``: 2 workers against 1 worker on the same study.
 
 The study: the 4-link pendulum, circles centred at (2.5, 0.5) with R = 0.5, 0.75, 1.0, 1.25 (the first
 simulation of section 5), ``--samples`` random entries per radius, both families of Table 3, 360 steps, in
@@ -14,7 +14,7 @@ Usage::
 
     .venv/bin/python benchmarks/dask_scaling.py [--samples 40] [--chunk 10] [--repeat 3] [--local] [--json FILE]
 
-The target of the issue is a speed-up of at least 1.6 with 2 workers on the 2-core machine. The table also
+The target is a speed-up of at least 1.6 with 2 workers on the 2-core machine. The table also
 gives, per run, how busy the workers were (sum of the chunks' compute time over the sweep's wall time) and the
 CPU time a chunk got over its wall time: on a machine shared with other processes the second figure drops
 below 1 and explains a speed-up below 2.
@@ -59,8 +59,7 @@ families = ["linear", "diagonal-quadratic"]
 
 def _warm_up() -> int:
     """Run a tiny chunk on a worker: imports, numba's cached kernels, the numpy path of the quadratic family."""
-    from repik.studies.spec import parse_study
-    from repik.studies.sweep import compute_chunk
+    from repik.studies import compute_chunk, parse_study
 
     plan = parse_study(STUDY.format(samples=2, chunk=2).replace("radius = [0.5, 0.75, 1.0, 1.25]", "radius = 0.5"))
     for chunk in plan.plan().chunks:
@@ -99,8 +98,8 @@ def _unpin_threads() -> None:
 def run_dask(study_text: str, workers: int, folder: Path, tag: str, *, pin: bool = False) -> dict[str, Any]:
     from distributed import Client, LocalCluster
 
-    from repik.studies.spec import parse_study
-    from repik.studies.sweep import WORKER_ENV, run_sweep
+    from repik.studies import parse_study, run_sweep
+    from repik.studies.dask_backend import WORKER_ENV
 
     study = parse_study(study_text)
     t_start = time.perf_counter()
@@ -156,8 +155,7 @@ def _numba_threads() -> dict[str, int]:
 def run_local(study_text: str, folder: Path, tag: str) -> dict[str, Any]:
     import numba
 
-    from repik.studies.spec import parse_study
-    from repik.studies.sweep import run_sweep
+    from repik.studies import parse_study, run_sweep
 
     _warm_up()
     db = folder / f"{tag}.db"

@@ -207,11 +207,11 @@ def test_results_of_a_missing_or_foreign_db(tmp_path: Path, capsys: pytest.Captu
 def test_ctrl_c_exits_130_with_one_line(
     tmp_path: Path, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch
 ) -> None:
-    import repik.studies.sweep
+    import repik.studies.runner
 
     study = tmp_path / "s.toml"
     study.write_text(STUDY)
-    original = repik.studies.sweep.compute_chunk
+    original = repik.studies.runner.compute_chunk
     calls = []
 
     def interrupted_on_the_third(chunk: Any) -> Any:
@@ -220,14 +220,14 @@ def test_ctrl_c_exits_130_with_one_line(
             os.kill(os.getpid(), signal.SIGINT)
         return original(chunk)
 
-    monkeypatch.setattr(repik.studies.sweep, "compute_chunk", interrupted_on_the_third)
+    monkeypatch.setattr(repik.studies.runner, "compute_chunk", interrupted_on_the_third)
     code, out, err = run(capsys, "sweep", str(study), "--json")
     assert code == 130
     assert out["interrupted"] and out["chunks_run"] == 2 and not out["complete"]
     assert err.strip().splitlines() == [
         "repik: interrupted after committing 2 chunk(s) this run; rerun the same command to resume"
     ]
-    monkeypatch.setattr(repik.studies.sweep, "compute_chunk", original)
+    monkeypatch.setattr(repik.studies.runner, "compute_chunk", original)
     code, out, _ = run(capsys, "sweep", str(study), "--json")
     assert code == 0 and out["chunks_before"] == 2 and out["complete"]
 

@@ -1,4 +1,4 @@
-"""The study file (issue 7, section 1): parsing, validation naming the field, cells, entries and chunk keys."""
+"""The study file: parsing, validation naming the field, cells, entries and chunk keys."""
 
 from __future__ import annotations
 
@@ -11,7 +11,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from repik import InvalidArgumentError, PlanarArm
-from repik.studies.spec import load_study, parse_study, stable_hash
+from repik.studies.parse import load_study, parse_study
+from repik.studies.spec import stable_hash
 
 EXAMPLE = Path(__file__).resolve().parents[1] / "examples" / "radius-sweep.toml"
 

@@ -1,4 +1,4 @@
-"""Running a study into SQLite (issue 7): rows equal the algorithm's, resume, SIGKILL and Ctrl-C safety,
+"""Running a study into SQLite: rows equal the algorithm's, resume, SIGKILL and Ctrl-C safety,
 the single-writer rules, Dask, and the summaries of Table 3.
 
 The study is small (a 3-link arm, two radii, two families, 10 entries in chunks of 2, points = 90) so that
@@ -25,16 +25,11 @@ import pytest
 from repik import Circle, InvalidArgumentError, PlanarArm, solve_many
 from repik.cli import main
 from repik.entry import check_configurations, check_paths
-from repik.studies.spec import parse_study
-from repik.studies.sweep import (
-    RESULT_COLUMNS,
-    ChunkResult,
-    compute_chunk,
-    open_database,
-    read_rows,
-    read_summary,
-    run_sweep,
-)
+from repik.studies.compute import RESULT_COLUMNS, ChunkResult, compute_chunk
+from repik.studies.parse import parse_study
+from repik.studies.results import read_rows, read_summary
+from repik.studies.runner import run_sweep
+from repik.studies.store import open_database
 
 STUDY = """
 [study]
@@ -218,7 +213,7 @@ def test_families_of_a_geometry_run_on_the_same_entries(reference: Path) -> None
 
 
 def test_compute_chunk_is_a_pure_function_of_the_chunk(study_file: Path) -> None:
-    from repik.studies.spec import load_study
+    from repik.studies.parse import load_study
 
     chunk = load_study(study_file).plan().chunks[3]
     a, b = compute_chunk(chunk), compute_chunk(chunk)
@@ -348,7 +343,7 @@ def test_ctrl_c_stops_after_committing_what_finished(
     study_file: Path, reference: Path, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
     """A real SIGINT while a chunk is being committed: the commit completes, then the sweep stops."""
-    from repik.studies.sweep import StudyDatabase
+    from repik.studies.store import StudyDatabase
 
     db = tmp_path / "interrupted.db"
     original = StudyDatabase.commit_chunk
@@ -383,7 +378,7 @@ def test_ctrl_c_stops_after_committing_what_finished(
 def test_rows_do_not_depend_on_the_numba_threads(study_file: Path) -> None:
     import numba
 
-    from repik.studies.spec import load_study
+    from repik.studies.parse import load_study
 
     chunk = next(c for c in load_study(study_file).plan().chunks if c.cell.family == "linear")
     before = numba.get_num_threads()

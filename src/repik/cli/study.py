@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import signal
 import sys
 from contextlib import contextmanager
 from pathlib import Path
@@ -15,8 +16,15 @@ from rich.table import Table
 from repik.cli import app
 from repik.cli._common import console, err_console, kv_table, print_json
 from repik.errors import InvalidArgumentError
-from repik.studies.spec import load_study
-from repik.studies.sweep import export_results, plot_results, read_summary, run_sweep
+from repik.studies import (
+    SweepInterrupted,
+    SweepReport,
+    export_results,
+    load_study,
+    plot_results,
+    read_summary,
+    run_sweep,
+)
 
 #: library argument names -> options of these commands
 _OPTIONS = {"db": "--db", "dask": "--dask", "workers": "--workers", "max_chunks": "--max-chunks"}
@@ -25,7 +33,7 @@ _OPTIONS = {"db": "--db", "dask": "--dask", "workers": "--workers", "max_chunks"
 def _as_option(exc: InvalidArgumentError, mapping: dict[str, str]) -> InvalidArgumentError:
     if exc.argument not in mapping:
         return exc
-    return InvalidArgumentError(mapping[exc.argument], str(exc).split(": ", 1)[-1])
+    return InvalidArgumentError(mapping[exc.argument], exc.message)
 
 
 @contextmanager
@@ -77,30 +85,40 @@ def sweep_cmd(
             report = run_sweep(spec, db_path, dask=dask, workers=workers, max_chunks=max_chunks, progress=update)
     except InvalidArgumentError as exc:
         raise _as_option(exc, _OPTIONS) from None
-    payload = report.as_dict()
+    except SweepInterrupted as exc:  # before the first chunk: nothing was committed
+        print(f"repik: {_stopped_by(exc.signal_name)} before any chunk was committed", file=sys.stderr)
+        return 128 + exc.signal_number
     if json_out:
-        print_json(payload)
+        print_json(report.as_dict())
     else:
-        rows = [
-            ("study", report.study),
-            ("database", report.db),
-            ("backend", f"{report.backend} ({report.workers} worker{'s' if report.workers != 1 else ''})"),
-            ("cells", str(report.cells)),
-            ("chunks done / total", f"{report.chunks_done} / {report.chunks_total} ({report.chunks_run} this run)"),
-            ("entries done / total", f"{report.entries_done} / {report.entries_total}"),
-            ("time this run [s]", f"{report.seconds:.1f}"),
-        ]
-        if report.entries_run:
-            rows.append(("entries per second", f"{report.entries_per_second:.2f}"))
-        console.print(kv_table("repik sweep", rows))
+        _print_report(report)
     if report.interrupted:
         print(
-            f"repik: interrupted after committing {report.chunks_run} chunk(s) this run; "
+            f"repik: {_stopped_by(report.stopped_by)} after committing {report.chunks_run} chunk(s) this run; "
             "rerun the same command to resume",
             file=sys.stderr,
         )
-        return 130
+        return 128 + int(getattr(signal, report.stopped_by or "SIGINT"))
     return 0
+
+
+def _stopped_by(signal_name: str | None) -> str:
+    return "interrupted" if signal_name in (None, "SIGINT") else f"stopped by {signal_name}"
+
+
+def _print_report(report: SweepReport) -> None:
+    rows = [
+        ("study", report.study),
+        ("database", report.db),
+        ("backend", f"{report.backend} ({report.workers} worker{'s' if report.workers != 1 else ''})"),
+        ("cells", str(report.cells)),
+        ("chunks done / total", f"{report.chunks_done} / {report.chunks_total} ({report.chunks_run} this run)"),
+        ("entries done / total", f"{report.entries_done} / {report.entries_total}"),
+        ("time this run [s]", f"{report.seconds:.1f}"),
+    ]
+    if report.entries_run:
+        rows.append(("entries per second", f"{report.entries_per_second:.2f}"))
+    console.print(kv_table("repik sweep", rows))
 
 
 def _fmt(v: Any, digits: int = 2) -> str:
@@ -163,21 +181,9 @@ def results_cmd(
     """Per cell the best and worst loops and the counts; Δ between families; exports and plots with --out."""
     try:
         summary = read_summary(db)
+        files, skipped = ([], []) if out is None else _write_out(db, out, summary)
     except InvalidArgumentError as exc:
         raise _as_option(exc, {"db": "DB"}) from None
-    files: list[str] = []
-    skipped: list[str] = []
-    if out is not None:
-        try:
-            out.mkdir(parents=True, exist_ok=True)
-            probe = out / ".write-test"
-            probe.write_text("")
-            probe.unlink()
-        except OSError as exc:
-            raise InvalidArgumentError("--out", f"cannot write to {out}: {exc.strerror}") from None
-        exported = export_results(db, out, summary=summary)
-        files = exported["files"] + plot_results(summary, out)
-        skipped = exported["skipped"]
     if json_out:
         payload = dict(summary)
         payload["deltas"] = [{k: v for k, v in d.items() if k != "delta_values_deg"} for d in summary["deltas"]]
@@ -195,3 +201,16 @@ def results_cmd(
     for s in skipped:
         console.print(f"skipped {escape(s)}", highlight=False)
     return 0
+
+
+def _write_out(db: Path, out: Path, summary: dict[str, Any]) -> tuple[list[str], list[str]]:
+    """The exports and plots of ``--out`` (the folder is checked first): files written, files skipped."""
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+        probe = out / ".write-test"
+        probe.write_text("")
+        probe.unlink()
+    except OSError as exc:
+        raise InvalidArgumentError("--out", f"cannot write to {out}: {exc.strerror}") from None
+    exported = export_results(db, out, summary=summary)
+    return exported["files"] + plot_results(summary, out), exported["skipped"]

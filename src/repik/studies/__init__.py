@@ -1,6 +1,37 @@
-"""Studies at scale: study files (TOML), resumable sweeps into SQLite, the Dask backend, results."""
+"""Studies at scale: study files (TOML), resumable sweeps into SQLite, the Dask backend, results.
 
-from repik.studies.spec import Study, load_study, parse_study
-from repik.studies.sweep import SweepReport, read_summary, run_sweep
+The modules, in the order of the data flow: ``spec`` (the descriptions: study, cells, chunks, plan),
+``fields`` / ``sizes`` / ``parse`` (reading and validating a study file), ``compute`` (one chunk's rows),
+``store`` (the SQLite database), ``dask_backend``, ``runner`` (:func:`run_sweep`) and ``results`` (summary,
+exports, plots). Each imports only the ones before it.
+"""
 
-__all__ = ["Study", "SweepReport", "load_study", "parse_study", "read_summary", "run_sweep"]
+from repik.studies.compute import RESULT_COLUMNS, ChunkResult, compute_chunk
+from repik.studies.parse import load_study, parse_study
+from repik.studies.results import export_results, plot_results, read_rows, read_summary
+from repik.studies.runner import SweepInterrupted, SweepReport, run_sweep
+from repik.studies.sizes import MEMORY_LIMIT_BYTES
+from repik.studies.spec import Cell, Chunk, Plan, Study
+from repik.studies.store import StudyDatabase, open_database
+
+__all__ = [
+    "MEMORY_LIMIT_BYTES",
+    "RESULT_COLUMNS",
+    "Cell",
+    "Chunk",
+    "ChunkResult",
+    "Plan",
+    "Study",
+    "StudyDatabase",
+    "SweepInterrupted",
+    "SweepReport",
+    "compute_chunk",
+    "export_results",
+    "load_study",
+    "open_database",
+    "parse_study",
+    "plot_results",
+    "read_rows",
+    "read_summary",
+    "run_sweep",
+]

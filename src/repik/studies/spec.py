@@ -1,51 +1,26 @@
-"""A study: section 5 of the paper at scale, described in one declarative TOML file (issue 7).
+"""A study's descriptions: arms, loops, entry sampling, cells, chunks and the plan of the work.
 
-A study names arms, loops (a list of values *sweeps* a loop parameter), the sampling of the entry
-configurations and the method. Its cells are the cartesian product
+A study (section 5 of the paper at scale) is the cartesian product
 
     arms x loops x (loop sweeps) x (method sweeps: points, region_size, delta_deg) x families
 
-and each cell is the algorithm of section 4 run on every entry configuration of its geometry. The entries
-of a cell are sampled on the self-motion manifold at ``x(0)`` deterministically from the study seed and the
-cell's geometry (arm and loop), so that every family and every method setting of one geometry runs on the
-*same* entries, as Table 3 compares them. A cell's entries are split into chunks of ``chunk_size``, each
-with a stable key (a hash of the cell's parameters and the chunk index): the unit of work and of commit of
-:mod:`repik.sweep`.
-
-Everything is validated before any work. An error is an :class:`~repik.errors.InvalidArgumentError` whose
-argument is the offending field, e.g. ``loops[0].circle.radius`` (0-based indices of ``[[loops]]``):
-unknown keys, wrong types, empty lists, unknown families and loops out of reach of an arm.
-
-Example (``examples/radius-sweep.toml``)::
-
-    [study]
-    name = "radius-sweep"
-
-    [[arms]]
-    links = [1, 1, 1, 1]
-
-    [[loops]]
-    circle = { center = [2.5, 0.5], radius = [0.25, 0.5, 0.75, 1.0, 1.25] }   # a list sweeps
-
-    [entries]
-    samples = 500
-    seed = 0
-
-    [method]
-    families = ["linear", "diagonal-quadratic"]
+of :class:`Cell` objects, each the algorithm of section 4 run on every entry configuration of its geometry.
+The entries of a cell are sampled on the self-motion manifold at ``x(0)`` deterministically from the study
+seed and the cell's geometry (arm and loop), so that every family and every method setting of one geometry
+runs on the *same* entries, as Table 3 compares them. A cell's entries are split into chunks of
+``chunk_size``, each with a stable key (a hash of the cell's parameters and the chunk index): the unit of
+work and of commit of a sweep. :func:`repik.studies.parse_study` builds a :class:`Study` from a TOML file;
+:meth:`Study.plan` samples the entries and cuts the chunks.
 """
 
 from __future__ import annotations
 
 import hashlib
-import itertools
 import json
 import math
-import tomllib
-from collections.abc import Callable, Iterable, Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from functools import cached_property
-from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -53,11 +28,8 @@ from numpy.typing import NDArray
 
 from repik.entry import EntrySet, grid_entries, random_entries
 from repik.errors import InvalidArgumentError
-from repik.families import FAMILIES
 from repik.loops import Circle, Ellipse, Loop, Polyline
-from repik.options import DEFAULT_DELTA_DEG
 from repik.robots.planar import PlanarArm
-from repik.task import prepare_loop
 
 __all__ = [
     "ArmSpec",
@@ -68,16 +40,12 @@ __all__ = [
     "LoopSpec",
     "Plan",
     "Study",
-    "load_study",
-    "parse_study",
+    "sample_entries",
     "stable_hash",
 ]
 
 FloatArray = NDArray[np.float64]
 
-#: keys allowed in each table of a study file
-SECTIONS = ("study", "arms", "loops", "entries", "method", "acceptability")
-LOOP_KINDS = ("circle", "ellipse", "polyline")
 DEFAULT_SAMPLES = 300
 DEFAULT_CHUNK_SIZE = 50
 
@@ -331,7 +299,7 @@ class Study:
         for i, cell in enumerate(self.cells):
             gk = cell.geometry_key
             if gk not in cache:
-                cache[gk] = _sample_entries(cell)
+                cache[gk] = sample_entries(cell)
             entry_set = cache[gk]
             q = np.ascontiguousarray(entry_set.q, dtype=np.float64)
             q.setflags(write=False)
@@ -352,7 +320,9 @@ class Study:
         return Plan(study=self, cells=tuple(plans))
 
 
-def _sample_entries(cell: Cell) -> EntrySet:
+def sample_entries(cell: Cell) -> EntrySet:
+    """The entry configurations of a cell's geometry (grid or random draws, see :class:`EntrySpec`); none at
+    all is bad input of the study, named by the sampling field."""
     robot = cell.arm.robot()
     x0 = np.asarray(cell.loop.make()(0.0), dtype=np.float64)
     spec = cell.entries
@@ -369,375 +339,3 @@ def _sample_entries(cell: Cell) -> EntrySet:
             f"({cell.loop.describe()}): {entry_set.generated} candidates, none converged",
         )
     return entry_set
-
-
-# -- parsing -------------------------------------------------------------------------------------------------
-def _type_name(value: Any) -> str:
-    return {bool: "boolean", int: "integer", float: "float", str: "string", list: "array", dict: "table"}.get(
-        type(value), type(value).__name__
-    )
-
-
-def _got(value: Any) -> str:
-    text = repr(value) if not isinstance(value, (dict, list)) else json.dumps(value, default=str)
-    if len(text) > 60:
-        text = text[:57] + "..."
-    return f"got {text} ({_type_name(value)})"
-
-
-def _table(value: Any, path: str) -> dict[str, Any]:
-    if not isinstance(value, dict):
-        raise InvalidArgumentError(path, f"expected a table, {_got(value)}")
-    return value
-
-
-def _keys(table: dict[str, Any], path: str, allowed: Iterable[str], required: Iterable[str] = ()) -> None:
-    allowed = tuple(allowed)
-    for key in table:
-        if key not in allowed:
-            raise InvalidArgumentError(
-                f"{path}.{key}" if path else key, f"unknown key; expected one of {', '.join(allowed)}"
-            )
-    for key in required:
-        if key not in table:
-            raise InvalidArgumentError(f"{path}.{key}" if path else key, "is required")
-
-
-def _number(value: Any, path: str, *, minimum: float | None = None, strict: bool = False) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise InvalidArgumentError(path, f"expected a number, {_got(value)}")
-    v = float(value)
-    if not math.isfinite(v):
-        raise InvalidArgumentError(path, f"must be finite, got {value!r}")
-    if minimum is not None and (v < minimum or (strict and v == minimum)):
-        raise InvalidArgumentError(
-            path, f"must be {'greater than' if strict else 'at least'} {minimum:g}, got {value!r}"
-        )
-    return v
-
-
-def _integer(value: Any, path: str, *, minimum: int) -> int:
-    if isinstance(value, bool) or not isinstance(value, int):
-        raise InvalidArgumentError(path, f"expected an integer, {_got(value)}")
-    if value < minimum:
-        raise InvalidArgumentError(path, f"must be at least {minimum}, got {value}")
-    return int(value)
-
-
-def _string(value: Any, path: str, choices: Iterable[str]) -> str:
-    choices = tuple(choices)
-    if not isinstance(value, str):
-        raise InvalidArgumentError(path, f"expected a string ({' | '.join(choices)}), {_got(value)}")
-    if value not in choices:
-        raise InvalidArgumentError(path, f"unknown value {value!r}; choose one of {', '.join(choices)}")
-    return value
-
-
-def _pair(value: Any, path: str, *, positive: bool = False) -> tuple[float, float]:
-    if not isinstance(value, list) or len(value) != 2:
-        raise InvalidArgumentError(path, f"expected a pair [a, b] of numbers, {_got(value)}")
-    a, b = (_number(v, f"{path}[{i}]", minimum=0.0 if positive else None, strict=positive) for i, v in enumerate(value))
-    return a, b
-
-
-def _sweep_scalar(value: Any, path: str, parse: Callable[[Any, str], Any]) -> list[Any]:
-    """A number or a non-empty list of numbers (a list sweeps)."""
-    if isinstance(value, list):
-        if not value:
-            raise InvalidArgumentError(path, "is an empty list (give one value or a non-empty list to sweep)")
-        return [parse(v, f"{path}[{i}]") for i, v in enumerate(value)]
-    return [parse(value, path)]
-
-
-def _sweep_pair(value: Any, path: str, *, positive: bool = False) -> list[tuple[float, float]]:
-    """A pair ``[a, b]`` or a non-empty list of pairs (a list sweeps)."""
-    if isinstance(value, list) and not value:
-        raise InvalidArgumentError(path, "is an empty list (give one pair [a, b] or a non-empty list of pairs)")
-    if isinstance(value, list) and all(isinstance(v, list) for v in value):
-        return [_pair(v, f"{path}[{i}]", positive=positive) for i, v in enumerate(value)]
-    return [_pair(value, path, positive=positive)]
-
-
-def _parse_arm(value: Any, path: str) -> ArmSpec:
-    table = _table(value, path)
-    _keys(table, path, ("links", "task", "joint_limits_deg"), required=("links",))
-    links_value = table["links"]
-    if not isinstance(links_value, list):
-        raise InvalidArgumentError(f"{path}.links", f"expected an array of link lengths, {_got(links_value)}")
-    links = tuple(_number(v, f"{path}.links[{i}]", minimum=0.0, strict=True) for i, v in enumerate(links_value))
-    task = _string(table.get("task", "position"), f"{path}.task", ("position", "pose"))
-    m = 2 if task == "position" else 3
-    if len(links) <= m:
-        raise InvalidArgumentError(
-            f"{path}.links", f"{len(links)} links are not redundant for a {task} task (m = {m}): give at least {m + 1}"
-        )
-    limits = None
-    if "joint_limits_deg" in table:
-        lim = table["joint_limits_deg"]
-        lpath = f"{path}.joint_limits_deg"
-        if isinstance(lim, list) and len(lim) == 2 and not any(isinstance(v, list) for v in lim):
-            lo, hi = _pair(lim, lpath)
-            limits = ((lo,) * len(links), (hi,) * len(links))
-        elif isinstance(lim, list) and len(lim) == 2 and all(isinstance(v, list) for v in lim):
-            sides = []
-            for s, side in enumerate(lim):
-                if len(side) != len(links):
-                    raise InvalidArgumentError(
-                        f"{lpath}[{s}]", f"expected {len(links)} angles (one a joint), got {len(side)}"
-                    )
-                sides.append(tuple(_number(v, f"{lpath}[{s}][{i}]") for i, v in enumerate(side)))
-            limits = (sides[0], sides[1])
-        else:
-            raise InvalidArgumentError(
-                lpath, f"expected [lower, upper] or [[lower...], [upper...]] in degrees, {_got(lim)}"
-            )
-        if any(lo >= hi for lo, hi in zip(*limits, strict=True)):
-            raise InvalidArgumentError(lpath, "every lower limit must be below its upper limit")
-    return ArmSpec(links=links, task=task, joint_limits_deg=limits)
-
-
-def _orientation(table: dict[str, Any], path: str) -> list[float | None]:
-    if "orientation_deg" not in table:
-        return [None]
-    return _sweep_scalar(table["orientation_deg"], f"{path}.orientation_deg", lambda v, p: _number(v, p))
-
-
-def _parse_loop(value: Any, path: str, base_dir: Path | None) -> list[LoopSpec]:
-    table = _table(value, path)
-    _keys(table, path, LOOP_KINDS)
-    kinds = [k for k in LOOP_KINDS if k in table]
-    if len(kinds) != 1:
-        raise InvalidArgumentError(path, f"give exactly one of {', '.join(LOOP_KINDS)} (got {len(kinds)})")
-    kind = kinds[0]
-    path = f"{path}.{kind}"
-    inner = _table(table[kind], path)
-    positive = lambda v, p: _number(v, p, minimum=0.0, strict=True)  # noqa: E731
-    if kind == "circle":
-        _keys(inner, path, ("center", "radius", "orientation_deg"), required=("center", "radius"))
-        centers = _sweep_pair(inner["center"], f"{path}.center")
-        radii = _sweep_scalar(inner["radius"], f"{path}.radius", positive)
-        return [
-            LoopSpec("circle", _drop_none({"center": list(c), "radius": r, "orientation_deg": o}))
-            for c, r, o in itertools.product(centers, radii, _orientation(inner, path))
-        ]
-    if kind == "ellipse":
-        _keys(inner, path, ("center", "semi_axes", "angle_deg", "orientation_deg"), required=("center", "semi_axes"))
-        centers = _sweep_pair(inner["center"], f"{path}.center")
-        axes = _sweep_pair(inner["semi_axes"], f"{path}.semi_axes", positive=True)
-        angles = _sweep_scalar(inner.get("angle_deg", 0.0), f"{path}.angle_deg", lambda v, p: _number(v, p))
-        return [
-            LoopSpec(
-                "ellipse",
-                _drop_none({"center": list(c), "semi_axes": list(ax), "angle_deg": a, "orientation_deg": o}),
-            )
-            for c, ax, a, o in itertools.product(centers, axes, angles, _orientation(inner, path))
-        ]
-    _keys(inner, path, ("waypoints", "csv", "orientation_deg"))
-    if ("waypoints" in inner) == ("csv" in inner):
-        raise InvalidArgumentError(path, 'give exactly one of waypoints = [[x, y], ...] and csv = "FILE"')
-    orients_deg = None
-    if "csv" in inner:
-        csv_value = inner["csv"]
-        if not isinstance(csv_value, str):
-            raise InvalidArgumentError(f"{path}.csv", f"expected a file name, {_got(csv_value)}")
-        csv_path = Path(csv_value)
-        if not csv_path.is_absolute() and base_dir is not None:
-            csv_path = base_dir / csv_path
-        try:
-            poly = Polyline.from_csv(csv_path)
-        except InvalidArgumentError as exc:
-            raise InvalidArgumentError(f"{path}.csv", str(exc).split(": ", 1)[-1]) from None
-        if poly.waypoints.shape[1] != 2:
-            raise InvalidArgumentError(f"{path}.csv", "a planar arm needs x,y waypoints (no z column)")
-        waypoints = poly.waypoints[:-1].tolist()
-        if poly.orientations is not None:
-            orients_deg = np.rad2deg(poly.orientations[:-1]).tolist()
-    else:
-        wp = inner["waypoints"]
-        if not isinstance(wp, list) or len(wp) < 3:
-            raise InvalidArgumentError(f"{path}.waypoints", f"expected at least 3 waypoints [[x, y], ...], {_got(wp)}")
-        waypoints = [list(_pair(v, f"{path}.waypoints[{i}]")) for i, v in enumerate(wp)]
-    orientation = None
-    if "orientation_deg" in inner:
-        orientation = _number(inner["orientation_deg"], f"{path}.orientation_deg")
-    spec = LoopSpec(
-        "polyline",
-        _drop_none({"waypoints": waypoints, "orientation_deg": orientation, "orientations_deg": orients_deg}),
-    )
-    try:
-        spec.make()
-    except InvalidArgumentError as exc:
-        raise InvalidArgumentError(f"{path}.waypoints", str(exc).split(": ", 1)[-1]) from None
-    return [spec]
-
-
-def _drop_none(d: dict[str, Any]) -> dict[str, Any]:
-    return {k: v for k, v in d.items() if v is not None}
-
-
-def _parse_entries(value: Any) -> EntrySpec:
-    table = _table(value, "entries")
-    _keys(table, "entries", ("samples", "seed", "method", "grid_step_deg", "chunk_size"))
-    method = _string(table.get("method", "random"), "entries.method", ("random", "grid"))
-    return EntrySpec(
-        samples=_integer(table.get("samples", DEFAULT_SAMPLES), "entries.samples", minimum=1),
-        seed=_integer(table.get("seed", 0), "entries.seed", minimum=0),
-        method=method,
-        grid_step_deg=_number(table.get("grid_step_deg", 30.0), "entries.grid_step_deg", minimum=0.0, strict=True),
-        chunk_size=_integer(table.get("chunk_size", DEFAULT_CHUNK_SIZE), "entries.chunk_size", minimum=1),
-    )
-
-
-def _parse_method(value: Any) -> dict[str, Any]:
-    table = _table(value, "method")
-    _keys(table, "method", ("families", "points", "region_size", "delta_deg", "max_iterations"))
-    fams = table.get("families", ["linear"])
-    if not isinstance(fams, list):
-        raise InvalidArgumentError("method.families", f"expected an array of family names, {_got(fams)}")
-    if not fams:
-        raise InvalidArgumentError("method.families", "is an empty list (name at least one family)")
-    families = [_string(f, f"method.families[{i}]", FAMILIES) for i, f in enumerate(fams)]
-    if len(set(families)) != len(families):
-        raise InvalidArgumentError("method.families", f"names a family twice: {families}")
-    return {
-        "families": families,
-        "points": _sweep_scalar(table.get("points", 360), "method.points", lambda v, p: _integer(v, p, minimum=3)),
-        "region_size": _sweep_scalar(
-            table.get("region_size", 100), "method.region_size", lambda v, p: _integer(v, p, minimum=1)
-        ),
-        "delta_deg": _sweep_scalar(
-            table.get("delta_deg", DEFAULT_DELTA_DEG), "method.delta_deg", lambda v, p: _number(v, p, minimum=0.0)
-        ),
-        "max_iterations": _integer(table.get("max_iterations", 30), "method.max_iterations", minimum=1),
-    }
-
-
-def _array_of_tables(doc: dict[str, Any], key: str) -> list[Any]:
-    if key not in doc:
-        raise InvalidArgumentError(key, f"is required: at least one [[{key}]] table")
-    value = doc[key]
-    if isinstance(value, dict):
-        raise InvalidArgumentError(key, f"expected an array of tables: write [[{key}]], not [{key}]")
-    if not isinstance(value, list):
-        raise InvalidArgumentError(key, f"expected an array of tables [[{key}]], {_got(value)}")
-    if not value:
-        raise InvalidArgumentError(key, f"is an empty list: give at least one [[{key}]] table")
-    return value
-
-
-def _check_reach(arm: ArmSpec, arm_index: int, loop: LoopSpec, loop_index: int, points: Iterable[int]) -> None:
-    """An unreachable loop is bad input of the study, named by its field (and the arm it misses)."""
-    kind_path = f"loops[{loop_index}].{loop.kind}"
-    if arm.task == "pose" and "orientation_deg" not in loop.params and "orientations_deg" not in loop.params:
-        raise InvalidArgumentError(
-            f"{kind_path}.orientation_deg",
-            f"arms[{arm_index}] has a pose task: give the constant tip orientation of the loop in degrees",
-        )
-    robot = arm.robot()
-    loop_obj = loop.make()
-    for s in sorted(set(points)):
-        try:
-            prepare_loop(robot, loop_obj, s)
-        except InvalidArgumentError as exc:
-            detail = str(exc).split(": ", 1)[-1]
-            links = ", ".join(f"{v:g}" for v in arm.links)
-            raise InvalidArgumentError(
-                kind_path, f"{loop.describe()} is out of reach of arms[{arm_index}] (links {links}): {detail}"
-            ) from None
-
-
-def parse_study(
-    text: str, *, base_dir: str | Path | None = None, name: str | None = None, path: str | None = None
-) -> Study:
-    """Parse and validate a study from TOML ``text`` (see the module docstring); ``base_dir`` resolves
-    relative file names (polyline CSVs); ``name`` is the default study name."""
-    try:
-        doc = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        raise InvalidArgumentError("STUDY", f"is not valid TOML: {exc}") from None
-    _keys(doc, "", SECTIONS)
-    base = Path(base_dir) if base_dir is not None else None
-    head = _table(doc.get("study", {}), "study")
-    _keys(head, "study", ("name", "description"))
-    study_name = head.get("name", name or "study")
-    if not isinstance(study_name, str) or not study_name.strip():
-        raise InvalidArgumentError("study.name", f"expected a non-empty string, {_got(study_name)}")
-    description = head.get("description", "")
-    if not isinstance(description, str):
-        raise InvalidArgumentError("study.description", f"expected a string, {_got(description)}")
-    arms = [_parse_arm(v, f"arms[{i}]") for i, v in enumerate(_array_of_tables(doc, "arms"))]
-    loops = [_parse_loop(v, f"loops[{j}]", base) for j, v in enumerate(_array_of_tables(doc, "loops"))]
-    entries = _parse_entries(doc.get("entries", {}))
-    method = _parse_method(doc.get("method", {}))
-    acc = _table(doc.get("acceptability", {}), "acceptability")
-    _keys(acc, "acceptability", ("self_collision",))
-    self_collision = acc.get("self_collision", True)
-    if not isinstance(self_collision, bool):
-        raise InvalidArgumentError("acceptability.self_collision", f"expected true or false, {_got(self_collision)}")
-
-    cells: list[Cell] = []
-    seen: set[str] = set()
-    for (i, arm), (j, instances) in itertools.product(enumerate(arms), enumerate(loops)):
-        for loop in instances:
-            loop_t = loop.for_task(arm.task)
-            _check_reach(arm, i, loop_t, j, method["points"])
-            for pts, reg, dlt, fam in itertools.product(
-                method["points"], method["region_size"], method["delta_deg"], method["families"]
-            ):
-                cell = Cell(
-                    index=len(cells),
-                    arm_index=i,
-                    loop_index=j,
-                    arm=arm,
-                    loop=loop_t,
-                    family=fam,
-                    points=pts,
-                    region_size=reg,
-                    delta_deg=dlt,
-                    max_iterations=method["max_iterations"],
-                    self_collision=self_collision,
-                    entries=entries,
-                )
-                if cell.key in seen:  # e.g. an orientation sweep seen by a position-task arm
-                    continue
-                seen.add(cell.key)
-                cells.append(cell)
-    canonical = {
-        "study": {"name": study_name, "description": description},
-        "arms": [a.params() for a in arms],
-        "loops": [[{"kind": s.kind, **dict(s.params)} for s in inst] for inst in loops],
-        "entries": {
-            "samples": entries.samples,
-            "seed": entries.seed,
-            "method": entries.method,
-            "grid_step_deg": entries.grid_step_deg,
-            "chunk_size": entries.chunk_size,
-        },
-        "method": method,
-        "acceptability": {"self_collision": self_collision},
-    }
-    return Study(
-        name=study_name,
-        description=description,
-        cells=tuple(cells),
-        entries=entries,
-        families=tuple(method["families"]),
-        canonical=canonical,
-        source=text,
-        path=path,
-    )
-
-
-def load_study(path: str | Path) -> Study:
-    """Read, parse and validate a study file. Errors name the field, and the file at the end."""
-    p = Path(path)
-    try:
-        text = p.read_text(encoding="utf-8")
-    except (OSError, UnicodeDecodeError) as exc:
-        why = exc.strerror if isinstance(exc, OSError) else "not UTF-8 text"
-        raise InvalidArgumentError("STUDY", f"cannot read {p}: {why}") from None
-    try:
-        return parse_study(text, base_dir=p.parent, name=p.stem, path=str(p))
-    except InvalidArgumentError as exc:
-        detail = str(exc).split(": ", 1)[-1]
-        raise InvalidArgumentError(exc.argument, f"{detail} (in {p.name})") from None
