@@ -256,3 +256,96 @@ def test_sweep_on_a_scheduler_address(
     query = "SELECT cell_key, entry_index, status, length_deg, coefficients FROM results ORDER BY 1, 2"
     with sqlite3.connect(db) as a, sqlite3.connect(reference) as b:
         assert a.execute(query).fetchall() == b.execute(query).fetchall()
+
+
+# -- hardening: nothing written on bad input, damaged stores, directories ---------------------------------------
+def _left_behind(folder: Path, db: Path) -> list[str]:
+    """The database, its lock and its WAL files, where present."""
+    names = [db.name, db.name + ".lock", db.name + "-wal", db.name + "-shm"]
+    return [n for n in names if (folder / n).exists()]
+
+
+@pytest.mark.parametrize(
+    ("old", "new", "field", "words"),
+    [
+        (
+            "samples = 4",
+            'method = "grid"\ngrid_step_deg = 0.0001',
+            "entries.grid_step_deg",
+            "0.0001 deg would make 9.33e+19 grid candidates",
+        ),
+        ("points = 60", "points = 10000000000", "method.points", "10000000000 steps would need about"),
+    ],
+)
+def test_a_study_too_big_fails_before_any_work(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], old: str, new: str, field: str, words: str
+) -> None:
+    study = tmp_path / "big.toml"
+    study.write_text(STUDY.replace("links = [1, 1, 1]", "links = [1, 1, 1, 1, 1]").replace(old, new))
+    code, out, err = run(capsys, "sweep", str(study), "--json")
+    assert code == 2 and out == ""
+    lines = err.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith(f"repik: error: {field}: ") and words in lines[0]
+    assert "iB" in lines[0] and "the limit is" in lines[0] and "big.toml" in lines[0]
+    assert _left_behind(tmp_path, tmp_path / "big.db") == []
+
+
+def test_dask_errors_leave_nothing_behind(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """``--dask local --workers 0`` and an unreachable scheduler: exit 2, and no database nor lock file."""
+    pytest.importorskip("distributed")
+    import repik.studies.dask_backend
+
+    study = tmp_path / "s.toml"
+    study.write_text(STUDY)
+    code, _, err = run(capsys, "sweep", str(study), "--dask", "local", "--workers", "0")
+    assert code == 2 and err.strip().splitlines() == ["repik: error: --workers: must be at least 1, got 0"]
+    assert _left_behind(tmp_path, tmp_path / "s.db") == []
+    connect = repik.studies.dask_backend.connect  # the command line waits 20 s for a scheduler: 1 s here
+    monkeypatch.setattr(repik.studies.dask_backend, "connect", lambda d, w, timeout: connect(d, w, timeout=1.0))
+    code, out, err = run(capsys, "sweep", str(study), "--dask", "tcp://127.0.0.1:1", "--json")
+    assert code == 2 and out == ""
+    lines = err.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("repik: error: --dask: cannot connect to the scheduler")
+    assert _left_behind(tmp_path, tmp_path / "s.db") == []
+
+
+def test_a_damaged_db_is_exit_2_and_never_complete(
+    finished: tuple[Path, Path, dict[str, Any]], tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """8 KB of random bytes (fixed seed) written over the middle of a finished database: ``results`` and
+    ``sweep`` say it is damaged and what to do (exit 2, one line), and leave the file as it was."""
+    import random
+
+    study, reference, _ = finished
+    db = tmp_path / "damaged.db"
+    data = bytearray(reference.read_bytes())
+    assert len(data) >= 16384
+    middle = len(data) // 2 - 4096
+    data[middle : middle + 8192] = random.Random(8).randbytes(8192)
+    db.write_bytes(bytes(data))
+    for args in (
+        ["results", str(db)],
+        ["results", str(db), "--json"],
+        ["sweep", str(study), "--db", str(db), "--json"],
+    ):
+        code, out, err = run(capsys, *args)
+        assert code == 2 and out == "", args
+        lines = err.strip().splitlines()
+        option = "DB" if args[0] == "results" else "--db"
+        assert len(lines) == 1 and lines[0].startswith(f"repik: error: {option}: {db} is damaged"), lines
+        assert "move it away and run repik sweep again" in lines[0]
+        assert db.read_bytes() == bytes(data)
+        assert _left_behind(tmp_path, db) == ["damaged.db"]
+
+
+def test_results_of_a_directory(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    code, _, err = run(capsys, "results", str(tmp_path))
+    assert code == 2
+    assert err.strip().splitlines() == [
+        f"repik: error: DB: {tmp_path} is a directory, not a study database: give the .db file written by repik sweep"
+    ]
+    (tmp_path / "a.db").write_bytes(b"")
+    code, _, err = run(capsys, "results", str(tmp_path))
+    assert code == 2 and "is a directory" in err and "(it holds a.db)" in err

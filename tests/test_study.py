@@ -3,7 +3,9 @@
 from __future__ import annotations
 
 import itertools
+import re
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pytest
@@ -12,6 +14,7 @@ from hypothesis import strategies as st
 
 from repik import InvalidArgumentError, PlanarArm
 from repik.studies.parse import load_study, parse_study
+from repik.studies.sizes import format_bytes
 from repik.studies.spec import stable_hash
 
 EXAMPLE = Path(__file__).resolve().parents[1] / "examples" / "radius-sweep.toml"
@@ -235,3 +238,85 @@ def test_load_study_names_the_file(tmp_path: Path) -> None:
     with pytest.raises(InvalidArgumentError) as exc:
         load_study(tmp_path / "missing.toml")
     assert exc.value.argument == "STUDY"
+
+
+# -- sizes: refused before anything is allocated ---------------------------------------------------------------
+@pytest.mark.parametrize(
+    ("edit", "field", "words"),
+    [
+        # the paper's grid on a 5-link arm at 1e-4 deg: (3.6e6)^3 points, two branches each
+        (("samples = 6", 'method = "grid"\ngrid_step_deg = 0.0001'), "entries.grid_step_deg", "9.33e+19 grid"),
+        (("points = 90", "points = 10000000000"), "method.points", "10000000000 steps"),
+        (("points = 90", "points = [90, 10000000000]"), "method.points", "10000000000 steps"),
+        (("points = 90", "points = 90\nregion_size = 10000000000"), "method.region_size", "10000000000 region points"),
+        (("samples = 6", "samples = 10000000000"), "entries.samples", "10000000000 draws"),
+        # each entry is small, a chunk of 10^6 entries at 10^5 steps is not
+        (("samples = 6\nchunk_size = 4", "samples = 1000000\nchunk_size = 1000000"), None, None),
+        # 5 x 10^6 chunks of one entry: the plan alone
+        (("samples = 6\nchunk_size = 4", "samples = 1000000\nchunk_size = 1"), "entries.chunk_size", "chunks over"),
+    ],
+)
+def test_a_study_too_big_is_refused_when_parsed(edit: tuple[str, str], field: str | None, words: str | None) -> None:
+    """The error names the field and gives the estimate and the limit; it comes from parse_study, before any
+    sampling (a grid of 1e20 candidates would otherwise be allocated by the plan)."""
+    old, new = edit
+    text = BASE.replace("points = 90", "points = 100000") if field is None else BASE
+    text = text.replace("radius = 0.5", "radius = [0.3, 0.4, 0.5, 0.6, 0.7]")
+    text = text.replace("links = [1, 1, 1]", "links = [1, 1, 1, 1, 1]").replace("[1.5, 0.5]", "[2.5, 0.5]")
+    assert old in text
+    with pytest.raises(InvalidArgumentError) as exc:
+        parse_study(text.replace(old, new, 1))
+    assert exc.value.argument == (field or "entries.chunk_size")
+    message = exc.value.message
+    assert words is None or words in message
+    assert "the limit is 4 GiB" in message and "about " in message
+    assert re.search(r"about [0-9.]+ [KMGTPEZY]iB", message), message
+
+
+def test_sizes_at_the_limit_are_accepted() -> None:
+    """The example study and a fine grid of a 3-link arm (0.01 deg: 72 000 candidates) are far below it."""
+    assert len(load_study(EXAMPLE).cells) == 10
+    text = BASE.replace("samples = 6", 'method = "grid"\ngrid_step_deg = 0.01')
+    assert parse_study(text).entries.grid_step_deg == 0.01
+
+
+def test_format_bytes() -> None:
+    assert format_bytes(512) == "512 B"
+    assert format_bytes(4 * 2**30) == "4 GiB"
+    assert format_bytes(1.5 * 2**40) == "1.5 TiB"
+    assert format_bytes(float("inf")).startswith("more than")
+
+
+@pytest.mark.parametrize(("n", "family"), [(3, "quadratic"), (4, "harmonic"), (5, "linear")])
+def test_memory_estimates_bound_what_numpy_allocates(n: int, family: str) -> None:
+    """The estimates of the size checks are upper bounds of the peak that tracemalloc sees (numpy's arrays)
+    while sampling the entries and computing a chunk, so a refused study would really not have fitted."""
+    import tracemalloc
+
+    from repik.entry import grid_entries, random_entries
+    from repik.studies.compute import compute_chunk
+    from repik.studies.sizes import GRID_BYTES_PER_JOINT, RANDOM_BYTES_PER_JOINT, chunk_bytes, grid_candidates
+    from repik.studies.spec import ArmSpec
+
+    def peak(run: Any) -> int:
+        tracemalloc.start()
+        try:
+            run()
+            return tracemalloc.get_traced_memory()[1]
+        finally:
+            tracemalloc.stop()
+
+    centre = (1.5, 0.5) if n == 3 else (2.5, 0.5)
+    text = (
+        f"[[arms]]\nlinks = {[1] * n}\n[[loops]]\ncircle = {{ center = [{centre[0]}, {centre[1]}], radius = 0.5 }}\n"
+        f'[entries]\nsamples = 3\nchunk_size = 3\n[method]\nfamilies = ["{family}"]\npoints = 100\nregion_size = 200\n'
+        "max_iterations = 3\n"
+    )
+    chunk = parse_study(text).plan().chunks[0]
+    compute_chunk(chunk)  # compiled kernels and caches first
+    assert peak(lambda: compute_chunk(chunk)) <= chunk_bytes(n, len(chunk), points=100, region_size=200)
+    arm, x0 = PlanarArm((1.0,) * n), np.array(centre) + [0.5, 0.0]
+    step = {3: 0.05, 4: 2.0, 5: 12.0}[n]
+    grid_need = grid_candidates(ArmSpec((1.0,) * n), step) * GRID_BYTES_PER_JOINT * n
+    assert peak(lambda: grid_entries(arm, x0, step_deg=step)) <= grid_need
+    assert peak(lambda: random_entries(arm, x0, samples=5000)) <= 5000 * RANDOM_BYTES_PER_JOINT * n

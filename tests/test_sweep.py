@@ -375,6 +375,36 @@ def test_ctrl_c_stops_after_committing_what_finished(
     assert_same_rows(rows_of(db), rows_of(reference))
 
 
+def test_sigterm_stops_like_ctrl_c(study_file: Path, reference: Path, tmp_path: Path) -> None:
+    """SIGTERM (what batch schedulers send) right after the first commit of a ``repik sweep`` process: the
+    chunks that had finished are committed, the report says interrupted, one line says so, the exit code is
+    128 + 15, the lock file is gone, and rerunning resumes to exactly the rows of an uninterrupted run."""
+    db = tmp_path / "terminated.db"
+    proc = sweep_process(study_file, db, "--json")
+    wait_for_commit(proc, db, 0)
+    assert proc.poll() is None, "the sweep finished before the signal"
+    proc.send_signal(signal.SIGTERM)
+    out, err = proc.communicate(timeout=120)
+    assert proc.returncode == 128 + signal.SIGTERM, err
+    report = json.loads(out)
+    assert report["interrupted"] and not report["complete"] and report["chunks_run"] >= 1
+    assert err.strip().splitlines() == [
+        f"repik: stopped by SIGTERM after committing {report['chunks_run']} chunk(s) this run; "
+        "rerun the same command to resume"
+    ]
+    assert assert_consistent(db) == report["chunks_run"]
+    assert not db.with_name(db.name + ".lock").exists()
+    resumed = run_sweep(study_file, db)
+    assert resumed.complete and resumed.chunks_before == report["chunks_run"]
+    assert_same_rows(rows_of(db), rows_of(reference))
+
+
+def test_signals_are_restored_after_a_sweep(study_file: Path, tmp_path: Path) -> None:
+    before = signal.getsignal(signal.SIGINT), signal.getsignal(signal.SIGTERM)
+    run_sweep(study_file, tmp_path / "x.db", max_chunks=1)
+    assert (signal.getsignal(signal.SIGINT), signal.getsignal(signal.SIGTERM)) == before
+
+
 def test_rows_do_not_depend_on_the_numba_threads(study_file: Path) -> None:
     import numba
 
@@ -435,7 +465,10 @@ def test_dask_unreachable_scheduler_is_bad_input(study_file: Path, tmp_path: Pat
     with pytest.raises(InvalidArgumentError) as exc:
         run_sweep(study_file, tmp_path / "x.db", dask="tcp://127.0.0.1:9", connect_timeout=1.0)
     assert exc.value.argument == "dask"
-    assert chunks_done(tmp_path / "x.db") == 0
+    assert list(tmp_path.iterdir()) == []  # checked before writing: no database, no lock file
+    with pytest.raises(InvalidArgumentError) as exc:
+        run_sweep(study_file, tmp_path / "x.db", dask="local", workers=0)
+    assert exc.value.argument == "workers" and list(tmp_path.iterdir()) == []
 
 
 # -- reading the results -------------------------------------------------------------------------------------
@@ -475,6 +508,65 @@ def test_summary_of_a_partial_study(study_file: Path, tmp_path: Path) -> None:
     assert summary["entries"] == 6 and not summary["complete"]
     assert summary["chunks_done"] == 3 and summary["chunks_total"] == CHUNKS
     assert sum(c["rows"] for c in summary["cells"]) == 6
+
+
+def test_the_lock_file_lives_as_long_as_the_writer(study_file: Path, tmp_path: Path) -> None:
+    db = tmp_path / "locked.db"
+    lock = tmp_path / "locked.db.lock"
+    with open_database(db):
+        assert lock.exists()
+    assert not lock.exists()
+    run_sweep(study_file, db, max_chunks=1)
+    assert not lock.exists()
+    lock.write_text("")  # left by a writer that was killed: it does not block the next one
+    assert run_sweep(study_file, db, max_chunks=1).chunks_before == 1
+    assert not lock.exists()
+
+
+def test_a_plan_that_fails_writes_nothing(tmp_path: Path) -> None:
+    """A grid too coarse to reach x(0) is found when the plan is made: before the database is created."""
+    study = parse_study(
+        STUDY.replace("center = [1.5, 0.5], radius = [0.5, 0.7]", "center = [0.0, 2.7], radius = 0.2").replace(
+            "samples = 10", 'method = "grid"\ngrid_step_deg = 170'
+        )
+    )
+    with pytest.raises(InvalidArgumentError) as exc:
+        run_sweep(study, tmp_path / "x.db")
+    assert exc.value.argument == "entries.grid_step_deg"
+    assert list(tmp_path.iterdir()) == []
+
+
+def _damage(db: Path, seed: int) -> bytes:
+    """8 KB of random bytes over the middle of the file; returns the damaged content."""
+    data = bytearray(db.read_bytes())
+    middle = len(data) // 2 - 4096
+    data[middle : middle + 8192] = random.Random(seed).randbytes(8192)
+    db.write_bytes(bytes(data))
+    return bytes(data)
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_a_damaged_db_is_refused_on_open(study_file: Path, reference: Path, tmp_path: Path, seed: int) -> None:
+    db = tmp_path / "damaged.db"
+    db.write_bytes(reference.read_bytes())
+    data = _damage(db, seed)
+    for call in (read_summary, read_rows, lambda p: run_sweep(study_file, p), open_database):
+        with pytest.raises(InvalidArgumentError, match="is damaged") as exc:
+            call(db)
+        assert exc.value.argument == "db"
+    assert db.read_bytes() == data and [p.name for p in tmp_path.iterdir()] == ["damaged.db"]
+
+
+def test_rows_lost_without_their_chunk_are_damage(study_file: Path, reference: Path, tmp_path: Path) -> None:
+    """Pages intact but rows missing (deleted by hand): the finished chunks no longer match their rows."""
+    db = tmp_path / "lost.db"
+    db.write_bytes(reference.read_bytes())
+    with sqlite3.connect(db) as conn:
+        conn.execute("DELETE FROM results WHERE entry_index = 0")
+    with pytest.raises(InvalidArgumentError, match="result rows where the finished chunks record"):
+        read_summary(db)
+    with pytest.raises(InvalidArgumentError, match="is damaged"):
+        run_sweep(study_file, db)
 
 
 def test_reading_a_missing_or_foreign_db(tmp_path: Path) -> None:

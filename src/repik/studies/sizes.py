@@ -118,15 +118,15 @@ def _check_chunk(arms: Sequence[ArmSpec], entries: EntrySpec, method: dict[str, 
         one_points = chunk_bytes(n, 1, points=points, region_size=1)
         one_region = chunk_bytes(n, 1, points=0, region_size=region)
         if max(one_points, one_region) > limit:
-            field, value, what = (
-                ("method.points", points, "steps")
+            field, value, what, advice = (
+                ("method.points", points, "steps", "give fewer points")
                 if one_points >= one_region
-                else ("method.region_size", region, "region points")
+                else ("method.region_size", region, "region points", "give a smaller region_size")
             )
             raise InvalidArgumentError(
                 field,
                 f"{value} {what} would need about {format_bytes(max(one_points, one_region))} for a single entry "
-                f"of arms[{i}] ({n} links) ({_limit_text(limit)}): give a smaller {field.split('.')[1]}",
+                f"of arms[{i}] ({n} links) ({_limit_text(limit)}): {advice}",
             )
         need = chunk_bytes(n, k, points=points, region_size=region)
         if need > limit:

@@ -27,6 +27,7 @@ from typing import Any
 
 from repik.errors import InvalidArgumentError
 from repik.studies.compute import RESULT_COLUMNS, ChunkResult
+from repik.studies.lock import WriterLock, held_by_another, lock_path
 from repik.studies.spec import Plan, Study
 
 __all__ = [
@@ -34,7 +35,6 @@ __all__ = [
     "SCHEMA_VERSION",
     "StudyDatabase",
     "connect_read",
-    "lock_path",
     "open_database",
     "probe_database",
     "reading",
@@ -124,11 +124,6 @@ def _version() -> str:
     return __version__
 
 
-def lock_path(path: Path) -> Path:
-    """``DB.lock`` beside the database ``DB``: it exists while a writer has the database open."""
-    return path.with_name(path.name + ".lock")
-
-
 # -- checks on open ------------------------------------------------------------------------------------------
 def _damaged(p: Path, why: str) -> InvalidArgumentError:
     return InvalidArgumentError(
@@ -175,6 +170,13 @@ def check_integrity(conn: sqlite3.Connection, p: Path) -> None:
         raise _damaged(p, f"SQLite: {exc}") from None
 
 
+def _connect_existing(p: Path) -> sqlite3.Connection:
+    """A connection to an existing file (never created here) that only reads. Read-write where the file
+    allows it (SQLite falls back to read-only where it does not): the WAL files a connection needs are then
+    removed when the last one closes, where a read-only connection to a WAL database leaves them behind."""
+    return sqlite3.connect(f"{p.resolve().as_uri()}?mode=rw", uri=True, timeout=30.0)
+
+
 def _check_stored_study(conn: sqlite3.Connection, p: Path, study: Study | None) -> None:
     """The schema version this repik writes, and (given ``study``) the same study: a database holds one."""
     row = conn.execute("SELECT name, hash, schema_version FROM study WHERE id = 1").fetchone()
@@ -218,25 +220,6 @@ def _check_path(p: Path) -> bool:
     return existed
 
 
-def _held_by_another(p: Path) -> bool:
-    """Whether another process holds the writer's lock (tested without creating the lock file)."""
-    try:
-        import fcntl
-    except ImportError:  # pragma: no cover - not POSIX: no lock
-        return False
-    try:
-        fh = open(lock_path(p))
-    except OSError:
-        return False
-    try:
-        fcntl.flock(fh.fileno(), fcntl.LOCK_EX | fcntl.LOCK_NB)
-    except OSError:
-        return True
-    finally:
-        fh.close()  # closing releases a lock taken here
-    return False
-
-
 def probe_database(path: str | Path, *, study: Study | None = None) -> None:
     """Every check of :func:`open_database`, read-only: a path that cannot be written, a file that is not a
     study database, a damaged one, one locked by another sweep or holding another study raises
@@ -244,11 +227,11 @@ def probe_database(path: str | Path, *, study: Study | None = None) -> None:
     p = Path(path)
     if not _check_path(p):
         return
-    if _held_by_another(p):
+    if held_by_another(p):
         raise InvalidArgumentError("db", f"{p} is being written by another repik sweep (lock {lock_path(p)})")
     if p.stat().st_size == 0:
         return
-    conn = sqlite3.connect(f"{p.resolve().as_uri()}?mode=ro", uri=True, timeout=30.0)
+    conn = _connect_existing(p)
     try:
         _inspect_for_writing(conn, p, study)
     finally:
@@ -256,51 +239,6 @@ def probe_database(path: str | Path, *, study: Study | None = None) -> None:
 
 
 # -- the writer ----------------------------------------------------------------------------------------------
-class _Lock:
-    """An exclusive advisory lock on ``DB.lock`` (released by the OS when the process dies); the file is
-    removed when the lock is released."""
-
-    def __init__(self, path: Path) -> None:
-        import fcntl
-
-        self.path = lock_path(path)
-        for _ in range(20):
-            try:
-                fh = open(self.path, "a+")  # held for the lifetime of the database object
-            except OSError as exc:
-                raise InvalidArgumentError("db", f"cannot write next to {path}: {exc.strerror}") from None
-            try:
-                fcntl.flock(fh.fileno(), fcntl.LOCK_EX | fcntl.LOCK_NB)
-            except OSError:
-                fh.close()
-                raise InvalidArgumentError(
-                    "db", f"{path} is being written by another repik sweep (lock {self.path})"
-                ) from None
-            # the writer before may have removed the file between our open and our lock: lock the file that is there
-            with contextlib.suppress(FileNotFoundError):
-                if os.stat(self.path).st_ino == os.fstat(fh.fileno()).st_ino:
-                    self._fh: Any = fh
-                    return
-            fh.close()
-        raise InvalidArgumentError("db", f"cannot lock {self.path}: it keeps being replaced")  # pragma: no cover
-
-    def release(self) -> None:
-        if self._fh is None:
-            return
-        with contextlib.suppress(OSError):
-            self.path.unlink()  # while still locked: a process that opened it before will see it replaced
-        self._fh.close()
-        self._fh = None
-
-
-def _make_lock(path: Path) -> _Lock | None:
-    try:
-        import fcntl  # noqa: F401
-    except ImportError:  # pragma: no cover - not POSIX: no lock, the primary keys still forbid duplicates
-        return None
-    return _Lock(path)
-
-
 def _remove_new(p: Path) -> None:
     """Remove a database this process created and could not set up (and its WAL files)."""
     for f in (p, p.with_name(p.name + "-wal"), p.with_name(p.name + "-shm")):
@@ -328,7 +266,7 @@ def open_database(path: str | Path, *, study: Study | None = None) -> StudyDatab
     """
     p = Path(path)
     existed = _check_path(p)
-    lock = _make_lock(p)
+    lock = WriterLock.acquire(p)
     try:
         conn = sqlite3.connect(p, isolation_level=None, timeout=30.0)
         try:
@@ -353,7 +291,7 @@ def open_database(path: str | Path, *, study: Study | None = None) -> StudyDatab
 class StudyDatabase:
     """The single writer of a study database (holds the lock ``DB.lock`` while open)."""
 
-    def __init__(self, path: Path, conn: sqlite3.Connection, lock: _Lock | None) -> None:
+    def __init__(self, path: Path, conn: sqlite3.Connection, lock: WriterLock | None) -> None:
         self.path = path
         self.conn = conn
         self._lock = lock
@@ -484,7 +422,7 @@ def connect_read(path: str | Path) -> sqlite3.Connection:
         )
     if not p.is_file():
         raise InvalidArgumentError("db", f"{p} does not exist (run repik sweep STUDY.toml --db {p} first)")
-    conn = sqlite3.connect(f"{p.resolve().as_uri()}?mode=ro", uri=True)
+    conn = _connect_existing(p)
     try:
         if not TABLES <= _tables(conn, p):
             raise InvalidArgumentError("db", f"{p} is not a repik study database")
