@@ -13,8 +13,8 @@ from rich.markup import escape
 from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
 from rich.table import Table
 
-from repik.cli import app
 from repik.cli._common import console, err_console, kv_table, print_json
+from repik.cli.options import command, named_errors
 from repik.errors import InvalidArgumentError
 from repik.studies import (
     SweepInterrupted,
@@ -28,12 +28,6 @@ from repik.studies import (
 
 #: library argument names -> options of these commands
 _OPTIONS = {"db": "--db", "dask": "--dask", "workers": "--workers", "max_chunks": "--max-chunks"}
-
-
-def _as_option(exc: InvalidArgumentError, mapping: dict[str, str]) -> InvalidArgumentError:
-    if exc.argument not in mapping:
-        return exc
-    return InvalidArgumentError(mapping[exc.argument], exc.message)
 
 
 @contextmanager
@@ -62,7 +56,7 @@ def _entries_bar(enabled: bool, title: str) -> Any:
         yield update
 
 
-@app.command("sweep")
+@command("sweep")
 def sweep_cmd(
     study: Annotated[Path, typer.Argument(help="The study file (TOML), e.g. examples/radius-sweep.toml.")],
     db: Annotated[Path | None, typer.Option("--db", help="SQLite database (default: STUDY with .db).")] = None,
@@ -82,9 +76,10 @@ def sweep_cmd(
         raise InvalidArgumentError("--max-chunks", f"must be non-negative, got {max_chunks}")
     try:
         with _entries_bar(err_console.is_terminal, f"sweep {spec.name}") as update:
-            report = run_sweep(spec, db_path, dask=dask, workers=workers, max_chunks=max_chunks, progress=update)
-    except InvalidArgumentError as exc:
-        raise _as_option(exc, _OPTIONS) from None
+            report = named_errors(
+                lambda: run_sweep(spec, db_path, dask=dask, workers=workers, max_chunks=max_chunks, progress=update),
+                _OPTIONS,
+            )
     except SweepInterrupted as exc:  # before the first chunk: nothing was committed
         print(f"repik: {_stopped_by(exc.signal_name)} before any chunk was committed", file=sys.stderr)
         return 128 + exc.signal_number
@@ -172,18 +167,15 @@ def _deltas_table(summary: dict[str, Any]) -> Table:
     return table
 
 
-@app.command("results")
+@command("results")
 def results_cmd(
     db: Annotated[Path, typer.Argument(help="The database written by repik sweep.")],
     json_out: Annotated[bool, typer.Option("--json", help="Print one JSON object.")] = False,
     out: Annotated[Path | None, typer.Option("--out", help="Folder for CSV, Parquet and the plots (PNG).")] = None,
 ) -> int:
     """Per cell the best and worst loops and the counts; Δ between families; exports and plots with --out."""
-    try:
-        summary = read_summary(db)
-        files, skipped = ([], []) if out is None else _write_out(db, out, summary)
-    except InvalidArgumentError as exc:
-        raise _as_option(exc, {"db": "DB"}) from None
+    summary = named_errors(lambda: read_summary(db), {"db": "DB"})
+    files, skipped = ([], []) if out is None else named_errors(lambda: _write_out(db, out, summary), {"db": "DB"})
     if json_out:
         payload = dict(summary)
         payload["deltas"] = [{k: v for k, v in d.items() if k != "delta_values_deg"} for d in summary["deltas"]]

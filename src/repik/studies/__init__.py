@@ -2,8 +2,8 @@
 
 The modules, in the order of the data flow: ``spec`` (the descriptions: study, cells, chunks, plan),
 ``fields`` / ``sizes`` / ``parse`` (reading and validating a study file), ``compute`` (one chunk's rows),
-``store`` (the SQLite database), ``dask_backend``, ``runner`` (:func:`run_sweep`) and ``results`` (summary,
-exports, plots). Each imports only the ones before it.
+``lock`` and ``store`` (the SQLite database and its single writer), ``dask_backend``, ``runner``
+(:func:`run_sweep`) and ``results`` (summary, exports, plots). Each imports only the ones before it.
 """
 
 from repik.studies.compute import RESULT_COLUMNS, ChunkResult, compute_chunk

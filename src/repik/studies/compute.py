@@ -17,9 +17,14 @@ from typing import Any
 
 import numpy as np
 
+from repik.status import Status
 from repik.studies.spec import Cell, Chunk
 
-__all__ = ["RESULT_COLUMNS", "ChunkResult", "compute_chunk", "to_json"]
+__all__ = ["REJECTED", "RESULT_COLUMNS", "ChunkResult", "compute_chunk", "to_json"]
+
+#: status of an entry that violates a geometrical constraint (joint limits, self-collision), at the entry or
+#: somewhere along its loop
+REJECTED = "rejected"
 
 #: columns of ``results``, in the order of :attr:`ChunkResult.rows`
 RESULT_COLUMNS = (
@@ -109,7 +114,7 @@ def _run(cell: Cell, q: np.ndarray) -> _Outcome:
     out = _Outcome(
         accepted=accepted,
         accept_reason=accept_reason,
-        status=np.full(K, "rejected", dtype=object),
+        status=np.full(K, REJECTED, dtype=object),
         reason=np.asarray(accept_reason, dtype=object).copy(),
         length=np.full(K, np.nan),
         closure=np.full(K, np.nan),
@@ -123,7 +128,7 @@ def _run(cell: Cell, q: np.ndarray) -> _Outcome:
         why = np.asarray(res.track.reason, dtype=object).reshape(-1).copy()
         ok_path, path_why = check_paths(robot, res.track.path, self_collision=cell.self_collision)
         conflict = res.ok & ~ok_path
-        st[conflict] = "rejected"
+        st[conflict] = REJECTED
         why[conflict] = path_why[conflict]
         out.status[ids] = st
         out.reason[ids] = why
@@ -167,7 +172,7 @@ def _rows(chunk: Chunk, q: np.ndarray, out: _Outcome, seconds: float) -> list[tu
             str(out.accept_reason[k]),
             str(out.status[k]),
             str(out.reason[k]),
-            int(out.status[k] == "ok"),
+            int(out.status[k] == Status.OK),
             _finite(float(out.length[k])),
             _finite(float(out.closure[k])),
             int(out.iterations[k]),

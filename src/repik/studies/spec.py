@@ -29,6 +29,7 @@ from numpy.typing import NDArray
 from repik.entry import EntrySet, grid_entries, random_entries
 from repik.errors import InvalidArgumentError
 from repik.loops import Circle, Ellipse, Loop, Polyline
+from repik.options import AlgorithmOptions, TrackerOptions
 from repik.robots.planar import PlanarArm
 
 __all__ = [
@@ -206,13 +207,13 @@ class Cell:
         return int(digest[:16], 16)
 
     def solve_options(self) -> dict[str, Any]:
-        """Keyword options of :func:`repik.solve_many` (radians inside)."""
+        """Keyword options of :func:`repik.solve_many`: the family and the options objects (radians inside)."""
         return {
             "family": self.family,
-            "points": self.points,
-            "region_size": self.region_size,
-            "delta": math.radians(self.delta_deg),
-            "max_iterations": self.max_iterations,
+            "tracker": TrackerOptions(points=self.points),
+            "algorithm": AlgorithmOptions(
+                region_size=self.region_size, delta=math.radians(self.delta_deg), max_iterations=self.max_iterations
+            ),
         }
 
     def describe(self) -> str:
