@@ -35,7 +35,7 @@ points = 90
 """
 
 
-def test_the_example_of_the_issue() -> None:
+def test_the_example_study() -> None:
     study = load_study(EXAMPLE)
     assert study.name == "radius-sweep"
     assert study.families == ("linear", "diagonal-quadratic")
