@@ -1,4 +1,4 @@
-"""Running a study into SQLite (issue 7): rows equal the algorithm's, resume, SIGKILL and Ctrl-C safety,
+"""Running a study into SQLite: rows equal the algorithm's, resume, SIGKILL and Ctrl-C safety,
 the single-writer rules, Dask, and the summaries of Table 3.
 
 The study is small (a 3-link arm, two radii, two families, 10 entries in chunks of 2, points = 90) so that
@@ -25,16 +25,11 @@ import pytest
 from repik import Circle, InvalidArgumentError, PlanarArm, solve_many
 from repik.cli import main
 from repik.entry import check_configurations, check_paths
-from repik.studies.spec import parse_study
-from repik.studies.sweep import (
-    RESULT_COLUMNS,
-    ChunkResult,
-    compute_chunk,
-    open_database,
-    read_rows,
-    read_summary,
-    run_sweep,
-)
+from repik.studies.compute import RESULT_COLUMNS, ChunkResult, compute_chunk
+from repik.studies.parse import parse_study
+from repik.studies.results import read_rows, read_summary
+from repik.studies.runner import run_sweep
+from repik.studies.store import open_database
 
 STUDY = """
 [study]
@@ -218,7 +213,7 @@ def test_families_of_a_geometry_run_on_the_same_entries(reference: Path) -> None
 
 
 def test_compute_chunk_is_a_pure_function_of_the_chunk(study_file: Path) -> None:
-    from repik.studies.spec import load_study
+    from repik.studies.parse import load_study
 
     chunk = load_study(study_file).plan().chunks[3]
     a, b = compute_chunk(chunk), compute_chunk(chunk)
@@ -348,7 +343,7 @@ def test_ctrl_c_stops_after_committing_what_finished(
     study_file: Path, reference: Path, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
     """A real SIGINT while a chunk is being committed: the commit completes, then the sweep stops."""
-    from repik.studies.sweep import StudyDatabase
+    from repik.studies.store import StudyDatabase
 
     db = tmp_path / "interrupted.db"
     original = StudyDatabase.commit_chunk
@@ -380,10 +375,40 @@ def test_ctrl_c_stops_after_committing_what_finished(
     assert_same_rows(rows_of(db), rows_of(reference))
 
 
+def test_sigterm_stops_like_ctrl_c(study_file: Path, reference: Path, tmp_path: Path) -> None:
+    """SIGTERM (what batch schedulers send) right after the first commit of a ``repik sweep`` process: the
+    chunks that had finished are committed, the report says interrupted, one line says so, the exit code is
+    128 + 15, the lock file is gone, and rerunning resumes to exactly the rows of an uninterrupted run."""
+    db = tmp_path / "terminated.db"
+    proc = sweep_process(study_file, db, "--json")
+    wait_for_commit(proc, db, 0)
+    assert proc.poll() is None, "the sweep finished before the signal"
+    proc.send_signal(signal.SIGTERM)
+    out, err = proc.communicate(timeout=120)
+    assert proc.returncode == 128 + signal.SIGTERM, err
+    report = json.loads(out)
+    assert report["interrupted"] and not report["complete"] and report["chunks_run"] >= 1
+    assert err.strip().splitlines() == [
+        f"repik: stopped by SIGTERM after committing {report['chunks_run']} chunk(s) this run; "
+        "rerun the same command to resume"
+    ]
+    assert assert_consistent(db) == report["chunks_run"]
+    assert not db.with_name(db.name + ".lock").exists()
+    resumed = run_sweep(study_file, db)
+    assert resumed.complete and resumed.chunks_before == report["chunks_run"]
+    assert_same_rows(rows_of(db), rows_of(reference))
+
+
+def test_signals_are_restored_after_a_sweep(study_file: Path, tmp_path: Path) -> None:
+    before = signal.getsignal(signal.SIGINT), signal.getsignal(signal.SIGTERM)
+    run_sweep(study_file, tmp_path / "x.db", max_chunks=1)
+    assert (signal.getsignal(signal.SIGINT), signal.getsignal(signal.SIGTERM)) == before
+
+
 def test_rows_do_not_depend_on_the_numba_threads(study_file: Path) -> None:
     import numba
 
-    from repik.studies.spec import load_study
+    from repik.studies.parse import load_study
 
     chunk = next(c for c in load_study(study_file).plan().chunks if c.cell.family == "linear")
     before = numba.get_num_threads()
@@ -440,7 +465,10 @@ def test_dask_unreachable_scheduler_is_bad_input(study_file: Path, tmp_path: Pat
     with pytest.raises(InvalidArgumentError) as exc:
         run_sweep(study_file, tmp_path / "x.db", dask="tcp://127.0.0.1:9", connect_timeout=1.0)
     assert exc.value.argument == "dask"
-    assert chunks_done(tmp_path / "x.db") == 0
+    assert list(tmp_path.iterdir()) == []  # checked before writing: no database, no lock file
+    with pytest.raises(InvalidArgumentError) as exc:
+        run_sweep(study_file, tmp_path / "x.db", dask="local", workers=0)
+    assert exc.value.argument == "workers" and list(tmp_path.iterdir()) == []
 
 
 # -- reading the results -------------------------------------------------------------------------------------
@@ -480,6 +508,65 @@ def test_summary_of_a_partial_study(study_file: Path, tmp_path: Path) -> None:
     assert summary["entries"] == 6 and not summary["complete"]
     assert summary["chunks_done"] == 3 and summary["chunks_total"] == CHUNKS
     assert sum(c["rows"] for c in summary["cells"]) == 6
+
+
+def test_the_lock_file_lives_as_long_as_the_writer(study_file: Path, tmp_path: Path) -> None:
+    db = tmp_path / "locked.db"
+    lock = tmp_path / "locked.db.lock"
+    with open_database(db):
+        assert lock.exists()
+    assert not lock.exists()
+    run_sweep(study_file, db, max_chunks=1)
+    assert not lock.exists()
+    lock.write_text("")  # left by a writer that was killed: it does not block the next one
+    assert run_sweep(study_file, db, max_chunks=1).chunks_before == 1
+    assert not lock.exists()
+
+
+def test_a_plan_that_fails_writes_nothing(tmp_path: Path) -> None:
+    """A grid too coarse to reach x(0) is found when the plan is made: before the database is created."""
+    study = parse_study(
+        STUDY.replace("center = [1.5, 0.5], radius = [0.5, 0.7]", "center = [0.0, 2.7], radius = 0.2").replace(
+            "samples = 10", 'method = "grid"\ngrid_step_deg = 170'
+        )
+    )
+    with pytest.raises(InvalidArgumentError) as exc:
+        run_sweep(study, tmp_path / "x.db")
+    assert exc.value.argument == "entries.grid_step_deg"
+    assert list(tmp_path.iterdir()) == []
+
+
+def _damage(db: Path, seed: int) -> bytes:
+    """8 KB of random bytes over the middle of the file; returns the damaged content."""
+    data = bytearray(db.read_bytes())
+    middle = len(data) // 2 - 4096
+    data[middle : middle + 8192] = random.Random(seed).randbytes(8192)
+    db.write_bytes(bytes(data))
+    return bytes(data)
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_a_damaged_db_is_refused_on_open(study_file: Path, reference: Path, tmp_path: Path, seed: int) -> None:
+    db = tmp_path / "damaged.db"
+    db.write_bytes(reference.read_bytes())
+    data = _damage(db, seed)
+    for call in (read_summary, read_rows, lambda p: run_sweep(study_file, p), open_database):
+        with pytest.raises(InvalidArgumentError, match="is damaged") as exc:
+            call(db)
+        assert exc.value.argument == "db"
+    assert db.read_bytes() == data and [p.name for p in tmp_path.iterdir()] == ["damaged.db"]
+
+
+def test_rows_lost_without_their_chunk_are_damage(study_file: Path, reference: Path, tmp_path: Path) -> None:
+    """Pages intact but rows missing (deleted by hand): the finished chunks no longer match their rows."""
+    db = tmp_path / "lost.db"
+    db.write_bytes(reference.read_bytes())
+    with sqlite3.connect(db) as conn:
+        conn.execute("DELETE FROM results WHERE entry_index = 0")
+    with pytest.raises(InvalidArgumentError, match="result rows where the finished chunks record"):
+        read_summary(db)
+    with pytest.raises(InvalidArgumentError, match="is damaged"):
+        run_sweep(study_file, db)
 
 
 def test_reading_a_missing_or_foreign_db(tmp_path: Path) -> None:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import signal
 import sys
 from contextlib import contextmanager
 from pathlib import Path
@@ -12,20 +13,21 @@ from rich.markup import escape
 from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
 from rich.table import Table
 
-from repik.cli import app
 from repik.cli._common import console, err_console, kv_table, print_json
+from repik.cli.options import command, named_errors
 from repik.errors import InvalidArgumentError
-from repik.studies.spec import load_study
-from repik.studies.sweep import export_results, plot_results, read_summary, run_sweep
+from repik.studies import (
+    SweepInterrupted,
+    SweepReport,
+    export_results,
+    load_study,
+    plot_results,
+    read_summary,
+    run_sweep,
+)
 
 #: library argument names -> options of these commands
 _OPTIONS = {"db": "--db", "dask": "--dask", "workers": "--workers", "max_chunks": "--max-chunks"}
-
-
-def _as_option(exc: InvalidArgumentError, mapping: dict[str, str]) -> InvalidArgumentError:
-    if exc.argument not in mapping:
-        return exc
-    return InvalidArgumentError(mapping[exc.argument], str(exc).split(": ", 1)[-1])
 
 
 @contextmanager
@@ -54,7 +56,7 @@ def _entries_bar(enabled: bool, title: str) -> Any:
         yield update
 
 
-@app.command("sweep")
+@command("sweep")
 def sweep_cmd(
     study: Annotated[Path, typer.Argument(help="The study file (TOML), e.g. examples/radius-sweep.toml.")],
     db: Annotated[Path | None, typer.Option("--db", help="SQLite database (default: STUDY with .db).")] = None,
@@ -74,33 +76,44 @@ def sweep_cmd(
         raise InvalidArgumentError("--max-chunks", f"must be non-negative, got {max_chunks}")
     try:
         with _entries_bar(err_console.is_terminal, f"sweep {spec.name}") as update:
-            report = run_sweep(spec, db_path, dask=dask, workers=workers, max_chunks=max_chunks, progress=update)
-    except InvalidArgumentError as exc:
-        raise _as_option(exc, _OPTIONS) from None
-    payload = report.as_dict()
+            report = named_errors(
+                lambda: run_sweep(spec, db_path, dask=dask, workers=workers, max_chunks=max_chunks, progress=update),
+                _OPTIONS,
+            )
+    except SweepInterrupted as exc:  # before the first chunk: nothing was committed
+        print(f"repik: {_stopped_by(exc.signal_name)} before any chunk was committed", file=sys.stderr)
+        return 128 + exc.signal_number
     if json_out:
-        print_json(payload)
+        print_json(report.as_dict())
     else:
-        rows = [
-            ("study", report.study),
-            ("database", report.db),
-            ("backend", f"{report.backend} ({report.workers} worker{'s' if report.workers != 1 else ''})"),
-            ("cells", str(report.cells)),
-            ("chunks done / total", f"{report.chunks_done} / {report.chunks_total} ({report.chunks_run} this run)"),
-            ("entries done / total", f"{report.entries_done} / {report.entries_total}"),
-            ("time this run [s]", f"{report.seconds:.1f}"),
-        ]
-        if report.entries_run:
-            rows.append(("entries per second", f"{report.entries_per_second:.2f}"))
-        console.print(kv_table("repik sweep", rows))
+        _print_report(report)
     if report.interrupted:
         print(
-            f"repik: interrupted after committing {report.chunks_run} chunk(s) this run; "
+            f"repik: {_stopped_by(report.stopped_by)} after committing {report.chunks_run} chunk(s) this run; "
             "rerun the same command to resume",
             file=sys.stderr,
         )
-        return 130
+        return 128 + int(getattr(signal, report.stopped_by or "SIGINT"))
     return 0
+
+
+def _stopped_by(signal_name: str | None) -> str:
+    return "interrupted" if signal_name in (None, "SIGINT") else f"stopped by {signal_name}"
+
+
+def _print_report(report: SweepReport) -> None:
+    rows = [
+        ("study", report.study),
+        ("database", report.db),
+        ("backend", f"{report.backend} ({report.workers} worker{'s' if report.workers != 1 else ''})"),
+        ("cells", str(report.cells)),
+        ("chunks done / total", f"{report.chunks_done} / {report.chunks_total} ({report.chunks_run} this run)"),
+        ("entries done / total", f"{report.entries_done} / {report.entries_total}"),
+        ("time this run [s]", f"{report.seconds:.1f}"),
+    ]
+    if report.entries_run:
+        rows.append(("entries per second", f"{report.entries_per_second:.2f}"))
+    console.print(kv_table("repik sweep", rows))
 
 
 def _fmt(v: Any, digits: int = 2) -> str:
@@ -154,30 +167,15 @@ def _deltas_table(summary: dict[str, Any]) -> Table:
     return table
 
 
-@app.command("results")
+@command("results")
 def results_cmd(
     db: Annotated[Path, typer.Argument(help="The database written by repik sweep.")],
     json_out: Annotated[bool, typer.Option("--json", help="Print one JSON object.")] = False,
     out: Annotated[Path | None, typer.Option("--out", help="Folder for CSV, Parquet and the plots (PNG).")] = None,
 ) -> int:
     """Per cell the best and worst loops and the counts; Δ between families; exports and plots with --out."""
-    try:
-        summary = read_summary(db)
-    except InvalidArgumentError as exc:
-        raise _as_option(exc, {"db": "DB"}) from None
-    files: list[str] = []
-    skipped: list[str] = []
-    if out is not None:
-        try:
-            out.mkdir(parents=True, exist_ok=True)
-            probe = out / ".write-test"
-            probe.write_text("")
-            probe.unlink()
-        except OSError as exc:
-            raise InvalidArgumentError("--out", f"cannot write to {out}: {exc.strerror}") from None
-        exported = export_results(db, out, summary=summary)
-        files = exported["files"] + plot_results(summary, out)
-        skipped = exported["skipped"]
+    summary = named_errors(lambda: read_summary(db), {"db": "DB"})
+    files, skipped = ([], []) if out is None else named_errors(lambda: _write_out(db, out, summary), {"db": "DB"})
     if json_out:
         payload = dict(summary)
         payload["deltas"] = [{k: v for k, v in d.items() if k != "delta_values_deg"} for d in summary["deltas"]]
@@ -195,3 +193,16 @@ def results_cmd(
     for s in skipped:
         console.print(f"skipped {escape(s)}", highlight=False)
     return 0
+
+
+def _write_out(db: Path, out: Path, summary: dict[str, Any]) -> tuple[list[str], list[str]]:
+    """The exports and plots of ``--out`` (the folder is checked first): files written, files skipped."""
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+        probe = out / ".write-test"
+        probe.write_text("")
+        probe.unlink()
+    except OSError as exc:
+        raise InvalidArgumentError("--out", f"cannot write to {out}: {exc.strerror}") from None
+    exported = export_results(db, out, summary=summary)
+    return exported["files"] + plot_results(summary, out), exported["skipped"]
