@@ -204,6 +204,7 @@ def test_results_of_a_missing_or_foreign_db(tmp_path: Path, capsys: pytest.Captu
     assert code == 2 and "not a repik study database" in err
 
 
+@pytest.mark.slow
 def test_ctrl_c_exits_130_with_one_line(
     tmp_path: Path, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch
 ) -> None:
@@ -232,6 +233,7 @@ def test_ctrl_c_exits_130_with_one_line(
     assert code == 0 and out["chunks_before"] == 2 and out["complete"]
 
 
+@pytest.mark.slow
 def test_sweep_on_a_scheduler_address(
     finished: tuple[Path, Path, dict[str, Any]], tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
@@ -290,6 +292,7 @@ def test_a_study_too_big_fails_before_any_work(
     assert _left_behind(tmp_path, tmp_path / "big.db") == []
 
 
+@pytest.mark.slow
 def test_dask_errors_leave_nothing_behind(
     tmp_path: Path, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch
 ) -> None:

@@ -223,6 +223,7 @@ def test_compute_chunk_is_a_pure_function_of_the_chunk(study_file: Path) -> None
 
 
 # -- resume, duplicates, single writer -----------------------------------------------------------------------
+@pytest.mark.slow
 def test_resume_after_max_chunks_does_nothing_twice(study_file: Path, reference: Path, tmp_path: Path) -> None:
     db = tmp_path / "resume.db"
     first = run_sweep(study_file, db, max_chunks=7)
@@ -302,6 +303,7 @@ def test_unusable_db_paths(study_file: Path, tmp_path: Path, case: str) -> None:
 
 
 # -- killed and interrupted ----------------------------------------------------------------------------------
+@pytest.mark.slow
 def test_sigkill_at_five_random_moments_then_resume(study_file: Path, reference: Path, tmp_path: Path) -> None:
     """Acceptance: SIGKILL at five random moments (fixed seed), each time after at least one new commit and
     a random delay of 0 to 2 mean chunk times (so the kill lands anywhere in the computing or committing of
@@ -339,6 +341,7 @@ def test_sigkill_at_five_random_moments_then_resume(study_file: Path, reference:
     assert_same_rows(rows_of(db), rows_of(reference))
 
 
+@pytest.mark.slow
 def test_ctrl_c_stops_after_committing_what_finished(
     study_file: Path, reference: Path, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
@@ -375,6 +378,7 @@ def test_ctrl_c_stops_after_committing_what_finished(
     assert_same_rows(rows_of(db), rows_of(reference))
 
 
+@pytest.mark.slow
 def test_sigterm_stops_like_ctrl_c(study_file: Path, reference: Path, tmp_path: Path) -> None:
     """SIGTERM (what batch schedulers send) right after the first commit of a ``repik sweep`` process: the
     chunks that had finished are committed, the report says interrupted, one line says so, the exit code is
@@ -405,6 +409,7 @@ def test_signals_are_restored_after_a_sweep(study_file: Path, tmp_path: Path) ->
     assert (signal.getsignal(signal.SIGINT), signal.getsignal(signal.SIGTERM)) == before
 
 
+@pytest.mark.slow
 def test_rows_do_not_depend_on_the_numba_threads(study_file: Path) -> None:
     import numba
 
@@ -423,6 +428,7 @@ def test_rows_do_not_depend_on_the_numba_threads(study_file: Path) -> None:
 
 
 # -- Dask ----------------------------------------------------------------------------------------------------
+@pytest.mark.slow
 def test_dask_local_two_workers_gives_the_local_rows(
     study_file: Path, reference: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
@@ -440,6 +446,7 @@ def test_dask_local_two_workers_gives_the_local_rows(
     assert len(workers) == 2 and str(os.getpid()) not in {w.split(":")[-1] for w in workers}
 
 
+@pytest.mark.slow
 def test_dask_client_ctrl_c_commits_the_finished_chunks(study_file: Path, reference: Path, tmp_path: Path) -> None:
     """An existing client (here an in-process cluster of threads); Ctrl-C after the first commit: every chunk
     that had finished is committed, none twice, and the resumed database is the reference."""

@@ -34,7 +34,18 @@ from repik.families import FAMILIES
 from repik.options import AlgorithmOptions, TrackerOptions
 from repik.robots.base import Kinematics
 
-__all__ = ["Algorithm", "Entry", "Output", "Problem", "Tracking", "Views", "check_output_path", "command"]
+__all__ = [
+    "Algorithm",
+    "Entry",
+    "Output",
+    "Problem",
+    "Tracking",
+    "Views",
+    "check_output_path",
+    "command",
+    "named_errors",
+    "prepare_output_dir",
+]
 
 
 def _expand(fn: Callable[..., Any]) -> Callable[..., Any]:
@@ -302,6 +313,17 @@ def check_output_path(path: Path, option: str, *, suffixes: tuple[str, ...]) -> 
 
     if not os.access(parent, os.W_OK):
         raise InvalidArgumentError(option, f"the directory {parent} is not writable")
+
+
+def prepare_output_dir(out: Path, option: str) -> None:
+    """A folder the command will write into: created if missing, and shown to be writable before any work."""
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+        probe = out / ".write-test"
+        probe.write_text("")
+        probe.unlink()
+    except OSError as exc:
+        raise InvalidArgumentError(option, f"cannot write to {out}: {exc.strerror}") from None
 
 
 def _named(fn: Callable[[], Any], names: dict[str, str]) -> Any:

@@ -9,6 +9,7 @@ import typer
 
 from repik.cli import app
 from repik.cli._common import console, err_console, print_json
+from repik.cli.options import prepare_output_dir
 from repik.cli.search import progress_bar
 from repik.errors import InvalidArgumentError
 from repik.paper.reproduce import TARGETS, Reproduction, summary
@@ -30,13 +31,7 @@ def reproduce_cmd(
         raise InvalidArgumentError("TARGET", f"unknown target {target!r}; choose one of {', '.join(TARGETS)}, all")
     if samples < 1:
         raise InvalidArgumentError("--samples", f"must be at least 1, got {samples}")
-    try:
-        out.mkdir(parents=True, exist_ok=True)
-        probe = out / ".write-test"
-        probe.write_text("")
-        probe.unlink()
-    except OSError as exc:
-        raise InvalidArgumentError("--out", f"cannot write to {out}: {exc.strerror}") from None
+    prepare_output_dir(out, "--out")
     results: dict[str, Any] = {}
     with progress_bar(err_console.is_terminal) as update:
         rep = Reproduction(out, samples=samples, seed=seed, progress=update)

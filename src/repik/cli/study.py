@@ -14,7 +14,7 @@ from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn, Ti
 from rich.table import Table
 
 from repik.cli._common import console, err_console, kv_table, print_json
-from repik.cli.options import command, named_errors
+from repik.cli.options import command, named_errors, prepare_output_dir
 from repik.errors import InvalidArgumentError
 from repik.studies import (
     SweepInterrupted,
@@ -197,12 +197,6 @@ def results_cmd(
 
 def _write_out(db: Path, out: Path, summary: dict[str, Any]) -> tuple[list[str], list[str]]:
     """The exports and plots of ``--out`` (the folder is checked first): files written, files skipped."""
-    try:
-        out.mkdir(parents=True, exist_ok=True)
-        probe = out / ".write-test"
-        probe.write_text("")
-        probe.unlink()
-    except OSError as exc:
-        raise InvalidArgumentError("--out", f"cannot write to {out}: {exc.strerror}") from None
+    prepare_output_dir(out, "--out")
     exported = export_results(db, out, summary=summary)
     return exported["files"] + plot_results(summary, out), exported["skipped"]
