@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import os
+from collections.abc import Sequence
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -41,3 +44,21 @@ def positive_float(value: Any, name: str, *, allow_zero: bool = False) -> float:
     if not np.isfinite(v) or v < 0 or (v == 0 and not allow_zero):
         raise InvalidArgumentError(name, f"must be {'non-negative' if allow_zero else 'positive'}, got {value!r}")
     return v
+
+
+def output_file(out: Any, name: str, suffixes: Sequence[str]) -> Path:
+    """``out`` as a :class:`~pathlib.Path` of a file to write: ending in one of ``suffixes``, not a folder, in an
+    existing writable folder (checked before any work); errors name ``name``."""
+    if not isinstance(out, (str, os.PathLike)) or not str(out):
+        raise InvalidArgumentError(name, f"expected a file name ending in {' or '.join(suffixes)}, got {out!r}")
+    p = Path(out)
+    if p.is_dir():
+        raise InvalidArgumentError(name, f"{p} is a folder; give a file name ending in {' or '.join(suffixes)}")
+    if p.suffix.lower() not in suffixes:
+        raise InvalidArgumentError(name, f"expected a file name ending in {' or '.join(suffixes)}, got {p}")
+    parent = p.parent if str(p.parent) else Path(".")
+    if not parent.is_dir():
+        raise InvalidArgumentError(name, f"the folder {parent} does not exist")
+    if not os.access(parent, os.W_OK):
+        raise InvalidArgumentError(name, f"cannot write in the folder {parent}")
+    return p

@@ -26,6 +26,7 @@ from typing import Annotated, Any
 import numpy as np
 import typer
 
+from repik._validation import output_file
 from repik.cli import app
 from repik.cli._common import parse_floats, q_from_deg
 from repik.cli._robot import make_robot_and_loop
@@ -301,18 +302,8 @@ class Views:
 
 
 def check_output_path(path: Path, option: str, *, suffixes: tuple[str, ...]) -> None:
-    """A file the command will write: the right suffix, in an existing writable directory, not a directory."""
-    if path.is_dir():
-        raise InvalidArgumentError(option, f"{path} is a directory; give a file name ending in {'/'.join(suffixes)}")
-    if path.suffix.lower() not in suffixes:
-        raise InvalidArgumentError(option, f"expected a file name ending in {'/'.join(suffixes)}, got {path}")
-    parent = path.parent if str(path.parent) else Path(".")
-    if not parent.is_dir():
-        raise InvalidArgumentError(option, f"the directory {parent} does not exist")
-    import os
-
-    if not os.access(parent, os.W_OK):
-        raise InvalidArgumentError(option, f"the directory {parent} is not writable")
+    """A file the command will write: the right suffix, in an existing writable folder, not a folder."""
+    output_file(path, option, suffixes)
 
 
 def prepare_output_dir(out: Path, option: str) -> None:

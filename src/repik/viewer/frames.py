@@ -3,7 +3,6 @@ frames, and the task loop's points in 3-D."""
 
 from __future__ import annotations
 
-import os
 from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
@@ -15,6 +14,7 @@ from repik._validation import positive_int
 from repik.errors import InvalidArgumentError
 
 __all__ = ["as_paths", "chain_cycles", "check_out", "frame_paths", "loop_points"]
+from repik._validation import output_file
 
 FloatArray = NDArray[np.float64]
 
@@ -25,19 +25,7 @@ LOOP_SAMPLES = 256
 def check_out(out: Any, suffixes: Sequence[str], argument: str) -> Path:
     """``out`` as a :class:`~pathlib.Path` ending in one of ``suffixes`` in an existing folder (checked before
     any work); errors name ``argument``."""
-    if not isinstance(out, (str, os.PathLike)) or not str(out):
-        raise InvalidArgumentError(argument, f"expected a file name ending in {' or '.join(suffixes)}, got {out!r}")
-    p = Path(out)
-    if p.suffix.lower() not in suffixes:
-        raise InvalidArgumentError(argument, f"{p} must end in {' or '.join(suffixes)}")
-    if p.is_dir():
-        raise InvalidArgumentError(argument, f"{p} is a folder")
-    parent = p.parent if str(p.parent) else Path(".")
-    if not parent.is_dir():
-        raise InvalidArgumentError(argument, f"the folder {parent} does not exist")
-    if not os.access(parent, os.W_OK):
-        raise InvalidArgumentError(argument, f"cannot write in the folder {parent}")
-    return p
+    return output_file(out, argument, suffixes)
 
 
 def as_paths(paths: Any, n: int) -> list[FloatArray]:
