@@ -189,8 +189,8 @@ max_iterations = 2
 
 
 def test_study_obstacles_reach_the_rows():
-    from repik.studies.spec import parse_study
-    from repik.studies.sweep import compute_chunk
+    from repik.studies import parse_study
+    from repik.studies.compute import compute_chunk
 
     plain = parse_study(STUDY)
     with_obstacle = parse_study(STUDY + "[[obstacles.circle]]\nname = \"ball\"\ncenter = [1.0, 1.0]\nradius = 0.4\n")

@@ -15,6 +15,7 @@ from hypothesis.extra.numpy import arrays
 from scipy.spatial.transform import Rotation
 
 import repik
+import repik.nullspace
 from repik.errors import InvalidArgumentError
 from repik.robots.urdf import UrdfArm, packaged_urdf, packaged_urdfs, parse_axes
 
@@ -220,7 +221,7 @@ def test_newton_converges_quadratically_on_rotations() -> None:
             errors.append(float(np.linalg.norm(e)))
             if errors[-1] < 1e-14:
                 break
-            q = q + repik.pseudo_inverse(arm.jacobian(q)) @ e
+            q = q + repik.nullspace.pseudo_inverse(arm.jacobian(q)) @ e
         assert errors[-1] < 1e-13, errors
         assert len(errors) <= 8, errors
         pairs = [(a, b) for a, b in itertools.pairwise(errors) if a < 1e-3 and b > 1e-14]
@@ -260,6 +261,7 @@ def test_pendulum_urdf_is_the_planar_arm(n: int) -> None:
 TABLE1 = {3: (51.0, -34.0, -52.0), 4: (72.0, -23.0, -69.0, -40.0), 5: (-106.0, 92.0, 14.0, 45.0, 45.0)}
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("n", [3, 4, 5])
 def test_pendulum_urdf_loop_lengths_match_planar_arm(n: int) -> None:
     """Table 1 entries, circle (1.5, 0.5), R = 0.9 (NOTES.md): pinv (eq. 4) and the section-4 algorithm give the
@@ -280,6 +282,7 @@ def test_pendulum_urdf_loop_lengths_match_planar_arm(n: int) -> None:
     assert a.closure_deg <= 1e-8
 
 
+@pytest.mark.slow
 def test_pendulum_pose_task_loops_match_planar_arm() -> None:
     arm = UrdfArm(packaged_urdf("pendulum5"), "tip", task="pose", axes="xy,rz")
     planar = repik.PlanarArm((1.0,) * 5, task="pose")
