@@ -52,6 +52,9 @@ _OPTION_NAMES = {
     "max_starts": "--starts",
     "gtol": "--gtol",
     "starts": "--q-init",
+    "obstacles": "--obstacles",
+    "package_dir": "--package-dir",
+    "srdf": "--srdf",
 }
 
 # typer's exceptions come from click (older typer) or from its own copy of click (typer >= 0.2x): take them

@@ -27,7 +27,7 @@ FloatArray = NDArray[np.float64]
 
 def example_robot_data(robot: str = "panda") -> tuple[Path, Path | None, Path]:
     """``(urdf, srdf or None, package_dir)`` of a robot of the example-robot-data package (PyPI
-    ``example-robot-data``, the optional extra ``robots``), e.g. its Franka Panda with collision meshes.
+    ``example-robot-data``, the optional extra ``examples``), e.g. its Franka Panda with collision meshes.
 
     Raises :class:`~repik.InvalidArgumentError` naming ``robot`` when the package or the robot is missing.
     """
