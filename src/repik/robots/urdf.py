@@ -183,6 +183,10 @@ class UrdfArm:
     revolute joint of the chain to turn about it (its coordinate is the absolute angle of the tip frame about
     that axis, unwrapped: ``atan2`` at ``q = 0`` plus the signed sum of the joint angles).
 
+    Rate limits, ``(n,)`` arrays, ``inf`` where the URDF gives none: :attr:`velocity_limits` from
+    ``<limit velocity>`` (rad/s or m/s; a zero is taken as not given) and :attr:`acceleration_limits` from an
+    ``acceleration`` attribute on ``<limit>`` (not part of the URDF format; other parsers ignore it).
+
     Joints: revolute (URDF limits in :attr:`joint_limits`), continuous (one angle per joint, unlimited;
     Pinocchio's ``(cos, sin)`` pair is hidden, see :meth:`to_pinocchio`) and prismatic (metres). Any other
     joint type on the chain (floating, planar, spherical, mimic...) is refused with an error naming the joint.
@@ -341,6 +345,7 @@ class UrdfArm:
             None if np.all(np.isinf(lower_a) & np.isinf(upper_a)) else (lower_a, upper_a)
         )
         self._lower, self._upper = lower_a, upper_a
+        self.velocity_limits, self.acceleration_limits = _rate_limits(xml, model, chain)
 
         # task coordinates
         default = "xyz" if task == "position" else "xyz,rxryrz"
@@ -596,6 +601,26 @@ class UrdfArm:
         """Pinocchio joint indices of the chain, in the order of ``q`` (``model.joints[j].idx_v`` gives the
         column of a Pinocchio Jacobian)."""
         return self._chain
+
+
+def _rate_limits(xml: str, model: Any, chain: tuple[int, ...] | list[int]) -> tuple[FloatArray, FloatArray]:
+    """Velocity limits (Pinocchio's, from ``<limit velocity>``) and acceleration limits (the ``acceleration``
+    attribute of ``<limit>``) of the chain's joints, ``inf`` where absent, zero or unreadable."""
+    limit_of = {j.get("name"): j.find("limit") for j in ET.fromstring(xml).iter("joint")}
+    vel, acc = [], []
+    for j in chain:
+        v = float(model.velocityLimit[model.joints[j].idx_v])
+        vel.append(v if 0.0 < v < 1e300 else np.inf)
+        element = limit_of.get(model.names[j])
+        try:
+            a = float(element.get("acceleration", "inf")) if element is not None else np.inf
+        except ValueError:
+            a = np.inf
+        acc.append(a if 0.0 < a < np.inf else np.inf)
+    out = np.array(vel), np.array(acc)
+    for arr in out:
+        arr.setflags(write=False)
+    return out
 
 
 def _rebuild(xml: str, tip: str, base: str | None, task: str, axes: str, path: Path | None) -> UrdfArm:
