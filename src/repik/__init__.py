@@ -22,6 +22,7 @@ from repik.status import Status
 from repik.studies import Study, load_study, run_sweep
 from repik.task import project_to_task
 from repik.tracking import TrackResult, loop_length, track_augmented, track_drift_compensated, track_pinv
+from repik.trajectory import Trajectory, time_parametrize
 
 __version__ = "0.1.0"
 
@@ -48,6 +49,7 @@ __all__ = [
     "Study",
     "TrackResult",
     "TrackerOptions",
+    "Trajectory",
     "UrdfArm",
     "compare",
     "fit_augmentation",
@@ -62,6 +64,7 @@ __all__ = [
     "search",
     "solve",
     "solve_many",
+    "time_parametrize",
     "track_augmented",
     "track_drift_compensated",
     "track_pinv",

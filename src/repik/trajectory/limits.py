@@ -1,0 +1,100 @@
+"""The rate limits a timed trajectory respects: joint velocities and accelerations, optionally the tool's speed.
+
+Joint limits come from the user (``vmax``, ``amax``), else from the robot (``velocity_limits``,
+``acceleration_limits`` of :class:`~repik.UrdfArm`, read from the URDF), else 1 rad/s and 1 rad/s² per joint
+(the paper's planar pendula carry no rates). The tool is the position part of the task (m/s for a URDF arm,
+link lengths per second for a :class:`~repik.PlanarArm`; the whole task where it has no position, e.g. an
+angle in rad/s).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from repik._validation import positive_float
+from repik.errors import InvalidArgumentError
+from repik.robots.planar import PlanarArm
+
+__all__ = ["DEFAULT_RATE", "RateLimits", "resolve_limits", "tool_rows", "tool_speed_unit"]
+
+FloatArray = NDArray[np.float64]
+
+#: per-joint velocity (rad/s) and acceleration (rad/s²) limit where neither the user nor the robot gives one
+DEFAULT_RATE = 1.0
+
+
+@dataclass(frozen=True)
+class RateLimits:
+    """Joint velocity ``(n,)`` and acceleration ``(n,)`` limits (symmetric), where each came from
+    (``"user"``, ``"robot"``, ``"default"`` or ``"robot+default"``), and the optional tool speed limit."""
+
+    velocity: FloatArray
+    acceleration: FloatArray
+    velocity_source: str
+    acceleration_source: str
+    tool_speed: float | None = None
+
+
+def _joint_rates(value: ArrayLike | float | None, robot_value: Any, n: int, argument: str) -> tuple[FloatArray, str]:
+    if value is not None:
+        try:
+            arr = np.asarray(value, dtype=np.float64)
+        except (TypeError, ValueError):
+            raise InvalidArgumentError(argument, f"expected {n} positive numbers, got {value!r}") from None
+        if arr.ndim == 0:
+            arr = np.full(n, float(arr))
+        if arr.shape != (n,):
+            raise InvalidArgumentError(argument, f"expected one value or {n} values (one per joint), got {arr.size}")
+        if not np.all(np.isfinite(arr)) or np.any(arr <= 0):
+            raise InvalidArgumentError(argument, f"every limit must be positive and finite, got {arr.tolist()}")
+        return arr, "user"
+    if robot_value is not None:
+        arr = np.asarray(robot_value, dtype=np.float64)
+        if arr.shape == (n,) and np.any(np.isfinite(arr) & (arr > 0)):
+            given = np.isfinite(arr) & (arr > 0)
+            return np.where(given, arr, DEFAULT_RATE), "robot" if np.all(given) else "robot+default"
+    return np.full(n, DEFAULT_RATE), "default"
+
+
+def resolve_limits(
+    robot: Any,
+    *,
+    vmax: ArrayLike | float | None = None,
+    amax: ArrayLike | float | None = None,
+    max_tool_speed: float | None = None,
+) -> RateLimits:
+    """The limits to use: ``vmax``/``amax`` (one value for all joints or one per joint) override the robot's."""
+    n = int(robot.n)
+    vel, vsrc = _joint_rates(vmax, getattr(robot, "velocity_limits", None), n, "vmax")
+    acc, asrc = _joint_rates(amax, getattr(robot, "acceleration_limits", None), n, "amax")
+    tool = None if max_tool_speed is None else positive_float(max_tool_speed, "max_tool_speed")
+    for arr in (vel, acc):
+        arr.setflags(write=False)
+    return RateLimits(vel, acc, vsrc, asrc, tool)
+
+
+def tool_rows(robot: Any) -> slice:
+    """The rows of the robot's Jacobian that give the tool's velocity (the position part of the task)."""
+    position_axes = getattr(robot, "position_axes", None)
+    if position_axes is not None:
+        k = len(position_axes) or int(robot.m)
+    elif isinstance(robot, PlanarArm):
+        k = 2
+    else:
+        k = int(robot.m)
+    return slice(0, k)
+
+
+def tool_speed_unit(robot: Any) -> str:
+    """Unit of the tool speed: ``m/s`` (a URDF arm's position), ``length units/s`` (a planar arm), ``rad/s``
+    (a task that is only an angle) or ``task units/s``."""
+    position_axes = getattr(robot, "position_axes", None)
+    if position_axes is not None:
+        return "m/s" if position_axes else "rad/s"
+    if isinstance(robot, PlanarArm):
+        return "length units/s"
+    return "task units/s"

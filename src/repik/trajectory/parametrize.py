@@ -1,0 +1,214 @@
+"""From a closed joint path to a cycle a controller can run: :func:`time_parametrize`."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from repik._validation import positive_float, positive_int
+from repik.errors import InvalidArgumentError
+from repik.loops import Loop
+from repik.robots.base import Kinematics
+from repik.tracking.result import loop_length
+from repik.trajectory.limits import RateLimits, resolve_limits, tool_rows, tool_speed_unit
+from repik.trajectory.path import PeriodicJointPath
+from repik.trajectory.result import STATUS_OK, Trajectory, joint_rates
+from repik.trajectory.timing import TimeLaw, constant_speed_law, periodic_time_optimal_law
+
+__all__ = ["time_parametrize"]
+
+FloatArray = NDArray[np.float64]
+
+#: the time law is slowed by at most this many rounds until every sample respects the limits
+_SCALE_ROUNDS = 12
+
+
+def _joint_path(robot: Kinematics, path: Any, s: ArrayLike | None, closure_tol: float) -> PeriodicJointPath:
+    if hasattr(path, "path") and hasattr(path, "status"):  # a SolveResult or TrackResult
+        if str(path.status) != STATUS_OK:
+            raise InvalidArgumentError("path", f"the run failed ({path.status}: {path.reason}): no loop to time")
+        path = path.path
+    arr = np.asarray(path, dtype=np.float64) if not isinstance(path, PeriodicJointPath) else None
+    if arr is not None and (arr.ndim != 2 or arr.shape[-1] != robot.n):
+        raise InvalidArgumentError("path", f"expected a joint path (S, {robot.n}), got shape {arr.shape}")
+    return path if arr is None else PeriodicJointPath(arr, s=s, closure_tol=closure_tol)
+
+
+def _check_loop(robot: Kinematics, loop: Loop | None) -> Loop | None:
+    if loop is None:
+        return None
+    if not callable(loop):
+        raise InvalidArgumentError("loop", f"expected a loop x(s) (a callable), got {type(loop).__name__}")
+    d = np.asarray(robot.fk(np.zeros(robot.n))).shape[-1]
+    x = np.asarray(loop(np.array([0.0, 0.5])), dtype=np.float64)
+    if x.shape != (2, d):
+        raise InvalidArgumentError("loop", f"gives task points of shape {x.shape[1:]}, the robot's task has {d}")
+    return loop
+
+
+def _ratios(
+    robot: Kinematics, qd: FloatArray, qdd: FloatArray, q: FloatArray, limits: RateLimits, rows: slice
+) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """Per sample and joint ``|qd| / vmax``, ``|qdd| / amax``; per sample the tool speed ``|J q_dot|``."""
+    tool = np.linalg.norm(np.einsum("...mn,...n->...m", np.asarray(robot.jacobian(q))[..., rows, :], qd), axis=-1)
+    return np.abs(qd) / limits.velocity, np.abs(qdd) / limits.acceleration, tool
+
+
+def _samples(law: TimeLaw, rate: float) -> tuple[FloatArray, tuple[FloatArray, FloatArray, FloatArray]]:
+    count = max(int(np.ceil(law.duration * rate)), 8)
+    t = np.arange(count) * (law.duration / count)
+    return t, law(t)
+
+
+def _infeasible_speed(
+    speed: float, unit: str, s: FloatArray, v: FloatArray, a: FloatArray, names: tuple[str, ...]
+) -> InvalidArgumentError:
+    """The error for a constant tool speed a joint cannot keep: its rates scale as ``speed`` (velocity) and
+    ``speed^2`` (acceleration), so the highest feasible speed follows from the worst ratio."""
+    with np.errstate(divide="ignore"):
+        by_v, by_a = 1.0 / v.max(axis=0), 1.0 / np.sqrt(a.max(axis=0))  # per joint
+    factor = np.minimum(by_v, by_a)
+    j = int(np.argmin(factor))
+    what, ratio = ("velocity", v[:, j]) if by_v[j] <= by_a[j] else ("acceleration", a[:, j])
+    k = int(np.argmax(ratio))
+    feasible = np.floor(speed * float(factor[j]) * 1e4) / 1e4
+    return InvalidArgumentError(
+        "tool_speed",
+        f"joint {names[j]!r} cannot keep up at {speed:g} {unit}: at s = {s[k]:.4f} it needs {ratio[k]:.4g} times "
+        f"its {what} limit; the highest feasible constant tool speed is {feasible:.4g} {unit}",
+    )
+
+
+def time_parametrize(
+    robot: Kinematics,
+    path: Any,
+    *,
+    loop: Loop | None = None,
+    vmax: ArrayLike | float | None = None,
+    amax: ArrayLike | float | None = None,
+    tool_speed: float | None = None,
+    max_tool_speed: float | None = None,
+    s: ArrayLike | None = None,
+    gridpoints: int = 1000,
+    sample_rate: float = 1000.0,
+    closure_tol: float = 1e-6,
+) -> Trajectory:
+    """Time one cycle of a closed joint path so that it repeats with no stop and no jump at the seam.
+
+    ``path``: the loop ``(S, n)`` radians, sampled at equal steps of ``s`` over ``[0, 1]`` (or at ``s``), its
+    last sample the first one again (within ``closure_tol`` rad), or a successful
+    :class:`~repik.SolveResult` / :class:`~repik.TrackResult`. It is interpolated by a periodic C2 spline.
+    ``loop``: the task-space loop ``x(s)`` it tracks, to measure the task error of the timed trajectory.
+
+    Limits: ``vmax`` (rad/s) and ``amax`` (rad/s²), one value or one per joint, else the robot's
+    (``UrdfArm.velocity_limits`` / ``acceleration_limits``), else 1 per joint. ``max_tool_speed``: an upper
+    bound on the tool's speed (task units/s, see :mod:`repik.trajectory.limits`).
+
+    Without ``tool_speed`` the cycle is time-optimal under the limits (toppra on ``gridpoints`` equal steps of
+    ``s``) and periodic: the path velocity at the seam is the largest one consecutive cycles can share
+    (:mod:`repik.trajectory.timing`). With ``tool_speed`` the tool moves at that constant speed instead; a joint
+    that cannot keep up raises :class:`~repik.InvalidArgumentError` naming the joint, ``s`` and the highest
+    feasible speed.
+
+    The law is checked against the limits at ``sample_rate`` Hz samples and at the start, middle and end of
+    every segment; where a check exceeds a limit (toppra enforces them at gridpoints only) the whole cycle is
+    slowed uniformly until none does, by ``time_scale`` (reported, typically within 1e-3 of 1).
+    """
+    if not hasattr(robot, "n") or not hasattr(robot, "jacobian"):
+        raise InvalidArgumentError("robot", "does not implement the Kinematics protocol")
+    jpath = _joint_path(robot, path, s, closure_tol)
+    loop = _check_loop(robot, loop)
+    limits = resolve_limits(robot, vmax=vmax, amax=amax, max_tool_speed=max_tool_speed)
+    gridpoints = positive_int(gridpoints, "gridpoints", minimum=8)
+    sample_rate = positive_float(sample_rate, "sample_rate")
+    if tool_speed is not None:
+        tool_speed = positive_float(tool_speed, "tool_speed")
+        if max_tool_speed is not None:
+            raise InvalidArgumentError("max_tool_speed", "give either tool_speed (constant) or max_tool_speed")
+    rows = tool_rows(robot)
+    names = tuple(getattr(robot, "joint_names", None) or (f"joint{i + 1}" for i in range(robot.n)))
+
+    def tool_rate(grid: FloatArray) -> FloatArray:
+        return np.linalg.norm(jpath.tool_derivative(robot, grid, rows), axis=-1)
+
+    details: dict[str, Any] = {"gridpoints": gridpoints, "path_closure": jpath.closure}
+    if tool_speed is None:
+        law, info = periodic_time_optimal_law(jpath, limits, gridpoints=gridpoints, tool_speed=tool_rate)
+        details.update(info)
+        mode = "time-optimal"
+    else:
+        law, mode = (
+            constant_speed_law(jpath, speed=tool_speed, gridpoints=gridpoints, tool_speed=tool_rate),
+            ("constant-tool-speed"),
+        )
+    length = float(loop_length(jpath.samples))
+    empty = np.zeros((0, robot.n))
+    nan_n = np.full(robot.n, np.nan)
+    common = dict(
+        vmax=limits.velocity,
+        amax=limits.acceleration,
+        velocity_limit_source=limits.velocity_source,
+        acceleration_limit_source=limits.acceleration_source,
+        length=length,
+        joint_names=names,
+        tool_speed=tool_speed,
+        max_tool_speed=limits.tool_speed,
+    )
+    if law is None:
+        reason = str(details.pop("reason", "toppra failed"))
+        return Trajectory(
+            status="parametrization_failed", reason=reason, mode=mode, t=np.zeros(0), s=np.zeros(0), q=empty,
+            qd=empty, qdd=empty, cycle_time_s=float("nan"), peak_velocity_ratio=nan_n,
+            peak_acceleration_ratio=nan_n, max_task_error=float("nan"), details=details, **common,
+        )  # fmt: skip
+
+    check = law.check_points()
+    cq, cqd, cqdd = joint_rates(jpath, *check)
+    cv, ca, ctool = _ratios(robot, cqd, cqdd, cq, limits, rows)
+    scale = 1.0
+    for _ in range(_SCALE_ROUNDS):
+        t, (ss, sd, u) = _samples(law, sample_rate)
+        q, qd, qdd = joint_rates(jpath, ss, sd, u)
+        v, a, tool = _ratios(robot, qd, qdd, q, limits, rows)
+        v_all, a_all = np.concatenate([v, cv / scale]), np.concatenate([a, ca / scale**2])
+        if tool_speed is not None:
+            if v_all.max() > 1.0 + 1e-9 or a_all.max() > 1.0 + 1e-9:
+                s_all = np.concatenate([ss, check[0]])
+                raise _infeasible_speed(tool_speed, tool_speed_unit(robot), s_all, v_all, a_all, names)
+            break
+        k = max(float(v_all.max()), float(np.sqrt(a_all.max())))
+        if limits.tool_speed is not None:
+            k = max(k, float(np.concatenate([tool, ctool / scale]).max()) / limits.tool_speed)
+        if k <= 1.0:
+            break
+        k *= 1.0 + 1e-12
+        law, scale = law.scaled(k), scale * k
+    err = float("nan")
+    if loop is not None:
+        mid = 0.5 * (jpath.knots[:-1] + jpath.knots[1:])
+        s_err = np.concatenate([ss, mid])
+        q_err = np.concatenate([q, jpath(mid)])
+        x = np.asarray(loop(s_err), dtype=np.float64)
+        err = float(np.max(np.linalg.norm(robot.task_error(x, robot.fk(q_err)), axis=-1)))
+    return Trajectory(
+        status=STATUS_OK,
+        reason="",
+        mode=mode,
+        t=t,
+        s=ss,
+        q=q,
+        qd=qd,
+        qdd=qdd,
+        cycle_time_s=law.duration,
+        peak_velocity_ratio=np.max(v_all, axis=0),
+        peak_acceleration_ratio=np.max(a_all, axis=0),
+        max_task_error=err,
+        tool_speed_range=(float(tool.min()), float(tool.max())),
+        time_scale=scale,
+        details=details,
+        _path=jpath,
+        _law=law,
+        **common,
+    )

@@ -1,0 +1,62 @@
+"""Picture of a timed cycle: q, qd and qdd against t with the rate limits, degrees (matplotlib, Agg)."""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from repik.trajectory.result import Trajectory
+
+__all__ = ["plot_trajectory"]
+
+
+def plot_trajectory(
+    trajectory: Trajectory, path: str | os.PathLike[str], *, cycles: int = 2, title: str | None = None
+) -> Path:
+    """Save a PNG of ``cycles`` repetitions of the cycle: joint positions, velocities (with ``±vmax``) and
+    accelerations (with ``±amax``), each joint in its own colour, its limits dashed in the same colour; a
+    vertical line marks each seam. Angles in degrees."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    if not trajectory.ok:
+        raise ValueError(f"the trajectory failed ({trajectory.status}): nothing to plot")
+    T = trajectory.cycle_time_s
+    t = np.concatenate([trajectory.t + c * T for c in range(cycles)] + [[cycles * T]])
+    q, qd, qdd = (np.rad2deg(a) for a in trajectory.at(t))
+    fig, axes = plt.subplots(3, 1, figsize=(10, 9), sharex=True, constrained_layout=True)
+    colors = plt.rcParams["axes.prop_cycle"].by_key()["color"]
+    rows: list[tuple[Any, Any, Any, str]] = [
+        (axes[0], q, None, "q [deg]"),
+        (axes[1], qd, np.rad2deg(trajectory.vmax), "qd [deg/s]"),
+        (axes[2], qdd, np.rad2deg(trajectory.amax), "qdd [deg/s²]"),
+    ]
+    for ax, values, limit, label in rows:
+        for j in range(trajectory.n):
+            color = colors[j % len(colors)]
+            ax.plot(t, values[:, j], color=color, lw=1.2, label=trajectory.joint_names[j])
+            if limit is not None:
+                for sign in (-1.0, 1.0):
+                    ax.axhline(sign * limit[j], color=color, lw=0.8, ls="--", alpha=0.7)
+        for c in range(1, cycles):
+            ax.axvline(c * T, color="0.4", lw=0.8, ls=":")
+        ax.set_ylabel(label)
+        ax.grid(alpha=0.3)
+    axes[0].legend(ncol=min(trajectory.n, 7), fontsize=8, loc="upper center", bbox_to_anchor=(0.5, 1.25))
+    axes[2].set_xlabel("t [s]")
+    peak_v = float(np.nanmax(trajectory.peak_velocity_ratio))
+    peak_a = float(np.nanmax(trajectory.peak_acceleration_ratio))
+    fig.suptitle(
+        title
+        or f"{trajectory.mode} cycle: T = {T:.4f} s ({cycles} cycles, dotted: seam); "
+        f"peak |qd|/vmax = {peak_v:.3f}, |qdd|/amax = {peak_a:.3f}; dashed: limits"
+    )
+    out = Path(path)
+    fig.savefig(out, dpi=110)
+    plt.close(fig)
+    return out

@@ -1,0 +1,141 @@
+"""A timed cycle: the :class:`Trajectory` returned by :func:`~repik.time_parametrize`, its sampler and exports."""
+
+from __future__ import annotations
+
+import os
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from repik.trajectory.path import PeriodicJointPath
+from repik.trajectory.timing import TimeLaw
+
+__all__ = ["Trajectory", "joint_rates"]
+
+FloatArray = NDArray[np.float64]
+
+STATUS_OK = "ok"
+
+
+def joint_rates(
+    path: PeriodicJointPath, s: FloatArray, sd: FloatArray, u: FloatArray
+) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """``q = q(s)``, ``qd = q'(s) sd``, ``qdd = q''(s) sd^2 + q'(s) u``, each ``(..., n)``."""
+    d1 = path(s, 1)
+    return path(s), d1 * sd[..., None], path(s, 2) * (sd**2)[..., None] + d1 * u[..., None]
+
+
+@dataclass(frozen=True)
+class Trajectory:
+    """One cycle of a periodic joint trajectory; repeating it is C1 (position and velocity continuous).
+
+    Samples at ``t`` ``(K,)`` seconds, ``t[k] = k T / K`` over ``[0, T)`` with ``T = cycle_time_s`` (the sample
+    after the last is the first of the next cycle): the loop parameter ``s`` ``(K,)``, ``q``, ``qd``, ``qdd``
+    ``(K, n)`` (radians, rad/s, rad/s²; metres for prismatic joints). ``at(t)`` evaluates the trajectory at any
+    time, wrapping it modulo the cycle time.
+
+    ``peak_velocity_ratio`` / ``peak_acceleration_ratio`` ``(n,)``: ``max |qd_i| / vmax_i`` and
+    ``max |qdd_i| / amax_i`` over the samples and over the start, middle and end of every segment of the time
+    law. ``max_task_error``: the largest ``|task_error(x(s), fk(q))|`` over the samples and between the path's
+    knots (NaN without a loop). ``status`` is ``"ok"`` or a failure with ``reason``.
+    """
+
+    status: str
+    reason: str
+    mode: str
+    t: FloatArray
+    s: FloatArray
+    q: FloatArray
+    qd: FloatArray
+    qdd: FloatArray
+    cycle_time_s: float
+    vmax: FloatArray
+    amax: FloatArray
+    velocity_limit_source: str
+    acceleration_limit_source: str
+    peak_velocity_ratio: FloatArray
+    peak_acceleration_ratio: FloatArray
+    max_task_error: float
+    length: float
+    joint_names: tuple[str, ...]
+    tool_speed: float | None = None
+    max_tool_speed: float | None = None
+    tool_speed_range: tuple[float, float] = (float("nan"), float("nan"))
+    time_scale: float = 1.0
+    details: dict[str, Any] = field(default_factory=dict)
+    _path: PeriodicJointPath | None = field(default=None, repr=False, compare=False)
+    _law: TimeLaw | None = field(default=None, repr=False, compare=False)
+
+    @property
+    def ok(self) -> bool:
+        return self.status == STATUS_OK
+
+    @property
+    def n(self) -> int:
+        return int(self.vmax.shape[0])
+
+    @property
+    def length_deg(self) -> float:
+        """Joint-space length of the loop (eq. 38), degrees."""
+        return float(np.rad2deg(self.length))
+
+    @property
+    def path(self) -> PeriodicJointPath | None:
+        """The periodic spline ``q(s)`` the trajectory follows."""
+        return self._path
+
+    def at(self, t: ArrayLike) -> tuple[FloatArray, FloatArray, FloatArray]:
+        """``(q, qd, qdd)``, each ``(..., n)``, at times ``t`` ``(...)`` seconds, taken modulo the cycle time."""
+        if self._path is None or self._law is None:
+            raise ValueError(f"the trajectory failed ({self.status}): nothing to sample")
+        tau = np.mod(np.asarray(t, dtype=np.float64), self._law.duration)
+        return joint_rates(self._path, *self._law(tau))
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-able summary (radians and seconds; ``length_deg`` in degrees)."""
+
+        def num(v: float | None) -> float | None:
+            return None if v is None or not np.isfinite(v) else float(v)
+
+        return {
+            "status": self.status,
+            "reason": self.reason,
+            "mode": self.mode,
+            "cycle_time_s": num(self.cycle_time_s),
+            "length_deg": num(self.length_deg),
+            "joint_names": list(self.joint_names),
+            "vmax": self.vmax.tolist(),
+            "amax": self.amax.tolist(),
+            "velocity_limit_source": self.velocity_limit_source,
+            "acceleration_limit_source": self.acceleration_limit_source,
+            "peak_velocity_ratio": [num(v) for v in self.peak_velocity_ratio],
+            "peak_acceleration_ratio": [num(v) for v in self.peak_acceleration_ratio],
+            "max_task_error": num(self.max_task_error),
+            "tool_speed": num(self.tool_speed),
+            "max_tool_speed": num(self.max_tool_speed),
+            "tool_speed_range": [num(v) for v in self.tool_speed_range],
+            "time_scale": num(self.time_scale),
+            "samples": int(self.t.shape[0]),
+            "sample_period_s": num(self.cycle_time_s / self.t.shape[0]) if self.t.shape[0] else None,
+            **{k: (num(v) if isinstance(v, float) else v) for k, v in self.details.items()},
+        }
+
+    def csv_header(self) -> list[str]:
+        n = self.n
+        return (
+            ["t"]
+            + [f"q{i}" for i in range(1, n + 1)]
+            + [f"qd{i}" for i in range(1, n + 1)]
+            + [f"qdd{i}" for i in range(1, n + 1)]
+        )
+
+    def write_csv(self, path: str | os.PathLike[str]) -> Path:
+        """One cycle as CSV: a header row ``t, q1..qn, qd1..qdn, qdd1..qddn``, then one row per sample
+        (seconds, radians, rad/s, rad/s², full double precision)."""
+        out = Path(path)
+        table = np.column_stack([self.t, self.q, self.qd, self.qdd])
+        np.savetxt(out, table, delimiter=",", header=",".join(self.csv_header()), comments="", fmt="%.17g")
+        return out

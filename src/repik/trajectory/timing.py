@@ -1,0 +1,196 @@
+"""The time law ``s(t)`` of one cycle: time-optimal and periodic (toppra), or at a constant tool speed.
+
+A time law is the path velocity ``sd = ds/dt`` at gridpoints ``s_0 = 0 < ... < s_N = 1`` with a constant path
+acceleration ``u_i = (sd_{i+1}^2 - sd_i^2) / (2 (s_{i+1} - s_i))`` between them (the parametrisation toppra
+computes, see its ``ParametrizeConstAccel``). Joint rates then follow from the path ``q(s)``:
+``qd = q'(s) sd`` and ``qdd = q''(s) sd^2 + q'(s) u``.
+
+**Periodic time-optimal law.** toppra (Pham & Pham, "A new approach to time-optimal path parameterization
+based on reachability analysis", IEEE T-RO 34(3), 2018) finds the fastest law for given path velocities at
+both ends. A cycle that repeats needs ``sd(1) = sd(0) = v``; the fastest periodic law is toppra's with
+``sd_start = sd_end = v*``, where ``v*`` is the largest seam velocity that is feasible, i.e. that lies in the
+set ``K_0(v)`` of path velocities at ``s = 0`` from which ``sd(1) = v`` can still be reached (toppra's
+controllable set). ``v*`` is the fixed point ``v = sqrt(max K_0(v))``, iterated from the largest velocity the
+constraints allow at the seam, with bisection between the best feasible and the smallest infeasible value
+as a safeguard. toppra then sets ``sd(0)`` and ``sd(1)`` exactly to ``v*``: the velocities of consecutive
+cycles agree at the seam, and its accelerations on both sides are within the limits like everywhere else.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from repik.errors import InvalidArgumentError
+from repik.trajectory.limits import RateLimits
+from repik.trajectory.path import PeriodicJointPath
+
+__all__ = ["TimeLaw", "constant_speed_law", "periodic_time_optimal_law"]
+
+FloatArray = NDArray[np.float64]
+
+#: relative tolerance on the seam velocity v* (the fixed point / bisection stops there)
+_SEAM_RTOL = 1e-9
+_SEAM_MAX_ITERATIONS = 80
+
+
+@dataclass(frozen=True)
+class TimeLaw:
+    """Path velocities ``sd`` ``(N + 1,)`` (1/s) at gridpoints ``s`` ``(N + 1,)``; constant path acceleration
+    ``u`` ``(N,)`` between them; ``t`` ``(N + 1,)`` the time at each gridpoint (``t[-1]`` is the duration)."""
+
+    s: FloatArray
+    sd: FloatArray
+    u: FloatArray
+    t: FloatArray
+
+    @classmethod
+    def from_velocities(cls, s: FloatArray, sd: FloatArray) -> TimeLaw:
+        ds = np.diff(s)
+        x = sd**2
+        u = (x[1:] - x[:-1]) / (2.0 * ds)
+        t = np.concatenate([[0.0], np.cumsum(2.0 * ds / (sd[1:] + sd[:-1]))])
+        return cls(s=s, sd=sd, u=u, t=t)
+
+    @property
+    def duration(self) -> float:
+        return float(self.t[-1])
+
+    def scaled(self, k: float) -> TimeLaw:
+        """The same law ``k`` times slower: durations times ``k``, ``sd / k``, ``u / k^2``."""
+        return TimeLaw(s=self.s, sd=self.sd / k, u=self.u / k**2, t=self.t * k)
+
+    def __call__(self, tau: NDArray[np.float64]) -> tuple[FloatArray, FloatArray, FloatArray]:
+        """``(s, sd, u)`` at times ``tau`` in ``[0, duration]`` (any shape)."""
+        i = np.clip(np.searchsorted(self.t, tau, side="right") - 1, 0, len(self.u) - 1)
+        dt = tau - self.t[i]
+        sd = np.maximum(self.sd[i] + self.u[i] * dt, 0.0)
+        s = np.clip(self.s[i] + self.sd[i] * dt + 0.5 * self.u[i] * dt**2, self.s[i], self.s[i + 1])
+        return s, sd, self.u[i]
+
+    def check_points(self) -> tuple[FloatArray, FloatArray, FloatArray]:
+        """``(s, sd, u)`` at the start, the middle (in ``s``) and the end of every segment, each with the
+        segment's own ``u``: where the joint rates of the law are to be checked besides the samples."""
+        x = self.sd**2
+        s = np.concatenate([self.s[:-1], 0.5 * (self.s[:-1] + self.s[1:]), self.s[1:]])
+        sd = np.sqrt(np.concatenate([x[:-1], 0.5 * (x[:-1] + x[1:]), x[1:]]))
+        return s, sd, np.tile(self.u, 3)
+
+
+def _toppra_problem(path: PeriodicJointPath, limits: RateLimits, gridpoints: int, tool_speed: Any) -> Any:
+    import toppra
+    import toppra.algorithm as algo
+    import toppra.constraint as constraint
+
+    class _Path(toppra.interpolator.AbstractGeometricPath):  # type: ignore[misc]
+        def __call__(self, s: Any, order: int = 0) -> Any:
+            return path(s, order)
+
+        @property
+        def dof(self) -> int:
+            return path.n
+
+        @property
+        def path_interval(self) -> Any:
+            return np.array([0.0, 1.0])
+
+    class _ToolSpeed(constraint.LinearConstraint):  # type: ignore[misc]
+        """``|dp/ds| sd <= V``: an upper bound on ``x = sd^2`` at each gridpoint."""
+
+        def __init__(self) -> None:
+            super().__init__()
+            self.dof = path.n
+            self._format_string = f"    Tool speed limit: {limits.tool_speed}\n"
+
+        def compute_constraint_params(self, _path: Any, grid: Any, *args: Any, **kwargs: Any) -> Any:
+            speed = np.maximum(tool_speed(np.asarray(grid)), 1e-300)
+            xbound = np.column_stack([np.zeros(len(grid)), np.minimum((limits.tool_speed / speed) ** 2, 1e12)])
+            return None, None, None, None, None, None, xbound
+
+    constraints = [
+        constraint.JointVelocityConstraint(np.asarray(limits.velocity)),
+        constraint.JointAccelerationConstraint(np.asarray(limits.acceleration)),
+    ]
+    if limits.tool_speed is not None:
+        constraints.append(_ToolSpeed())
+    grid = np.linspace(0.0, 1.0, gridpoints + 1)
+    return algo.TOPPRA(constraints, _Path(), gridpoints=grid, solver_wrapper="seidel")
+
+
+def _seam_feasible(problem: Any, v: float) -> tuple[bool, float]:
+    """Whether seam velocity ``v`` is feasible, and ``max K_0(v)`` (NaN where sd(1) = v cannot be reached)."""
+    K = problem.compute_controllable_sets(v, v)
+    if np.isnan(K).any():
+        return False, float("nan")
+    x = v * v
+    slack = 1e-12 * max(1.0, x)
+    return bool(K[0, 0] - slack <= x <= K[0, 1] + slack), float(K[0, 1])
+
+
+def _seam_velocity(problem: Any) -> tuple[float, int]:
+    """The largest feasible seam velocity ``v*`` and the number of controllable-set passes it took.
+
+    ``hi`` is infeasible, ``lo`` feasible (0: stop at the seam). From ``hi`` the fixed-point step
+    ``sqrt(max K_0(hi))`` is tried; a feasible step is confirmed as the top by probing ``(1 + rtol)`` above it;
+    a step that does not fall between ``lo`` and ``hi`` is replaced by bisection."""
+    X = problem.compute_feasible_sets()
+    lo, hi = 0.0, float(np.sqrt(max(0.0, min(X[0, 1], X[-1, 1]))))
+    ok, top = _seam_feasible(problem, hi)
+    passes = 1
+    if ok:
+        return hi, passes
+    while passes < _SEAM_MAX_ITERATIONS and hi - lo > _SEAM_RTOL * hi:
+        step = float(np.sqrt(top)) if np.isfinite(top) and top > 0 else float("nan")
+        candidate = step if lo < step < hi else 0.5 * (lo + hi)
+        ok, top_c = _seam_feasible(problem, candidate)
+        passes += 1
+        if not ok:
+            hi, top = candidate, top_c
+            continue
+        lo = candidate
+        probe = min(hi, candidate * (1.0 + _SEAM_RTOL))
+        ok, top_p = _seam_feasible(problem, probe)
+        passes += 1
+        if ok:
+            lo, top = probe, float("nan")
+        else:
+            hi, top = probe, top_p
+    return lo, passes
+
+
+def periodic_time_optimal_law(
+    path: PeriodicJointPath, limits: RateLimits, *, gridpoints: int, tool_speed: Any
+) -> tuple[TimeLaw | None, dict[str, Any]]:
+    """The fastest law with ``sd(0) = sd(1)`` under the limits (module docstring), or ``None`` with the
+    reason in the returned details when toppra fails. ``tool_speed(s)`` gives ``|dp/ds|``."""
+    problem = _toppra_problem(path, limits, gridpoints, tool_speed)
+    v, passes = _seam_velocity(problem)
+    details: dict[str, Any] = {"seam_path_velocity": v, "seam_passes": passes}
+    for attempt in range(4):
+        out = problem.compute_parameterization(v, v)
+        sd = None if out[1] is None else np.asarray(out[1], dtype=np.float64)
+        if sd is not None and np.all(np.isfinite(sd)) and sd[0] == sd[-1]:
+            details["seam_path_velocity"] = float(sd[0])
+            stop = problem.compute_parameterization(0.0, 0.0)[1]
+            if stop is not None and np.all(np.isfinite(stop)):
+                details["stop_and_go_cycle_time_s"] = TimeLaw.from_velocities(problem.gridpoints, stop).duration
+            return TimeLaw.from_velocities(np.asarray(problem.gridpoints, dtype=np.float64), sd), details
+        v *= 1.0 - 1e-6 * 10**attempt  # toppra's forward pass lowered the start: retry a hair lower
+    details["reason"] = f"toppra found no parametrisation with seam path velocity {v:.6g} 1/s"
+    return None, details
+
+
+def constant_speed_law(path: PeriodicJointPath, *, speed: float, gridpoints: int, tool_speed: Any) -> TimeLaw:
+    """The law that keeps ``|dp/dt| = speed`` at every gridpoint: ``sd(s) = speed / |dp/ds|``."""
+    grid = np.linspace(0.0, 1.0, gridpoints + 1)
+    rate = np.asarray(tool_speed(grid), dtype=np.float64)
+    top = float(np.max(rate))
+    if not np.all(rate > 1e-9 * max(top, 1e-300)):
+        k = int(np.argmin(rate))
+        raise InvalidArgumentError(
+            "tool_speed", f"the tool stops on the path at s = {grid[k]:.4f}: no constant tool speed passes there"
+        )
+    return TimeLaw.from_velocities(grid, speed / rate)
