@@ -21,7 +21,7 @@ from repik import (
     solve,
     time_parametrize,
 )
-from repik.trajectory import PeriodicJointPath, plot_trajectory
+from repik.trajectory import PeriodicJointPath, cycle_times, plot_trajectory
 
 ARM3 = PlanarArm((1.0, 1.0, 1.0))
 LOOP3 = Circle((1.5, 0.5), 0.9)
@@ -279,3 +279,12 @@ def test_bad_paths() -> None:
     with pytest.raises(InvalidArgumentError) as err:
         time_parametrize(ARM3, open_path)
     assert "not closed" in err.value.message
+
+
+def test_cycle_times_of_a_batch(planar: tuple[object, Trajectory]) -> None:
+    res, traj = planar
+    paths = np.stack([res.path, res.path, np.full_like(res.path, np.nan)])
+    times = cycle_times(ARM3, paths, mask=[True, False, True], gridpoints=600)
+    assert times.shape == (3,)
+    assert times[0] == pytest.approx(traj.cycle_time_s / traj.time_scale, rel=1e-12)
+    assert np.isnan(times[1]) and np.isnan(times[2])

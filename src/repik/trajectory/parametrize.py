@@ -12,12 +12,12 @@ from repik.errors import InvalidArgumentError
 from repik.loops import Loop
 from repik.robots.base import Kinematics
 from repik.tracking.result import loop_length
-from repik.trajectory.limits import RateLimits, resolve_limits, tool_rows, tool_speed_unit
+from repik.trajectory.limits import resolve_limits, tool_rows, tool_speed_unit
 from repik.trajectory.path import PeriodicJointPath
 from repik.trajectory.result import STATUS_OK, Trajectory, joint_rates
 from repik.trajectory.timing import TimeLaw, constant_speed_law, periodic_time_optimal_law
 
-__all__ = ["time_parametrize"]
+__all__ = ["cycle_times", "time_parametrize"]
 
 FloatArray = NDArray[np.float64]
 
@@ -48,12 +48,9 @@ def _check_loop(robot: Kinematics, loop: Loop | None) -> Loop | None:
     return loop
 
 
-def _ratios(
-    robot: Kinematics, qd: FloatArray, qdd: FloatArray, q: FloatArray, limits: RateLimits, rows: slice
-) -> tuple[FloatArray, FloatArray, FloatArray]:
-    """Per sample and joint ``|qd| / vmax``, ``|qdd| / amax``; per sample the tool speed ``|J q_dot|``."""
-    tool = np.linalg.norm(np.einsum("...mn,...n->...m", np.asarray(robot.jacobian(q))[..., rows, :], qd), axis=-1)
-    return np.abs(qd) / limits.velocity, np.abs(qdd) / limits.acceleration, tool
+def _tool_speed(robot: Kinematics, q: FloatArray, qd: FloatArray, rows: slice) -> FloatArray:
+    """The tool's speed ``|J(q) qd|`` per sample."""
+    return np.linalg.norm(np.einsum("...mn,...n->...m", np.asarray(robot.jacobian(q))[..., rows, :], qd), axis=-1)
 
 
 def _samples(law: TimeLaw, rate: float) -> tuple[FloatArray, tuple[FloatArray, FloatArray, FloatArray]]:
@@ -166,12 +163,14 @@ def time_parametrize(
 
     check = law.check_points()
     cq, cqd, cqdd = joint_rates(jpath, *check)
-    cv, ca, ctool = _ratios(robot, cqd, cqdd, cq, limits, rows)
+    cv, ca = np.abs(cqd) / limits.velocity, np.abs(cqdd) / limits.acceleration
+    bound_tool = limits.tool_speed is not None
+    ctool = _tool_speed(robot, cq, cqd, rows) if bound_tool else None
     scale = 1.0
     for _ in range(_SCALE_ROUNDS):
         t, (ss, sd, u) = _samples(law, sample_rate)
         q, qd, qdd = joint_rates(jpath, ss, sd, u)
-        v, a, tool = _ratios(robot, qd, qdd, q, limits, rows)
+        v, a = np.abs(qd) / limits.velocity, np.abs(qdd) / limits.acceleration
         v_all, a_all = np.concatenate([v, cv / scale]), np.concatenate([a, ca / scale**2])
         if tool_speed is not None:
             if v_all.max() > 1.0 + 1e-9 or a_all.max() > 1.0 + 1e-9:
@@ -179,12 +178,14 @@ def time_parametrize(
                 raise _infeasible_speed(tool_speed, tool_speed_unit(robot), s_all, v_all, a_all, names)
             break
         k = max(float(v_all.max()), float(np.sqrt(a_all.max())))
-        if limits.tool_speed is not None:
+        if bound_tool:
+            tool = _tool_speed(robot, q, qd, rows)
             k = max(k, float(np.concatenate([tool, ctool / scale]).max()) / limits.tool_speed)
         if k <= 1.0:
             break
         k *= 1.0 + 1e-12
         law, scale = law.scaled(k), scale * k
+    tool = _tool_speed(robot, q, qd, rows)
     err = float("nan")
     if loop is not None:
         mid = 0.5 * (jpath.knots[:-1] + jpath.knots[1:])
@@ -212,3 +213,43 @@ def time_parametrize(
         _law=law,
         **common,
     )
+
+
+def cycle_times(
+    robot: Kinematics,
+    paths: ArrayLike,
+    *,
+    mask: ArrayLike | None = None,
+    vmax: ArrayLike | float | None = None,
+    amax: ArrayLike | float | None = None,
+    max_tool_speed: float | None = None,
+    gridpoints: int = 1000,
+    closure_tol: float = 1e-6,
+) -> FloatArray:
+    """Time-optimal periodic cycle times ``(...)`` seconds of closed joint paths ``(..., S, n)``, as
+    :func:`time_parametrize` computes them before its dense check (which changes them by ``time_scale``,
+    typically below 1e-5): the objective of an entry search on cycle time. NaN where ``mask`` ``(...)`` is false,
+    where a path has NaN or is not closed, and where toppra fails."""
+    q = np.asarray(paths, dtype=np.float64)
+    if q.ndim < 2 or q.shape[-1] != robot.n:
+        raise InvalidArgumentError("paths", f"expected joint paths (..., S, {robot.n}), got shape {q.shape}")
+    flat = q.reshape(-1, *q.shape[-2:])
+    keep = np.ones(len(flat), dtype=bool) if mask is None else np.asarray(mask, dtype=bool).reshape(-1)
+    limits = resolve_limits(robot, vmax=vmax, amax=amax, max_tool_speed=max_tool_speed)
+    gridpoints = positive_int(gridpoints, "gridpoints", minimum=8)
+    rows = tool_rows(robot)
+    out = np.full(len(flat), np.nan)
+    for b in np.flatnonzero(keep):
+        if not np.all(np.isfinite(flat[b])) or np.max(np.abs(flat[b, -1] - flat[b, 0])) > closure_tol:
+            continue
+        jpath = PeriodicJointPath(flat[b], closure_tol=closure_tol)
+
+        def tool_rate(grid: FloatArray, jpath: PeriodicJointPath = jpath) -> FloatArray:
+            return np.linalg.norm(jpath.tool_derivative(robot, grid, rows), axis=-1)
+
+        law, _ = periodic_time_optimal_law(
+            jpath, limits, gridpoints=gridpoints, tool_speed=tool_rate, stop_and_go=False
+        )
+        if law is not None:
+            out[b] = law.duration
+    return out.reshape(q.shape[:-2])

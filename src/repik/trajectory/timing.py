@@ -162,10 +162,11 @@ def _seam_velocity(problem: Any) -> tuple[float, int]:
 
 
 def periodic_time_optimal_law(
-    path: PeriodicJointPath, limits: RateLimits, *, gridpoints: int, tool_speed: Any
+    path: PeriodicJointPath, limits: RateLimits, *, gridpoints: int, tool_speed: Any, stop_and_go: bool = True
 ) -> tuple[TimeLaw | None, dict[str, Any]]:
     """The fastest law with ``sd(0) = sd(1)`` under the limits (module docstring), or ``None`` with the
-    reason in the returned details when toppra fails. ``tool_speed(s)`` gives ``|dp/ds|``."""
+    reason in the returned details when toppra fails. ``tool_speed(s)`` gives ``|dp/ds|``. ``stop_and_go``:
+    also report the cycle time of the law that stops at the seam (``sd(0) = sd(1) = 0``)."""
     problem = _toppra_problem(path, limits, gridpoints, tool_speed)
     v, passes = _seam_velocity(problem)
     details: dict[str, Any] = {"seam_path_velocity": v, "seam_passes": passes}
@@ -174,7 +175,7 @@ def periodic_time_optimal_law(
         sd = None if out[1] is None else np.asarray(out[1], dtype=np.float64)
         if sd is not None and np.all(np.isfinite(sd)) and sd[0] == sd[-1]:
             details["seam_path_velocity"] = float(sd[0])
-            stop = problem.compute_parameterization(0.0, 0.0)[1]
+            stop = problem.compute_parameterization(0.0, 0.0)[1] if stop_and_go else None
             if stop is not None and np.all(np.isfinite(stop)):
                 details["stop_and_go_cycle_time_s"] = TimeLaw.from_velocities(problem.gridpoints, stop).duration
             return TimeLaw.from_velocities(np.asarray(problem.gridpoints, dtype=np.float64), sd), details
