@@ -15,12 +15,14 @@ from repik import (
     Circle3D,
     InvalidArgumentError,
     PlanarArm,
+    RepikError,
     Trajectory,
     UrdfArm,
     packaged_urdf,
     solve,
     time_parametrize,
 )
+from repik.status import Status
 from repik.trajectory import PeriodicJointPath, cycle_times, plot_trajectory
 
 ARM3 = PlanarArm((1.0, 1.0, 1.0))
@@ -288,3 +290,16 @@ def test_cycle_times_of_a_batch(planar: tuple[object, Trajectory]) -> None:
     assert times.shape == (3,)
     assert times[0] == pytest.approx(traj.cycle_time_s / traj.time_scale, rel=1e-12)
     assert np.isnan(times[1]) and np.isnan(times[2])
+
+
+def test_a_failed_timing_is_a_status(planar: tuple[object, Trajectory], monkeypatch: pytest.MonkeyPatch) -> None:
+    import repik.trajectory.parametrize as module
+
+    monkeypatch.setattr(module, "periodic_time_optimal_law", lambda *a, **k: (None, {"reason": "toppra gave up"}))
+    traj = time_parametrize(ARM3, planar[0])
+    assert traj.status == Status.TIMING_FAILED and not traj.ok and traj.reason == "toppra gave up"
+    assert traj.q.shape == (0, 3) and np.isnan(traj.cycle_time_s)
+    d = json.loads(json.dumps(traj.to_dict()))
+    assert d["status"] == "timing_failed" and d["cycle_time_s"] is None
+    with pytest.raises(RepikError):
+        traj.at(0.0)

@@ -35,6 +35,8 @@ class Status(StrEnum):
     FAILED = "failed"
     #: the optimum had no start at all (no entry reaches x(0) within the joint limits)
     NO_START = "no_start"
+    #: no time law was found for a closed loop (time parametrisation)
+    TIMING_FAILED = "timing_failed"
 
     @property
     def ok(self) -> bool:

@@ -11,10 +11,11 @@ from repik._validation import positive_float, positive_int
 from repik.errors import InvalidArgumentError
 from repik.loops import Loop
 from repik.robots.base import Kinematics
+from repik.status import Status
 from repik.tracking.result import loop_length
 from repik.trajectory.limits import resolve_limits, tool_rows, tool_speed_unit
 from repik.trajectory.path import PeriodicJointPath
-from repik.trajectory.result import STATUS_OK, Trajectory, joint_rates
+from repik.trajectory.result import Trajectory, joint_rates
 from repik.trajectory.timing import TimeLaw, constant_speed_law, periodic_time_optimal_law
 
 __all__ = ["cycle_times", "time_parametrize"]
@@ -27,7 +28,7 @@ _SCALE_ROUNDS = 12
 
 def _joint_path(robot: Kinematics, path: Any, s: ArrayLike | None, closure_tol: float) -> PeriodicJointPath:
     if hasattr(path, "path") and hasattr(path, "status"):  # a SolveResult or TrackResult
-        if str(path.status) != STATUS_OK:
+        if str(path.status) != Status.OK:
             raise InvalidArgumentError("path", f"the run failed ({path.status}: {path.reason}): no loop to time")
         path = path.path
     arr = np.asarray(path, dtype=np.float64) if not isinstance(path, PeriodicJointPath) else None
@@ -156,7 +157,7 @@ def time_parametrize(
     if law is None:
         reason = str(details.pop("reason", "toppra failed"))
         return Trajectory(
-            status="parametrization_failed", reason=reason, mode=mode, t=np.zeros(0), s=np.zeros(0), q=empty,
+            status=Status.TIMING_FAILED, reason=reason, mode=mode, t=np.zeros(0), s=np.zeros(0), q=empty,
             qd=empty, qdd=empty, cycle_time_s=float("nan"), peak_velocity_ratio=nan_n,
             peak_acceleration_ratio=nan_n, max_task_error=float("nan"), details=details, **common,
         )  # fmt: skip
@@ -194,7 +195,7 @@ def time_parametrize(
         x = np.asarray(loop(s_err), dtype=np.float64)
         err = float(np.max(np.linalg.norm(robot.task_error(x, robot.fk(q_err)), axis=-1)))
     return Trajectory(
-        status=STATUS_OK,
+        status=Status.OK,
         reason="",
         mode=mode,
         t=t,

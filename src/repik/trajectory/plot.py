@@ -8,6 +8,7 @@ from typing import Any
 
 import numpy as np
 
+from repik.errors import RepikError
 from repik.trajectory.result import Trajectory
 
 __all__ = ["plot_trajectory"]
@@ -25,7 +26,7 @@ def plot_trajectory(
     import matplotlib.pyplot as plt
 
     if not trajectory.ok:
-        raise ValueError(f"the trajectory failed ({trajectory.status}): nothing to plot")
+        raise RepikError(f"the trajectory failed ({trajectory.status}): nothing to plot")
     T = trajectory.cycle_time_s
     t = np.concatenate([trajectory.t + c * T for c in range(cycles)] + [[cycles * T]])
     q, qd, qdd = (np.rad2deg(a) for a in trajectory.at(t))

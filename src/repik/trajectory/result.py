@@ -10,14 +10,14 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from repik.errors import RepikError
+from repik.status import Status
 from repik.trajectory.path import PeriodicJointPath
 from repik.trajectory.timing import TimeLaw
 
 __all__ = ["Trajectory", "joint_rates"]
 
 FloatArray = NDArray[np.float64]
-
-STATUS_OK = "ok"
 
 
 def joint_rates(
@@ -40,10 +40,11 @@ class Trajectory:
     ``peak_velocity_ratio`` / ``peak_acceleration_ratio`` ``(n,)``: ``max |qd_i| / vmax_i`` and
     ``max |qdd_i| / amax_i`` over the samples and over the start, middle and end of every segment of the time
     law. ``max_task_error``: the largest ``|task_error(x(s), fk(q))|`` over the samples and between the path's
-    knots (NaN without a loop). ``status`` is ``"ok"`` or a failure with ``reason``.
+    knots (NaN without a loop). ``status``: ``Status.OK``, or ``Status.TIMING_FAILED`` with ``reason`` (no
+    samples then).
     """
 
-    status: str
+    status: Status
     reason: str
     mode: str
     t: FloatArray
@@ -71,7 +72,7 @@ class Trajectory:
 
     @property
     def ok(self) -> bool:
-        return self.status == STATUS_OK
+        return self.status is Status.OK
 
     @property
     def n(self) -> int:
@@ -90,7 +91,7 @@ class Trajectory:
     def at(self, t: ArrayLike) -> tuple[FloatArray, FloatArray, FloatArray]:
         """``(q, qd, qdd)``, each ``(..., n)``, at times ``t`` ``(...)`` seconds, taken modulo the cycle time."""
         if self._path is None or self._law is None:
-            raise ValueError(f"the trajectory failed ({self.status}): nothing to sample")
+            raise RepikError(f"the trajectory failed ({self.status}): nothing to sample")
         tau = np.mod(np.asarray(t, dtype=np.float64), self._law.duration)
         return joint_rates(self._path, *self._law(tau))
 
