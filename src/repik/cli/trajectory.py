@@ -1,0 +1,187 @@
+"""``repik trajectory``: a closed loop timed for a controller (periodic, time-optimal or at a constant tool
+speed), with CSV, plot and JSON."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Annotated, Any
+
+import numpy as np
+import typer
+
+from repik.algorithm import SolveResult, solve
+from repik.cli._common import console, fmt_deg, kv_table, parse_floats, print_json
+from repik.cli.options import Algorithm, Entry, Problem, Tracking, check_output_path, command, named_errors
+from repik.errors import InvalidArgumentError
+from repik.status import Status
+from repik.tracking.result import TrackResult
+from repik.tracking.trackers import track_pinv
+from repik.trajectory import Trajectory, plot_trajectory, resolve_limits, time_parametrize
+
+#: library arguments of the time parametrisation -> options of this command
+OPTIONS = {
+    "vmax": "--vmax",
+    "amax": "--amax",
+    "tool_speed": "--tool-speed",
+    "max_tool_speed": "--max-tool-speed",
+    "gridpoints": "--gridpoints",
+    "sample_rate": "--rate",
+}
+#: a pseudo-inverse loop is timed when it closes to within this many radians (it usually drifts)
+CLOSURE_TOL = 1e-6
+
+
+@dataclass
+class Timing:
+    """Rate limits and the time law."""
+
+    vmax: Annotated[
+        str | None, typer.Option("--vmax", help="Joint velocity limits, rad/s: one value or one per joint.")
+    ] = None
+    amax: Annotated[
+        str | None, typer.Option("--amax", help="Joint acceleration limits, rad/s²: one value or one per joint.")
+    ] = None
+    tool_speed: Annotated[
+        float | None,
+        typer.Option("--tool-speed", help="Constant tool speed V (m/s; planar arms: link lengths/s) instead."),
+    ] = None
+    max_tool_speed: Annotated[
+        float | None, typer.Option("--max-tool-speed", help="Upper bound on the tool speed (time-optimal law).")
+    ] = None
+    gridpoints: Annotated[int, typer.Option("--gridpoints", help="toppra's equal steps in s.")] = 1000
+    rate: Annotated[float, typer.Option("--rate", help="Samples per second of the output (at least).")] = 1000.0
+
+    def limits(self) -> dict[str, Any]:
+        vmax = parse_floats(self.vmax, "--vmax")
+        amax = parse_floats(self.amax, "--amax")
+        return {
+            "vmax": None if vmax is None else (vmax[0] if len(vmax) == 1 else vmax),
+            "amax": None if amax is None else (amax[0] if len(amax) == 1 else amax),
+            "max_tool_speed": self.max_tool_speed,
+        }
+
+
+@dataclass
+class TrajectoryOutput:
+    """What ``repik trajectory`` prints and writes."""
+
+    json_out: Annotated[bool, typer.Option("--json", help="Print one JSON object.")] = False
+    csv: Annotated[
+        Path | None, typer.Option("--csv", help="Write one cycle: t, q1..qn, qd1..qdn, qdd1..qddn (s, rad).")
+    ] = None
+    plot: Annotated[
+        Path | None, typer.Option("--plot", help="Write a PNG of q, qd, qdd against t with the limits.")
+    ] = None
+
+    def check(self) -> None:
+        if self.csv is not None:
+            check_output_path(self.csv, "--csv", suffixes=(".csv",))
+        if self.plot is not None:
+            check_output_path(self.plot, "--plot", suffixes=(".png",))
+
+
+def failed_payload(result: SolveResult | TrackResult, status: str, reason: str) -> dict[str, Any]:
+    """The JSON of a loop that could not be timed (the run failed before the time parametrisation)."""
+    return {"status": status, "reason": reason, "cycle_time_s": None, "length_deg": float(result.length_deg)}
+
+
+def print_trajectory_table(traj: Trajectory, payload: dict[str, Any]) -> None:
+    rows = [
+        ("status", payload["status"] + (f" ({payload['reason']})" if payload["reason"] else "")),
+        ("time law", traj.mode),
+        ("cycle time [s]", f"{traj.cycle_time_s:.4f}"),
+    ]
+    if "stop_and_go_cycle_time_s" in payload:
+        rows.append(("cycle time stopping at the seam [s]", f"{payload['stop_and_go_cycle_time_s']:.4f}"))
+    rows += [
+        ("loop length [deg]", f"{traj.length_deg:.3f}"),
+        ("q_init [deg]", fmt_deg(payload["solve"]["q_init_deg"])),
+        ("max task error (dense)", f"{traj.max_task_error:.3g}"),
+        ("tool speed min / max", f"{traj.tool_speed_range[0]:.4g} / {traj.tool_speed_range[1]:.4g}"),
+        ("samples", f"{len(traj.t)} (every {traj.cycle_time_s / len(traj.t) * 1e3:.4f} ms)"),
+    ]
+    for j, name in enumerate(traj.joint_names):
+        rows.append(
+            (
+                f"{name}: peak |qd|/vmax, |qdd|/amax",
+                f"{traj.peak_velocity_ratio[j]:.3f} of {traj.vmax[j]:g} rad/s, "
+                f"{traj.peak_acceleration_ratio[j]:.3f} of {traj.amax[j]:g} rad/s²",
+            )
+        )
+    rows += [(f"wrote {k}", payload[k]) for k in ("csv", "plot") if k in payload]
+    console.print(kv_table("repik trajectory", rows))
+
+
+@command("trajectory")
+def trajectory_cmd(
+    problem: Problem,
+    entry: Entry,
+    tracking: Tracking,
+    algo: Algorithm,
+    timing: Timing,
+    out: TrajectoryOutput,
+    method: Annotated[str, typer.Option("--method", help="augmented (section 4) or pinv (eq. 4).")] = "augmented",
+) -> int:
+    """Time one repeatable loop for a controller: periodic, time-optimal under the joint limits (or at a
+    constant tool speed), with no stop at the seam; CSV, plot and JSON."""
+    if method not in ("augmented", "pinv"):
+        raise InvalidArgumentError("--method", f"expected augmented or pinv, got {method!r}")
+    tracker, algorithm = tracking.tracker(), algo.algorithm()
+    limits = timing.limits()
+    if timing.tool_speed is not None and timing.max_tool_speed is not None:
+        raise InvalidArgumentError("--max-tool-speed", "give either --tool-speed (constant) or --max-tool-speed")
+    for value, option in ((timing.tool_speed, "--tool-speed"), (timing.max_tool_speed, "--max-tool-speed")):
+        if value is not None and not (np.isfinite(value) and value > 0):
+            raise InvalidArgumentError(option, f"must be a positive speed, got {value}")
+    if timing.gridpoints < 8:
+        raise InvalidArgumentError("--gridpoints", f"must be at least 8, got {timing.gridpoints}")
+    if not (np.isfinite(timing.rate) and timing.rate > 0):
+        raise InvalidArgumentError("--rate", f"must be a positive number of samples per second, got {timing.rate}")
+    out.check()
+    robot, loop = problem.build()
+    named_errors(lambda: resolve_limits(robot, **limits), OPTIONS)  # limits checked against n before work
+    q0 = entry.build(robot)
+    if method == "pinv":
+        result: SolveResult | TrackResult = track_pinv(robot, loop, q0, options=tracker)
+    else:
+        result = solve(robot, loop, q0, family=algo.family, tracker=tracker, algorithm=algorithm)
+    solve_info = {
+        "method": method,
+        "family": algo.family if method == "augmented" else None,
+        "status": str(result.status),
+        "reason": str(result.reason),
+        "q_init_deg": np.rad2deg(result.path[0]),
+        "closure_deg": float(result.closure_deg) if np.isfinite(result.closure_deg) else None,
+        "points": tracker.points,
+    }
+    if str(result.status) != Status.OK or not result.closure_deg <= np.rad2deg(CLOSURE_TOL):
+        status = str(result.status) if str(result.status) != Status.OK else str(Status.NOT_CLOSED)
+        reason = str(result.reason) or f"the loop does not close (|q(1) - q(0)| = {result.closure_deg:.3g} deg)"
+        payload = {**failed_payload(result, status, reason), "solve": solve_info}
+        if out.json_out:
+            print_json(payload)
+        else:
+            console.print(kv_table("repik trajectory", [("status", f"{status} ({reason})")]))
+        return 1
+    traj = named_errors(
+        lambda: time_parametrize(
+            robot, result, loop=loop, tool_speed=timing.tool_speed, gridpoints=timing.gridpoints,
+            sample_rate=timing.rate, closure_tol=CLOSURE_TOL, **limits,
+        ),
+        OPTIONS,
+    )  # fmt: skip
+    payload = {**traj.to_dict(), "solve": solve_info}
+    if traj.ok and out.csv is not None:
+        traj.write_csv(out.csv)
+        payload["csv"] = str(out.csv)
+    if traj.ok and out.plot is not None:
+        plot_trajectory(traj, out.plot)
+        payload["plot"] = str(out.plot)
+    if out.json_out:
+        print_json(payload)
+    elif traj.ok:
+        print_trajectory_table(traj, payload)
+    else:
+        console.print(kv_table("repik trajectory", [("status", f"{traj.status} ({traj.reason})")]))
+    return 0 if traj.ok else 1

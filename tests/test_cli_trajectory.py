@@ -1,0 +1,115 @@
+"""``repik trajectory``: JSON contract, CSV and plot, exit codes 0 / 1 / 2, options checked before any work."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from repik import Circle, PlanarArm, solve, time_parametrize
+from repik.cli import main
+
+BASE = ["trajectory", "--arm", "1,1,1", "--circle", "1.5,0.5,0.9", "--q-init", "51,-34,-52", "--points", "120"]
+REQUIRED = {"status", "cycle_time_s", "peak_velocity_ratio", "peak_acceleration_ratio", "max_task_error", "length_deg"}
+
+
+def run(capsys: pytest.CaptureFixture[str], args: list[str]) -> tuple[int, str, str]:
+    code = main(args)
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+def test_json_csv_and_plot(capsys: pytest.CaptureFixture[str], tmp_path: Path) -> None:
+    csv, png = tmp_path / "cycle.csv", tmp_path / "cycle.png"
+    code, out, err = run(capsys, [*BASE, "--csv", str(csv), "--plot", str(png), "--json"])
+    assert code == 0 and err == ""
+    payload = json.loads(out)
+    assert REQUIRED <= set(payload)
+    assert payload["status"] == "ok" and payload["mode"] == "time-optimal"
+    assert len(payload["peak_velocity_ratio"]) == len(payload["peak_acceleration_ratio"]) == 3
+    assert max(payload["peak_velocity_ratio"] + payload["peak_acceleration_ratio"]) == pytest.approx(1.0, abs=1e-3)
+    assert payload["max_task_error"] < 1e-6
+    assert payload["velocity_limit_source"] == "default"  # unit limits for a planar arm
+    # the Python API gives the same cycle
+    arm, loop = PlanarArm((1.0, 1.0, 1.0)), Circle((1.5, 0.5), 0.9)
+    res = solve(arm, loop, np.deg2rad([51.0, -34.0, -52.0]), points=120)
+    traj = time_parametrize(arm, res, loop=loop)
+    assert payload["cycle_time_s"] == pytest.approx(traj.cycle_time_s, rel=1e-12)
+    assert payload["length_deg"] == pytest.approx(res.length_deg, rel=1e-12)
+    header = csv.read_text().splitlines()[0]
+    assert header == "t,q1,q2,q3,qd1,qd2,qd3,qdd1,qdd2,qdd3"
+    table = np.loadtxt(csv, delimiter=",", skiprows=1)
+    assert table.shape == (payload["samples"], 10)
+    np.testing.assert_allclose(table[:, 1:4], traj.q, atol=1e-12)
+    assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_limits_and_table(capsys: pytest.CaptureFixture[str]) -> None:
+    code, out, _ = run(capsys, [*BASE, "--vmax", "2", "--amax", "3,4,5"])
+    assert code == 0
+    assert "cycle time [s]" in out and "joint3" in out
+    code, out, _ = run(capsys, [*BASE, "--vmax", "2", "--amax", "3,4,5", "--json"])
+    payload = json.loads(out)
+    assert payload["vmax"] == [2.0, 2.0, 2.0] and payload["amax"] == [3.0, 4.0, 5.0]
+    assert payload["velocity_limit_source"] == "user"
+
+
+def test_constant_tool_speed(capsys: pytest.CaptureFixture[str]) -> None:
+    code, out, _ = run(capsys, [*BASE, "--tool-speed", "0.2", "--json"])
+    assert code == 0
+    payload = json.loads(out)
+    assert payload["mode"] == "constant-tool-speed"
+    assert payload["cycle_time_s"] == pytest.approx(2 * np.pi * 0.9 / 0.2, rel=1e-3)
+    code, out, err = run(capsys, [*BASE, "--tool-speed", "50"])
+    assert code == 2 and out == ""
+    assert err.startswith("repik: error: --tool-speed: joint 'joint") and "highest feasible" in err
+    assert err.count("\n") == 1 and "Traceback" not in err
+
+
+@pytest.mark.parametrize(
+    ("extra", "option"),
+    [
+        (["--vmax", "1,2"], "--vmax"),
+        (["--amax", "1,x,2"], "--amax"),
+        (["--amax", "0"], "--amax"),
+        (["--tool-speed", "-1"], "--tool-speed"),
+        (["--tool-speed", "1", "--max-tool-speed", "2"], "--max-tool-speed"),
+        (["--gridpoints", "3"], "--gridpoints"),
+        (["--rate", "0"], "--rate"),
+        (["--method", "newton"], "--method"),
+        (["--csv", "/nonexistent-dir/cycle.csv"], "--csv"),
+        (["--csv", "cycle.txt"], "--csv"),
+        (["--plot", "cycle.pdf"], "--plot"),
+    ],
+)
+def test_bad_input_is_one_line_exit_2(capsys: pytest.CaptureFixture[str], extra: list[str], option: str) -> None:
+    code, out, err = run(capsys, [*BASE, *extra])
+    assert code == 2 and out == ""
+    assert err.startswith(f"repik: error: {option}: ") and err.count("\n") == 1
+
+
+def test_output_paths_are_checked_before_work(
+    capsys: pytest.CaptureFixture[str], tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    import repik.cli.trajectory as command
+
+    def refuse(*args: object, **kwargs: object) -> None:
+        raise AssertionError("the loop was solved before the output paths were checked")
+
+    monkeypatch.setattr(command, "solve", refuse)
+    code, _, err = run(capsys, [*BASE, "--csv", str(tmp_path), "--json"])
+    assert code == 2 and "--csv" in err and "directory" in err
+    code, _, err = run(capsys, [*BASE, "--vmax", "1,1,1,1"])
+    assert code == 2 and err.startswith("repik: error: --vmax: ")
+
+
+def test_a_loop_that_does_not_close_is_a_failed_run(capsys: pytest.CaptureFixture[str], tmp_path: Path) -> None:
+    csv = tmp_path / "cycle.csv"
+    code, out, err = run(capsys, [*BASE, "--method", "pinv", "--csv", str(csv), "--json"])
+    assert code == 1 and err == ""
+    payload = json.loads(out)
+    assert payload["status"] == "not_closed" and "does not close" in payload["reason"]
+    assert payload["cycle_time_s"] is None and payload["solve"]["method"] == "pinv"
+    assert not csv.exists()
