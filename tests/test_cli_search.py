@@ -167,3 +167,23 @@ def test_reproduce_rejects_unknown_target_and_zero_samples(capsys: pytest.Captur
     assert code == 2 and "table9" in err
     code, _, err = run(capsys, "reproduce", "table1", "--out", str(tmp_path), "--samples", "0")
     assert code == 2 and "--samples" in err
+
+
+def test_search_on_cycle_time_reports_both_objectives(capsys: pytest.CaptureFixture[str]) -> None:
+    args = ["search", "--arm", "1,1,1", "--circle", "1.5,0.5,0.9", "--samples", "60", "--refine", "2"]
+    code, out, _ = run(capsys, *args, "--points", "180", "--objective", "cycle-time", "--vmax", "1", "--json")
+    assert code == 0
+    data = json.loads(out)
+    assert data["objective"] == "cycle-time"
+    best, shortest = data["best"], data["shortest"]
+    assert best["cycle_time_s"] < shortest["cycle_time_s"] and shortest["length_deg"] < best["length_deg"]
+    code, out, _ = run(capsys, *args, "--points", "180")
+    assert code == 0 and "best loop: cycle time [s]" in out and "objective" in out
+
+
+@pytest.mark.parametrize(
+    ("extra", "option"), [(["--objective", "speed"], "--objective"), (["--vmax", "1,2"], "--vmax")]
+)
+def test_search_bad_objective_or_limits(capsys: pytest.CaptureFixture[str], extra: list[str], option: str) -> None:
+    code, out, err = run(capsys, "search", "--arm", "1,1,1", "--circle", "1.5,0.5,0.9", *extra)
+    assert code == 2 and out == "" and err.startswith(f"repik: error: {option}: ")

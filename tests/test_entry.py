@@ -170,3 +170,38 @@ def test_search_five_links_beats_the_paper() -> None:
     assert res.best is not None
     assert res.best.length_deg <= 139.0
     assert res.best.closure_deg <= 1e-8
+
+
+def test_search_on_cycle_time() -> None:
+    """The objective "cycle-time" ranks entries by their time-optimal periodic cycle (unit rate limits for the
+    planar arm); the shortest loop (refined on length) is reported too, and it is not the fastest here."""
+    from repik.trajectory import cycle_times
+
+    arm = PlanarArm((1.0, 1.0, 1.0))
+    res = search(arm, CIRCLE, samples=60, seed=0, refine=2, refine_rounds=10, points=180, objective="cycle-time")
+    assert res.objective == "cycle-time" and res.best is not None and res.shortest is not None
+    ok = np.isfinite(res.values)
+    assert ok.sum() == res.passed > 0
+    np.testing.assert_array_equal(np.isfinite(res.lengths), ok)
+    k = int(np.flatnonzero(ok)[0])
+    assert res.values[k] == pytest.approx(float(cycle_times(arm, res.batch.track.path[k])), rel=1e-12)
+    best_t, shortest_t = cycle_times(arm, np.stack([res.best.path, res.shortest.path]))
+    assert best_t <= np.nanmin(res.values) + 1e-12
+    assert best_t < shortest_t and res.shortest.length < res.best.length
+    assert "best_cycle_time_s" in res.refinement[-1]
+    length_only = search(arm, CIRCLE, samples=60, seed=0, refine=2, refine_rounds=10, points=180)
+    assert length_only.shortest is length_only.best
+    assert length_only.best.length == pytest.approx(res.shortest.length, rel=1e-9)
+
+
+def test_search_objective_and_limits_are_checked_first() -> None:
+    arm = PlanarArm((1.0, 1.0, 1.0))
+    with pytest.raises(InvalidArgumentError) as err:
+        search(arm, CIRCLE, samples=5, objective="speed")
+    assert err.value.argument == "objective"
+    with pytest.raises(InvalidArgumentError) as err:
+        search(arm, CIRCLE, samples=5, objective="cycle-time", timing={"vmax": [1.0, 2.0]})
+    assert err.value.argument == "vmax"
+    with pytest.raises(InvalidArgumentError) as err:
+        search(arm, CIRCLE, samples=5, objective="cycle-time", timing={"speed": 1.0})
+    assert err.value.argument == "timing"

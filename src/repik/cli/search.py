@@ -11,9 +11,11 @@ import typer
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 
 from repik.cli._common import console, err_console, fmt_deg, kv_table, print_json
-from repik.cli.options import Algorithm, Output, Problem, Tracking, Views, command
+from repik.cli.options import Algorithm, Output, Problem, Tracking, Views, command, named_errors
 from repik.cli.solve import check_planar_plot
+from repik.cli.trajectory import OPTIONS, Limits
 from repik.entry import SearchResult, search
+from repik.errors import InvalidArgumentError
 
 
 @contextmanager
@@ -53,9 +55,23 @@ def loop_summary(res: Any) -> dict[str, Any] | None:
     }
 
 
-def search_payload(result: SearchResult) -> dict[str, Any]:
+def timed_summary(res: Any, robot: Any, limits: dict[str, Any]) -> dict[str, Any] | None:
+    """The loop summary with the loop's time-optimal periodic cycle time under ``limits`` (seconds)."""
+    summary = loop_summary(res)
+    if summary is not None:
+        from repik.trajectory import time_parametrize
+
+        summary["cycle_time_s"] = time_parametrize(robot, res, **limits).cycle_time_s
+    return summary
+
+
+def search_payload(result: SearchResult, robot: Any, limits: dict[str, Any]) -> dict[str, Any]:
+    """The JSON of ``repik search``: the best loop of the objective and the shortest loop (the same for
+    ``length``), each with its length and its cycle time under ``limits``; the worst loop."""
     return {
-        "best": loop_summary(result.best),
+        "objective": result.objective,
+        "best": timed_summary(result.best, robot, limits),
+        "shortest": timed_summary(result.shortest, robot, limits),
         "worst": loop_summary(result.worst),
         "generated": result.generated,
         "accepted": result.accepted,
@@ -68,10 +84,14 @@ def search_payload(result: SearchResult) -> dict[str, Any]:
 
 def print_search_table(result: SearchResult, payload: dict[str, Any]) -> None:
     rows = [("candidates generated / accepted / passed", f"{result.generated} / {result.accepted} / {result.passed}")]
-    for name in ("best", "worst"):
+    rows.append(("objective", result.objective))
+    names = ("best", "shortest", "worst") if result.objective == "cycle-time" else ("best", "worst")
+    for name in names:
         s = payload[name]
         if s is not None:
             rows.append((f"{name} loop length [deg]", f"{s['length_deg']:.3f}"))
+            if "cycle_time_s" in s:
+                rows.append((f"{name} loop: cycle time [s]", f"{s['cycle_time_s']:.4f}"))
             rows.append((f"{name} q_init [deg]", fmt_deg(s["q_init_deg"])))
             rows.append((f"{name} closure [deg]", f"{s['closure_deg']:.3g}"))
     rows.append(("evaluations of the algorithm", str(result.evaluations)))
@@ -85,9 +105,10 @@ def _save_plot(plot: Path, robot: Any, loop: Any, points: int, result: SearchRes
 
     assert result.best is not None
     loops = [result.best.path] + ([result.worst.path] if result.worst is not None else [])
-    titles = [f"shortest: {result.best.length_deg:.1f} deg"]
+    names = ("shortest", "longest") if result.objective == "length" else ("fastest cycle", "slowest cycle")
+    titles = [f"{names[0]}: {result.best.length_deg:.1f} deg"]
     if result.worst is not None:
-        titles.append(f"longest: {result.worst.length_deg:.1f} deg")
+        titles.append(f"{names[1]}: {result.worst.length_deg:.1f} deg")
     save_stroboscopic(plot, robot, loops, titles=titles, x_loop=prepare_loop(robot, loop, points))
 
 
@@ -98,6 +119,7 @@ def search_cmd(
     algo: Algorithm,
     out: Output,
     views: Views,
+    rates: Limits,
     samples: Annotated[int, typer.Option("--samples", help="Random entries drawn on the manifold.")] = 300,
     seed: Annotated[int, typer.Option("--seed", help="Seed of the random entries.")] = 0,
     method: Annotated[str, typer.Option("--method", help="random (any robot) or grid (planar).")] = "random",
@@ -105,30 +127,41 @@ def search_cmd(
     refine: Annotated[int, typer.Option("--refine", help="Best entries refined over the manifold (0: none).")] = 6,
     joint_limit: Annotated[float | None, typer.Option("--joint-limit", help="|q_i| <= DEG for every joint.")] = None,
     no_collision: Annotated[bool, typer.Option("--no-collision-check", help="Skip the self-collision check.")] = False,
+    objective: Annotated[
+        str, typer.Option("--objective", help="length (eq. 38) or cycle-time (time-optimal periodic cycle).")
+    ] = "length",
 ) -> int:
-    """Search the entry configuration: shortest and longest repeatable loops and the counts of Table 3."""
+    """Search the entry configuration: shortest and longest repeatable loops (or fastest and slowest cycles,
+    --objective cycle-time) and the counts of Table 3; the best loop's length and cycle time."""
     tracker, algorithm = tracking.tracker(), algo.algorithm()
+    if objective not in ("length", "cycle-time"):
+        raise InvalidArgumentError("--objective", f"expected length or cycle-time, got {objective!r}")
+    rate_limits = rates.limits()
     out.check()
     views.check()
     robot, loop = problem.build()
+    from repik.trajectory import resolve_limits
+
+    named_errors(lambda: resolve_limits(robot, **rate_limits), OPTIONS)
     check_planar_plot(robot, out)
     limits = None if joint_limit is None else (-np.deg2rad(joint_limit), np.deg2rad(joint_limit))
     with progress_bar(err_console.is_terminal) as update:
         result = search(
             robot, loop, family=algo.family, method=method, samples=samples, seed=seed, grid_step_deg=grid_step,
             refine=refine, joint_limits=limits, self_collision=not no_collision, progress=update, tracker=tracker,
-            algorithm=algorithm,
+            algorithm=algorithm, objective=objective, timing=rate_limits,
         )  # fmt: skip
-    payload = search_payload(result)
+    payload = search_payload(result, robot, rate_limits)
     if out.plot is not None and result.best is not None:
         _save_plot(out.plot, robot, loop, tracker.points, result)
         payload["plot"] = str(out.plot)
     if views.wanted and result.best is not None:
         from repik.task import prepare_loop
 
-        shows = [(f"shortest: {result.best.length_deg:.1f} deg", result.best.path, None)]
+        names = ("shortest", "longest") if result.objective == "length" else ("fastest cycle", "slowest cycle")
+        shows = [(f"{names[0]}: {result.best.length_deg:.1f} deg", result.best.path, None)]
         if result.worst is not None:
-            shows.append((f"longest: {result.worst.length_deg:.1f} deg", result.worst.path, None))
+            shows.append((f"{names[1]}: {result.worst.length_deg:.1f} deg", result.worst.path, None))
         x = prepare_loop(robot, loop, tracker.points)
         views.write(robot, x, shows, title="repik search", payload=payload)
     if out.json_out:

@@ -33,8 +33,8 @@ CLOSURE_TOL = 1e-6
 
 
 @dataclass
-class Timing:
-    """Rate limits and the time law."""
+class Limits:
+    """Joint rate limits overriding the robot's (URDF) ones; 1 rad/s and 1 rad/s² where neither gives one."""
 
     vmax: Annotated[
         str | None, typer.Option("--vmax", help="Joint velocity limits, rad/s: one value or one per joint.")
@@ -42,6 +42,21 @@ class Timing:
     amax: Annotated[
         str | None, typer.Option("--amax", help="Joint acceleration limits, rad/s²: one value or one per joint.")
     ] = None
+
+    def limits(self) -> dict[str, Any]:
+        """``vmax``/``amax`` for the library (one number or a list; ``None`` when not given)."""
+        vmax = parse_floats(self.vmax, "--vmax")
+        amax = parse_floats(self.amax, "--amax")
+        return {
+            "vmax": None if vmax is None else (vmax[0] if len(vmax) == 1 else vmax),
+            "amax": None if amax is None else (amax[0] if len(amax) == 1 else amax),
+        }
+
+
+@dataclass
+class Timing:
+    """The time law."""
+
     tool_speed: Annotated[
         float | None,
         typer.Option("--tool-speed", help="Constant tool speed V (m/s; planar arms: link lengths/s) instead."),
@@ -51,15 +66,6 @@ class Timing:
     ] = None
     gridpoints: Annotated[int, typer.Option("--gridpoints", help="toppra's equal steps in s.")] = 1000
     rate: Annotated[float, typer.Option("--rate", help="Samples per second of the output (at least).")] = 1000.0
-
-    def limits(self) -> dict[str, Any]:
-        vmax = parse_floats(self.vmax, "--vmax")
-        amax = parse_floats(self.amax, "--amax")
-        return {
-            "vmax": None if vmax is None else (vmax[0] if len(vmax) == 1 else vmax),
-            "amax": None if amax is None else (amax[0] if len(amax) == 1 else amax),
-            "max_tool_speed": self.max_tool_speed,
-        }
 
 
 @dataclass
@@ -119,6 +125,7 @@ def trajectory_cmd(
     entry: Entry,
     tracking: Tracking,
     algo: Algorithm,
+    rates: Limits,
     timing: Timing,
     out: TrajectoryOutput,
     method: Annotated[str, typer.Option("--method", help="augmented (section 4) or pinv (eq. 4).")] = "augmented",
@@ -128,7 +135,7 @@ def trajectory_cmd(
     if method not in ("augmented", "pinv"):
         raise InvalidArgumentError("--method", f"expected augmented or pinv, got {method!r}")
     tracker, algorithm = tracking.tracker(), algo.algorithm()
-    limits = timing.limits()
+    limits = {**rates.limits(), "max_tool_speed": timing.max_tool_speed}
     if timing.tool_speed is not None and timing.max_tool_speed is not None:
         raise InvalidArgumentError("--max-tool-speed", "give either --tool-speed (constant) or --max-tool-speed")
     for value, option in ((timing.tool_speed, "--tool-speed"), (timing.max_tool_speed, "--max-tool-speed")):

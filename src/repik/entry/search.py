@@ -31,15 +31,19 @@ from repik.task import PROJECT_LIMIT, prepare_loop, project_to_task
 
 FloatArray = NDArray[np.float64]
 
+
 # -- entry search ------------------------------------------------------------------------------------------
 @dataclass(frozen=True)
 class SearchResult:
     """Outcome of :func:`search`.
 
-    ``best``/``worst``: the shortest and longest acceptable closed loops (SolveResult) among the evaluated
-    entries (``best`` after refinement). Counts as in Table 3: ``generated`` candidates, ``accepted`` at the
-    entry, ``passed`` (a closed loop that stays acceptable along the whole loop). ``entries``/``lengths``/
-    ``status``/``reason`` describe every accepted entry of the first evaluation.
+    ``best``/``worst``: the acceptable closed loops (SolveResult) with the lowest and highest ``objective``
+    among the evaluated entries (``best`` after refinement): the shortest and longest loops, or the fastest and
+    slowest time-optimal cycles. Counts as in Table 3: ``generated`` candidates, ``accepted`` at the entry,
+    ``passed`` (a closed loop that stays acceptable along the whole loop). ``entries``/``lengths``/``values``
+    (the objective: lengths in radians or cycle times in seconds)/``status``/``reason`` describe every accepted
+    entry of the first evaluation. ``shortest``: the best loop of the length objective, refined the same way
+    (``best`` itself for ``"length"``), to compare with the fastest cycle.
     """
 
     best: SolveResult | None
@@ -55,6 +59,9 @@ class SearchResult:
     evaluations: int = 0
     seconds: float = 0.0
     batch: BatchSolveResult | None = None
+    objective: str = "length"
+    values: FloatArray | None = None
+    shortest: SolveResult | None = None
 
     @property
     def best_length_deg(self) -> float:
@@ -70,8 +77,10 @@ def _evaluate(
     joint_limits: Any,
     self_collision: bool,
     solve_options: dict[str, Any],
+    score: Callable[[FloatArray, FloatArray], FloatArray] | None = None,
 ) -> tuple[BatchSolveResult, FloatArray, NDArray[Any], NDArray[Any]]:
-    """Run the algorithm on ``q`` (B, n); a loop that violates the constraints counts as failed."""
+    """Run the algorithm on ``q`` (B, n); a loop that violates the constraints counts as failed. Returns the
+    objective per entry: the length, or ``score(paths, lengths)`` (NaN for failed entries)."""
     res = solve_many(robot, loop, q, family=family, **solve_options)
     lengths = np.where(res.ok, res.length, np.nan)
     status = res.status.astype(object).copy()
@@ -81,7 +90,7 @@ def _evaluate(
     lengths[conflict] = np.nan
     status[conflict] = "rejected"
     reason[conflict] = why[conflict]
-    return res, lengths, status, reason
+    return res, lengths if score is None else score(res.track.path, lengths), status, reason
 
 
 def search(
@@ -104,6 +113,8 @@ def search(
     progress: Callable[[str, int, int], None] | None = None,
     tracker: TrackerOptions | None = None,
     algorithm: AlgorithmOptions | None = None,
+    objective: str = "length",
+    timing: dict[str, Any] | None = None,
     **overrides: Any,
 ) -> SearchResult:
     """Free entry configuration: the outer loop of section 4.
@@ -116,6 +127,10 @@ def search(
        each round moves every centre by +-``step`` along an orthonormal basis of its tangent space (the null
        space of ``J``), projects the moves back onto ``x(0)``, evaluates them all with the full algorithm and
        keeps an improvement; otherwise the step halves, down to ``refine_min_step_deg``.
+
+    ``objective``: ``"length"`` (eq. 38) or ``"cycle-time"``, the time-optimal periodic cycle of the loop under
+    the rate limits (:func:`~repik.trajectory.cycle_times` with the ``timing`` options ``vmax``, ``amax``,
+    ``max_tool_speed``, ``gridpoints``; about 0.1-0.3 s per passed entry on top of the algorithm).
 
     ``progress(stage, done, total)`` is called as work completes. Tracker and algorithm options as for
     :func:`~repik.solve` (objects or their fields by keyword); every candidate runs with the same ones.
@@ -130,6 +145,7 @@ def search(
     if method == "grid" and entries is None and not isinstance(robot, PlanarArm):
         raise InvalidArgumentError("method", "grid entries need a planar arm; use method='random' for other robots")
     solve_options: dict[str, Any] = {"tracker": topts, "algorithm": aopts}
+    score = _objective(robot, objective, timing)
     x = prepare_loop(robot, loop, topts.points)
     x0 = x[0]
     if entries is None:
@@ -156,6 +172,7 @@ def search(
         "joint_limits": joint_limits,
         "self_collision": self_collision,
         "solve_options": solve_options,
+        "score": score,
     }
     lengths = np.full(len(q_acc), np.nan)
     status = np.full(len(q_acc), "", dtype=object)
@@ -178,30 +195,43 @@ def search(
                 return res[i - start]
         raise IndexError(i)
 
-    passed = int(np.sum(np.isfinite(lengths)))
-    best = worst = None
+    values = lengths
+    if score is not None:  # the objective is the cycle time: the loop lengths of the same entries
+        lengths = np.where(np.isfinite(values), np.concatenate([r.length for _, r in batches]), np.nan)
+    passed = int(np.sum(np.isfinite(values)))
+
+    def refined(v: FloatArray, objective_score: Any, label: str) -> tuple[SolveResult, list[dict[str, Any]], int]:
+        """The entry of lowest ``v``, refined over the manifold on the same objective."""
+        order = np.argsort(np.where(np.isfinite(v), v, np.inf))
+        found = pick(int(order[0]))
+        if not refine:
+            return found, [], 0
+        centres = _distinct(q_acc[order[:passed]], refine)
+        ref, value, history, n_eval = _refine(
+            robot,
+            loop,
+            x0,
+            centres,
+            np.array([v[np.flatnonzero((q_acc == c).all(-1))[0]] for c in centres]),
+            step=np.deg2rad(refine_step_deg),
+            min_step=np.deg2rad(refine_min_step_deg),
+            rounds=refine_rounds,
+            progress=progress,
+            label=label,
+            **{**opts, "score": objective_score},
+        )
+        return (ref if ref is not None and value < v[order[0]] else found), history, n_eval
+
+    best = worst = shortest = None
     refinement: list[dict[str, Any]] = []
     if passed:
-        order = np.argsort(np.where(np.isfinite(lengths), lengths, np.inf))
-        worst = pick(int(np.nanargmax(lengths)))
-        best = pick(int(order[0]))
-        if refine:
-            centres = _distinct(q_acc[order[:passed]], refine)
-            best_ref, refinement, n_eval = _refine(
-                robot,
-                loop,
-                x0,
-                centres,
-                np.array([lengths[np.flatnonzero((q_acc == c).all(-1))[0]] for c in centres]),
-                step=np.deg2rad(refine_step_deg),
-                min_step=np.deg2rad(refine_min_step_deg),
-                rounds=refine_rounds,
-                progress=progress,
-                **opts,
-            )
+        worst = pick(int(np.nanargmax(values)))
+        best, refinement, n_eval = refined(values, score, "best_length_deg" if score is None else "best_cycle_time_s")
+        evaluations += n_eval
+        shortest = best
+        if score is not None:  # the best entry of the other objective too, for comparison
+            shortest, _, n_eval = refined(lengths, None, "best_length_deg")
             evaluations += n_eval
-            if best_ref is not None and best_ref.length < best.length:
-                best = best_ref
     return SearchResult(
         best=best,
         worst=worst,
@@ -216,7 +246,29 @@ def search(
         evaluations=evaluations,
         seconds=time.perf_counter() - t0,
         batch=batches[0][1] if len(batches) == 1 else None,
+        objective=objective,
+        values=values,
+        shortest=shortest,
     )
+
+
+def _objective(
+    robot: Kinematics, objective: str, timing: dict[str, Any] | None
+) -> Callable[[FloatArray, FloatArray], FloatArray] | None:
+    """``None`` for the loop length, else the cycle time of the loops that passed (checked before any work)."""
+    if objective not in ("length", "cycle-time"):
+        raise InvalidArgumentError("objective", f"expected 'length' or 'cycle-time', got {objective!r}")
+    if objective == "length":
+        return None
+    from repik.trajectory import cycle_times, resolve_limits
+
+    opts = dict(timing or {})
+    unknown = sorted(set(opts) - {"vmax", "amax", "max_tool_speed", "gridpoints"})
+    if unknown:
+        known = "vmax, amax, max_tool_speed, gridpoints"
+        raise InvalidArgumentError("timing", f"unknown option {unknown[0]!r}: use {known}")
+    resolve_limits(robot, **{k: v for k, v in opts.items() if k != "gridpoints"})
+    return lambda paths, lengths: cycle_times(robot, paths, mask=np.isfinite(lengths), **opts)
 
 
 def _distinct(q_sorted: FloatArray, count: int, *, min_dist: float = np.deg2rad(5.0)) -> FloatArray:
@@ -241,8 +293,9 @@ def _refine(
     min_step: float,
     rounds: int,
     progress: Any,
+    label: str = "best_length_deg",
     **opts: Any,
-) -> tuple[SolveResult | None, list[dict[str, Any]], int]:
+) -> tuple[SolveResult | None, float, list[dict[str, Any]], int]:
     """Batched compass search over the self-motion manifold from several centres at once."""
     K, n = centres.shape
     centres = centres.copy()
@@ -288,11 +341,16 @@ def _refine(
             else:
                 steps[k] *= 0.5
         history.append(
-            {"round": rnd + 1, "best_length_deg": float(np.rad2deg(np.nanmin(best_len))), "active": int(active.size)}
+            {
+                "round": rnd + 1,
+                label: float(np.nanmin(best_len) if label != "best_length_deg" else np.rad2deg(np.nanmin(best_len))),
+                "active": int(active.size),
+            }
         )
         if progress is not None:
             progress("refine", rnd + 1, rounds)
     found = [(best_len[k], best_res[k]) for k in range(K) if best_res[k] is not None]
     if not found:
-        return None, history, evaluations
-    return min(found, key=lambda t: t[0])[1], history, evaluations
+        return None, float("nan"), history, evaluations
+    value, res = min(found, key=lambda t: t[0])
+    return res, float(value), history, evaluations
