@@ -155,15 +155,11 @@ def test_panda_circle_dense_task_error(panda: tuple[object, ...]) -> None:
     assert traj.length_deg == pytest.approx(res.length_deg, rel=1e-12)
 
 
-def test_periodic_cycle_is_the_middle_of_three(panda: tuple[object, ...]) -> None:
-    """The seam velocity found as a fixed point gives the cycle toppra finds in the middle of three
-    consecutive cycles run from rest to rest; stopping at the seam is slower."""
+def _middle_of_three(spline: PeriodicJointPath, vmax: np.ndarray, amax: np.ndarray, steps: int) -> tuple[float, float]:
+    """toppra on three consecutive cycles from rest to rest: the middle cycle's duration and seam velocity."""
     import toppra
     import toppra.algorithm as algo
     import toppra.constraint as constraint
-
-    traj = panda[3]
-    spline = traj.path
 
     class Three(toppra.interpolator.AbstractGeometricPath):  # type: ignore[misc]
         def __call__(self, s: object, order: int = 0) -> object:
@@ -171,20 +167,44 @@ def test_periodic_cycle_is_the_middle_of_three(panda: tuple[object, ...]) -> Non
 
         @property
         def dof(self) -> int:
-            return 7
+            return spline.n
 
         @property
         def path_interval(self) -> object:
             return np.array([0.0, 3.0])
 
-    grid = np.linspace(0.0, 3.0, 3001)
-    limits = [constraint.JointVelocityConstraint(traj.vmax), constraint.JointAccelerationConstraint(traj.amax)]
+    grid = np.linspace(0.0, 3.0, 3 * steps + 1)
+    limits = [constraint.JointVelocityConstraint(vmax), constraint.JointAccelerationConstraint(amax)]
     sd = algo.TOPPRA(limits, Three(), gridpoints=grid, solver_wrapper="seidel").compute_parameterization(0, 0)[1]
     t = np.concatenate([[0.0], np.cumsum(2 * np.diff(grid) / (sd[1:] + sd[:-1]))])
-    middle = t[2000] - t[1000]
+    return float(t[2 * steps] - t[steps]), float(sd[steps])
+
+
+def test_periodic_cycle_is_the_middle_of_three(panda: tuple[object, ...]) -> None:
+    """The seam velocity found as a fixed point gives the cycle toppra finds in the middle of three
+    consecutive cycles run from rest to rest; stopping at the seam is slower."""
+    traj = panda[3]
+    middle, seam = _middle_of_three(traj.path, traj.vmax, traj.amax, 1000)
     assert traj.cycle_time_s == pytest.approx(middle, rel=1e-4)
-    assert sd[1000] == pytest.approx(traj.details["seam_path_velocity"] * traj.time_scale, rel=1e-4)
+    assert seam == pytest.approx(traj.details["seam_path_velocity"] * traj.time_scale, rel=1e-4)
     assert traj.details["stop_and_go_cycle_time_s"] > 1.05 * traj.cycle_time_s
+
+
+def test_periodic_cycle_where_the_seam_velocity_binds() -> None:
+    """A loop that runs fast through the seam and slow half a cycle away: the largest velocity the limits allow
+    at the seam cannot be kept over the cycle, the fixed point lies below it, and still matches the middle of
+    three cycles."""
+    s = np.linspace(0.0, 1.0, 201)
+    phi = 2 * np.pi * (s - 0.5 * np.sin(2 * np.pi * s) / (2 * np.pi))
+    path = np.stack([0.6 * np.cos(phi), 0.4 * np.sin(phi), 0.3 * np.sin(2 * phi)], -1)
+    path[-1] = path[0]
+    traj = time_parametrize(ARM3, path, gridpoints=600)
+    assert traj.details["seam_passes"] > 1
+    middle, seam = _middle_of_three(traj.path, traj.vmax, traj.amax, 600)
+    assert traj.cycle_time_s == pytest.approx(middle, rel=1e-4)
+    assert seam == pytest.approx(traj.details["seam_path_velocity"] * traj.time_scale, rel=1e-4)
+    start, end = traj.at(0.0), traj.at(traj.cycle_time_s * (1 - 1e-14))
+    assert np.max(np.abs(end[1] - start[1])) <= 1e-6
 
 
 @settings(max_examples=6)

@@ -130,34 +130,45 @@ def _seam_feasible(problem: Any, v: float) -> tuple[bool, float]:
     return bool(K[0, 0] - slack <= x <= K[0, 1] + slack), float(K[0, 1])
 
 
-def _seam_velocity(problem: Any) -> tuple[float, int]:
+def _seam_velocity(problem: Any, top_velocity: float) -> tuple[float, int]:
     """The largest feasible seam velocity ``v*`` and the number of controllable-set passes it took.
 
-    ``hi`` is infeasible, ``lo`` feasible (0: stop at the seam). From ``hi`` the fixed-point step
-    ``sqrt(max K_0(hi))`` is tried; a feasible step is confirmed as the top by probing ``(1 + rtol)`` above it;
-    a step that does not fall between ``lo`` and ``hi`` is replaced by bisection."""
-    X = problem.compute_feasible_sets()
-    lo, hi = 0.0, float(np.sqrt(max(0.0, min(X[0, 1], X[-1, 1]))))
-    ok, top = _seam_feasible(problem, hi)
-    passes = 1
+    ``lo`` is feasible (0: stop at the seam), ``hi`` infeasible (it starts at ``top_velocity``, the largest
+    path velocity the limits allow at the seam). Candidates, in this order: the fixed-point step
+    ``sqrt(max K_0(v))`` from ``hi`` or from ``lo`` (from a feasible ``v`` it is ``v*`` itself wherever the
+    end velocity does not bind the start); at a fixed point, ``lo (1 + rtol)`` to confirm it is the top; below a
+    ``hi`` from which ``sd(1)`` cannot be reached at all (the initial one, or an infeasible fixed point),
+    ``hi (1 - d)`` for ``d = rtol, 100 rtol, ...`` up to 1 %; else bisection. It stops when ``hi - lo <= rtol hi``."""
+    lo, hi = 0.0, top_velocity
+    ok, top_hi = _seam_feasible(problem, hi)
+    passes, top_lo, shrink = 1, float("nan"), _SEAM_RTOL
     if ok:
         return hi, passes
+
+    def root(x: float) -> float:
+        return float(np.sqrt(x)) if np.isfinite(x) and x > 0 else float("nan")
+
     while passes < _SEAM_MAX_ITERATIONS and hi - lo > _SEAM_RTOL * hi:
-        step = float(np.sqrt(top)) if np.isfinite(top) and top > 0 else float("nan")
-        candidate = step if lo < step < hi else 0.5 * (lo + hi)
-        ok, top_c = _seam_feasible(problem, candidate)
-        passes += 1
-        if not ok:
-            hi, top = candidate, top_c
-            continue
-        lo = candidate
-        probe = min(hi, candidate * (1.0 + _SEAM_RTOL))
-        ok, top_p = _seam_feasible(problem, probe)
+        from_hi, from_lo = root(top_hi), root(top_lo)
+        fixed_point = False
+        if lo < from_hi < hi:
+            candidate = from_hi
+        elif lo < from_lo < hi and from_lo > lo * (1.0 + _SEAM_RTOL):
+            candidate, fixed_point = from_lo, True
+        elif np.isfinite(from_lo) and from_lo <= lo * (1.0 + _SEAM_RTOL) and lo * (1.0 + _SEAM_RTOL) < hi:
+            candidate = lo * (1.0 + _SEAM_RTOL)  # at the fixed point: is it the top?
+        elif shrink <= 0.01 and hi * (1.0 - shrink) > lo:
+            candidate, shrink = hi * (1.0 - shrink), shrink * 100.0
+        else:
+            candidate = 0.5 * (lo + hi)
+        ok, top = _seam_feasible(problem, candidate)
         passes += 1
         if ok:
-            lo, top = probe, float("nan")
+            lo, top_lo = candidate, top
         else:
-            hi, top = probe, top_p
+            hi, top_hi = candidate, top
+            if fixed_point:  # the top lies just below the fixed point: climb down from it
+                shrink = _SEAM_RTOL
     return lo, passes
 
 
@@ -168,7 +179,9 @@ def periodic_time_optimal_law(
     reason in the returned details when toppra fails. ``tool_speed(s)`` gives ``|dp/ds|``. ``stop_and_go``:
     also report the cycle time of the law that stops at the seam (``sd(0) = sd(1) = 0``)."""
     problem = _toppra_problem(path, limits, gridpoints, tool_speed)
-    v, passes = _seam_velocity(problem)
+    # the feasible sets on a problem of their own: toppra's controllable sets fail on one that computed them
+    X = _toppra_problem(path, limits, gridpoints, tool_speed).compute_feasible_sets()
+    v, passes = _seam_velocity(problem, float(np.sqrt(max(0.0, min(X[0, 1], X[-1, 1])))))
     details: dict[str, Any] = {"seam_path_velocity": v, "seam_passes": passes}
     for attempt in range(4):
         out = problem.compute_parameterization(v, v)
