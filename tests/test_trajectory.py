@@ -65,6 +65,34 @@ def test_panda_ships_franka_rate_limits() -> None:
     assert np.all(np.isinf(pendulum.velocity_limits)) and np.all(np.isinf(pendulum.acceleration_limits))
 
 
+def test_urdf_rate_limits_are_read_per_joint() -> None:
+    """``<limit velocity>`` through Pinocchio, the ``acceleration`` attribute from the XML; a zero, a missing or
+    an unreadable value is no limit (inf), and a joint without any gets the default in time_parametrize."""
+    joint = (
+        '<joint name="j{i}" type="{kind}"><parent link="l{i}"/><child link="l{j}"/>'
+        '<origin xyz="{x} 0 0"/><axis xyz="0 0 1"/>{limit}</joint>'
+    )
+    limits = [
+        '<limit lower="-3" upper="3" effort="1" velocity="1.5" acceleration="4"/>',
+        '<limit lower="-3" upper="3" effort="1" velocity="0" acceleration="fast"/>',
+        "",
+    ]
+    kinds = ["revolute", "revolute", "continuous"]
+    body = "".join(
+        joint.format(i=i, j=i + 1, kind=kinds[i], x=0.0 if i == 0 else 1.0, limit=limits[i]) for i in range(3)
+    )
+    links = "".join(f'<link name="l{i}"/>' for i in range(5))
+    tip = '<joint name="tip" type="fixed"><parent link="l3"/><child link="l4"/><origin xyz="1 0 0"/></joint>'
+    arm = UrdfArm.from_xml(f'<robot name="r">{links}{body}{tip}</robot>', "l4", axes="xy")
+    np.testing.assert_array_equal(arm.velocity_limits, [1.5, np.inf, np.inf])
+    np.testing.assert_array_equal(arm.acceleration_limits, [4.0, np.inf, np.inf])
+    from repik.trajectory import resolve_limits
+
+    resolved = resolve_limits(arm)
+    np.testing.assert_array_equal(resolved.velocity, [1.5, 1.0, 1.0])
+    assert resolved.velocity_source == resolved.acceleration_source == "robot+default"
+
+
 def test_planar_arm_gets_unit_limits(planar: tuple[object, Trajectory]) -> None:
     traj = planar[1]
     assert traj.velocity_limit_source == traj.acceleration_limit_source == "default"
