@@ -169,6 +169,7 @@ def test_reproduce_rejects_unknown_target_and_zero_samples(capsys: pytest.Captur
     assert code == 2 and "--samples" in err
 
 
+@pytest.mark.slow
 def test_search_on_cycle_time_reports_both_objectives(capsys: pytest.CaptureFixture[str]) -> None:
     args = ["search", "--arm", "1,1,1", "--circle", "1.5,0.5,0.9", "--samples", "60", "--refine", "2"]
     code, out, _ = run(capsys, *args, "--points", "180", "--objective", "cycle-time", "--vmax", "1", "--json")

@@ -172,6 +172,7 @@ def test_search_five_links_beats_the_paper() -> None:
     assert res.best.closure_deg <= 1e-8
 
 
+@pytest.mark.slow
 def test_search_on_cycle_time() -> None:
     """The objective "cycle-time" ranks entries by their time-optimal periodic cycle (unit rate limits for the
     planar arm); the shortest loop (refined on length) is reported too, and it is not the fastest here."""

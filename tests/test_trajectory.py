@@ -52,8 +52,13 @@ def panda() -> tuple[UrdfArm, Circle3D, object, Trajectory]:
     return arm, loop, res, time_parametrize(arm, res, loop=loop)
 
 
-def _cases(planar: tuple[object, object], panda: tuple[object, ...]) -> list[tuple[object, Trajectory]]:
-    return [(ARM3, planar[1]), (panda[0], panda[3])]
+@pytest.fixture(params=["planar", pytest.param("panda", marks=pytest.mark.slow)])
+def case(request: pytest.FixtureRequest) -> tuple[object, object, Trajectory]:
+    """``(robot, loop, trajectory)``: the paper's 3-link arm (unit limits) and the Panda circle (its limits)."""
+    if request.param == "planar":
+        return ARM3, LOOP3, request.getfixturevalue("planar")[1]
+    arm, loop, _, traj = request.getfixturevalue("panda")
+    return arm, loop, traj
 
 
 # -- the robot's limits ----------------------------------------------------------------------------------
@@ -115,66 +120,64 @@ def test_spline_is_periodic_c2_and_interpolates() -> None:
 
 
 # -- limits, seam, task error ----------------------------------------------------------------------------
-def test_limits_hold_at_every_sample(planar: tuple[object, Trajectory], panda: tuple[object, ...]) -> None:
-    for _, traj in _cases(planar, panda):
-        assert traj.ok
-        assert np.all(np.abs(traj.qd) <= traj.vmax * (1 + REL))
-        assert np.all(np.abs(traj.qdd) <= traj.amax * (1 + REL))
-        # time-optimal: some joint is at a limit (it is not merely slow)
-        top = max(traj.peak_velocity_ratio.max(), traj.peak_acceleration_ratio.max())
-        assert 0.999 <= top <= 1.0 + REL
-        assert traj.time_scale < 1.001
-        dt = np.diff(traj.t)
-        assert traj.t[0] == 0.0 and np.all(dt <= 1e-3 + 1e-15)  # at least 1 kHz
-        np.testing.assert_allclose(dt, traj.cycle_time_s / len(traj.t), rtol=1e-9)
+def test_limits_hold_at_every_sample(case: tuple[object, object, Trajectory]) -> None:
+    traj = case[2]
+    assert traj.ok
+    assert np.all(np.abs(traj.qd) <= traj.vmax * (1 + REL))
+    assert np.all(np.abs(traj.qdd) <= traj.amax * (1 + REL))
+    # time-optimal: some joint is at a limit (it is not merely slow)
+    top = max(traj.peak_velocity_ratio.max(), traj.peak_acceleration_ratio.max())
+    assert 0.999 <= top <= 1.0 + REL
+    assert traj.time_scale < 1.001
+    dt = np.diff(traj.t)
+    assert traj.t[0] == 0.0 and np.all(dt <= 1e-3 + 1e-15)  # at least 1 kHz
+    np.testing.assert_allclose(dt, traj.cycle_time_s / len(traj.t), rtol=1e-9)
 
 
-def test_finite_differences_of_the_samples_match(planar: tuple[object, Trajectory], panda: tuple[object, ...]) -> None:
+def test_finite_differences_of_the_samples_match(case: tuple[object, object, Trajectory]) -> None:
     """qd is the derivative of q and qdd that of qd: on the 1 kHz samples (wrapping across the seam) and with
     a fine step through at(). qdd jumps between segments of the time law, so its difference quotient (the
     mean of qdd over the step) is checked to lie between the values of qdd at the ends of the step."""
-    for _, traj in _cases(planar, panda):
-        dt = traj.cycle_time_s / len(traj.t)
-        fd_v = (np.roll(traj.q, -1, 0) - np.roll(traj.q, 1, 0)) / (2 * dt)
-        np.testing.assert_allclose(fd_v, traj.qd, atol=2e-3 * traj.vmax.max())
-        for h, q_tol in ((dt, 2e-3), (1e-5, 1e-5)):
-            t = traj.t
-            q_m, qd_m, qdd_m = traj.at(t - h)
-            q_p, qd_p, qdd_p = traj.at(t + h)
-            np.testing.assert_allclose((q_p - q_m) / (2 * h), traj.qd, atol=q_tol * traj.vmax.max())
-            fd_a = (qd_p - qd_m) / (2 * h)
-            lo = np.minimum(np.minimum(qdd_m, qdd_p), traj.qdd)
-            hi = np.maximum(np.maximum(qdd_m, qdd_p), traj.qdd)
-            slack = (200 * h) * traj.amax
-            assert np.all((fd_a >= lo - slack) & (fd_a <= hi + slack))
-        # a wrong acceleration formula (the q' u term dropped) would not pass
-        assert np.max(np.abs(traj.qdd)) > 0.5 * traj.amax.min()
+    traj = case[2]
+    dt = traj.cycle_time_s / len(traj.t)
+    fd_v = (np.roll(traj.q, -1, 0) - np.roll(traj.q, 1, 0)) / (2 * dt)
+    np.testing.assert_allclose(fd_v, traj.qd, atol=2e-3 * traj.vmax.max())
+    for h, q_tol in ((dt, 2e-3), (1e-5, 1e-5)):
+        t = traj.t
+        q_m, qd_m, qdd_m = traj.at(t - h)
+        q_p, qd_p, qdd_p = traj.at(t + h)
+        np.testing.assert_allclose((q_p - q_m) / (2 * h), traj.qd, atol=q_tol * traj.vmax.max())
+        fd_a = (qd_p - qd_m) / (2 * h)
+        lo = np.minimum(np.minimum(qdd_m, qdd_p), traj.qdd)
+        hi = np.maximum(np.maximum(qdd_m, qdd_p), traj.qdd)
+        slack = (200 * h) * traj.amax
+        assert np.all((fd_a >= lo - slack) & (fd_a <= hi + slack))
+    # a wrong acceleration formula (the q' u term dropped) would not pass
+    assert np.max(np.abs(traj.qdd)) > 0.5 * traj.amax.min()
 
 
-def test_seam_is_continuous(planar: tuple[object, Trajectory], panda: tuple[object, ...]) -> None:
-    for _, traj in _cases(planar, panda):
-        T = traj.cycle_time_s
-        end, start = traj.at(T * (1 - 1e-14)), traj.at(0.0)
-        assert np.max(np.abs(end[0] - start[0])) <= 1e-6
-        assert np.max(np.abs(end[1] - start[1])) <= 1e-6
-        # both sides of the seam within the acceleration limits (the samples next to it)
-        for side in (end[2], start[2]):
-            assert np.all(np.abs(side) <= traj.amax * (1 + REL))
-        # the arm does not stop at the seam
-        assert np.max(np.abs(start[1])) > 0.05 * traj.vmax.max()
-        assert traj.details["seam_path_velocity"] > 0.0
-        np.testing.assert_allclose(traj.at(traj.t + 3 * T)[0], traj.q, atol=1e-12)  # at() wraps
+def test_seam_is_continuous(case: tuple[object, object, Trajectory]) -> None:
+    traj = case[2]
+    T = traj.cycle_time_s
+    end, start = traj.at(T * (1 - 1e-14)), traj.at(0.0)
+    assert np.max(np.abs(end[0] - start[0])) <= 1e-6
+    assert np.max(np.abs(end[1] - start[1])) <= 1e-6
+    # both sides of the seam within the acceleration limits (the samples next to it)
+    for side in (end[2], start[2]):
+        assert np.all(np.abs(side) <= traj.amax * (1 + REL))
+    # the arm does not stop at the seam
+    assert np.max(np.abs(start[1])) > 0.05 * traj.vmax.max()
+    assert traj.details["seam_path_velocity"] > 0.0
+    np.testing.assert_allclose(traj.at(traj.t + 3 * T)[0], traj.q, atol=1e-12)  # at() wraps
 
 
-def test_tool_stays_on_the_loop(planar: tuple[object, Trajectory], panda: tuple[object, ...]) -> None:
-    traj = planar[1]
-    x = ARM3.fk(traj.q)
-    np.testing.assert_allclose(x, LOOP3(traj.s), atol=1e-6)
+def test_tool_stays_on_the_loop(case: tuple[object, object, Trajectory]) -> None:
+    robot, loop, traj = case
+    np.testing.assert_allclose(robot.fk(traj.q), loop(traj.s), atol=1e-6)  # type: ignore[attr-defined, operator]
     assert traj.max_task_error <= 1e-6
-    arm, loop, _, ptraj = panda
-    np.testing.assert_allclose(arm.fk(ptraj.q), loop(ptraj.s), atol=1e-5)
 
 
+@pytest.mark.slow
 def test_panda_circle_dense_task_error(panda: tuple[object, ...]) -> None:
     _, _, res, traj = panda
     assert traj.ok and traj.mode == "time-optimal"
@@ -208,6 +211,7 @@ def _middle_of_three(spline: PeriodicJointPath, vmax: np.ndarray, amax: np.ndarr
     return float(t[2 * steps] - t[steps]), float(sd[steps])
 
 
+@pytest.mark.slow
 def test_periodic_cycle_is_the_middle_of_three(panda: tuple[object, ...]) -> None:
     """The seam velocity found as a fixed point gives the cycle toppra finds in the middle of three
     consecutive cycles run from rest to rest; stopping at the seam is slower."""
@@ -248,6 +252,7 @@ def test_cycle_time_scales_with_the_limits(c: float) -> None:
 
 
 # -- tool speed ------------------------------------------------------------------------------------------
+@pytest.mark.slow
 def test_tool_speed_limit_holds(panda: tuple[object, ...]) -> None:
     arm, loop, res, fastest = panda
     traj = time_parametrize(arm, res, loop=loop, max_tool_speed=0.3)
@@ -258,6 +263,7 @@ def test_tool_speed_limit_holds(panda: tuple[object, ...]) -> None:
     assert tool.max() <= 0.3 * (1 + REL)
 
 
+@pytest.mark.slow
 def test_constant_tool_speed(panda: tuple[object, ...]) -> None:
     arm, loop, res, _ = panda
     traj = time_parametrize(arm, res, loop=loop, tool_speed=0.25)
@@ -269,6 +275,7 @@ def test_constant_tool_speed(panda: tuple[object, ...]) -> None:
     assert np.all(np.abs(traj.qdd) <= traj.amax * (1 + REL))
 
 
+@pytest.mark.slow
 def test_constant_tool_speed_too_fast_names_joint_s_and_feasible_speed(panda: tuple[object, ...]) -> None:
     arm, loop, res, _ = panda
     with pytest.raises(InvalidArgumentError) as err:
