@@ -53,12 +53,12 @@ def output_file(out: Any, name: str, suffixes: Sequence[str]) -> Path:
         raise InvalidArgumentError(name, f"expected a file name ending in {' or '.join(suffixes)}, got {out!r}")
     p = Path(out)
     if p.is_dir():
-        raise InvalidArgumentError(name, f"{p} is a folder; give a file name ending in {' or '.join(suffixes)}")
+        raise InvalidArgumentError(name, f"{p} is a directory; give a file name ending in {' or '.join(suffixes)}")
     if p.suffix.lower() not in suffixes:
         raise InvalidArgumentError(name, f"expected a file name ending in {' or '.join(suffixes)}, got {p}")
     parent = p.parent if str(p.parent) else Path(".")
     if not parent.is_dir():
-        raise InvalidArgumentError(name, f"the folder {parent} does not exist")
+        raise InvalidArgumentError(name, f"the directory {parent} does not exist")
     if not os.access(parent, os.W_OK):
-        raise InvalidArgumentError(name, f"cannot write in the folder {parent}")
+        raise InvalidArgumentError(name, f"the directory {parent} is not writable")
     return p
