@@ -35,6 +35,8 @@ class Status(StrEnum):
     FAILED = "failed"
     #: the optimum had no start at all (no entry reaches x(0) within the joint limits)
     NO_START = "no_start"
+    #: no time law was found for a closed loop (time parametrisation)
+    TIMING_FAILED = "timing_failed"
     #: the loop leaves the joint limits (``reason``: the joint, the first s, by how much)
     JOINT_LIMIT = "joint_limit"
     #: two bodies of the robot touch along the loop (``reason``: the bodies and s)
