@@ -9,20 +9,58 @@ from numpy.typing import NDArray
 
 from repik.errors import InvalidArgumentError
 
+#: largest magnitude of a length or a task coordinate (beyond it squares and products lose all precision)
+MAX_MAGNITUDE = 1e9
 
-def as_float_array(value: Any, name: str, *, last_dim: int | None = None, min_ndim: int = 0) -> NDArray[np.float64]:
-    """Convert ``value`` to a finite float64 array, checking its trailing dimension."""
+#: the attributes of the Kinematics protocol that every algorithm calls
+_KINEMATICS = ("n", "m", "fk", "jacobian", "task_error")
+
+
+def as_float_array(
+    value: Any, name: str, *, last_dim: int | None = None, min_ndim: int = 0, max_abs: float | None = None
+) -> NDArray[np.float64]:
+    """Convert ``value`` to a finite float64 array, checking its trailing dimension (and, with ``max_abs``,
+    the magnitude of its entries)."""
+    if value is None or isinstance(value, (str, bytes, dict, set)):
+        raise InvalidArgumentError(name, f"expected an array of numbers, got {type(value).__name__}")
     try:
         arr = np.asarray(value, dtype=np.float64)
     except (TypeError, ValueError) as exc:
-        raise InvalidArgumentError(name, f"cannot be read as an array of numbers ({exc})") from None
+        why = "rows of different lengths" if "inhomogeneous" in str(exc) or "sequence" in str(exc) else str(exc)
+        raise InvalidArgumentError(name, f"cannot be read as an array of numbers ({why})") from None
     if arr.ndim < min_ndim:
         raise InvalidArgumentError(name, f"expected at least {min_ndim} dimension(s), got shape {arr.shape}")
     if last_dim is not None and (arr.ndim == 0 or arr.shape[-1] != last_dim):
         raise InvalidArgumentError(name, f"expected shape (..., {last_dim}), got {arr.shape}")
     if not np.all(np.isfinite(arr)):
         raise InvalidArgumentError(name, "contains NaN or infinite values")
+    if max_abs is not None and arr.size and float(np.max(np.abs(arr))) > max_abs:
+        raise InvalidArgumentError(
+            name, f"has a value of magnitude {float(np.max(np.abs(arr))):.3g}, above {max_abs:g}"
+        )
     return arr
+
+
+def finite_float(value: Any, name: str) -> float:
+    """A finite real number (a bool, a string or NaN is bad input)."""
+    if isinstance(value, (bool, np.bool_, str, bytes)):
+        raise InvalidArgumentError(name, f"expected a number, got {value!r}")
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        raise InvalidArgumentError(name, f"expected a number, got {value!r}") from None
+    if not np.isfinite(v):
+        raise InvalidArgumentError(name, f"must be finite, got {value!r}")
+    return v
+
+
+def check_kinematics(robot: Any, name: str = "robot") -> None:
+    """``robot`` implements the Kinematics protocol (checked before any other argument that needs it)."""
+    for attr in _KINEMATICS:
+        if not hasattr(robot, attr):
+            raise InvalidArgumentError(
+                name, f"does not implement the Kinematics protocol (no {attr!r}; got {type(robot).__name__})"
+            )
 
 
 def positive_int(value: Any, name: str, *, minimum: int = 1) -> int:
@@ -34,6 +72,8 @@ def positive_int(value: Any, name: str, *, minimum: int = 1) -> int:
 
 
 def positive_float(value: Any, name: str, *, allow_zero: bool = False) -> float:
+    if isinstance(value, (bool, np.bool_, str, bytes)):
+        raise InvalidArgumentError(name, f"expected a number, got {value!r}")
     try:
         v = float(value)
     except (TypeError, ValueError):

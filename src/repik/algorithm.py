@@ -16,9 +16,11 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from repik._validation import as_float_array, check_kinematics
 from repik.augmentation import Augmentation, fit_augmentation
 from repik.errors import InvalidArgumentError
 from repik.families import Family, get_family
+from repik.limits import check_history, check_region, check_tracking
 from repik.loops import Loop
 from repik.options import AlgorithmOptions, TrackerOptions, split_options
 from repik.robots.base import Kinematics
@@ -311,12 +313,19 @@ def solve(
     radians, at most ``max_iterations = 30`` passes, ``alignment``), as objects or as their fields by keyword:
     ``solve(arm, loop, q, tol=1e-6, family="quadratic")``.
     """
-    q = np.asarray(q_init) if not isinstance(q_init, np.ndarray) else q_init
+    check_kinematics(robot)
+    q = as_float_array(q_init, "q_init")
     if q.ndim != 1:
         raise InvalidArgumentError(
             "q_init", f"expected one entry configuration (n,), got shape {q.shape}; use solve_many for a batch"
         )
-    return solve_many(robot, loop, q[None, :], family=family, tracker=tracker, algorithm=algorithm, **overrides)[0]
+    try:
+        batch = solve_many(robot, loop, q[None, :], family=family, tracker=tracker, algorithm=algorithm, **overrides)
+    except InvalidArgumentError as exc:
+        if exc.argument == "q_inits":
+            raise InvalidArgumentError("q_init", exc.message) from None
+        raise
+    return batch[0]
 
 
 def solve_many(
@@ -336,14 +345,26 @@ def solve_many(
     status); arrays of the result carry the batch first, ``result[i]`` is one :class:`SolveResult`. Options as
     for :func:`solve`; ``progress(iteration, active)`` is called after each pass.
     """
+    check_kinematics(robot)
     fam = get_family(family)
     topts, aopts = split_options(overrides, tracker=tracker, algorithm=algorithm, where="solve")
     if robot.n - robot.m < 1:
         raise InvalidArgumentError("robot", f"is not redundant (n = {robot.n}, m = {robot.m})")
+    q_arr = as_float_array(q_inits, "q_inits")
+    if q_arr.ndim != 2:
+        raise InvalidArgumentError("q_inits", f"expected shape (B, n), got {q_arr.shape}")
+    if q_arr.shape[0] == 0:
+        raise InvalidArgumentError("q_inits", "is empty (shape (0, n)): give at least one entry configuration")
     x = prepare_loop(robot, loop, topts.points)
-    q0 = prepare_q_init(robot, x[0], q_inits, tol=topts.tol)
-    if q0.ndim != 2:
-        raise InvalidArgumentError("q_inits", f"expected shape (B, n), got {q0.shape}")
-    if q0.shape[0] == 0:
-        raise InvalidArgumentError("q_inits", "is empty")
+    B, S, n = q_arr.shape[0], x.shape[0], robot.n
+    check_tracking("q_inits", f"a batch of {B} entries", batch=B, samples=S, n=n, d=x.shape[-1])
+    check_history("max_iterations", aopts.max_iterations, batch=B, iterations=aopts.max_iterations)
+    check_region(
+        "region_size", aopts.region_size, batch=B, region=aopts.region_size, n=n, r=n - robot.m,
+        features=fam.n_features(n),
+    )  # fmt: skip
+    try:
+        q0 = prepare_q_init(robot, x[0], q_arr, tol=topts.tol)
+    except InvalidArgumentError as exc:
+        raise InvalidArgumentError("q_inits", exc.message) from None
     return _solve_batch(robot, x, q0, fam, topts, aopts, progress=progress)

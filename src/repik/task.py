@@ -8,8 +8,9 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from repik._validation import as_float_array
+from repik._validation import as_float_array, check_kinematics
 from repik.errors import InvalidArgumentError
+from repik.limits import check_tracking
 from repik.loops import Loop, sample_loop
 from repik.robots.base import Kinematics
 
@@ -21,9 +22,10 @@ PROJECT_LIMIT = 0.1
 # -- argument preparation --------------------------------------------------------------------------------
 def prepare_loop(robot: Kinematics, loop: Loop | ArrayLike, points: int) -> FloatArray:
     """Samples ``(points + 1, d)`` of the X-loop, checked against the robot's task and workspace."""
-    for attr in ("n", "m", "fk", "jacobian", "task_error"):
-        if not hasattr(robot, attr):
-            raise InvalidArgumentError("robot", f"does not implement the Kinematics protocol (no {attr!r})")
+    check_kinematics(robot)
+    if isinstance(points, (int, np.integer)) and not isinstance(points, bool) and points >= 3:
+        # before the loop is sampled: one entry's path must fit (batches are checked where they are formed)
+        check_tracking("points", points, batch=1, samples=int(points) + 1, n=robot.n, d=robot.m)
     if callable(loop):
         x = sample_loop(loop, points)
     else:
@@ -87,6 +89,9 @@ def prepare_q_init(
     A configuration that misses ``x(0)`` by more than ``limit`` in task space is bad input.
     """
     q = as_float_array(q_init, "q_init", last_dim=robot.n, min_ndim=1)
+    if q.size == 0:
+        # one behaviour for every batch function: an empty batch is bad input, not an empty result
+        raise InvalidArgumentError("q_init", f"is empty (shape {q.shape}): give at least one entry configuration")
     miss = np.linalg.norm(robot.task_error(x0, robot.fk(q)), axis=-1)
     if np.any(miss > limit):
         k = np.unravel_index(int(np.argmax(miss)), miss.shape) if miss.ndim else ()

@@ -14,6 +14,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from repik._validation import positive_int
 from repik.errors import InvalidArgumentError
+from repik.limits import check_tracking
 
 FloatArray = NDArray[np.float64]
 
@@ -28,36 +29,73 @@ class Loop(Protocol):
     def __call__(self, s: ArrayLike) -> FloatArray: ...
 
 
+#: largest CSV file read as a loop (bytes); a longer one is rejected before it is read
+MAX_CSV_BYTES = 64 * 2**20
+
+
 def read_csv_table(path: Path) -> tuple[list[str] | None, FloatArray]:
     """Numeric CSV of waypoints: ``(header or None, data (K, columns))``; blank lines skipped, a first row that
-    is not numeric taken as the header (lower-cased); errors name ``loop_csv``."""
+    is not numeric taken as the header (lower-cased, a UTF-8 byte-order mark dropped); errors name ``loop_csv``
+    and say which row is wrong (rows counted in the file, from 1)."""
     try:
-        text = path.read_text()
+        size = path.stat().st_size
+        if path.is_dir():
+            raise InvalidArgumentError("loop_csv", f"{path} is a directory, not a CSV file")
+        if size > MAX_CSV_BYTES:
+            raise InvalidArgumentError(
+                "loop_csv", f"{path} has {size} bytes; a loop CSV is at most {MAX_CSV_BYTES} bytes"
+            )
+        raw = path.read_bytes()
     except OSError as exc:
         raise InvalidArgumentError("loop_csv", f"cannot read {path}: {exc.strerror}") from None
-    rows = [r for r in csv.reader(text.splitlines()) if r and any(c.strip() for c in r)]
+    try:
+        text = raw.decode("utf-8-sig")
+    except UnicodeDecodeError as exc:
+        raise InvalidArgumentError(
+            "loop_csv", f"{path} is not a UTF-8 text file (byte {exc.start} cannot be decoded)"
+        ) from None
+    if "\x00" in text:
+        raise InvalidArgumentError("loop_csv", f"{path} is not a text file (it contains NUL bytes)")
+    try:
+        numbered = [(i + 1, r) for i, r in enumerate(csv.reader(text.splitlines()))]
+    except csv.Error as exc:
+        raise InvalidArgumentError("loop_csv", f"{path} is not a valid CSV file ({exc})") from None
+    rows = [(i, [c.strip() for c in r]) for i, r in numbered if r and any(c.strip() for c in r)]
     if not rows:
         raise InvalidArgumentError("loop_csv", f"{path} has no rows")
     header = None
     try:
-        [float(c) for c in rows[0]]
+        [float(c) for c in rows[0][1]]
     except ValueError:
-        header = [c.strip().lower() for c in rows[0]]
+        header = [c.lower() for c in rows[0][1]]
+        if any(c == "" for c in header) or len(set(header)) != len(header):
+            raise InvalidArgumentError(
+                "loop_csv", f"{path}: the header {','.join(header)} has an empty or repeated column name"
+            ) from None
         rows = rows[1:]
     if not rows:
         raise InvalidArgumentError("loop_csv", f"{path} has a header but no waypoints")
-    if any(len(r) != len(rows[0]) for r in rows):
-        raise InvalidArgumentError("loop_csv", f"{path}: rows have different numbers of columns")
-    try:
-        data = np.array([[float(c) for c in r] for r in rows], dtype=np.float64).reshape(len(rows), -1)
-    except ValueError as exc:
-        raise InvalidArgumentError("loop_csv", f"{path}: a row is not numeric ({exc})") from None
+    width = len(header) if header is not None else len(rows[0][1])
+    for line, r in rows:
+        if len(r) != width:
+            expected = f"the header's {width}" if header is not None else f"the first row's {width}"
+            raise InvalidArgumentError("loop_csv", f"{path}: row {line} has {len(r)} column(s), {expected}")
+    data = np.empty((len(rows), width), dtype=np.float64)
+    for k, (line, r) in enumerate(rows):
+        try:
+            data[k] = [float(c) for c in r]
+        except ValueError:
+            shown = ",".join(r)[:60]
+            raise InvalidArgumentError("loop_csv", f"{path}: row {line} is not numeric ({shown!r})") from None
+        if not np.all(np.isfinite(data[k])):
+            raise InvalidArgumentError("loop_csv", f"{path}: row {line} has a NaN or infinite value")
     return header, data
 
 
 def sample_loop(loop: Loop, points: int) -> FloatArray:
     """``points + 1`` equally spaced samples ``(points + 1, d)``; the last is exactly the first."""
     points = positive_int(points, "points", minimum=3)
+    check_tracking("points", points, batch=1, samples=points + 1, n=0, d=int(getattr(loop, "dim", 3)))
     x = np.asarray(loop(np.linspace(0.0, 1.0, points + 1)), dtype=np.float64)
     x[-1] = x[0]
     return x
@@ -70,4 +108,3 @@ def check_orientation(orientation: float | None) -> float | None:
     if not np.isfinite(v):
         raise InvalidArgumentError("orientation", f"must be finite, got {orientation!r}")
     return v
-

@@ -8,11 +8,26 @@ from pathlib import Path
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from repik._validation import as_float_array, positive_float
+from repik._validation import MAX_MAGNITUDE, as_float_array, finite_float, positive_float
 from repik.errors import InvalidArgumentError
 from repik.loops.base import check_orientation, read_csv_table
 
 FloatArray = NDArray[np.float64]
+
+
+def _point(value: object, name: str) -> FloatArray:
+    """A planar point or pair ``(2,)``, finite and of a sane magnitude."""
+    c = as_float_array(value, name, last_dim=2, max_abs=MAX_MAGNITUDE)
+    if c.ndim != 1:
+        raise InvalidArgumentError(name, f"expected two numbers, got shape {c.shape}")
+    return c
+
+
+def _length(value: object, name: str) -> float:
+    v = positive_float(value, name)
+    if v > MAX_MAGNITUDE:
+        raise InvalidArgumentError(name, f"must be at most {MAX_MAGNITUDE:g}, got {v:g}")
+    return v
 
 
 @dataclass(frozen=True)
@@ -27,11 +42,9 @@ class Circle:
     orientation: float | None = None
 
     def __post_init__(self) -> None:
-        c = as_float_array(self.center, "center", last_dim=2)
-        if c.ndim != 1:
-            raise InvalidArgumentError("center", f"expected (x, y), got shape {c.shape}")
+        c = _point(self.center, "center")
         object.__setattr__(self, "center", (float(c[0]), float(c[1])))
-        object.__setattr__(self, "radius", positive_float(self.radius, "radius"))
+        object.__setattr__(self, "radius", _length(self.radius, "radius"))
         object.__setattr__(self, "orientation", check_orientation(self.orientation))
 
     @property
@@ -58,13 +71,13 @@ class Ellipse:
     orientation: float | None = None
 
     def __post_init__(self) -> None:
-        c = as_float_array(self.center, "center", last_dim=2)
-        ax = as_float_array(self.semi_axes, "semi_axes", last_dim=2)
+        c = _point(self.center, "center")
+        ax = _point(self.semi_axes, "semi_axes")
         if np.any(ax <= 0):
             raise InvalidArgumentError("semi_axes", f"must be positive, got {ax.tolist()}")
         object.__setattr__(self, "center", (float(c[0]), float(c[1])))
         object.__setattr__(self, "semi_axes", (float(ax[0]), float(ax[1])))
-        object.__setattr__(self, "angle", float(self.angle))
+        object.__setattr__(self, "angle", finite_float(self.angle, "angle"))
         object.__setattr__(self, "orientation", check_orientation(self.orientation))
 
     @property
@@ -96,13 +109,20 @@ class Polyline:
     _cum: FloatArray = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
-        w = as_float_array(self.waypoints, "waypoints", min_ndim=2)
+        w = as_float_array(self.waypoints, "waypoints", min_ndim=2, max_abs=MAX_MAGNITUDE)
         if w.ndim != 2 or w.shape[1] not in (2, 3):
             raise InvalidArgumentError("waypoints", f"expected shape (K, 2) or (K, 3), got {w.shape}")
         if w.shape[0] < 3:
             raise InvalidArgumentError("waypoints", f"a closed polyline needs at least 3 waypoints, got {w.shape[0]}")
-        if np.allclose(w[-1], w[0]):
+        explicit = bool(np.allclose(w[-1], w[0]))
+        if explicit:
             w = w[:-1]  # already closed explicitly
+            if w.shape[0] < 3:
+                raise InvalidArgumentError(
+                    "waypoints",
+                    f"a closed polyline needs at least 3 waypoints, got {w.shape[0]} distinct ones "
+                    "(the last waypoint repeats the first)",
+                )
         closed = np.vstack([w, w[:1]])
         seg = np.linalg.norm(np.diff(closed, axis=0), axis=1)
         if np.any(seg <= 1e-12):
@@ -150,14 +170,24 @@ class Polyline:
         if header is not None:
             missing = [c for c in ("x", "y") if c not in header]
             if missing:
-                raise InvalidArgumentError("loop_csv", f"{path}: header lacks column(s) {', '.join(missing)}")
+                raise InvalidArgumentError(
+                    "loop_csv", f"{path}: the header {','.join(header)} lacks column(s) {', '.join(missing)}"
+                )
+            known = ("x", "y", "z", orientation_column)
+            unknown = [c for c in header if c not in known]
+            if unknown:
+                raise InvalidArgumentError(
+                    "loop_csv",
+                    f"{path}: unknown column(s) {', '.join(unknown)} in the header; "
+                    f"expected x,y[,z][,{orientation_column}]",
+                )
             pos_cols = [header.index(c) for c in ("x", "y", "z") if c in header]
             if orientation_column in header:
                 orient = np.deg2rad(data[:, header.index(orientation_column)])
         else:
             if data.shape[1] not in (2, 3):
                 raise InvalidArgumentError(
-                    "loop_csv", f"{path}: expected columns x,y[,orientation_deg], got {data.shape[1]}"
+                    "loop_csv", f"{path}: expected columns x,y[,{orientation_column}], got {data.shape[1]} column(s)"
                 )
             pos_cols = [0, 1]
             if data.shape[1] == 3:
@@ -165,7 +195,4 @@ class Polyline:
         try:
             return cls(data[:, pos_cols], orient)
         except InvalidArgumentError as exc:
-            detail = str(exc).split(": ", 1)[1]
-            raise InvalidArgumentError("loop_csv", f"{path}: {exc.argument} {detail}") from None
-
-
+            raise InvalidArgumentError("loop_csv", f"{path}: {exc.argument}: {exc.message}") from None

@@ -10,11 +10,12 @@ from numpy.typing import ArrayLike, NDArray
 from scipy.interpolate import CubicSpline
 from scipy.spatial.transform import Rotation, Slerp
 
-from repik._validation import as_float_array, positive_float
+from repik._validation import MAX_MAGNITUDE, as_float_array, positive_float
 from repik.errors import InvalidArgumentError
 from repik.loops.base import read_csv_table
 
 FloatArray = NDArray[np.float64]
+
 
 # -- spatial loops (x, y, z), optionally with an orientation for pose tasks ------------------------------
 def rpy_matrix(roll: float, pitch: float, yaw: float, *, degrees: bool = False) -> FloatArray:
@@ -67,8 +68,8 @@ class Circle3D:
     _v: FloatArray = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
-        c = as_float_array(self.center, "center", last_dim=3)
-        nv = as_float_array(self.normal, "normal", last_dim=3)
+        c = as_float_array(self.center, "center", last_dim=3, max_abs=MAX_MAGNITUDE)
+        nv = as_float_array(self.normal, "normal", last_dim=3, max_abs=MAX_MAGNITUDE)
         if c.ndim != 1:
             raise InvalidArgumentError("center", f"expected (x, y, z), got shape {c.shape}")
         if nv.ndim != 1:
@@ -86,7 +87,10 @@ class Circle3D:
         v = np.cross(nv, u)
         object.__setattr__(self, "center", (float(c[0]), float(c[1]), float(c[2])))
         object.__setattr__(self, "normal", (float(nv[0]), float(nv[1]), float(nv[2])))
-        object.__setattr__(self, "radius", positive_float(self.radius, "radius"))
+        radius = positive_float(self.radius, "radius")
+        if radius > MAX_MAGNITUDE:
+            raise InvalidArgumentError("radius", f"must be at most {MAX_MAGNITUDE:g}, got {radius:g}")
+        object.__setattr__(self, "radius", radius)
         if self.orientation is not None:
             o = _rotation_matrices(self.orientation, "orientation")
             if o.shape != (3, 3):
@@ -136,14 +140,17 @@ class Spline3D:
     _slerp: Slerp | None = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
-        w = as_float_array(self.waypoints, "waypoints", min_ndim=2)
+        w = as_float_array(self.waypoints, "waypoints", min_ndim=2, max_abs=MAX_MAGNITUDE)
         if w.ndim != 2 or w.shape[1] != 3:
             raise InvalidArgumentError("waypoints", f"expected shape (K, 3), got {w.shape}")
         explicitly_closed = w.shape[0] > 1 and np.allclose(w[-1], w[0])
         if explicitly_closed:
             w = w[:-1]
         if w.shape[0] < 3:
-            raise InvalidArgumentError("waypoints", f"a closed loop needs at least 3 waypoints, got {w.shape[0]}")
+            closed_note = " distinct ones (the last waypoint repeats the first)" if explicitly_closed else ""
+            raise InvalidArgumentError(
+                "waypoints", f"a closed loop needs at least 3 waypoints, got {w.shape[0]}{closed_note}"
+            )
         if self.interpolation not in ("spline", "linear"):
             raise InvalidArgumentError("interpolation", f"expected 'spline' or 'linear', got {self.interpolation!r}")
         closed = np.vstack([w, w[:1]])
@@ -210,13 +217,18 @@ class Spline3D:
         header, data = read_csv_table(path)
         rpy_names = ("roll_deg", "pitch_deg", "yaw_deg")
         if header is not None:
-            if len(header) != data.shape[1]:
-                raise InvalidArgumentError(
-                    "loop_csv", f"{path}: the header has {len(header)} columns, rows {data.shape[1]}"
-                )
             missing = [c for c in ("x", "y", "z") if c not in header]
             if missing:
-                raise InvalidArgumentError("loop_csv", f"{path}: header lacks column(s) {', '.join(missing)}")
+                raise InvalidArgumentError(
+                    "loop_csv", f"{path}: the header {','.join(header)} lacks column(s) {', '.join(missing)}"
+                )
+            unknown = [c for c in header if c not in ("x", "y", "z", *rpy_names)]
+            if unknown:
+                raise InvalidArgumentError(
+                    "loop_csv",
+                    f"{path}: unknown column(s) {', '.join(unknown)} in the header; "
+                    "expected x,y,z[,roll_deg,pitch_deg,yaw_deg]",
+                )
             found = [c for c in rpy_names if c in header]
             if found and len(found) != 3:
                 lacking = [c for c in rpy_names if c not in header]
@@ -234,4 +246,9 @@ class Spline3D:
             pos = data[:, :3]
             rpy = data[:, 3:] if data.shape[1] == 6 else None
         orient = None if rpy is None else Rotation.from_euler("xyz", rpy, degrees=True).as_matrix()
-        return cls(pos, orient, interpolation=interpolation)
+        try:
+            return cls(pos, orient, interpolation=interpolation)
+        except InvalidArgumentError as exc:
+            if exc.argument == "interpolation":
+                raise
+            raise InvalidArgumentError("loop_csv", f"{path}: {exc.argument}: {exc.message}") from None

@@ -8,11 +8,12 @@ from typing import Literal
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from repik._validation import as_float_array
+from repik._validation import MAX_MAGNITUDE, as_float_array
 from repik.errors import InvalidArgumentError
 from repik.robots.base import wrap_angle
 
 FloatArray = NDArray[np.float64]
+
 
 @dataclass(frozen=True)
 class PlanarArm:
@@ -30,7 +31,7 @@ class PlanarArm:
     _a: FloatArray = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
-        a = as_float_array(self.link_lengths, "link_lengths")
+        a = as_float_array(self.link_lengths, "link_lengths", max_abs=MAX_MAGNITUDE)
         if a.ndim != 1:
             raise InvalidArgumentError("link_lengths", f"expected a flat list of lengths, got shape {a.shape}")
         if a.size < 2:

@@ -16,6 +16,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from repik.augmentation import Augmentation
 from repik.errors import InvalidArgumentError
+from repik.limits import check_tracking
 from repik.loops import Loop
 from repik.options import TrackerOptions, split_options
 from repik.robots.base import Kinematics
@@ -214,9 +215,10 @@ def run_tracker(
     """
     batch_shape = q0.shape[:-1]
     n = robot.n
-    q0f = np.ascontiguousarray(q0.reshape(-1, n), dtype=np.float64)
-    B = q0f.shape[0]
+    B = int(np.prod(batch_shape, dtype=np.int64))
     S = x.shape[0]
+    check_tracking("q_init", f"a batch of {B} entries", batch=B, samples=S, n=n, d=x.shape[-1])
+    q0f = np.ascontiguousarray(q0.reshape(-1, n), dtype=np.float64)
     fam = None
     coeffs = None
     if augmentation is not None:

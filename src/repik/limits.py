@@ -1,0 +1,132 @@
+"""Memory estimates checked before anything large is allocated.
+
+Every size a caller chooses (loop samples, grid cells, random samples, region size, batch, iteration caps) is
+turned into an estimate of the bytes the computation will hold at once, and compared with a limit *before* the
+arrays exist: an oversized request is an :class:`~repik.InvalidArgumentError` naming the argument, the value
+and the estimate, not a ``MemoryError`` half-way through (or the operating system killing the process).
+
+The limit is ``REPIK_MEMORY_LIMIT`` (bytes, or with a ``K``/``M``/``G``/``T`` suffix, e.g. ``2G``) when that
+environment variable is set, else half of the physical memory, at most 8 GiB. The estimates are deliberately
+generous (a few times the largest arrays): they are a guard against requests that cannot fit, not a budget.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+
+from repik.errors import InvalidArgumentError
+
+__all__ = [
+    "MEMORY_LIMIT_ENV",
+    "check_bytes",
+    "check_grid",
+    "check_history",
+    "check_optimal",
+    "check_region",
+    "check_samples",
+    "check_tracking",
+    "grid_cells",
+    "memory_limit",
+    "tracking_batch_limit",
+]
+
+MEMORY_LIMIT_ENV = "REPIK_MEMORY_LIMIT"
+#: default ceiling of the limit
+DEFAULT_MAX = 8 * 2**30
+_SUFFIX = {"": 1, "B": 1, "K": 2**10, "M": 2**20, "G": 2**30, "T": 2**40}
+_F8 = 8  # bytes of a float64
+
+
+def memory_limit() -> int:
+    """The byte limit of one computation (see the module docstring)."""
+    text = os.environ.get(MEMORY_LIMIT_ENV, "").strip()
+    if text:
+        unit = text[-1].upper() if text[-1].isalpha() else ""
+        try:
+            value = float(text[: len(text) - len(unit)] if unit else text) * _SUFFIX[unit]
+        except (KeyError, ValueError):
+            raise InvalidArgumentError(
+                MEMORY_LIMIT_ENV, f"expected a number of bytes such as 2000000000 or 2G, got {text!r}"
+            ) from None
+        if not math.isfinite(value) or value <= 0:
+            raise InvalidArgumentError(MEMORY_LIMIT_ENV, f"must be a positive size, got {text!r}")
+        return int(value)
+    try:
+        physical = os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES")
+    except (ValueError, OSError, AttributeError):  # pragma: no cover - platforms without sysconf
+        physical = 2 * DEFAULT_MAX
+    return int(min(DEFAULT_MAX, physical // 2))
+
+
+def _size(nbytes: float) -> str:
+    for unit, scale in (("TiB", 2**40), ("GiB", 2**30), ("MiB", 2**20), ("KiB", 2**10)):
+        if nbytes >= scale:
+            return f"{nbytes / scale:.3g} {unit}"
+    return f"{nbytes:.0f} bytes"
+
+
+def check_bytes(argument: str, value: object, *, count: float, what: str, nbytes: float) -> None:
+    """Raise when ``nbytes`` exceeds the limit: "``value`` would make ``count`` ``what`` (about X; limit Y)"."""
+    limit = memory_limit()
+    if math.isfinite(nbytes) and nbytes <= limit:
+        return
+    shown = f"{value:g}" if isinstance(value, (int, float)) and not isinstance(value, bool) else str(value)
+    raise InvalidArgumentError(
+        argument,
+        f"{shown} would make {count:.3g} {what}, about {_size(nbytes)} of memory; the limit is {_size(limit)} "
+        f"(set {MEMORY_LIMIT_ENV} to change it)",
+    )
+
+
+def check_tracking(argument: str, value: object, *, batch: int, samples: int, n: int, d: int) -> None:
+    """Trackers and the region algorithm: paths ``(batch, samples, n)`` (the current and the best one, their
+    forward kinematics and steps)."""
+    count = float(batch) * float(samples)
+    nbytes = count * _F8 * (4 * n + 3 * d + 8) + float(samples) * d * _F8 * 4
+    check_bytes(argument, value, count=count, what="tracked configurations", nbytes=nbytes)
+
+
+def tracking_batch_limit(*, samples: int, n: int, d: int) -> int:
+    """The largest batch whose tracking fits the limit (at least 1)."""
+    per_entry = float(samples) * _F8 * (4 * n + 3 * d + 8)
+    return max(1, int((memory_limit() - float(samples) * d * _F8 * 4) // per_entry))
+
+
+def check_history(argument: str, value: object, *, batch: int, iterations: int) -> None:
+    """Per-entry records of at most ``iterations`` passes of the region algorithm."""
+    count = float(batch) * float(iterations)
+    check_bytes(argument, value, count=count, what="iteration records", nbytes=count * _F8 * 6)
+
+
+def check_samples(argument: str, value: object, *, count: int, n: int, m: int) -> None:
+    """Random configurations projected onto ``x(0)`` (configurations, Jacobians and Newton temporaries)."""
+    nbytes = float(count) * _F8 * (8 * n + 3 * m * n + 8)
+    check_bytes(argument, value, count=count, what="random configurations", nbytes=nbytes)
+
+
+def grid_cells(step_deg: float, free: int) -> float:
+    """Grid points of ``free`` joints over ``[-180, 180)`` with ``step_deg`` (as a float: it may not fit an int)."""
+    per_axis = math.ceil(360.0 / step_deg - 1e-9) if step_deg > 0 else math.inf
+    return float(per_axis) ** free if free > 0 else 1.0
+
+
+def check_grid(argument: str, value: object, *, step_deg: float, free: int, n: int) -> None:
+    """The grid of entry candidates: its points, both elbow branches and the deduplication."""
+    cells = grid_cells(step_deg, free)
+    nbytes = cells * _F8 * (4 * free + 6 * n + 16)
+    check_bytes(argument, value, count=cells, what="grid cells", nbytes=nbytes)
+
+
+def check_region(argument: str, value: object, *, batch: int, region: int, n: int, r: int, features: int) -> None:
+    """The region of Step 7: ``region`` configurations per entry, their null-space rows and the fit."""
+    count = float(batch) * float(region)
+    nbytes = count * _F8 * (3 * n + 3 * r * n + 2 * r * r * features + 8)
+    check_bytes(argument, value, count=count, what="region configurations", nbytes=nbytes)
+
+
+def check_optimal(argument: str, value: object, *, samples: int, n: int, r: int) -> None:
+    """The direct transcription of the shortest loop: per sample its configuration, Jacobian, null-space rows,
+    curvature and the banded Hessian (bandwidth ``3 r``)."""
+    per = _F8 * (30 * n * n + 20 * n + 12 * r * r + 16)
+    check_bytes(argument, value, count=samples, what="loop samples", nbytes=float(samples) * per)
