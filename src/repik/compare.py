@@ -15,11 +15,13 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from repik._validation import check_kinematics, positive_int
 from repik.algorithm import solve, solve_many
 from repik.entry.acceptability import check_paths
 from repik.entry.manifold import random_entries
 from repik.errors import InvalidArgumentError
 from repik.families import FAMILIES
+from repik.limits import check_optimal, check_samples
 from repik.loops import Loop
 from repik.optimal import OptimalResult, optimal_loop
 from repik.robots.base import Kinematics
@@ -178,8 +180,17 @@ def compare(
     """Run every method on ``loop`` from ``q_init`` (default: the entry of the shortest linear loop among
     ``search_entries`` random entries). The free-entry optimum starts from every closed loop found, the loop
     through the entry included, so it is never longer than the optimum through the entry."""
-    gains, families = [float(g) for g in gains], list(families)
+    check_kinematics(robot)
+    points = positive_int(points, "points", minimum=4)
+    seed = positive_int(seed, "seed", minimum=0)
+    try:
+        gains, families = [float(g) for g in gains], list(families)
+    except (TypeError, ValueError):
+        raise InvalidArgumentError("gain", f"expected a list of numbers, got {gains!r}") from None
     _check(points, gains, families, search_entries, q_init)
+    check_optimal("points", points, samples=points + 1, n=robot.n, r=max(robot.n - robot.m, 1))
+    if search_entries:
+        check_samples("search_entries", search_entries, count=search_entries, n=robot.n, m=robot.m)
     x = prepare_loop(robot, loop, points)
     if q_init is None:
         q0, source = default_entry(robot, x, search_entries, seed)

@@ -52,6 +52,9 @@ _OPTION_NAMES = {
     "max_starts": "--starts",
     "gtol": "--gtol",
     "starts": "--q-init",
+    "joint_limits": "--joint-limit",
+    "step_deg": "--grid-step",
+    "region": "--region-size",
 }
 
 # typer's exceptions come from click (older typer) or from its own copy of click (typer >= 0.2x): take them

@@ -21,21 +21,39 @@ err_console = Console(stderr=True)
 
 
 def parse_floats(text: str | None, option: str, *, count: int | None = None) -> list[float] | None:
-    """``"1,2.5,-3"`` -> ``[1.0, 2.5, -3.0]``; errors name the option."""
+    """``"1,2.5,-3"`` -> ``[1.0, 2.5, -3.0]``: the one parser of comma lists of numbers.
+
+    Every field must be a finite number (an empty field, as in ``1,,2``, is an error, not skipped), and with
+    ``count`` there must be exactly that many; errors name the option as the user typed it.
+    """
     if text is None:
         return None
+    if not text.strip():
+        raise InvalidArgumentError(option, "is empty: expected comma-separated numbers")
     parts = [p.strip() for p in text.split(",")]
-    try:
-        values = [float(p) for p in parts if p != ""]
-    except ValueError:
-        raise InvalidArgumentError(option, f"expected comma-separated numbers, got {text!r}") from None
-    if not values:
-        raise InvalidArgumentError(option, "is empty")
-    if any(not math.isfinite(v) for v in values):
-        raise InvalidArgumentError(option, f"contains a non-finite number: {text!r}")
+    values: list[float] = []
+    for i, p in enumerate(parts):
+        if p == "":
+            raise InvalidArgumentError(option, f"field {i + 1} of {text!r} is empty: expected comma-separated numbers")
+        try:
+            v = float(p)
+        except ValueError:
+            raise InvalidArgumentError(option, f"field {i + 1} of {text!r} is not a number ({p!r})") from None
+        if not math.isfinite(v):
+            raise InvalidArgumentError(option, f"field {i + 1} of {text!r} is not a finite number ({p!r})")
+        values.append(v)
     if count is not None and len(values) != count:
         raise InvalidArgumentError(option, f"expected {count} numbers, got {len(values)} ({text!r})")
     return values
+
+
+def parse_names(text: str, option: str) -> list[str]:
+    """``"linear, quadratic"`` -> ``["linear", "quadratic"]``; an empty field is an error."""
+    parts = [p.strip() for p in text.split(",")]
+    for i, p in enumerate(parts):
+        if p == "":
+            raise InvalidArgumentError(option, f"field {i + 1} of {text!r} is empty: expected comma-separated names")
+    return parts
 
 
 def make_arm(arm: str | None, task: str) -> PlanarArm:
@@ -50,6 +68,10 @@ def make_arm(arm: str | None, task: str) -> PlanarArm:
         raise InvalidArgumentError(name, str(exc).split(": ", 1)[1]) from None
 
 
+#: a loop constructor's argument -> the part of the option it came from
+_CIRCLE_PARTS = {"center": "the centre CX,CY", "radius": "the radius R", "orientation": "--orientation"}
+
+
 def make_loop(circle: str | None, loop_csv: str | None, task: str, orientation: float | None) -> Any:
     if (circle is None) == (loop_csv is None):
         raise InvalidArgumentError("--circle", "give exactly one of --circle CX,CY,R and --loop-csv FILE")
@@ -61,8 +83,13 @@ def make_loop(circle: str | None, loop_csv: str | None, task: str, orientation: 
     if circle is not None:
         cx, cy, radius = parse_floats(circle, "--circle", count=3)  # type: ignore[misc]
         if radius <= 0:
-            raise InvalidArgumentError("--circle", f"radius must be positive, got {radius}")
-        return Circle((cx, cy), radius, orientation=orient)
+            raise InvalidArgumentError("--circle", f"radius must be positive, got {radius:g}")
+        try:
+            return Circle((cx, cy), radius, orientation=orient)
+        except InvalidArgumentError as exc:
+            raise InvalidArgumentError(
+                "--circle", f"{_CIRCLE_PARTS.get(exc.argument, exc.argument)} {exc.message}"
+            ) from None
     poly = Polyline.from_csv(loop_csv)  # type: ignore[arg-type]
     if task == "pose":
         if poly.orientations is None:

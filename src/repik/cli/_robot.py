@@ -192,10 +192,14 @@ def make_task_loop(
             )
         cx, cy, cz, nx, ny, nz, radius = parse_floats(circle3d, "--circle3d", count=7)  # type: ignore[misc]
         if radius <= 0:
-            raise InvalidArgumentError("--circle3d", f"radius must be positive, got {radius}")
-        if math.hypot(nx, ny, nz) == 0:
-            raise InvalidArgumentError("--circle3d", "the normal NX,NY,NZ must not be zero")
-        return Circle3D((cx, cy, cz), (nx, ny, nz), radius, orientation=R)
+            raise InvalidArgumentError("--circle3d", f"radius must be positive, got {radius:g}")
+        if math.hypot(nx, ny, nz) < 1e-12:
+            raise InvalidArgumentError("--circle3d", f"the normal NX,NY,NZ must not be zero, got {nx:g},{ny:g},{nz:g}")
+        parts = {"center": "the centre CX,CY,CZ", "normal": "the normal NX,NY,NZ", "radius": "the radius R"}
+        try:
+            return Circle3D((cx, cy, cz), (nx, ny, nz), radius, orientation=R)
+        except InvalidArgumentError as exc:
+            raise InvalidArgumentError("--circle3d", f"{parts.get(exc.argument, exc.argument)} {exc.message}") from None
     loop = Spline3D.from_csv(loop_csv, interpolation=interpolation)  # type: ignore[arg-type]
     if pose:
         if loop.orientations is None:

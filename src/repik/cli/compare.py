@@ -11,7 +11,7 @@ import typer
 from rich.markup import escape
 from rich.table import Table
 
-from repik.cli._common import console, fmt_deg, kv_table, parse_floats, print_json, q_from_deg
+from repik.cli._common import console, fmt_deg, kv_table, parse_floats, parse_names, print_json, q_from_deg
 from repik.cli.options import Output, Problem, Tracking, check_output_path, command, named_errors
 from repik.compare import DEFAULT_SEARCH_ENTRIES, Comparison, compare
 from repik.entry.acceptability import check_paths
@@ -209,9 +209,9 @@ def compare_cmd(
     if plot is not None:
         check_output_path(plot, "--plot", suffixes=(".png",))
     gains = parse_floats(gain, "--gain")
+    fams = parse_names(families, "--families")
     robot, loop = problem.build()
     q0 = None if q_init is None else q_from_deg(q_init, "--q-init", robot.n)
-    fams = [f.strip() for f in families.split(",")]
     result = compare(robot, loop, q0, points=tracker.points, gains=gains or [], families=fams,
                      search_entries=search_entries, seed=seed)  # fmt: skip
     payload = result.as_dict()

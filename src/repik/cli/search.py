@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from contextlib import contextmanager
 from pathlib import Path
 from typing import Annotated, Any
@@ -14,6 +15,7 @@ from repik.cli._common import console, err_console, fmt_deg, kv_table, print_jso
 from repik.cli.options import Algorithm, Output, Problem, Tracking, command
 from repik.cli.solve import check_planar_plot
 from repik.entry import SearchResult, search
+from repik.errors import InvalidArgumentError
 
 
 @contextmanager
@@ -108,9 +110,11 @@ def search_cmd(
     """Search the entry configuration: shortest and longest repeatable loops and the counts of Table 3."""
     tracker, algorithm = tracking.tracker(), algo.algorithm()
     out.check()
+    if joint_limit is not None and not (math.isfinite(joint_limit) and joint_limit > 0):
+        raise InvalidArgumentError("--joint-limit", f"must be a positive finite number of degrees, got {joint_limit:g}")
+    limits = None if joint_limit is None else (-np.deg2rad(joint_limit), np.deg2rad(joint_limit))
     robot, loop = problem.build()
     check_planar_plot(robot, out)
-    limits = None if joint_limit is None else (-np.deg2rad(joint_limit), np.deg2rad(joint_limit))
     with progress_bar(err_console.is_terminal) as update:
         result = search(
             robot, loop, family=algo.family, method=method, samples=samples, seed=seed, grid_step_deg=grid_step,

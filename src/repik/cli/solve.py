@@ -19,8 +19,11 @@ EQ42_TEXT = "k3 = 0.49 q1 - 0.76 q2 + 0.16 q3 + 0.39 q4; k4 = 0.046 q1 + 0.26 q2
 MethodOpt = Annotated[str, typer.Option("--method", help="augmented (section 4) or pinv (eq. 4).")]
 
 
-def result_payload(result: SolveResult | TrackResult, *, method: str, m: int) -> dict[str, Any]:
-    """The JSON contract of ``repik solve`` (degrees)."""
+def result_payload(
+    result: SolveResult | TrackResult, *, method: str, m: int, q_init: np.ndarray | None = None
+) -> dict[str, Any]:
+    """The JSON contract of ``repik solve`` (degrees); ``q_init`` (radians) is the entry given, reported when
+    the path has none (a run that fails at s = 0)."""
     if isinstance(result, SolveResult):
         tr = result.track
         aug = result.augmentation
@@ -57,7 +60,8 @@ def result_payload(result: SolveResult | TrackResult, *, method: str, m: int) ->
             "length_deg": tr.length_deg,
             "length_rad": tr.length,
             "closure_deg": tr.closure_deg,
-            "q_init_deg": np.rad2deg(tr.q_init),
+            # the entry the run started from: a run that fails at s = 0 has no path, but its entry is known
+            "q_init_deg": np.rad2deg(_entry(result, q_init)),
             "q_end_deg": np.rad2deg(tr.q_end),
             "max_tracking_error": tr.max_tracking_error,
             "min_manipulability": tr.min_manipulability,
@@ -66,6 +70,11 @@ def result_payload(result: SolveResult | TrackResult, *, method: str, m: int) ->
         }
     )
     return payload
+
+
+def _entry(result: SolveResult | TrackResult, given: np.ndarray | None) -> np.ndarray:
+    q = np.asarray(result.q_init, dtype=float)
+    return q if np.all(np.isfinite(q)) or given is None else np.asarray(given, dtype=float)
 
 
 def print_solve_table(payload: dict[str, Any], title: str) -> None:
@@ -110,7 +119,7 @@ def solve_cmd(
         result: SolveResult | TrackResult = track_pinv(robot, loop, q0, options=tracker)
     else:
         result = solve(robot, loop, q0, family=algo.family, tracker=tracker, algorithm=algorithm)
-    payload = result_payload(result, method=method, m=robot.m)
+    payload = result_payload(result, method=method, m=robot.m, q_init=q0)
     if out.plot is not None:
         from repik.plotting import save_stroboscopic
         from repik.task import prepare_loop

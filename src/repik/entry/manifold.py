@@ -12,6 +12,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from repik._validation import as_float_array, positive_float, positive_int
 from repik.errors import InvalidArgumentError
+from repik.limits import check_grid, check_samples
 from repik.robots.base import Kinematics
 from repik.robots.planar import PlanarArm
 from repik.task import project_to_task
@@ -121,6 +122,7 @@ def grid_entries(arm: PlanarArm, x0: ArrayLike, *, step_deg: float = 30.0, tol: 
     a = np.asarray(arm.link_lengths)
     n = arm.n
     free = n - 2 if arm.task == "position" else n - 3
+    check_grid("step_deg", step, step_deg=step, free=free, n=n)
     values = np.deg2rad(np.arange(-180.0, 180.0 - 1e-9, step))
     if free > 0:
         grids = np.meshgrid(*([values] * free), indexing="ij")
@@ -161,6 +163,8 @@ def random_entries(
     projected onto ``x(0)`` by pseudo-inverse Newton; those that do not converge are dropped, duplicates
     removed. Works for any kinematics."""
     samples = positive_int(samples, "samples")
+    seed = positive_int(seed, "seed", minimum=0)
+    check_samples("samples", samples, count=samples, n=robot.n, m=robot.m)
     rng = np.random.default_rng(seed)
     lo, hi = joint_limit_arrays(robot, None)
     lo = np.where(np.isfinite(lo), lo, -np.pi)
@@ -187,5 +191,17 @@ def joint_limit_arrays(robot: Kinematics, joint_limits: Any) -> tuple[FloatArray
     lim = joint_limits if joint_limits is not None else getattr(robot, "joint_limits", None)
     if lim is None:
         return np.full(robot.n, -np.inf), np.full(robot.n, np.inf)
-    lo, hi = (np.broadcast_to(np.asarray(v, dtype=np.float64), (robot.n,)) for v in lim)
+    try:
+        lo, hi = (np.broadcast_to(np.asarray(v, dtype=np.float64), (robot.n,)) for v in lim)
+    except (TypeError, ValueError):
+        raise InvalidArgumentError(
+            "joint_limits", f"expected (lower, upper), each a number or {robot.n} numbers, got {lim!r}"
+        ) from None
+    if np.any(np.isnan(lo)) or np.any(np.isnan(hi)):
+        raise InvalidArgumentError("joint_limits", "contains NaN (use -inf/inf, or None, for no limit)")
+    if np.any(lo > hi):
+        k = int(np.argmax(lo > hi))
+        raise InvalidArgumentError(
+            "joint_limits", f"joint {k + 1}: the lower limit {lo[k]:g} is above the upper {hi[k]:g}"
+        )
     return lo, hi

@@ -19,9 +19,11 @@ from repik.entry.manifold import (
     EntrySet,
     given_entries,
     grid_entries,
+    joint_limit_arrays,
     random_entries,
 )
 from repik.errors import InvalidArgumentError
+from repik.limits import tracking_batch_limit
 from repik.loops import Loop
 from repik.nullspace import null_space_rows
 from repik.options import AlgorithmOptions, TrackerOptions, split_options
@@ -130,13 +132,19 @@ def search(
     if method == "grid" and entries is None and not isinstance(robot, PlanarArm):
         raise InvalidArgumentError("method", "grid entries need a planar arm; use method='random' for other robots")
     solve_options: dict[str, Any] = {"tracker": topts, "algorithm": aopts}
+    joint_limit_arrays(robot, joint_limits)  # checked before any work
     x = prepare_loop(robot, loop, topts.points)
     x0 = x[0]
     if entries is None:
         if method == "random":
             entry_set = random_entries(robot, x0, samples=samples, seed=seed)
         elif method == "grid":
-            entry_set = grid_entries(robot, x0, step_deg=grid_step_deg)  # type: ignore[arg-type]
+            try:
+                entry_set = grid_entries(robot, x0, step_deg=grid_step_deg)  # type: ignore[arg-type]
+            except InvalidArgumentError as exc:
+                if exc.argument != "step_deg":
+                    raise
+                raise InvalidArgumentError("grid_step_deg", exc.message) from None
         else:
             raise InvalidArgumentError("method", f"expected 'random' or 'grid', got {method!r}")
     elif isinstance(entries, EntrySet):
@@ -146,7 +154,8 @@ def search(
     if len(entry_set) == 0:
         raise InvalidArgumentError("entries", "the candidate set is empty (x(0) unreachable, or no sample converged)")
     refine = positive_int(refine, "refine", minimum=0)
-    chunk = positive_int(chunk, "chunk")
+    # the chunks of the batched evaluation are as large as asked, and as memory allows
+    chunk = min(positive_int(chunk, "chunk"), tracking_batch_limit(samples=x.shape[0], n=robot.n, d=x.shape[-1]))
     accepted_mask, _ = check_configurations(
         robot, entry_set.q, joint_limits=joint_limits, self_collision=self_collision
     )

@@ -92,6 +92,15 @@ def read_csv_table(path: Path) -> tuple[list[str] | None, FloatArray]:
     return header, data
 
 
+def csv_message(exc: InvalidArgumentError) -> str:
+    """A loop constructor's error in the words of a CSV file (its rows are the waypoints)."""
+    if exc.argument == "waypoints":
+        return exc.message
+    if exc.argument == "orientations":
+        return f"the orientation column(s): {exc.message}"
+    return f"{exc.argument}: {exc.message}"
+
+
 def sample_loop(loop: Loop, points: int) -> FloatArray:
     """``points + 1`` equally spaced samples ``(points + 1, d)``; the last is exactly the first."""
     points = positive_int(points, "points", minimum=3)

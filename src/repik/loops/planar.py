@@ -10,7 +10,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from repik._validation import MAX_MAGNITUDE, as_float_array, finite_float, positive_float
 from repik.errors import InvalidArgumentError
-from repik.loops.base import check_orientation, read_csv_table
+from repik.loops.base import check_orientation, csv_message, read_csv_table
 
 FloatArray = NDArray[np.float64]
 
@@ -195,4 +195,4 @@ class Polyline:
         try:
             return cls(data[:, pos_cols], orient)
         except InvalidArgumentError as exc:
-            raise InvalidArgumentError("loop_csv", f"{path}: {exc.argument}: {exc.message}") from None
+            raise InvalidArgumentError("loop_csv", f"{path}: {csv_message(exc)}") from None

@@ -12,7 +12,7 @@ from scipy.spatial.transform import Rotation, Slerp
 
 from repik._validation import MAX_MAGNITUDE, as_float_array, positive_float
 from repik.errors import InvalidArgumentError
-from repik.loops.base import read_csv_table
+from repik.loops.base import csv_message, read_csv_table
 
 FloatArray = NDArray[np.float64]
 
@@ -251,4 +251,4 @@ class Spline3D:
         except InvalidArgumentError as exc:
             if exc.argument == "interpolation":
                 raise
-            raise InvalidArgumentError("loop_csv", f"{path}: {exc.argument}: {exc.message}") from None
+            raise InvalidArgumentError("loop_csv", f"{path}: {csv_message(exc)}") from None

@@ -43,10 +43,11 @@ import numpy as np
 import scipy.linalg as sla
 from numpy.typing import ArrayLike, NDArray
 
-from repik._validation import as_float_array, positive_float, positive_int
+from repik._validation import as_float_array, check_kinematics, positive_float, positive_int
 from repik.algorithm import solve_many
 from repik.errors import InvalidArgumentError
 from repik.families import Family, get_family
+from repik.limits import check_optimal, check_samples
 from repik.loops import Loop
 from repik.robots.base import Kinematics, wrap_angle
 from repik.status import Status
@@ -595,11 +596,14 @@ def optimal_loop(
     if search_entries is None:
         search_entries = DEFAULT_SEARCH_ENTRIES if starts is None else 0
     search_entries = positive_int(search_entries, "search_entries", minimum=0 if starts is not None else 1)
-    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)):
-        raise InvalidArgumentError("seed", f"expected an integer, got {seed!r}")
+    seed = positive_int(seed, "seed", minimum=0)
     if not isinstance(fix_entry, (bool, np.bool_)):
         raise InvalidArgumentError("fix_entry", f"expected True or False, got {fix_entry!r}")
     fam = get_family(family)
+    check_kinematics(robot)
+    check_optimal("points", points, samples=points + 1, n=robot.n, r=max(robot.n - robot.m, 1))
+    if search_entries:
+        check_samples("search_entries", search_entries, count=search_entries, n=robot.n, m=robot.m)
     x = prepare_loop(robot, loop, points)
     if robot.n - robot.m < 1:
         raise InvalidArgumentError("robot", f"is not redundant (n = {robot.n}, m = {robot.m})")
