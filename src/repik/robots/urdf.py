@@ -18,6 +18,7 @@ Task coordinates (``axes``), all expressed in the base frame:
 from __future__ import annotations
 
 import contextlib
+import math
 import os
 import re
 import sys
@@ -138,6 +139,49 @@ def _urdfdom_reason(lines: list[str]) -> str:
     return "; ".join(msgs)
 
 
+def _check_joints(root: ET.Element, where: str) -> None:
+    """What urdfdom accepts but kinematics cannot use: a moving joint's zero or non-finite axis, non-finite or
+    inverted limits (lower > upper). Errors name ``path`` and the joint."""
+    for joint in root.iter("joint"):
+        name, kind = joint.get("name", "?"), joint.get("type", "")
+        if kind not in ("revolute", "continuous", "prismatic"):
+            continue
+        axis = joint.find("axis")
+        if axis is not None and axis.get("xyz") is not None:
+            text = axis.get("xyz", "")
+            try:
+                xyz = [float(v) for v in text.split()]
+            except ValueError:
+                xyz = []
+            if len(xyz) != 3 or not all(math.isfinite(v) for v in xyz):
+                raise InvalidArgumentError(
+                    "path", f"{where}: joint {name!r} has axis xyz={text!r}, not 3 finite numbers"
+                )
+            if math.hypot(*xyz) < 1e-12:
+                raise InvalidArgumentError("path", f"{where}: joint {name!r} has a zero axis (xyz={text!r})")
+        limit = joint.find("limit")
+        if limit is None or kind == "continuous":
+            continue
+        bounds = {}
+        for key in ("lower", "upper"):
+            if limit.get(key) is None:
+                continue
+            try:
+                bounds[key] = float(limit.get(key, ""))
+            except ValueError:
+                bounds[key] = math.nan
+            if not math.isfinite(bounds[key]):
+                raise InvalidArgumentError(
+                    "path", f"{where}: joint {name!r} has {key}={limit.get(key)!r}, not a finite number"
+                )
+        if len(bounds) == 2 and bounds["lower"] > bounds["upper"]:
+            raise InvalidArgumentError(
+                "path",
+                f"{where}: joint {name!r} has lower limit {bounds['lower']:g} above its upper limit "
+                f"{bounds['upper']:g}",
+            )
+
+
 def _build_model(xml: str, where: str) -> Any:
     """Pinocchio model from URDF text; malformed input raises :class:`InvalidArgumentError` naming ``path``."""
     import pinocchio as pin
@@ -148,6 +192,7 @@ def _build_model(xml: str, where: str) -> Any:
         raise InvalidArgumentError("path", f"{where} is not well-formed XML ({exc})") from None
     if root.tag != "robot":
         raise InvalidArgumentError("path", f"{where}: the root element is <{root.tag}>, a URDF needs <robot>")
+    _check_joints(root, where)
     with _captured_stderr() as lines:
         try:
             model = pin.buildModelFromXML(xml)
