@@ -76,8 +76,8 @@ def main(argv: list[str] | None = None) -> int:
         return 130
     except _CLICK_ERRORS as exc:
         msg = " ".join(exc.format_message().split())
-        if msg:  # an empty message (no arguments at all): the usage was printed already
-            print(f"repik: error: {msg}", file=sys.stderr)
+        # an empty message (no arguments at all): the usage was printed already; still one line on stderr
+        print(f"repik: error: {msg or 'no command given (see repik --help)'}", file=sys.stderr)
         return int(getattr(exc, "exit_code", 2))
     except InvalidArgumentError as exc:
         # name the command-line option rather than the library's argument where they differ

@@ -183,11 +183,11 @@ class Algorithm:
     delta_deg: Annotated[float, typer.Option("--delta", help="Stop threshold of eq. (39), degrees.")] = 1e-3
     max_iterations: Annotated[int, typer.Option("--max-iterations", help="Iteration cap.")] = 30
 
-    def algorithm(self) -> AlgorithmOptions:
-        if self.family not in FAMILIES:
-            raise InvalidArgumentError(
-                "--family", f"unknown family {self.family!r}; choose one of {', '.join(FAMILIES)}"
-            )
+    def algorithm(self, *, allow_all: bool = False) -> AlgorithmOptions:
+        """The algorithm options; ``allow_all``: ``--family all`` (commands that try every family) is valid."""
+        if self.family not in FAMILIES and not (allow_all and self.family == "all"):
+            choices = ", ".join(FAMILIES) + (", all" if allow_all else "")
+            raise InvalidArgumentError("--family", f"unknown family {self.family!r}; choose one of {choices}")
         if not math.isfinite(self.delta_deg) or self.delta_deg < 0:
             raise InvalidArgumentError("--delta", f"must be a non-negative number of degrees, got {self.delta_deg}")
         return _named(

@@ -108,7 +108,7 @@ def search_cmd(
     no_collision: Annotated[bool, typer.Option("--no-collision-check", help="Skip the self-collision check.")] = False,
 ) -> int:
     """Search the entry configuration: shortest and longest repeatable loops and the counts of Table 3."""
-    tracker, algorithm = tracking.tracker(), algo.algorithm()
+    tracker, algorithm = tracking.tracker(), algo.algorithm(allow_all=True)
     out.check()
     if joint_limit is not None and not (math.isfinite(joint_limit) and joint_limit > 0):
         raise InvalidArgumentError("--joint-limit", f"must be a positive finite number of degrees, got {joint_limit:g}")

@@ -23,6 +23,7 @@ from repik.entry.manifold import (
     random_entries,
 )
 from repik.errors import InvalidArgumentError
+from repik.families import FAMILIES, get_family
 from repik.limits import tracking_batch_limit
 from repik.loops import Loop
 from repik.nullspace import null_space_rows
@@ -63,6 +64,57 @@ class SearchResult:
         return float("nan") if self.best is None else self.best.length_deg
 
 
+#: ``family=ALL_FAMILIES``: each candidate runs with every family and keeps its shortest acceptable loop
+ALL_FAMILIES = "all"
+
+
+class _BestOfFamilies:
+    """Per entry the run of the family whose loop is shortest (failed runs count as infinitely long), with the
+    fields of a batch result that the search reads; ``result[i]`` is that entry's :class:`SolveResult`."""
+
+    def __init__(self, batches: list[BatchSolveResult]) -> None:
+        self.batches = batches
+        self.winner = np.argmin(np.stack([np.where(b.ok, b.length, np.inf) for b in batches]), axis=0)
+
+    def _take(self, values: list[Any]) -> NDArray[Any]:
+        stacked = np.stack([np.asarray(v) for v in values])
+        index = self.winner.reshape((1, -1) + (1,) * (stacked.ndim - 2))
+        return np.take_along_axis(stacked, index, 0)[0]
+
+    def __len__(self) -> int:
+        return len(self.batches[0])
+
+    def __getitem__(self, i: int) -> SolveResult:
+        return self.batches[int(self.winner[i])][i]
+
+    @property
+    def ok(self) -> NDArray[np.bool_]:
+        return self._take([b.ok for b in self.batches])
+
+    @property
+    def length(self) -> FloatArray:
+        return self._take([b.length for b in self.batches])
+
+    @property
+    def status(self) -> NDArray[Any]:
+        return self._take([np.asarray(b.status, dtype=object) for b in self.batches])
+
+    @property
+    def track(self) -> Any:
+        from types import SimpleNamespace
+
+        path = self._take([b.track.path for b in self.batches])
+        reason = self._take([np.asarray(b.track.reason, dtype=object) for b in self.batches])
+        return SimpleNamespace(path=path, reason=reason)
+
+
+def _solve_candidates(robot: Kinematics, loop: Any, q: FloatArray, family: Any, options: dict[str, Any]) -> Any:
+    """:func:`solve_many` with ``family``; for ``"all"`` with every family, keeping the shortest loop per entry."""
+    if isinstance(family, str) and family == ALL_FAMILIES:
+        return _BestOfFamilies([solve_many(robot, loop, q, family=name, **options) for name in FAMILIES])
+    return solve_many(robot, loop, q, family=family, **options)
+
+
 def _evaluate(
     robot: Kinematics,
     loop: Any,
@@ -74,7 +126,7 @@ def _evaluate(
     solve_options: dict[str, Any],
 ) -> tuple[BatchSolveResult, FloatArray, NDArray[Any], NDArray[Any]]:
     """Run the algorithm on ``q`` (B, n); a loop that violates the constraints counts as failed."""
-    res = solve_many(robot, loop, q, family=family, **solve_options)
+    res = _solve_candidates(robot, loop, q, family, solve_options)
     lengths = np.where(res.ok, res.length, np.nan)
     status = res.status.astype(object).copy()
     reason = np.asarray(res.track.reason, dtype=object).copy()
@@ -119,7 +171,9 @@ def search(
        space of ``J``), projects the moves back onto ``x(0)``, evaluates them all with the full algorithm and
        keeps an improvement; otherwise the step halves, down to ``refine_min_step_deg``.
 
-    ``progress(stage, done, total)`` is called as work completes. Tracker and algorithm options as for
+    ``family="all"``: every candidate (and every move of the refinement) runs with each of the four families
+    and keeps its shortest acceptable loop, so the search also chooses the family per entry (four times the
+    work). ``progress(stage, done, total)`` is called as work completes. Tracker and algorithm options as for
     :func:`~repik.solve` (objects or their fields by keyword); every candidate runs with the same ones.
     """
     t0 = time.perf_counter()
@@ -155,7 +209,12 @@ def search(
         raise InvalidArgumentError("entries", "the candidate set is empty (x(0) unreachable, or no sample converged)")
     refine = positive_int(refine, "refine", minimum=0)
     # the chunks of the batched evaluation are as large as asked, and as memory allows
-    chunk = min(positive_int(chunk, "chunk"), tracking_batch_limit(samples=x.shape[0], n=robot.n, d=x.shape[-1]))
+    fits = tracking_batch_limit(samples=x.shape[0], n=robot.n, d=x.shape[-1])
+    if isinstance(family, str) and family == ALL_FAMILIES:
+        fits = max(1, fits // len(FAMILIES))  # the runs of every family are held together
+    else:
+        get_family(family)
+    chunk = min(positive_int(chunk, "chunk"), fits)
     accepted_mask, _ = check_configurations(
         robot, entry_set.q, joint_limits=joint_limits, self_collision=self_collision
     )
@@ -224,7 +283,7 @@ def search(
         refinement=refinement,
         evaluations=evaluations,
         seconds=time.perf_counter() - t0,
-        batch=batches[0][1] if len(batches) == 1 else None,
+        batch=batches[0][1] if len(batches) == 1 and isinstance(batches[0][1], BatchSolveResult) else None,
     )
 
 

@@ -12,7 +12,7 @@ from typing import Protocol, runtime_checkable
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from repik._validation import positive_int
+from repik._validation import finite_float, positive_int
 from repik.errors import InvalidArgumentError
 from repik.limits import check_tracking
 
@@ -113,7 +113,4 @@ def sample_loop(loop: Loop, points: int) -> FloatArray:
 def check_orientation(orientation: float | None) -> float | None:
     if orientation is None:
         return None
-    v = float(orientation)
-    if not np.isfinite(v):
-        raise InvalidArgumentError("orientation", f"must be finite, got {orientation!r}")
-    return v
+    return finite_float(orientation, "orientation")

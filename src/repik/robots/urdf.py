@@ -33,7 +33,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.spatial.transform import Rotation
 
-from repik._validation import as_float_array
+from repik._validation import MAX_MAGNITUDE, as_float_array
 from repik.errors import InvalidArgumentError
 from repik.robots.base import wrap_angle
 
@@ -144,6 +144,19 @@ def _check_joints(root: ET.Element, where: str) -> None:
     inverted limits (lower > upper). Errors name ``path`` and the joint."""
     for joint in root.iter("joint"):
         name, kind = joint.get("name", "?"), joint.get("type", "")
+        origin = joint.find("origin")
+        for key in ("xyz", "rpy"):
+            text = "0 0 0" if origin is None else origin.get(key, "0 0 0")
+            try:
+                values = [float(v) for v in text.split()]
+            except ValueError:
+                values = [math.nan]
+            if not all(math.isfinite(v) and abs(v) <= MAX_MAGNITUDE for v in values):
+                raise InvalidArgumentError(
+                    "path",
+                    f"{where}: joint {name!r} has origin {key}={text!r}: "
+                    f"expected finite numbers up to {MAX_MAGNITUDE:g}",
+                )
         if kind not in ("revolute", "continuous", "prismatic"):
             continue
         axis = joint.find("axis")
