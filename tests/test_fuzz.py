@@ -218,121 +218,159 @@ def _fresh(root: Path) -> None:
         p.rmdir() if p.is_dir() else p.unlink()
 
 
-PROBLEM = {
-    "--arm": arm_text,
-    "--circle": circle_text,
-    "--task": st.sampled_from(["position", "pose", "x"]),
-    "--orientation": st.one_of(small_float, number),
-}
+#: (arm, circle, entry in degrees): problems that run (the entry suits the first arm only)
+PROBLEMS = [
+    ("1,1,1", "1.5,0.5,0.9", "51,-34,-52"),
+    ("1,1,1,1", "2.5,0.5,1.25", "30.28,-51.58,38.14,-12.84"),
+    ("0.8,1.2,1", "1.5,0.5,0.5", "-22.62,96.96,-94.69"),
+    ("1,1,1", "2.5,0,0.5", "0,0,0"),
+]
+
+
+@st.composite
+def command_line(
+    draw: st.DrawFn,
+    command: str,
+    options: dict[str, tuple[st.SearchStrategy[str], ...]],
+    *,
+    flags: tuple[str, ...] = (),
+) -> list[str]:
+    """``[command, --opt, value, ...]``: a problem that runs, options with valid values (the first strategy of
+    each pair) and, in most examples, one or more options given a bad value (the second strategy)."""
+    arm, circle, q = draw(st.sampled_from(PROBLEMS))
+    chosen = {"--arm": arm, "--circle": circle, "--q-init": q}
+    mode = draw(st.sampled_from(["valid", "valid", "one bad", "chaos"]))
+    names = sorted(options)
+    for name in draw(st.lists(st.sampled_from(names), unique=True, max_size=4)):
+        chosen[name] = draw(options[name][0])
+    bad = []
+    if mode == "one bad":
+        bad = [draw(st.sampled_from(names + ["--arm", "--circle", "--q-init"]))]
+    elif mode == "chaos":
+        bad = draw(st.lists(st.sampled_from(names + ["--arm", "--circle", "--q-init"]), unique=True, max_size=4))
+    strategies = {
+        **options,
+        "--arm": (arm_text, comma_list(st.one_of(small_float, number), 0, 6)),
+        "--circle": (circle_text, comma_list(st.one_of(small_float, number), 0, 5)),
+        "--q-init": (q_text, comma_list(st.one_of(small_float, number), 0, 6)),
+    }
+    for name in bad:
+        chosen[name] = draw(strategies[name][1])
+    argv = [command] + [item for kv in chosen.items() for item in kv if kv[0] in strategies]
+    return argv + [f for f in flags if draw(st.booleans())]
+
+
+bad_int = int_text
 ALGO = {
-    "--family": family_text,
-    "--region-size": small_int_text,
-    "--delta": delta_text,
-    "--max-iterations": small_int_text,
+    "--family": (st.sampled_from(["linear"]), family_text),
+    "--region-size": (st.sampled_from(["5", "20", "100"]), bad_int),
+    "--delta": (st.sampled_from(["0.001", "0", "1"]), number),
+    "--max-iterations": (st.sampled_from(["1", "2", "3"]), bad_int),
 }
+POINTS = {"--points": (st.sampled_from(["8", "12", "24"]), bad_int)}
 
 
 @FUZZ
 @given(
-    base=st.fixed_dictionaries({"--arm": arm_text, "--circle": circle_text, "--points": points_text}),
-    extra=options(
+    argv=command_line(
+        "solve",
         {
-            **PROBLEM,
+            **POINTS,
             **ALGO,
-            "--q-init": q_text,
-            "--method": st.sampled_from(["augmented", "pinv", "x"]),
-            "--plot": output_path(".png"),
-        }
-    ),
-    json_flag=st.booleans(),
+            "--method": (st.sampled_from(["augmented", "pinv"]), st.text(max_size=8)),
+            "--task": (st.just("position"), st.sampled_from(["pose", "x", ""])),
+            "--orientation": (st.just("10"), number),
+            "--plot": (output_path(".png"), output_path(".png")),
+        },
+        flags=("--json",),
+    )
 )
-def test_fuzz_solve(base: dict[str, str], extra: list[str], json_flag: bool, capsys, root) -> None:
+def test_fuzz_solve(argv: list[str], capsys, root) -> None:
     _fresh(root)
-    argv = ["solve", *[i for kv in base.items() for i in kv], *extra] + (["--json"] if json_flag else [])
+    argv = argv if "--points" in argv else [*argv, "--points", "12"]
     check_contract(argv, capsys, root)
 
 
 @FUZZ
 @given(
-    base=st.fixed_dictionaries(
+    argv=command_line(
+        "search",
         {
-            "--arm": arm_text,
-            "--circle": circle_text,
-            "--points": points_text,
-            "--samples": samples_text,
-            "--refine": st.sampled_from(["0", "1", "-1", "x"]),
-        }
-    ),
-    extra=options(
-        {
+            **POINTS,
             **ALGO,
-            "--seed": int_text,
-            "--method": st.sampled_from(["random", "grid", "x"]),
-            "--grid-step": st.one_of(st.sampled_from(["90", "45", "1e-6", "0.01"]), number),
-            "--joint-limit": st.one_of(st.sampled_from(["90", "180"]), number),
-            "--plot": output_path(".png"),
-        }
-    ),
+            "--samples": (st.sampled_from(["1", "4", "12"]), bad_int),
+            "--refine": (st.sampled_from(["0", "1"]), st.sampled_from(["-1", "x", "1e3"])),
+            "--seed": (st.sampled_from(["0", "7"]), bad_int),
+            "--method": (st.sampled_from(["random", "grid"]), st.text(max_size=8)),
+            "--grid-step": (
+                st.sampled_from(["90", "45"]),
+                st.one_of(st.sampled_from(["1e-6", "0.01", "1e-300"]), number),
+            ),
+            "--joint-limit": (st.sampled_from(["90", "180"]), number),
+            "--plot": (output_path(".png"),) * 2,
+        },
+        flags=("--no-collision-check",),
+    )
 )
-def test_fuzz_search(base: dict[str, str], extra: list[str], capsys, root) -> None:
+def test_fuzz_search(argv: list[str], capsys, root) -> None:
     _fresh(root)
-    if "--family" in extra and extra[extra.index("--family") + 1] != "linear":
-        extra[extra.index("--family") + 1] = "linear"  # the other families run the numpy engine: too slow here
-    check_contract(["search", *[i for kv in base.items() for i in kv], *extra, "--json"], capsys, root)
+    if "--q-init" in argv:  # search takes no entry
+        i = argv.index("--q-init")
+        argv = argv[:i] + argv[i + 2 :]
+    for option, default in (("--points", "12"), ("--samples", "4"), ("--refine", "0")):
+        if option not in argv:
+            argv += [option, default]
+    for name in ("harmonic", "quadratic", "diagonal-quadratic", "all"):
+        # the other families run the numpy engine: too slow for a fuzz budget (still checked when bad)
+        argv = ["linear" if a == name else a for a in argv]
+    check_contract([*argv, "--json"], capsys, root)
 
 
 @settings(FUZZ, max_examples=25)
 @given(
-    base=st.fixed_dictionaries(
+    argv=command_line(
+        "optimal",
         {
-            "--arm": arm_text,
-            "--circle": circle_text,
-            "--points": points_text,
-            "--search-entries": st.sampled_from(["1", "2", "0", "-1", "1e9", "x"]),
-        }
-    ),
-    extra=options(
-        {
-            "--seed": int_text,
-            "--starts": small_int_text,
-            "--gtol": number,
-            "--q-init": q_text,
-            "--max-iterations": st.sampled_from(["1", "5", "0", "x"]),
-            "--fix-entry": st.just(""),
-            "--path-csv": output_path(".csv"),
-            "--plot": output_path(".png"),
-        }
-    ),
+            **POINTS,
+            "--search-entries": (st.sampled_from(["1", "2"]), st.sampled_from(["0", "-1", "1e9", "x"])),
+            "--seed": (st.sampled_from(["0", "3"]), bad_int),
+            "--starts": (st.sampled_from(["1", "2"]), bad_int),
+            "--gtol": (st.sampled_from(["1e-6"]), number),
+            "--max-iterations": (st.sampled_from(["2", "5"]), bad_int),
+            "--path-csv": (output_path(".csv"),) * 2,
+            "--plot": (output_path(".png"),) * 2,
+        },
+        flags=("--fix-entry",),
+    )
 )
-def test_fuzz_optimal(base: dict[str, str], extra: list[str], capsys, root) -> None:
+def test_fuzz_optimal(argv: list[str], capsys, root) -> None:
     _fresh(root)
-    extra = [a for a in extra if a != ""]  # --fix-entry is a flag
-    check_contract(["optimal", *[i for kv in base.items() for i in kv], *extra, "--json"], capsys, root)
+    for option, default in (("--points", "12"), ("--max-iterations", "5")):
+        if option not in argv:
+            argv += [option, default]
+    check_contract([*argv, "--json"], capsys, root)
 
 
 @settings(FUZZ, max_examples=12)
 @given(
-    base=st.fixed_dictionaries(
+    argv=command_line(
+        "compare",
         {
-            "--arm": arm_text,
-            "--circle": circle_text,
-            "--points": points_text,
-            "--search-entries": st.sampled_from(["1", "2", "0", "-3"]),
-        }
-    ),
-    extra=options(
-        {
-            "--seed": int_text,
-            "--gain": comma_list(st.one_of(small_float, number), 0, 3),
-            "--families": st.sampled_from(["linear", "linear,,harmonic", "", "x", "linear,linear"]),
-            "--q-init": q_text,
-            "--plot": output_path(".png"),
-        }
-    ),
+            **POINTS,
+            "--search-entries": (st.sampled_from(["1", "2"]), st.sampled_from(["0", "-3", "x"])),
+            "--seed": (st.sampled_from(["0"]), bad_int),
+            "--gain": (st.sampled_from(["0.5", "0.5,1"]), comma_list(st.one_of(small_float, number), 0, 3)),
+            "--families": (st.sampled_from(["linear"]), st.sampled_from(["linear,,harmonic", "", "x", ","])),
+            "--plot": (output_path(".png"),) * 2,
+        },
+    )
 )
-def test_fuzz_compare(base: dict[str, str], extra: list[str], capsys, root) -> None:
+def test_fuzz_compare(argv: list[str], capsys, root) -> None:
     _fresh(root)
-    check_contract(["compare", *[i for kv in base.items() for i in kv], *extra, "--json"], capsys, root)
+    for option, default in (("--points", "12"), ("--families", "linear")):
+        if option not in argv:
+            argv += [option, default]
+    check_contract([*argv, "--json"], capsys, root)
 
 
 @settings(FUZZ, max_examples=40)
