@@ -83,13 +83,27 @@ def check_tracking(argument: str, value: object, *, batch: int, samples: int, n:
     """Trackers and the region algorithm: paths ``(batch, samples, n)`` (the current and the best one, their
     forward kinematics and steps)."""
     count = float(batch) * float(samples)
-    nbytes = count * _F8 * (4 * n + 3 * d + 8) + float(samples) * d * _F8 * 4
+    nbytes = batch * _tracking_per_entry(samples, n, d) + float(samples) * d * _F8 * 4
     check_bytes(argument, value, count=count, what="tracked configurations", nbytes=nbytes)
 
 
-def tracking_batch_limit(*, samples: int, n: int, d: int) -> int:
-    """The largest batch whose tracking fits the limit (at least 1)."""
-    per_entry = float(samples) * _F8 * (4 * n + 3 * d + 8)
+def _tracking_per_entry(samples: int, n: int, d: int) -> float:
+    return float(samples) * _F8 * (4 * n + 3 * d + 8)
+
+
+def _region_per_entry(region: int, n: int, r: int, features: int) -> float:
+    return float(region) * _F8 * (3 * n + 3 * r * n + 2 * r * r * features + 8)
+
+
+def tracking_batch_limit(
+    *, samples: int, n: int, d: int, region: int = 0, r: int = 0, features: int = 0, iterations: int = 0
+) -> int:
+    """The largest batch whose tracking (and, when given, region and iteration records) fits the limit, at least 1."""
+    per_entry = max(
+        _tracking_per_entry(samples, n, d),
+        _region_per_entry(region, n, r, features),
+        float(iterations) * _F8 * 6,
+    )
     return max(1, int((memory_limit() - float(samples) * d * _F8 * 4) // per_entry))
 
 
@@ -107,8 +121,13 @@ def check_samples(argument: str, value: object, *, count: int, n: int, m: int) -
 
 def grid_cells(step_deg: float, free: int) -> float:
     """Grid points of ``free`` joints over ``[-180, 180)`` with ``step_deg`` (as a float: it may not fit an int)."""
+    if free <= 0:
+        return 1.0
     per_axis = math.ceil(360.0 / step_deg - 1e-9) if step_deg > 0 else math.inf
-    return float(per_axis) ** free if free > 0 else 1.0
+    try:
+        return float(per_axis) ** free
+    except OverflowError:
+        return math.inf
 
 
 def check_grid(argument: str, value: object, *, step_deg: float, free: int, n: int) -> None:
@@ -121,7 +140,7 @@ def check_grid(argument: str, value: object, *, step_deg: float, free: int, n: i
 def check_region(argument: str, value: object, *, batch: int, region: int, n: int, r: int, features: int) -> None:
     """The region of Step 7: ``region`` configurations per entry, their null-space rows and the fit."""
     count = float(batch) * float(region)
-    nbytes = count * _F8 * (3 * n + 3 * r * n + 2 * r * r * features + 8)
+    nbytes = batch * _region_per_entry(region, n, r, features)
     check_bytes(argument, value, count=count, what="region configurations", nbytes=nbytes)
 
 

@@ -209,11 +209,14 @@ def search(
         raise InvalidArgumentError("entries", "the candidate set is empty (x(0) unreachable, or no sample converged)")
     refine = positive_int(refine, "refine", minimum=0)
     # the chunks of the batched evaluation are as large as asked, and as memory allows
-    fits = tracking_batch_limit(samples=x.shape[0], n=robot.n, d=x.shape[-1])
-    if isinstance(family, str) and family == ALL_FAMILIES:
+    every = isinstance(family, str) and family == ALL_FAMILIES
+    features = max(get_family(f).n_features(robot.n) for f in (FAMILIES if every else [family]))
+    fits = tracking_batch_limit(
+        samples=x.shape[0], n=robot.n, d=x.shape[-1], region=aopts.region_size, r=robot.n - robot.m,
+        features=features, iterations=aopts.max_iterations,
+    )  # fmt: skip
+    if every:
         fits = max(1, fits // len(FAMILIES))  # the runs of every family are held together
-    else:
-        get_family(family)
     chunk = min(positive_int(chunk, "chunk"), fits)
     accepted_mask, _ = check_configurations(
         robot, entry_set.q, joint_limits=joint_limits, self_collision=self_collision
