@@ -119,6 +119,8 @@ CLI_ERRORS = [
     # magnitudes that overflow
     (["solve", "--arm", "1e300,1,1", "--circle", "1.5,0.5,0.9", *Q], "--arm: has a value of magnitude 1e+300"),
     (["solve", "--arm", "1,1,1", "--circle", "1e300,0.5,0.9", *Q], "--circle: the centre CX,CY has a value of"),
+    (["reproduce", "fig2", "--seed", "-1", "--out", "rep"], "--seed: must be at least 0"),
+    (["reproduce", "fig2", "--samples", "100000000000", "--out", "rep"], "--samples: 1e+11 would make"),
     # usage
     ([], "no command given"),
 ]  # fmt: skip

@@ -176,9 +176,9 @@ class Tracking:
 class Algorithm:
     """The augmenting family and the region algorithm of section 4."""
 
-    family: Annotated[str, typer.Option("--family", help="linear | diagonal-quadratic | quadratic | harmonic")] = (
-        "linear"
-    )
+    family: Annotated[
+        str, typer.Option("--family", help="linear | diagonal-quadratic | quadratic | harmonic (search: also all)")
+    ] = "linear"
     region_size: Annotated[int, typer.Option("--region-size", help="Region N of Step 7.")] = 100
     delta_deg: Annotated[float, typer.Option("--delta", help="Stop threshold of eq. (39), degrees.")] = 1e-3
     max_iterations: Annotated[int, typer.Option("--max-iterations", help="Iteration cap.")] = 30

@@ -11,6 +11,7 @@ from repik.cli import app
 from repik.cli._common import console, err_console, print_json
 from repik.cli.search import progress_bar
 from repik.errors import InvalidArgumentError
+from repik.limits import check_samples
 from repik.paper.reproduce import TARGETS, Reproduction, summary
 
 
@@ -30,6 +31,10 @@ def reproduce_cmd(
         raise InvalidArgumentError("TARGET", f"unknown target {target!r}; choose one of {', '.join(TARGETS)}, all")
     if samples < 1:
         raise InvalidArgumentError("--samples", f"must be at least 1, got {samples}")
+    if seed < 0:
+        raise InvalidArgumentError("--seed", f"must be at least 0, got {seed}")
+    # the largest searches of section 5 (n = 5, a planar position task): refused before --out is created
+    check_samples("--samples", samples, count=samples, n=5, m=2)
     try:
         out.mkdir(parents=True, exist_ok=True)
         probe = out / ".write-test"
