@@ -47,6 +47,7 @@ def loop_summary(res: Any) -> dict[str, Any] | None:
         return None
     return {
         "length_deg": res.length_deg,
+        "family": res.family,
         "q_init_deg": np.rad2deg(res.q_init),
         "closure_deg": res.closure_deg,
         "iterations": res.iterations,
