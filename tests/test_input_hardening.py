@@ -302,8 +302,9 @@ def test_search_family_all_keeps_the_shortest_family_per_entry() -> None:
     assert every.best.family in FAMILIES
 
 
+@pytest.mark.slow
 def test_cli_search_family_all_reports_the_family(workdir, capsys) -> None:  # type: ignore[no-untyped-def]
-    argv = ["search", *A, "--family", "all", "--points", "24", "--samples", "4", "--refine", "0", "--json"]
+    argv = ["search", *A, "--family", "all", "--points", "36", "--samples", "30", "--refine", "0", "--json"]
     code, out, err = run(argv, capsys)
     assert code == 0, err
     assert json.loads(out)["best"]["family"] in FAMILIES
