@@ -45,7 +45,7 @@ from repik.robots.urdf import packaged_urdf
 pytestmark = pytest.mark.slow
 
 FUZZ = settings(
-    max_examples=40,
+    max_examples=80,
     database=None,
     suppress_health_check=[HealthCheck.function_scoped_fixture, HealthCheck.too_slow],
 )
@@ -326,7 +326,7 @@ def test_fuzz_search(argv: list[str], capsys, root) -> None:
     check_contract([*argv, "--json"], capsys, root)
 
 
-@settings(FUZZ, max_examples=25)
+@settings(FUZZ, max_examples=50)
 @given(
     argv=command_line(
         "optimal",
@@ -351,7 +351,7 @@ def test_fuzz_optimal(argv: list[str], capsys, root) -> None:
     check_contract([*argv, "--json"], capsys, root)
 
 
-@settings(FUZZ, max_examples=12)
+@settings(FUZZ, max_examples=24)
 @given(
     argv=command_line(
         "compare",
@@ -373,7 +373,7 @@ def test_fuzz_compare(argv: list[str], capsys, root) -> None:
     check_contract([*argv, "--json"], capsys, root)
 
 
-@settings(FUZZ, max_examples=40)
+@settings(FUZZ, max_examples=80)
 @given(
     content=csv_text, task=st.sampled_from(["position", "pose"]), orient=st.sampled_from([[], ["--orientation", "10"]])
 )
@@ -401,7 +401,7 @@ def test_fuzz_loop_csv(content: bytes, task: str, orient: list[str], capsys, roo
     check_contract(argv, capsys, root)
 
 
-@settings(FUZZ, max_examples=40)
+@settings(FUZZ, max_examples=80)
 @given(content=urdf_text(), axes=st.sampled_from(["xy", "xyz", "x", "xy,rz"]))
 def test_fuzz_urdf(content: bytes, axes: str, capsys, root) -> None:
     _fresh(root)
@@ -437,7 +437,7 @@ def test_fuzz_demo_plot(plot: str, capsys, root) -> None:
     assert check_contract(["demo", "--plot", plot], capsys, root) == 2
 
 
-@settings(FUZZ, max_examples=20)
+@settings(FUZZ, max_examples=60)
 @given(
     argv=st.one_of(
         st.lists(
@@ -571,7 +571,7 @@ LOOP = Circle((1.5, 0.5), 0.9)
 Q0 = np.deg2rad([51.0, -34.0, -52.0])
 
 
-@settings(FUZZ, max_examples=60)
+@settings(FUZZ, max_examples=150)
 @given(a=junk, b=junk, c=junk)
 def test_fuzz_api_loops(a, b, c) -> None:  # type: ignore[no-untyped-def]
     api_contract(Circle, a, b)
@@ -584,7 +584,7 @@ def test_fuzz_api_loops(a, b, c) -> None:  # type: ignore[no-untyped-def]
     api_contract(PlanarArm, (1.0, 1.0, 1.0), joint_limits=a)
 
 
-@settings(FUZZ, max_examples=40)
+@settings(FUZZ, max_examples=80)
 @given(
     robot=st.sampled_from([ARM, None, "arm", 3]),
     loop=st.sampled_from([LOOP, None, "x", [[0, 0]], 3]),
@@ -597,7 +597,7 @@ def test_fuzz_api_solvers(robot, loop, q, points) -> None:  # type: ignore[no-un
     api_contract(solve_many, robot, loop, q, points=points, max_iterations=2)
 
 
-@settings(FUZZ, max_examples=30)
+@settings(FUZZ, max_examples=60)
 @given(
     seed=st.sampled_from([0, -1, 1.5, "0", None, 2**80, True]),
     samples=st.sampled_from([1, 0, 10**11, 2.0]),
@@ -621,7 +621,7 @@ def test_fuzz_api_search(seed, samples, grid, method, limits) -> None:  # type: 
     )
 
 
-@settings(FUZZ, max_examples=20)
+@settings(FUZZ, max_examples=40)
 @given(
     seed=st.sampled_from([0, -1, 1.5, None]),
     points=st.sampled_from([8, 3, 10**10, "8"]),
@@ -642,7 +642,7 @@ def test_fuzz_api_optimal(seed, points, entries, starts) -> None:  # type: ignor
     )
 
 
-@settings(FUZZ, max_examples=40)
+@settings(FUZZ, max_examples=100)
 @given(content=urdf_text())
 def test_fuzz_api_urdf(content: bytes) -> None:
     text = content.decode("utf-8", "replace")

@@ -160,11 +160,13 @@ def test_cli_bom_csv_is_read(workdir, capsys) -> None:  # type: ignore[no-untype
 
 def test_cli_keeps_the_given_entry_when_singular_at_the_start(workdir, capsys) -> None:  # type: ignore[no-untyped-def]
     for method in ("augmented", "pinv"):
-        argv = ["solve", "--arm", "1,1,1", "--circle", "2.5,0,0.5", "--q-init", "0,0,0", "--json", "--method", method]
+        argv = ["solve", "--arm", "1,1,1", "--circle", "2.5,0,0.5", "--q-init", "0,0,0", "--json", "--method", method,
+                "--points", "36", "--plot", f"{method}.png"]  # fmt: skip
         code, out, _ = run(argv, capsys)
         payload = json.loads(out)
         assert code == 1 and payload["status"].startswith("singular")
         assert payload["q_init_deg"] == [0.0, 0.0, 0.0]
+        assert (workdir / f"{method}.png").stat().st_size > 0  # the picture of a run with no path: the loop alone
 
 
 # -- URDF -------------------------------------------------------------------------------------------------------

@@ -33,14 +33,17 @@ def plot_stroboscopic(
     and (optionally) the task loop ``(K, 2)``."""
     path = np.asarray(path, dtype=np.float64)
     path = path[np.all(np.isfinite(path), axis=-1)]
-    pts = arm.joint_positions(path)  # (S, n + 1, 2)
-    idx = np.linspace(0, len(path) - 1, frames).round().astype(int)
-    for j, k in enumerate(idx):
-        alpha = 0.25 + 0.6 * j / max(1, frames - 1)
-        ax.plot(pts[k, :, 0], pts[k, :, 1], "-", color=color, alpha=alpha, lw=1.2)
-        ax.plot(pts[k, 1:-1, 0], pts[k, 1:-1, 1], "o", color=color, alpha=alpha, ms=2.5)
-    ax.plot(pts[0, :, 0], pts[0, :, 1], "-o", color="black", lw=2.0, ms=3.5, label="entry configuration")
-    ax.plot(pts[:, -1, 0], pts[:, -1, 1], "-", color="tab:red", lw=1.5, label="tip")
+    if len(path) == 0:  # a run that failed at its first sample: the loop alone, and a note
+        ax.text(0.5, 0.5, "no path (the run failed at s = 0)", transform=ax.transAxes, ha="center")
+    else:
+        pts = arm.joint_positions(path)  # (S, n + 1, 2)
+        idx = np.linspace(0, len(path) - 1, frames).round().astype(int)
+        for j, k in enumerate(idx):
+            alpha = 0.25 + 0.6 * j / max(1, frames - 1)
+            ax.plot(pts[k, :, 0], pts[k, :, 1], "-", color=color, alpha=alpha, lw=1.2)
+            ax.plot(pts[k, 1:-1, 0], pts[k, 1:-1, 1], "o", color=color, alpha=alpha, ms=2.5)
+        ax.plot(pts[0, :, 0], pts[0, :, 1], "-o", color="black", lw=2.0, ms=3.5, label="entry configuration")
+        ax.plot(pts[:, -1, 0], pts[:, -1, 1], "-", color="tab:red", lw=1.5, label="tip")
     if x_loop is not None:
         xl = np.asarray(x_loop)
         ax.plot(xl[:, 0], xl[:, 1], "--", color="gray", lw=1.0, label="X-loop")
