@@ -19,9 +19,12 @@ from repik.entry.manifold import (
     EntrySet,
     given_entries,
     grid_entries,
+    joint_limit_arrays,
     random_entries,
 )
 from repik.errors import InvalidArgumentError
+from repik.families import FAMILIES, get_family
+from repik.limits import tracking_batch_limit
 from repik.loops import Loop
 from repik.nullspace import null_space_rows
 from repik.options import AlgorithmOptions, TrackerOptions, split_options
@@ -68,6 +71,57 @@ class SearchResult:
         return float("nan") if self.best is None else self.best.length_deg
 
 
+#: ``family=ALL_FAMILIES``: each candidate runs with every family and keeps its shortest acceptable loop
+ALL_FAMILIES = "all"
+
+
+class _BestOfFamilies:
+    """Per entry the run of the family whose loop is shortest (failed runs count as infinitely long), with the
+    fields of a batch result that the search reads; ``result[i]`` is that entry's :class:`SolveResult`."""
+
+    def __init__(self, batches: list[BatchSolveResult]) -> None:
+        self.batches = batches
+        self.winner = np.argmin(np.stack([np.where(b.ok, b.length, np.inf) for b in batches]), axis=0)
+
+    def _take(self, values: list[Any]) -> NDArray[Any]:
+        stacked = np.stack([np.asarray(v) for v in values])
+        index = self.winner.reshape((1, -1) + (1,) * (stacked.ndim - 2))
+        return np.take_along_axis(stacked, index, 0)[0]
+
+    def __len__(self) -> int:
+        return len(self.batches[0])
+
+    def __getitem__(self, i: int) -> SolveResult:
+        return self.batches[int(self.winner[i])][i]
+
+    @property
+    def ok(self) -> NDArray[np.bool_]:
+        return self._take([b.ok for b in self.batches])
+
+    @property
+    def length(self) -> FloatArray:
+        return self._take([b.length for b in self.batches])
+
+    @property
+    def status(self) -> NDArray[Any]:
+        return self._take([np.asarray(b.status, dtype=object) for b in self.batches])
+
+    @property
+    def track(self) -> Any:
+        from types import SimpleNamespace
+
+        path = self._take([b.track.path for b in self.batches])
+        reason = self._take([np.asarray(b.track.reason, dtype=object) for b in self.batches])
+        return SimpleNamespace(path=path, reason=reason)
+
+
+def _solve_candidates(robot: Kinematics, loop: Any, q: FloatArray, family: Any, options: dict[str, Any]) -> Any:
+    """:func:`solve_many` with ``family``; for ``"all"`` with every family, keeping the shortest loop per entry."""
+    if isinstance(family, str) and family == ALL_FAMILIES:
+        return _BestOfFamilies([solve_many(robot, loop, q, family=name, **options) for name in FAMILIES])
+    return solve_many(robot, loop, q, family=family, **options)
+
+
 def _evaluate(
     robot: Kinematics,
     loop: Any,
@@ -81,7 +135,7 @@ def _evaluate(
 ) -> tuple[BatchSolveResult, FloatArray, NDArray[Any], NDArray[Any]]:
     """Run the algorithm on ``q`` (B, n); a loop that violates the constraints counts as failed. Returns the
     objective per entry: the length, or ``score(paths, lengths)`` (NaN for failed entries)."""
-    res = solve_many(robot, loop, q, family=family, **solve_options)
+    res = _solve_candidates(robot, loop, q, family, solve_options)
     lengths = np.where(res.ok, res.length, np.nan)
     status = res.status.astype(object).copy()
     reason = np.asarray(res.track.reason, dtype=object).copy()
@@ -131,8 +185,9 @@ def search(
     ``objective``: ``"length"`` (eq. 38) or ``"cycle-time"``, the time-optimal periodic cycle of the loop under
     the rate limits (:func:`~repik.trajectory.cycle_times` with the ``timing`` options ``vmax``, ``amax``,
     ``max_tool_speed``, ``gridpoints``; about 0.1-0.3 s per passed entry on top of the algorithm).
-
-    ``progress(stage, done, total)`` is called as work completes. Tracker and algorithm options as for
+    ``family="all"``: every candidate (and every move of the refinement) runs with each of the four families
+    and keeps its shortest acceptable loop, so the search also chooses the family per entry (four times the
+    work). ``progress(stage, done, total)`` is called as work completes. Tracker and algorithm options as for
     :func:`~repik.solve` (objects or their fields by keyword); every candidate runs with the same ones.
     """
     t0 = time.perf_counter()
@@ -145,6 +200,7 @@ def search(
     if method == "grid" and entries is None and not isinstance(robot, PlanarArm):
         raise InvalidArgumentError("method", "grid entries need a planar arm; use method='random' for other robots")
     solve_options: dict[str, Any] = {"tracker": topts, "algorithm": aopts}
+    joint_limit_arrays(robot, joint_limits)  # checked before any work
     score = _objective(robot, objective, timing)
     x = prepare_loop(robot, loop, topts.points)
     x0 = x[0]
@@ -152,7 +208,12 @@ def search(
         if method == "random":
             entry_set = random_entries(robot, x0, samples=samples, seed=seed)
         elif method == "grid":
-            entry_set = grid_entries(robot, x0, step_deg=grid_step_deg)  # type: ignore[arg-type]
+            try:
+                entry_set = grid_entries(robot, x0, step_deg=grid_step_deg)  # type: ignore[arg-type]
+            except InvalidArgumentError as exc:
+                if exc.argument != "step_deg":
+                    raise
+                raise InvalidArgumentError("grid_step_deg", exc.message) from None
         else:
             raise InvalidArgumentError("method", f"expected 'random' or 'grid', got {method!r}")
     elif isinstance(entries, EntrySet):
@@ -162,7 +223,16 @@ def search(
     if len(entry_set) == 0:
         raise InvalidArgumentError("entries", "the candidate set is empty (x(0) unreachable, or no sample converged)")
     refine = positive_int(refine, "refine", minimum=0)
-    chunk = positive_int(chunk, "chunk")
+    # the chunks of the batched evaluation are as large as asked, and as memory allows
+    every = isinstance(family, str) and family == ALL_FAMILIES
+    features = max(get_family(f).n_features(robot.n) for f in (FAMILIES if every else [family]))
+    fits = tracking_batch_limit(
+        samples=x.shape[0], n=robot.n, d=x.shape[-1], region=aopts.region_size, r=robot.n - robot.m,
+        features=features, iterations=aopts.max_iterations,
+    )  # fmt: skip
+    if every:
+        fits = max(1, fits // len(FAMILIES))  # the runs of every family are held together
+    chunk = min(positive_int(chunk, "chunk"), fits)
     accepted_mask, _ = check_configurations(
         robot, entry_set.q, joint_limits=joint_limits, self_collision=self_collision
     )
@@ -245,7 +315,7 @@ def search(
         refinement=refinement,
         evaluations=evaluations,
         seconds=time.perf_counter() - t0,
-        batch=batches[0][1] if len(batches) == 1 else None,
+        batch=batches[0][1] if len(batches) == 1 and isinstance(batches[0][1], BatchSolveResult) else None,
         objective=objective,
         values=values,
         shortest=shortest,

@@ -16,11 +16,12 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from repik._validation import positive_float, positive_int
+from repik._validation import check_kinematics, positive_float, positive_int
 from repik.entry.acceptability import check_configurations
 from repik.entry.manifold import wrap_entries
 from repik.errors import InvalidArgumentError
 from repik.families import Family, get_family
+from repik.limits import check_optimal, check_samples
 from repik.loops import Loop
 from repik.optimal.descent import Descent, descend
 from repik.optimal.problem import Problem
@@ -32,7 +33,6 @@ from repik.task import prepare_loop
 from repik.tracking.result import loop_length
 
 __all__ = ["optimal_loop"]
-
 FloatArray = NDArray[np.float64]
 Ranked = list[tuple[float, str, FloatArray]]
 
@@ -83,6 +83,10 @@ def optimal_loop(
     max_starts = positive_int(max_starts, "max_starts")
     search_entries = _search_count(search_entries, starts)
     _check_flags(seed, fix_entry)
+    check_kinematics(robot)
+    check_optimal("points", points, samples=points + 1, n=robot.n, r=max(robot.n - robot.m, 1))
+    if search_entries:
+        check_samples("search_entries", search_entries, count=search_entries, n=robot.n, m=robot.m)
     fam = get_family(family)
     x = prepare_loop(robot, loop, points)
     if robot.n - robot.m < 1:
@@ -106,8 +110,7 @@ def _search_count(search_entries: int | None, starts: Any) -> int:
 
 
 def _check_flags(seed: Any, fix_entry: Any) -> None:
-    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)):
-        raise InvalidArgumentError("seed", f"expected an integer, got {seed!r}")
+    positive_int(seed, "seed", minimum=0)
     if not isinstance(fix_entry, (bool, np.bool_)):
         raise InvalidArgumentError("fix_entry", f"expected True or False, got {fix_entry!r}")
 
