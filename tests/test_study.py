@@ -13,6 +13,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from repik import InvalidArgumentError, PlanarArm
+from repik.limits import memory_limit
 from repik.studies.parse import load_study, parse_study
 from repik.studies.sizes import format_bytes
 from repik.studies.spec import stable_hash
@@ -256,9 +257,13 @@ def test_load_study_names_the_file(tmp_path: Path) -> None:
         (("samples = 6\nchunk_size = 4", "samples = 1000000\nchunk_size = 1"), "entries.chunk_size", "chunks over"),
     ],
 )
-def test_a_study_too_big_is_refused_when_parsed(edit: tuple[str, str], field: str | None, words: str | None) -> None:
+def test_a_study_too_big_is_refused_when_parsed(
+    edit: tuple[str, str], field: str | None, words: str | None, monkeypatch: pytest.MonkeyPatch
+) -> None:
     """The error names the field and gives the estimate and the limit; it comes from parse_study, before any
-    sampling (a grid of 1e20 candidates would otherwise be allocated by the plan)."""
+    sampling (a grid of 1e20 candidates would otherwise be allocated by the plan). The limit is set to 4 GiB,
+    whatever this machine's memory."""
+    monkeypatch.setenv("REPIK_MEMORY_LIMIT", "4G")
     old, new = edit
     text = BASE.replace("points = 90", "points = 100000") if field is None else BASE
     text = text.replace("radius = 0.5", "radius = [0.3, 0.4, 0.5, 0.6, 0.7]")
@@ -269,7 +274,7 @@ def test_a_study_too_big_is_refused_when_parsed(edit: tuple[str, str], field: st
     assert exc.value.argument == (field or "entries.chunk_size")
     message = exc.value.message
     assert words is None or words in message
-    assert "the limit is 4 GiB" in message and "about " in message
+    assert f"the limit is {format_bytes(memory_limit())}" in message and "about " in message
     assert re.search(r"about [0-9.]+ [KMGTPEZY]iB", message), message
 
 

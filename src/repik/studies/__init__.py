@@ -10,12 +10,10 @@ from repik.studies.compute import RESULT_COLUMNS, ChunkResult, compute_chunk
 from repik.studies.parse import load_study, parse_study
 from repik.studies.results import export_results, plot_results, read_rows, read_summary
 from repik.studies.runner import SweepInterrupted, SweepReport, run_sweep
-from repik.studies.sizes import MEMORY_LIMIT_BYTES
 from repik.studies.spec import Cell, Chunk, Plan, Study
 from repik.studies.store import StudyDatabase, open_database
 
 __all__ = [
-    "MEMORY_LIMIT_BYTES",
     "RESULT_COLUMNS",
     "Cell",
     "Chunk",

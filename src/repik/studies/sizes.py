@@ -21,12 +21,11 @@ from collections.abc import Sequence
 from typing import Any
 
 from repik.errors import InvalidArgumentError
+from repik.limits import memory_limit
 from repik.studies.spec import ArmSpec, EntrySpec
 
-__all__ = ["MEMORY_LIMIT_BYTES", "check_study_size", "chunk_bytes", "format_bytes", "grid_candidates"]
+__all__ = ["check_study_size", "chunk_bytes", "format_bytes", "grid_candidates"]
 
-#: the most one step of a sweep may allocate: a study needing more is refused when it is parsed
-MEMORY_LIMIT_BYTES = 4 * 2**30
 
 #: bytes a random draw and joint (draws, Newton projection, deduplication)
 RANDOM_BYTES_PER_JOINT = 128
@@ -168,11 +167,14 @@ def check_study_size(
     entries: EntrySpec,
     method: dict[str, Any],
     *,
-    limit: float = MEMORY_LIMIT_BYTES,
+    limit: float | None = None,
 ) -> None:
-    """Refuse a study whose sampling, chunks or plan would need more than ``limit`` bytes; the error names
-    the field to change and the estimate. ``loops`` counts the loop instances (after expanding the sweeps),
+    """Refuse a study whose sampling, chunks or plan would need more than ``limit`` bytes (default: the
+    library's memory limit, :func:`repik.limits.memory_limit`, which ``REPIK_MEMORY_LIMIT`` sets); the error
+    names the field to change and the estimate. ``loops`` counts the loop instances (after expanding the sweeps),
     ``method`` holds the parsed lists ``points``, ``region_size``, ``delta_deg`` and ``families``."""
+    if limit is None:
+        limit = memory_limit()
     _check_sampling(arms, entries, limit)
     _check_chunk(arms, entries, method, limit)
     _check_plan(arms, loops, entries, method, limit)
