@@ -148,7 +148,15 @@ def make_task_loop(
         )
     if orientation is not None:
         raise InvalidArgumentError("--orientation", "a spatial pose takes --rpy ROLL,PITCH,YAW (degrees)")
-    pose = len(rot) == 3
+    return _spatial_loop(robot, circle3d, loop_csv, rpy, interpolation)
+
+
+def _spatial_loop(
+    robot: UrdfArm, circle3d: str | None, loop_csv: str | None, rpy: str | None, interpolation: str
+) -> Any:
+    """``--circle3d`` or a spatial ``--loop-csv`` for a task with three position axes (and three angles for a
+    pose task, whose orientation comes from the CSV or, constant, from ``--rpy``)."""
+    pose = len(robot.rotation_axes) == 3
     R = _rpy(rpy)
     if R is not None and not pose:
         raise InvalidArgumentError("--rpy", "only a pose task (--task pose) has an orientation")
@@ -157,16 +165,7 @@ def make_task_loop(
             raise InvalidArgumentError(
                 "--rpy", "a pose task needs --rpy ROLL,PITCH,YAW (the constant tool orientation)"
             )
-        cx, cy, cz, nx, ny, nz, radius = parse_floats(circle3d, "--circle3d", count=7)  # type: ignore[misc]
-        if radius <= 0:
-            raise InvalidArgumentError("--circle3d", f"radius must be positive, got {radius:g}")
-        if math.hypot(nx, ny, nz) < 1e-12:
-            raise InvalidArgumentError("--circle3d", f"the normal NX,NY,NZ must not be zero, got {nx:g},{ny:g},{nz:g}")
-        parts = {"center": "the centre CX,CY,CZ", "normal": "the normal NX,NY,NZ", "radius": "the radius R"}
-        try:
-            return Circle3D((cx, cy, cz), (nx, ny, nz), radius, orientation=R)
-        except InvalidArgumentError as exc:
-            raise InvalidArgumentError("--circle3d", f"{parts.get(exc.argument, exc.argument)} {exc.message}") from None
+        return _circle3d(circle3d, R)
     loop = Spline3D.from_csv(loop_csv, interpolation=interpolation)  # type: ignore[arg-type]
     if pose:
         if loop.orientations is None:
@@ -180,6 +179,19 @@ def make_task_loop(
     elif loop.orientations is not None:
         loop = Spline3D(loop.waypoints[:-1], interpolation=interpolation)
     return loop
+
+
+def _circle3d(circle3d: str, R: np.ndarray | None) -> Circle3D:
+    cx, cy, cz, nx, ny, nz, radius = parse_floats(circle3d, "--circle3d", count=7)  # type: ignore[misc]
+    if radius <= 0:
+        raise InvalidArgumentError("--circle3d", f"radius must be positive, got {radius:g}")
+    if math.hypot(nx, ny, nz) < 1e-12:
+        raise InvalidArgumentError("--circle3d", f"the normal NX,NY,NZ must not be zero, got {nx:g},{ny:g},{nz:g}")
+    parts = {"center": "the centre CX,CY,CZ", "normal": "the normal NX,NY,NZ", "radius": "the radius R"}
+    try:
+        return Circle3D((cx, cy, cz), (nx, ny, nz), radius, orientation=R)
+    except InvalidArgumentError as exc:
+        raise InvalidArgumentError("--circle3d", f"{parts.get(exc.argument, exc.argument)} {exc.message}") from None
 
 
 def make_robot_and_loop(**options: Any) -> tuple[Kinematics, Any]:
