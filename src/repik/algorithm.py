@@ -17,10 +17,12 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from repik._validation import as_float_array, check_kinematics
 from repik.augmentation import Augmentation, fit_augmentation
 from repik.constraints.apply import apply_constraints, check_entries, resolve_constraints
 from repik.errors import InvalidArgumentError
 from repik.families import Family, get_family
+from repik.limits import check_history, check_region, check_tracking
 from repik.loops import Loop
 from repik.options import AlgorithmOptions, TrackerOptions, split_options
 from repik.robots.base import Kinematics
@@ -320,21 +322,22 @@ def solve(
     :class:`~repik.InvalidArgumentError` naming ``q_init`` and the joint; a loop that breaks a constraint has
     the status ``joint_limit``, ``self_collision`` or ``collision`` with ``reason`` saying where.
     """
-    q = np.asarray(q_init) if not isinstance(q_init, np.ndarray) else q_init
+    check_kinematics(robot)
+    q = as_float_array(q_init, "q_init")
     if q.ndim != 1:
         raise InvalidArgumentError(
             "q_init", f"expected one entry configuration (n,), got shape {q.shape}; use solve_many for a batch"
         )
-    return solve_many(
-        robot,
-        loop,
-        q[None, :],
-        family=family,
-        tracker=tracker,
-        algorithm=algorithm,
-        constraints=constraints,
-        **overrides,
-    )[0]
+    try:
+        batch = solve_many(
+            robot, loop, q[None, :], family=family, tracker=tracker, algorithm=algorithm, constraints=constraints,
+            **overrides,
+        )
+    except InvalidArgumentError as exc:
+        if exc.argument == "q_inits":
+            raise InvalidArgumentError("q_init", exc.message) from None
+        raise
+    return batch[0]
 
 
 def solve_many(
@@ -355,17 +358,29 @@ def solve_many(
     status); arrays of the result carry the batch first, ``result[i]`` is one :class:`SolveResult`. Options and
     ``constraints`` as for :func:`solve`; ``progress(iteration, active)`` is called after each pass.
     """
+    check_kinematics(robot)
     fam = get_family(family)
     topts, aopts = split_options(overrides, tracker=tracker, algorithm=algorithm, where="solve")
     cons = resolve_constraints(robot, constraints)
     if robot.n - robot.m < 1:
         raise InvalidArgumentError("robot", f"is not redundant (n = {robot.n}, m = {robot.m})")
+    q_arr = as_float_array(q_inits, "q_inits")
+    if q_arr.ndim != 2:
+        raise InvalidArgumentError("q_inits", f"expected shape (B, n), got {q_arr.shape}")
+    if q_arr.shape[0] == 0:
+        raise InvalidArgumentError("q_inits", "is empty (shape (0, n)): give at least one entry configuration")
     x = prepare_loop(robot, loop, topts.points)
-    q0 = prepare_q_init(robot, x[0], q_inits, tol=topts.tol)
-    if q0.ndim != 2:
-        raise InvalidArgumentError("q_inits", f"expected shape (B, n), got {q0.shape}")
-    if q0.shape[0] == 0:
-        raise InvalidArgumentError("q_inits", "is empty")
+    B, S, n = q_arr.shape[0], x.shape[0], robot.n
+    check_tracking("q_inits", f"a batch of {B} entries", batch=B, samples=S, n=n, d=x.shape[-1])
+    check_history("max_iterations", aopts.max_iterations, batch=B, iterations=aopts.max_iterations)
+    check_region(
+        "region_size", aopts.region_size, batch=B, region=aopts.region_size, n=n, r=n - robot.m,
+        features=fam.n_features(n),
+    )  # fmt: skip
+    try:
+        q0 = prepare_q_init(robot, x[0], q_arr, tol=topts.tol)
+    except InvalidArgumentError as exc:
+        raise InvalidArgumentError("q_inits", exc.message) from None
     check_entries(cons, q0)
     result = _solve_batch(robot, x, q0, fam, topts, aopts, progress=progress)
     return dataclasses.replace(result, track=apply_constraints(result.track, cons)) if cons else result

@@ -11,7 +11,7 @@ import typer
 from rich.markup import escape
 from rich.table import Table
 
-from repik.cli._common import console, fmt_deg, kv_table, parse_floats, print_json, q_from_deg
+from repik.cli._common import console, fmt_deg, kv_table, parse_floats, parse_names, print_json, q_from_deg
 from repik.cli.checks import Checks
 from repik.cli.options import Output, Problem, Tracking, Views, check_output_path, command, named_errors
 from repik.compare import DEFAULT_SEARCH_ENTRIES, Comparison, compare
@@ -239,15 +239,12 @@ def compare_cmd(
         check_output_path(plot, "--plot", suffixes=(".png",))
     views.check()
     gains = parse_floats(gain, "--gain")
+    fams = parse_names(families, "--families")
     robot, loop = problem.build()
     constraints = checks.build(robot)
     q0 = None if q_init is None else q_from_deg(q_init, "--q-init", robot.n)
-    fams = [f.strip() for f in families.split(",")]
-    result = named_errors(
-        lambda: compare(robot, loop, q0, points=tracker.points, gains=gains or [], families=fams,
-                        search_entries=search_entries, seed=seed, constraints=constraints),
-        {"q_init": "--q-init"},
-    )  # fmt: skip
+    result = compare(robot, loop, q0, points=tracker.points, gains=gains or [], families=fams,
+                     search_entries=search_entries, seed=seed, constraints=constraints)  # fmt: skip
     payload = result.as_dict()
     payload["inputs"] = {**problem.inputs(), **payload["inputs"]}
     if plot is not None:

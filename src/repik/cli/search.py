@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from contextlib import contextmanager
 from pathlib import Path
 from typing import Annotated, Any
@@ -48,6 +49,7 @@ def loop_summary(res: Any) -> dict[str, Any] | None:
         return None
     return {
         "length_deg": res.length_deg,
+        "family": res.family,
         "q_init_deg": np.rad2deg(res.q_init),
         "closure_deg": res.closure_deg,
         "iterations": res.iterations,
@@ -150,18 +152,20 @@ def search_cmd(
 ) -> int:
     """Search the entry configuration: shortest and longest repeatable loops (or fastest and slowest cycles,
     --objective cycle-time) and the counts of Table 3; the best loop's length and cycle time."""
-    tracker, algorithm = tracking.tracker(), algo.algorithm()
+    tracker, algorithm = tracking.tracker(), algo.algorithm(allow_all=True)
     if objective not in ("length", "cycle-time"):
         raise InvalidArgumentError("--objective", f"expected length or cycle-time, got {objective!r}")
     rate_limits = rates.limits()
     out.check()
     views.check()
+    if joint_limit is not None and not (math.isfinite(joint_limit) and joint_limit > 0):
+        raise InvalidArgumentError("--joint-limit", f"must be a positive finite number of degrees, got {joint_limit:g}")
+    limits = None if joint_limit is None else (-np.deg2rad(joint_limit), np.deg2rad(joint_limit))
     robot, loop = problem.build()
     from repik.trajectory import resolve_limits
 
     named_errors(lambda: resolve_limits(robot, **rate_limits), OPTIONS)
     check_planar_plot(robot, out)
-    limits = None if joint_limit is None else (-np.deg2rad(joint_limit), np.deg2rad(joint_limit))
     constraints = checks.build(robot, self_collision=not no_collision)
     with progress_bar(err_console.is_terminal) as update:
         result = search(

@@ -17,6 +17,7 @@ from numpy.typing import ArrayLike, NDArray
 from repik.augmentation import Augmentation
 from repik.constraints.apply import apply_constraints, check_entries, resolve_constraints
 from repik.errors import InvalidArgumentError
+from repik.limits import check_tracking
 from repik.loops import Loop
 from repik.options import TrackerOptions, split_options
 from repik.robots.base import Kinematics
@@ -58,9 +59,10 @@ def run_tracker(
     """
     batch_shape = q0.shape[:-1]
     n = robot.n
-    q0f = np.ascontiguousarray(q0.reshape(-1, n), dtype=np.float64)
-    B = q0f.shape[0]
+    B = int(np.prod(batch_shape, dtype=np.int64))
     S = x.shape[0]
+    check_tracking("q_init", f"a batch of {B} entries", batch=B, samples=S, n=n, d=x.shape[-1])
+    q0f = np.ascontiguousarray(q0.reshape(-1, n), dtype=np.float64)
     fam = None
     coeffs = None
     if augmentation is not None:
