@@ -2,8 +2,10 @@
 revolute, continuous or prismatic joints between a base frame and a tip frame.
 
 Pinocchio (PyPI package ``pin``) parses the URDF and names the frames; the serial chain (joint placements and
-axes) is then extracted once and the forward kinematics (eq. 1) and the geometric Jacobian are evaluated
-vectorised in numpy over any leading batch shape (the tests check them against Pinocchio to 1e-12).
+axes) is then extracted once (:class:`~repik.robots.chain.Chain`) and the forward kinematics (eq. 1) and the
+geometric Jacobian are evaluated over any leading batch shape by compiled kernels (``engine="numba"``, the
+default) or vectorised numpy (``engine="numpy"``, the reference); the tests check both against Pinocchio to
+1e-12.
 
 Task coordinates (``axes``), all expressed in the base frame:
 
@@ -36,6 +38,7 @@ from scipy.spatial.transform import Rotation
 from repik._validation import MAX_MAGNITUDE, as_float_array
 from repik.errors import InvalidArgumentError
 from repik.robots.base import wrap_angle
+from repik.robots.chain import Chain, chain_states
 
 __all__ = ["UrdfArm", "packaged_urdf", "packaged_urdfs", "parse_axes"]
 
@@ -248,6 +251,10 @@ class UrdfArm:
     Joints: revolute (URDF limits in :attr:`joint_limits`), continuous (one angle per joint, unlimited;
     Pinocchio's ``(cos, sin)`` pair is hidden, see :meth:`to_pinocchio`) and prismatic (metres). Any other
     joint type on the chain (floating, planar, spherical, mimic...) is refused with an error naming the joint.
+
+    ``engine="numba"`` (default) evaluates ``fk`` and ``jacobian`` with the compiled kernels of
+    :mod:`repik.robots.chain`, which the compiled trackers also use; ``engine="numpy"`` keeps the vectorised
+    numpy reference (the same numbers to rounding).
     """
 
     def __init__(
@@ -258,6 +265,7 @@ class UrdfArm:
         base: str | None = None,
         task: Literal["position", "pose"] = "position",
         axes: str | None = None,
+        engine: Literal["numba", "numpy"] = "numba",
     ) -> None:
         if not isinstance(path, (str, os.PathLike)):
             raise InvalidArgumentError("path", f"expected a path to a URDF file, got {type(path).__name__}")
@@ -268,7 +276,7 @@ class UrdfArm:
             xml = p.read_text(encoding="utf-8")
         except (OSError, UnicodeDecodeError) as exc:
             raise InvalidArgumentError("path", f"cannot read {p}: {exc}") from None
-        self._init(xml, str(p), tip, base=base, task=task, axes=axes, path=p)
+        self._init(xml, str(p), tip, base=base, task=task, axes=axes, path=p, engine=engine)
 
     @classmethod
     def from_xml(
@@ -279,17 +287,18 @@ class UrdfArm:
         base: str | None = None,
         task: Literal["position", "pose"] = "position",
         axes: str | None = None,
+        engine: Literal["numba", "numpy"] = "numba",
     ) -> UrdfArm:
         """The same robot from URDF text instead of a file."""
         if not isinstance(xml, str):
             raise InvalidArgumentError("path", f"expected URDF text, got {type(xml).__name__}")
         self = cls.__new__(cls)
-        self._init(xml, "the URDF text", tip, base=base, task=task, axes=axes, path=None)
+        self._init(xml, "the URDF text", tip, base=base, task=task, axes=axes, path=None, engine=engine)
         return self
 
     def __reduce__(self) -> tuple[Any, tuple[Any, ...]]:
         # rebuilt from the URDF text (the Pinocchio model itself is not needed to pickle the robot)
-        return _rebuild, (self._xml, self.tip, self.base, self.task, self.axes, self.path)
+        return _rebuild, (self._xml, self.tip, self.base, self.task, self.axes, self.path, self.engine)
 
     # -- construction ----------------------------------------------------------------------------------
     def _init(
@@ -302,9 +311,13 @@ class UrdfArm:
         task: str,
         axes: str | None,
         path: Path | None,
+        engine: str = "numba",
     ) -> None:
         if task not in ("position", "pose"):
             raise InvalidArgumentError("task", f"expected 'position' or 'pose', got {task!r}")
+        if engine not in ("numba", "numpy"):
+            raise InvalidArgumentError("engine", f"expected 'numba' or 'numpy', got {engine!r}")
+        self.engine = engine
         model = _build_model(xml, where)
         self._xml = xml
         self.path = path
@@ -396,6 +409,16 @@ class UrdfArm:
         else:  # the task is expressed in the base frame: start from its inverse
             Rb = np.asarray(base_placement.rotation, dtype=np.float64)
             self._base_R, self._base_t = Rb.T, -Rb.T @ np.asarray(base_placement.translation, dtype=np.float64)
+        self.chain = Chain(
+            revolute=self._revolute,
+            rot=self._rot_p,
+            trans=self._trans_p,
+            axis=self._axis,
+            base_R=self._base_R,
+            base_t=self._base_t,
+            tip_R=self._tip_R,
+            tip_t=self._tip_t,
+        )
         lower_a, upper_a = np.array(lower), np.array(upper)
         lower_a.setflags(write=False)
         upper_a.setflags(write=False)
@@ -420,7 +443,7 @@ class UrdfArm:
         self._rot = rot
         self.axes = _axes_text(pos, rot)
         self._rows = pos + tuple(3 + i for i in rot)
-        origins, zs, tip0, R0 = self._chain_state(np.zeros(self.n))
+        origins, zs, tip0, R0 = self._chain_state_numpy(np.zeros(self.n))
         # ball of reach about the first joint's origin (fixed in the base frame): links' lengths plus travel
         travel = np.where(self._revolute, 0.0, np.maximum(np.abs(self._lower), np.abs(self._upper)))
         self._center = origins[0].copy()
@@ -518,6 +541,13 @@ class UrdfArm:
     def _chain_state(self, q: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
         """Joint origins ``(..., n, 3)``, joint axes ``(..., n, 3)``, tip position ``(..., 3)`` and rotation
         ``(..., 3, 3)``, all in the base frame: ``T = B^-1 prod_i (M_i exp(a_i q_i)) F_tip``."""
+        if self.engine == "numba":
+            origins, zs, p, R, _ = chain_states(self.chain, q)
+            return origins, zs, p, R
+        return self._chain_state_numpy(q)
+
+    def _chain_state_numpy(self, q: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
+        """:meth:`_chain_state` in numpy (the reference the compiled kernel is tested against)."""
         batch = q.shape[:-1]
         R = np.broadcast_to(self._base_R, batch + (3, 3))
         p = np.broadcast_to(self._base_t, batch + (3,))
@@ -564,6 +594,8 @@ class UrdfArm:
         """Geometric Jacobian ``(..., m, n)`` in the base frame (Pinocchio's LOCAL_WORLD_ALIGNED): linear
         velocity of the tip's origin and angular velocity, the rows of the kept axes."""
         q = self._q(q)
+        if self.engine == "numba":
+            return chain_states(self.chain, q, self._rows)[4]  # type: ignore[return-value]
         origins, zs, p, _ = self._chain_state(q)
         rev = self._revolute[:, None]
         lin = np.where(rev, np.cross(zs, p[..., None, :] - origins), zs)
@@ -681,7 +713,9 @@ def _rate_limits(xml: str, model: Any, chain: tuple[int, ...] | list[int]) -> tu
     return out
 
 
-def _rebuild(xml: str, tip: str, base: str | None, task: str, axes: str, path: Path | None) -> UrdfArm:
-    arm = UrdfArm.from_xml(xml, tip, base=base, task=task, axes=axes)  # type: ignore[arg-type]
+def _rebuild(
+    xml: str, tip: str, base: str | None, task: str, axes: str, path: Path | None, engine: str = "numba"
+) -> UrdfArm:
+    arm = UrdfArm.from_xml(xml, tip, base=base, task=task, axes=axes, engine=engine)  # type: ignore[arg-type]
     arm.path = path
     return arm
