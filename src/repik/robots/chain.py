@@ -96,7 +96,7 @@ def planar_chain(link_lengths: FloatArray) -> Chain:
     )
 
 
-@nb.njit(cache=True, inline="always")
+@nb.njit(cache=True)
 def chain_state(
     planar, revolute, rot, trans, axis, base_R, base_t, tip_R, tip_t, q, origins, zs, p, R
 ):  # pragma: no cover - compiled
@@ -182,7 +182,7 @@ def chain_state(
             R[a, b] = T[a, b]
 
 
-@nb.njit(cache=True, inline="always")
+@nb.njit(cache=True)
 def jacobian_rows(revolute, origins, zs, p, rows, J):  # pragma: no cover - compiled
     """The rows ``rows`` (indices into linear x, y, z, angular x, y, z) of the geometric Jacobian, into ``J``."""
     n = origins.shape[0]

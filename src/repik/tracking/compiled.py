@@ -1,59 +1,162 @@
-"""Compiled tracking kernels for planar arms (numba).
+"""Compiled tracking kernel for serial chains, planar and spatial (numba).
 
-The Newton trackers of eq. (4) and (5) spend their time in many tiny dense operations (n <= 10, m <= 3),
-where numpy's per-call overhead dominates. For a :class:`~repik.PlanarArm` with the pseudo-inverse step or a
-*linear* augmentation, these kernels run each entry's whole loop in compiled code, in parallel over the batch.
+The Newton trackers of eq. (4) and (5) spend their time in many tiny dense operations (n <= 10, m <= 6),
+where numpy's per-call overhead dominates. For a :class:`~repik.PlanarArm` or a :class:`~repik.UrdfArm` with the
+pseudo-inverse step or a *linear* augmentation, :func:`track_chain` runs each entry's whole loop in compiled code,
+in parallel over the batch, on the chain kernels of :mod:`repik.robots.chain` (the planar arm is the chain of
+z-revolute joints, evaluated in closed form).
+
+Task coordinates: the kept position coordinates, then nothing, one absolute angle (wrapped in the error) or the
+full rotation (the error is the base-frame ``log3(R_target R^T)``, as :meth:`UrdfArm.task_error` computes it).
 
 For a linear family the augmenting rows ``P`` are constant, so the augmented step ``J_aug^-1 [e; 0]`` of eq. (5)
 is ``N_P (J N_P)^-1 e`` with ``N_P`` an orthonormal basis of null(P), computed once per fit: an m x m solve per
 Newton step. The same convergence test, jump bound and singularity measures as the numpy engine are used, so
-both give the same loops to rounding (checked in the tests).
+both give the same loops to rounding (checked in the tests). An entry stops costing work at the sample where it
+fails: its thread moves on to the next entry (dynamic scheduling over small chunks of the batch).
 """
 
 from __future__ import annotations
 
 import math
-import os
+from typing import Any
 
-# OpenMP threads that spin while waiting cost ~60 ms per parallel call on a loaded machine (measured on the
-# 2-core CI machine with another process running); passive waiting costs nothing measurable on large batches.
-os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
+import repik._kernel_cache  # noqa: F401  (chooses numba's cache folder before any kernel is defined)
 
 import numba as nb
 import numpy as np
+from numpy.typing import NDArray
+
+from repik._kernel_cache import compiled_call
+from repik.robots.chain import Chain, chain_state, jacobian_rows, planar_chain
+
+FloatArray = NDArray[np.float64]
 
 # status codes shared with repik.tracking
 OK, NO_CONVERGENCE, SINGULAR_J, SINGULAR_AUG, JUMP = 0, 1, 2, 3, 4
 
-
-@nb.njit(cache=True, inline="always")
-def _fk_jac(a, q, pose, x, J, th_acc):  # pragma: no cover - compiled
-    n = q.shape[0]
-    th = 0.0
-    for i in range(n):
-        th += q[i]
-        th_acc[i] = th
-    sx = 0.0
-    sy = 0.0
-    for i in range(n - 1, -1, -1):
-        sx += a[i] * math.sin(th_acc[i])
-        sy += a[i] * math.cos(th_acc[i])
-        J[0, i] = -sx
-        J[1, i] = sy
-        if pose:
-            J[2, i] = 1.0
-    x[0] = sy
-    x[1] = sx
-    if pose:
-        x[2] = th
+#: rotation modes of the task coordinates
+ROT_NONE, ROT_ANGLE, ROT_FULL = 0, 1, 3
 
 
-@nb.njit(cache=True, inline="always")
-def _solve_small(A, b, y):  # pragma: no cover - compiled
-    """Gaussian elimination with partial pivoting for a small m x m system; returns False if singular."""
+def kernel_model(robot: Any) -> tuple[Chain, tuple[Any, ...]] | None:
+    """The chain and the task arrays of ``robot`` for :func:`track_chain`, or ``None`` when the robot is neither
+    a :class:`~repik.PlanarArm` nor a :class:`~repik.UrdfArm`."""
+    from repik.robots.planar import PlanarArm
+    from repik.robots.urdf import UrdfArm
+
+    if type(robot) is PlanarArm:
+        n = robot.n
+        chain = planar_chain(np.asarray(robot.link_lengths, dtype=np.float64))
+        pose = robot.m == 3
+        rows = (0, 1, 5) if pose else (0, 1)
+        task = ((0, 1), ROT_ANGLE if pose else ROT_NONE, 0.0, np.ones(n), rows)
+    elif type(robot) is UrdfArm:
+        chain = robot.chain
+        rot = robot.rotation_axes
+        mode = ROT_FULL if len(rot) == 3 else ROT_ANGLE if rot else ROT_NONE
+        angle0 = float(getattr(robot, "_angle0", 0.0)) if mode == ROT_ANGLE else 0.0
+        sign = np.asarray(getattr(robot, "_angle_sign", np.zeros(robot.n)) if mode == ROT_ANGLE else np.zeros(robot.n))
+        rows = robot.position_axes + tuple(3 + i for i in rot)
+        task = (robot.position_axes, mode, angle0, sign, rows)
+    else:
+        return None
+    pos, mode, angle0, sign, rows = task
+    arrays = (
+        np.asarray(pos, dtype=np.int64),
+        mode,
+        angle0,
+        np.ascontiguousarray(sign, dtype=np.float64),
+        np.asarray(rows, dtype=np.int64),
+    )
+    return chain, arrays
+
+
+@nb.njit(cache=True)
+def _task_eval(chain, task, q, xk, J, origins, zs, p, R):  # pragma: no cover - compiled
+    """Task coordinates ``xk`` (d,) and Jacobian ``J`` (m, n) at ``q``."""
+    planar, revolute, rot, trans, axis, base_R, base_t, tip_R, tip_t = chain
+    pos, mode, angle0, sign, rows = task
+    chain_state(planar, revolute, rot, trans, axis, base_R, base_t, tip_R, tip_t, q, origins, zs, p, R)
+    jacobian_rows(revolute, origins, zs, p, rows, J)
+    npos = pos.shape[0]
+    for i in range(npos):
+        xk[i] = p[pos[i]]
+    if mode == ROT_FULL:
+        for a in range(3):
+            for b in range(3):
+                xk[npos + 3 * a + b] = R[a, b]
+    elif mode == ROT_ANGLE:
+        s = angle0
+        for c in range(q.shape[0]):
+            s += sign[c] * q[c]
+        xk[npos] = s
+
+
+@nb.njit(cache=True)
+def _log3_error(xt, xc, off, e, eoff):  # pragma: no cover - compiled
+    """``log3(R_t R_c^T)`` of the rotations stored row by row at ``xt[off:]``, ``xc[off:]``, into ``e[eoff:]``."""
+    M = np.empty((3, 3))
+    for a in range(3):
+        for b in range(3):
+            s = 0.0
+            for c in range(3):
+                s += xt[off + 3 * a + c] * xc[off + 3 * b + c]
+            M[a, b] = s
+    vx = 0.5 * (M[2, 1] - M[1, 2])
+    vy = 0.5 * (M[0, 2] - M[2, 0])
+    vz = 0.5 * (M[1, 0] - M[0, 1])
+    s = math.sqrt(vx * vx + vy * vy + vz * vz)
+    c = 0.5 * (M[0, 0] + M[1, 1] + M[2, 2] - 1.0)
+    theta = math.atan2(s, c)
+    if c > -0.9:
+        f = theta / s if s > 1e-12 else 1.0 + theta * theta / 6.0
+        e[eoff] = f * vx
+        e[eoff + 1] = f * vy
+        e[eoff + 2] = f * vz
+        return
+    # near a half turn the antisymmetric part is small: the axis from the symmetric part, (1 - c) a a^T
+    k = 0
+    for i in range(1, 3):
+        if M[i, i] > M[k, k]:
+            k = i
+    w = np.empty(3)
+    for i in range(3):
+        w[i] = 0.5 * (M[i, k] + M[k, i]) - (c if i == k else 0.0)
+    nrm = math.sqrt(w[0] * w[0] + w[1] * w[1] + w[2] * w[2])
+    dot = w[0] * vx + w[1] * vy + w[2] * vz
+    sgn = -1.0 if dot < 0.0 else 1.0
+    for i in range(3):
+        e[eoff + i] = sgn * theta * w[i] / nrm
+
+
+@nb.njit(cache=True)
+def _task_error(task, xt, xc, e):  # pragma: no cover - compiled
+    """Newton residual ``e`` (m,) of the target ``xt`` (d,) at ``xc`` (d,); returns its 2-norm."""
+    pos, mode, angle0, sign, rows = task
+    npos = pos.shape[0]
+    for i in range(npos):
+        e[i] = xt[i] - xc[i]
+    if mode == ROT_ANGLE:
+        d = xt[npos] - xc[npos]
+        e[npos] = (d + math.pi) % (2.0 * math.pi) - math.pi
+    elif mode == ROT_FULL:
+        _log3_error(xt, xc, npos, e, npos)
+    nrm = 0.0
+    for i in range(e.shape[0]):
+        nrm += e[i] * e[i]
+    return math.sqrt(nrm)
+
+
+@nb.njit(cache=True)
+def _solve_small(A, b, y, M, r):  # pragma: no cover - compiled
+    """Gaussian elimination with partial pivoting for a small m x m system (work arrays ``M``, ``r``);
+    returns False if singular."""
     m = b.shape[0]
-    M = A.copy()
-    r = b.copy()
+    for i in range(m):
+        r[i] = b[i]
+        for j in range(m):
+            M[i, j] = A[i, j]
     for c in range(m):
         p = c
         best = abs(M[c, c])
@@ -84,9 +187,9 @@ def _solve_small(A, b, y):  # pragma: no cover - compiled
     return True
 
 
-@nb.njit(cache=True, inline="always")
+@nb.njit(cache=True)
 def _lambda_min_sym(G):  # pragma: no cover - compiled
-    """Smallest eigenvalue of a symmetric 2 x 2 or 3 x 3 matrix."""
+    """Smallest eigenvalue of a small symmetric matrix."""
     m = G.shape[0]
     if m == 1:
         return G[0, 0]
@@ -98,206 +201,311 @@ def _lambda_min_sym(G):  # pragma: no cover - compiled
     return np.linalg.eigvalsh(G)[0]
 
 
-@nb.njit(cache=True, inline="always")
-def _det_sym(G):  # pragma: no cover - compiled
+@nb.njit(cache=True)
+def _det_sym(G, M):  # pragma: no cover - compiled
+    """Determinant of a small symmetric positive semi-definite matrix (work array ``M``)."""
     m = G.shape[0]
     if m == 1:
         return G[0, 0]
     if m == 2:
         return G[0, 0] * G[1, 1] - G[0, 1] * G[1, 0]
-    return (
-        G[0, 0] * (G[1, 1] * G[2, 2] - G[1, 2] * G[2, 1])
-        - G[0, 1] * (G[1, 0] * G[2, 2] - G[1, 2] * G[2, 0])
-        + G[0, 2] * (G[1, 0] * G[2, 1] - G[1, 1] * G[2, 0])
-    )
+    if m == 3:
+        return (
+            G[0, 0] * (G[1, 1] * G[2, 2] - G[1, 2] * G[2, 1])
+            - G[0, 1] * (G[1, 0] * G[2, 2] - G[1, 2] * G[2, 0])
+            + G[0, 2] * (G[1, 0] * G[2, 1] - G[1, 1] * G[2, 0])
+        )
+    for i in range(m):
+        for j in range(m):
+            M[i, j] = G[i, j]
+    det = 1.0
+    for c in range(m):
+        p = c
+        for i in range(c + 1, m):
+            if abs(M[i, c]) > abs(M[p, c]):
+                p = i
+        if M[p, c] == 0.0:
+            return 0.0
+        if p != c:
+            det = -det
+            for j in range(m):
+                t = M[c, j]
+                M[c, j] = M[p, j]
+                M[p, j] = t
+        det *= M[c, c]
+        for i in range(c + 1, m):
+            f = M[i, c] / M[c, c]
+            for j in range(c, m):
+                M[i, j] -= f * M[c, j]
+    return det
 
 
-@nb.njit(cache=True, parallel=True)
-def track_planar(
-    a, pose, x, q0, N, P, Ppinv, use_aug, xi, tol, max_newton, jump_bound, singular_tol
-):  # pragma: no cover
-    """Track the samples ``x`` (S, d) from each ``q0[b]``; ``N`` (B, n, m) null(P) bases when ``use_aug``,
-    ``P`` (B, r, n) the augmenting rows and ``Ppinv`` (B, n, r) their pseudo-inverse.
-
-    Returns path (B, S, n), status (B,), failed sample (B,), detail (B,), largest task error (B,), smallest
-    singular measure (B,), smallest manipulability (B,), Newton iterations (B,), loop length (B,) (eq. 38).
-    """
-    B, n = q0.shape
+@nb.njit(cache=True)
+def _track_one(
+    chain, task, x, q0b, Nb, Pb, Ppinvb, use_aug, xi, tol, max_newton, jump_bound, singular_tol, path_b, out
+):  # pragma: no cover - compiled
+    """One entry's loop into ``path_b`` (S, n); ``out`` receives status, failed sample, detail, largest task error,
+    smallest singular measure, smallest manipulability, Newton iterations and the loop length (eq. 38)."""
     S = x.shape[0]
-    m = 3 if pose else 2
-    path = np.full((B, S, n), np.nan)
-    status = np.zeros(B, np.int64)
-    failed = np.full(B, -1, np.int64)
-    detail = np.zeros(B)
-    max_err = np.zeros(B)
-    min_sv = np.full(B, np.inf)
-    min_manip = np.full(B, np.inf)
-    iters = np.zeros(B, np.int64)
-    length = np.zeros(B)
-    two_pi = 2.0 * math.pi
-    for b in nb.prange(B):
-        q = q0[b].copy()
-        xk = np.empty(m)
-        J = np.empty((m, n))
-        th = np.empty(n)
-        e = np.empty(m)
-        y = np.empty(m)
-        M = np.empty((m, m))
-        G = np.empty((m, m))
-        dq = np.empty(n)
-        w = np.empty(max(P.shape[1], 1))
-        for k in range(S):
-            if k == 0:
-                _fk_jac(a, q, pose, xk, J, th)
-            else:
-                if use_aug and k >= 3:
-                    # quadratic extrapolation of the three previous samples: the augmented solution is locally
-                    # unique, so the start only changes the number of Newton steps, not where they converge
-                    for c in range(n):
-                        q[c] = 3.0 * (path[b, k - 1, c] - path[b, k - 2, c]) + path[b, k - 3, c]
-                elif use_aug and k == 2:
-                    for c in range(n):
-                        q[c] = 2.0 * path[b, k - 1, c] - path[b, k - 2, c]
-                if use_aug and k >= 2:
-                    # back onto P q = P q_init: the extrapolation would otherwise let rounding grow like k^2
-                    r = P.shape[1]
-                    for i in range(r):
-                        s = 0.0
-                        for c in range(n):
-                            s += P[b, i, c] * (q0[b, c] - q[c])
-                        w[i] = s
-                    for c in range(n):
-                        s = 0.0
-                        for i in range(r):
-                            s += Ppinv[b, c, i] * w[i]
-                        q[c] += s
-                converged = False
-                for it in range(max_newton + 1):
-                    _fk_jac(a, q, pose, xk, J, th)
-                    nrm = 0.0
-                    for i in range(m):
-                        e[i] = x[k, i] - xk[i]
-                    if pose:
-                        e[2] = (e[2] + math.pi) % two_pi - math.pi
-                    for i in range(m):
-                        nrm += e[i] * e[i]
-                    nrm = math.sqrt(nrm)
-                    if nrm < tol:
-                        converged = True
-                        if use_aug and nrm > 0.0:
-                            # polish with the Jacobian already at hand (no new evaluation): the residual
-                            # drops to rounding, so the loop closes to machine precision
-                            for i in range(m):
-                                for j in range(m):
-                                    s = 0.0
-                                    for c in range(n):
-                                        s += J[i, c] * N[b, c, j]
-                                    M[i, j] = s
-                            if _solve_small(M, e, y):
-                                for c in range(n):
-                                    s = 0.0
-                                    for j in range(m):
-                                        s += N[b, c, j] * y[j]
-                                    q[c] += s
-                        break
-                    if it == max_newton:
-                        detail[b] = nrm
-                        break
-                    iters[b] += 1
-                    if use_aug:
-                        for i in range(m):
-                            for j in range(m):
-                                s = 0.0
-                                for c in range(n):
-                                    s += J[i, c] * N[b, c, j]
-                                M[i, j] = s
-                    else:
-                        for i in range(m):
-                            for j in range(m):
-                                s = 0.0
-                                for c in range(n):
-                                    s += J[i, c] * J[j, c]
-                                M[i, j] = s
-                    if not _solve_small(M, e, y):
-                        detail[b] = 0.0
-                        break
-                    if use_aug:
-                        for c in range(n):
-                            s = 0.0
-                            for j in range(m):
-                                s += N[b, c, j] * y[j]
-                            dq[c] = s
-                    else:
-                        for c in range(n):
-                            s = 0.0
-                            for j in range(m):
-                                s += J[j, c] * y[j]
-                            dq[c] = s
-                    for c in range(n):
-                        q[c] += xi * dq[c]
-                if not converged:
-                    if detail[b] == 0.0:
-                        status[b] = SINGULAR_AUG if use_aug else SINGULAR_J
-                    else:
-                        status[b] = NO_CONVERGENCE
-                    failed[b] = k
-                    break
-                step = 0.0
+    n = q0b.shape[0]
+    m = task[4].shape[0]
+    d = x.shape[1]
+    status = OK
+    failed = -1.0
+    detail = 0.0
+    max_err = 0.0
+    min_sv = np.inf
+    min_manip = np.inf
+    iters = 0
+    length = 0.0
+    q = q0b.copy()
+    xk = np.empty(d)
+    J = np.empty((m, n))
+    e = np.empty(m)
+    y = np.empty(m)
+    M = np.empty((m, m))
+    G = np.empty((m, m))
+    W = np.empty((m, m))
+    rw = np.empty(m)
+    dq = np.empty(n)
+    origins = np.empty((n, 3))
+    zs = np.empty((n, 3))
+    p = np.empty(3)
+    R = np.empty((3, 3))
+    r = Pb.shape[0]
+    w = np.empty(max(r, 1))
+    nrm = 0.0
+    for k in range(S):
+        if k == 0:
+            _task_eval(chain, task, q, xk, J, origins, zs, p, R)
+        else:
+            if use_aug and k >= 3:
+                # quadratic extrapolation of the three previous samples: the augmented solution is locally
+                # unique, so the start only changes the number of Newton steps, not where they converge
                 for c in range(n):
-                    d = q[c] - path[b, k - 1, c]
-                    step += d * d
-                step = math.sqrt(step)
-                if step > jump_bound:
-                    status[b] = JUMP
-                    failed[b] = k
-                    detail[b] = step
+                    q[c] = 3.0 * (path_b[k - 1, c] - path_b[k - 2, c]) + path_b[k - 3, c]
+            elif use_aug and k == 2:
+                for c in range(n):
+                    q[c] = 2.0 * path_b[k - 1, c] - path_b[k - 2, c]
+            if use_aug and k >= 2:
+                # back onto P q = P q_init: the extrapolation would otherwise let rounding grow like k^2
+                for i in range(r):
+                    s = 0.0
+                    for c in range(n):
+                        s += Pb[i, c] * (q0b[c] - q[c])
+                    w[i] = s
+                for c in range(n):
+                    s = 0.0
+                    for i in range(r):
+                        s += Ppinvb[c, i] * w[i]
+                    q[c] += s
+            converged = False
+            singular = False
+            xt = x[k]
+            for it in range(max_newton + 1):
+                _task_eval(chain, task, q, xk, J, origins, zs, p, R)
+                nrm = _task_error(task, xt, xk, e)
+                if nrm < tol:
+                    converged = True
+                    if use_aug and nrm > 0.0:
+                        # polish with the Jacobian already at hand (no new evaluation): the residual
+                        # drops to rounding, so the loop closes to machine precision
+                        for i in range(m):
+                            for j in range(m):
+                                s = 0.0
+                                for c in range(n):
+                                    s += J[i, c] * Nb[c, j]
+                                M[i, j] = s
+                        if _solve_small(M, e, y, W, rw):
+                            for c in range(n):
+                                s = 0.0
+                                for j in range(m):
+                                    s += Nb[c, j] * y[j]
+                                q[c] += s
                     break
-                if nrm > max_err[b]:
-                    max_err[b] = nrm
-                length[b] += step
+                if it == max_newton:
+                    detail = nrm
+                    break
+                iters += 1
+                if use_aug:
+                    for i in range(m):
+                        for j in range(m):
+                            s = 0.0
+                            for c in range(n):
+                                s += J[i, c] * Nb[c, j]
+                            M[i, j] = s
+                else:
+                    for i in range(m):
+                        for j in range(m):
+                            s = 0.0
+                            for c in range(n):
+                                s += J[i, c] * J[j, c]
+                            M[i, j] = s
+                if not _solve_small(M, e, y, W, rw):
+                    singular = True
+                    break
+                if use_aug:
+                    for c in range(n):
+                        s = 0.0
+                        for j in range(m):
+                            s += Nb[c, j] * y[j]
+                        dq[c] = s
+                else:
+                    for c in range(n):
+                        s = 0.0
+                        for j in range(m):
+                            s += J[j, c] * y[j]
+                        dq[c] = s
+                for c in range(n):
+                    q[c] += xi * dq[c]
+            if not converged:
+                if singular:
+                    status = SINGULAR_AUG if use_aug else SINGULAR_J
+                    detail = 0.0
+                else:
+                    status = NO_CONVERGENCE
+                failed = k
+                break
+            step = 0.0
             for c in range(n):
-                path[b, k, c] = q[c]
-            # manipulability sqrt(det(J J^T)) (eq. 8) and the singularity measure
+                dd = q[c] - path_b[k - 1, c]
+                step += dd * dd
+            step = math.sqrt(step)
+            if step > jump_bound:
+                status = JUMP
+                failed = k
+                detail = step
+                break
+            if nrm > max_err:
+                max_err = nrm
+            length += step
+        for c in range(n):
+            path_b[k, c] = q[c]
+        # manipulability sqrt(det(J J^T)) (eq. 8) and the singularity measure
+        for i in range(m):
+            for j in range(m):
+                s = 0.0
+                for c in range(n):
+                    s += J[i, c] * J[j, c]
+                G[i, j] = s
+        manip = math.sqrt(max(_det_sym(G, W), 0.0))
+        if manip < min_manip:
+            min_manip = manip
+        if use_aug:
             for i in range(m):
                 for j in range(m):
                     s = 0.0
                     for c in range(n):
-                        s += J[i, c] * J[j, c]
+                        s += J[i, c] * Nb[c, j]
+                    M[i, j] = s
+            for i in range(m):
+                for j in range(m):
+                    s = 0.0
+                    for c in range(m):
+                        s += M[c, i] * M[c, j]
                     G[i, j] = s
-            manip = math.sqrt(max(_det_sym(G), 0.0))
-            if manip < min_manip[b]:
-                min_manip[b] = manip
-            if use_aug:
-                for i in range(m):
-                    for j in range(m):
-                        s = 0.0
-                        for c in range(n):
-                            s += J[i, c] * N[b, c, j]
-                        M[i, j] = s
-                for i in range(m):
-                    for j in range(m):
-                        s = 0.0
-                        for c in range(m):
-                            s += M[c, i] * M[c, j]
-                        G[i, j] = s
-            sv = math.sqrt(max(_lambda_min_sym(G), 0.0))
-            if sv < min_sv[b]:
-                min_sv[b] = sv
-            if sv < singular_tol:
-                status[b] = SINGULAR_AUG if use_aug else SINGULAR_J
-                failed[b] = k
-                detail[b] = sv
-                for c in range(n):
-                    path[b, k, c] = np.nan
-                break
-    return path, status, failed, detail, max_err, min_sv, min_manip, iters, length
+        sv = math.sqrt(max(_lambda_min_sym(G), 0.0))
+        if sv < min_sv:
+            min_sv = sv
+        if sv < singular_tol:
+            status = SINGULAR_AUG if use_aug else SINGULAR_J
+            failed = k
+            detail = sv
+            for c in range(n):
+                path_b[k, c] = np.nan
+            break
+    out[0] = status
+    out[1] = failed
+    out[2] = detail
+    out[3] = max_err
+    out[4] = min_sv
+    out[5] = min_manip
+    out[6] = iters
+    out[7] = length
+
+
+#: entries per parallel work item: small enough that a thread whose entries die early takes more
+_CHUNK = 8
+
+
+@nb.njit(cache=True, parallel=True)
+def track_chain(
+    chain, task, x, q0, N, P, Ppinv, use_aug, xi, tol, max_newton, jump_bound, singular_tol
+):  # pragma: no cover - compiled
+    """Track the samples ``x`` (S, d) from each ``q0[b]``; ``chain`` and ``task`` as :func:`kernel_model` gives
+    them; ``N`` (B, n, m) null(P) bases when ``use_aug``, ``P`` (B, r, n) the augmenting rows and ``Ppinv``
+    (B, n, r) their pseudo-inverse.
+
+    Returns path (B, S, n) (NaN after a failure), status (B,), failed sample (B,), detail (B,), largest task error
+    (B,), smallest singular measure (B,), smallest manipulability (B,), Newton iterations (B,), loop length (B,).
+    """
+    B, n = q0.shape
+    S = x.shape[0]
+    path = np.full((B, S, n), np.nan)
+    out = np.empty((B, 8))
+    chunks = (B + _CHUNK - 1) // _CHUNK
+    for t in nb.prange(chunks):
+        for b in range(t * _CHUNK, min(B, (t + 1) * _CHUNK)):
+            _track_one(
+                chain, task, x, q0[b], N[b], P[b], Ppinv[b], use_aug, xi, tol, max_newton, jump_bound,
+                singular_tol, path[b], out[b],
+            )  # fmt: skip
+    status = out[:, 0].astype(np.int64)
+    failed = out[:, 1].astype(np.int64)
+    iters = out[:, 6].astype(np.int64)
+    return path, status, failed, out[:, 2].copy(), out[:, 3].copy(), out[:, 4].copy(), out[:, 5].copy(), iters, out[
+        :, 7
+    ].copy()
+
+
+def track(
+    robot: Any,
+    x: FloatArray,
+    q0: FloatArray,
+    P: FloatArray | None,
+    N: FloatArray | None,
+    Ppinv: FloatArray | None,
+    *,
+    xi: float,
+    tol: float,
+    max_newton: int,
+    jump_bound: float,
+    singular_tol: float,
+) -> tuple[FloatArray, ...]:
+    """:func:`track_chain` for ``robot`` (a PlanarArm or a UrdfArm), entries ``q0`` (B, n); ``P`` (B, r, n) the
+    linear augmenting rows, ``N`` (B, n, m) a basis of null(P), ``Ppinv`` (B, n, r) (all ``None``: pseudo-inverse)."""
+    model = kernel_model(robot)
+    if model is None:
+        raise TypeError(f"no compiled tracker for {type(robot).__name__}")
+    chain, task = model
+    B, n = q0.shape
+    use_aug = P is not None
+    if not use_aug:
+        N = np.zeros((B, n, robot.m))
+        P = np.zeros((B, 1, n))
+        Ppinv = np.zeros((B, n, 1))
+    return compiled_call(
+        track_chain,
+        chain.arrays,
+        task,
+        np.ascontiguousarray(x, dtype=np.float64),
+        np.ascontiguousarray(q0, dtype=np.float64),
+        np.ascontiguousarray(N, dtype=np.float64),
+        np.ascontiguousarray(P, dtype=np.float64),
+        np.ascontiguousarray(Ppinv, dtype=np.float64),
+        use_aug,
+        float(xi),
+        float(tol),
+        int(max_newton),
+        float(jump_bound),
+        float(singular_tol),
+    )
 
 
 def warm_up() -> None:
     """Compile the kernels (cached on disk by numba after the first run)."""
-    a = np.ones(3)
+    from repik.robots.planar import PlanarArm
+
     x = np.array([[2.4, 0.5], [2.39, 0.55], [2.38, 0.6]])
-    q0 = np.zeros((1, 3))
-    N = np.zeros((1, 3, 2))
-    P = np.zeros((1, 1, 3))
-    track_planar(a, False, x, q0, N, P, np.zeros((1, 3, 1)), False, 1.0, 1e-10, 2, 0.5, 1e-6)
+    track(PlanarArm((1.0, 1.0, 1.0)), x, np.zeros((1, 3)), None, None, None, xi=1.0, tol=1e-10, max_newton=2,
+          jump_bound=0.5, singular_tol=1e-6)  # fmt: skip

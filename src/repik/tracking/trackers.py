@@ -33,11 +33,13 @@ CLOSURE_TOL = 1e-6
 
 
 def compiled_engine_applies(robot: Kinematics, fam: Any, hold_augmented: bool) -> bool:
-    """Whether the compiled kernels run this robot and family (planar arms, pseudo-inverse or linear)."""
+    """Whether the compiled kernel runs this robot and family (planar and URDF arms, pseudo-inverse or linear)."""
     from repik.families import LinearFamily
     from repik.robots.planar import PlanarArm
+    from repik.robots.urdf import UrdfArm
 
-    return type(robot) is PlanarArm and (fam is None or (type(fam) is LinearFamily and hold_augmented))
+    chain = type(robot) is PlanarArm or type(robot) is UrdfArm
+    return chain and (fam is None or (type(fam) is LinearFamily and hold_augmented))
 
 
 def run_tracker(
@@ -53,7 +55,7 @@ def run_tracker(
 
     ``augmentation=None`` is the pseudo-inverse step (eq. 4), otherwise the augmented step (eq. 5); ``pull`` the
     null-space predictor of the drift-compensated baseline (numpy engine). ``opts.engine``: ``"numba"``
-    (compiled: planar arms with the pseudo-inverse step or a linear augmentation), ``"numpy"`` (any robot and
+    (compiled: planar and URDF arms with the pseudo-inverse step or a linear augmentation), ``"numpy"`` (any robot and
     family) or ``"auto"`` (compiled where it applies).
     """
     batch_shape = q0.shape[:-1]
@@ -70,7 +72,9 @@ def run_tracker(
         coeffs = np.broadcast_to(augmentation.coefficients, batch_shape + shape).reshape(B, *shape)
     fast = pull is None and compiled_engine_applies(robot, fam, opts.hold_augmented)
     if opts.engine == "numba" and not fast:
-        raise InvalidArgumentError("engine", "the numba engine needs a PlanarArm and the pinv or linear tracker")
+        raise InvalidArgumentError(
+            "engine", "the numba engine needs a PlanarArm or a UrdfArm and the pinv or linear tracker"
+        )
     if fast and opts.engine != "numpy":
         path, status, failed, detail, max_err, min_sv, min_manip, iters, length = _run_compiled(
             robot, x, q0f, coeffs, opts
@@ -117,33 +121,25 @@ def run_tracker(
 def _run_compiled(
     robot: Kinematics, x: FloatArray, q0f: FloatArray, coeffs: FloatArray | None, opts: TrackerOptions
 ) -> tuple[Any, ...]:
-    """The compiled planar kernel; for a linear family ``P`` is constant and the step is ``N_P (J N_P)^-1 e``."""
+    """The compiled chain kernel; for a linear family ``P`` is constant and the step is ``N_P (J N_P)^-1 e``."""
     from repik.tracking import compiled
 
-    B, n = q0f.shape
-    a = np.asarray(robot.link_lengths, dtype=np.float64)  # type: ignore[attr-defined]
+    P = N = Ppinv = None
     if coeffs is not None:
         P = np.ascontiguousarray(coeffs, dtype=np.float64)
-        N = np.ascontiguousarray(restricted_null(P))
-        Ppinv = np.ascontiguousarray(np.linalg.pinv(P))
-    else:
-        N = np.zeros((B, n, robot.m))
-        P = np.zeros((B, 1, n))
-        Ppinv = np.zeros((B, n, 1))
-    return compiled.track_planar(
-        a,
-        robot.m == 3,
-        np.ascontiguousarray(x),
+        N, Ppinv = restricted_null(P), np.linalg.pinv(P)
+    return compiled.track(
+        robot,
+        x,
         q0f,
-        N,
         P,
+        N,
         Ppinv,
-        coeffs is not None,
-        opts.xi,
-        opts.tol,
-        opts.max_newton,
-        opts.jump_bound,
-        opts.singular_tol,
+        xi=opts.xi,
+        tol=opts.tol,
+        max_newton=opts.max_newton,
+        jump_bound=opts.jump_bound,
+        singular_tol=opts.singular_tol,
     )
 
 
