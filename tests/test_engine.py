@@ -66,3 +66,70 @@ def test_compiled_polar_factors_match_svd(r: int) -> None:
     R = procrustes(src, dst)  # large stacks go through the compiled kernel
     u, _, vh = np.linalg.svd(dst @ np.swapaxes(src, -1, -2))
     np.testing.assert_allclose(R, u @ vh, atol=1e-10)
+
+
+# -- serial chains from URDF -----------------------------------------------------------------------------
+def _panda(task: str, axes: str | None = None):  # type: ignore[no-untyped-def]
+    from repik import UrdfArm, packaged_urdf
+
+    return UrdfArm(packaged_urdf("panda"), "panda_link8", task=task, axes=axes)  # type: ignore[arg-type]
+
+
+def _panda_circle(arm, radius: float = 0.1):  # type: ignore[no-untyped-def]
+    """A circle of ``radius`` through the tip at the ready pose, normal z (constant orientation for a pose)."""
+    from repik import Circle3D
+
+    q0 = np.deg2rad([0.0, -45.0, 0.0, -135.0, 0.0, 90.0, 45.0])
+    T = arm.frame_pose(q0)
+    tip = T[:3, 3]
+    return q0, Circle3D(
+        center=tuple(tip - np.array([radius, 0.0, 0.0])),
+        normal=(0.0, 0.0, 1.0),
+        radius=radius,
+        orientation=T[:3, :3] if arm.task == "pose" else None,
+    )
+
+
+@pytest.mark.parametrize(("task", "axes"), [("position", None), ("pose", None), ("position", "xz")])
+def test_urdf_engines_agree(task: str, axes: str | None) -> None:
+    """Panda: position (m = 3), pose (m = 6, SO(3) log error) and an axes subset (m = 2): the compiled and the
+    numpy trackers give the same loops, pseudo-inverse and augmented (the full algorithm)."""
+    arm = _panda(task, axes)
+    q0, loop = _panda_circle(arm)
+    if axes == "xz":
+        loop = np.asarray(loop(np.linspace(0.0, 1.0, 121)))[:, [0, 2]]
+    rng = np.random.default_rng(7)
+    q = q0 + rng.normal(scale=0.02, size=(4, 7))  # projected onto x(0) by the trackers
+    a = track_pinv(arm, loop, q, engine="numba", points=120)
+    b = track_pinv(arm, loop, q, engine="numpy", points=120)
+    np.testing.assert_array_equal(a.status, b.status)
+    ok = np.asarray(a.ok)
+    assert ok.sum() >= 3
+    np.testing.assert_allclose(a.length[ok], b.length[ok], atol=1e-9)
+    np.testing.assert_allclose(a.path[ok], b.path[ok], atol=1e-9)
+    np.testing.assert_allclose(a.min_manipulability[ok], b.min_manipulability[ok], rtol=1e-9)
+    np.testing.assert_allclose(a.min_singular_value[ok], b.min_singular_value[ok], rtol=1e-8)
+    sa = solve_many(arm, loop, q[:2], engine="numba", points=120)
+    sb = solve_many(arm, loop, q[:2], engine="numpy", points=120)
+    np.testing.assert_array_equal(sa.status, sb.status)
+    assert np.all(sa.ok)
+    np.testing.assert_allclose(sa.length, sb.length, atol=1e-9)
+    np.testing.assert_allclose(sa.closure_deg, 0.0, atol=1e-9)
+    np.testing.assert_array_equal(sa.iterations, sb.iterations)
+
+
+def test_urdf_pose_rotation_error_near_a_half_turn() -> None:
+    """The compiled SO(3) log agrees with the numpy one on rotations close to a half turn (its other branch)."""
+    from repik.tracking import compiled
+
+    arm = _panda("pose")
+    rng = np.random.default_rng(8)
+    q = rng.uniform(-2.0, 2.0, (200, 7))
+    xt = arm.fk(q)
+    xc = arm.fk(q + rng.uniform(-3.0, 3.0, (200, 7)))
+    ref = arm.task_error(xt, xc)
+    model = compiled.kernel_model(arm)
+    assert model is not None
+    got = np.array([compiled.task_error_one(model[1], xt[i], xc[i]) for i in range(200)])
+    assert np.max(np.linalg.norm(ref[:, 3:], axis=-1)) > 3.0  # some errors are near a half turn
+    np.testing.assert_allclose(got, ref, atol=1e-9)

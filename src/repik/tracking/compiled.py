@@ -509,3 +509,17 @@ def warm_up() -> None:
     x = np.array([[2.4, 0.5], [2.39, 0.55], [2.38, 0.6]])
     track(PlanarArm((1.0, 1.0, 1.0)), x, np.zeros((1, 3)), None, None, None, xi=1.0, tol=1e-10, max_newton=2,
           jump_bound=0.5, singular_tol=1e-6)  # fmt: skip
+
+
+@nb.njit(cache=True)
+def _task_error_kernel(task, xt, xc):  # pragma: no cover - compiled
+    e = np.empty(task[4].shape[0])
+    _task_error(task, xt, xc, e)
+    return e
+
+
+def task_error_one(task: tuple[Any, ...], x_target: FloatArray, x: FloatArray) -> FloatArray:
+    """The kernels' Newton residual ``(m,)`` for one target and one value of the task coordinates (tests)."""
+    return compiled_call(
+        _task_error_kernel, task, np.ascontiguousarray(x_target, np.float64), np.ascontiguousarray(x, np.float64)
+    )
