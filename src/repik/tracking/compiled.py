@@ -13,7 +13,8 @@ For a linear family the augmenting rows ``P`` are constant, so the augmented ste
 is ``N_P (J N_P)^-1 e`` with ``N_P`` an orthonormal basis of null(P), computed once per fit: an m x m solve per
 Newton step. The same convergence test, jump bound and singularity measures as the numpy engine are used, so
 both give the same loops to rounding (checked in the tests). An entry stops costing work at the sample where it
-fails: its thread moves on to the next entry (dynamic scheduling over small chunks of the batch).
+fails: its thread moves on to the next entries (the batch is handed out in small chunks, not in one static share
+per thread).
 """
 
 from __future__ import annotations
@@ -72,11 +73,39 @@ def kernel_model(robot: Any) -> tuple[Chain, tuple[Any, ...]] | None:
     return chain, arrays
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, inline="always")
+def _planar_eval(trans, tip_t, pose, q, xk, J):  # pragma: no cover - compiled
+    """Closed form of eq. (40) for the planar chain: ``xk = (x, y[, q_1 + ... + q_n])`` and its Jacobian."""
+    n = q.shape[0]
+    th = 0.0
+    for i in range(n):
+        th += q[i]
+        J[0, i] = th  # the absolute angles, overwritten below
+    sx = 0.0
+    sy = 0.0
+    for i in range(n - 1, -1, -1):
+        ai = trans[i + 1, 0] if i + 1 < n else tip_t[0]
+        t = J[0, i]
+        sx += ai * math.sin(t)
+        sy += ai * math.cos(t)
+        J[0, i] = -sx
+        J[1, i] = sy
+        if pose:
+            J[2, i] = 1.0
+    xk[0] = sy
+    xk[1] = sx
+    if pose:
+        xk[2] = th
+
+
+@nb.njit(cache=True, inline="always")
 def _task_eval(chain, task, q, xk, J, origins, zs, p, R):  # pragma: no cover - compiled
     """Task coordinates ``xk`` (d,) and Jacobian ``J`` (m, n) at ``q``."""
     planar, revolute, rot, trans, axis, base_R, base_t, tip_R, tip_t = chain
     pos, mode, angle0, sign, rows = task
+    if planar:
+        _planar_eval(trans, tip_t, mode == ROT_ANGLE, q, xk, J)
+        return
     chain_state(planar, revolute, rot, trans, axis, base_R, base_t, tip_R, tip_t, q, origins, zs, p, R)
     jacobian_rows(revolute, origins, zs, p, rows, J)
     npos = pos.shape[0]
@@ -130,7 +159,7 @@ def _log3_error(xt, xc, off, e, eoff):  # pragma: no cover - compiled
         e[eoff + i] = sgn * theta * w[i] / nrm
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, inline="always")
 def _task_error(task, xt, xc, e):  # pragma: no cover - compiled
     """Newton residual ``e`` (m,) of the target ``xt`` (d,) at ``xc`` (d,); returns its 2-norm."""
     pos, mode, angle0, sign, rows = task
@@ -148,7 +177,7 @@ def _task_error(task, xt, xc, e):  # pragma: no cover - compiled
     return math.sqrt(nrm)
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, inline="always")
 def _solve_small(A, b, y, M, r):  # pragma: no cover - compiled
     """Gaussian elimination with partial pivoting for a small m x m system (work arrays ``M``, ``r``);
     returns False if singular."""
@@ -187,7 +216,7 @@ def _solve_small(A, b, y, M, r):  # pragma: no cover - compiled
     return True
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, inline="always")
 def _lambda_min_sym(G):  # pragma: no cover - compiled
     """Smallest eigenvalue of a small symmetric matrix."""
     m = G.shape[0]
@@ -201,7 +230,7 @@ def _lambda_min_sym(G):  # pragma: no cover - compiled
     return np.linalg.eigvalsh(G)[0]
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, inline="always")
 def _det_sym(G, M):  # pragma: no cover - compiled
     """Determinant of a small symmetric positive semi-definite matrix (work array ``M``)."""
     m = G.shape[0]
@@ -424,7 +453,8 @@ def _track_one(
     out[7] = length
 
 
-#: entries per parallel work item: small enough that a thread whose entries die early takes more
+#: entries per parallel work item (numba's parallel chunk size): a thread whose entries die early, or that the
+#: system holds back, takes the next chunk instead of idling at the end of a static share of the batch
 _CHUNK = 8
 
 
@@ -443,13 +473,11 @@ def track_chain(
     S = x.shape[0]
     path = np.full((B, S, n), np.nan)
     out = np.empty((B, 8))
-    chunks = (B + _CHUNK - 1) // _CHUNK
-    for t in nb.prange(chunks):
-        for b in range(t * _CHUNK, min(B, (t + 1) * _CHUNK)):
-            _track_one(
-                chain, task, x, q0[b], N[b], P[b], Ppinv[b], use_aug, xi, tol, max_newton, jump_bound,
-                singular_tol, path[b], out[b],
-            )  # fmt: skip
+    for b in nb.prange(B):
+        _track_one(
+            chain, task, x, q0[b], N[b], P[b], Ppinv[b], use_aug, xi, tol, max_newton, jump_bound, singular_tol,
+            path[b], out[b],
+        )  # fmt: skip
     status = out[:, 0].astype(np.int64)
     failed = out[:, 1].astype(np.int64)
     iters = out[:, 6].astype(np.int64)
@@ -484,6 +512,14 @@ def track(
         N = np.zeros((B, n, robot.m))
         P = np.zeros((B, 1, n))
         Ppinv = np.zeros((B, n, 1))
+    previous = nb.set_parallel_chunksize(_CHUNK)
+    try:
+        return _call(chain, task, x, q0, N, P, Ppinv, use_aug, xi, tol, max_newton, jump_bound, singular_tol)
+    finally:
+        nb.set_parallel_chunksize(previous)
+
+
+def _call(chain, task, x, q0, N, P, Ppinv, use_aug, xi, tol, max_newton, jump_bound, singular_tol):  # type: ignore[no-untyped-def]
     return compiled_call(
         track_chain,
         chain.arrays,
