@@ -109,7 +109,9 @@ def pink_cycle(arm: UrdfArm, q0: np.ndarray, loop: Circle3D, repeat: int = 3) ->
             target.translation = x[k]
             frame.set_target(target)
             for _ in range(200):
-                err = float(np.linalg.norm(configuration.get_transform_frame_to_world("panda_link8").translation - x[k]))
+                err = float(
+                    np.linalg.norm(configuration.get_transform_frame_to_world("panda_link8").translation - x[k])
+                )
                 if err < POINT_TOL:
                     break
                 v = pink.solve_ik(configuration, tasks, 1.0, solver="daqp")
@@ -239,8 +241,12 @@ def print_table(rec: dict[str, Any], console: Any) -> None:
         return f"{c['seconds'] * 1e3:.1f} ms, {c['length_deg']:.2f} deg, closure {c['closure_deg']:.1e} deg"
 
     ratio = pink["seconds"] / pos["repik_cycle_tol1e-6"]["seconds"]
-    table.add_row("repik cycle, each point to 1e-6 m", cyc(pos, "repik_cycle_tol1e-6"), cyc(pose, "repik_cycle_tol1e-6"), "")
-    table.add_row("repik cycle, to 1e-10 (default)", cyc(pos, "repik_cycle_tol1e-10"), cyc(pose, "repik_cycle_tol1e-10"), "")
+    table.add_row(
+        "repik cycle, each point to 1e-6 m", cyc(pos, "repik_cycle_tol1e-6"), cyc(pose, "repik_cycle_tol1e-6"), ""
+    )
+    table.add_row(
+        "repik cycle, to 1e-10 (default)", cyc(pos, "repik_cycle_tol1e-10"), cyc(pose, "repik_cycle_tol1e-10"), ""
+    )
     table.add_row(
         f"pink cycle (daqp {rec['versions']['daqp']}), to 1e-6 m",
         f"{pink['seconds'] * 1e3:.0f} ms, {pink['length_deg']:.2f} deg, closure {pink['closure_deg']:.1e} deg",
@@ -248,19 +254,33 @@ def print_table(rec: dict[str, Any], console: Any) -> None:
         "",
     )
     table.add_row("repik vs pink, one cycle", f"{ratio:.0f}x faster", "-", ">= 20x")
-    table.add_row("solve (full algorithm, one entry)", *(f"{r['solve']['seconds'] * 1e3:.0f} ms" for r in (pos, pose)), "<= 50 ms")
+    table.add_row(
+        "solve (full algorithm, one entry)", *(f"{r['solve']['seconds'] * 1e3:.0f} ms" for r in (pos, pose)), "<= 50 ms"
+    )
     table.add_row(
         f"solve_many, B = {pos['solve_many']['B']} manifold entries",
         *(f"{r['solve_many']['loops_per_s']:.0f} loops/s ({r['solve_many']['closed']} closed)" for r in (pos, pose)),
         ">= 200 loops/s",
     )
     if "search" in pos:
-        table.add_row("repik search, defaults, warm", *(f"{r['search']['seconds']:.1f} s" for r in (pos, pose)), "<= 10 s")
+        table.add_row(
+            "repik search, defaults, warm", *(f"{r['search']['seconds']:.1f} s" for r in (pos, pose)), "<= 10 s"
+        )
     sp = rec["second_process"]
-    table.add_row("second process: import + set-up, first solve", f"{sp['import_s']:.1f} s + {sp['first_solve_s']:.2f} s", "", "<= 3 s")
+    table.add_row(
+        "second process: import + set-up, first solve",
+        f"{sp['import_s']:.1f} s + {sp['first_solve_s']:.2f} s",
+        "",
+        "<= 3 s",
+    )
     if "cold_process" in rec:
         cp = rec["cold_process"]
-        table.add_row("cold process (empty cache): compile", f"{cp['import_s']:.1f} s + {cp['first_solve_s']:.1f} s", "", "printed")
+        table.add_row(
+            "cold process (empty cache): compile",
+            f"{cp['import_s']:.1f} s + {cp['first_solve_s']:.1f} s",
+            "",
+            "printed",
+        )
     console.print(table)
     v = rec["versions"]
     console.print("versions: " + ", ".join(f"{k} {val}" for k, val in v.items()))  # fmt: skip

@@ -32,7 +32,8 @@ SLIDER = """<?xml version="1.0"?>
   </joint>
   <joint name="r4" type="continuous"><parent link="l3"/><child link="l4"/>
     <origin xyz="0.2 0 0" rpy="-0.3 0.4 0.1"/><axis xyz="1 0 0"/></joint>
-  <joint name="t" type="fixed"><parent link="l4"/><child link="tool"/><origin xyz="0.15 0.05 0" rpy="0.1 0 0.2"/></joint>
+  <joint name="t" type="fixed"><parent link="l4"/><child link="tool"/>
+    <origin xyz="0.15 0.05 0" rpy="0.1 0 0.2"/></joint>
 </robot>
 """
 

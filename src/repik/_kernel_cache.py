@@ -2,13 +2,14 @@
 
 numba caches a ``cache=True`` kernel in the ``__pycache__`` folder next to its source file, else in a folder under
 the user's home; when neither is writable it refuses to define the kernel at import time. Import this module
-before ``numba`` (every kernel module of repik does) and the cache goes, in this order, to:
+before any kernel is defined (every kernel module of repik does; numba re-reads its configuration when it was
+imported first) and the cache goes, in this order, to:
 
 1. ``NUMBA_CACHE_DIR`` when set (numba's own variable, respected as it is);
 2. ``REPIK_CACHE_DIR`` when set;
 3. the package's own ``__pycache__`` folders when they are writable (numba's default, nothing changed);
 4. ``~/.cache/numba`` style user folder when the home directory is writable (numba's default fallback);
-5. otherwise a folder ``repik-numba-<uid>`` in the system's temporary directory, with one warning line.
+5. otherwise a folder ``repik-numba-<uid>`` in the system's temporary directory, said in one line on stderr.
 
 :func:`compiled_call` turns a numba compile error into :class:`KernelCompileError`, a one-line message.
 """
@@ -18,7 +19,6 @@ from __future__ import annotations
 import os
 import sys
 import tempfile
-import warnings
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any, TypeVar
@@ -70,12 +70,10 @@ def _configure() -> str | None:
     if folder is None:
         return os.environ.get("NUMBA_CACHE_DIR") or None
     os.environ["NUMBA_CACHE_DIR"] = folder
-    if why == "temporary":
-        warnings.warn(
-            f"repik: package folder and home not writable, compiled kernels cached in {folder} "
-            "(set REPIK_CACHE_DIR to choose)",
-            RuntimeWarning,
-            stacklevel=3,
+    if why == "temporary":  # one line on stderr, once per process
+        sys.stderr.write(
+            f"repik: package folder and home not writable; compiled kernels cached in {folder} "
+            "(set REPIK_CACHE_DIR to choose)\n"
         )
     if "numba" in sys.modules:  # numba read its configuration already: let it read the new folder
         from numba.core import config

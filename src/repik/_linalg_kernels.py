@@ -6,18 +6,26 @@ Used by :mod:`repik.nullspace` on the large stacks of the region fit, where nump
 from __future__ import annotations
 
 import math
-import os
-
-# OpenMP threads that spin while waiting cost ~60 ms per parallel call on a loaded machine (measured on the
-# 2-core CI machine with another process running); passive waiting costs nothing measurable on large batches.
-os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
 
 import numba as nb
 import numpy as np
 
+import repik._kernel_cache  # noqa: F401  (chooses numba's cache folder before any kernel is defined)
+from repik._kernel_cache import compiled_call
+
+
+def null_rows(J):  # type: ignore[no-untyped-def]
+    """Orthonormal rows spanning null(J) for a stack ``J`` (K, m, n), by Householder QR of ``J^T``."""
+    return compiled_call(_null_rows, J)
+
+
+def polar_factors(M):  # type: ignore[no-untyped-def]
+    """Orthogonal polar factors ``U V^T`` of a stack of small square matrices ``M`` (K, r, r)."""
+    return compiled_call(_polar_factors, M)
+
 
 @nb.njit(cache=True, parallel=True)
-def null_rows(J):  # pragma: no cover - compiled
+def _null_rows(J):  # pragma: no cover - compiled
     """Orthonormal rows spanning null(J) for a stack ``J`` (K, m, n), by Householder QR of ``J^T``."""
     K, m, n = J.shape
     r = n - m
@@ -91,7 +99,7 @@ def _inv3(X, Y):  # pragma: no cover - compiled
 
 
 @nb.njit(cache=True, parallel=True)
-def polar_factors(M):  # pragma: no cover - compiled
+def _polar_factors(M):  # pragma: no cover - compiled
     """Orthogonal polar factors ``U V^T`` of a stack of small square matrices ``M`` (K, r, r).
 
     2 x 2: closed form (a rotation or a reflection); 3 x 3: Higham's scaled Newton iteration

@@ -21,11 +21,11 @@ import functools
 import math
 from dataclasses import dataclass
 
-import repik._kernel_cache  # noqa: F401  (chooses numba's cache folder before any kernel is defined)
-
 import numba as nb
 import numpy as np
 from numpy.typing import NDArray
+
+import repik._kernel_cache  # noqa: F401  (chooses numba's cache folder before any kernel is defined)
 
 __all__ = ["Chain", "chain_states", "planar_chain"]
 

@@ -22,12 +22,11 @@ from __future__ import annotations
 import math
 from typing import Any
 
-import repik._kernel_cache  # noqa: F401  (chooses numba's cache folder before any kernel is defined)
-
 import numba as nb
 import numpy as np
 from numpy.typing import NDArray
 
+import repik._kernel_cache  # noqa: F401  (chooses numba's cache folder before any kernel is defined)
 from repik._kernel_cache import compiled_call
 from repik.robots.chain import Chain, chain_state, jacobian_rows, planar_chain
 
@@ -162,7 +161,8 @@ def _log3_error(xt, xc, off, e, eoff):  # pragma: no cover - compiled
 @nb.njit(cache=True, inline="always")
 def _task_error(task, xt, xc, e):  # pragma: no cover - compiled
     """Newton residual ``e`` (m,) of the target ``xt`` (d,) at ``xc`` (d,); returns its 2-norm."""
-    pos, mode, angle0, sign, rows = task
+    pos = task[0]
+    mode = task[1]
     npos = pos.shape[0]
     for i in range(npos):
         e[i] = xt[i] - xc[i]
@@ -481,9 +481,17 @@ def track_chain(
     status = out[:, 0].astype(np.int64)
     failed = out[:, 1].astype(np.int64)
     iters = out[:, 6].astype(np.int64)
-    return path, status, failed, out[:, 2].copy(), out[:, 3].copy(), out[:, 4].copy(), out[:, 5].copy(), iters, out[
-        :, 7
-    ].copy()
+    return (
+        path,
+        status,
+        failed,
+        out[:, 2].copy(),
+        out[:, 3].copy(),
+        out[:, 4].copy(),
+        out[:, 5].copy(),
+        iters,
+        out[:, 7].copy(),
+    )
 
 
 def track(
