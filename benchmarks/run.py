@@ -5,6 +5,11 @@ the pseudo-inverse tracker alone, for n = 3, 4, 5 and B = 1, 100, 2000 entry con
 on the self-motion manifold of x(0), circle (1.5, 0.5), R = 0.9, seed 0); the reference implementation of
 benchmarks/reference.py on the same entries, with the check that both give the same lengths and the speed
 ratio; ``optimal_loop`` for n = 5; and the peak memory of a B = 10,000 run (in a subprocess).
+
+Then the row of entries drawn uniformly in joint space and projected onto x(0) (n = 5, B = 2,000; the same
+entries as the table's, about half of which fail), with the time of the failing and the closing entries apart;
+and the "serial chains" table of benchmarks/serial_chains.py (example-robot-data's Panda, pink in the same run),
+when the ``bench`` extra is installed.
 """
 
 from __future__ import annotations
@@ -72,10 +77,36 @@ print(len(q), resource.getrusage(resource.RUSAGE_SELF).ru_maxrss, before, int(r.
     return int(out[0]), int(out[1]) / 1024.0, int(out[2]) / 1024.0, int(out[3])
 
 
+def uniform_entries_row(console: Console, B: int) -> dict[str, float]:
+    """n = 5: entries drawn uniformly in joint space, projected onto x(0); loops/s of all, of those that fail
+    and of those that close (each subset run alone): a failing entry must cost no more than a closing one."""
+    arm = PlanarArm((1.0,) * 5)
+    q = entries(5, B)
+    t_all, res = timed(solve_many, arm, LOOP, q, repeat=3)
+    ok = np.asarray(res.ok)
+    t_ok, _ = timed(solve_many, arm, LOOP, q[ok], repeat=3)
+    t_bad, _ = timed(solve_many, arm, LOOP, q[~ok], repeat=3)
+    row = {
+        "B": len(q),
+        "loops_per_s": len(q) / t_all,
+        "failed": int((~ok).sum()),
+        "failed_ms_per_entry": 1e3 * t_bad / max(int((~ok).sum()), 1),
+        "closed_ms_per_entry": 1e3 * t_ok / max(int(ok.sum()), 1),
+    }
+    console.print(
+        f"uniform joint-space entries projected onto x(0), n = 5, B = {row['B']}: {row['loops_per_s']:.0f} loops/s "
+        f"(target 1,500); {row['failed']} fail, {row['failed_ms_per_entry']:.3f} ms per failing entry against "
+        f"{row['closed_ms_per_entry']:.3f} ms per closed one"
+    )
+    return row
+
+
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("--quick", action="store_true", help="smaller batches (a smoke run)")
     parser.add_argument("--json", type=Path, help="also write the numbers to this JSON file")
+    parser.add_argument("--no-serial", action="store_true", help="skip the serial-chains (Panda, pink) table")
+    parser.add_argument("--no-cold", action="store_true", help="skip the cold-compile process of that table")
     args = parser.parse_args()
     sizes = [1, 100] if args.quick else [1, 100, 2000]
     ref_count = 3 if args.quick else 8
@@ -149,6 +180,16 @@ def main() -> int:
         console.print(f"optimal_loop, n = 5, 180 samples: {t_opt:.2f} s, length {opt.length_deg:.2f} deg")
         record["optimal_loop_seconds"] = t_opt
         record["optimal_loop_length_deg"] = opt.length_deg
+    record["uniform_entries"] = uniform_entries_row(console, 200 if args.quick else 2000)
+    if not args.no_serial:
+        import serial_chains
+
+        if serial_chains.panda_urdf() is None:
+            console.print("serial chains: example-robot-data is not installed (pip install 'repik[bench]'); skipped")
+        else:
+            chains = serial_chains.run(quick=args.quick, cold=not args.no_cold)
+            serial_chains.print_table(chains, console)
+            record["serial_chains"] = chains
     if not args.quick:
         count, peak, before, ok = peak_memory_subprocess(10_000)
         console.print(
