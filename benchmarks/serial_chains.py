@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import importlib.metadata
 import os
+import resource
 import subprocess
 import sys
 import tempfile
@@ -64,12 +65,20 @@ def workload(task: str = "position") -> tuple[UrdfArm, np.ndarray, Circle3D]:
     return arm, q0, loop
 
 
+#: CPU seconds (all threads of this process) of the last best_time's best run: on a machine shared with other
+#: work, wall time over CPU time shows how much of the cores the run had
+LAST_CPU = [0.0]
+
+
 def best_time(fn: Any, repeat: int) -> tuple[float, Any]:
+    """Best wall time of ``repeat`` runs of ``fn()`` and its result; its CPU time in ``LAST_CPU[0]``."""
     best, out = np.inf, None
     for _ in range(repeat):
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         out = fn()
-        best = min(best, time.perf_counter() - t0)
+        wall, cpu = time.perf_counter() - t0, time.process_time() - c0
+        if wall < best:
+            best, LAST_CPU[0] = wall, cpu
     return best, out
 
 
@@ -78,6 +87,7 @@ def repik_cycle(arm: UrdfArm, q0: np.ndarray, loop: Circle3D, tol: float, repeat
     t, r = best_time(lambda: track_augmented(arm, loop, q0, aug, points=POINTS, tol=tol), repeat)
     return {
         "seconds": t,
+        "cpu_seconds": LAST_CPU[0],
         "status": str(r.status),
         "length_deg": float(np.rad2deg(r.length)),
         "closure_deg": float(r.closure_deg),
@@ -129,6 +139,7 @@ def pink_cycle(arm: UrdfArm, q0: np.ndarray, loop: Circle3D, repeat: int = 3) ->
 
     t, out = best_time(run, repeat)
     out["seconds"] = t
+    out["cpu_seconds"] = LAST_CPU[0]
     return out
 
 
@@ -159,8 +170,11 @@ def search_seconds(task: str) -> tuple[float, str]:
         rpy = np.rad2deg(_rpy(arm.frame_pose(np.deg2rad(Q0_DEG))[:3, :3]))
         cmd += ["--task", "pose", "--rpy", ",".join(f"{v:.9f}" for v in rpy)]
     t0 = time.perf_counter()
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
     proc = subprocess.run(cmd, capture_output=True, text=True, env=os.environ.copy())
     seconds = time.perf_counter() - t0
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    LAST_CPU[0] = (after.ru_utime + after.ru_stime) - (before.ru_utime + before.ru_stime)
     last = (proc.stdout.strip().splitlines() or [proc.stderr.strip()])[-1] if proc.returncode == 0 else proc.stderr
     return seconds, last.strip()[:100]
 
@@ -200,7 +214,7 @@ def first_call_seconds(cache_dir: str | None) -> tuple[float, float]:
 
 def run(*, quick: bool = False, cold: bool = True) -> dict[str, Any]:
     """Every figure of the serial-chains table, as a dict (seconds, loops/s, lengths in degrees)."""
-    rec: dict[str, Any] = {"versions": versions()}
+    rec: dict[str, Any] = {"versions": versions(), "load_average_before": os.getloadavg()[0]}
     for task in ("position", "pose"):
         arm, q0, loop = workload(task)
         solve(arm, loop, q0, points=36)  # load (or compile) the kernels outside the timed rows
@@ -210,17 +224,30 @@ def run(*, quick: bool = False, cold: bool = True) -> dict[str, Any]:
         if task == "position":
             row["pink_cycle"] = pink_cycle(arm, q0, loop, repeat=1 if quick else 3)
         t, s = best_time(lambda arm=arm, q0=q0, loop=loop: solve(arm, loop, q0), 3)
-        row["solve"] = {"seconds": t, "status": s.status, "length_deg": s.length_deg, "iterations": s.iterations}
+        row["solve"] = {
+            "seconds": t,
+            "cpu_seconds": LAST_CPU[0],
+            "status": s.status,
+            "length_deg": s.length_deg,
+            "iterations": s.iterations,
+        }
         B = 32 if quick else 256
         q = manifold_entries(arm, loop, B)
         t, res = best_time(lambda arm=arm, q=q, loop=loop: solve_many(arm, loop, q), 1)
-        row["solve_many"] = {"B": len(q), "seconds": t, "loops_per_s": len(q) / t, "closed": int(res.ok.sum())}
+        row["solve_many"] = {
+            "B": len(q),
+            "seconds": t,
+            "cpu_seconds": LAST_CPU[0],
+            "loops_per_s": len(q) / t,
+            "closed": int(res.ok.sum()),
+        }
         if not quick:
             search_seconds(task)  # warm: the first run may still load the CLI's kernels
             t, last = search_seconds(task)
-            row["search"] = {"seconds": t, "last_line": last}
+            row["search"] = {"seconds": t, "cpu_seconds": LAST_CPU[0], "last_line": last}
         rec[task] = row
     rec["second_process"] = dict(zip(("import_s", "first_solve_s"), first_call_seconds(None), strict=True))
+    rec["load_average_after"] = os.getloadavg()[0]
     if cold:
         with tempfile.TemporaryDirectory(prefix="repik-cold-") as tmp:
             rec["cold_process"] = dict(zip(("import_s", "first_solve_s"), first_call_seconds(tmp), strict=True))
@@ -238,7 +265,10 @@ def print_table(rec: dict[str, Any], console: Any) -> None:
 
     def cyc(row: dict[str, Any], key: str) -> str:
         c = row[key]
-        return f"{c['seconds'] * 1e3:.1f} ms, {c['length_deg']:.2f} deg, closure {c['closure_deg']:.1e} deg"
+        return (
+            f"{c['seconds'] * 1e3:.1f} ms (cpu {c['cpu_seconds'] * 1e3:.1f}), {c['length_deg']:.2f} deg, "
+            f"closure {c['closure_deg']:.1e} deg"
+        )
 
     ratio = pink["seconds"] / pos["repik_cycle_tol1e-6"]["seconds"]
     table.add_row(
@@ -249,22 +279,32 @@ def print_table(rec: dict[str, Any], console: Any) -> None:
     )
     table.add_row(
         f"pink cycle (daqp {rec['versions']['daqp']}), to 1e-6 m",
-        f"{pink['seconds'] * 1e3:.0f} ms, {pink['length_deg']:.2f} deg, closure {pink['closure_deg']:.1e} deg",
+        f"{pink['seconds'] * 1e3:.0f} ms (cpu {pink['cpu_seconds'] * 1e3:.0f}), {pink['length_deg']:.2f} deg, "
+        f"closure {pink['closure_deg']:.1e} deg",
         "-",
         "",
     )
-    table.add_row("repik vs pink, one cycle", f"{ratio:.0f}x faster", "-", ">= 20x")
+    cpu_ratio = pink["cpu_seconds"] / max(pos["repik_cycle_tol1e-6"]["cpu_seconds"], 1e-9)
+    table.add_row("repik vs pink, one cycle", f"{ratio:.0f}x faster (cpu {cpu_ratio:.0f}x)", "-", ">= 20x")
     table.add_row(
-        "solve (full algorithm, one entry)", *(f"{r['solve']['seconds'] * 1e3:.0f} ms" for r in (pos, pose)), "<= 50 ms"
+        "solve (full algorithm, one entry)",
+        *(f"{r['solve']['seconds'] * 1e3:.0f} ms (cpu {r['solve']['cpu_seconds'] * 1e3:.0f})" for r in (pos, pose)),
+        "<= 50 ms",
     )
     table.add_row(
         f"solve_many, B = {pos['solve_many']['B']} manifold entries",
-        *(f"{r['solve_many']['loops_per_s']:.0f} loops/s ({r['solve_many']['closed']} closed)" for r in (pos, pose)),
+        *(
+            f"{r['solve_many']['loops_per_s']:.0f} loops/s, cpu {r['solve_many']['cpu_seconds']:.2f} s "
+            f"({r['solve_many']['closed']} closed)"
+            for r in (pos, pose)
+        ),
         ">= 200 loops/s",
     )
     if "search" in pos:
         table.add_row(
-            "repik search, defaults, warm", *(f"{r['search']['seconds']:.1f} s" for r in (pos, pose)), "<= 10 s"
+            "repik search, defaults, warm",
+            *(f"{r['search']['seconds']:.1f} s (cpu {r['search']['cpu_seconds']:.1f} s)" for r in (pos, pose)),
+            "<= 10 s",
         )
     sp = rec["second_process"]
     table.add_row(
@@ -282,6 +322,10 @@ def print_table(rec: dict[str, Any], console: Any) -> None:
             "printed",
         )
     console.print(table)
+    console.print(
+        f"load average (1 min) {rec['load_average_before']:.1f} before, {rec['load_average_after']:.1f} after, "
+        f"{os.cpu_count()} cores: wall times above the cpu times mean the cores were shared with other work"
+    )
     v = rec["versions"]
     console.print("versions: " + ", ".join(f"{k} {val}" for k, val in v.items()))  # fmt: skip
 

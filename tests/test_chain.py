@@ -94,6 +94,14 @@ def test_compiled_chain_matches_pinocchio(name: str) -> None:
     _check_against_pinocchio(arm, q)
 
 
+@settings(max_examples=60, deadline=None)
+@given(arrays(np.float64, (4,), elements=st.floats(-6.0, 6.0)))
+def test_compiled_chain_matches_pinocchio_on_any_configuration(q: np.ndarray) -> None:
+    """Revolute, prismatic and continuous joints, a base frame: any q, within 1e-12 of Pinocchio."""
+    arm = _arms()["slider_base"]
+    _check_against_pinocchio(arm, q[None, :])
+
+
 def test_compiled_chain_matches_pinocchio_on_example_robot_data_panda() -> None:
     arm = UrdfArm(_erd_panda(), "panda_link8", task="pose")
     q = np.random.default_rng(4).uniform(-2.5, 2.5, (40, arm.n))

@@ -98,11 +98,52 @@ def _inv3(X, Y):  # pragma: no cover - compiled
     return det
 
 
+@nb.njit(cache=True)
+def _inv_small(X, Y, W):  # pragma: no cover - compiled
+    """``Y = X^-1`` by Gauss-Jordan elimination with partial pivoting (``W`` a work array); returns det(X), 0.0
+    when X is singular."""
+    r = X.shape[0]
+    for i in range(r):
+        for j in range(r):
+            W[i, j] = X[i, j]
+            Y[i, j] = 1.0 if i == j else 0.0
+    det = 1.0
+    for c in range(r):
+        p = c
+        for i in range(c + 1, r):
+            if abs(W[i, c]) > abs(W[p, c]):
+                p = i
+        if W[p, c] == 0.0:
+            return 0.0
+        if p != c:
+            det = -det
+            for j in range(r):
+                t = W[c, j]
+                W[c, j] = W[p, j]
+                W[p, j] = t
+                t = Y[c, j]
+                Y[c, j] = Y[p, j]
+                Y[p, j] = t
+        piv = W[c, c]
+        det *= piv
+        for j in range(r):
+            W[c, j] /= piv
+            Y[c, j] /= piv
+        for i in range(r):
+            if i != c:
+                f = W[i, c]
+                if f != 0.0:
+                    for j in range(r):
+                        W[i, j] -= f * W[c, j]
+                        Y[i, j] -= f * Y[c, j]
+    return det
+
+
 @nb.njit(cache=True, parallel=True)
 def _polar_factors(M):  # pragma: no cover - compiled
     """Orthogonal polar factors ``U V^T`` of a stack of small square matrices ``M`` (K, r, r).
 
-    2 x 2: closed form (a rotation or a reflection); 3 x 3: Higham's scaled Newton iteration
+    2 x 2: closed form (a rotation or a reflection); 3 x 3 and larger: Higham's scaled Newton iteration
     ``X <- (g X + X^-T / g) / 2``; an ill-conditioned matrix falls back to the SVD.
     """
     K, r, _ = M.shape
@@ -120,32 +161,33 @@ def _polar_factors(M):  # pragma: no cover - compiled
                 out[k, 0, 0], out[k, 0, 1], out[k, 1, 0], out[k, 1, 1] = ct, st, st, -ct
             continue
         done = False
-        if r == 3:
+        if r >= 3:
             X = M[k].copy()
-            Y = np.empty((3, 3))
+            Y = np.empty((r, r))
+            W = np.empty((r, r))
             scale = 0.0
-            for i in range(3):
-                for j in range(3):
+            for i in range(r):
+                for j in range(r):
                     scale += X[i, j] * X[i, j]
             if scale > 0.0:
                 for _it in range(40):
-                    det = _inv3(X, Y)
+                    det = _inv3(X, Y) if r == 3 else _inv_small(X, Y, W)
                     nx = 0.0
                     ny = 0.0
-                    for i in range(3):
-                        for j in range(3):
+                    for i in range(r):
+                        for j in range(r):
                             nx += X[i, j] * X[i, j]
                             ny += Y[i, j] * Y[i, j]
-                    if abs(det) < 1e-10 * nx**1.5 or ny == 0.0:
+                    if abs(det) < 1e-10 * nx ** (0.5 * r) or ny == 0.0:
                         break
                     g = math.sqrt(math.sqrt(ny / nx))
                     diff = 0.0
-                    for i in range(3):
-                        for j in range(3):
+                    for i in range(r):
+                        for j in range(r):
                             v = 0.5 * (g * X[i, j] + Y[j, i] / g)
                             diff += (v - X[i, j]) ** 2
                             X[i, j] = v
-                    if diff < 1e-28 * 3.0:
+                    if diff < 1e-28 * r:
                         done = True
                         break
             if done:

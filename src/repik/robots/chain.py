@@ -98,10 +98,10 @@ def planar_chain(link_lengths: FloatArray) -> Chain:
 
 @nb.njit(cache=True)
 def chain_state(
-    planar, revolute, rot, trans, axis, base_R, base_t, tip_R, tip_t, q, origins, zs, p, R
+    planar, revolute, rot, trans, axis, base_R, base_t, tip_R, tip_t, q, origins, zs, p, R, T, E
 ):  # pragma: no cover - compiled
     """Joint origins ``origins`` (n, 3), axes ``zs`` (n, 3), tip position ``p`` (3,) and rotation ``R`` (3, 3) of
-    one configuration ``q`` (n,), written in place (base frame)."""
+    one configuration ``q`` (n,), written in place (base frame); ``T``, ``E`` (3, 3) work arrays."""
     n = q.shape[0]
     if planar:
         th = 0.0
@@ -137,8 +137,6 @@ def chain_state(
         p[a] = base_t[a]
         for b in range(3):
             R[a, b] = base_R[a, b]
-    T = np.empty((3, 3))
-    E = np.empty((3, 3))
     for i in range(n):
         # p += R t_i; R = R M_i
         for a in range(3):
@@ -215,9 +213,12 @@ def _make_batch(parallel: bool):  # type: ignore[no-untyped-def]
         R = np.empty((B, 3, 3))
         J = np.empty((B, rows.shape[0], n) if want_jac else (0, rows.shape[0], n))
         for b in nb.prange(B):
+            T = np.empty((3, 3))
+            E = np.empty((3, 3))
             chain_state(
-                planar, revolute, rot, trans, axis, base_R, base_t, tip_R, tip_t, Q[b], origins[b], zs[b], p[b], R[b]
-            )
+                planar, revolute, rot, trans, axis, base_R, base_t, tip_R, tip_t, Q[b], origins[b], zs[b], p[b],
+                R[b], T, E,
+            )  # fmt: skip
             if want_jac:
                 jacobian_rows(revolute, origins[b], zs[b], p[b], rows, J[b])
         return origins, zs, p, R, J

@@ -98,14 +98,14 @@ def _planar_eval(trans, tip_t, pose, q, xk, J):  # pragma: no cover - compiled
 
 
 @nb.njit(cache=True, inline="always")
-def _task_eval(chain, task, q, xk, J, origins, zs, p, R):  # pragma: no cover - compiled
+def _task_eval(chain, task, q, xk, J, origins, zs, p, R, T, E):  # pragma: no cover - compiled
     """Task coordinates ``xk`` (d,) and Jacobian ``J`` (m, n) at ``q``."""
     planar, revolute, rot, trans, axis, base_R, base_t, tip_R, tip_t = chain
     pos, mode, angle0, sign, rows = task
     if planar:
         _planar_eval(trans, tip_t, mode == ROT_ANGLE, q, xk, J)
         return
-    chain_state(planar, revolute, rot, trans, axis, base_R, base_t, tip_R, tip_t, q, origins, zs, p, R)
+    chain_state(planar, revolute, rot, trans, axis, base_R, base_t, tip_R, tip_t, q, origins, zs, p, R, T, E)
     jacobian_rows(revolute, origins, zs, p, rows, J)
     npos = pos.shape[0]
     for i in range(npos):
@@ -122,9 +122,9 @@ def _task_eval(chain, task, q, xk, J, origins, zs, p, R):  # pragma: no cover - 
 
 
 @nb.njit(cache=True)
-def _log3_error(xt, xc, off, e, eoff):  # pragma: no cover - compiled
-    """``log3(R_t R_c^T)`` of the rotations stored row by row at ``xt[off:]``, ``xc[off:]``, into ``e[eoff:]``."""
-    M = np.empty((3, 3))
+def _log3_error(xt, xc, off, e, eoff, M):  # pragma: no cover - compiled
+    """``log3(R_t R_c^T)`` of the rotations stored row by row at ``xt[off:]``, ``xc[off:]``, into ``e[eoff:]``
+    (``M`` a (3, 3) work array)."""
     for a in range(3):
         for b in range(3):
             s = 0.0
@@ -148,19 +148,21 @@ def _log3_error(xt, xc, off, e, eoff):  # pragma: no cover - compiled
     for i in range(1, 3):
         if M[i, i] > M[k, k]:
             k = i
-    w = np.empty(3)
-    for i in range(3):
-        w[i] = 0.5 * (M[i, k] + M[k, i]) - (c if i == k else 0.0)
-    nrm = math.sqrt(w[0] * w[0] + w[1] * w[1] + w[2] * w[2])
-    dot = w[0] * vx + w[1] * vy + w[2] * vz
-    sgn = -1.0 if dot < 0.0 else 1.0
-    for i in range(3):
-        e[eoff + i] = sgn * theta * w[i] / nrm
+    w0 = 0.5 * (M[0, k] + M[k, 0]) - (c if k == 0 else 0.0)
+    w1 = 0.5 * (M[1, k] + M[k, 1]) - (c if k == 1 else 0.0)
+    w2 = 0.5 * (M[2, k] + M[k, 2]) - (c if k == 2 else 0.0)
+    nrm = math.sqrt(w0 * w0 + w1 * w1 + w2 * w2)
+    sgn = -1.0 if w0 * vx + w1 * vy + w2 * vz < 0.0 else 1.0
+    f = sgn * theta / nrm
+    e[eoff] = f * w0
+    e[eoff + 1] = f * w1
+    e[eoff + 2] = f * w2
 
 
 @nb.njit(cache=True, inline="always")
-def _task_error(task, xt, xc, e):  # pragma: no cover - compiled
-    """Newton residual ``e`` (m,) of the target ``xt`` (d,) at ``xc`` (d,); returns its 2-norm."""
+def _task_error(task, xt, xc, e, M):  # pragma: no cover - compiled
+    """Newton residual ``e`` (m,) of the target ``xt`` (d,) at ``xc`` (d,); returns its 2-norm (``M`` a (3, 3)
+    work array)."""
     pos = task[0]
     mode = task[1]
     npos = pos.shape[0]
@@ -170,7 +172,7 @@ def _task_error(task, xt, xc, e):  # pragma: no cover - compiled
         d = xt[npos] - xc[npos]
         e[npos] = (d + math.pi) % (2.0 * math.pi) - math.pi
     elif mode == ROT_FULL:
-        _log3_error(xt, xc, npos, e, npos)
+        _log3_error(xt, xc, npos, e, npos, M)
     nrm = 0.0
     for i in range(e.shape[0]):
         nrm += e[i] * e[i]
@@ -227,6 +229,27 @@ def _lambda_min_sym(G):  # pragma: no cover - compiled
         det = G[0, 0] * G[1, 1] - G[0, 1] * G[1, 0]
         disc = max(tr * tr * 0.25 - det, 0.0)
         return tr * 0.5 - math.sqrt(disc)
+    if m == 3:
+        # closed form (trigonometric solution of the characteristic cubic): no LAPACK call per sample
+        p1 = G[0, 1] * G[0, 1] + G[0, 2] * G[0, 2] + G[1, 2] * G[1, 2]
+        q = (G[0, 0] + G[1, 1] + G[2, 2]) / 3.0
+        d0 = G[0, 0] - q
+        d1 = G[1, 1] - q
+        d2 = G[2, 2] - q
+        p2 = d0 * d0 + d1 * d1 + d2 * d2 + 2.0 * p1
+        if p2 == 0.0:
+            return q
+        pp = math.sqrt(p2 / 6.0)
+        b00 = d0 / pp
+        b11 = d1 / pp
+        b22 = d2 / pp
+        b01 = G[0, 1] / pp
+        b02 = G[0, 2] / pp
+        b12 = G[1, 2] / pp
+        r = 0.5 * (b00 * (b11 * b22 - b12 * b12) - b01 * (b01 * b22 - b12 * b02) + b02 * (b01 * b12 - b11 * b02))
+        r = min(max(r, -1.0), 1.0)
+        phi = math.acos(r) / 3.0
+        return q + 2.0 * pp * math.cos(phi + 2.0 * math.pi / 3.0)
     return np.linalg.eigvalsh(G)[0]
 
 
@@ -301,12 +324,14 @@ def _track_one(
     zs = np.empty((n, 3))
     p = np.empty(3)
     R = np.empty((3, 3))
+    T = np.empty((3, 3))
+    E = np.empty((3, 3))
     r = Pb.shape[0]
     w = np.empty(max(r, 1))
     nrm = 0.0
     for k in range(S):
         if k == 0:
-            _task_eval(chain, task, q, xk, J, origins, zs, p, R)
+            _task_eval(chain, task, q, xk, J, origins, zs, p, R, T, E)
         else:
             if use_aug and k >= 3:
                 # quadratic extrapolation of the three previous samples: the augmented solution is locally
@@ -332,8 +357,8 @@ def _track_one(
             singular = False
             xt = x[k]
             for it in range(max_newton + 1):
-                _task_eval(chain, task, q, xk, J, origins, zs, p, R)
-                nrm = _task_error(task, xt, xk, e)
+                _task_eval(chain, task, q, xk, J, origins, zs, p, R, T, E)
+                nrm = _task_error(task, xt, xk, e, T)
                 if nrm < tol:
                     converged = True
                     if use_aug and nrm > 0.0:
@@ -558,7 +583,7 @@ def warm_up() -> None:
 @nb.njit(cache=True)
 def _task_error_kernel(task, xt, xc):  # pragma: no cover - compiled
     e = np.empty(task[4].shape[0])
-    _task_error(task, xt, xc, e)
+    _task_error(task, xt, xc, e, np.empty((3, 3)))
     return e
 
 
