@@ -219,8 +219,8 @@ def _solve_small(A, b, y, M, r):  # pragma: no cover - compiled
 
 
 @nb.njit(cache=True, inline="always")
-def _lambda_min_sym(G):  # pragma: no cover - compiled
-    """Smallest eigenvalue of a small symmetric matrix."""
+def _lambda_min_sym(G, W):  # pragma: no cover - compiled
+    """Smallest eigenvalue of a small symmetric matrix (``W`` a work array of its size)."""
     m = G.shape[0]
     if m == 1:
         return G[0, 0]
@@ -250,7 +250,49 @@ def _lambda_min_sym(G):  # pragma: no cover - compiled
         r = min(max(r, -1.0), 1.0)
         phi = math.acos(r) / 3.0
         return q + 2.0 * pp * math.cos(phi + 2.0 * math.pi / 3.0)
-    return np.linalg.eigvalsh(G)[0]
+    # cyclic Jacobi rotations (m > 3): converges quadratically, no LAPACK call and no allocation per sample
+    scale = 0.0
+    for i in range(m):
+        for j in range(m):
+            W[i, j] = G[i, j]
+            scale += G[i, j] * G[i, j]
+    for _sweep in range(60):
+        off = 0.0
+        for i in range(m):
+            for j in range(i + 1, m):
+                off += W[i, j] * W[i, j]
+        if off <= 1e-32 * scale:
+            break
+        for i in range(m):
+            for j in range(i + 1, m):
+                apq = W[i, j]
+                if apq == 0.0:
+                    continue
+                theta = (W[j, j] - W[i, i]) / (2.0 * apq)
+                if abs(theta) > 1e150:
+                    t = 0.5 / theta
+                else:
+                    t = 1.0 / (abs(theta) + math.sqrt(theta * theta + 1.0))
+                    if theta < 0.0:
+                        t = -t
+                c = 1.0 / math.sqrt(t * t + 1.0)
+                sn = t * c
+                W[i, i] -= t * apq
+                W[j, j] += t * apq
+                W[i, j] = 0.0
+                W[j, i] = 0.0
+                for k in range(m):
+                    if k != i and k != j:
+                        aki = W[k, i]
+                        akj = W[k, j]
+                        W[k, i] = c * aki - sn * akj
+                        W[i, k] = W[k, i]
+                        W[k, j] = sn * aki + c * akj
+                        W[j, k] = W[k, j]
+    lo = W[0, 0]
+    for i in range(1, m):
+        lo = min(lo, W[i, i])
+    return lo
 
 
 @nb.njit(cache=True, inline="always")
@@ -458,7 +500,7 @@ def _track_one(
                     for c in range(m):
                         s += M[c, i] * M[c, j]
                     G[i, j] = s
-        sv = math.sqrt(max(_lambda_min_sym(G), 0.0))
+        sv = math.sqrt(max(_lambda_min_sym(G, W), 0.0))
         if sv < min_sv:
             min_sv = sv
         if sv < singular_tol:
