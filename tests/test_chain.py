@@ -97,9 +97,11 @@ def test_compiled_chain_matches_pinocchio(name: str) -> None:
 @settings(max_examples=60, deadline=None)
 @given(arrays(np.float64, (4,), elements=st.floats(-6.0, 6.0)))
 def test_compiled_chain_matches_pinocchio_on_any_configuration(q: np.ndarray) -> None:
-    """Revolute, prismatic and continuous joints, a base frame: any q, within 1e-12 of Pinocchio."""
-    arm = _arms()["slider_base"]
-    _check_against_pinocchio(arm, q[None, :])
+    """Revolute, prismatic and continuous joints, with and without a base frame: any q, within 1e-12 of
+    Pinocchio (the chain from the base frame l1 has the last three joints)."""
+    arms = _arms()
+    _check_against_pinocchio(arms["slider"], q[None, :])
+    _check_against_pinocchio(arms["slider_base"], q[None, 1:])
 
 
 def test_compiled_chain_matches_pinocchio_on_example_robot_data_panda() -> None:
