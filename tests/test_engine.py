@@ -133,3 +133,23 @@ def test_urdf_pose_rotation_error_near_a_half_turn() -> None:
     got = np.array([compiled.task_error_one(model[1], xt[i], xc[i]) for i in range(200)])
     assert np.max(np.linalg.norm(ref[:, 3:], axis=-1)) > 3.0  # some errors are near a half turn
     np.testing.assert_allclose(got, ref, atol=1e-9)
+
+
+@pytest.mark.parametrize(("task", "axes"), [("position", "xy"), ("pose", "xy,rz")])
+def test_planar_urdf_runs_compiled_like_the_planar_arm(task: str, axes: str) -> None:
+    """A packaged planar pendulum as a URDF (position, and the single-angle task of a planar chain): the compiled
+    tracker gives the loops of the numpy engine and of the PlanarArm it describes."""
+    from repik import UrdfArm, packaged_urdf
+
+    urdf = UrdfArm(packaged_urdf("pendulum4"), "tip", task=task, axes=axes)  # type: ignore[arg-type]
+    arm = PlanarArm((1.0,) * 4, task=task)  # type: ignore[arg-type]
+    loop = Circle((1.5, 0.5), 0.7, orientation=None if task == "position" else 0.3)
+    q = random_entries(arm, loop(0.0), samples=12, seed=5).q
+    a = solve_many(urdf, loop, q, engine="numba", points=120)
+    b = solve_many(urdf, loop, q, engine="numpy", points=120)
+    c = solve_many(arm, loop, q, engine="numba", points=120)
+    np.testing.assert_array_equal(a.ok, b.ok)
+    np.testing.assert_array_equal(a.ok, c.ok)
+    assert a.ok.sum() >= 2
+    np.testing.assert_allclose(a.length[a.ok], b.length[b.ok], atol=1e-9)
+    np.testing.assert_allclose(a.length[a.ok], c.length[c.ok], atol=1e-9)

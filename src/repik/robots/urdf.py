@@ -517,6 +517,14 @@ class UrdfArm:
         return self._rot
 
     @property
+    def angle_map(self) -> tuple[float, FloatArray] | None:
+        """For a single-rotation task: ``(angle0, signs)``, the tip angle being ``angle0 + signs @ q``
+        (unwrapped); ``None`` for other tasks."""
+        if self._angle_axis is None:
+            return None
+        return self._angle0, np.array(self._angle_sign, dtype=np.float64)
+
+    @property
     def reach(self) -> float:
         """Radius of a ball about the first joint's origin that contains every tip position (the sum of the
         chain's link lengths plus the prismatic travel): the cheap test of :meth:`in_workspace`."""

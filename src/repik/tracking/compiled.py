@@ -55,8 +55,8 @@ def kernel_model(robot: Any) -> tuple[Chain, tuple[Any, ...]] | None:
         chain = robot.chain
         rot = robot.rotation_axes
         mode = ROT_FULL if len(rot) == 3 else ROT_ANGLE if rot else ROT_NONE
-        angle0 = float(getattr(robot, "_angle0", 0.0)) if mode == ROT_ANGLE else 0.0
-        sign = np.asarray(getattr(robot, "_angle_sign", np.zeros(robot.n)) if mode == ROT_ANGLE else np.zeros(robot.n))
+        amap = robot.angle_map
+        angle0, sign = (0.0, np.zeros(robot.n)) if amap is None else amap
         rows = robot.position_axes + tuple(3 + i for i in rot)
         task = (robot.position_axes, mode, angle0, sign, rows)
     else:
