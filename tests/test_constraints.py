@@ -339,3 +339,27 @@ def test_parse_obstacles_names_and_circles():
 
 def obs_dict() -> list[dict]:
     return [{"center": [1.0, 0.5], "radius": 0.2, "name": "post"}]
+
+
+def test_bounded_check_equals_every_pair_at_every_sample(panda):
+    """The bounds only skip queries: status, sample, bodies, depth and clearance are those of the exhaustive
+    check (every pair at every sample through Pinocchio's computeDistances)."""
+    from repik.constraints.collision import _first_contact
+
+    arm, srdf, _ = panda
+    geo = CollisionGeometry(arm, srdf=srdf)
+    obstacles = [Box((0.4, 0.0, -0.011), (1.0, 1.2, 0.02), name="table"),
+                 Capsule((0.2, -0.4, 0.0), (0.2, -0.4, 0.8), 0.06, name="post"),
+                 Sphere((0.3, 0.0, 0.3), 0.05, name="ball")]  # fmt: skip
+    rng = np.random.default_rng(3)
+    paths = np.stack([np.linspace(READY, FOLDED, 40), READY + 0.3 * np.sin(np.linspace(0, 2 * np.pi, 40))[:, None]
+                      * rng.normal(size=7)])  # fmt: skip
+    for c in (SelfCollision(arm, geometry=geo), Obstacles(arm, obstacles, geometry=geo)):
+        v = c.check(paths)
+        gm = c._gm
+        dist = np.stack([geo.distances(gm, p) for p in paths])
+        ref = _first_contact(dist, c.pairs, c.status, "x")
+        assert list(v.status) == list(ref[0]) and list(v.sample) == list(ref[2])
+        assert [tuple(b) if b is not None else None for b in v.bodies] == list(ref[4])
+        np.testing.assert_allclose(v.amount, ref[5], atol=1e-9)
+        np.testing.assert_allclose(v.min_clearance, ref[6], atol=1e-9)

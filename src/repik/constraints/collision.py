@@ -71,6 +71,81 @@ def _first_contact(dist: FloatArray, names: list[tuple[str, str]], status: str, 
     return st, reason, sample, s, bodies, amount, clearance
 
 
+#: when more than this share of a path's cells would need an exact query (loose spheres, close bodies), the
+#: whole path goes to Pinocchio's computeDistances (every pair at every sample, in C++) instead
+EXHAUSTIVE_SHARE = 0.05
+
+
+def _bounded_contact(
+    lb: FloatArray, exact: Any, names: list[tuple[str, str]], status: str, what: str, exhaustive: Any = None
+) -> tuple[Any, ...]:
+    """The result of :func:`_first_contact` for one path from lower bounds ``lb`` ``(S, P)`` (``inf`` for
+    samples that do not exist) and ``exact(k, j)``, the signed distance of pair ``j`` at sample ``k``, which is
+    called only where the bound cannot decide: for the first contact, the cells whose bound is not positive,
+    in sample order; for the clearance, the cells in increasing order of their bound while it is below the
+    smallest exact distance found."""
+    S, P = lb.shape
+    cache: dict[tuple[int, int], float] = {}
+
+    def d(k: int, j: int) -> float:
+        if (k, j) not in cache:
+            cache[(k, j)] = float(exact(k, j))
+        return cache[(k, j)]
+
+    st, reason, sample, s_, bodies, amount = "ok", "", -1, float("nan"), None, float("nan")
+    touching = lb <= 0.0
+    for k in np.flatnonzero(touching.any(axis=1)):
+        hits = [(d(int(k), int(j)), int(j)) for j in np.flatnonzero(touching[k])]
+        hits = [h for h in hits if h[0] <= 0.0]
+        if hits:
+            j = min(hits)[1]
+            depth = max(0.0, max(-d(int(i), j) for i in np.flatnonzero(touching[:, j])))
+            st, sample, s_, bodies, amount = status, int(k), s_of(int(k), S), names[j], depth
+            reason = (
+                f"{what} between {names[j][0]} and {names[j][1]} at s = {s_:.4f} (sample {int(k)}), "
+                f"{1000 * depth:.1f} mm deep at most"
+            )
+            break
+    best = min(cache.values(), default=np.inf)
+    flat = lb.ravel()
+    if exhaustive is not None and np.count_nonzero(flat < best) > EXHAUSTIVE_SHARE * flat.size:
+        parts = _first_contact(exhaustive()[None], names, status, what)
+        return tuple(a[0] for a in parts)
+    for idx in np.argsort(flat, kind="stable"):
+        if not flat[idx] < best:
+            break
+        best = min(best, d(*divmod(int(idx), P)))
+    clearance = best if np.isfinite(best) else float("nan")
+    return st, reason, sample, s_, bodies, amount, clearance
+
+
+def _stack(parts: list[tuple[Any, ...]]) -> tuple[NDArray[Any], ...]:
+    B = len(parts)
+    cols = []
+    for i, dtype in enumerate((object, object, np.int64, float, object, float, float)):
+        a = np.empty(B, dtype=dtype)
+        for b in range(B):
+            a[b] = parts[b][i]
+        cols.append(a)
+    return tuple(cols)
+
+
+def _coal_check(
+    geometry: Any, p: FloatArray, bounds: Any, exact: Any, names: Any, status: str, what: str, model: Any = None
+) -> Any:
+    """Per path of ``p`` ``(B, S, n)``: a sweep of the placements, the bounds, the exact queries on demand."""
+    from repik.robots.sweep import JointSweep
+
+    parts = []
+    for b in range(p.shape[0]):
+        finite = np.all(np.isfinite(p[b]), axis=-1)
+        sweep = JointSweep(geometry, np.where(finite[:, None], p[b], 0.0))
+        lb = np.where(finite[:, None], bounds(sweep), np.inf)
+        full = None if model is None else (lambda q=p[b]: geometry.distances(model, q))
+        parts.append(_bounded_contact(lb, lambda k, j, sw=sweep: exact(sw, k, j), names, status, what, full))
+    return _stack(parts)
+
+
 def _violation(batch: tuple[int, ...], B: int, parts: tuple[NDArray[Any], ...]) -> Violation:
     st, reason, sample, s, bodies, amount, clearance = parts
     return Violation.from_arrays(
@@ -114,6 +189,8 @@ class SelfCollision:
             self.mode = "coal"
             self._gm = self.geometry.self_model()
             self.pairs = self.geometry.pair_names(self.geometry.self_pairs)
+            self._ia = np.array([a for a, _ in self.geometry.self_pairs], dtype=np.intp)
+            self._ib = np.array([b for _, b in self.geometry.self_pairs], dtype=np.intp)
         elif _is_planar(robot):
             self.mode = "segments"
         self.note = "" if self.mode != "none" else f"self-collision not checked: {_no_geometry(robot)}"
@@ -121,14 +198,29 @@ class SelfCollision:
     def __repr__(self) -> str:
         return f"SelfCollision({self.robot!r}, mode={self.mode!r})"
 
+    def _bounds(self, sweep: Any) -> FloatArray:
+        c, r = sweep.centres, self.geometry.sphere_radius
+        return np.linalg.norm(c[:, self._ia] - c[:, self._ib], axis=-1) - r[self._ia] - r[self._ib]
+
+    def _exact(self, sweep: Any, k: int, j: int) -> float:
+        import coal
+
+        objs = self.geometry.geometry_model.geometryObjects
+        a, b = int(self._ia[j]), int(self._ib[j])
+        return coal.distance(
+            objs[a].geometry, sweep.transform(k, a), objs[b].geometry, sweep.transform(k, b),
+            coal.DistanceRequest(), coal.DistanceResult(),
+        )  # fmt: skip
+
     def check(self, path: ArrayLike) -> Violation:
         p, batch = as_paths(path, self.robot.n)
-        B, S, _ = p.shape
+        B = p.shape[0]
         if self.mode == "none":
             return Violation.empty(batch, checked=False, note=self.note)
         if self.mode == "coal":
-            dist = np.stack([self.geometry.distances(self._gm, p[b]) for b in range(B)]) if B else np.zeros((0, S, 0))
-            return _violation(batch, B, _first_contact(dist, self.pairs, self.status, "self-collision"))
+            return _violation(batch, B, _coal_check(
+                self.geometry, p, self._bounds, self._exact, self.pairs, self.status, "self-collision", self._gm
+            ))  # fmt: skip
         finite = np.all(np.isfinite(p), axis=-1)
         pts = self.robot.joint_positions(np.where(finite[..., None], p, 0.0))
         dist, pairs = segment_distances(pts)
@@ -177,6 +269,19 @@ class Obstacles:
             if self.geometry is not None and self.geometry.available:
                 self.mode = "coal"
                 self._gm, self.pairs = self._pairs(solids, moving=True)
+                self._solids = solids
+                n_robot = self.geometry.robot_objects
+                objs = self._gm.geometryObjects
+                self._ig = np.array([int(cp.first) for cp in self._gm.collisionPairs], dtype=np.intp)
+                self._io = np.array([int(cp.second) - n_robot for cp in self._gm.collisionPairs], dtype=np.intp)
+                import coal
+
+                self._obstacle_shapes = [objs[n_robot + o].geometry for o in range(len(solids))]
+                self._obstacle_tf = [
+                    coal.Transform3s(np.asarray(objs[n_robot + o].placement.rotation),
+                                     np.asarray(objs[n_robot + o].placement.translation))
+                    for o in range(len(solids))
+                ]  # fmt: skip
                 # bodies fixed to the base (link 0 on its table): their distances are the same all along the
                 # loop, so they are measured once; a contact there is a collision at s = 0 of every loop
                 gm, names = self._pairs(solids, moving=False)
@@ -206,6 +311,24 @@ class Obstacles:
     def __repr__(self) -> str:
         return f"Obstacles({len(self.obstacles)} obstacles, mode={self.mode!r})"
 
+    def _bounds(self, sweep: Any) -> FloatArray:
+        from repik.robots.sweep import obstacle_lower_bounds
+
+        r = self.geometry.sphere_radius
+        per = [obstacle_lower_bounds(sweep.centres, r, ob, self.geometry.world_base) for ob in self._solids]
+        table = np.stack(per, axis=-1)  # (S, G, O)
+        return table[:, self._ig, self._io]
+
+    def _exact(self, sweep: Any, k: int, j: int) -> float:
+        import coal
+
+        g, o = int(self._ig[j]), int(self._io[j])
+        obj = self.geometry.geometry_model.geometryObjects[g]
+        return coal.distance(
+            obj.geometry, sweep.transform(k, g), self._obstacle_shapes[o], self._obstacle_tf[o],
+            coal.DistanceRequest(), coal.DistanceResult(),
+        )  # fmt: skip
+
     def check(self, path: ArrayLike) -> Violation:
         p, batch = as_paths(path, self.robot.n)
         B, S, n = p.shape
@@ -214,8 +337,9 @@ class Obstacles:
         if self.mode == "empty":
             return Violation.empty(batch)
         if self.mode == "coal":
-            dist = np.stack([self.geometry.distances(self._gm, p[b]) for b in range(B)]) if B else np.zeros((0, S, 0))
-            parts = _first_contact(dist, self.pairs, self.status, "collision")
+            parts = _coal_check(
+                self.geometry, p, self._bounds, self._exact, self.pairs, self.status, "collision", self._gm
+            )
             st, reason, sample, s, bodies, amount, _ = self._static
             if st[0] != "ok":  # a body fixed to the base in an obstacle: every existing loop collides at s = 0
                 exists = np.all(np.isfinite(p[:, 0]), axis=-1)
