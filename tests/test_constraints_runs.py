@@ -193,7 +193,7 @@ def test_study_obstacles_reach_the_rows():
     from repik.studies.compute import compute_chunk
 
     plain = parse_study(STUDY)
-    with_obstacle = parse_study(STUDY + "[[obstacles.circle]]\nname = \"ball\"\ncenter = [1.0, 1.0]\nradius = 0.4\n")
+    with_obstacle = parse_study(STUDY + '[[obstacles.circle]]\nname = "ball"\ncenter = [1.0, 1.0]\nradius = 0.4\n')
     assert with_obstacle.cells[0].obstacles[0].name == "ball" and plain.cells[0].obstacles == ()
     assert with_obstacle.cells[0].key != plain.cells[0].key and "obstacles" not in plain.canonical
     chunk = with_obstacle.plan().chunks[0]
