@@ -17,6 +17,7 @@ FloatArray = NDArray[np.float64]
 
 __all__ = ["check_configurations", "check_paths", "segment_distances"]
 
+
 # -- acceptability -----------------------------------------------------------------------------------------
 def check_configurations(
     robot: Kinematics,
@@ -72,5 +73,3 @@ def check_paths(
                 k = int(np.argmin(row_good))
                 reason[b] = f"{row_why[k]} at s = {k / (S - 1):.4f}"
     return ok, reason
-
-

@@ -1,0 +1,99 @@
+"""Refinement of the best entries by a batched compass search over the self-motion manifold."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from repik.algorithm import SolveResult
+from repik.entry.evaluate import entry_filter, evaluate
+from repik.nullspace import null_space_rows
+from repik.robots.base import Kinematics
+from repik.task import PROJECT_LIMIT, project_to_task
+
+FloatArray = NDArray[np.float64]
+
+
+def distinct(q_sorted: FloatArray, count: int, *, min_dist: float = np.deg2rad(5.0)) -> FloatArray:
+    """The first ``count`` configurations that are at least ``min_dist`` apart (max-norm, modulo 2 pi)."""
+    chosen: list[FloatArray] = []
+    for q in q_sorted:
+        if all(np.max(np.abs((q - c + np.pi) % (2 * np.pi) - np.pi)) >= min_dist for c in chosen):
+            chosen.append(q)
+        if len(chosen) == count:
+            break
+    return np.array(chosen)
+
+
+def refine_entries(
+    robot: Kinematics,
+    loop: Any,
+    x0: FloatArray,
+    centres: FloatArray,
+    lengths: FloatArray,
+    *,
+    step: float,
+    min_step: float,
+    rounds: int,
+    progress: Any,
+    label: str = "best_length_deg",
+    **opts: Any,
+) -> tuple[SolveResult | None, float, list[dict[str, Any]], int]:
+    """Batched compass search over the self-motion manifold from several centres at once."""
+    K, n = centres.shape
+    centres = centres.copy()
+    best_len = lengths.astype(np.float64).copy()
+    best_res: list[SolveResult | None] = [None] * K
+    steps = np.full(K, step)
+    history: list[dict[str, Any]] = []
+    evaluations = 0
+    for rnd in range(rounds):
+        active = np.flatnonzero(steps >= min_step)
+        if active.size == 0:
+            break
+        T = null_space_rows(robot.jacobian(centres[active]))  # (A, r, n) tangent basis of the manifold
+        r = T.shape[-2]
+        moves = np.concatenate([T, -T], axis=-2) * steps[active, None, None]  # (A, 2r, n)
+        cand = (centres[active, None, :] + moves).reshape(-1, n)
+        cand, conv = project_to_task(robot, cand, x0)
+        far = np.linalg.norm(robot.task_error(x0, robot.fk(cand)), axis=-1) > PROJECT_LIMIT
+        valid = conv & ~far
+        L = np.full(len(cand), np.nan)
+        results: dict[int, Any] = {}
+        ids = np.flatnonzero(valid)
+        if ids.size:
+            acc, _ = entry_filter(opts["constraints"], cand[ids])
+            ids = ids[acc]
+        if ids.size:
+            res, Lv, _, _ = evaluate(robot, loop, cand[ids], **opts)
+            L[ids] = Lv
+            results = {int(i): (res, j) for j, i in enumerate(ids)}
+            evaluations += ids.size
+        L = L.reshape(len(active), 2 * r)
+        for a_i, k in enumerate(active):
+            row = L[a_i]
+            if np.any(np.isfinite(row)) and np.nanmin(row) < best_len[k] - 1e-12:
+                j = int(np.nanargmin(row))
+                flat = a_i * 2 * r + j
+                res, jj = results[flat]
+                best_len[k] = row[j]
+                best_res[k] = res[jj]
+                centres[k] = cand[flat]
+            else:
+                steps[k] *= 0.5
+        history.append(
+            {
+                "round": rnd + 1,
+                label: float(np.nanmin(best_len) if label != "best_length_deg" else np.rad2deg(np.nanmin(best_len))),
+                "active": int(active.size),
+            }
+        )
+        if progress is not None:
+            progress("refine", rnd + 1, rounds)
+    found = [(best_len[k], best_res[k]) for k in range(K) if best_res[k] is not None]
+    if not found:
+        return None, float("nan"), history, evaluations
+    value, res = min(found, key=lambda t: t[0])
+    return res, float(value), history, evaluations
