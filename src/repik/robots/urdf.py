@@ -19,15 +19,7 @@ Task coordinates (``axes``), all expressed in the base frame:
 
 from __future__ import annotations
 
-import contextlib
-import math
 import os
-import re
-import sys
-import tempfile
-import xml.etree.ElementTree as ET
-from collections.abc import Iterator
-from importlib import resources
 from pathlib import Path
 from typing import Any, Literal
 
@@ -35,211 +27,35 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.spatial.transform import Rotation
 
-from repik._validation import MAX_MAGNITUDE, as_float_array
+from repik._validation import as_float_array
 from repik.errors import InvalidArgumentError
 from repik.robots.base import wrap_angle
 from repik.robots.chain import Chain, chain_states
+from repik.robots.urdf_model import (
+    CONTINUOUS,
+    POSITION_NAMES,
+    ROTATION_NAMES,
+    axes_text,
+    build_model,
+    chain_joints,
+    find_chain,
+    packaged_urdf,
+    packaged_urdfs,
+    parse_axes,
+    rate_limits,
+    skew,
+)
 
 __all__ = ["UrdfArm", "packaged_urdf", "packaged_urdfs", "parse_axes"]
 
 FloatArray = NDArray[np.float64]
 
-_POSITION_NAMES = ("x", "y", "z")
-_ROTATION_NAMES = ("rx", "ry", "rz")
 _ROTATION_FLAT_NAMES = tuple(f"r{i}{j}" for i in range(1, 4) for j in range(1, 4))
-
-#: Pinocchio joint models on a chain this module handles: revolute (bounded), continuous and prismatic
-_REVOLUTE = {"JointModelRX", "JointModelRY", "JointModelRZ", "JointModelRevoluteUnaligned"}
-_CONTINUOUS = {"JointModelRUBX", "JointModelRUBY", "JointModelRUBZ", "JointModelRevoluteUnboundedUnaligned"}
-_PRISMATIC = {"JointModelPX", "JointModelPY", "JointModelPZ", "JointModelPrismaticUnaligned"}
 
 #: an axis of a single-rotation (planar) task must be this close to parallel to every revolute joint axis
 _PARALLEL_TOL = 1e-9
 
 
-# -- packaged robots -------------------------------------------------------------------------------------
-def packaged_urdfs() -> list[str]:
-    """Names of the URDFs shipped with repik (``panda``, ``pendulum3``, ``pendulum4``, ``pendulum5``)."""
-    root = resources.files("repik.robots").joinpath("data")
-    return sorted(p.name[: -len(".urdf")] for p in root.iterdir() if p.name.endswith(".urdf"))
-
-
-def packaged_urdf(name: str) -> Path:
-    """Path of a URDF shipped with repik as package data, e.g. ``packaged_urdf("panda")``.
-
-    ``panda``: a 7-joint arm from the Franka Emika Panda's published modified DH table, with its joint limits
-    (tips ``panda_link8``, the flange, and ``panda_hand_tcp``). ``pendulum3/4/5``: the planar pendula of the
-    paper, unit links, unlimited joints (tip ``tip``).
-    """
-    if not isinstance(name, str):
-        raise InvalidArgumentError("name", f"expected the name of a packaged URDF, got {name!r}")
-    stem = name[: -len(".urdf")] if name.endswith(".urdf") else name
-    available = packaged_urdfs()
-    if stem not in available:
-        raise InvalidArgumentError("name", f"no packaged URDF {name!r}; available: {', '.join(available)}")
-    return Path(str(resources.files("repik.robots").joinpath("data", f"{stem}.urdf")))
-
-
-# -- task coordinates ------------------------------------------------------------------------------------
-def parse_axes(axes: str) -> tuple[tuple[int, ...], tuple[int, ...]]:
-    """``"xy,rz"`` -> position indices ``(0, 1)`` and rotation indices ``(2,)`` (canonical order x, y, z).
-
-    Tokens are ``x``, ``y``, ``z``, ``rx``, ``ry``, ``rz``, written together or separated by commas or spaces
-    (``"xyz,rxryrz"``, ``"x y rz"``); each at most once.
-    """
-    if not isinstance(axes, str) or not axes.strip():
-        raise InvalidArgumentError("axes", f"expected task coordinates such as 'xy', 'xy,rz' or 'xyz', got {axes!r}")
-    tokens: list[str] = []
-    for chunk in re.split(r"[\s,]+", axes.strip().lower()):
-        if not chunk:
-            continue
-        if not re.fullmatch(r"(r?[xyz])+", chunk):
-            raise InvalidArgumentError("axes", f"cannot read {chunk!r} in {axes!r}: use x, y, z, rx, ry, rz")
-        tokens += re.findall(r"r?[xyz]", chunk)
-    dup = sorted({t for t in tokens if tokens.count(t) > 1})
-    if dup:
-        raise InvalidArgumentError("axes", f"{', '.join(dup)} given more than once in {axes!r}")
-    pos = tuple(i for i, a in enumerate(_POSITION_NAMES) if a in tokens)
-    rot = tuple(i for i, a in enumerate(_ROTATION_NAMES) if a in tokens)
-    return pos, rot
-
-
-def _axes_text(pos: tuple[int, ...], rot: tuple[int, ...]) -> str:
-    parts = ["".join(_POSITION_NAMES[i] for i in pos), "".join(_ROTATION_NAMES[i] for i in rot)]
-    return ",".join(p for p in parts if p)
-
-
-# -- parsing ---------------------------------------------------------------------------------------------
-@contextlib.contextmanager
-def _captured_stderr() -> Iterator[list[str]]:
-    """Collect what C++ code writes on file descriptor 2 (urdfdom reports its parse errors there)."""
-    lines: list[str] = []
-    with tempfile.TemporaryFile() as tmp:
-        sys.stderr.flush()
-        try:
-            saved = os.dup(2)
-        except OSError:  # no descriptor 2 to redirect: parse without the details
-            yield lines
-            return
-        os.dup2(tmp.fileno(), 2)
-        try:
-            yield lines
-        finally:
-            os.dup2(saved, 2)
-            os.close(saved)
-            tmp.seek(0)
-            lines += tmp.read().decode(errors="replace").splitlines()
-
-
-def _urdfdom_reason(lines: list[str]) -> str:
-    msgs = []
-    for line in lines:
-        text = line.strip()
-        if not text or text.startswith("at line"):
-            continue
-        text = re.sub(r"^Error:\s*", "", text)
-        msgs.append(text)
-    return "; ".join(msgs)
-
-
-def _check_joints(root: ET.Element, where: str) -> None:
-    """What urdfdom accepts but kinematics cannot use: a moving joint's zero or non-finite axis, non-finite or
-    inverted limits (lower > upper). Errors name ``path`` and the joint."""
-    for joint in root.iter("joint"):
-        name, kind = joint.get("name", "?"), joint.get("type", "")
-        origin = joint.find("origin")
-        for key in ("xyz", "rpy"):
-            text = "0 0 0" if origin is None else origin.get(key, "0 0 0")
-            try:
-                values = [float(v) for v in text.split()]
-            except ValueError:
-                values = [math.nan]
-            if not all(math.isfinite(v) and abs(v) <= MAX_MAGNITUDE for v in values):
-                raise InvalidArgumentError(
-                    "path",
-                    f"{where}: joint {name!r} has origin {key}={text!r}: "
-                    f"expected finite numbers up to {MAX_MAGNITUDE:g}",
-                )
-        if kind not in ("revolute", "continuous", "prismatic"):
-            continue
-        axis = joint.find("axis")
-        if axis is not None and axis.get("xyz") is not None:
-            text = axis.get("xyz", "")
-            try:
-                xyz = [float(v) for v in text.split()]
-            except ValueError:
-                xyz = []
-            if len(xyz) != 3 or not all(math.isfinite(v) for v in xyz):
-                raise InvalidArgumentError(
-                    "path", f"{where}: joint {name!r} has axis xyz={text!r}, not 3 finite numbers"
-                )
-            if math.hypot(*xyz) < 1e-12:
-                raise InvalidArgumentError("path", f"{where}: joint {name!r} has a zero axis (xyz={text!r})")
-        limit = joint.find("limit")
-        if limit is None or kind == "continuous":
-            continue
-        bounds = {}
-        for key in ("lower", "upper"):
-            if limit.get(key) is None:
-                continue
-            try:
-                bounds[key] = float(limit.get(key, ""))
-            except ValueError:
-                bounds[key] = math.nan
-            if not math.isfinite(bounds[key]):
-                raise InvalidArgumentError(
-                    "path", f"{where}: joint {name!r} has {key}={limit.get(key)!r}, not a finite number"
-                )
-        if len(bounds) == 2 and bounds["lower"] > bounds["upper"]:
-            raise InvalidArgumentError(
-                "path",
-                f"{where}: joint {name!r} has lower limit {bounds['lower']:g} above its upper limit "
-                f"{bounds['upper']:g}",
-            )
-
-
-def _build_model(xml: str, where: str) -> Any:
-    """Pinocchio model from URDF text; malformed input raises :class:`InvalidArgumentError` naming ``path``."""
-    import pinocchio as pin
-
-    try:
-        root = ET.fromstring(xml)
-    except ET.ParseError as exc:
-        raise InvalidArgumentError("path", f"{where} is not well-formed XML ({exc})") from None
-    if root.tag != "robot":
-        raise InvalidArgumentError("path", f"{where}: the root element is <{root.tag}>, a URDF needs <robot>")
-    _check_joints(root, where)
-    with _captured_stderr() as lines:
-        try:
-            model = pin.buildModelFromXML(xml)
-        except (ValueError, RuntimeError) as exc:
-            model, error = None, str(exc)
-    if model is None:
-        reason = _urdfdom_reason(lines) or error
-        raise InvalidArgumentError("path", f"{where} is not a valid URDF: {reason}")
-    return model
-
-
-def _mimic_joints(xml: str) -> dict[str, str]:
-    """URDF joints with a ``<mimic>`` element, mapped to the joint they follow."""
-    root = ET.fromstring(xml)
-    out = {}
-    for joint in root.iter("joint"):
-        mimic = joint.find("mimic")
-        if mimic is not None:
-            out[str(joint.get("name"))] = str(mimic.get("joint"))
-    return out
-
-
-def _skew(a: FloatArray) -> FloatArray:
-    return np.array([[0.0, -a[2], a[1]], [a[2], 0.0, -a[0]], [-a[1], a[0], 0.0]])
-
-
-def _frame_parent(frame: Any) -> int:
-    return int(frame.parentJoint if hasattr(frame, "parentJoint") else frame.parent)
-
-
-# -- the robot -------------------------------------------------------------------------------------------
 class UrdfArm:
     """A serial chain from a URDF, implementing :class:`~repik.kinematics.Kinematics` (batch first).
 
@@ -331,98 +147,26 @@ class UrdfArm:
         if engine not in ("numba", "numpy"):
             raise InvalidArgumentError("engine", f"expected 'numba' or 'numpy', got {engine!r}")
         self.engine = engine
-        model = _build_model(xml, where)
+        model = build_model(xml, where)
         self._xml = xml
         self.path = path
         self.model = model
         self.task = task
-        frame_names = [f.name for f in model.frames]
-
-        def frame_id(name: str | None, argument: str) -> int:
-            if not isinstance(name, str) or not model.existFrame(name):
-                bodies = [f.name for f in model.frames if str(f.type) == "BODY"]
-                shown = ", ".join(bodies if len(bodies) <= 16 else [*bodies[:6], "...", *bodies[-6:]])
-                raise InvalidArgumentError(
-                    argument,
-                    f"no frame named {name!r} in robot {model.name!r}; its links are: {shown} "
-                    f"({len(frame_names)} frames in all, joints included)",
-                )
-            return int(model.getFrameId(name))
-
-        tip_id = frame_id(tip, "tip")
-        tip_frame = model.frames[tip_id]
-        if base is None:
-            base_joint, base_placement = 0, None
-        else:
-            base_frame = model.frames[frame_id(base, "base")]
-            base_joint, base_placement = _frame_parent(base_frame), base_frame.placement
+        chain, tip_frame, base_placement = find_chain(model, xml, tip, base)
         self.tip = tip
         self.base = base
-
-        # the chain: joints from the tip's joint up to (not including) the base's joint
-        chain: list[int] = []
-        j = _frame_parent(tip_frame)
-        while j != base_joint:
-            if j == 0:
-                raise InvalidArgumentError(
-                    "base", f"frame {base!r} is not on the path from the root of {model.name!r} to tip {tip!r}"
-                )
-            chain.append(j)
-            j = int(model.parents[j])
-        chain.reverse()
-        if not chain:
-            raise InvalidArgumentError("tip", f"no joint moves {tip!r} relative to the base {base or 'world'!r}")
-
-        mimics = _mimic_joints(xml)
-        for j in chain:
-            if model.names[j] in mimics:
-                raise InvalidArgumentError(
-                    "tip",
-                    f"joint {model.names[j]!r} on the chain to {tip!r} mimics {mimics[model.names[j]]!r}: "
-                    "mimic joints are not supported (choose a tip before it)",
-                )
-
-        import pinocchio as pin
-
-        data = model.createData()
-        pin.forwardKinematics(model, data, pin.neutral(model))
-        kinds, rot_p, trans_p, axis, lower, upper, names = [], [], [], [], [], [], []
-        for j in chain:
-            jm = model.joints[j]
-            short = jm.shortname()
-            name = model.names[j]
-            if not (short in _REVOLUTE or short in _CONTINUOUS or short in _PRISMATIC):
-                raise InvalidArgumentError(
-                    "path",
-                    f"joint {name!r} on the chain to {tip!r} is a {short.removeprefix('JointModel')} joint: "
-                    "only revolute, continuous and prismatic joints are supported",
-                )
-            S = np.asarray(data.joints[j].S, dtype=np.float64).reshape(6)  # motion subspace (linear; angular)
-            kind, a = ("prismatic", S[:3]) if short in _PRISMATIC else ("revolute", S[3:])
-            if short in _CONTINUOUS:
-                lo, hi = -np.inf, np.inf
-            else:
-                lo, hi = float(model.lowerPositionLimit[jm.idx_q]), float(model.upperPositionLimit[jm.idx_q])
-                lo = -np.inf if lo <= -1e300 else lo
-                hi = np.inf if hi >= 1e300 else hi
-            M = model.jointPlacements[j]
-            kinds.append(kind)
-            rot_p.append(np.asarray(M.rotation, dtype=np.float64))
-            trans_p.append(np.asarray(M.translation, dtype=np.float64))
-            axis.append(a / np.linalg.norm(a))
-            lower.append(lo)
-            upper.append(hi)
-            names.append(name)
+        joints = chain_joints(model, chain, tip)
+        kinds, lower, upper = joints["kinds"], joints["lower"], joints["upper"]
         self._chain = tuple(chain)
-        self.joint_names = tuple(names)
+        self.joint_names = tuple(joints["names"])
         self.joint_types = tuple(
-            "continuous" if model.joints[j].shortname() in _CONTINUOUS else k for j, k in zip(chain, kinds, strict=True)
+            "continuous" if model.joints[j].shortname() in CONTINUOUS else k for j, k in zip(chain, kinds, strict=True)
         )
         self._revolute = np.array([k == "revolute" for k in kinds])
-        self._rot_p = np.stack(rot_p)
-        self._trans_p = np.stack(trans_p)
-        self._axis = np.stack(axis)
-        self._K = np.stack([_skew(a) for a in self._axis])
+        self._rot_p = np.stack(joints["rot"])
+        self._trans_p = np.stack(joints["trans"])
+        self._axis = np.stack(joints["axis"])
+        self._K = np.stack([skew(a) for a in self._axis])
         self._K2 = self._K @ self._K
         self._tip_R = np.asarray(tip_frame.placement.rotation, dtype=np.float64)
         self._tip_t = np.asarray(tip_frame.placement.translation, dtype=np.float64)
@@ -448,9 +192,12 @@ class UrdfArm:
             None if np.all(np.isinf(lower_a) & np.isinf(upper_a)) else (lower_a, upper_a)
         )
         self._lower, self._upper = lower_a, upper_a
-        self.velocity_limits, self.acceleration_limits = _rate_limits(xml, model, chain)
+        self.velocity_limits, self.acceleration_limits = rate_limits(xml, model, chain)
 
-        # task coordinates
+        self._set_task(task, axes)
+
+    def _set_task(self, task: str, axes: str | None) -> None:
+        """The task coordinates kept (``axes``), the ball of reach, and the planar / single-angle checks."""
         default = "xyz" if task == "position" else "xyz,rxryrz"
         pos, rot = parse_axes(default if axes is None else axes)
         if task == "position" and rot:
@@ -463,7 +210,7 @@ class UrdfArm:
             )
         self._pos = pos
         self._rot = rot
-        self.axes = _axes_text(pos, rot)
+        self.axes = axes_text(pos, rot)
         self._rows = pos + tuple(3 + i for i in rot)
         origins, zs, tip0, R0 = self._chain_state_numpy(np.zeros(self.n))
         # ball of reach about the first joint's origin (fixed in the base frame): links' lengths plus travel
@@ -490,13 +237,13 @@ class UrdfArm:
                 i = int(np.flatnonzero(self._revolute)[bad[0]])
                 raise InvalidArgumentError(
                     "axes",
-                    f"{_ROTATION_NAMES[k]} alone needs every revolute joint to turn about {_POSITION_NAMES[k]}, but "
+                    f"{ROTATION_NAMES[k]} alone needs every revolute joint to turn about {POSITION_NAMES[k]}, but "
                     f"{self.joint_names[i]!r} turns about {np.array2string(zs[i], precision=3)} at q = 0: use rxryrz",
                 )
             c, b = (k + 1) % 3, (k + 2) % 3
             if np.hypot(R0[c, c], R0[b, c]) < 1e-6:
                 raise InvalidArgumentError(
-                    "axes", f"the tip frame's {_POSITION_NAMES[c]} axis is parallel to {_POSITION_NAMES[k]}: no angle"
+                    "axes", f"the tip frame's {POSITION_NAMES[c]} axis is parallel to {POSITION_NAMES[k]}: no angle"
                 )
             self._angle_axis = k
             self._angle0 = float(np.arctan2(R0[b, c], R0[c, c]))
@@ -519,15 +266,15 @@ class UrdfArm:
     @property
     def coordinates(self) -> tuple[str, ...]:
         """Names of the ``fk`` columns, e.g. ``("x", "y", "rz")`` or ``("x", "y", "z", "r11", ..., "r33")``."""
-        names = tuple(_POSITION_NAMES[i] for i in self._pos)
+        names = tuple(POSITION_NAMES[i] for i in self._pos)
         if len(self._rot) == 3:
             return names + _ROTATION_FLAT_NAMES
-        return names + tuple(_ROTATION_NAMES[i] for i in self._rot)
+        return names + tuple(ROTATION_NAMES[i] for i in self._rot)
 
     @property
     def error_coordinates(self) -> tuple[str, ...]:
         """Names of the ``m`` rows of the Jacobian and of ``task_error``."""
-        return tuple(_POSITION_NAMES[i] for i in self._pos) + tuple(_ROTATION_NAMES[i] for i in self._rot)
+        return tuple(POSITION_NAMES[i] for i in self._pos) + tuple(ROTATION_NAMES[i] for i in self._rot)
 
     @property
     def position_axes(self) -> tuple[int, ...]:
@@ -729,26 +476,6 @@ class UrdfArm:
         """Pinocchio joint indices of the chain, in the order of ``q`` (``model.joints[j].idx_v`` gives the
         column of a Pinocchio Jacobian)."""
         return self._chain
-
-
-def _rate_limits(xml: str, model: Any, chain: tuple[int, ...] | list[int]) -> tuple[FloatArray, FloatArray]:
-    """Velocity limits (Pinocchio's, from ``<limit velocity>``) and acceleration limits (the ``acceleration``
-    attribute of ``<limit>``) of the chain's joints, ``inf`` where absent, zero or unreadable."""
-    limit_of = {j.get("name"): j.find("limit") for j in ET.fromstring(xml).iter("joint")}
-    vel, acc = [], []
-    for j in chain:
-        v = float(model.velocityLimit[model.joints[j].idx_v])
-        vel.append(v if 0.0 < v < 1e300 else np.inf)
-        element = limit_of.get(model.names[j])
-        try:
-            a = float(element.get("acceleration", "inf")) if element is not None else np.inf
-        except ValueError:
-            a = np.inf
-        acc.append(a if 0.0 < a < np.inf else np.inf)
-    out = np.array(vel), np.array(acc)
-    for arr in out:
-        arr.setflags(write=False)
-    return out
 
 
 def _rebuild(
