@@ -44,14 +44,19 @@ def as_float_array(
     return arr
 
 
-def finite_float(value: Any, name: str) -> float:
-    """A finite real number (a bool, a string or NaN is bad input)."""
+def _number(value: Any, name: str) -> float:
+    """``value`` as a float (a bool or a string is bad input, not a number)."""
     if isinstance(value, (bool, np.bool_, str, bytes)):
         raise InvalidArgumentError(name, f"expected a number, got {value!r}")
     try:
-        v = float(value)
+        return float(value)
     except (TypeError, ValueError):
         raise InvalidArgumentError(name, f"expected a number, got {value!r}") from None
+
+
+def finite_float(value: Any, name: str) -> float:
+    """A finite real number (a bool, a string or NaN is bad input)."""
+    v = _number(value, name)
     if not np.isfinite(v):
         raise InvalidArgumentError(name, f"must be finite, got {value!r}")
     return v
@@ -75,12 +80,7 @@ def positive_int(value: Any, name: str, *, minimum: int = 1) -> int:
 
 
 def positive_float(value: Any, name: str, *, allow_zero: bool = False) -> float:
-    if isinstance(value, (bool, np.bool_, str, bytes)):
-        raise InvalidArgumentError(name, f"expected a number, got {value!r}")
-    try:
-        v = float(value)
-    except (TypeError, ValueError):
-        raise InvalidArgumentError(name, f"expected a number, got {value!r}") from None
+    v = _number(value, name)
     if not np.isfinite(v) or v < 0 or (v == 0 and not allow_zero):
         raise InvalidArgumentError(name, f"must be {'non-negative' if allow_zero else 'positive'}, got {value!r}")
     return v

@@ -5,11 +5,21 @@ from __future__ import annotations
 import json
 import math
 import sys
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
 from typing import Any
 
 import numpy as np
 from rich.console import Console
 from rich.markup import escape
+from rich.progress import (
+    BarColumn,
+    MofNCompleteColumn,
+    Progress,
+    TextColumn,
+    TimeElapsedColumn,
+    TimeRemainingColumn,
+)
 from rich.table import Table
 
 from repik.errors import InvalidArgumentError
@@ -143,3 +153,28 @@ def kv_table(title: str, rows: list[tuple[str, str]]) -> Table:
     for k, v in rows:
         table.add_row(escape(k), escape(v))
     return table
+
+
+@contextmanager
+def progress_bar(enabled: bool, *, entries: bool = False) -> Iterator[Callable[[str, int, int], None] | None]:
+    """A rich progress bar on stderr (``None`` when not ``enabled``); yields a ``progress(stage, done, total)``
+    callback, one bar a stage. ``entries``: count entries (rows) and show the time left, as sweeps do."""
+    if not enabled:
+        yield None
+        return
+    if entries:
+        columns: tuple[Any, ...] = (
+            TextColumn("{task.completed}/{task.total} entries"), TimeElapsedColumn(), TextColumn("left"),
+            TimeRemainingColumn(),
+        )  # fmt: skip
+    else:
+        columns = (MofNCompleteColumn(), TimeElapsedColumn())
+    with Progress(TextColumn("{task.description}"), BarColumn(), *columns, console=err_console, transient=True) as bar:
+        tasks: dict[str, Any] = {}
+
+        def update(stage: str, done: int, total: int) -> None:
+            if stage not in tasks:  # the first call of a stage, once its total is known
+                tasks[stage] = bar.add_task(escape(stage), total=total, completed=done)
+            bar.update(tasks[stage], completed=done, total=total)
+
+        yield update

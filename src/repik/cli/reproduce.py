@@ -8,9 +8,8 @@ from typing import Annotated, Any
 import typer
 
 from repik.cli import app
-from repik.cli._common import console, err_console, print_json
+from repik.cli._common import console, err_console, print_json, progress_bar
 from repik.cli.options import prepare_output_dir
-from repik.cli.search import progress_bar
 from repik.errors import InvalidArgumentError
 from repik.limits import check_samples
 from repik.paper.reproduce import TARGETS, Reproduction, summary

@@ -3,45 +3,19 @@
 from __future__ import annotations
 
 import math
-from contextlib import contextmanager
 from pathlib import Path
 from typing import Annotated, Any
 
 import numpy as np
 import typer
-from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 
-from repik.cli._common import console, err_console, fmt_deg, kv_table, print_json
+from repik.cli._common import console, err_console, fmt_deg, kv_table, print_json, progress_bar
 from repik.cli.checks import Checks
 from repik.cli.options import Algorithm, Output, Problem, Tracking, Views, command, named_errors
 from repik.cli.solve import check_planar_plot
 from repik.cli.trajectory import OPTIONS, Limits
 from repik.entry import SearchResult, search
 from repik.errors import InvalidArgumentError
-
-
-@contextmanager
-def progress_bar(enabled: bool) -> Any:
-    """A rich progress bar on stderr; yields a ``progress(stage, done, total)`` callback."""
-    if not enabled:
-        yield None
-        return
-    with Progress(
-        TextColumn("{task.description}"),
-        BarColumn(),
-        MofNCompleteColumn(),
-        TimeElapsedColumn(),
-        console=err_console,
-        transient=True,
-    ) as bar:
-        tasks: dict[str, Any] = {}
-
-        def update(stage: str, done: int, total: int) -> None:
-            if stage not in tasks:
-                tasks[stage] = bar.add_task(stage, total=total)
-            bar.update(tasks[stage], completed=done, total=total)
-
-        yield update
 
 
 def loop_summary(res: Any) -> dict[str, Any] | None:

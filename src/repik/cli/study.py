@@ -4,16 +4,14 @@ from __future__ import annotations
 
 import signal
 import sys
-from contextlib import contextmanager
 from pathlib import Path
 from typing import Annotated, Any
 
 import typer
 from rich.markup import escape
-from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
 from rich.table import Table
 
-from repik.cli._common import console, err_console, kv_table, print_json
+from repik.cli._common import console, err_console, kv_table, print_json, progress_bar
 from repik.cli.options import command, named_errors, prepare_output_dir
 from repik.errors import InvalidArgumentError
 from repik.studies import (
@@ -28,32 +26,6 @@ from repik.studies import (
 
 #: library argument names -> options of these commands
 _OPTIONS = {"db": "--db", "dask": "--dask", "workers": "--workers", "max_chunks": "--max-chunks"}
-
-
-@contextmanager
-def _entries_bar(enabled: bool, title: str) -> Any:
-    """A rich progress bar on stderr counting entries (rows) with the time left; yields ``update(done, total)``."""
-    if not enabled:
-        yield None
-        return
-    with Progress(
-        TextColumn("{task.description}"),
-        BarColumn(),
-        TextColumn("{task.completed}/{task.total} entries"),
-        TimeElapsedColumn(),
-        TextColumn("left"),
-        TimeRemainingColumn(),
-        console=err_console,
-        transient=True,
-    ) as bar:
-        tasks: list[Any] = []
-
-        def update(done: int, total: int) -> None:
-            if not tasks:  # the first call, once the plan (and so the total) is known
-                tasks.append(bar.add_task(escape(title), total=total, completed=done))
-            bar.update(tasks[0], completed=done, total=total)
-
-        yield update
 
 
 @command("sweep")
@@ -75,7 +47,8 @@ def sweep_cmd(
     if max_chunks is not None and max_chunks < 0:
         raise InvalidArgumentError("--max-chunks", f"must be non-negative, got {max_chunks}")
     try:
-        with _entries_bar(err_console.is_terminal, f"sweep {spec.name}") as update:
+        with progress_bar(err_console.is_terminal, entries=True) as progress:
+            update = None if progress is None else (lambda done, total: progress(f"sweep {spec.name}", done, total))
             report = named_errors(
                 lambda: run_sweep(spec, db_path, dask=dask, workers=workers, max_chunks=max_chunks, progress=update),
                 _OPTIONS,

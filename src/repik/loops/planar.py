@@ -30,6 +30,14 @@ def _length(value: object, name: str) -> float:
     return v
 
 
+def with_orientation(xy: list[FloatArray], s: FloatArray, orientation: float | None) -> FloatArray:
+    """Task coordinates ``(..., 2)`` of a planar loop, or ``(..., 3)`` with its constant tip orientation."""
+    cols = list(xy)
+    if orientation is not None:
+        cols.append(np.full_like(s, orientation))
+    return np.stack(cols, axis=-1)
+
+
 @dataclass(frozen=True)
 class Circle:
     """Circle of eq. (41): ``x(s) = c + R (cos 2 pi s, sin 2 pi s)``, counter-clockwise from angle 0.
@@ -54,10 +62,8 @@ class Circle:
     def __call__(self, s: ArrayLike) -> FloatArray:
         s = np.asarray(s, dtype=np.float64)
         ang = 2.0 * np.pi * s
-        cols = [self.center[0] + self.radius * np.cos(ang), self.center[1] + self.radius * np.sin(ang)]
-        if self.orientation is not None:
-            cols.append(np.full_like(s, self.orientation))
-        return np.stack(cols, axis=-1)
+        xy = [self.center[0] + self.radius * np.cos(ang), self.center[1] + self.radius * np.sin(ang)]
+        return with_orientation(xy, s, self.orientation)
 
 
 @dataclass(frozen=True)
@@ -89,10 +95,8 @@ class Ellipse:
         t = 2.0 * np.pi * s
         u, v = self.semi_axes[0] * np.cos(t), self.semi_axes[1] * np.sin(t)
         ca, sa = np.cos(self.angle), np.sin(self.angle)
-        cols = [self.center[0] + ca * u - sa * v, self.center[1] + sa * u + ca * v]
-        if self.orientation is not None:
-            cols.append(np.full_like(s, self.orientation))
-        return np.stack(cols, axis=-1)
+        xy = [self.center[0] + ca * u - sa * v, self.center[1] + sa * u + ca * v]
+        return with_orientation(xy, s, self.orientation)
 
 
 @dataclass(frozen=True)
