@@ -38,8 +38,18 @@ def with_orientation(xy: list[FloatArray], s: FloatArray, orientation: float | N
     return np.stack(cols, axis=-1)
 
 
+class _ConstantOrientation:
+    """A planar loop whose tip orientation, when given, is constant: 2 task coordinates, or 3 with it."""
+
+    orientation: float | None
+
+    @property
+    def dim(self) -> int:
+        return 2 if self.orientation is None else 3
+
+
 @dataclass(frozen=True)
-class Circle:
+class Circle(_ConstantOrientation):
     """Circle of eq. (41): ``x(s) = c + R (cos 2 pi s, sin 2 pi s)``, counter-clockwise from angle 0.
 
     ``orientation`` (radians), when given, is appended as a constant third coordinate for a pose task.
@@ -55,10 +65,6 @@ class Circle:
         object.__setattr__(self, "radius", _length(self.radius, "radius"))
         object.__setattr__(self, "orientation", check_orientation(self.orientation))
 
-    @property
-    def dim(self) -> int:
-        return 2 if self.orientation is None else 3
-
     def __call__(self, s: ArrayLike) -> FloatArray:
         s = np.asarray(s, dtype=np.float64)
         ang = 2.0 * np.pi * s
@@ -67,7 +73,7 @@ class Circle:
 
 
 @dataclass(frozen=True)
-class Ellipse:
+class Ellipse(_ConstantOrientation):
     """Ellipse with semi-axes ``(a, b)`` rotated by ``angle`` (radians) about its centre, starting on the
     end of the ``a`` axis and running counter-clockwise."""
 
@@ -85,10 +91,6 @@ class Ellipse:
         object.__setattr__(self, "semi_axes", (float(ax[0]), float(ax[1])))
         object.__setattr__(self, "angle", finite_float(self.angle, "angle"))
         object.__setattr__(self, "orientation", check_orientation(self.orientation))
-
-    @property
-    def dim(self) -> int:
-        return 2 if self.orientation is None else 3
 
     def __call__(self, s: ArrayLike) -> FloatArray:
         s = np.asarray(s, dtype=np.float64)
@@ -200,5 +202,3 @@ class Polyline:
             return cls(data[:, pos_cols], orient)
         except InvalidArgumentError as exc:
             raise InvalidArgumentError("loop_csv", f"{path}: {csv_message(exc)}") from None
-
-

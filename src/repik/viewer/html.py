@@ -45,52 +45,12 @@ DEFAULT_MESH_REDUCTION = 0.7
 _FOV_DEG = 75.0  # meshcat's default camera
 
 
-def write_html(
-    robot: Any,
-    paths: Any,
-    *,
-    out: str | os.PathLike[str],
-    loop: Any = None,
-    obstacles: Sequence[Any] | None = None,
-    path_labels: Sequence[str] | None = None,
-    layout: Literal["side", "overlay"] = "side",
-    duration: float = 8.0,
-    fps: int = 30,
-    package_dirs: Sequence[str | os.PathLike[str]] | None = None,
-    meshes: bool = True,
-    mesh_reduction: float | None = None,
-    ghost: bool = True,
-    title: str | None = None,
-) -> Path:
-    """Write the animated scene of ``paths`` to ``out`` (one ``.html`` file, every asset inlined).
-
-    ``paths``: one joint path ``(S, n)`` radians, a :class:`~repik.tracking.TrackResult`, or a list of them
-    (a failed path is drawn up to its failure). ``loop``: the task loop, a :class:`~repik.loops.Loop` or
-    samples ``(K, d)`` (its position coordinates are drawn). ``obstacles``: shapes, see
-    :mod:`repik.viewer.shapes`. ``duration``: seconds of one pass of the animation (every path spans it);
-    ``fps``: frames a second. ``package_dirs``: folders for ``package://`` URIs of the URDF's meshes (the
-    folders above the URDF are searched too); ``meshes=False`` draws a stick figure. ``mesh_reduction``:
-    fraction of each mesh's triangles removed (default 0.7 when the ``fast-simplification`` package is
-    installed, else 0: the page is then larger). ``ghost``: draw the entry configuration translucent (where a
-    closed loop comes back to and a drifting one does not). Returns the path written.
-    """
+def write_html(robot: Any, paths: Any, *, out: str | os.PathLike[str], **scene: Any) -> Path:
+    """Write the animated scene of ``paths`` to ``out`` (one ``.html`` file, every asset inlined); ``scene``: the
+    keyword options of :func:`scene_html` (loop, obstacles, labels, layout, duration, meshes, ...). The output
+    path is checked before the scene is built. Returns the path written."""
     target = check_out(out, (".html", ".htm"), "out")
-    text = scene_html(
-        robot,
-        paths,
-        loop=loop,
-        obstacles=obstacles,
-        path_labels=path_labels,
-        layout=layout,
-        duration=duration,
-        fps=fps,
-        package_dirs=package_dirs,
-        meshes=meshes,
-        mesh_reduction=mesh_reduction,
-        ghost=ghost,
-        title=title,
-    )
-    target.write_text(text, encoding="utf-8")
+    target.write_text(scene_html(robot, paths, **scene), encoding="utf-8")
     return target
 
 
@@ -110,7 +70,18 @@ def scene_html(
     ghost: bool = True,
     title: str | None = None,
 ) -> str:
-    """The page :func:`write_html` writes, as text."""
+    """The page of the animated scene of ``paths``, as text (every asset inlined; :func:`write_html` writes it).
+
+    ``paths``: one joint path ``(S, n)`` radians, a :class:`~repik.tracking.TrackResult`, or a list of them
+    (a failed path is drawn up to its failure). ``loop``: the task loop, a :class:`~repik.loops.Loop` or
+    samples ``(K, d)`` (its position coordinates are drawn). ``obstacles``: shapes, see
+    :mod:`repik.viewer.shapes`. ``duration``: seconds of one pass of the animation (every path spans it);
+    ``fps``: frames a second. ``package_dirs``: folders for ``package://`` URIs of the URDF's meshes (the
+    folders above the URDF are searched too); ``meshes=False`` draws a stick figure. ``mesh_reduction``:
+    fraction of each mesh's triangles removed (default 0.7 when the ``fast-simplification`` package is
+    installed, else 0: the page is then larger). ``ghost``: draw the entry configuration translucent (where a
+    closed loop comes back to and a drifting one does not).
+    """
     import meshcat
     from meshcat.animation import Animation
 
