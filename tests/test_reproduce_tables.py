@@ -18,7 +18,16 @@ from repik.families import FAMILIES
 pytestmark = pytest.mark.slow
 
 LOOP = Circle((1.5, 0.5), 0.9)
-FAILURES = {"no_convergence", "singular_jacobian", "singular_augmented_jacobian", "joint_jump", "not_closed"}
+#: honest failures of a run: numerical ones, and a loop that crosses itself as a chain of segments (the CLI checks
+#: planar self-collision by default; the paper's Table 1 does not)
+FAILURES = {
+    "no_convergence",
+    "singular_jacobian",
+    "singular_augmented_jacobian",
+    "joint_jump",
+    "not_closed",
+    "self_collision",
+}
 NONLINEAR = sorted(set(FAMILIES) - {"linear"})
 
 
@@ -75,9 +84,15 @@ def test_table1_api(table1_row: tuple[int, tuple[float, ...], float]) -> None:
 
 
 def test_table1_cli(capsys: pytest.CaptureFixture[str], table1_row: tuple[int, tuple[float, ...], float]) -> None:
+    """The paper's Table 1 applies no self-collision test: its longest loops for n = 4, 5 cross themselves as a
+    chain of segments, which the CLI reports by default; without the check they reproduce the printed lengths."""
     n, q_deg, printed = table1_row
     args = ["solve", "--arm", csv([1] * n), "--circle", "1.5,0.5,0.9", "--q-init", csv(q_deg)]
-    code, payload = cli_json(capsys, [*args, "--method", "augmented", "--family", "linear"])
+    code, checked = cli_json(capsys, [*args, "--method", "augmented", "--family", "linear"])
+    if checked["status"] != "ok":
+        assert code == 1 and checked["status"] == "self_collision", checked["reason"]
+        assert "self-collision between link" in checked["reason"] and "at s = " in checked["reason"]
+    code, payload = cli_json(capsys, [*args, "--method", "augmented", "--family", "linear", "--no-collision-check"])
     assert code == 0
     assert payload["status"] == "ok", payload["reason"]
     assert payload["closure_deg"] <= 1e-8, payload["closure_deg"]  # type: ignore[operator]

@@ -40,11 +40,18 @@ class Checks:
     srdf: Annotated[
         Path | None, typer.Option("--srdf", help="SRDF file whose disabled collision pairs are skipped.")
     ] = None
+    no_collision: Annotated[
+        bool, typer.Option("--no-collision-check", help="Skip the self-collision check (limits and obstacles stay).")
+    ] = False
 
-    def build(self, robot: Any, *, self_collision: bool = True) -> list[Any]:
+    @property
+    def self_collision(self) -> bool:
+        return not self.no_collision
+
+    def build(self, robot: Any) -> list[Any]:
         """The constraint objects (joint limits are added by the library); errors name the option."""
         try:
-            return self._build(robot, self_collision=self_collision)
+            return self._build(robot, self_collision=self.self_collision)
         except InvalidArgumentError as exc:
             raise InvalidArgumentError(_OPTIONS.get(exc.argument, "--obstacles"), exc.message) from None
 
@@ -71,4 +78,5 @@ class Checks:
             "obstacles": None if self.obstacles is None else str(self.obstacles),
             "package_dir": [str(p) for p in self.package_dir or ()],
             "srdf": None if self.srdf is None else str(self.srdf),
+            "self_collision": self.self_collision,
         }

@@ -119,7 +119,6 @@ def search_cmd(
     grid_step: Annotated[float, typer.Option("--grid-step", help="Grid step in degrees (--method grid).")] = 30.0,
     refine: Annotated[int, typer.Option("--refine", help="Best entries refined over the manifold (0: none).")] = 6,
     joint_limit: Annotated[float | None, typer.Option("--joint-limit", help="|q_i| <= DEG for every joint.")] = None,
-    no_collision: Annotated[bool, typer.Option("--no-collision-check", help="Skip the self-collision check.")] = False,
     objective: Annotated[
         str, typer.Option("--objective", help="length (eq. 38) or cycle-time (time-optimal periodic cycle).")
     ] = "length",
@@ -140,11 +139,11 @@ def search_cmd(
 
     named_errors(lambda: resolve_limits(robot, **rate_limits), OPTIONS)
     check_planar_plot(robot, out)
-    constraints = checks.build(robot, self_collision=not no_collision)
+    constraints = checks.build(robot)
     with progress_bar(err_console.is_terminal) as update:
         result = search(
             robot, loop, family=algo.family, method=method, samples=samples, seed=seed, grid_step_deg=grid_step,
-            refine=refine, joint_limits=limits, self_collision=not no_collision, progress=update, tracker=tracker,
+            refine=refine, joint_limits=limits, self_collision=checks.self_collision, progress=update, tracker=tracker,
             algorithm=algorithm, objective=objective, timing=rate_limits, constraints=constraints,
         )  # fmt: skip
     payload = search_payload(result, robot, rate_limits)
