@@ -154,8 +154,15 @@ def versions() -> dict[str, str]:
 
 
 def manifold_entries(arm: UrdfArm, loop: Circle3D, count: int) -> np.ndarray:
-    q = random_entries(arm, loop(0.0), samples=2 * count, seed=0).q
-    return q[:count]
+    """``count`` entries on the self-motion manifold of x(0) inside the joint limits (the runs check them):
+    random draws projected onto x(0), those inside the limits kept, seeds 0, 1, ... until there are enough."""
+    kept: list[np.ndarray] = []
+    seed = 0
+    while sum(len(k) for k in kept) < count:
+        q = random_entries(arm, loop(0.0), samples=4 * count, seed=seed).q
+        kept.append(q[arm.within_limits(q)])
+        seed += 1
+    return np.concatenate(kept)[:count]
 
 
 def search_seconds(task: str) -> tuple[float, str]:

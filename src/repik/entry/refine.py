@@ -8,6 +8,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from repik.algorithm import SolveResult
+from repik.constraints import JointLimits, check_all
 from repik.entry.evaluate import entry_filter, evaluate
 from repik.nullspace import null_space_rows
 from repik.robots.base import Kinematics
@@ -41,7 +42,16 @@ def refine_entries(
     label: str = "best_length_deg",
     **opts: Any,
 ) -> tuple[SolveResult | None, float, list[dict[str, Any]], int]:
-    """Batched compass search over the self-motion manifold from several centres at once."""
+    """Batched compass search over the self-motion manifold from several centres at once.
+
+    The moves run with the cheap constraints (joint limits) only; the costly ones (self-collision, obstacles)
+    are checked lazily, on the improving moves of a centre in order of their objective until one passes: the
+    same move is chosen as if every loop had been checked, for a fraction of the collision queries. The
+    result returned is evaluated again with every constraint (its clearance and statuses as the search
+    reports them)."""
+    cheap = tuple(c for c in opts["constraints"] if isinstance(c, JointLimits))
+    costly = tuple(c for c in opts["constraints"] if not isinstance(c, JointLimits))
+    lazy_opts = {**opts, "constraints": cheap}
     K, n = centres.shape
     centres = centres.copy()
     best_len = lengths.astype(np.float64).copy()
@@ -67,22 +77,21 @@ def refine_entries(
             acc, _ = entry_filter(opts["constraints"], cand[ids])
             ids = ids[acc]
         if ids.size:
-            res, Lv, _, _ = evaluate(robot, loop, cand[ids], **opts)
+            res, Lv, _, _ = evaluate(robot, loop, cand[ids], **lazy_opts)
             L[ids] = Lv
             results = {int(i): (res, j) for j, i in enumerate(ids)}
             evaluations += ids.size
         L = L.reshape(len(active), 2 * r)
         for a_i, k in enumerate(active):
-            row = L[a_i]
-            if np.any(np.isfinite(row)) and np.nanmin(row) < best_len[k] - 1e-12:
-                j = int(np.nanargmin(row))
-                flat = a_i * 2 * r + j
-                res, jj = results[flat]
-                best_len[k] = row[j]
-                best_res[k] = res[jj]
-                centres[k] = cand[flat]
-            else:
+            j = _first_acceptable(L[a_i], best_len[k] - 1e-12, a_i * 2 * r, results, costly)
+            if j is None:
                 steps[k] *= 0.5
+                continue
+            flat = a_i * 2 * r + j
+            res, jj = results[flat]
+            best_len[k] = L[a_i, j]
+            best_res[k] = res[jj]
+            centres[k] = cand[flat]
         history.append(
             {
                 "round": rnd + 1,
@@ -96,4 +105,21 @@ def refine_entries(
     if not found:
         return None, float("nan"), history, evaluations
     value, res = min(found, key=lambda t: t[0])
+    if costly:  # the winner with every constraint: its clearance, as the search reports it
+        full, v_full, _, _ = evaluate(robot, loop, np.asarray(res.q_init)[None, :], **opts)
+        res, value = full[0], float(v_full[0])
     return res, float(value), history, evaluations
+
+
+def _first_acceptable(
+    row: FloatArray, bound: float, offset: int, results: dict[int, Any], costly: tuple[Any, ...]
+) -> int | None:
+    """The move of lowest objective below ``bound`` whose loop passes the costly constraints, or ``None``."""
+    for j in np.argsort(np.where(np.isfinite(row), row, np.inf)):
+        if not np.isfinite(row[j]) or row[j] >= bound:
+            return None
+        res, jj = results[offset + int(j)]
+        path = np.asarray(res[jj].path)
+        if not costly or check_all(costly, path[None]).arrays()["status"][0] == "ok":
+            return int(j)
+    return None
