@@ -166,6 +166,7 @@ def test_no_arguments_prints_the_usage(capsys: pytest.CaptureFixture[str]) -> No
         assert line.split("error:", 1)[-1].strip(), err
 
 
+@pytest.mark.slow
 def test_the_script_exits_2_without_a_traceback() -> None:
     """The same through a real process (the console script calls main and exits with its code)."""
     code = "import sys; from repik.cli import main; sys.exit(main())"
@@ -263,6 +264,7 @@ def test_demo_writes_the_picture(capsys: pytest.CaptureFixture[str], tmp_path: P
     assert abs(api.length_deg - 242.3) / 242.3 < 0.015  # type: ignore[union-attr]
 
 
+@pytest.mark.slow
 def test_the_cli_needs_only_the_core_dependencies() -> None:
     """``make demo`` installs repik without the test extras: importing the CLI must not need click (typer >= 0.2x
     vendors it; click came only through dask), dask, pyarrow, or load the heavy libraries eagerly."""

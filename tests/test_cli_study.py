@@ -68,6 +68,7 @@ def finished(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, Path, dict
     return study, db, {}
 
 
+@pytest.mark.slow
 def test_sweep_json_contract_and_default_db(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     study = tmp_path / "s.toml"
     study.write_text(STUDY)
@@ -83,6 +84,7 @@ def test_sweep_json_contract_and_default_db(tmp_path: Path, capsys: pytest.Captu
     assert code == 0 and "8 / 8" in text and "0 this run" in text
 
 
+@pytest.mark.slow
 def test_results_json_contract(finished: tuple[Path, Path, dict[str, Any]], capsys: pytest.CaptureFixture[str]) -> None:
     _, db, _ = finished
     code, p, err = run(capsys, "results", str(db), "--json")
@@ -107,6 +109,7 @@ def test_results_json_contract(finished: tuple[Path, Path, dict[str, Any]], caps
             assert d["delta_min_deg"] <= d["delta_max_deg"]
 
 
+@pytest.mark.slow
 def test_results_exports_and_plots(
     finished: tuple[Path, Path, dict[str, Any]], tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:

@@ -24,6 +24,7 @@ def test_pinv_engines_agree(n: int) -> None:
     np.testing.assert_allclose(a.min_manipulability[ok], b.min_manipulability[ok], rtol=1e-9)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("task", ["position", "pose"])
 def test_augmented_engines_agree(task: str) -> None:
     arm = PlanarArm((1.0,) * 5, task=task)  # type: ignore[arg-type]
@@ -90,6 +91,7 @@ def _panda_circle(arm, radius: float = 0.1):  # type: ignore[no-untyped-def]
     )
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(("task", "axes"), [("position", None), ("pose", None), ("position", "xz")])
 def test_urdf_engines_agree(task: str, axes: str | None) -> None:
     """Panda: position (m = 3), pose (m = 6, SO(3) log error) and an axes subset (m = 2): the compiled and the

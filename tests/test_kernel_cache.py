@@ -16,6 +16,8 @@ import repik
 from repik._kernel_cache import KernelCompileError, compiled_call
 from repik.errors import RepikError
 
+pytestmark = pytest.mark.slow  # each test starts Python processes
+
 _SCRIPT = """
 import numpy as np
 import repik.robots.chain, repik.tracking.compiled  # every kernel module defines its kernels on import

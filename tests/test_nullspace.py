@@ -223,6 +223,7 @@ def gram_schmidt_rows() -> dict[tuple[int, str], np.ndarray | str]:
     return out
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(("n", "task"), GS_CASES)
 def test_gram_schmidt_spans_the_svd_null_space(
     n: int, task: str, gram_schmidt_rows: dict[tuple[int, str], np.ndarray | str]
@@ -374,6 +375,7 @@ def test_example1_ideal_row_is_the_svd_completion_and_orthogonal_to_J(rng: np.ra
     np.testing.assert_allclose(np.abs(np.einsum("kn,kn->k", svd, rows)), 1.0, atol=1e-12)  # the same row, up to sign
 
 
+@pytest.mark.slow
 def test_example1_ideal_row_is_not_a_gradient_symbolically() -> None:
     unit, (q1, q2), (a1, a2) = ideal_row_symbolic()
     curl = sp.diff(unit[0, 1], q1) - sp.diff(unit[0, 0], q2)

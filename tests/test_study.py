@@ -292,6 +292,7 @@ def test_format_bytes() -> None:
     assert format_bytes(float("inf")).startswith("more than")
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(("n", "family"), [(3, "quadratic"), (4, "harmonic"), (5, "linear")])
 def test_memory_estimates_bound_what_numpy_allocates(n: int, family: str) -> None:
     """The estimates of the size checks are upper bounds of the peak that tracemalloc sees (numpy's arrays)

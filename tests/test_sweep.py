@@ -160,6 +160,7 @@ def wait_for_commit(proc: subprocess.Popen[str], db: Path, above: int, *, timeou
 
 
 # -- the rows are the algorithm's ----------------------------------------------------------------------------
+@pytest.mark.slow
 def test_rows_equal_solve_many_and_acceptability(reference: Path) -> None:
     """Each row is the algorithm of section 4 on that entry, with the acceptability checks of Table 3."""
     rows = read_rows(reference)
@@ -200,6 +201,7 @@ def test_rows_equal_solve_many_and_acceptability(reference: Path) -> None:
     assert any(r["passed"] for r in rows)
 
 
+@pytest.mark.slow
 def test_families_of_a_geometry_run_on_the_same_entries(reference: Path) -> None:
     rows = read_rows(reference)
     by_group: dict[tuple[str, int], set[str]] = {}
@@ -467,6 +469,7 @@ def test_dask_client_ctrl_c_commits_the_finished_chunks(study_file: Path, refere
     assert_same_rows(rows_of(db), rows_of(reference))
 
 
+@pytest.mark.slow
 def test_dask_unreachable_scheduler_is_bad_input(study_file: Path, tmp_path: Path) -> None:
     pytest.importorskip("distributed")
     with pytest.raises(InvalidArgumentError) as exc:
@@ -479,6 +482,7 @@ def test_dask_unreachable_scheduler_is_bad_input(study_file: Path, tmp_path: Pat
 
 
 # -- reading the results -------------------------------------------------------------------------------------
+@pytest.mark.slow
 def test_summary_counts_best_worst_and_deltas(reference: Path) -> None:
     summary = read_summary(reference)
     rows = read_rows(reference)

@@ -153,6 +153,7 @@ def test_stick_figure_links_join_the_joint_origins(robot) -> None:
     np.testing.assert_allclose(tip.poses[:, :3, 3], pts[:, -1], atol=1e-12)
 
 
+@pytest.mark.slow
 def test_panda_visual_meshes_follow_the_kinematics() -> None:
     arm = repik.UrdfArm(panda_urdf(), tip="panda_link8")
     q = swing(np.deg2rad([0, -17.19, 0, -126.05, 0, 114.59, 44.69]), samples=5, amplitude=0.4)
@@ -222,6 +223,7 @@ def test_page_is_self_contained_and_plays_looping(tmp_path: Path) -> None:
     assert f"{root}/entry/tip/p0" in objects  # the entry ghost
 
 
+@pytest.mark.slow
 def test_panda_page_size(tmp_path: Path) -> None:
     """The Panda with its meshes, two paths side by side and their entry ghosts: under 15 MB."""
     arm = repik.UrdfArm(panda_urdf(), tip="panda_link8")
@@ -241,6 +243,7 @@ def test_scene_html_matches_write_html(tmp_path: Path) -> None:
 
 
 # -- animations -----------------------------------------------------------------------------------------
+@pytest.mark.slow
 @pytest.mark.parametrize("spatial", [False, True], ids=["planar", "panda-dh"])
 def test_gif_has_the_frames_and_moves(tmp_path: Path, spatial: bool) -> None:
     from PIL import Image
@@ -283,6 +286,7 @@ def test_chain_cycles_starts_each_pass_where_the_last_ended() -> None:
     assert np.max(np.abs(three[-1] - Q0)) > np.max(np.abs(one.path[-1] - Q0))
 
 
+@pytest.mark.slow
 def test_panda_meshes_in_a_base_frame() -> None:
     """With ``base="panda_link1"`` the scene is in link 1's frame: its mesh stays at the origin."""
     arm = repik.UrdfArm(panda_urdf(), tip="panda_link8", base="panda_link1")
