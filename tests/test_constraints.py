@@ -344,7 +344,7 @@ def obs_dict() -> list[dict]:
 def test_bounded_check_equals_every_pair_at_every_sample(panda):
     """The bounds only skip queries: status, sample, bodies, depth and clearance are those of the exhaustive
     check (every pair at every sample through Pinocchio's computeDistances)."""
-    from repik.constraints.collision import _first_contact
+    from repik.constraints.collision import first_contact
 
     arm, srdf, _ = panda
     geo = CollisionGeometry(arm, srdf=srdf)
@@ -358,7 +358,7 @@ def test_bounded_check_equals_every_pair_at_every_sample(panda):
         v = c.check(paths)
         gm = c._gm
         dist = np.stack([geo.distances(gm, p) for p in paths])
-        ref = _first_contact(dist, c.pairs, c.status, "x")
+        ref = first_contact(dist, c.pairs, c.status, "x")
         assert list(v.status) == list(ref[0]) and list(v.sample) == list(ref[2])
         assert [tuple(b) if b is not None else None for b in v.bodies] == list(ref[4])
         np.testing.assert_allclose(v.amount, ref[5], atol=1e-9)

@@ -46,7 +46,7 @@ def _is_planar(robot: Any) -> bool:
         return False
 
 
-def _first_contact(dist: FloatArray, names: list[tuple[str, str]], status: str, what: str) -> tuple[NDArray[Any], ...]:
+def first_contact(dist: FloatArray, names: list[tuple[str, str]], status: str, what: str) -> tuple[NDArray[Any], ...]:
     """From distances ``(B, S, P)`` (NaN rows skipped): the first sample where a pair touches (``<= 0``)."""
     B, S, P = dist.shape
     st = np.full(B, "ok", dtype=object)
@@ -79,7 +79,7 @@ EXHAUSTIVE_SHARE = 0.05
 def _bounded_contact(
     lb: FloatArray, exact: Any, names: list[tuple[str, str]], status: str, what: str, exhaustive: Any = None
 ) -> tuple[Any, ...]:
-    """The result of :func:`_first_contact` for one path from lower bounds ``lb`` ``(S, P)`` (``inf`` for
+    """The result of :func:`first_contact` for one path from lower bounds ``lb`` ``(S, P)`` (``inf`` for
     samples that do not exist) and ``exact(k, j)``, the signed distance of pair ``j`` at sample ``k``, which is
     called only where the bound cannot decide: for the first contact, the cells whose bound is not positive,
     in sample order; for the clearance, the cells in increasing order of their bound while it is below the
@@ -109,7 +109,7 @@ def _bounded_contact(
     best = min(cache.values(), default=np.inf)
     flat = lb.ravel()
     if exhaustive is not None and np.count_nonzero(flat < best) > EXHAUSTIVE_SHARE * flat.size:
-        parts = _first_contact(exhaustive()[None], names, status, what)
+        parts = first_contact(exhaustive()[None], names, status, what)
         return tuple(a[0] for a in parts)
     for idx in np.argsort(flat, kind="stable"):
         if not flat[idx] < best:
@@ -226,7 +226,7 @@ class SelfCollision:
         dist, pairs = segment_distances(pts)
         dist = np.where(finite[..., None], dist - self.clearance, np.nan)
         names = [(f"link {i + 1}", f"link {j + 1}") for i, j in pairs]
-        parts = list(_first_contact(dist, names, self.status, "self-collision"))
+        parts = list(first_contact(dist, names, self.status, "self-collision"))
         parts[-1] = parts[-1] + self.clearance  # report the distance itself
         return _violation(batch, B, tuple(parts))
 
@@ -286,7 +286,7 @@ class Obstacles:
                 # loop, so they are measured once; a contact there is a collision at s = 0 of every loop
                 gm, names = self._pairs(solids, moving=False)
                 d = self.geometry.distances(gm, np.zeros((1, robot.n)))[0]
-                self._static = _first_contact(d[None, None, :], names, self.status, "collision")
+                self._static = first_contact(d[None, None, :], names, self.status, "collision")
                 self.static_clearance = float(np.min(d)) if d.size else float("nan")
             elif self.geometry is None and _is_planar(robot):
                 raise InvalidArgumentError(
@@ -352,7 +352,7 @@ class Obstacles:
         d = np.where(finite[..., None, None], d, np.nan).reshape(B, S, -1)
         circles = [o.name for o in self.obstacles]
         names = [(f"link {i + 1}", c) for i in range(n) for c in circles]
-        return _violation(batch, B, _first_contact(d, names, self.status, "collision"))
+        return _violation(batch, B, first_contact(d, names, self.status, "collision"))
 
 
 def _no_geometry(robot: Any) -> str:
