@@ -10,11 +10,10 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from repik._validation import positive_int
+from repik._validation import output_file, positive_float, positive_int
 from repik.errors import InvalidArgumentError
 
-__all__ = ["as_paths", "chain_cycles", "check_out", "frame_paths", "loop_points"]
-from repik._validation import output_file
+__all__ = ["as_paths", "chain_cycles", "check_out", "frame_paths", "loop_points", "scene_frames"]
 
 FloatArray = NDArray[np.float64]
 
@@ -119,3 +118,17 @@ def loop_points(robot: Any, loop: Any) -> FloatArray:
     for col, axis in enumerate(pos_axes):
         pts[:, axis] = x[:, col]
     return pts
+
+
+def scene_frames(
+    robot: Any, paths: Any, *, duration: Any, fps: Any, path_labels: Sequence[str] | None, loop: Any
+) -> tuple[list[FloatArray], list[str], FloatArray | None]:
+    """What a page and an animation both draw: the paths at ``duration * fps`` frames, their labels, and the
+    loop's points (``None`` without a loop); errors name ``duration``, ``fps`` or ``path_labels``."""
+    duration = positive_float(duration, "duration")
+    fps = positive_int(fps, "fps")
+    qs = frame_paths(robot, paths, max(2, round(duration * fps) + 1))
+    labels = [f"path {i + 1}" for i in range(len(qs))] if path_labels is None else [str(s) for s in path_labels]
+    if len(labels) != len(qs):
+        raise InvalidArgumentError("path_labels", f"{len(labels)} labels for {len(qs)} paths")
+    return qs, labels, None if loop is None else loop_points(robot, loop)

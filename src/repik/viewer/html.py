@@ -17,6 +17,7 @@ from __future__ import annotations
 import base64
 import html as html_text
 import importlib.util
+import inspect
 import math
 import os
 from collections.abc import Sequence
@@ -27,10 +28,9 @@ from typing import Any, Literal
 import numpy as np
 from numpy.typing import NDArray
 
-from repik._validation import positive_float, positive_int
 from repik.errors import InvalidArgumentError
 from repik.viewer.bodies import Body, Part, robot_bodies, tip_positions
-from repik.viewer.frames import check_out, frame_paths, loop_points
+from repik.viewer.frames import check_out, scene_frames
 from repik.viewer.shapes import obstacle_parts
 
 __all__ = ["PATH_COLORS", "scene_html", "write_html"]
@@ -49,6 +49,10 @@ def write_html(robot: Any, paths: Any, *, out: str | os.PathLike[str], **scene: 
     """Write the animated scene of ``paths`` to ``out`` (one ``.html`` file, every asset inlined); ``scene``: the
     keyword options of :func:`scene_html` (loop, obstacles, labels, layout, duration, meshes, ...). The output
     path is checked before the scene is built. Returns the path written."""
+    known = [p for p in inspect.signature(scene_html).parameters if p not in ("robot", "paths")]
+    unknown = sorted(set(scene) - set(known))
+    if unknown:
+        raise InvalidArgumentError(unknown[0], f"is not an option of write_html; options are {', '.join(known)}")
     target = check_out(out, (".html", ".htm"), "out")
     target.write_text(scene_html(robot, paths, **scene), encoding="utf-8")
     return target
@@ -85,16 +89,11 @@ def scene_html(
     import meshcat
     from meshcat.animation import Animation
 
-    duration = positive_float(duration, "duration")
-    fps = positive_int(fps, "fps")
     if layout not in ("side", "overlay"):
         raise InvalidArgumentError("layout", f"expected 'side' or 'overlay', got {layout!r}")
-    frames = max(2, round(duration * fps) + 1)
-    qs = frame_paths(robot, paths, frames)
-    labels = [f"path {i + 1}" for i in range(len(qs))] if path_labels is None else [str(s) for s in path_labels]
-    if len(labels) != len(qs):
-        raise InvalidArgumentError("path_labels", f"{len(labels)} labels for {len(qs)} paths")
-    x_loop = None if loop is None else loop_points(robot, loop)
+    qs, labels, x_loop = scene_frames(robot, paths, duration=duration, fps=fps, path_labels=path_labels, loop=loop)
+    duration, fps = float(duration), int(fps)
+    frames = len(qs[0])
     obstacle_list = obstacle_parts(obstacles)
     dirs = None if package_dirs is None else list(package_dirs)
     planar = not hasattr(robot, "joint_origins") or bool(getattr(robot, "planar", False))

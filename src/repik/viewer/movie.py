@@ -24,9 +24,9 @@ from matplotlib import animation as mpl_animation
 from matplotlib import patches
 from numpy.typing import NDArray
 
-from repik._validation import positive_float, positive_int
+from repik._validation import positive_int
 from repik.errors import InvalidArgumentError
-from repik.viewer.frames import check_out, frame_paths, loop_points
+from repik.viewer.frames import check_out, scene_frames
 from repik.viewer.html import LOOP_COLOR, PATH_COLORS
 from repik.viewer.shapes import obstacle_parts
 
@@ -57,15 +57,10 @@ def animate(
             "out",
             f"writing {target.name} needs the program ffmpeg, which is not on PATH: install ffmpeg or write a .gif",
         )
-    duration = positive_float(duration, "duration")
-    fps = positive_int(fps, "fps")
     dpi = positive_int(dpi, "dpi", minimum=20)
-    frames = max(2, round(duration * fps) + 1)
-    qs = frame_paths(robot, paths, frames)
-    labels = [f"path {i + 1}" for i in range(len(qs))] if path_labels is None else [str(s) for s in path_labels]
-    if len(labels) != len(qs):
-        raise InvalidArgumentError("path_labels", f"{len(labels)} labels for {len(qs)} paths")
-    x_loop = None if loop is None else loop_points(robot, loop)
+    qs, labels, x_loop = scene_frames(robot, paths, duration=duration, fps=fps, path_labels=path_labels, loop=loop)
+    duration, fps = float(duration), int(fps)
+    frames = len(qs[0])
     parts = obstacle_parts(obstacles)
 
     planar = not hasattr(robot, "joint_origins") or bool(getattr(robot, "planar", False))
