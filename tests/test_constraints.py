@@ -344,7 +344,7 @@ def obs_dict() -> list[dict]:
 def test_bounded_check_equals_every_pair_at_every_sample(panda):
     """The bounds only skip queries: status, sample, bodies, depth and clearance are those of the exhaustive
     check (every pair at every sample through Pinocchio's computeDistances)."""
-    from repik.constraints.collision import first_contact
+    from repik.constraints.bounded import first_contact
 
     arm, srdf, _ = panda
     geo = CollisionGeometry(arm, srdf=srdf)

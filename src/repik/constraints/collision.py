@@ -16,7 +16,8 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from repik.constraints.base import Violation, as_paths, s_of
+from repik.constraints.base import Violation, as_paths
+from repik.constraints.bounded import ExactDistances, bounded_contact, first_contact
 from repik.constraints.obstacles import Circle, Obstacle
 from repik.constraints.planar import circle_distances, segment_distances
 from repik.errors import InvalidArgumentError
@@ -46,79 +47,6 @@ def _is_planar(robot: Any) -> bool:
         return False
 
 
-def first_contact(dist: FloatArray, names: list[tuple[str, str]], status: str, what: str) -> tuple[NDArray[Any], ...]:
-    """From distances ``(B, S, P)`` (NaN rows skipped): the first sample where a pair touches (``<= 0``)."""
-    B, S, P = dist.shape
-    st = np.full(B, "ok", dtype=object)
-    reason = np.full(B, "", dtype=object)
-    sample = np.full(B, -1, dtype=np.int64)
-    s = np.full(B, np.nan)
-    bodies = np.full(B, None, dtype=object)
-    amount = np.full(B, np.nan)
-    with np.errstate(invalid="ignore"):
-        clearance = np.min(np.where(np.isnan(dist), np.inf, dist), axis=(1, 2)) if P else np.full(B, np.inf)
-    clearance = np.where(np.isinf(clearance), np.nan, clearance)
-    hit = np.nan_to_num(dist, nan=1.0) <= 0.0
-    for b in np.flatnonzero(hit.any(axis=(1, 2))):
-        k = int(np.argmax(hit[b].any(axis=-1)))
-        j = int(np.argmin(np.where(hit[b, k], dist[b, k], np.inf)))
-        depth = float(-np.nanmin(dist[b, :, j]))
-        st[b], sample[b], s[b], bodies[b], amount[b] = status, k, s_of(k, S), names[j], max(depth, 0.0)
-        reason[b] = (
-            f"{what} between {names[j][0]} and {names[j][1]} at s = {s[b]:.4f} (sample {k}), "
-            f"{1000 * max(depth, 0.0):.1f} mm deep at most"
-        )
-    return st, reason, sample, s, bodies, amount, clearance
-
-
-#: when more than this share of a path's cells would need an exact query (loose spheres, close bodies), the
-#: whole path goes to Pinocchio's computeDistances (every pair at every sample, in C++) instead
-EXHAUSTIVE_SHARE = 0.05
-
-
-def _bounded_contact(
-    lb: FloatArray, exact: Any, names: list[tuple[str, str]], status: str, what: str, exhaustive: Any = None
-) -> tuple[Any, ...]:
-    """The result of :func:`first_contact` for one path from lower bounds ``lb`` ``(S, P)`` (``inf`` for
-    samples that do not exist) and ``exact(k, j)``, the signed distance of pair ``j`` at sample ``k``, which is
-    called only where the bound cannot decide: for the first contact, the cells whose bound is not positive,
-    in sample order; for the clearance, the cells in increasing order of their bound while it is below the
-    smallest exact distance found."""
-    S, P = lb.shape
-    cache: dict[tuple[int, int], float] = {}
-
-    def d(k: int, j: int) -> float:
-        if (k, j) not in cache:
-            cache[(k, j)] = float(exact(k, j))
-        return cache[(k, j)]
-
-    st, reason, sample, s_, bodies, amount = "ok", "", -1, float("nan"), None, float("nan")
-    touching = lb <= 0.0
-    for k in np.flatnonzero(touching.any(axis=1)):
-        hits = [(d(int(k), int(j)), int(j)) for j in np.flatnonzero(touching[k])]
-        hits = [h for h in hits if h[0] <= 0.0]
-        if hits:
-            j = min(hits)[1]
-            depth = max(0.0, max(-d(int(i), j) for i in np.flatnonzero(touching[:, j])))
-            st, sample, s_, bodies, amount = status, int(k), s_of(int(k), S), names[j], depth
-            reason = (
-                f"{what} between {names[j][0]} and {names[j][1]} at s = {s_:.4f} (sample {int(k)}), "
-                f"{1000 * depth:.1f} mm deep at most"
-            )
-            break
-    best = min(cache.values(), default=np.inf)
-    flat = lb.ravel()
-    if exhaustive is not None and np.count_nonzero(flat < best) > EXHAUSTIVE_SHARE * flat.size:
-        parts = first_contact(exhaustive()[None], names, status, what)
-        return tuple(a[0] for a in parts)
-    for idx in np.argsort(flat, kind="stable"):
-        if not flat[idx] < best:
-            break
-        best = min(best, d(*divmod(int(idx), P)))
-    clearance = best if np.isfinite(best) else float("nan")
-    return st, reason, sample, s_, bodies, amount, clearance
-
-
 def _stack(parts: list[tuple[Any, ...]]) -> tuple[NDArray[Any], ...]:
     B = len(parts)
     cols = []
@@ -131,18 +59,38 @@ def _stack(parts: list[tuple[Any, ...]]) -> tuple[NDArray[Any], ...]:
 
 
 def _coal_check(
-    geometry: Any, p: FloatArray, bounds: Any, exact: Any, names: Any, status: str, what: str, model: Any = None
+    geometry: Any,
+    p: FloatArray,
+    bounds: Any,
+    model: Any,
+    pair_objects: NDArray[np.intp],
+    names: Any,
+    status: str,
+    what: str,
+    workspace: dict[str, Any],
 ) -> Any:
-    """Per path of ``p`` ``(B, S, n)``: a sweep of the placements, the bounds, the exact queries on demand."""
-    from repik.robots.sweep import JointSweep
-
+    """Per path of ``p`` ``(B, S, n)``: the sweep of the placements (shared between checks of the same path),
+    the volume and motion bounds, the exact distances of ``model``'s pairs where the bounds cannot decide.
+    ``pair_objects`` ``(P, 2)``: the robot objects of each pair (second column -1 for all: pairs with obstacles,
+    which do not move). ``workspace``: the caller's, where the Pinocchio data of ``model`` is kept between calls."""
     parts = []
     for b in range(p.shape[0]):
         finite = np.all(np.isfinite(p[b]), axis=-1)
-        sweep = JointSweep(geometry, np.where(finite[:, None], p[b], 0.0))
+        q = np.where(finite[:, None], p[b], 0.0)
+        sweep = geometry.sweep(q)
         lb = np.where(finite[:, None], bounds(sweep), np.inf)
-        full = None if model is None else (lambda q=p[b]: geometry.distances(model, q))
-        parts.append(_bounded_contact(lb, lambda k, j, sw=sweep: exact(sw, k, j), names, status, what, full))
+        if np.all(pair_objects[:, 1] < 0):  # against obstacles, which do not move
+
+            def motion(pairs: Any, sw: Any = sweep) -> FloatArray:
+                return sw.motion(pair_objects[pairs, 0])
+        else:
+
+            def motion(pairs: Any, sw: Any = sweep) -> FloatArray:
+                return sw.pair_motion(pair_objects[pairs, 0], pair_objects[pairs, 1])
+
+        exact = ExactDistances(geometry.arm, model, q, workspace.get("data"))
+        workspace["data"] = exact.workspace
+        parts.append(bounded_contact(lb, motion, exact, names, status, what))
     return _stack(parts)
 
 
@@ -184,6 +132,7 @@ class SelfCollision:
         self.clearance = float(clearance)
         self.geometry = _geometry(robot, geometry, package_dirs, srdf)
         self._gm = None
+        self._workspace: dict[str, Any] = {}
         self.mode = "none"
         if self.geometry is not None and self.geometry.available:
             self.mode = "coal"
@@ -199,18 +148,10 @@ class SelfCollision:
         return f"SelfCollision({self.robot!r}, mode={self.mode!r})"
 
     def _bounds(self, sweep: Any) -> FloatArray:
-        c, r = sweep.centres, self.geometry.sphere_radius
-        return np.linalg.norm(c[:, self._ia] - c[:, self._ib], axis=-1) - r[self._ia] - r[self._ib]
+        from repik.robots.sweep import pair_lower_bounds
 
-    def _exact(self, sweep: Any, k: int, j: int) -> float:
-        import coal
-
-        objs = self.geometry.geometry_model.geometryObjects
-        a, b = int(self._ia[j]), int(self._ib[j])
-        return coal.distance(
-            objs[a].geometry, sweep.transform(k, a), objs[b].geometry, sweep.transform(k, b),
-            coal.DistanceRequest(), coal.DistanceResult(),
-        )  # fmt: skip
+        g = self.geometry
+        return pair_lower_bounds(sweep, g.sphere_radius, self._ia, self._ib)
 
     def check(self, path: ArrayLike) -> Violation:
         p, batch = as_paths(path, self.robot.n)
@@ -218,8 +159,10 @@ class SelfCollision:
         if self.mode == "none":
             return Violation.empty(batch, checked=False, note=self.note)
         if self.mode == "coal":
+            objects = np.stack([self._ia, self._ib], axis=1)
             return _violation(batch, B, _coal_check(
-                self.geometry, p, self._bounds, self._exact, self.pairs, self.status, "self-collision", self._gm
+                self.geometry, p, self._bounds, self._gm, objects, self.pairs, self.status, "self-collision",
+                self._workspace,
             ))  # fmt: skip
         finite = np.all(np.isfinite(p), axis=-1)
         pts = self.robot.joint_positions(np.where(finite[..., None], p, 0.0))
@@ -269,19 +212,11 @@ class Obstacles:
             if self.geometry is not None and self.geometry.available:
                 self.mode = "coal"
                 self._gm, self.pairs = self._pairs(solids, moving=True)
+                self._workspace: dict[str, Any] = {}
                 self._solids = solids
                 n_robot = self.geometry.robot_objects
-                objs = self._gm.geometryObjects
                 self._ig = np.array([int(cp.first) for cp in self._gm.collisionPairs], dtype=np.intp)
                 self._io = np.array([int(cp.second) - n_robot for cp in self._gm.collisionPairs], dtype=np.intp)
-                import coal
-
-                self._obstacle_shapes = [objs[n_robot + o].geometry for o in range(len(solids))]
-                self._obstacle_tf = [
-                    coal.Transform3s(np.asarray(objs[n_robot + o].placement.rotation),
-                                     np.asarray(objs[n_robot + o].placement.translation))
-                    for o in range(len(solids))
-                ]  # fmt: skip
                 # bodies fixed to the base (link 0 on its table): their distances are the same all along the
                 # loop, so they are measured once; a contact there is a collision at s = 0 of every loop
                 gm, names = self._pairs(solids, moving=False)
@@ -314,20 +249,9 @@ class Obstacles:
     def _bounds(self, sweep: Any) -> FloatArray:
         from repik.robots.sweep import obstacle_lower_bounds
 
-        r = self.geometry.sphere_radius
-        per = [obstacle_lower_bounds(sweep.centres, r, ob, self.geometry.world_base) for ob in self._solids]
+        per = [obstacle_lower_bounds(sweep, ob, self.geometry.world_base) for ob in self._solids]
         table = np.stack(per, axis=-1)  # (S, G, O)
         return table[:, self._ig, self._io]
-
-    def _exact(self, sweep: Any, k: int, j: int) -> float:
-        import coal
-
-        g, o = int(self._ig[j]), int(self._io[j])
-        obj = self.geometry.geometry_model.geometryObjects[g]
-        return coal.distance(
-            obj.geometry, sweep.transform(k, g), self._obstacle_shapes[o], self._obstacle_tf[o],
-            coal.DistanceRequest(), coal.DistanceResult(),
-        )  # fmt: skip
 
     def check(self, path: ArrayLike) -> Violation:
         p, batch = as_paths(path, self.robot.n)
@@ -337,8 +261,9 @@ class Obstacles:
         if self.mode == "empty":
             return Violation.empty(batch)
         if self.mode == "coal":
+            objects = np.stack([self._ig, np.full_like(self._ig, -1)], axis=1)
             parts = _coal_check(
-                self.geometry, p, self._bounds, self._exact, self.pairs, self.status, "collision", self._gm
+                self.geometry, p, self._bounds, self._gm, objects, self.pairs, self.status, "collision", self._workspace
             )
             st, reason, sample, s, bodies, amount, _ = self._static
             if st[0] != "ok":  # a body fixed to the base in an obstacle: every existing loop collides at s = 0

@@ -6,12 +6,15 @@ disabled pairs removed) and batched distances along joint paths, computed by coa
 Meshes are replaced by their convex hulls (coal builds them): the distance between two convex bodies is one
 GJK/EPA query, signed (negative inside), instead of a traversal of two triangle trees. A hull contains its
 mesh, so the test is conservative: it may report a contact the true mesh does not have, never miss one.
+Every object also gets a bounding capsule (:mod:`repik.robots.capsules`), the broad phase that decides most
+pairs without a coal query.
 """
 
 from __future__ import annotations
 
 import os
 from collections.abc import Sequence
+from functools import cached_property
 from pathlib import Path
 from typing import Any
 
@@ -169,6 +172,36 @@ class CollisionGeometry:
             np.asarray(self._world_base.rotation).copy(),
             np.asarray(self._world_base.translation).copy(),
         )
+
+    @cached_property
+    def capsules(self) -> tuple[FloatArray, FloatArray, FloatArray]:
+        """Bounding capsules of the robot's objects in their joints' frames: end points ``a``, ``b`` ``(G, 3)``
+        and radii ``(G,)`` (fitted once, on first use: about 10 ms an object)."""
+        from repik.robots.capsules import shape_capsule
+
+        caps = [shape_capsule(o.geometry) for o in self.geometry_model.geometryObjects[: self.robot_objects]]
+        ends = [np.array([c[i] for c in caps]).reshape(-1, 3) for i in (0, 1)]
+        a, b = (np.einsum("gij,gj->gi", self.local_R, x) + self.local_p for x in ends)
+        return a, b, np.array([c.radius for c in caps])
+
+    @cached_property
+    def tree(self) -> tuple[Any, ...]:
+        """The model's kinematic tree as arrays for the compiled placements of a sweep."""
+        from repik.robots.sweep import kinematic_tree
+
+        return kinematic_tree(self)
+
+    def sweep(self, q: FloatArray) -> Any:
+        """The :class:`~repik.robots.sweep.JointSweep` of the configurations ``q`` ``(S, n)`` (finite rows),
+        kept for the next call with the same ``q`` (the self-collision and obstacle checks of one path share it)."""
+        from repik.robots.sweep import JointSweep
+
+        last = getattr(self, "_last_sweep", None)
+        if last is not None and last[0].shape == q.shape and np.array_equal(last[0], q):
+            return last[1]
+        sw = JointSweep(self, q)
+        self._last_sweep = (q.copy(), sw)
+        return sw
 
     def __repr__(self) -> str:
         return (

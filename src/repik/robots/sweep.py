@@ -1,102 +1,314 @@
-"""Batched placements of a URDF arm's collision objects along a joint path, bounding spheres, and the lower
-bounds on pair distances that let a check skip the exact (coal) query wherever two bodies are far apart.
+"""Batched placements of a URDF arm's collision objects along a joint path, their bounding spheres and
+capsules, and the lower bounds on pair distances that let a check skip the exact (coal) query wherever two
+bodies are apart.
 
-The placements are the forward kinematics of the whole tree, vectorised over the samples in numpy (joints off
-the chain stay at their neutral value); each object's bounding sphere is the one coal puts about its local
-AABB. The distance between two objects is at least the distance between their spheres; between an object and a
-sphere, box or capsule obstacle at least the distance from the sphere's centre to the obstacle minus its
-radius. Only the pairs and samples whose bound is small enough reach coal's GJK/EPA query.
+The placements are the forward kinematics of the whole tree (joints off the chain stay at their neutral value),
+the bounds closed-form distances, all in compiled (numba) loops over the samples. Each object has two bounding
+volumes: the sphere coal puts about its local AABB and a capsule fitted to it (:mod:`repik.robots.capsules`).
+The distance between two objects is at least the larger of the distance between their spheres and the distance
+between their capsules; between an object and a sphere, box or capsule obstacle at least the distance from its
+capsule to the obstacle (exact, in closed form). These bound the signed distance where the bodies are apart;
+where they touch, the bound is not positive (a penetration may be deeper than it says). Only the pairs and
+samples whose bound is small enough reach coal's GJK/EPA query, and every cell with a bound that is not positive
+does.
 """
 
 from __future__ import annotations
 
+import math
 from typing import Any
 
+import numba as nb
 import numpy as np
 from numpy.typing import NDArray
 
-__all__ = ["JointSweep", "obstacle_lower_bounds"]
+import repik._kernel_cache  # noqa: F401  (chooses numba's cache folder before any kernel is defined)
+from repik._kernel_cache import compiled_call
+from repik.robots.capsules import seg_box, seg_seg
+
+__all__ = ["JointSweep", "obstacle_lower_bounds", "pair_lower_bounds"]
 
 FloatArray = NDArray[np.float64]
 
 
-def _rodrigues(axis: FloatArray, q: FloatArray) -> FloatArray:
-    """Rotations ``(S, 3, 3)`` about the unit ``axis`` by angles ``q`` ``(S,)``."""
-    K = np.array([[0.0, -axis[2], axis[1]], [axis[2], 0.0, -axis[0]], [-axis[1], axis[0], 0.0]])
-    s, c = np.sin(q)[:, None, None], np.cos(q)[:, None, None]
-    return np.eye(3) + s * K + (1.0 - c) * (K @ K)
+#: subtracted from every bound, for the rounding of the closed-form distances (metres)
+ROUNDING = 1e-9
+
+#: a capsule farther than this (metres) from a box obstacle gets the bound of its bounding sphere instead of
+#: the exact segment-to-box distance (still a lower bound, cheaper to compute)
+BOX_EXACT_BELOW = 0.1
+
+#: joint kinds of the tree kernel
+FIXED, REVOLUTE, PRISMATIC = 0, 1, 2
+
+
+def kinematic_tree(geometry: Any) -> tuple[Any, ...]:
+    """The tree of ``geometry``'s model as arrays for :func:`_tree_fk`: parent, placement rotation and
+    translation, kind (joints off the chain are fixed at their neutral value), unit axis and the column of
+    ``q`` of each joint."""
+    import pinocchio as pin
+
+    model, arm = geometry.model, geometry.arm
+    J = model.njoints
+    column = {j: i for i, j in enumerate(arm.pinocchio_joint_ids)}
+    data = model.createData()
+    q0 = pin.neutral(model)
+    pin.forwardKinematics(model, data, q0)
+    parents = np.array([max(int(model.parents[j]), 0) for j in range(J)], dtype=np.int64)
+    MR = np.array([np.asarray(model.jointPlacements[j].rotation) for j in range(J)]).reshape(J, 3, 3)
+    Mp = np.array([np.asarray(model.jointPlacements[j].translation) for j in range(J)]).reshape(J, 3)
+    kind = np.zeros(J, dtype=np.int64)
+    axis = np.zeros((J, 3))
+    col = np.full(J, -1, dtype=np.int64)
+    for j in range(1, J):
+        if j not in column:  # off the chain: rigid at its neutral placement
+            M = model.jointPlacements[j] * data.joints[j].M if model.joints[j].nq else model.jointPlacements[j]
+            MR[j], Mp[j] = np.asarray(M.rotation), np.asarray(M.translation)
+            continue
+        Sv = np.asarray(data.joints[j].S, dtype=np.float64).reshape(6)  # motion subspace (linear; angular)
+        if np.linalg.norm(Sv[3:]) > 0.5:  # revolute (continuous included): turns about the axis
+            kind[j], axis[j] = REVOLUTE, Sv[3:] / np.linalg.norm(Sv[3:])
+        else:  # prismatic: slides along the axis
+            kind[j], axis[j] = PRISMATIC, Sv[:3] / np.linalg.norm(Sv[:3])
+        col[j] = column[j]
+    return parents, MR, Mp, kind, axis, col
+
+
+@nb.njit(cache=True)
+def _tree_fk(parents, MR, Mp, kind, axis, col, q, obj_joint, obj_points):  # type: ignore[no-untyped-def]  # pragma: no cover
+    """World rotations ``(S, J, 3, 3)``, positions ``(S, J, 3)`` of the joints along ``q`` ``(S, n)``, and the
+    world positions ``(K, S, G, 3)`` of points ``obj_points`` ``(G, K, 3)`` fixed in the frames ``obj_joint``."""
+    S, J = q.shape[0], parents.shape[0]
+    R = np.empty((S, J, 3, 3))
+    p = np.empty((S, J, 3))
+    G, K = obj_points.shape[0], obj_points.shape[1]
+    pts = np.empty((K, S, G, 3))
+    T = np.empty((3, 3))
+    Rot = np.empty((3, 3))
+    for s in range(S):
+        for i in range(3):
+            p[s, 0, i] = 0.0
+            for c in range(3):
+                R[s, 0, i, c] = 1.0 if i == c else 0.0
+        for j in range(1, J):
+            a = parents[j]
+            for i in range(3):
+                acc = 0.0
+                for c in range(3):
+                    acc += R[s, a, i, c] * Mp[j, c]
+                    T[i, c] = R[s, a, i, 0] * MR[j, 0, c] + R[s, a, i, 1] * MR[j, 1, c] + R[s, a, i, 2] * MR[j, 2, c]
+                p[s, j, i] = p[s, a, i] + acc
+            if kind[j] == 1:
+                x, y, z = axis[j, 0], axis[j, 1], axis[j, 2]
+                sn, cs = math.sin(q[s, col[j]]), math.cos(q[s, col[j]])
+                v = 1.0 - cs
+                Rot[0, 0], Rot[0, 1], Rot[0, 2] = cs + x * x * v, x * y * v - z * sn, x * z * v + y * sn
+                Rot[1, 0], Rot[1, 1], Rot[1, 2] = y * x * v + z * sn, cs + y * y * v, y * z * v - x * sn
+                Rot[2, 0], Rot[2, 1], Rot[2, 2] = z * x * v - y * sn, z * y * v + x * sn, cs + z * z * v
+                for i in range(3):
+                    for c in range(3):
+                        R[s, j, i, c] = T[i, 0] * Rot[0, c] + T[i, 1] * Rot[1, c] + T[i, 2] * Rot[2, c]
+            else:
+                for i in range(3):
+                    for c in range(3):
+                        R[s, j, i, c] = T[i, c]
+                if kind[j] == 2:
+                    qi = q[s, col[j]]
+                    for i in range(3):
+                        p[s, j, i] += qi * (T[i, 0] * axis[j, 0] + T[i, 1] * axis[j, 1] + T[i, 2] * axis[j, 2])
+        for g in range(G):
+            jg = obj_joint[g]
+            for k in range(K):
+                for i in range(3):
+                    acc = p[s, jg, i]
+                    for c in range(3):
+                        acc += R[s, jg, i, c] * obj_points[g, k, c]
+                    pts[k, s, g, i] = acc
+    return R, p, pts
 
 
 class JointSweep:
     """World placements ``R`` ``(S, J, 3, 3)``, ``p`` ``(S, J, 3)`` of every joint of ``geometry``'s model along
-    ``q`` ``(S, n)``, and the world centres ``(S, G, 3)`` of the collision objects' bounding spheres."""
+    ``q`` ``(S, n)``; for the robot's collision objects, the world centres ``(S, G, 3)`` of their bounding
+    spheres, the world end points of their capsules (:attr:`capsule_ends`) and the motion bounds between
+    samples (:attr:`motion`)."""
 
     def __init__(self, geometry: Any, q: FloatArray) -> None:
-        import pinocchio as pin
-
-        model = geometry.model
-        arm = geometry.arm
-        S = q.shape[0]
-        J = model.njoints
-        R = np.empty((S, J, 3, 3))
-        p = np.empty((S, J, 3))
-        R[:, 0] = np.eye(3)
-        p[:, 0] = 0.0
-        column = {j: i for i, j in enumerate(arm.pinocchio_joint_ids)}
-        data = model.createData()
-        pin.forwardKinematics(model, data, pin.neutral(model))
-        for j in range(1, J):
-            parent = int(model.parents[j])
-            M = model.jointPlacements[j]
-            Rm, pm = np.asarray(M.rotation), np.asarray(M.translation)
-            Rp, pp = R[:, parent], p[:, parent]
-            Rj = Rp @ Rm
-            pj = pp + Rp @ pm
-            if j in column:
-                Sv = np.asarray(data.joints[j].S, dtype=np.float64).reshape(6)  # motion subspace (linear; angular)
-                qi = q[:, column[j]]
-                if np.linalg.norm(Sv[3:]) > 0.5:  # revolute (continuous included): turn about the axis
-                    a = Sv[3:] / np.linalg.norm(Sv[3:])
-                    Rj = Rj @ _rodrigues(a, qi)
-                else:  # prismatic: slide along the axis
-                    a = Sv[:3] / np.linalg.norm(Sv[:3])
-                    pj = pj + np.einsum("sij,j,s->si", Rj, a, qi)
-            R[:, j], p[:, j] = Rj, pj
-        self.R, self.p = R, p
         gm = geometry.geometry_model
-        self.joint = np.array([int(o.parentJoint) for o in gm.geometryObjects[: geometry.robot_objects]])
-        self.local_R = geometry.local_R
-        self.local_p = geometry.local_p
-        centre_in_joint = np.einsum("gij,gj->gi", self.local_R, geometry.sphere_centre) + self.local_p
-        self.centres = np.einsum("sgij,gj->sgi", R[:, self.joint], centre_in_joint) + p[:, self.joint]
+        self.joint = np.array(
+            [int(o.parentJoint) for o in gm.geometryObjects[: geometry.robot_objects]], dtype=np.int64
+        )
+        centre = np.einsum("gij,gj->gi", geometry.local_R, geometry.sphere_centre) + geometry.local_p
+        a, b, self.capsule_radii = geometry.capsules
+        self._local = (a, b, self.capsule_radii)
+        points = np.ascontiguousarray(np.stack([centre, a, b], axis=1))  # (G, 3, 3) in the joints' frames
+        q = np.ascontiguousarray(q, dtype=np.float64)
+        self.R, self.p, pts = compiled_call(_tree_fk, *geometry.tree, q, self.joint, points)
+        self.centres = pts[0]
+        #: world end points ``(S, G, 3)`` of the objects' capsules
+        self.capsule_ends = (pts[1], pts[2])
 
-    def transform(self, k: int, g: int) -> Any:
-        """coal placement of object ``g`` at sample ``k``."""
-        import coal
+    def motion(self, objects: Any) -> FloatArray:
+        """Bounds ``(S - 1, len(objects))`` on how far any point of each of ``objects`` moves from one sample to
+        the next (in the world)."""
+        eye = np.ascontiguousarray(np.broadcast_to(np.eye(3), (self.R.shape[0], 3, 3)))
+        zero = np.zeros((self.R.shape[0], 3))
+        objects = np.asarray(objects, dtype=np.int64)
+        return compiled_call(_motion, self.R, self.p, self.joint, *self._local, eye, zero, objects)
 
-        j = self.joint[g]
-        Rk, pk = self.R[k, j], self.p[k, j]
-        return coal.Transform3s(Rk @ self.local_R[g], pk + Rk @ self.local_p[g])
+    def pair_motion(self, ia: Any, ib: Any) -> FloatArray:
+        """Bounds ``(S - 1, P)`` on how much the distance of each object pair ``(ia[k], ib[k])`` can change from
+        one sample to the next: how far any point of one object moves in the frame of the other (the smaller
+        of the two ways round). A distance does not change when both bodies move together, so this is far
+        below the sum of their motions in the world for two links of the same arm."""
+        ia, ib = np.asarray(ia, dtype=np.int64), np.asarray(ib, dtype=np.int64)
+        return compiled_call(_pair_motion, self.R, self.p, self.joint, *self._local, ia, ib)
 
 
-def obstacle_lower_bounds(
-    centres: FloatArray, radii: FloatArray, obstacle: Any, world: tuple[FloatArray, FloatArray]
-) -> FloatArray:
-    """Lower bounds ``(S, G)`` on the distance between objects (bounding spheres ``centres`` ``(S, G, 3)``,
-    ``radii`` ``(G,)``, world frame) and a sphere, box or capsule ``obstacle`` given in the base frame, whose
-    placement in the world is ``world = (R, t)``."""
-    Rw, tw = world
-    c = np.einsum("ij,sgj->sgi", Rw.T, centres - tw)  # sphere centres in the base frame
+@nb.njit(cache=True)
+def _motion_between(RA, pA, RB, pB, a, b, r):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
+    """Bounds ``(S - 1,)`` on the displacement of the capsule (ends ``a``, ``b`` and radius ``r`` in frame A)
+    seen from frame B, between consecutive samples of the frames ``RA``, ``pA``, ``RB``, ``pB`` ``(S, 3, 3)``,
+    ``(S, 3)``: the ends' displacement plus the radius times the spectral norm of the change of the relative
+    rotation, ``2 sin(theta / 2)``."""
+    S = RA.shape[0]
+    ea = np.empty((S, 3))
+    eb = np.empty((S, 3))
+    Q = np.empty((S, 3, 3))
+    for s in range(S):
+        for i in range(3):
+            xa = 0.0
+            for c in range(3):
+                xa += RB[s, c, i] * (pA[s, c] - pB[s, c])
+            ea[s, i] = eb[s, i] = xa
+            for c in range(3):
+                acc = 0.0
+                for k in range(3):
+                    acc += RB[s, k, i] * RA[s, k, c]
+                Q[s, i, c] = acc
+        for i in range(3):
+            sa = sb = 0.0
+            for c in range(3):
+                sa += Q[s, i, c] * a[c]
+                sb += Q[s, i, c] * b[c]
+            ea[s, i] += sa
+            eb[s, i] += sb
+    out = np.empty(S - 1)
+    for s in range(S - 1):
+        da = db = 0.0
+        tr = 0.0
+        for i in range(3):
+            da += (ea[s + 1, i] - ea[s, i]) ** 2
+            db += (eb[s + 1, i] - eb[s, i]) ** 2
+            for c in range(3):
+                tr += Q[s, c, i] * Q[s + 1, c, i]
+        # the angle of Q_s^T Q_{s+1}: cos(theta) = (tr - 1) / 2, and 2 sin(theta / 2) = sqrt(2 - 2 cos(theta))
+        chord = math.sqrt(max(3.0 - tr, 0.0))
+        out[s] = math.sqrt(max(da, db)) + r * chord
+    return out
+
+
+@nb.njit(cache=True)
+def _motion(R, p, joint, A, B, rc, eye, zero, objects):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
+    S, G = R.shape[0], objects.shape[0]
+    out = np.empty((S - 1, G))
+    for i in range(G):
+        g = objects[i]
+        out[:, i] = _motion_between(R[:, joint[g]], p[:, joint[g]], eye, zero, A[g], B[g], rc[g])
+    return out
+
+
+@nb.njit(cache=True)
+def _pair_motion(R, p, joint, A, B, rc, ia, ib):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
+    S, P = R.shape[0], ia.shape[0]
+    out = np.empty((S - 1, P))
+    for k in range(P):
+        g, h = ia[k], ib[k]
+        Rg, pg, Rh, ph = R[:, joint[g]], p[:, joint[g]], R[:, joint[h]], p[:, joint[h]]
+        one = _motion_between(Rg, pg, Rh, ph, A[g], B[g], rc[g])
+        other = _motion_between(Rh, ph, Rg, pg, A[h], B[h], rc[h])
+        for s in range(S - 1):
+            out[s, k] = min(one[s], other[s])
+    return out
+
+
+@nb.njit(cache=True)
+def _pair_bounds(C, rs, A, B, rc, ia, ib):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
+    S, P = C.shape[0], ia.shape[0]
+    out = np.empty((S, P))
+    for s in range(S):
+        for k in range(P):
+            g, h = ia[k], ib[k]
+            sq = 0.0
+            for i in range(3):
+                x = C[s, g, i] - C[s, h, i]
+                sq += x * x
+            spheres = math.sqrt(sq) - rs[g] - rs[h]
+            caps = seg_seg(A[s, g], B[s, g], A[s, h], B[s, h]) - rc[g] - rc[h]
+            out[s, k] = max(spheres, caps)
+    return out
+
+
+def pair_lower_bounds(sweep: JointSweep, radii: FloatArray, ia: Any, ib: Any) -> FloatArray:
+    """Lower bounds ``(S, P)`` on the distances of the object pairs ``(ia[k], ib[k])`` along ``sweep``: the larger
+    of the sphere bound (sphere radii ``radii``) and the capsule bound."""
+    a, b = sweep.capsule_ends
+    ia, ib = np.asarray(ia, dtype=np.int64), np.asarray(ib, dtype=np.int64)
+    out = compiled_call(_pair_bounds, sweep.centres, radii, a, b, sweep.capsule_radii, ia, ib)
+    return out - ROUNDING
+
+
+@nb.njit(cache=True)
+def _obstacle_bounds(A, B, rc, kind, M, m0, u, v, radius):  # type: ignore[no-untyped-def]  # pragma: no cover
+    """Capsules (world ends ``A``, ``B`` ``(S, G, 3)``, radii ``rc``) against an obstacle of ``kind`` (0 sphere:
+    centre ``u``; 1 box: half extents ``u``; 2 capsule: segment ``u``–``v``) of radius ``radius``, in the
+    obstacle's frame, where a world point ``x`` is at ``M x + m0``."""
+    S, G = A.shape[0], A.shape[1]
+    out = np.empty((S, G))
+    a = np.empty(3)
+    b = np.empty(3)
+    knots, d3 = np.empty(8), np.empty(3)
+    for s in range(S):
+        for g in range(G):
+            for i in range(3):
+                a[i] = m0[i] + M[i, 0] * A[s, g, 0] + M[i, 1] * A[s, g, 1] + M[i, 2] * A[s, g, 2]
+                b[i] = m0[i] + M[i, 0] * B[s, g, 0] + M[i, 1] * B[s, g, 1] + M[i, 2] * B[s, g, 2]
+            if kind == 0:
+                d = seg_seg(a, b, u, u)
+            elif kind == 1:
+                # the distance from the capsule's middle to the box, less its half length, bounds it from
+                # below; the exact segment distance only where that is small enough to matter
+                sq = half = 0.0
+                for i in range(3):
+                    x = abs(0.5 * (a[i] + b[i])) - u[i]
+                    if x > 0.0:
+                        sq += x * x
+                    half += (b[i] - a[i]) ** 2
+                d = math.sqrt(sq) - 0.5 * math.sqrt(half)
+                if d < BOX_EXACT_BELOW:
+                    d = seg_box(a, b, u, knots, d3)
+            else:
+                d = seg_seg(a, b, u, v)
+            out[s, g] = d - radius - rc[g]
+    return out
+
+
+def obstacle_lower_bounds(sweep: JointSweep, obstacle: Any, world: tuple[FloatArray, FloatArray]) -> FloatArray:
+    """Lower bounds ``(S, G)`` on the distance between the objects of ``sweep`` (their capsules) and a sphere,
+    box or capsule ``obstacle`` given in the base frame, whose placement in the world is ``world = (R, t)``."""
+    Rw, tw = (np.asarray(x, dtype=np.float64) for x in world)
+    zero = np.zeros(3)
+    RO, cO = np.eye(3), zero  # the obstacle's frame in the base frame
     if obstacle.kind == "sphere":
-        d = np.linalg.norm(c - np.asarray(obstacle.center), axis=-1) - obstacle.radius
+        kind, u, v, radius = 0, np.asarray(obstacle.center, dtype=np.float64), zero, float(obstacle.radius)
     elif obstacle.kind == "box":
-        local = np.einsum("ji,sgj->sgi", obstacle.rotation, c - np.asarray(obstacle.center))
-        half = 0.5 * np.asarray(obstacle.size)
-        outside = np.maximum(np.abs(local) - half, 0.0)
-        d = np.linalg.norm(outside, axis=-1)  # 0 inside the box
+        RO, cO = np.asarray(obstacle.rotation, dtype=np.float64), np.asarray(obstacle.center, dtype=np.float64)
+        kind, u, v, radius = 1, 0.5 * np.asarray(obstacle.size, dtype=np.float64), zero, 0.0
     else:  # capsule
-        a, b = np.asarray(obstacle.a), np.asarray(obstacle.b)
-        ab = b - a
-        t = np.clip(np.einsum("sgi,i->sg", c - a, ab) / max(float(ab @ ab), 1e-300), 0.0, 1.0)
-        d = np.linalg.norm(c - (a + t[..., None] * ab), axis=-1) - obstacle.radius
-    return d - radii
+        kind, radius = 2, float(obstacle.radius)
+        u, v = np.asarray(obstacle.a, dtype=np.float64), np.asarray(obstacle.b, dtype=np.float64)
+    M = np.ascontiguousarray(RO.T @ Rw.T)  # world -> base: Rw^T (x - tw); base -> obstacle: RO^T (y - cO)
+    m0 = -(M @ tw) - RO.T @ cO
+    A, B = sweep.capsule_ends
+    out = compiled_call(_obstacle_bounds, A, B, sweep.capsule_radii, kind, M, m0, u, v, radius)
+    return out - ROUNDING

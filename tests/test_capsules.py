@@ -1,0 +1,199 @@
+"""The collision check's broad phase: closed-form distances, bounding capsules, and the bounds built on them
+(never above the exact distance), the motion bounds between samples, and how few exact queries remain."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from hypothesis.extra.numpy import arrays
+
+from repik import Circle3D, InvalidArgumentError, UrdfArm, track_pinv
+from repik.constraints import Box, Capsule, Obstacles, SelfCollision, Sphere
+from repik.robots.capsules import (
+    bounding_capsule,
+    point_segment_distance,
+    segment_box_distance,
+    segment_distance,
+    shape_capsule,
+)
+from repik.robots.geometry import CollisionGeometry, example_robot_data
+from repik.robots.sweep import obstacle_lower_bounds, pair_lower_bounds
+
+coords = st.floats(-2.0, 2.0, allow_nan=False, allow_infinity=False)
+points3 = arrays(np.float64, (3,), elements=coords)
+GRID = np.linspace(0.0, 1.0, 401)
+
+
+def _on(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    return a + GRID[:, None] * (b - a)
+
+
+@settings(max_examples=200, deadline=None)
+@given(points3, points3, points3, points3, st.sampled_from(["free", "point1", "point2", "parallel"]))
+def test_segment_distance_is_the_minimum_over_both_segments(p1, q1, p2, q2, case):
+    if case == "point1":
+        q1 = p1.copy()
+    elif case == "point2":
+        q2 = p2.copy()
+    elif case == "parallel":
+        q2 = p2 + 0.7 * (q1 - p1)
+    d = float(segment_distance(p1, q1, p2, q2))
+    grid = np.min(np.linalg.norm(_on(p1, q1)[:, None] - _on(p2, q2)[None], axis=-1))
+    step = GRID[1] * (np.linalg.norm(q1 - p1) + np.linalg.norm(q2 - p2))
+    assert d <= grid + 1e-12  # attained (never above a pair of points on the segments)
+    assert d >= grid - step  # nothing closer between the grid points (the distance is Lipschitz)
+    assert float(point_segment_distance(p1, p2, q2)) == pytest.approx(float(segment_distance(p1, p1, p2, q2)))
+
+
+@settings(max_examples=200, deadline=None)
+@given(points3, points3, arrays(np.float64, (3,), elements=st.floats(0.0, 1.0)))
+def test_segment_box_distance_is_the_minimum_along_the_segment(a, b, half):
+    d = float(segment_box_distance(a, b, half))
+    x = _on(a, b)
+    along = np.linalg.norm(np.maximum(np.abs(x) - half, 0.0), axis=-1)
+    assert d <= along.min() + 1e-12
+    assert d >= along.min() - GRID[1] * np.linalg.norm(b - a)
+
+
+def test_distances_broadcast_over_batches():
+    rng = np.random.default_rng(0)
+    a, b = rng.normal(size=(4, 5, 3)), rng.normal(size=(4, 5, 3))
+    c = rng.normal(size=3)
+    d = segment_distance(a, b, c, c + 1.0)
+    assert d.shape == (4, 5)
+    assert d[2, 3] == pytest.approx(float(segment_distance(a[2, 3], b[2, 3], c, c + 1.0)))
+    assert segment_box_distance(a, b, [0.1, 0.2, 0.3]).shape == (4, 5)
+
+
+@settings(max_examples=50, deadline=None)
+@given(st.integers(1, 40).flatmap(lambda n: arrays(np.float64, (n, 3), elements=coords)), st.floats(0.0, 0.3))
+def test_bounding_capsule_contains_its_points(points, margin):
+    cap = bounding_capsule(points, margin)
+    assert cap.contains(points, margin)
+    # no larger than the bounding sphere about the points' box centre, as a capsule of zero length
+    centre = 0.5 * (points.min(axis=0) + points.max(axis=0))
+    sphere = float(np.max(np.linalg.norm(points - centre, axis=1))) + margin
+    assert cap.volume <= 4.0 / 3.0 * np.pi * sphere**3 * (1 + 1e-6)
+
+
+def test_shape_capsules_contain_the_shapes():
+    import coal
+
+    rng = np.random.default_rng(1)
+    u = rng.normal(size=(4000, 3))
+    u /= np.linalg.norm(u, axis=1, keepdims=True)
+    box = coal.Box(0.2, 0.1, 0.4)
+    corners = np.array([[x, y, z] for x in (-0.1, 0.1) for y in (-0.05, 0.05) for z in (-0.2, 0.2)])
+    assert shape_capsule(box).contains(corners)
+    assert shape_capsule(coal.Sphere(0.3)).contains(np.zeros((1, 3)), margin=0.3)
+    cap = coal.Capsule(0.05, 0.4)  # radius, length
+    assert shape_capsule(cap).contains(np.array([[0, 0, -0.2], [0, 0, 0.2]]), margin=0.05)
+    cyl = coal.Cylinder(0.1, 0.3)
+    ang = np.linspace(0, 2 * np.pi, 3601)
+    rim = np.concatenate(
+        [np.stack([0.1 * np.cos(ang), 0.1 * np.sin(ang), np.full_like(ang, z)], 1) for z in (-0.15, 0.15)]
+    )
+    assert shape_capsule(cyl).contains(rim)
+    assert shape_capsule(cyl).radius < 0.1 * 1.01  # the rim's margin is small
+    pts = rng.normal(size=(60, 3)) * [0.02, 0.03, 0.2]
+    vertices = coal.StdVec_Vec3s()
+    for p in pts:
+        vertices.append(p)
+    hull = coal.Convex.convexHull(vertices, False, None)
+    assert shape_capsule(hull).contains(pts)
+
+
+# -- the Panda of example-robot-data ---------------------------------------------------------------------
+READY = np.array([0.0, -np.pi / 4, 0.0, -3 * np.pi / 4, 0.0, np.pi / 2, np.pi / 4])
+OBSTACLES = [Box((0.4, 0.0, -0.011), (1.0, 1.2, 0.02), rpy_deg=(0.0, 0.0, 20.0), name="table"),
+             Capsule((0.2, -0.4, 0.0), (0.2, -0.4, 0.8), 0.06, name="post"),
+             Sphere((0.3, 0.0, 0.3), 0.05, name="ball")]  # fmt: skip
+
+
+@pytest.fixture(scope="module")
+def panda():
+    try:
+        urdf, srdf, _ = example_robot_data("panda")
+    except InvalidArgumentError as exc:
+        pytest.skip(f"example-robot-data's Panda not available: {exc.message}")
+    arm = UrdfArm(urdf, "panda_hand_tcp")
+    return arm, CollisionGeometry(arm, srdf=srdf)
+
+
+def _random_path(arm, seed: int, samples: int = 60) -> np.ndarray:
+    rng = np.random.default_rng(seed)
+    lo, hi = arm.joint_limits
+    a, b = rng.uniform(lo, hi), rng.uniform(lo, hi)
+    return np.linspace(a, b, samples)
+
+
+def test_panda_capsules_contain_the_hulls(panda):
+    _, geo = panda
+    for obj in geo.geometry_model.geometryObjects:
+        g = obj.geometry
+        pts = np.asarray(g.points()) if hasattr(g, "points") else None
+        if pts is not None:
+            assert shape_capsule(g).contains(pts), obj.name
+
+
+def _below(lb: np.ndarray, exact: np.ndarray) -> None:
+    """Where the bodies are apart the bound is at most their distance; where they touch it is not positive
+    (a penetration may be deeper than the bound says, and every such cell is queried exactly)."""
+    assert np.all(np.where(exact > 0.0, lb <= exact, lb <= 0.0)), float(np.max(lb - np.maximum(exact, 0.0)))
+
+
+def test_panda_bounds_never_exceed_the_exact_distance(panda):
+    arm, geo = panda
+    sc = SelfCollision(arm, geometry=geo)
+    ob = Obstacles(arm, OBSTACLES, geometry=geo)
+    for seed in range(4):
+        q = _random_path(arm, seed, samples=25)
+        sw = geo.sweep(q)
+        exact = geo.distances(sc._gm, q)
+        lb = pair_lower_bounds(sw, geo.sphere_radius, sc._ia, sc._ib)
+        _below(lb, exact)
+        exact = geo.distances(ob._gm, q)
+        per = np.stack([obstacle_lower_bounds(sw, o, geo.world_base) for o in OBSTACLES], axis=-1)
+        _below(per[:, ob._ig, ob._io], exact)
+        assert (exact < 0).any() and (exact > 0).any()  # both cases met
+
+
+def test_panda_motion_bounds_hold_between_samples(panda):
+    arm, geo = panda
+    sc = SelfCollision(arm, geometry=geo)
+    ob = Obstacles(arm, OBSTACLES, geometry=geo)
+    for seed in range(3):
+        q = _random_path(arm, 10 + seed, samples=40)
+        sw = geo.sweep(q)
+        change = np.abs(np.diff(geo.distances(sc._gm, q), axis=0))
+        assert np.all(change <= sw.pair_motion(sc._ia, sc._ib) + 1e-9)
+        change = np.abs(np.diff(geo.distances(ob._gm, q), axis=0))
+        assert np.all(change <= sw.motion(ob._ig) + 1e-9)
+
+
+def test_panda_bounded_check_queries_few_cells(panda):
+    """On the docs' example loop the bounds leave few exact queries: a deterministic count, not a timing."""
+    import repik.constraints.bounded as bounded
+
+    arm, geo = panda
+    loop = Circle3D((0.307, -0.15, 0.437), (1.0, 0.0, 0.0), 0.15)
+    path = track_pinv(arm, loop, READY).path
+    counted = []
+    original = bounded.ExactDistances.query
+
+    def query(self, cells):
+        before = self.queries
+        original(self, cells)
+        counted.append(self.queries - before)
+
+    sc = SelfCollision(arm, geometry=geo)
+    try:
+        bounded.ExactDistances.query = query
+        v = sc.check(path)
+    finally:
+        bounded.ExactDistances.query = original
+    cells = path.shape[0] * len(sc.pairs)
+    assert v.status == "ok" and v.min_clearance == pytest.approx(np.min(geo.distances(sc._gm, path)), abs=1e-12)
+    assert sum(counted) < 0.02 * cells, (sum(counted), cells)
