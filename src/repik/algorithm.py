@@ -30,6 +30,7 @@ from repik.status import Status
 from repik.task import prepare_loop, prepare_q_init
 from repik.tracking.result import TrackResult
 from repik.tracking.trackers import run_tracker, with_measured_error
+from repik.units import Degrees
 
 __all__ = ["BatchSolveResult", "IterationRecord", "SolveResult", "resample_loop", "solve", "solve_many"]
 
@@ -47,9 +48,7 @@ class IterationRecord:
     status: str
     reason: str
 
-    @property
-    def length_deg(self) -> float:
-        return float(np.rad2deg(self.length))
+    length_deg = Degrees("length")
 
 
 @dataclass(frozen=True)

@@ -114,3 +114,16 @@ def check_orientation(orientation: float | None) -> float | None:
     if orientation is None:
         return None
     return finite_float(orientation, "orientation")
+
+
+def closed_knots(w: FloatArray) -> FloatArray:
+    """Normalised arc-length knots ``(K + 1,)`` of the closed polygon through the distinct waypoints ``w``
+    ``(K, d)`` (back to the first), from 0 to 1; two consecutive waypoints that coincide are an error naming
+    ``waypoints``."""
+    seg = np.linalg.norm(np.diff(np.vstack([w, w[:1]]), axis=0), axis=1)
+    if np.any(seg <= 1e-12):
+        k = int(np.argmax(seg <= 1e-12))
+        raise InvalidArgumentError("waypoints", f"waypoints {k} and {(k + 1) % len(w)} coincide")
+    knots = np.concatenate([[0.0], np.cumsum(seg)])
+    return knots / knots[-1]
+

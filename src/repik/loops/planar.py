@@ -10,7 +10,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from repik._validation import MAX_MAGNITUDE, as_float_array, finite_float, positive_float
 from repik.errors import InvalidArgumentError
-from repik.loops.base import check_orientation, csv_message, read_csv_table
+from repik.loops.base import check_orientation, closed_knots, csv_message, read_csv_table
 
 FloatArray = NDArray[np.float64]
 
@@ -130,12 +130,7 @@ class Polyline:
                     "(the last waypoint repeats the first)",
                 )
         closed = np.vstack([w, w[:1]])
-        seg = np.linalg.norm(np.diff(closed, axis=0), axis=1)
-        if np.any(seg <= 1e-12):
-            k = int(np.argmax(seg <= 1e-12))
-            raise InvalidArgumentError("waypoints", f"waypoints {k} and {(k + 1) % len(w)} coincide")
-        cum = np.concatenate([[0.0], np.cumsum(seg)])
-        cum /= cum[-1]
+        cum = closed_knots(w)
         if self.orientations is not None:
             o = as_float_array(self.orientations, "orientations")
             if o.ndim != 1 or o.shape[0] not in (len(w), len(w) + 1):

@@ -12,7 +12,7 @@ from scipy.spatial.transform import Rotation, Slerp
 
 from repik._validation import MAX_MAGNITUDE, as_float_array, positive_float
 from repik.errors import InvalidArgumentError
-from repik.loops.base import csv_message, read_csv_table
+from repik.loops.base import closed_knots, csv_message, read_csv_table
 
 FloatArray = NDArray[np.float64]
 
@@ -154,12 +154,7 @@ class Spline3D:
         if self.interpolation not in ("spline", "linear"):
             raise InvalidArgumentError("interpolation", f"expected 'spline' or 'linear', got {self.interpolation!r}")
         closed = np.vstack([w, w[:1]])
-        seg = np.linalg.norm(np.diff(closed, axis=0), axis=1)
-        if np.any(seg <= 1e-12):
-            k = int(np.argmax(seg <= 1e-12))
-            raise InvalidArgumentError("waypoints", f"waypoints {k} and {(k + 1) % len(w)} coincide")
-        knots = np.concatenate([[0.0], np.cumsum(seg)])
-        knots /= knots[-1]
+        knots = closed_knots(w)
         slerp = None
         orient = None
         if self.orientations is not None:

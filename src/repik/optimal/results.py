@@ -8,6 +8,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from repik.status import Status
+from repik.units import Degrees
 
 __all__ = ["OptimalResult", "StartRecord", "failed_start"]
 
@@ -33,13 +34,8 @@ class StartRecord:
     iterations: int
     time: float
 
-    @property
-    def initial_length_deg(self) -> float:
-        return float(np.rad2deg(self.initial_length))
-
-    @property
-    def length_deg(self) -> float:
-        return float(np.rad2deg(self.length))
+    initial_length_deg = Degrees("initial_length")
+    length_deg = Degrees("length")
 
 
 @dataclass(frozen=True)
@@ -88,18 +84,9 @@ class OptimalResult:
     def ok(self) -> bool:
         return self.status == Status.OK
 
-    @property
-    def length_deg(self) -> float:
-        return float(np.rad2deg(self.length))
-
-    @property
-    def closure_deg(self) -> float:
-        """Largest ``|q_i(1) - q_i(0)|`` in degrees."""
-        return float(np.rad2deg(self.closure_max))
-
-    @property
-    def max_joint_step_deg(self) -> float:
-        return float(np.rad2deg(self.max_joint_step))
+    length_deg = Degrees("length")
+    closure_deg = Degrees("closure_max", "Largest ``|q_i(1) - q_i(0)|`` in degrees.")
+    max_joint_step_deg = Degrees("max_joint_step")
 
     @property
     def q_init(self) -> FloatArray:
@@ -113,9 +100,7 @@ class OptimalResult:
     def start_length(self) -> float:
         return float("nan") if self.start is None else self.start.initial_length
 
-    @property
-    def start_length_deg(self) -> float:
-        return float(np.rad2deg(self.start_length))
+    start_length_deg = Degrees("start_length")
 
 
 def failed_start(label: str, reason: str, status: str = Status.FAILED) -> StartRecord:

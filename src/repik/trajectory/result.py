@@ -14,6 +14,7 @@ from repik.errors import RepikError
 from repik.status import Status
 from repik.trajectory.path import PeriodicJointPath
 from repik.trajectory.timing import TimeLaw
+from repik.units import Degrees
 
 __all__ = ["Trajectory", "joint_rates"]
 
@@ -78,10 +79,7 @@ class Trajectory:
     def n(self) -> int:
         return int(self.vmax.shape[0])
 
-    @property
-    def length_deg(self) -> float:
-        """Joint-space length of the loop (eq. 38), degrees."""
-        return float(np.rad2deg(self.length))
+    length_deg = Degrees("length", "Joint-space length of the loop (eq. 38), degrees.")
 
     @property
     def path(self) -> PeriodicJointPath | None:
