@@ -3,9 +3,12 @@
 
 Workload: example-robot-data's Franka Panda (tip ``panda_hand_tcp``, its SRDF's disabled pairs), the circle of
 the docs/URDF.md example (centre (0.307, -0.15, 0.437) m, normal x, radius 0.15 m, 360 steps) from the ready
-pose, and the example's obstacles (a table and a post). Timed: the pseudo-inverse tracker (eq. 4) and the full
-algorithm of section 4 on that loop, and the self-collision plus obstacle check of the 361 configurations it
-returns, on convex hulls of the meshes (what repik uses) and on the meshes themselves (for comparison).
+pose, and the example's obstacles (a table and a post). Timed: the pseudo-inverse tracker (eq. 4), one cycle of
+the augmented tracker (eq. 5, the linear family fitted at the ready pose: the algorithm's first pass) and the full
+algorithm of section 4 on that loop, and the self-collision plus obstacle check of the 361 configurations the
+pseudo-inverse tracker returns, on convex hulls of the meshes (what repik uses) and on the meshes themselves (for
+comparison). The check's broad phase (bounding capsules and motion bounds, see ``repik.constraints.bounded``)
+leaves a count of exact coal queries, printed against the number of (sample, pair) cells.
 """
 
 from __future__ import annotations
@@ -30,11 +33,12 @@ def _best(fn: Any, repeat: int) -> tuple[float, Any]:
     return best, out
 
 
-def collision_benchmark(console: Any, *, repeat: int = 3) -> dict[str, Any]:
+def collision_benchmark(console: Any, *, repeat: int = 20) -> dict[str, Any]:
     """Print one table and return its numbers (an empty dict when example-robot-data is missing)."""
     from rich.table import Table
 
-    from repik import Circle3D, InvalidArgumentError, UrdfArm, solve, track_pinv
+    import repik.constraints.bounded as bounded
+    from repik import Circle3D, InvalidArgumentError, UrdfArm, fit_augmentation, solve, track_augmented, track_pinv
     from repik.constraints import Obstacles, SelfCollision, check_all, load_obstacles
     from repik.robots.geometry import CollisionGeometry, example_robot_data
 
@@ -49,33 +53,61 @@ def collision_benchmark(console: Any, *, repeat: int = 3) -> dict[str, Any]:
     t_build, hulls = _best(lambda: CollisionGeometry(arm, srdf=srdf), repeat)
     meshes = CollisionGeometry(arm, srdf=srdf, convex=False)
     t_pinv, tr = _best(lambda: track_pinv(arm, loop, READY), repeat)
+    aug, _ = fit_augmentation(arm, READY[None, :], "linear")
+    track_augmented(arm, loop, READY, aug)  # compiled kernels loaded
+    t_cycle, _ = _best(lambda: track_augmented(arm, loop, READY, aug), repeat)
     t_solve, _ = _best(lambda: solve(arm, loop, READY, constraints=[]), 1)
+    t_fit, _ = _best(lambda: CollisionGeometry(arm, srdf=srdf).capsules, 1)
     rows = []
     for name, geo in (("convex hulls", hulls), ("meshes", meshes)):
         cons = [SelfCollision(arm, geometry=geo), Obstacles(arm, obstacles, geometry=geo)]
+        check_all(cons, tr.path)  # capsules fitted, kernels loaded
         t_check, v = _best(lambda cons=cons: check_all(cons, tr.path), repeat)
         pairs = len(geo.self_pairs) + len(cons[1].pairs)
+        queries = _count_queries(bounded, lambda cons=cons: check_all(cons, tr.path))
         rows.append({"geometry": name, "check_s": t_check, "pairs": pairs, "status": str(v.status),
-                     "min_clearance_m": float(v.min_clearance)})  # fmt: skip
+                     "min_clearance_m": float(v.min_clearance), "exact_queries": queries,
+                     "cells": pairs * tr.path.shape[0]})  # fmt: skip
     table = Table(title="collision check along a 360-step loop, Panda with its collision geometry (docs/URDF.md)")
-    for col in ("geometry", "pairs", "check (ms)", "pinv tracking (ms)", "check / pinv", "check / algorithm",
-                "status", "min clearance (m)"):  # fmt: skip
+    for col in ("geometry", "pairs", "exact queries / cells", "check (ms)", "pinv tracking (ms)",
+                "augmented cycle (ms)", "check / pinv", "check / cycle", "check / algorithm", "status",
+                "min clearance (m)"):  # fmt: skip
         table.add_column(col, justify="right")
     for r in rows:
         table.add_row(
-            r["geometry"], str(r["pairs"]), f"{1e3 * r['check_s']:.1f}", f"{1e3 * t_pinv:.0f}",
-            f"{r['check_s'] / t_pinv:.3f}", f"{r['check_s'] / t_solve:.4f}", r["status"], f"{r['min_clearance_m']:.4f}",
+            r["geometry"], str(r["pairs"]), f"{r['exact_queries']} / {r['cells']}", f"{1e3 * r['check_s']:.2f}",
+            f"{1e3 * t_pinv:.2f}", f"{1e3 * t_cycle:.2f}", f"{r['check_s'] / t_pinv:.2f}",
+            f"{r['check_s'] / t_cycle:.2f}", f"{r['check_s'] / t_solve:.3f}", r["status"],
+            f"{r['min_clearance_m']:.4f}",
         )  # fmt: skip
     console.print(table)
     console.print(
-        f"geometry built once in {1e3 * t_build:.0f} ms; the full algorithm of section 4 on the same loop "
-        f"{t_solve:.2f} s; best of {repeat} runs"
+        f"geometry built once in {1e3 * t_build:.0f} ms, its capsules fitted once in {1e3 * t_fit:.0f} ms; the "
+        f"full algorithm of section 4 on the same loop {t_solve:.3f} s; best of {repeat} runs"
     )
-    return {"geometry_build_s": t_build, "pinv_s": t_pinv, "algorithm_s": t_solve, "checks": rows}
+    return {"geometry_build_s": t_build, "capsule_fit_s": t_fit, "pinv_s": t_pinv, "cycle_s": t_cycle,
+            "algorithm_s": t_solve, "checks": rows}  # fmt: skip
+
+
+def _count_queries(bounded: Any, run: Any) -> int:
+    """The exact distance queries one run of ``run`` makes."""
+    made = []
+    original = bounded.ExactDistances.__init__
+
+    def init(self: Any, *args: Any, **kwargs: Any) -> None:
+        original(self, *args, **kwargs)
+        made.append(self)
+
+    bounded.ExactDistances.__init__ = init
+    try:
+        run()
+    finally:
+        bounded.ExactDistances.__init__ = original
+    return sum(e.queries for e in made)
 
 
 if __name__ == "__main__":
     from rich.console import Console
 
-    collision_benchmark(Console(width=140))
+    collision_benchmark(Console(width=160))
     sys.exit(0)

@@ -180,20 +180,20 @@ def test_panda_bounded_check_queries_few_cells(panda):
     arm, geo = panda
     loop = Circle3D((0.307, -0.15, 0.437), (1.0, 0.0, 0.0), 0.15)
     path = track_pinv(arm, loop, READY).path
-    counted = []
-    original = bounded.ExactDistances.query
+    made = []
+    original = bounded.ExactDistances.__init__
 
-    def query(self, cells):
-        before = self.queries
-        original(self, cells)
-        counted.append(self.queries - before)
+    def init(self, *args, **kwargs):
+        original(self, *args, **kwargs)
+        made.append(self)
 
     sc = SelfCollision(arm, geometry=geo)
     try:
-        bounded.ExactDistances.query = query
+        bounded.ExactDistances.__init__ = init
         v = sc.check(path)
     finally:
-        bounded.ExactDistances.query = original
+        bounded.ExactDistances.__init__ = original
+    counted = [e.queries for e in made]
     cells = path.shape[0] * len(sc.pairs)
     assert v.status == "ok" and v.min_clearance == pytest.approx(np.min(geo.distances(sc._gm, path)), abs=1e-12)
     assert sum(counted) < 0.02 * cells, (sum(counted), cells)

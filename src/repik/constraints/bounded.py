@@ -78,11 +78,15 @@ class ExactDistances:
         self.values = np.full((q.shape[0], len(geometry_model.collisionPairs)), np.nan)
         self.queries = 0
 
-    def query(self, cells: NDArray[np.bool_]) -> None:
-        """Compute the distances of the ``cells`` ``(S, P)`` not computed yet: the placements once a sample."""
+    def query(self, cells: NDArray[np.bool_], columns: NDArray[np.intp] | None = None) -> None:
+        """Compute the distances of the ``cells`` ``(S, P)`` not computed yet (``columns``: ``cells`` holds only
+        those columns of the table), the placements once a sample."""
         import pinocchio as pin
 
-        ks, js = np.nonzero(cells & np.isnan(self.values))
+        known = self.values if columns is None else self.values[:, columns]
+        ks, js = np.nonzero(cells & np.isnan(known))
+        if columns is not None:
+            js = columns[js]
         current = -1
         gm, gd = self.geometry_model, self.geometry_data
         for k, j in zip(ks.tolist(), js.tolist(), strict=True):
@@ -91,6 +95,17 @@ class ExactDistances:
                 current = k
             self.values[k, j] = pin.computeDistance(gm, gd, j).min_distance
         self.queries += len(ks)
+
+    def query_cell(self, k: int, j: int) -> float:
+        """The distance of pair ``j`` at sample ``k`` (computed now unless known)."""
+        import pinocchio as pin
+
+        if np.isnan(self.values[k, j]):
+            gm, gd = self.geometry_model, self.geometry_data
+            pin.updateGeometryPlacements(self.model, self.data, gm, gd, self.q[k])
+            self.values[k, j] = pin.computeDistance(gm, gd, j).min_distance
+            self.queries += 1
+        return float(self.values[k, j])
 
 
 def _motion_bounds(values: FloatArray, travel: FloatArray) -> FloatArray:
@@ -110,10 +125,14 @@ def bounded_contact(
     ``motion(pairs)`` ``(S - 1, len(pairs))`` of the pairs asked for and the exact distances on demand (module
     docstring)."""
     S, P = lb.shape
-    exact.query(lb <= 0.0)
-    parts = first_contact(exact.values[None], names, status, what)
+    touching = lb <= 0.0
+    if touching.any():
+        exact.query(touching)
+        parts = tuple(a[0] for a in first_contact(exact.values[None], names, status, what))
+    else:
+        parts = ("ok", "", -1, float("nan"), None, float("nan"), float("nan"))
     if not np.isfinite(lb).any():
-        return tuple(a[0] for a in parts)
+        return parts
     values = exact.values
     columns = np.arange(P)
     # the pairs' most likely closest cells first, in the order of their bounds, while a bound is below the
@@ -121,27 +140,21 @@ def bounded_contact(
     best = np.nanmin(values) if not np.isnan(values).all() else np.inf
     tightest = np.argmin(lb, axis=0)
     least = lb[tightest, columns]
-    one = np.zeros((S, P), dtype=bool)
-    for j in np.argsort(least, kind="stable"):
+    for j in np.argsort(least, kind="stable").tolist():
         if not least[j] < best:
             break
-        one[tightest[j], j] = True
-        exact.query(one)
-        one[tightest[j], j] = False
-        best = min(best, values[tightest[j], j])
+        best = min(best, exact.query_cell(int(tightest[j]), j))
     live = np.flatnonzero(((lb < best) & np.isnan(values)).any(axis=0))  # pairs that may hold a closer cell
     if live.size:  # the rounds, on the columns of those pairs only
         travel = np.concatenate([np.zeros((1, live.size)), np.cumsum(motion(live), axis=0)], axis=0)
         bound = lb[:, live]
         samples = np.arange(S)[:, None]
-        mask = np.zeros((S, P), dtype=bool)
         for stride in STRIDES:
             sub = values[:, live]
             bound = np.maximum(bound, _motion_bounds(sub, travel))
-            candidates = (bound < np.nanmin(values)) & np.isnan(sub)
+            candidates = (bound < best) & np.isnan(sub)
             if not candidates.any():
                 break
-            mask[:, live] = candidates & (samples % stride == 0) if stride > 1 else candidates
-            exact.query(mask)
-    clearance = float(np.nanmin(values))
-    return (*(a[0] for a in parts[:6]), clearance)
+            exact.query(candidates & (samples % stride == 0) if stride > 1 else candidates, live)
+            best = float(np.nanmin(values))
+    return (*parts[:6], float(np.nanmin(values)))
