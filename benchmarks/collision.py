@@ -62,7 +62,11 @@ def collision_benchmark(console: Any, *, repeat: int = 20) -> dict[str, Any]:
     for name, geo in (("convex hulls", hulls), ("meshes", meshes)):
         cons = [SelfCollision(arm, geometry=geo), Obstacles(arm, obstacles, geometry=geo)]
         check_all(cons, tr.path)  # capsules fitted, kernels loaded
-        t_check, v = _best(lambda cons=cons: check_all(cons, tr.path), repeat)
+        # the two checks of one path share its sweep of placements (kept for the next call on the same path):
+        # alternating the path and its reverse times a fresh sweep every run
+        paths = [tr.path, np.ascontiguousarray(tr.path[::-1])]
+        t_check, _ = _best(lambda cons=cons, paths=paths: check_all(cons, paths.reverse() or paths[0]), repeat)
+        v = check_all(cons, tr.path)
         pairs = len(geo.self_pairs) + len(cons[1].pairs)
         queries = _count_queries(bounded, lambda cons=cons: check_all(cons, tr.path))
         rows.append({"geometry": name, "check_s": t_check, "pairs": pairs, "status": str(v.status),

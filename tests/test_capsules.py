@@ -155,8 +155,7 @@ def test_panda_bounds_never_exceed_the_exact_distance(panda):
         lb = pair_lower_bounds(sw, geo.sphere_radius, sc._ia, sc._ib)
         _below(lb, exact)
         exact = geo.distances(ob._gm, q)
-        per = np.stack([obstacle_lower_bounds(sw, o, geo.world_base) for o in OBSTACLES], axis=-1)
-        _below(per[:, ob._ig, ob._io], exact)
+        _below(obstacle_lower_bounds(sw, OBSTACLES, geo.world_base, ob._ig, ob._io), exact)
         assert (exact < 0).any() and (exact > 0).any()  # both cases met
 
 

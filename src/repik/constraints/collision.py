@@ -76,9 +76,10 @@ def _coal_check(
     parts = []
     for b in range(p.shape[0]):
         finite = np.all(np.isfinite(p[b]), axis=-1)
-        q = np.where(finite[:, None], p[b], 0.0)
+        whole = bool(finite.all())
+        q = p[b] if whole else np.where(finite[:, None], p[b], 0.0)
         sweep = geometry.sweep(q)
-        lb = np.where(finite[:, None], bounds(sweep), np.inf)
+        lb = bounds(sweep) if whole else np.where(finite[:, None], bounds(sweep), np.inf)
         if np.all(pair_objects[:, 1] < 0):  # against obstacles, which do not move
 
             def motion(pairs: Any, sw: Any = sweep) -> FloatArray:
@@ -249,9 +250,7 @@ class Obstacles:
     def _bounds(self, sweep: Any) -> FloatArray:
         from repik.robots.sweep import obstacle_lower_bounds
 
-        per = [obstacle_lower_bounds(sweep, ob, self.geometry.world_base) for ob in self._solids]
-        table = np.stack(per, axis=-1)  # (S, G, O)
-        return table[:, self._ig, self._io]
+        return obstacle_lower_bounds(sweep, self._solids, self.geometry.world_base, self._ig, self._io)
 
     def check(self, path: ArrayLike) -> Violation:
         p, batch = as_paths(path, self.robot.n)

@@ -259,56 +259,64 @@ def pair_lower_bounds(sweep: JointSweep, radii: FloatArray, ia: Any, ib: Any) ->
 
 
 @nb.njit(cache=True)
-def _obstacle_bounds(A, B, rc, kind, M, m0, u, v, radius):  # type: ignore[no-untyped-def]  # pragma: no cover
-    """Capsules (world ends ``A``, ``B`` ``(S, G, 3)``, radii ``rc``) against an obstacle of ``kind`` (0 sphere:
-    centre ``u``; 1 box: half extents ``u``; 2 capsule: segment ``u``–``v``) of radius ``radius``, in the
-    obstacle's frame, where a world point ``x`` is at ``M x + m0``."""
-    S, G = A.shape[0], A.shape[1]
-    out = np.empty((S, G))
+def _obstacle_bounds(A, B, rc, ig, io, kind, M, m0, u, v, radius):  # type: ignore[no-untyped-def]  # pragma: no cover
+    """Capsules (world ends ``A``, ``B`` ``(S, G, 3)``, radii ``rc``) of the objects ``ig`` ``(P,)`` against the
+    obstacles ``io`` ``(P,)``, obstacle ``o`` of ``kind[o]`` (0 sphere: centre ``u[o]``; 1 box: half extents
+    ``u[o]``; 2 capsule: segment ``u[o]``–``v[o]``) of radius ``radius[o]``, in whose frame a world point ``x``
+    is at ``M[o] x + m0[o]``."""
+    S, P = A.shape[0], ig.shape[0]
+    out = np.empty((S, P))
     a = np.empty(3)
     b = np.empty(3)
     knots, d3 = np.empty(8), np.empty(3)
     for s in range(S):
-        for g in range(G):
+        for k in range(P):
+            g, o = ig[k], io[k]
             for i in range(3):
-                a[i] = m0[i] + M[i, 0] * A[s, g, 0] + M[i, 1] * A[s, g, 1] + M[i, 2] * A[s, g, 2]
-                b[i] = m0[i] + M[i, 0] * B[s, g, 0] + M[i, 1] * B[s, g, 1] + M[i, 2] * B[s, g, 2]
-            if kind == 0:
-                d = seg_seg(a, b, u, u)
-            elif kind == 1:
+                a[i] = m0[o, i] + M[o, i, 0] * A[s, g, 0] + M[o, i, 1] * A[s, g, 1] + M[o, i, 2] * A[s, g, 2]
+                b[i] = m0[o, i] + M[o, i, 0] * B[s, g, 0] + M[o, i, 1] * B[s, g, 1] + M[o, i, 2] * B[s, g, 2]
+            if kind[o] == 1:
                 # the distance from the capsule's middle to the box, less its half length, bounds it from
                 # below; the exact segment distance only where that is small enough to matter
                 sq = half = 0.0
                 for i in range(3):
-                    x = abs(0.5 * (a[i] + b[i])) - u[i]
+                    x = abs(0.5 * (a[i] + b[i])) - u[o, i]
                     if x > 0.0:
                         sq += x * x
                     half += (b[i] - a[i]) ** 2
                 d = math.sqrt(sq) - 0.5 * math.sqrt(half)
                 if d < BOX_EXACT_BELOW:
-                    d = seg_box(a, b, u, knots, d3)
-            else:
-                d = seg_seg(a, b, u, v)
-            out[s, g] = d - radius - rc[g]
+                    d = seg_box(a, b, u[o], knots, d3)
+            else:  # a sphere is a capsule of zero length
+                d = seg_seg(a, b, u[o], v[o])
+            out[s, k] = d - radius[o] - rc[g]
     return out
 
 
-def obstacle_lower_bounds(sweep: JointSweep, obstacle: Any, world: tuple[FloatArray, FloatArray]) -> FloatArray:
-    """Lower bounds ``(S, G)`` on the distance between the objects of ``sweep`` (their capsules) and a sphere,
-    box or capsule ``obstacle`` given in the base frame, whose placement in the world is ``world = (R, t)``."""
+def obstacle_lower_bounds(
+    sweep: JointSweep, obstacles: Any, world: tuple[FloatArray, FloatArray], ig: Any, io: Any
+) -> FloatArray:
+    """Lower bounds ``(S, P)`` on the distances between the objects ``ig`` ``(P,)`` of ``sweep`` (their
+    capsules) and the sphere, box or capsule obstacles ``obstacles[io]`` given in the base frame, whose
+    placement in the world is ``world = (R, t)``."""
     Rw, tw = (np.asarray(x, dtype=np.float64) for x in world)
-    zero = np.zeros(3)
-    RO, cO = np.eye(3), zero  # the obstacle's frame in the base frame
-    if obstacle.kind == "sphere":
-        kind, u, v, radius = 0, np.asarray(obstacle.center, dtype=np.float64), zero, float(obstacle.radius)
-    elif obstacle.kind == "box":
-        RO, cO = np.asarray(obstacle.rotation, dtype=np.float64), np.asarray(obstacle.center, dtype=np.float64)
-        kind, u, v, radius = 1, 0.5 * np.asarray(obstacle.size, dtype=np.float64), zero, 0.0
-    else:  # capsule
-        kind, radius = 2, float(obstacle.radius)
-        u, v = np.asarray(obstacle.a, dtype=np.float64), np.asarray(obstacle.b, dtype=np.float64)
-    M = np.ascontiguousarray(RO.T @ Rw.T)  # world -> base: Rw^T (x - tw); base -> obstacle: RO^T (y - cO)
-    m0 = -(M @ tw) - RO.T @ cO
+    O = len(obstacles)
+    kind = np.zeros(O, dtype=np.int64)
+    M, m0 = np.empty((O, 3, 3)), np.empty((O, 3))
+    u, v, radius = np.zeros((O, 3)), np.zeros((O, 3)), np.zeros(O)
+    for o, ob in enumerate(obstacles):
+        RO, cO = np.eye(3), np.zeros(3)  # the obstacle's frame in the base frame
+        if ob.kind == "sphere":
+            u[o] = v[o] = ob.center
+            radius[o] = ob.radius
+        elif ob.kind == "box":
+            RO, cO = np.asarray(ob.rotation, dtype=np.float64), np.asarray(ob.center, dtype=np.float64)
+            kind[o], u[o] = 1, 0.5 * np.asarray(ob.size, dtype=np.float64)
+        else:  # capsule
+            kind[o], u[o], v[o], radius[o] = 2, ob.a, ob.b, ob.radius
+        M[o] = RO.T @ Rw.T  # world -> base: Rw^T (x - tw); base -> obstacle: RO^T (y - cO)
+        m0[o] = -(M[o] @ tw) - RO.T @ cO
     A, B = sweep.capsule_ends
-    out = compiled_call(_obstacle_bounds, A, B, sweep.capsule_radii, kind, M, m0, u, v, radius)
+    ig, io = np.asarray(ig, dtype=np.int64), np.asarray(io, dtype=np.int64)
+    out = compiled_call(_obstacle_bounds, A, B, sweep.capsule_radii, ig, io, kind, M, m0, u, v, radius)
     return out - ROUNDING
