@@ -61,6 +61,7 @@ def search_payload(result: SearchResult, robot: Any, limits: dict[str, Any]) -> 
         "evaluations": result.evaluations,
         "seconds": result.seconds,
         "refinement": result.refinement,
+        "polish": result.polish,
     }
 
 
@@ -86,6 +87,10 @@ def print_search_table(result: SearchResult, payload: dict[str, Any]) -> None:
                 rows.append((f"{name} loop: cycle time [s]", f"{s['cycle_time_s']:.4f}"))
             rows.append((f"{name} q_init [deg]", fmt_deg(s["q_init_deg"])))
             rows.append((f"{name} closure [deg]", f"{s['closure_deg']:.3g}"))
+    if result.polish is not None:
+        p = result.polish
+        text = f"{p['fitted_length_deg']:.3f} -> {p['polished_length_deg']:.3f} deg"
+        rows.append(("polished coefficients", text if p["accepted"] else f"kept the fit: {p['why']}"))
     rows.append(("evaluations of the algorithm", str(result.evaluations)))
     rows.append(("time [s]", f"{result.seconds:.1f}"))
     console.print(kv_table("repik search", rows))
@@ -122,12 +127,23 @@ def search_cmd(
     objective: Annotated[
         str, typer.Option("--objective", help="length (eq. 38) or cycle-time (time-optimal periodic cycle).")
     ] = "length",
+    polish: Annotated[
+        bool,
+        typer.Option(
+            "--polish",
+            help="Then choose the best loop's augmenting coefficients to minimise its length (BFGS from the fit).",
+        ),
+    ] = False,
 ) -> int:
     """Search the entry configuration: shortest and longest repeatable loops (or fastest and slowest cycles,
     --objective cycle-time) and the counts of Table 3; the best loop's length and cycle time."""
     tracker, algorithm = tracking.tracker(), algo.algorithm(allow_all=True)
     if objective not in ("length", "cycle-time"):
         raise InvalidArgumentError("--objective", f"expected length or cycle-time, got {objective!r}")
+    if polish and objective != "length":
+        raise InvalidArgumentError(
+            "--polish", f"polishes the loop length; it needs --objective length, not {objective}"
+        )
     rate_limits = rates.limits()
     out.check()
     views.check()
@@ -144,7 +160,7 @@ def search_cmd(
         result = search(
             robot, loop, family=algo.family, method=method, samples=samples, seed=seed, grid_step_deg=grid_step,
             refine=refine, joint_limits=limits, self_collision=checks.self_collision, progress=update, tracker=tracker,
-            algorithm=algorithm, objective=objective, timing=rate_limits, constraints=constraints,
+            algorithm=algorithm, objective=objective, timing=rate_limits, constraints=constraints, polish=polish,
         )  # fmt: skip
     payload = search_payload(result, robot, rate_limits)
     if out.plot is not None and result.best is not None:

@@ -29,7 +29,8 @@ class SearchResult:
     ``joint_limit``, ``self_collision``, ``collision`` or a tracker failure such as ``no_convergence``); with
     ``passed`` they add up to ``generated``. ``most_often`` names, for the constraint reasons, the joint or the
     pair of bodies met most often; ``message`` sums it up in a sentence; ``unchecked`` says what a constraint
-    could not check.
+    could not check. ``polish``: with ``search(polish=True)``, what the polish of the best loop's coefficients
+    gave (:func:`~repik.entry.polish.polish_coefficients`), else ``None``.
     """
 
     best: SolveResult | None
@@ -51,6 +52,7 @@ class SearchResult:
     rejected: dict[str, int] = field(default_factory=dict)
     most_often: dict[str, str] = field(default_factory=dict)
     unchecked: str = ""
+    polish: dict[str, Any] | None = None
 
     @property
     def best_length_deg(self) -> float:

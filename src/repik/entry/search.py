@@ -23,6 +23,7 @@ from repik.entry.manifold import (
     joint_limit_arrays,
     random_entries,
 )
+from repik.entry.polish import polish_coefficients
 from repik.entry.refine import distinct, refine_entries
 from repik.entry.result import SearchResult
 from repik.errors import InvalidArgumentError
@@ -60,6 +61,7 @@ def search(
     algorithm: AlgorithmOptions | None = None,
     objective: str = "length",
     timing: dict[str, Any] | None = None,
+    polish: bool = False,
     **overrides: Any,
 ) -> SearchResult:
     """Free entry configuration: the outer loop of section 4.
@@ -84,7 +86,10 @@ def search(
     ``max_tool_speed``, ``gridpoints``; about 0.1-0.3 s per passed entry on top of the algorithm).
     ``family="all"``: every candidate (and every move of the refinement) runs with each of the four families
     and keeps its shortest acceptable loop, so the search also chooses the family per entry (four times the
-    work). ``progress(stage, done, total)`` is called as work completes. Tracker and algorithm options as for
+    work). ``polish``: the best loop's augmenting function then gets the coefficients that minimise its length
+    (:func:`~repik.entry.polish.polish_coefficients`: BFGS from the fit of eq. (24), the entry and the family
+    kept; ``result.polish`` says what it gave); objective ``"length"`` only. ``progress(stage, done, total)``
+    is called as work completes. Tracker and algorithm options as for
     :func:`~repik.solve` (objects or their fields by keyword); every candidate runs with the same ones.
     """
     t0 = time.perf_counter()
@@ -96,6 +101,10 @@ def search(
         raise InvalidArgumentError("method", f"expected 'random' or 'grid', got {method!r}")
     if method == "grid" and entries is None and not isinstance(robot, PlanarArm):
         raise InvalidArgumentError("method", "grid entries need a planar arm; use method='random' for other robots")
+    if polish and objective != "length":
+        raise InvalidArgumentError(
+            "polish", f"polishes the loop length; it needs objective 'length', not {objective!r}"
+        )
     solve_options: dict[str, Any] = {"tracker": topts, "algorithm": aopts}
     joint_limit_arrays(robot, joint_limits)  # checked before any work
     score = objective_score(robot, objective, timing)
@@ -130,6 +139,12 @@ def search(
         if score is not None:  # the best entry of the other objective too, for comparison
             shortest, _, n_eval = refiner.best(lengths, None, "best_length_deg")
             evaluations += n_eval
+    polished = None
+    if polish and best is not None:
+        best, polished = polish_coefficients(
+            robot, x, best, tracker=topts, constraints=cons, region_size=aopts.region_size
+        )
+        shortest = best
     rejected = _rejected(entry_set, accepted_mask, entry_why, status, values)
     most = {} if passed else _most_often_all(cons, batches, status, entry_set.q, entry_why)
     return SearchResult(
@@ -152,6 +167,7 @@ def search(
         objective=objective,
         values=values,
         shortest=shortest,
+        polish=polished,
     )
 
 
