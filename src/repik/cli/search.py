@@ -89,7 +89,7 @@ def print_search_table(result: SearchResult, payload: dict[str, Any]) -> None:
             rows.append((f"{name} closure [deg]", f"{s['closure_deg']:.3g}"))
     if result.polish is not None:
         p = result.polish
-        text = f"{p['fitted_length_deg']:.3f} -> {p['polished_length_deg']:.3f} deg"
+        text = f"{p['fitted_length_deg']:.3f} -> {p['polished_length_deg']:.3f} deg ({p['family']})"
         rows.append(("polished coefficients", text if p["accepted"] else f"kept the fit: {p['why']}"))
     rows.append(("evaluations of the algorithm", str(result.evaluations)))
     rows.append(("time [s]", f"{result.seconds:.1f}"))
@@ -134,6 +134,13 @@ def search_cmd(
             help="Then choose the best loop's augmenting coefficients to minimise its length (BFGS from the fit).",
         ),
     ] = False,
+    polish_family: Annotated[
+        str | None,
+        typer.Option(
+            "--polish-family",
+            help="Polish in this family (from the linear search's loop), e.g. diagonal-quadratic; default: its own.",
+        ),
+    ] = None,
 ) -> int:
     """Search the entry configuration: shortest and longest repeatable loops (or fastest and slowest cycles,
     --objective cycle-time) and the counts of Table 3; the best loop's length and cycle time."""
@@ -144,6 +151,11 @@ def search_cmd(
         raise InvalidArgumentError(
             "--polish", f"polishes the loop length; it needs --objective length, not {objective}"
         )
+    if polish_family is not None:
+        from repik.entry.search import check_polish_family
+
+        named = {"polish_family": "--polish-family"}
+        named_errors(lambda: check_polish_family(polish, polish_family, algo.family), named)
     rate_limits = rates.limits()
     out.check()
     views.check()
@@ -161,6 +173,7 @@ def search_cmd(
             robot, loop, family=algo.family, method=method, samples=samples, seed=seed, grid_step_deg=grid_step,
             refine=refine, joint_limits=limits, self_collision=checks.self_collision, progress=update, tracker=tracker,
             algorithm=algorithm, objective=objective, timing=rate_limits, constraints=constraints, polish=polish,
+            polish_family=polish_family,
         )  # fmt: skip
     payload = search_payload(result, robot, rate_limits)
     if out.plot is not None and result.best is not None:

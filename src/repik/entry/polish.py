@@ -21,6 +21,8 @@ from numpy.typing import NDArray
 from repik.algorithm import IterationRecord, SolveResult, resample_loop
 from repik.augmentation import Augmentation, criterion
 from repik.constraints.apply import apply_constraints
+from repik.errors import InvalidArgumentError
+from repik.families import Family, LinearFamily, get_family
 from repik.options import TrackerOptions
 from repik.robots.base import Kinematics
 from repik.status import Status
@@ -37,6 +39,7 @@ def polish_coefficients(
     result: SolveResult,
     *,
     tracker: TrackerOptions,
+    family: str | Family | None = None,
     constraints: tuple[Any, ...] = (),
     region_size: int = 100,
     max_iterations: int = 60,
@@ -53,13 +56,16 @@ def polish_coefficients(
     was. Otherwise its history gains one record (the criterion of eq. (24) of the new coefficients on their own
     loop, resampled at ``region_size`` points) and ``stop_reason`` says the coefficients were polished.
 
+    ``family``: polish in another family than the result's (``None``: its own). A loop of the linear family
+    starts any other family from the same function (every family here begins with the joint angles themselves,
+    the other coefficients zero), so e.g. the fast linear search polished in the diagonal-quadratic family.
+
     Returns the result and a summary: ``fitted_length_deg``, ``polished_length_deg``, ``iterations``,
     ``message`` (the optimiser's), ``tracker_runs``, ``accepted`` and ``why`` (when not accepted).
     """
     from scipy.optimize import minimize
 
-    fam = result.augmentation.family
-    p0 = np.asarray(result.augmentation.coefficients, dtype=np.float64)
+    fam, p0 = _start(result, family)
     shape, P = p0.shape, p0.size
     q0 = np.asarray(result.q_init, dtype=np.float64)
     scale = max(float(np.linalg.norm(p0)), 1e-12)
@@ -87,6 +93,7 @@ def polish_coefficients(
         value_and_gradient, p0.ravel(), jac=True, method="BFGS", options={"maxiter": max_iterations, "gtol": gtol}
     )
     summary: dict[str, Any] = {
+        "family": fam.name,
         "fitted_length_deg": result.length_deg,
         "polished_length_deg": result.length_deg,
         "iterations": int(opt.nit),
@@ -120,6 +127,25 @@ def polish_coefficients(
         history=[*result.history, record],
         iterations=result.iterations + 1,
         stop_reason=f"{result.stop_reason}; coefficients polished for length",
+        family=fam.name,
     )
     summary.update(polished_length_deg=polished.length_deg, accepted=True)
     return polished, summary
+
+
+def _start(result: SolveResult, family: str | Family | None) -> tuple[Family, FloatArray]:
+    """The family to polish in and its starting coefficients ``(r, P)``: the result's own, or the result's
+    linear function written in a richer family."""
+    own = result.augmentation.family
+    p = np.asarray(result.augmentation.coefficients, dtype=np.float64)
+    fam = own if family is None else get_family(family)
+    if fam.name == own.name:
+        return own, p
+    if not isinstance(own, LinearFamily):
+        raise InvalidArgumentError(
+            "polish_family", f"starts from a loop of the linear family or of {fam.name!r} itself, not {own.name!r}"
+        )
+    n = p.shape[-1]
+    start = np.zeros(p.shape[:-1] + (fam.n_features(n),))
+    start[..., :n] = p
+    return fam, start

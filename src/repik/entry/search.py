@@ -62,6 +62,7 @@ def search(
     objective: str = "length",
     timing: dict[str, Any] | None = None,
     polish: bool = False,
+    polish_family: str | None = None,
     **overrides: Any,
 ) -> SearchResult:
     """Free entry configuration: the outer loop of section 4.
@@ -88,7 +89,8 @@ def search(
     and keeps its shortest acceptable loop, so the search also chooses the family per entry (four times the
     work). ``polish``: the best loop's augmenting function then gets the coefficients that minimise its length
     (:func:`~repik.entry.polish.polish_coefficients`: BFGS from the fit of eq. (24), the entry and the family
-    kept; ``result.polish`` says what it gave); objective ``"length"`` only. ``progress(stage, done, total)``
+    kept, or the family ``polish_family`` started from a linear loop; ``result.polish`` says what it gave);
+    objective ``"length"`` only. ``progress(stage, done, total)``
     is called as work completes. Tracker and algorithm options as for
     :func:`~repik.solve` (objects or their fields by keyword); every candidate runs with the same ones.
     """
@@ -105,6 +107,7 @@ def search(
         raise InvalidArgumentError(
             "polish", f"polishes the loop length; it needs objective 'length', not {objective!r}"
         )
+    check_polish_family(polish, polish_family, family)
     solve_options: dict[str, Any] = {"tracker": topts, "algorithm": aopts}
     joint_limit_arrays(robot, joint_limits)  # checked before any work
     score = objective_score(robot, objective, timing)
@@ -142,7 +145,7 @@ def search(
     polished = None
     if polish and best is not None:
         best, polished = polish_coefficients(
-            robot, x, best, tracker=topts, constraints=cons, region_size=aopts.region_size
+            robot, x, best, tracker=topts, family=polish_family, constraints=cons, region_size=aopts.region_size
         )
         shortest = best
     rejected = _rejected(entry_set, accepted_mask, entry_why, status, values)
@@ -169,6 +172,22 @@ def search(
         shortest=shortest,
         polish=polished,
     )
+
+
+def check_polish_family(polish: bool, polish_family: str | None, family: Any) -> None:
+    """``polish_family`` before any work: a known family, with ``polish``, from a linear search (or its own)."""
+    if polish_family is None:
+        return
+    if not polish:
+        raise InvalidArgumentError("polish_family", "is used only together with polish")
+    try:
+        name = get_family(polish_family).name
+    except InvalidArgumentError as exc:
+        raise InvalidArgumentError("polish_family", exc.message) from None
+    if family not in ("linear", name):
+        raise InvalidArgumentError(
+            "polish_family", f"starts from the loops of family 'linear' (or {name!r}), not of {family!r}"
+        )
 
 
 def _candidates(
