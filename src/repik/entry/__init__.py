@@ -10,6 +10,7 @@ from repik.entry.manifold import (
     random_entries,
     wrap_entries,
 )
+from repik.entry.polish import polish_coefficients
 from repik.entry.search import SearchResult, search
 
 __all__ = [
@@ -21,6 +22,7 @@ __all__ = [
     "given_entries",
     "grid_entries",
     "periodic_joints",
+    "polish_coefficients",
     "random_entries",
     "search",
     "segment_distances",
