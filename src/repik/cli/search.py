@@ -109,6 +109,34 @@ def _save_plot(plot: Path, robot: Any, loop: Any, points: int, result: SearchRes
     save_stroboscopic(plot, robot, loops, titles=titles, x_loop=prepare_loop(robot, loop, points))
 
 
+def _check_options(
+    objective: str, polish: bool, polish_family: str | None, family: str, joint_limit: float | None
+) -> tuple[float, float] | None:
+    """The search's own options, before any work; returns the symmetric joint limits (radians) or None."""
+    if objective not in ("length", "cycle-time"):
+        raise InvalidArgumentError("--objective", f"expected length or cycle-time, got {objective!r}")
+    if polish and objective != "length":
+        raise InvalidArgumentError("--polish", f"polishes the length; it needs --objective length, not {objective}")
+    if polish_family is not None:
+        from repik.entry.search import check_polish_family
+
+        named_errors(lambda: check_polish_family(polish, polish_family, family), {"polish_family": "--polish-family"})
+    if joint_limit is not None and not (math.isfinite(joint_limit) and joint_limit > 0):
+        raise InvalidArgumentError("--joint-limit", f"must be a positive finite number of degrees, got {joint_limit:g}")
+    return None if joint_limit is None else (-np.deg2rad(joint_limit), np.deg2rad(joint_limit))
+
+
+def _write_views(views: Views, robot: Any, loop: Any, points: int, result: SearchResult, payload: Any) -> None:
+    """The 3-D page / animation of the best (and worst) loop."""
+    from repik.task import prepare_loop
+
+    names = ("shortest", "longest") if result.objective == "length" else ("fastest cycle", "slowest cycle")
+    shows = [(f"{names[0]}: {result.best.length_deg:.1f} deg", result.best.path, None)]
+    if result.worst is not None:
+        shows.append((f"{names[1]}: {result.worst.length_deg:.1f} deg", result.worst.path, None))
+    views.write(robot, prepare_loop(robot, loop, points), shows, title="repik search", payload=payload)
+
+
 @command("search")
 def search_cmd(
     problem: Problem,
@@ -145,23 +173,10 @@ def search_cmd(
     """Search the entry configuration: shortest and longest repeatable loops (or fastest and slowest cycles,
     --objective cycle-time) and the counts of Table 3; the best loop's length and cycle time."""
     tracker, algorithm = tracking.tracker(), algo.algorithm(allow_all=True)
-    if objective not in ("length", "cycle-time"):
-        raise InvalidArgumentError("--objective", f"expected length or cycle-time, got {objective!r}")
-    if polish and objective != "length":
-        raise InvalidArgumentError(
-            "--polish", f"polishes the loop length; it needs --objective length, not {objective}"
-        )
-    if polish_family is not None:
-        from repik.entry.search import check_polish_family
-
-        named = {"polish_family": "--polish-family"}
-        named_errors(lambda: check_polish_family(polish, polish_family, algo.family), named)
+    limits = _check_options(objective, polish, polish_family, algo.family, joint_limit)
     rate_limits = rates.limits()
     out.check()
     views.check()
-    if joint_limit is not None and not (math.isfinite(joint_limit) and joint_limit > 0):
-        raise InvalidArgumentError("--joint-limit", f"must be a positive finite number of degrees, got {joint_limit:g}")
-    limits = None if joint_limit is None else (-np.deg2rad(joint_limit), np.deg2rad(joint_limit))
     robot, loop = problem.build()
     from repik.trajectory import resolve_limits
 
@@ -180,14 +195,7 @@ def search_cmd(
         _save_plot(out.plot, robot, loop, tracker.points, result)
         payload["plot"] = str(out.plot)
     if views.wanted and result.best is not None:
-        from repik.task import prepare_loop
-
-        names = ("shortest", "longest") if result.objective == "length" else ("fastest cycle", "slowest cycle")
-        shows = [(f"{names[0]}: {result.best.length_deg:.1f} deg", result.best.path, None)]
-        if result.worst is not None:
-            shows.append((f"{names[1]}: {result.worst.length_deg:.1f} deg", result.worst.path, None))
-        x = prepare_loop(robot, loop, tracker.points)
-        views.write(robot, x, shows, title="repik search", payload=payload)
+        _write_views(views, robot, loop, tracker.points, result, payload)
     if out.json_out:
         print_json(payload)
     else:

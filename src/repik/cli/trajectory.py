@@ -67,6 +67,17 @@ class Timing:
     gridpoints: Annotated[int, typer.Option("--gridpoints", help="toppra's equal steps in s.")] = 1000
     rate: Annotated[float, typer.Option("--rate", help="Samples per second of the output (at least).")] = 1000.0
 
+    def check(self) -> None:
+        if self.tool_speed is not None and self.max_tool_speed is not None:
+            raise InvalidArgumentError("--max-tool-speed", "give either --tool-speed (constant) or --max-tool-speed")
+        for value, option in ((self.tool_speed, "--tool-speed"), (self.max_tool_speed, "--max-tool-speed")):
+            if value is not None and not (np.isfinite(value) and value > 0):
+                raise InvalidArgumentError(option, f"must be a positive speed, got {value}")
+        if self.gridpoints < 8:
+            raise InvalidArgumentError("--gridpoints", f"must be at least 8, got {self.gridpoints}")
+        if not (np.isfinite(self.rate) and self.rate > 0):
+            raise InvalidArgumentError("--rate", f"must be a positive number of samples per second, got {self.rate}")
+
 
 @dataclass
 class TrajectoryOutput:
@@ -119,6 +130,18 @@ def print_trajectory_table(traj: Trajectory, payload: dict[str, Any]) -> None:
     console.print(kv_table("repik trajectory", rows))
 
 
+def _no_loop(result: SolveResult | TrackResult, solve_info: dict[str, Any], json_out: bool) -> int:
+    """Say that no closed loop came to be timed; exit code 1."""
+    status = str(result.status) if str(result.status) != Status.OK else str(Status.NOT_CLOSED)
+    reason = str(result.reason) or f"the loop does not close (|q(1) - q(0)| = {result.closure_deg:.3g} deg)"
+    payload = {**failed_payload(result, status, reason), "solve": solve_info}
+    if json_out:
+        print_json(payload)
+    else:
+        console.print(kv_table("repik trajectory", [("status", f"{status} ({reason})")]))
+    return 1
+
+
 @command("trajectory")
 def trajectory_cmd(
     problem: Problem,
@@ -136,15 +159,7 @@ def trajectory_cmd(
         raise InvalidArgumentError("--method", f"expected augmented or pinv, got {method!r}")
     tracker, algorithm = tracking.tracker(), algo.algorithm()
     limits = {**rates.limits(), "max_tool_speed": timing.max_tool_speed}
-    if timing.tool_speed is not None and timing.max_tool_speed is not None:
-        raise InvalidArgumentError("--max-tool-speed", "give either --tool-speed (constant) or --max-tool-speed")
-    for value, option in ((timing.tool_speed, "--tool-speed"), (timing.max_tool_speed, "--max-tool-speed")):
-        if value is not None and not (np.isfinite(value) and value > 0):
-            raise InvalidArgumentError(option, f"must be a positive speed, got {value}")
-    if timing.gridpoints < 8:
-        raise InvalidArgumentError("--gridpoints", f"must be at least 8, got {timing.gridpoints}")
-    if not (np.isfinite(timing.rate) and timing.rate > 0):
-        raise InvalidArgumentError("--rate", f"must be a positive number of samples per second, got {timing.rate}")
+    timing.check()
     out.check()
     robot, loop = problem.build()
     named_errors(lambda: resolve_limits(robot, **limits), OPTIONS)  # limits checked against n before work
@@ -163,14 +178,7 @@ def trajectory_cmd(
         "points": tracker.points,
     }
     if str(result.status) != Status.OK or not result.closure_deg <= np.rad2deg(CLOSURE_TOL):
-        status = str(result.status) if str(result.status) != Status.OK else str(Status.NOT_CLOSED)
-        reason = str(result.reason) or f"the loop does not close (|q(1) - q(0)| = {result.closure_deg:.3g} deg)"
-        payload = {**failed_payload(result, status, reason), "solve": solve_info}
-        if out.json_out:
-            print_json(payload)
-        else:
-            console.print(kv_table("repik trajectory", [("status", f"{status} ({reason})")]))
-        return 1
+        return _no_loop(result, solve_info, out.json_out)
     traj = named_errors(
         lambda: time_parametrize(
             robot, result, loop=loop, tool_speed=timing.tool_speed, gridpoints=timing.gridpoints,
