@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
@@ -31,7 +31,12 @@ def _on(a: np.ndarray, b: np.ndarray) -> np.ndarray:
 
 
 @settings(max_examples=200, deadline=None)
-@given(points3, points3, points3, points3, st.sampled_from(["free", "point1", "point2", "parallel"]))
+@example(  # nearly parallel, sharing an end point: once found 4.5e-9 instead of 0
+    np.array([1.0, 0.0, 0.0]), np.zeros(3), np.zeros(3), np.array([1.0, 3.15475087e-09, 3.15475087e-09]), "free"
+)
+@given(
+    points3, points3, points3, points3, st.sampled_from(["free", "point1", "point2", "parallel", "nearly parallel"])
+)
 def test_segment_distance_is_the_minimum_over_both_segments(p1, q1, p2, q2, case):
     if case == "point1":
         q1 = p1.copy()
@@ -39,10 +44,12 @@ def test_segment_distance_is_the_minimum_over_both_segments(p1, q1, p2, q2, case
         q2 = p2.copy()
     elif case == "parallel":
         q2 = p2 + 0.7 * (q1 - p1)
+    elif case == "nearly parallel":
+        q2 = p2 + 0.7 * (q1 - p1) + 1e-7 * (p2 - q1)
     d = float(segment_distance(p1, q1, p2, q2))
     grid = np.min(np.linalg.norm(_on(p1, q1)[:, None] - _on(p2, q2)[None], axis=-1))
     step = GRID[1] * (np.linalg.norm(q1 - p1) + np.linalg.norm(q2 - p2))
-    assert d <= grid + 1e-12  # attained (never above a pair of points on the segments)
+    assert d <= grid + 1e-9  # attained (never above a pair of points on the segments, but for rounding)
     assert d >= grid - step  # nothing closer between the grid points (the distance is Lipschitz)
     assert float(point_segment_distance(p1, p2, q2)) == pytest.approx(float(segment_distance(p1, p1, p2, q2)))
 

@@ -185,10 +185,22 @@ def _clip01(x):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
 
 
 @nb.njit(cache=True, inline="always")
+def _seg_sq(p1, q1, p2, q2, s, t):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
+    sq = 0.0
+    for i in range(3):
+        x = (p1[i] - p2[i]) + s * (q1[i] - p1[i]) - t * (q2[i] - p2[i])
+        sq += x * x
+    return sq
+
+
+@nb.njit(cache=True, inline="always")
 def seg_seg(p1, q1, p2, q2):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
     """Distance between the segments ``p1``–``q1`` and ``p2``–``q2`` (3-vectors): the clamped minimiser of the
     squared distance over the unit square of the two parameters (the first from the free minimiser, clamped;
-    the second from it, clamped; the first again from the second), a point for a segment handled apart."""
+    the second from it, clamped; the first again from the second), a point for a segment handled apart. For
+    nearly parallel segments (angle below about 1e-3 rad), where that minimiser is ill-conditioned, the four
+    end points' nearest points on the other segment are candidates too: for parallel segments one of them is
+    the minimum."""
     a = e = b = c = f = 0.0
     for i in range(3):
         d1 = q1[i] - p1[i]
@@ -200,24 +212,25 @@ def seg_seg(p1, q1, p2, q2):  # type: ignore[no-untyped-def]  # pragma: no cover
         c += d1 * w
         f += d2 * w
     if a <= 0.0 and e <= 0.0:
-        s = t = 0.0
-    elif a <= 0.0:
-        s, t = 0.0, _clip01(f / e)
-    elif e <= 0.0:
-        s, t = _clip01(-c / a), 0.0
-    else:
-        denom = a * e - b * b
-        s = _clip01((b * f - c * e) / denom) if denom > 1e-12 * a * e else 0.0
-        t = (b * s + f) / e
-        if t < 0.0:
-            t, s = 0.0, _clip01(-c / a)
-        elif t > 1.0:
-            t, s = 1.0, _clip01((b - c) / a)
-    sq = 0.0
-    for i in range(3):
-        x = (p1[i] - p2[i]) + s * (q1[i] - p1[i]) - t * (q2[i] - p2[i])
-        sq += x * x
-    return math.sqrt(sq)
+        return math.sqrt(_seg_sq(p1, q1, p2, q2, 0.0, 0.0))
+    if a <= 0.0:
+        return math.sqrt(_seg_sq(p1, q1, p2, q2, 0.0, _clip01(f / e)))
+    if e <= 0.0:
+        return math.sqrt(_seg_sq(p1, q1, p2, q2, _clip01(-c / a), 0.0))
+    denom = a * e - b * b
+    s = _clip01((b * f - c * e) / denom) if denom > 0.0 else 0.0
+    t = (b * s + f) / e
+    if t < 0.0:
+        t, s = 0.0, _clip01(-c / a)
+    elif t > 1.0:
+        t, s = 1.0, _clip01((b - c) / a)
+    best = _seg_sq(p1, q1, p2, q2, s, t)
+    if denom <= 1e-6 * a * e:  # nearly parallel: the end points' nearest points too
+        best = min(best, _seg_sq(p1, q1, p2, q2, 0.0, _clip01(f / e)))
+        best = min(best, _seg_sq(p1, q1, p2, q2, 1.0, _clip01((b + f) / e)))
+        best = min(best, _seg_sq(p1, q1, p2, q2, _clip01(-c / a), 0.0))
+        best = min(best, _seg_sq(p1, q1, p2, q2, _clip01((b - c) / a), 1.0))
+    return math.sqrt(best)
 
 
 @nb.njit(cache=True, inline="always")

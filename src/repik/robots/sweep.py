@@ -31,8 +31,9 @@ __all__ = ["JointSweep", "obstacle_lower_bounds", "pair_lower_bounds"]
 FloatArray = NDArray[np.float64]
 
 
-#: subtracted from every bound, for the rounding of the closed-form distances (metres)
-ROUNDING = 1e-9
+#: subtracted from every bound, for the rounding of the closed-form distances (metres; their error is below
+#: about 1e-8 of the segments' lengths, nearly parallel segments included)
+ROUNDING = 1e-7
 
 #: a capsule farther than this (metres) from a box obstacle gets the bound of its bounding sphere instead of
 #: the exact segment-to-box distance (still a lower bound, cheaper to compute)
