@@ -180,6 +180,39 @@ def _task_error(task, xt, xc, e, M):  # pragma: no cover - compiled
 
 
 @nb.njit(cache=True, inline="always")
+def _product(A, B, C):  # pragma: no cover - compiled
+    """``C = A B`` for small matrices (``A``, ``B`` may be transposed views)."""
+    for i in range(C.shape[0]):
+        for j in range(C.shape[1]):
+            s = 0.0
+            for c in range(A.shape[1]):
+                s += A[i, c] * B[c, j]
+            C[i, j] = s
+
+
+@nb.njit(cache=True, inline="always")
+def _gram(A, G):  # pragma: no cover - compiled
+    """``G = A A^T`` for a small matrix ``A`` (``A^T A`` for a transposed view): the upper triangle, mirrored."""
+    for i in range(G.shape[0]):
+        for j in range(i, G.shape[0]):
+            s = 0.0
+            for c in range(A.shape[1]):
+                s += A[i, c] * A[j, c]
+            G[i, j] = s
+            G[j, i] = s
+
+
+@nb.njit(cache=True, inline="always")
+def _apply(A, y, out):  # pragma: no cover - compiled
+    """``out = A y`` for a small matrix ``A`` (or a transposed view)."""
+    for i in range(out.shape[0]):
+        s = 0.0
+        for j in range(y.shape[0]):
+            s += A[i, j] * y[j]
+        out[i] = s
+
+
+@nb.njit(cache=True, inline="always")
 def _solve_small(A, b, y, M, r):  # pragma: no cover - compiled
     """Gaussian elimination with partial pivoting for a small m x m system (work arrays ``M``, ``r``);
     returns False if singular."""
@@ -219,6 +252,29 @@ def _solve_small(A, b, y, M, r):  # pragma: no cover - compiled
 
 
 @nb.njit(cache=True, inline="always")
+def _cholesky_det(G, shift, L):  # pragma: no cover - compiled
+    """``det(G - shift I)`` of a small symmetric matrix ``G`` when ``G - shift I`` is positive definite (the
+    product of its Cholesky pivots), else 0.0: a positive value proves that every eigenvalue of ``G`` exceeds
+    ``shift``. ``L`` is a work array of ``G``'s size (its strict lower triangle receives the factor)."""
+    m = G.shape[0]
+    det = 1.0
+    for j in range(m):
+        d = G[j, j] - shift
+        for k in range(j):
+            d -= L[j, k] * L[j, k]
+        if not d > 0.0:  # also a NaN
+            return 0.0
+        det *= d
+        inv = 1.0 / math.sqrt(d)
+        for i in range(j + 1, m):
+            s = G[i, j]
+            for k in range(j):
+                s -= L[i, k] * L[j, k]
+            L[i, j] = s * inv
+    return det
+
+
+@nb.njit(cache=True, inline="always")
 def _lambda_min_sym(G, W):  # pragma: no cover - compiled
     """Smallest eigenvalue of a small symmetric matrix (``W`` a work array of its size)."""
     m = G.shape[0]
@@ -226,8 +282,7 @@ def _lambda_min_sym(G, W):  # pragma: no cover - compiled
         return G[0, 0]
     if m == 2:
         tr = G[0, 0] + G[1, 1]
-        det = G[0, 0] * G[1, 1] - G[0, 1] * G[1, 0]
-        disc = max(tr * tr * 0.25 - det, 0.0)
+        disc = max(tr * tr * 0.25 - (G[0, 0] * G[1, 1] - G[0, 1] * G[1, 0]), 0.0)
         return tr * 0.5 - math.sqrt(disc)
     if m == 3:
         # closed form (trigonometric solution of the characteristic cubic): no LAPACK call per sample
@@ -296,42 +351,12 @@ def _lambda_min_sym(G, W):  # pragma: no cover - compiled
 
 
 @nb.njit(cache=True, inline="always")
-def _det_sym(G, M):  # pragma: no cover - compiled
-    """Determinant of a small symmetric positive semi-definite matrix (work array ``M``)."""
-    m = G.shape[0]
-    if m == 1:
-        return G[0, 0]
-    if m == 2:
-        return G[0, 0] * G[1, 1] - G[0, 1] * G[1, 0]
-    if m == 3:
-        return (
-            G[0, 0] * (G[1, 1] * G[2, 2] - G[1, 2] * G[2, 1])
-            - G[0, 1] * (G[1, 0] * G[2, 2] - G[1, 2] * G[2, 0])
-            + G[0, 2] * (G[1, 0] * G[2, 1] - G[1, 1] * G[2, 0])
-        )
-    for i in range(m):
-        for j in range(m):
-            M[i, j] = G[i, j]
-    det = 1.0
-    for c in range(m):
-        p = c
-        for i in range(c + 1, m):
-            if abs(M[i, c]) > abs(M[p, c]):
-                p = i
-        if M[p, c] == 0.0:
-            return 0.0
-        if p != c:
-            det = -det
-            for j in range(m):
-                t = M[c, j]
-                M[c, j] = M[p, j]
-                M[p, j] = t
-        det *= M[c, c]
-        for i in range(c + 1, m):
-            f = M[i, c] / M[c, c]
-            for j in range(c, m):
-                M[i, j] -= f * M[c, j]
-    return det
+def _restricted(J, Nb, use_aug, M):  # pragma: no cover - compiled
+    """The m x m matrix of the Newton step: ``J N_P`` (augmented, eq. 5) or ``J J^T`` (pseudo-inverse, eq. 4)."""
+    if use_aug:
+        _product(J, Nb, M)
+    else:
+        _gram(J, M)
 
 
 @nb.njit(cache=True)
@@ -349,6 +374,7 @@ def _track_one(
     detail = 0.0
     max_err = 0.0
     min_sv = np.inf
+    min_lam = np.inf
     min_manip = np.inf
     iters = 0
     length = 0.0
@@ -372,6 +398,8 @@ def _track_one(
     w = np.empty(max(r, 1))
     nrm = 0.0
     for k in range(S):
+        # whether M holds J N_P of the J at hand (the polishing step computed it)
+        have_jn = False
         if k == 0:
             _task_eval(chain, task, q, xk, J, origins, zs, p, R, T, E)
         else:
@@ -390,11 +418,9 @@ def _track_one(
                     for c in range(n):
                         s += Pb[i, c] * (q0b[c] - q[c])
                     w[i] = s
+                _apply(Ppinvb, w, dq)
                 for c in range(n):
-                    s = 0.0
-                    for i in range(r):
-                        s += Ppinvb[c, i] * w[i]
-                    q[c] += s
+                    q[c] += dq[c]
             converged = False
             singular = False
             xt = x[k]
@@ -406,52 +432,25 @@ def _track_one(
                     if use_aug and nrm > 0.0:
                         # polish with the Jacobian already at hand (no new evaluation): the residual
                         # drops to rounding, so the loop closes to machine precision
-                        for i in range(m):
-                            for j in range(m):
-                                s = 0.0
-                                for c in range(n):
-                                    s += J[i, c] * Nb[c, j]
-                                M[i, j] = s
+                        _product(J, Nb, M)
+                        have_jn = True
                         if _solve_small(M, e, y, W, rw):
+                            _apply(Nb, y, dq)
                             for c in range(n):
-                                s = 0.0
-                                for j in range(m):
-                                    s += Nb[c, j] * y[j]
-                                q[c] += s
+                                q[c] += dq[c]
                     break
                 if it == max_newton:
                     detail = nrm
                     break
                 iters += 1
-                if use_aug:
-                    for i in range(m):
-                        for j in range(m):
-                            s = 0.0
-                            for c in range(n):
-                                s += J[i, c] * Nb[c, j]
-                            M[i, j] = s
-                else:
-                    for i in range(m):
-                        for j in range(m):
-                            s = 0.0
-                            for c in range(n):
-                                s += J[i, c] * J[j, c]
-                            M[i, j] = s
+                _restricted(J, Nb, use_aug, M)
                 if not _solve_small(M, e, y, W, rw):
                     singular = True
                     break
                 if use_aug:
-                    for c in range(n):
-                        s = 0.0
-                        for j in range(m):
-                            s += Nb[c, j] * y[j]
-                        dq[c] = s
+                    _apply(Nb, y, dq)
                 else:
-                    for c in range(n):
-                        s = 0.0
-                        for j in range(m):
-                            s += J[j, c] * y[j]
-                        dq[c] = s
+                    _apply(J.T, y, dq)
                 for c in range(n):
                     q[c] += xi * dq[c]
             if not converged:
@@ -478,38 +477,31 @@ def _track_one(
         for c in range(n):
             path_b[k, c] = q[c]
         # manipulability sqrt(det(J J^T)) (eq. 8) and the singularity measure
-        for i in range(m):
-            for j in range(m):
-                s = 0.0
-                for c in range(n):
-                    s += J[i, c] * J[j, c]
-                G[i, j] = s
-        manip = math.sqrt(max(_det_sym(G, W), 0.0))
+        _gram(J, G)
+        manip = math.sqrt(_cholesky_det(G, 0.0, W))
         if manip < min_manip:
             min_manip = manip
         if use_aug:
-            for i in range(m):
-                for j in range(m):
-                    s = 0.0
-                    for c in range(n):
-                        s += J[i, c] * Nb[c, j]
-                    M[i, j] = s
-            for i in range(m):
-                for j in range(m):
-                    s = 0.0
-                    for c in range(m):
-                        s += M[c, i] * M[c, j]
-                    G[i, j] = s
-        sv = math.sqrt(max(_lambda_min_sym(G, W), 0.0))
-        if sv < min_sv:
-            min_sv = sv
-        if sv < singular_tol:
-            status = SINGULAR_AUG if use_aug else SINGULAR_J
-            failed = k
-            detail = sv
-            for c in range(n):
-                path_b[k, c] = np.nan
-            break
+            if not have_jn:
+                _product(J, Nb, M)
+            _gram(M.T, G)
+        # its smallest eigenvalue lam: a new minimum or below the tolerance needs its value; elsewhere a Cholesky
+        # factorisation of G - min_lam I proves lam > min_lam (>= singular_tol^2), cheaper than the eigenvalue
+        # of a matrix larger than 3 x 3 (the first sample, min_lam = inf, always computes it)
+        if m <= 3 or _cholesky_det(G, min_lam, W) == 0.0:
+            lam = _lambda_min_sym(G, W)
+            if lam < min_lam:
+                min_lam = lam
+            sv = math.sqrt(max(lam, 0.0))
+            if sv < min_sv:
+                min_sv = sv
+            if sv < singular_tol:
+                status = SINGULAR_AUG if use_aug else SINGULAR_J
+                failed = k
+                detail = sv
+                for c in range(n):
+                    path_b[k, c] = np.nan
+                break
     out[0] = status
     out[1] = failed
     out[2] = detail
@@ -634,3 +626,15 @@ def task_error_one(task: tuple[Any, ...], x_target: FloatArray, x: FloatArray) -
     return compiled_call(
         _task_error_kernel, task, np.ascontiguousarray(x_target, np.float64), np.ascontiguousarray(x, np.float64)
     )
+
+
+@nb.njit(cache=True)
+def _measures_kernel(G, shift):  # pragma: no cover - compiled
+    W = np.empty_like(G)
+    return _cholesky_det(G, shift, W), _lambda_min_sym(G, W)
+
+
+def symmetric_measures_one(G: FloatArray, shift: float) -> tuple[float, float]:
+    """The kernels' ``det(G - shift I)`` when positive definite (else 0.0) and smallest eigenvalue of one small
+    symmetric matrix ``G`` (tests)."""
+    return compiled_call(_measures_kernel, np.ascontiguousarray(G, np.float64), float(shift))  # type: ignore[no-any-return]
