@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from repik import Circle, InvalidArgumentError, PlanarArm, solve_many, track_pinv
 from repik.entry import random_entries
@@ -69,6 +71,31 @@ def test_compiled_polar_factors_match_svd(r: int) -> None:
     np.testing.assert_allclose(R, u @ vh, atol=1e-10)
 
 
+@settings(max_examples=300, deadline=None)
+@given(m=st.integers(1, 6), cols=st.integers(0, 9), seed=st.integers(0, 2**32 - 1), frac=st.floats(0.0, 2.0))
+def test_cholesky_shift_test_agrees_with_the_smallest_eigenvalue(m: int, cols: int, seed: int, frac: float) -> None:
+    """The tracker's singularity test: ``det(G - shift I)`` from the Cholesky pivots is positive exactly when the
+    smallest eigenvalue of G exceeds the shift (symmetric positive semi-definite G, of lower rank when A has
+    fewer columns than rows; shifts on both sides of that eigenvalue, near-ties left out); the determinant and
+    the smallest eigenvalue are numpy's."""
+    from repik.tracking import compiled
+
+    A = np.random.default_rng(seed).normal(size=(m, cols))
+    G = A @ A.T
+    lam = np.linalg.eigvalsh(G)[0]
+    scale = max(np.linalg.norm(G), 1.0)
+    shift = frac * lam if lam > 1e-9 * scale else (frac - 1.0) * 1e-3 * scale
+    det, got_lam = compiled.symmetric_measures_one(G, shift)
+    # Jacobi rotations (m > 3) to rounding; the closed forms of m <= 3 lose half the digits where the smallest
+    # eigenvalue is a repeated one (the arccos of the cubic's solution near -1)
+    np.testing.assert_allclose(got_lam, lam, rtol=0.0, atol=(1e-12 if m > 3 else 1e-8) * scale)
+    if abs(lam - shift) > 1e-9 * scale:
+        assert (det > 0.0) == (lam > shift)
+    if lam - shift > 1e-6 * scale:
+        np.testing.assert_allclose(det, np.linalg.det(G - shift * np.eye(m)), rtol=1e-8)
+    assert compiled.symmetric_measures_one(G, np.inf)[0] == 0.0  # the first sample: no minimum yet
+
+
 # -- serial chains from URDF -----------------------------------------------------------------------------
 def _panda(task: str, axes: str | None = None):  # type: ignore[no-untyped-def]
     from repik import UrdfArm, packaged_urdf
@@ -76,8 +103,9 @@ def _panda(task: str, axes: str | None = None):  # type: ignore[no-untyped-def]
     return UrdfArm(packaged_urdf("panda"), "panda_link8", task=task, axes=axes)  # type: ignore[arg-type]
 
 
-def _panda_circle(arm, radius: float = 0.1):  # type: ignore[no-untyped-def]
-    """A circle of ``radius`` through the tip at the ready pose, normal z (constant orientation for a pose)."""
+def _panda_circle(arm, radius: float = 0.1, normal=(0.0, 0.0, 1.0)):  # type: ignore[no-untyped-def]
+    """A circle of ``radius`` through the tip at the ready pose, normal z unless said (constant orientation for a
+    pose)."""
     from repik import Circle3D
 
     q0 = np.deg2rad([0.0, -45.0, 0.0, -135.0, 0.0, 90.0, 45.0])
@@ -85,7 +113,7 @@ def _panda_circle(arm, radius: float = 0.1):  # type: ignore[no-untyped-def]
     tip = T[:3, 3]
     return q0, Circle3D(
         center=tuple(tip - np.array([radius, 0.0, 0.0])),
-        normal=(0.0, 0.0, 1.0),
+        normal=normal,
         radius=radius,
         orientation=T[:3, :3] if arm.task == "pose" else None,
     )
@@ -118,6 +146,34 @@ def test_urdf_engines_agree(task: str, axes: str | None) -> None:
     np.testing.assert_allclose(sa.length, sb.length, atol=1e-9)
     np.testing.assert_allclose(sa.closure_deg, 0.0, atol=1e-9)
     np.testing.assert_array_equal(sa.iterations, sb.iterations)
+
+
+@pytest.mark.parametrize("tracker", ["pinv", "augmented"])
+def test_pose_min_singular_value_is_the_minimum_along_the_path(tracker: str) -> None:
+    """Panda pose task (m = 6, where the compiled tracker proves most samples above the running minimum by a
+    Cholesky factorisation instead of computing the eigenvalue): the reported smallest singular value is the
+    minimum over the returned path of the measure, ``J`` (pseudo-inverse) or ``J`` restricted to null(P). On this
+    circle (normal y) the measure falls over part of the loop, so both the proof and the eigenvalue are taken."""
+    from repik import fit_augmentation, track_augmented
+    from repik.tracking.numpy_engine import restricted_null
+
+    arm = _panda("pose")
+    q0, loop = _panda_circle(arm, normal=(0.0, 1.0, 0.0))
+    q = q0 + np.random.default_rng(7).normal(scale=0.02, size=(6, 7))
+    if tracker == "pinv":
+        res = track_pinv(arm, loop, q, engine="numba", points=120)
+    else:
+        aug, _ = fit_augmentation(arm, q, "linear")
+        res = track_augmented(arm, loop, q, aug, engine="numba", points=120)
+    assert np.all(res.ok)
+    M = arm.jacobian(res.path)  # (6, 121, 6, 7)
+    if tracker == "augmented":
+        M = M @ restricted_null(np.asarray(aug.coefficients).reshape(1, 1, 7))[0]
+    sv = np.linalg.svd(M, compute_uv=False)[..., -1]  # (6, 121)
+    new_minima = np.sum(sv[:, 1:] < np.minimum.accumulate(sv, axis=1)[:, :-1], axis=1)
+    assert new_minima.min() >= 5 and np.all(new_minima < 100)  # both branches of the test are taken
+    # the measure is taken before the polishing step (a change of q below tol = 1e-10)
+    np.testing.assert_allclose(res.min_singular_value, sv.min(axis=1), rtol=1e-9)
 
 
 def test_urdf_pose_rotation_error_near_a_half_turn() -> None:

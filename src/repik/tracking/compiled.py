@@ -255,7 +255,8 @@ def _solve_small(A, b, y, M, r):  # pragma: no cover - compiled
 def _cholesky_det(G, shift, L):  # pragma: no cover - compiled
     """``det(G - shift I)`` of a small symmetric matrix ``G`` when ``G - shift I`` is positive definite (the
     product of its Cholesky pivots), else 0.0: a positive value proves that every eigenvalue of ``G`` exceeds
-    ``shift``. ``L`` is a work array of ``G``'s size (its strict lower triangle receives the factor)."""
+    ``shift`` (0.0 too where the product underflows: the caller then computes the eigenvalue). ``L`` is a work
+    array of ``G``'s size (its strict lower triangle receives the factor)."""
     m = G.shape[0]
     det = 1.0
     for j in range(m):
