@@ -176,6 +176,23 @@ def test_pose_min_singular_value_is_the_minimum_along_the_path(tracker: str) -> 
     np.testing.assert_allclose(res.min_singular_value, sv.min(axis=1), rtol=1e-9)
 
 
+@pytest.mark.parametrize(("robot", "task"), [("panda", "pose"), ("panda", "position"), ("planar", "pose")])
+def test_compiled_path_errors_match_the_robot(robot: str, task: str) -> None:
+    """The measured tracking error of the compiled kernels (fk and task error per sample, the largest norm of each
+    path) is the robot's own ``task_error`` of its ``fk``; entries not asked for are NaN."""
+    from repik.tracking import compiled
+
+    arm = _panda(task) if robot == "panda" else PlanarArm((1.0,) * 5, task=task)  # type: ignore[arg-type]
+    rng = np.random.default_rng(3)
+    paths = rng.uniform(-2.0, 2.0, (5, 40, arm.n))
+    x = arm.fk(rng.uniform(-2.0, 2.0, (40, arm.n)))
+    ok = np.array([True, True, False, True, True])
+    got = compiled.path_errors(arm, x, paths, ok)
+    ref = np.linalg.norm(arm.task_error(x, arm.fk(paths)), axis=-1).max(axis=-1)
+    np.testing.assert_allclose(got[ok], ref[ok], rtol=1e-12)
+    assert np.isnan(got[2])
+
+
 def test_urdf_pose_rotation_error_near_a_half_turn() -> None:
     """The compiled SO(3) log agrees with the numpy one on rotations close to a half turn (its other branch)."""
     from repik.tracking import compiled

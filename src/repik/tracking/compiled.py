@@ -606,6 +606,54 @@ def _call(chain, task, x, q0, N, P, Ppinv, use_aug, xi, tol, max_newton, jump_bo
     )
 
 
+@nb.njit(cache=True, parallel=True)
+def _path_errors(chain, task, x, paths, ok):  # pragma: no cover - compiled
+    """Largest Newton-residual norm ``max_k |e(x[k], k(paths[b, k]))|`` of each path ``paths`` (B, S, n) where
+    ``ok``, NaN elsewhere."""
+    B, S, n = paths.shape
+    m = task[4].shape[0]
+    out = np.full(B, np.nan)
+    for b in nb.prange(B):
+        if not ok[b]:
+            continue
+        xk = np.empty(x.shape[1])
+        J = np.empty((m, n))
+        e = np.empty(m)
+        origins = np.empty((n, 3))
+        zs = np.empty((n, 3))
+        p = np.empty(3)
+        R = np.empty((3, 3))
+        T = np.empty((3, 3))
+        E = np.empty((3, 3))
+        worst = 0.0
+        for k in range(S):
+            _task_eval(chain, task, paths[b, k], xk, J, origins, zs, p, R, T, E)
+            err = _task_error(task, x[k], xk, e, T)
+            if not err <= worst:  # a larger one or a NaN
+                worst = err
+                if err != err:
+                    break
+        out[b] = worst
+    return out
+
+
+def path_errors(robot: Any, x: FloatArray, paths: FloatArray, ok: NDArray[np.bool_]) -> FloatArray:
+    """The largest task error ``max_s |x(s) - k(q(s))|`` of each path ``paths`` (B, S, n) of ``robot`` (a PlanarArm
+    or a UrdfArm) on the samples ``x`` (S, d), for the entries ``ok`` (B,) (NaN for the others)."""
+    model = kernel_model(robot)
+    if model is None:
+        raise TypeError(f"no compiled kernel for {type(robot).__name__}")
+    chain, task = model
+    return compiled_call(  # type: ignore[no-any-return]
+        _path_errors,
+        chain.arrays,
+        task,
+        np.ascontiguousarray(x, dtype=np.float64),
+        np.ascontiguousarray(paths, dtype=np.float64),
+        np.ascontiguousarray(ok, dtype=np.bool_),
+    )
+
+
 def warm_up() -> None:
     """Compile the kernels (cached on disk by numba after the first run)."""
     from repik.robots.planar import PlanarArm

@@ -153,12 +153,17 @@ def with_measured_error(robot: Kinematics, x: FloatArray, result: TrackResult) -
     path = np.asarray(result.path)
     flat = path.reshape(-1, *path.shape[-2:])
     ok = np.asarray(result.ok).reshape(-1)
-    measured = np.full(len(flat), np.nan)
-    for start in range(0, len(flat), 512):  # in pieces: a batch of 10,000 loops would need ~0.5 GB at once
-        ids = start + np.flatnonzero(ok[start : start + 512])
-        if ids.size:
-            e = robot.task_error(x, robot.fk(flat[ids]))
-            measured[ids] = np.linalg.norm(e, axis=-1).max(axis=-1)
+    if compiled_engine_applies(robot, None, False):  # the kernels' fk and task error, no temporaries
+        from repik.tracking import compiled
+
+        measured = compiled.path_errors(robot, x, flat, ok)
+    else:
+        measured = np.full(len(flat), np.nan)
+        for start in range(0, len(flat), 512):  # in pieces: a batch of 10,000 loops would need ~0.5 GB at once
+            ids = start + np.flatnonzero(ok[start : start + 512])
+            if ids.size:
+                e = robot.task_error(x, robot.fk(flat[ids]))
+                measured[ids] = np.linalg.norm(e, axis=-1).max(axis=-1)
     return dataclasses.replace(result, max_tracking_error=unwrap_scalar(measured.reshape(path.shape[:-2])))
 
 
