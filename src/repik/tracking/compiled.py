@@ -98,6 +98,14 @@ def _planar_eval(trans, tip_t, pose, q, xk, J):  # pragma: no cover - compiled
 
 
 @nb.njit(cache=True, inline="always")
+def _eval_work(n, m, d):  # pragma: no cover - compiled
+    """Work arrays of :func:`_task_eval`: ``xk`` (d,), ``J`` (m, n), origins and axes (n, 3), ``p`` (3,), ``R``,
+    ``T``, ``E`` (3, 3)."""
+    return (np.empty(d), np.empty((m, n)), np.empty((n, 3)), np.empty((n, 3)), np.empty(3), np.empty((3, 3)),
+            np.empty((3, 3)), np.empty((3, 3)))  # fmt: skip
+
+
+@nb.njit(cache=True, inline="always")
 def _task_eval(chain, task, q, xk, J, origins, zs, p, R, T, E):  # pragma: no cover - compiled
     """Task coordinates ``xk`` (d,) and Jacobian ``J`` (m, n) at ``q``."""
     planar, revolute, rot, trans, axis, base_R, base_t, tip_R, tip_t = chain
@@ -380,8 +388,7 @@ def _track_one(
     iters = 0
     length = 0.0
     q = q0b.copy()
-    xk = np.empty(d)
-    J = np.empty((m, n))
+    xk, J, origins, zs, p, R, T, E = _eval_work(n, m, d)
     e = np.empty(m)
     y = np.empty(m)
     M = np.empty((m, m))
@@ -389,12 +396,6 @@ def _track_one(
     W = np.empty((m, m))
     rw = np.empty(m)
     dq = np.empty(n)
-    origins = np.empty((n, 3))
-    zs = np.empty((n, 3))
-    p = np.empty(3)
-    R = np.empty((3, 3))
-    T = np.empty((3, 3))
-    E = np.empty((3, 3))
     r = Pb.shape[0]
     w = np.empty(max(r, 1))
     nrm = 0.0
@@ -513,6 +514,13 @@ def _track_one(
     out[7] = length
 
 
+def _model(robot: Any) -> tuple[Chain, tuple[Any, ...]]:
+    model = kernel_model(robot)
+    if model is None:
+        raise TypeError(f"no compiled kernel for {type(robot).__name__}")
+    return model
+
+
 #: entries per parallel work item (numba's parallel chunk size): a thread whose entries die early, or that the
 #: system holds back, takes the next chunk instead of idling at the end of a static share of the batch
 _CHUNK = 8
@@ -570,10 +578,7 @@ def track(
 ) -> tuple[FloatArray, ...]:
     """:func:`track_chain` for ``robot`` (a PlanarArm or a UrdfArm), entries ``q0`` (B, n); ``P`` (B, r, n) the
     linear augmenting rows, ``N`` (B, n, m) a basis of null(P), ``Ppinv`` (B, n, r) (all ``None``: pseudo-inverse)."""
-    model = kernel_model(robot)
-    if model is None:
-        raise TypeError(f"no compiled tracker for {type(robot).__name__}")
-    chain, task = model
+    chain, task = _model(robot)
     B, n = q0.shape
     use_aug = P is not None
     if not use_aug:
@@ -592,11 +597,7 @@ def _call(chain, task, x, q0, N, P, Ppinv, use_aug, xi, tol, max_newton, jump_bo
         track_chain,
         chain.arrays,
         task,
-        np.ascontiguousarray(x, dtype=np.float64),
-        np.ascontiguousarray(q0, dtype=np.float64),
-        np.ascontiguousarray(N, dtype=np.float64),
-        np.ascontiguousarray(P, dtype=np.float64),
-        np.ascontiguousarray(Ppinv, dtype=np.float64),
+        *_contiguous(x, q0, N, P, Ppinv),
         use_aug,
         float(xi),
         float(tol),
@@ -616,15 +617,8 @@ def _path_errors(chain, task, x, paths, ok):  # pragma: no cover - compiled
     for b in nb.prange(B):
         if not ok[b]:
             continue
-        xk = np.empty(x.shape[1])
-        J = np.empty((m, n))
+        xk, J, origins, zs, p, R, T, E = _eval_work(n, m, x.shape[1])
         e = np.empty(m)
-        origins = np.empty((n, 3))
-        zs = np.empty((n, 3))
-        p = np.empty(3)
-        R = np.empty((3, 3))
-        T = np.empty((3, 3))
-        E = np.empty((3, 3))
         worst = 0.0
         for k in range(S):
             _task_eval(chain, task, paths[b, k], xk, J, origins, zs, p, R, T, E)
@@ -640,18 +634,18 @@ def _path_errors(chain, task, x, paths, ok):  # pragma: no cover - compiled
 def path_errors(robot: Any, x: FloatArray, paths: FloatArray, ok: NDArray[np.bool_]) -> FloatArray:
     """The largest task error ``max_s |x(s) - k(q(s))|`` of each path ``paths`` (B, S, n) of ``robot`` (a PlanarArm
     or a UrdfArm) on the samples ``x`` (S, d), for the entries ``ok`` (B,) (NaN for the others)."""
-    model = kernel_model(robot)
-    if model is None:
-        raise TypeError(f"no compiled kernel for {type(robot).__name__}")
-    chain, task = model
+    chain, task = _model(robot)
     return compiled_call(  # type: ignore[no-any-return]
         _path_errors,
         chain.arrays,
         task,
-        np.ascontiguousarray(x, dtype=np.float64),
-        np.ascontiguousarray(paths, dtype=np.float64),
+        *_contiguous(x, paths),
         np.ascontiguousarray(ok, dtype=np.bool_),
     )
+
+
+def _contiguous(*arrays: Any) -> tuple[FloatArray, ...]:
+    return tuple(np.ascontiguousarray(a, dtype=np.float64) for a in arrays)
 
 
 def warm_up() -> None:
