@@ -607,14 +607,14 @@ def _call(chain, task, x, q0, N, P, Ppinv, use_aug, xi, tol, max_newton, jump_bo
     )
 
 
-@nb.njit(cache=True, parallel=True)
+@nb.njit(cache=True)
 def _path_errors(chain, task, x, paths, ok):  # pragma: no cover - compiled
     """Largest Newton-residual norm ``max_k |e(x[k], k(paths[b, k]))|`` of each path ``paths`` (B, S, n) where
-    ``ok``, NaN elsewhere."""
+    ``ok``, NaN elsewhere (serial: about 0.6 us a sample, and a parallel kernel would compile 2 s longer)."""
     B, S, n = paths.shape
     m = task[4].shape[0]
     out = np.full(B, np.nan)
-    for b in nb.prange(B):
+    for b in range(B):
         if not ok[b]:
             continue
         xk, J, origins, zs, p, R, T, E = _eval_work(n, m, x.shape[1])
