@@ -78,14 +78,14 @@ def test_cholesky_shift_test_agrees_with_the_smallest_eigenvalue(m: int, cols: i
     smallest eigenvalue of G exceeds the shift (symmetric positive semi-definite G, of lower rank when A has
     fewer columns than rows; shifts on both sides of that eigenvalue, near-ties left out); the determinant and
     the smallest eigenvalue are numpy's."""
-    from repik.tracking import compiled
+    from repik._linalg_kernels import symmetric_measures
 
     A = np.random.default_rng(seed).normal(size=(m, cols))
     G = A @ A.T
     lam = np.linalg.eigvalsh(G)[0]
     scale = max(np.linalg.norm(G), 1.0)
     shift = frac * lam if lam > 1e-9 * scale else (frac - 1.0) * 1e-3 * scale
-    det, got_lam = compiled.symmetric_measures_one(G, shift)
+    det, got_lam = symmetric_measures(G, shift)
     # Jacobi rotations (m > 3) to rounding; the closed forms of m <= 3 lose half the digits where the smallest
     # eigenvalue is a repeated one (the arccos of the cubic's solution near -1)
     np.testing.assert_allclose(got_lam, lam, rtol=0.0, atol=(1e-12 if m > 3 else 1e-8) * scale)
@@ -93,7 +93,7 @@ def test_cholesky_shift_test_agrees_with_the_smallest_eigenvalue(m: int, cols: i
         assert (det > 0.0) == (lam > shift)
     if lam - shift > 1e-6 * scale:
         np.testing.assert_allclose(det, np.linalg.det(G - shift * np.eye(m)), rtol=1e-8)
-    assert compiled.symmetric_measures_one(G, np.inf)[0] == 0.0  # the first sample: no minimum yet
+    assert symmetric_measures(G, np.inf)[0] == 0.0  # the first sample: no minimum yet
 
 
 # -- serial chains from URDF -----------------------------------------------------------------------------

@@ -28,6 +28,7 @@ from numpy.typing import NDArray
 
 import repik._kernel_cache  # noqa: F401  (chooses numba's cache folder before any kernel is defined)
 from repik._kernel_cache import compiled_call
+from repik._linalg_kernels import apply, cholesky_det, gram, lambda_min_sym, product, solve_small
 from repik.robots.chain import Chain, chain_state, jacobian_rows, planar_chain
 
 FloatArray = NDArray[np.float64]
@@ -188,184 +189,12 @@ def _task_error(task, xt, xc, e, M):  # pragma: no cover - compiled
 
 
 @nb.njit(cache=True, inline="always")
-def _product(A, B, C):  # pragma: no cover - compiled
-    """``C = A B`` for small matrices (``A``, ``B`` may be transposed views)."""
-    for i in range(C.shape[0]):
-        for j in range(C.shape[1]):
-            s = 0.0
-            for c in range(A.shape[1]):
-                s += A[i, c] * B[c, j]
-            C[i, j] = s
-
-
-@nb.njit(cache=True, inline="always")
-def _gram(A, G):  # pragma: no cover - compiled
-    """``G = A A^T`` for a small matrix ``A`` (``A^T A`` for a transposed view): the upper triangle, mirrored."""
-    for i in range(G.shape[0]):
-        for j in range(i, G.shape[0]):
-            s = 0.0
-            for c in range(A.shape[1]):
-                s += A[i, c] * A[j, c]
-            G[i, j] = s
-            G[j, i] = s
-
-
-@nb.njit(cache=True, inline="always")
-def _apply(A, y, out):  # pragma: no cover - compiled
-    """``out = A y`` for a small matrix ``A`` (or a transposed view)."""
-    for i in range(out.shape[0]):
-        s = 0.0
-        for j in range(y.shape[0]):
-            s += A[i, j] * y[j]
-        out[i] = s
-
-
-@nb.njit(cache=True, inline="always")
-def _solve_small(A, b, y, M, r):  # pragma: no cover - compiled
-    """Gaussian elimination with partial pivoting for a small m x m system (work arrays ``M``, ``r``);
-    returns False if singular."""
-    m = b.shape[0]
-    for i in range(m):
-        r[i] = b[i]
-        for j in range(m):
-            M[i, j] = A[i, j]
-    for c in range(m):
-        p = c
-        best = abs(M[c, c])
-        for i in range(c + 1, m):
-            if abs(M[i, c]) > best:
-                best = abs(M[i, c])
-                p = i
-        if best == 0.0:
-            return False
-        if p != c:
-            for j in range(m):
-                t = M[c, j]
-                M[c, j] = M[p, j]
-                M[p, j] = t
-            t = r[c]
-            r[c] = r[p]
-            r[p] = t
-        for i in range(c + 1, m):
-            f = M[i, c] / M[c, c]
-            for j in range(c, m):
-                M[i, j] -= f * M[c, j]
-            r[i] -= f * r[c]
-    for i in range(m - 1, -1, -1):
-        s = r[i]
-        for j in range(i + 1, m):
-            s -= M[i, j] * y[j]
-        y[i] = s / M[i, i]
-    return True
-
-
-@nb.njit(cache=True, inline="always")
-def _cholesky_det(G, shift, L):  # pragma: no cover - compiled
-    """``det(G - shift I)`` of a small symmetric matrix ``G`` when ``G - shift I`` is positive definite (the
-    product of its Cholesky pivots), else 0.0: a positive value proves that every eigenvalue of ``G`` exceeds
-    ``shift`` (0.0 too where the product underflows: the caller then computes the eigenvalue). ``L`` is a work
-    array of ``G``'s size (its strict lower triangle receives the factor)."""
-    m = G.shape[0]
-    det = 1.0
-    for j in range(m):
-        d = G[j, j] - shift
-        for k in range(j):
-            d -= L[j, k] * L[j, k]
-        if not d > 0.0:  # also a NaN
-            return 0.0
-        det *= d
-        inv = 1.0 / math.sqrt(d)
-        for i in range(j + 1, m):
-            s = G[i, j]
-            for k in range(j):
-                s -= L[i, k] * L[j, k]
-            L[i, j] = s * inv
-    return det
-
-
-@nb.njit(cache=True, inline="always")
-def _lambda_min_sym(G, W):  # pragma: no cover - compiled
-    """Smallest eigenvalue of a small symmetric matrix (``W`` a work array of its size)."""
-    m = G.shape[0]
-    if m == 1:
-        return G[0, 0]
-    if m == 2:
-        tr = G[0, 0] + G[1, 1]
-        disc = max(tr * tr * 0.25 - (G[0, 0] * G[1, 1] - G[0, 1] * G[1, 0]), 0.0)
-        return tr * 0.5 - math.sqrt(disc)
-    if m == 3:
-        # closed form (trigonometric solution of the characteristic cubic): no LAPACK call per sample
-        p1 = G[0, 1] * G[0, 1] + G[0, 2] * G[0, 2] + G[1, 2] * G[1, 2]
-        q = (G[0, 0] + G[1, 1] + G[2, 2]) / 3.0
-        d0 = G[0, 0] - q
-        d1 = G[1, 1] - q
-        d2 = G[2, 2] - q
-        p2 = d0 * d0 + d1 * d1 + d2 * d2 + 2.0 * p1
-        if p2 == 0.0:
-            return q
-        pp = math.sqrt(p2 / 6.0)
-        b00 = d0 / pp
-        b11 = d1 / pp
-        b22 = d2 / pp
-        b01 = G[0, 1] / pp
-        b02 = G[0, 2] / pp
-        b12 = G[1, 2] / pp
-        r = 0.5 * (b00 * (b11 * b22 - b12 * b12) - b01 * (b01 * b22 - b12 * b02) + b02 * (b01 * b12 - b11 * b02))
-        r = min(max(r, -1.0), 1.0)
-        phi = math.acos(r) / 3.0
-        return q + 2.0 * pp * math.cos(phi + 2.0 * math.pi / 3.0)
-    # cyclic Jacobi rotations (m > 3): converges quadratically, no LAPACK call and no allocation per sample
-    scale = 0.0
-    for i in range(m):
-        for j in range(m):
-            W[i, j] = G[i, j]
-            scale += G[i, j] * G[i, j]
-    for _sweep in range(60):
-        off = 0.0
-        for i in range(m):
-            for j in range(i + 1, m):
-                off += W[i, j] * W[i, j]
-        if off <= 1e-32 * scale:
-            break
-        for i in range(m):
-            for j in range(i + 1, m):
-                apq = W[i, j]
-                if apq == 0.0:
-                    continue
-                theta = (W[j, j] - W[i, i]) / (2.0 * apq)
-                if abs(theta) > 1e150:
-                    t = 0.5 / theta
-                else:
-                    t = 1.0 / (abs(theta) + math.sqrt(theta * theta + 1.0))
-                    if theta < 0.0:
-                        t = -t
-                c = 1.0 / math.sqrt(t * t + 1.0)
-                sn = t * c
-                W[i, i] -= t * apq
-                W[j, j] += t * apq
-                W[i, j] = 0.0
-                W[j, i] = 0.0
-                for k in range(m):
-                    if k != i and k != j:
-                        aki = W[k, i]
-                        akj = W[k, j]
-                        W[k, i] = c * aki - sn * akj
-                        W[i, k] = W[k, i]
-                        W[k, j] = sn * aki + c * akj
-                        W[j, k] = W[k, j]
-    lo = W[0, 0]
-    for i in range(1, m):
-        lo = min(lo, W[i, i])
-    return lo
-
-
-@nb.njit(cache=True, inline="always")
 def _restricted(J, Nb, use_aug, M):  # pragma: no cover - compiled
     """The m x m matrix of the Newton step: ``J N_P`` (augmented, eq. 5) or ``J J^T`` (pseudo-inverse, eq. 4)."""
     if use_aug:
-        _product(J, Nb, M)
+        product(J, Nb, M)
     else:
-        _gram(J, M)
+        gram(J, M)
 
 
 @nb.njit(cache=True)
@@ -420,7 +249,7 @@ def _track_one(
                     for c in range(n):
                         s += Pb[i, c] * (q0b[c] - q[c])
                     w[i] = s
-                _apply(Ppinvb, w, dq)
+                apply(Ppinvb, w, dq)
                 for c in range(n):
                     q[c] += dq[c]
             converged = False
@@ -434,10 +263,10 @@ def _track_one(
                     if use_aug and nrm > 0.0:
                         # polish with the Jacobian already at hand (no new evaluation): the residual
                         # drops to rounding, so the loop closes to machine precision
-                        _product(J, Nb, M)
+                        product(J, Nb, M)
                         have_jn = True
-                        if _solve_small(M, e, y, W, rw):
-                            _apply(Nb, y, dq)
+                        if solve_small(M, e, y, W, rw):
+                            apply(Nb, y, dq)
                             for c in range(n):
                                 q[c] += dq[c]
                     break
@@ -446,13 +275,13 @@ def _track_one(
                     break
                 iters += 1
                 _restricted(J, Nb, use_aug, M)
-                if not _solve_small(M, e, y, W, rw):
+                if not solve_small(M, e, y, W, rw):
                     singular = True
                     break
                 if use_aug:
-                    _apply(Nb, y, dq)
+                    apply(Nb, y, dq)
                 else:
-                    _apply(J.T, y, dq)
+                    apply(J.T, y, dq)
                 for c in range(n):
                     q[c] += xi * dq[c]
             if not converged:
@@ -479,19 +308,19 @@ def _track_one(
         for c in range(n):
             path_b[k, c] = q[c]
         # manipulability sqrt(det(J J^T)) (eq. 8) and the singularity measure
-        _gram(J, G)
-        manip = math.sqrt(_cholesky_det(G, 0.0, W))
+        gram(J, G)
+        manip = math.sqrt(cholesky_det(G, 0.0, W))
         if manip < min_manip:
             min_manip = manip
         if use_aug:
             if not have_jn:
-                _product(J, Nb, M)
-            _gram(M.T, G)
+                product(J, Nb, M)
+            gram(M.T, G)
         # its smallest eigenvalue lam: a new minimum or below the tolerance needs its value; elsewhere a Cholesky
         # factorisation of G - min_lam I proves lam > min_lam (>= singular_tol^2), cheaper than the eigenvalue
         # of a matrix larger than 3 x 3 (the first sample, min_lam = inf, always computes it)
-        if m <= 3 or _cholesky_det(G, min_lam, W) == 0.0:
-            lam = _lambda_min_sym(G, W)
+        if m <= 3 or cholesky_det(G, min_lam, W) == 0.0:
+            lam = lambda_min_sym(G, W)
             if lam < min_lam:
                 min_lam = lam
             sv = math.sqrt(max(lam, 0.0))
@@ -669,15 +498,3 @@ def task_error_one(task: tuple[Any, ...], x_target: FloatArray, x: FloatArray) -
     return compiled_call(
         _task_error_kernel, task, np.ascontiguousarray(x_target, np.float64), np.ascontiguousarray(x, np.float64)
     )
-
-
-@nb.njit(cache=True)
-def _measures_kernel(G, shift):  # pragma: no cover - compiled
-    W = np.empty_like(G)
-    return _cholesky_det(G, shift, W), _lambda_min_sym(G, W)
-
-
-def symmetric_measures_one(G: FloatArray, shift: float) -> tuple[float, float]:
-    """The kernels' ``det(G - shift I)`` when positive definite (else 0.0) and smallest eigenvalue of one small
-    symmetric matrix ``G`` (tests)."""
-    return compiled_call(_measures_kernel, np.ascontiguousarray(G, np.float64), float(shift))  # type: ignore[no-any-return]
