@@ -28,6 +28,7 @@ from numpy.typing import NDArray
 
 import repik._kernel_cache  # noqa: F401  (chooses numba's cache folder before any kernel is defined)
 from repik._kernel_cache import compiled_call
+from repik._linalg_kernels import apply, cholesky_det, gram, lambda_min_sym, product, solve_small
 from repik.robots.chain import Chain, chain_state, jacobian_rows, planar_chain
 
 FloatArray = NDArray[np.float64]
@@ -95,6 +96,14 @@ def _planar_eval(trans, tip_t, pose, q, xk, J):  # pragma: no cover - compiled
     xk[1] = sx
     if pose:
         xk[2] = th
+
+
+@nb.njit(cache=True, inline="always")
+def _eval_work(n, m, d):  # pragma: no cover - compiled
+    """Work arrays of :func:`_task_eval`: ``xk`` (d,), ``J`` (m, n), origins and axes (n, 3), ``p`` (3,), ``R``,
+    ``T``, ``E`` (3, 3)."""
+    return (np.empty(d), np.empty((m, n)), np.empty((n, 3)), np.empty((n, 3)), np.empty(3), np.empty((3, 3)),
+            np.empty((3, 3)), np.empty((3, 3)))  # fmt: skip
 
 
 @nb.njit(cache=True, inline="always")
@@ -180,158 +189,12 @@ def _task_error(task, xt, xc, e, M):  # pragma: no cover - compiled
 
 
 @nb.njit(cache=True, inline="always")
-def _solve_small(A, b, y, M, r):  # pragma: no cover - compiled
-    """Gaussian elimination with partial pivoting for a small m x m system (work arrays ``M``, ``r``);
-    returns False if singular."""
-    m = b.shape[0]
-    for i in range(m):
-        r[i] = b[i]
-        for j in range(m):
-            M[i, j] = A[i, j]
-    for c in range(m):
-        p = c
-        best = abs(M[c, c])
-        for i in range(c + 1, m):
-            if abs(M[i, c]) > best:
-                best = abs(M[i, c])
-                p = i
-        if best == 0.0:
-            return False
-        if p != c:
-            for j in range(m):
-                t = M[c, j]
-                M[c, j] = M[p, j]
-                M[p, j] = t
-            t = r[c]
-            r[c] = r[p]
-            r[p] = t
-        for i in range(c + 1, m):
-            f = M[i, c] / M[c, c]
-            for j in range(c, m):
-                M[i, j] -= f * M[c, j]
-            r[i] -= f * r[c]
-    for i in range(m - 1, -1, -1):
-        s = r[i]
-        for j in range(i + 1, m):
-            s -= M[i, j] * y[j]
-        y[i] = s / M[i, i]
-    return True
-
-
-@nb.njit(cache=True, inline="always")
-def _lambda_min_sym(G, W):  # pragma: no cover - compiled
-    """Smallest eigenvalue of a small symmetric matrix (``W`` a work array of its size)."""
-    m = G.shape[0]
-    if m == 1:
-        return G[0, 0]
-    if m == 2:
-        tr = G[0, 0] + G[1, 1]
-        det = G[0, 0] * G[1, 1] - G[0, 1] * G[1, 0]
-        disc = max(tr * tr * 0.25 - det, 0.0)
-        return tr * 0.5 - math.sqrt(disc)
-    if m == 3:
-        # closed form (trigonometric solution of the characteristic cubic): no LAPACK call per sample
-        p1 = G[0, 1] * G[0, 1] + G[0, 2] * G[0, 2] + G[1, 2] * G[1, 2]
-        q = (G[0, 0] + G[1, 1] + G[2, 2]) / 3.0
-        d0 = G[0, 0] - q
-        d1 = G[1, 1] - q
-        d2 = G[2, 2] - q
-        p2 = d0 * d0 + d1 * d1 + d2 * d2 + 2.0 * p1
-        if p2 == 0.0:
-            return q
-        pp = math.sqrt(p2 / 6.0)
-        b00 = d0 / pp
-        b11 = d1 / pp
-        b22 = d2 / pp
-        b01 = G[0, 1] / pp
-        b02 = G[0, 2] / pp
-        b12 = G[1, 2] / pp
-        r = 0.5 * (b00 * (b11 * b22 - b12 * b12) - b01 * (b01 * b22 - b12 * b02) + b02 * (b01 * b12 - b11 * b02))
-        r = min(max(r, -1.0), 1.0)
-        phi = math.acos(r) / 3.0
-        return q + 2.0 * pp * math.cos(phi + 2.0 * math.pi / 3.0)
-    # cyclic Jacobi rotations (m > 3): converges quadratically, no LAPACK call and no allocation per sample
-    scale = 0.0
-    for i in range(m):
-        for j in range(m):
-            W[i, j] = G[i, j]
-            scale += G[i, j] * G[i, j]
-    for _sweep in range(60):
-        off = 0.0
-        for i in range(m):
-            for j in range(i + 1, m):
-                off += W[i, j] * W[i, j]
-        if off <= 1e-32 * scale:
-            break
-        for i in range(m):
-            for j in range(i + 1, m):
-                apq = W[i, j]
-                if apq == 0.0:
-                    continue
-                theta = (W[j, j] - W[i, i]) / (2.0 * apq)
-                if abs(theta) > 1e150:
-                    t = 0.5 / theta
-                else:
-                    t = 1.0 / (abs(theta) + math.sqrt(theta * theta + 1.0))
-                    if theta < 0.0:
-                        t = -t
-                c = 1.0 / math.sqrt(t * t + 1.0)
-                sn = t * c
-                W[i, i] -= t * apq
-                W[j, j] += t * apq
-                W[i, j] = 0.0
-                W[j, i] = 0.0
-                for k in range(m):
-                    if k != i and k != j:
-                        aki = W[k, i]
-                        akj = W[k, j]
-                        W[k, i] = c * aki - sn * akj
-                        W[i, k] = W[k, i]
-                        W[k, j] = sn * aki + c * akj
-                        W[j, k] = W[k, j]
-    lo = W[0, 0]
-    for i in range(1, m):
-        lo = min(lo, W[i, i])
-    return lo
-
-
-@nb.njit(cache=True, inline="always")
-def _det_sym(G, M):  # pragma: no cover - compiled
-    """Determinant of a small symmetric positive semi-definite matrix (work array ``M``)."""
-    m = G.shape[0]
-    if m == 1:
-        return G[0, 0]
-    if m == 2:
-        return G[0, 0] * G[1, 1] - G[0, 1] * G[1, 0]
-    if m == 3:
-        return (
-            G[0, 0] * (G[1, 1] * G[2, 2] - G[1, 2] * G[2, 1])
-            - G[0, 1] * (G[1, 0] * G[2, 2] - G[1, 2] * G[2, 0])
-            + G[0, 2] * (G[1, 0] * G[2, 1] - G[1, 1] * G[2, 0])
-        )
-    for i in range(m):
-        for j in range(m):
-            M[i, j] = G[i, j]
-    det = 1.0
-    for c in range(m):
-        p = c
-        for i in range(c + 1, m):
-            if abs(M[i, c]) > abs(M[p, c]):
-                p = i
-        if M[p, c] == 0.0:
-            return 0.0
-        if p != c:
-            det = -det
-            for j in range(m):
-                t = M[c, j]
-                M[c, j] = M[p, j]
-                M[p, j] = t
-        det *= M[c, c]
-        for i in range(c + 1, m):
-            f = M[i, c] / M[c, c]
-            for j in range(c, m):
-                M[i, j] -= f * M[c, j]
-    return det
+def _restricted(J, Nb, use_aug, M):  # pragma: no cover - compiled
+    """The m x m matrix of the Newton step: ``J N_P`` (augmented, eq. 5) or ``J J^T`` (pseudo-inverse, eq. 4)."""
+    if use_aug:
+        product(J, Nb, M)
+    else:
+        gram(J, M)
 
 
 @nb.njit(cache=True)
@@ -349,12 +212,12 @@ def _track_one(
     detail = 0.0
     max_err = 0.0
     min_sv = np.inf
+    min_lam = np.inf
     min_manip = np.inf
     iters = 0
     length = 0.0
     q = q0b.copy()
-    xk = np.empty(d)
-    J = np.empty((m, n))
+    xk, J, origins, zs, p, R, T, E = _eval_work(n, m, d)
     e = np.empty(m)
     y = np.empty(m)
     M = np.empty((m, m))
@@ -362,16 +225,12 @@ def _track_one(
     W = np.empty((m, m))
     rw = np.empty(m)
     dq = np.empty(n)
-    origins = np.empty((n, 3))
-    zs = np.empty((n, 3))
-    p = np.empty(3)
-    R = np.empty((3, 3))
-    T = np.empty((3, 3))
-    E = np.empty((3, 3))
     r = Pb.shape[0]
     w = np.empty(max(r, 1))
     nrm = 0.0
     for k in range(S):
+        # whether M holds J N_P of the J at hand (the polishing step computed it)
+        have_jn = False
         if k == 0:
             _task_eval(chain, task, q, xk, J, origins, zs, p, R, T, E)
         else:
@@ -390,11 +249,9 @@ def _track_one(
                     for c in range(n):
                         s += Pb[i, c] * (q0b[c] - q[c])
                     w[i] = s
+                apply(Ppinvb, w, dq)
                 for c in range(n):
-                    s = 0.0
-                    for i in range(r):
-                        s += Ppinvb[c, i] * w[i]
-                    q[c] += s
+                    q[c] += dq[c]
             converged = False
             singular = False
             xt = x[k]
@@ -406,52 +263,25 @@ def _track_one(
                     if use_aug and nrm > 0.0:
                         # polish with the Jacobian already at hand (no new evaluation): the residual
                         # drops to rounding, so the loop closes to machine precision
-                        for i in range(m):
-                            for j in range(m):
-                                s = 0.0
-                                for c in range(n):
-                                    s += J[i, c] * Nb[c, j]
-                                M[i, j] = s
-                        if _solve_small(M, e, y, W, rw):
+                        product(J, Nb, M)
+                        have_jn = True
+                        if solve_small(M, e, y, W, rw):
+                            apply(Nb, y, dq)
                             for c in range(n):
-                                s = 0.0
-                                for j in range(m):
-                                    s += Nb[c, j] * y[j]
-                                q[c] += s
+                                q[c] += dq[c]
                     break
                 if it == max_newton:
                     detail = nrm
                     break
                 iters += 1
-                if use_aug:
-                    for i in range(m):
-                        for j in range(m):
-                            s = 0.0
-                            for c in range(n):
-                                s += J[i, c] * Nb[c, j]
-                            M[i, j] = s
-                else:
-                    for i in range(m):
-                        for j in range(m):
-                            s = 0.0
-                            for c in range(n):
-                                s += J[i, c] * J[j, c]
-                            M[i, j] = s
-                if not _solve_small(M, e, y, W, rw):
+                _restricted(J, Nb, use_aug, M)
+                if not solve_small(M, e, y, W, rw):
                     singular = True
                     break
                 if use_aug:
-                    for c in range(n):
-                        s = 0.0
-                        for j in range(m):
-                            s += Nb[c, j] * y[j]
-                        dq[c] = s
+                    apply(Nb, y, dq)
                 else:
-                    for c in range(n):
-                        s = 0.0
-                        for j in range(m):
-                            s += J[j, c] * y[j]
-                        dq[c] = s
+                    apply(J.T, y, dq)
                 for c in range(n):
                     q[c] += xi * dq[c]
             if not converged:
@@ -478,38 +308,31 @@ def _track_one(
         for c in range(n):
             path_b[k, c] = q[c]
         # manipulability sqrt(det(J J^T)) (eq. 8) and the singularity measure
-        for i in range(m):
-            for j in range(m):
-                s = 0.0
-                for c in range(n):
-                    s += J[i, c] * J[j, c]
-                G[i, j] = s
-        manip = math.sqrt(max(_det_sym(G, W), 0.0))
+        gram(J, G)
+        manip = math.sqrt(cholesky_det(G, 0.0, W))
         if manip < min_manip:
             min_manip = manip
         if use_aug:
-            for i in range(m):
-                for j in range(m):
-                    s = 0.0
-                    for c in range(n):
-                        s += J[i, c] * Nb[c, j]
-                    M[i, j] = s
-            for i in range(m):
-                for j in range(m):
-                    s = 0.0
-                    for c in range(m):
-                        s += M[c, i] * M[c, j]
-                    G[i, j] = s
-        sv = math.sqrt(max(_lambda_min_sym(G, W), 0.0))
-        if sv < min_sv:
-            min_sv = sv
-        if sv < singular_tol:
-            status = SINGULAR_AUG if use_aug else SINGULAR_J
-            failed = k
-            detail = sv
-            for c in range(n):
-                path_b[k, c] = np.nan
-            break
+            if not have_jn:
+                product(J, Nb, M)
+            gram(M.T, G)
+        # its smallest eigenvalue lam: a new minimum or below the tolerance needs its value; elsewhere a Cholesky
+        # factorisation of G - min_lam I proves lam > min_lam (>= singular_tol^2), cheaper than the eigenvalue
+        # of a matrix larger than 3 x 3 (the first sample, min_lam = inf, always computes it)
+        if m <= 3 or cholesky_det(G, min_lam, W) == 0.0:
+            lam = lambda_min_sym(G, W)
+            if lam < min_lam:
+                min_lam = lam
+            sv = math.sqrt(max(lam, 0.0))
+            if sv < min_sv:
+                min_sv = sv
+            if sv < singular_tol:
+                status = SINGULAR_AUG if use_aug else SINGULAR_J
+                failed = k
+                detail = sv
+                for c in range(n):
+                    path_b[k, c] = np.nan
+                break
     out[0] = status
     out[1] = failed
     out[2] = detail
@@ -518,6 +341,13 @@ def _track_one(
     out[5] = min_manip
     out[6] = iters
     out[7] = length
+
+
+def _model(robot: Any) -> tuple[Chain, tuple[Any, ...]]:
+    model = kernel_model(robot)
+    if model is None:
+        raise TypeError(f"no compiled kernel for {type(robot).__name__}")
+    return model
 
 
 #: entries per parallel work item (numba's parallel chunk size): a thread whose entries die early, or that the
@@ -577,10 +407,7 @@ def track(
 ) -> tuple[FloatArray, ...]:
     """:func:`track_chain` for ``robot`` (a PlanarArm or a UrdfArm), entries ``q0`` (B, n); ``P`` (B, r, n) the
     linear augmenting rows, ``N`` (B, n, m) a basis of null(P), ``Ppinv`` (B, n, r) (all ``None``: pseudo-inverse)."""
-    model = kernel_model(robot)
-    if model is None:
-        raise TypeError(f"no compiled tracker for {type(robot).__name__}")
-    chain, task = model
+    chain, task = _model(robot)
     B, n = q0.shape
     use_aug = P is not None
     if not use_aug:
@@ -599,11 +426,7 @@ def _call(chain, task, x, q0, N, P, Ppinv, use_aug, xi, tol, max_newton, jump_bo
         track_chain,
         chain.arrays,
         task,
-        np.ascontiguousarray(x, dtype=np.float64),
-        np.ascontiguousarray(q0, dtype=np.float64),
-        np.ascontiguousarray(N, dtype=np.float64),
-        np.ascontiguousarray(P, dtype=np.float64),
-        np.ascontiguousarray(Ppinv, dtype=np.float64),
+        *_contiguous(x, q0, N, P, Ppinv),
         use_aug,
         float(xi),
         float(tol),
@@ -611,6 +434,47 @@ def _call(chain, task, x, q0, N, P, Ppinv, use_aug, xi, tol, max_newton, jump_bo
         float(jump_bound),
         float(singular_tol),
     )
+
+
+@nb.njit(cache=True)
+def _path_errors(chain, task, x, paths, ok):  # pragma: no cover - compiled
+    """Largest Newton-residual norm ``max_k |e(x[k], k(paths[b, k]))|`` of each path ``paths`` (B, S, n) where
+    ``ok``, NaN elsewhere (serial: about 0.6 us a sample, and a parallel kernel would compile 2 s longer)."""
+    B, S, n = paths.shape
+    m = task[4].shape[0]
+    out = np.full(B, np.nan)
+    for b in range(B):
+        if not ok[b]:
+            continue
+        xk, J, origins, zs, p, R, T, E = _eval_work(n, m, x.shape[1])
+        e = np.empty(m)
+        worst = 0.0
+        for k in range(S):
+            _task_eval(chain, task, paths[b, k], xk, J, origins, zs, p, R, T, E)
+            err = _task_error(task, x[k], xk, e, T)
+            if not err <= worst:  # a larger one or a NaN
+                worst = err
+                if err != err:
+                    break
+        out[b] = worst
+    return out
+
+
+def path_errors(robot: Any, x: FloatArray, paths: FloatArray, ok: NDArray[np.bool_]) -> FloatArray:
+    """The largest task error ``max_s |x(s) - k(q(s))|`` of each path ``paths`` (B, S, n) of ``robot`` (a PlanarArm
+    or a UrdfArm) on the samples ``x`` (S, d), for the entries ``ok`` (B,) (NaN for the others)."""
+    chain, task = _model(robot)
+    return compiled_call(  # type: ignore[no-any-return]
+        _path_errors,
+        chain.arrays,
+        task,
+        *_contiguous(x, paths),
+        np.ascontiguousarray(ok, dtype=np.bool_),
+    )
+
+
+def _contiguous(*arrays: Any) -> tuple[FloatArray, ...]:
+    return tuple(np.ascontiguousarray(a, dtype=np.float64) for a in arrays)
 
 
 def warm_up() -> None:
