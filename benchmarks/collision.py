@@ -1,14 +1,15 @@
 """Cost of the collision check along a loop against the cost of tracking it (``make bench`` calls
 :func:`collision_benchmark`; ``python benchmarks/collision.py`` runs it alone).
 
-Workload: example-robot-data's Franka Panda (tip ``panda_hand_tcp``, its SRDF's disabled pairs), the circle of
-the docs/URDF.md example (centre (0.307, -0.15, 0.437) m, normal x, radius 0.15 m, 360 steps) from the ready
-pose, and the example's obstacles (a table and a post). Timed: the pseudo-inverse tracker (eq. 4), one cycle of
-the augmented tracker (eq. 5, the linear family fitted at the ready pose: the algorithm's first pass) and the full
-algorithm of section 4 on that loop, and the self-collision plus obstacle check of the 361 configurations the
-pseudo-inverse tracker returns, on convex hulls of the meshes (what repik uses) and on the meshes themselves (for
-comparison). The check's broad phase (bounding capsules and motion bounds, see ``repik.constraints.bounded``)
-leaves a count of exact coal queries, printed against the number of (sample, pair) cells.
+Workload: example-robot-data's Franka Panda (tip ``panda_hand_tcp``, its SRDF's disabled pairs), the circle of the
+docs/URDF.md example (centre (0.307, -0.15, 0.437) m, normal x, radius 0.15 m, 360 steps) from the ready pose, and
+the example's obstacles (a table and a post). Timed: the pseudo-inverse tracker (eq. 4), one cycle of the augmented
+tracker (eq. 5, the linear family fitted at the ready pose: the algorithm's first pass) and the full algorithm of
+section 4 on that loop, and the self-collision plus obstacle check of the 361 configurations the pseudo-inverse
+tracker returns, on convex hulls of the meshes (what repik uses by default), on the bounding capsules alone (the
+simplified geometry, ``shapes="capsules"``: no coal query) and on the meshes themselves (for comparison). The
+check's broad phase (bounding capsules and motion bounds, see ``repik.constraints.bounded``) leaves a count of exact
+coal queries, printed against the number of (sample, pair) cells.
 """
 
 from __future__ import annotations
@@ -51,7 +52,8 @@ def collision_benchmark(console: Any, *, repeat: int = 20) -> dict[str, Any]:
     loop = Circle3D((0.307, -0.15, 0.437), (1.0, 0.0, 0.0), 0.15)
     obstacles = load_obstacles(EXAMPLE)
     t_build, hulls = _best(lambda: CollisionGeometry(arm, srdf=srdf), repeat)
-    meshes = CollisionGeometry(arm, srdf=srdf, convex=False)
+    meshes = CollisionGeometry(arm, srdf=srdf, shapes="meshes")
+    capsules = CollisionGeometry(arm, srdf=srdf, shapes="capsules")
     t_pinv, tr = _best(lambda: track_pinv(arm, loop, READY), repeat)
     aug, _ = fit_augmentation(arm, READY[None, :], "linear")
     track_augmented(arm, loop, READY, aug)  # compiled kernels loaded
@@ -59,7 +61,7 @@ def collision_benchmark(console: Any, *, repeat: int = 20) -> dict[str, Any]:
     t_solve, _ = _best(lambda: solve(arm, loop, READY, constraints=[]), 1)
     t_fit, _ = _best(lambda: CollisionGeometry(arm, srdf=srdf).capsules, 1)
     rows = []
-    for name, geo in (("convex hulls", hulls), ("meshes", meshes)):
+    for name, geo in (("convex hulls", hulls), ("capsules", capsules), ("meshes", meshes)):
         cons = [SelfCollision(arm, geometry=geo), Obstacles(arm, obstacles, geometry=geo)]
         check_all(cons, tr.path)  # capsules fitted, kernels loaded
         # the two checks of one path share its sweep of placements (kept for the next call on the same path):

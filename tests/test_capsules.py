@@ -19,7 +19,7 @@ from repik.robots.capsules import (
     shape_capsule,
 )
 from repik.robots.geometry import CollisionGeometry, example_robot_data
-from repik.robots.sweep import obstacle_lower_bounds, pair_lower_bounds
+from repik.robots.sweep import obstacle_frames, obstacle_lower_bounds, pair_lower_bounds
 
 coords = st.floats(-2.0, 2.0, allow_nan=False, allow_infinity=False)
 points3 = arrays(np.float64, (3,), elements=coords)
@@ -162,7 +162,7 @@ def test_panda_bounds_never_exceed_the_exact_distance(panda):
         lb = pair_lower_bounds(sw, geo.sphere_radius, sc._ia, sc._ib)
         _below(lb, exact)
         exact = geo.distances(ob._gm, q)
-        _below(obstacle_lower_bounds(sw, OBSTACLES, geo.world_base, ob._ig, ob._io), exact)
+        _below(obstacle_lower_bounds(sw, obstacle_frames(OBSTACLES, geo.world_base), ob._ig, ob._io), exact)
         assert (exact < 0).any() and (exact > 0).any()  # both cases met
 
 
@@ -203,3 +203,49 @@ def test_panda_bounded_check_queries_few_cells(panda):
     cells = path.shape[0] * len(sc.pairs)
     assert v.status == "ok" and v.min_clearance == pytest.approx(np.min(geo.distances(sc._gm, path)), abs=1e-12)
     assert sum(counted) < 0.02 * cells, (sum(counted), cells)
+
+
+# -- the capsules as the collision geometry (shapes="capsules") ------------------------------------------
+BALL_ARM = """<robot name="ball">
+  <link name="base"/>
+  <link name="arm"><collision><origin xyz="0.5 0 0"/><geometry><sphere radius="0.05"/></geometry></collision></link>
+  <joint name="j1" type="revolute"><parent link="base"/><child link="arm"/><axis xyz="0 0 1"/>
+    <limit lower="-3.1" upper="3.1" effort="1" velocity="1"/></joint>
+</robot>"""
+
+
+def test_capsule_shapes_are_exact_for_a_ball():
+    """A sphere's capsule is the sphere itself: the simplified check gives the analytic distances."""
+    arm = UrdfArm.from_xml(BALL_ARM, "arm")
+    geo = CollisionGeometry(arm, shapes="capsules")
+    q = np.linspace(0.0, np.pi, 181)[:, None]
+    centres = np.stack([0.5 * np.cos(q[:, 0]), 0.5 * np.sin(q[:, 0]), np.zeros(181)], axis=-1)
+    centre = np.array([0.0, 0.8, 0.1])
+    for radius, status in ((0.1, "ok"), (0.3, "collision")):
+        v = Obstacles(arm, [Sphere(centre, radius, name="ball")], geometry=geo).check(q)
+        d = np.linalg.norm(centres - centre, axis=-1) - 0.05 - radius
+        assert v.status == status and v.min_clearance == pytest.approx(d.min(), abs=1e-12)
+        if status != "ok":
+            assert v.sample == int(np.argmax(d <= 0)) and v.amount == pytest.approx(-d.min(), abs=1e-12)
+    box = Box((0.5, 0.0, -0.5), (1.0, 1.0, 0.2))  # top face at z = -0.4
+    v = Obstacles(arm, [box], geometry=geo).check(np.zeros((1, 1)))
+    assert v.min_clearance == pytest.approx(0.35, abs=1e-12)
+    with pytest.raises(InvalidArgumentError) as e:
+        CollisionGeometry(arm, shapes="spheres")
+    assert e.value.argument == "shapes"
+
+
+def test_panda_capsule_shapes_are_conservative(panda):
+    """Capsules contain the hulls: every contact the hulls have, the capsules have, no later, and their
+    clearance is never larger."""
+    arm, geo = panda
+    caps = CollisionGeometry(arm, srdf=geo.srdf, shapes="capsules")
+    paths = np.stack([_random_path(arm, 20 + seed, samples=30) for seed in range(6)])
+    for make in (lambda g: SelfCollision(arm, geometry=g), lambda g: Obstacles(arm, OBSTACLES, geometry=g)):
+        hull, capsule = make(geo).check(paths), make(caps).check(paths)
+        assert make(caps).mode == "capsules"
+        for b in range(len(paths)):
+            if hull.status[b] != "ok":
+                assert capsule.status[b] == hull.status[b] and capsule.sample[b] <= hull.sample[b]
+            assert capsule.min_clearance[b] <= hull.min_clearance[b] + 1e-12
+        assert (capsule.status != "ok").sum() >= (hull.status != "ok").sum()

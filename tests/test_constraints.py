@@ -292,7 +292,7 @@ def test_panda_self_collision_found_where_expected(panda):
     assert v.status == "self_collision" and set(v.bodies) == {"panda_link1", "panda_hand"} and 0 < v.sample < 60
     assert v.amount > 0.02
     # Pinocchio on the original meshes agrees at the end (in collision) and at the ready pose (free)
-    mesh = CollisionGeometry(arm, srdf=srdf, convex=False)
+    mesh = CollisionGeometry(arm, srdf=srdf, shapes="meshes")
     gm = mesh.self_model()
     gd = gm.createData()
     data = arm.model.createData()

@@ -131,6 +131,12 @@ def test_cli_obstacle_errors_name_the_option(tmp_path, capsys):
     assert "--srdf" in capsys.readouterr().err
     assert main(["solve", "--arm", "1,1,1", "--circle", "1.5,0.5,0.5", "--q-init", "0,0,0", "--srdf", "x"]) == 2
     assert "--srdf" in capsys.readouterr().err
+    assert main([*base, "--collision-shapes", "spheres"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.count("\n") == 0 and "--collision-shapes" in err and "spheres" in err
+    planar = ["solve", "--arm", "1,1,1", "--circle", "1.5,0.5,0.5", "--q-init", "0,0,0"]
+    assert main([*planar, "--collision-shapes", "capsules"]) == 2
+    assert "--collision-shapes" in capsys.readouterr().err
 
 
 def test_cli_q_init_outside_the_limits(capsys):

@@ -20,7 +20,12 @@ from repik.errors import InvalidArgumentError
 
 __all__ = ["Checks"]
 
-_OPTIONS = {"obstacles": "--obstacles", "package_dir": "--package-dir", "srdf": "--srdf"}
+_OPTIONS = {
+    "obstacles": "--obstacles",
+    "package_dir": "--package-dir",
+    "srdf": "--srdf",
+    "shapes": "--collision-shapes",
+}
 
 
 @dataclass
@@ -43,6 +48,13 @@ class Checks:
     no_collision: Annotated[
         bool, typer.Option("--no-collision-check", help="Skip the self-collision check (limits and obstacles stay).")
     ] = False
+    collision_shapes: Annotated[
+        str,
+        typer.Option(
+            "--collision-shapes",
+            help="URDF bodies as hulls (convex hulls of the meshes), meshes, or capsules (bounding, fastest).",
+        ),
+    ] = "hulls"
 
     @property
     def self_collision(self) -> bool:
@@ -56,18 +68,23 @@ class Checks:
             raise InvalidArgumentError(_OPTIONS.get(exc.argument, "--obstacles"), exc.message) from None
 
     def _build(self, robot: Any, *, self_collision: bool) -> list[Any]:
+        from repik.robots.geometry import SHAPES
+
+        if self.collision_shapes not in SHAPES:
+            raise InvalidArgumentError("shapes", f"expected one of {', '.join(SHAPES)}, got {self.collision_shapes!r}")
         obstacles = load_obstacles(self.obstacles) if self.obstacles is not None else ()
         urdf = hasattr(robot, "pinocchio_joint_ids")
         if not urdf:
-            if self.package_dir or self.srdf is not None:
-                raise InvalidArgumentError(
-                    "srdf" if self.srdf is not None else "package_dir", "applies to --urdf robots"
-                )
+            if self.package_dir or self.srdf is not None or self.collision_shapes != "hulls":
+                given = "srdf" if self.srdf is not None else ("package_dir" if self.package_dir else "shapes")
+                raise InvalidArgumentError(given, "applies to --urdf robots")
             out = [SelfCollision(robot)] if self_collision else []
             return out + ([Obstacles(robot, obstacles)] if obstacles else [])
         from repik.robots.geometry import CollisionGeometry
 
-        geometry = CollisionGeometry(robot, package_dirs=self.package_dir or (), srdf=self.srdf)
+        geometry = CollisionGeometry(
+            robot, package_dirs=self.package_dir or (), srdf=self.srdf, shapes=self.collision_shapes
+        )
         out: list[Any] = [SelfCollision(robot, geometry=geometry)] if self_collision else []
         if obstacles:
             out.append(Obstacles(robot, obstacles, geometry=geometry))
@@ -79,4 +96,5 @@ class Checks:
             "package_dir": [str(p) for p in self.package_dir or ()],
             "srdf": None if self.srdf is None else str(self.srdf),
             "self_collision": self.self_collision,
+            "collision_shapes": self.collision_shapes,
         }

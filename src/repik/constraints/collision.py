@@ -95,6 +95,17 @@ def _coal_check(
     return _stack(parts)
 
 
+def _capsule_check(geometry: Any, p: FloatArray, distances: Any, names: Any, status: str, what: str) -> Any:
+    """Per path of ``p`` ``(B, S, n)``: ``distances(sweep)`` ``(S, P)`` of the capsules (the simplified geometry,
+    ``shapes="capsules"``), every cell in closed form; the first contact and clearance from them."""
+    out = []
+    for b in range(p.shape[0]):
+        finite = np.all(np.isfinite(p[b]), axis=-1)
+        d = distances(geometry.sweep(np.where(finite[:, None], p[b], 0.0)))
+        out.append(np.where(finite[:, None], d, np.nan))
+    return first_contact(np.stack(out), names, status, what)
+
+
 def _violation(batch: tuple[int, ...], B: int, parts: tuple[NDArray[Any], ...]) -> Violation:
     st, reason, sample, s, bodies, amount, clearance = parts
     return Violation.from_arrays(
@@ -136,7 +147,7 @@ class SelfCollision:
         self._workspace: dict[str, Any] = {}
         self.mode = "none"
         if self.geometry is not None and self.geometry.available:
-            self.mode = "coal"
+            self.mode = "capsules" if self.geometry.shapes == "capsules" else "coal"
             self._gm = self.geometry.self_model()
             self.pairs = self.geometry.pair_names(self.geometry.self_pairs)
             self._ia = np.array([a for a, _ in self.geometry.self_pairs], dtype=np.intp)
@@ -159,6 +170,15 @@ class SelfCollision:
         B = p.shape[0]
         if self.mode == "none":
             return Violation.empty(batch, checked=False, note=self.note)
+        if self.mode == "capsules":
+            from repik.robots.sweep import capsule_distances
+
+            def distances(sweep: Any) -> FloatArray:
+                return capsule_distances(sweep, self._ia, self._ib)
+
+            return _violation(batch, B, _capsule_check(
+                self.geometry, p, distances, self.pairs, self.status, "self-collision"
+            ))  # fmt: skip
         if self.mode == "coal":
             objects = np.stack([self._ia, self._ib], axis=1)
             return _violation(batch, B, _coal_check(
@@ -211,9 +231,10 @@ class Obstacles:
                 raise InvalidArgumentError("obstacles", "circles (planar) and solids (spatial) cannot be mixed")
             self.geometry = _geometry(robot, geometry, package_dirs, srdf)
             if self.geometry is not None and self.geometry.available:
-                self.mode = "coal"
+                self.mode = "capsules" if self.geometry.shapes == "capsules" else "coal"
                 self._gm, self.pairs = self._pairs(solids, moving=True)
                 self._workspace: dict[str, Any] = {}
+                self._frames: tuple[Any, ...] | None = None
                 self._solids = solids
                 n_robot = self.geometry.robot_objects
                 self._ig = np.array([int(cp.first) for cp in self._gm.collisionPairs], dtype=np.intp)
@@ -247,10 +268,17 @@ class Obstacles:
     def __repr__(self) -> str:
         return f"Obstacles({len(self.obstacles)} obstacles, mode={self.mode!r})"
 
+    def _obstacle_frames(self) -> tuple[Any, ...]:
+        if self._frames is None:
+            from repik.robots.sweep import obstacle_frames
+
+            self._frames = obstacle_frames(self._solids, self.geometry.world_base)
+        return self._frames
+
     def _bounds(self, sweep: Any) -> FloatArray:
         from repik.robots.sweep import obstacle_lower_bounds
 
-        return obstacle_lower_bounds(sweep, self._solids, self.geometry.world_base, self._ig, self._io)
+        return obstacle_lower_bounds(sweep, self._obstacle_frames(), self._ig, self._io)
 
     def check(self, path: ArrayLike) -> Violation:
         p, batch = as_paths(path, self.robot.n)
@@ -259,11 +287,20 @@ class Obstacles:
             return Violation.empty(batch, checked=False, note=self.note)
         if self.mode == "empty":
             return Violation.empty(batch)
-        if self.mode == "coal":
-            objects = np.stack([self._ig, np.full_like(self._ig, -1)], axis=1)
-            parts = _coal_check(
-                self.geometry, p, self._bounds, self._gm, objects, self.pairs, self.status, "collision", self._workspace
-            )
+        if self.mode in ("coal", "capsules"):
+            if self.mode == "capsules":
+                from repik.robots.sweep import capsule_obstacle_distances
+
+                def distances(sweep: Any) -> FloatArray:
+                    return capsule_obstacle_distances(sweep, self._obstacle_frames(), self._ig, self._io)
+
+                parts = _capsule_check(self.geometry, p, distances, self.pairs, self.status, "collision")
+            else:
+                objects = np.stack([self._ig, np.full_like(self._ig, -1)], axis=1)
+                parts = _coal_check(
+                    self.geometry, p, self._bounds, self._gm, objects, self.pairs, self.status, "collision",
+                    self._workspace,
+                )  # fmt: skip
             st, reason, sample, s, bodies, amount, _ = self._static
             if st[0] != "ok":  # a body fixed to the base in an obstacle: every existing loop collides at s = 0
                 exists = np.all(np.isfinite(p[:, 0]), axis=-1)

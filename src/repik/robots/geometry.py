@@ -23,7 +23,10 @@ from numpy.typing import ArrayLike, NDArray
 
 from repik.errors import InvalidArgumentError
 
-__all__ = ["CollisionGeometry", "example_robot_data"]
+__all__ = ["SHAPES", "CollisionGeometry", "example_robot_data"]
+
+#: what a collision check measures (:class:`CollisionGeometry`)
+SHAPES = ("hulls", "meshes", "capsules")
 
 FloatArray = NDArray[np.float64]
 
@@ -65,8 +68,11 @@ class CollisionGeometry:
 
     ``package_dirs``: folders where ``package://NAME/...`` mesh paths are looked up (``NAME`` a sub-folder of
     one of them), tried before the URDF's own folder and its ancestors. ``srdf``: an SRDF file whose
-    ``<disable_collisions>`` pairs are not checked. ``convex``: replace meshes by their convex hulls (the
-    default, see the module docstring); primitives (boxes, spheres, cylinders, capsules) are kept as they are.
+    ``<disable_collisions>`` pairs are not checked. ``shapes``: what the checks measure, ``"hulls"`` (the
+    default: meshes replaced by their convex hulls, see the module docstring; primitives — boxes, spheres,
+    cylinders, capsules — kept as they are), ``"meshes"`` (the meshes themselves: slower, less conservative) or
+    ``"capsules"`` (every object replaced by its bounding capsule: a simplified geometry, more conservative
+    still — a capsule contains its body — and measured in closed form without a coal query, so the fastest).
 
     :attr:`available` is False when the URDF has no collision geometry (then no distance can be computed and
     the constraints built on it say so). :attr:`self_pairs` are the body pairs a self-collision test checks.
@@ -78,9 +84,12 @@ class CollisionGeometry:
         *,
         package_dirs: Sequence[str | os.PathLike[str]] = (),
         srdf: str | os.PathLike[str] | None = None,
-        convex: bool = True,
+        shapes: str = "hulls",
     ) -> None:
         import pinocchio as pin
+
+        if shapes not in SHAPES:
+            raise InvalidArgumentError("shapes", f"expected one of {', '.join(SHAPES)}, got {shapes!r}")
 
         if isinstance(package_dirs, (str, os.PathLike)):
             package_dirs = [package_dirs]
@@ -92,7 +101,7 @@ class CollisionGeometry:
         self.arm = arm
         self.model = arm.model
         self.srdf = None if srdf is None else Path(srdf)
-        self.convex = convex
+        self.shapes = shapes
         try:
             geom = pin.buildGeomFromUrdfString(
                 self.model, arm.urdf_xml, pin.GeometryType.COLLISION, package_dirs=dirs + _default_dirs(arm.path)
@@ -103,7 +112,7 @@ class CollisionGeometry:
                 f"cannot load the collision geometry of {arm.model.name!r}: {exc}. Give the folder that holds the "
                 "mesh packages (the one with the package's name as a sub-folder)",
             ) from None
-        if convex:
+        if shapes != "meshes":  # hulls (also the capsules' source: a hull's vertices)
             for obj in geom.geometryObjects:
                 g = obj.geometry
                 if hasattr(g, "buildConvexRepresentation"):
@@ -206,7 +215,7 @@ class CollisionGeometry:
     def __repr__(self) -> str:
         return (
             f"CollisionGeometry({self.model.name!r}, bodies={len(set(self.body_names))}, "
-            f"objects={self.geometry_model.ngeoms}, self_pairs={len(self.self_pairs)}, convex={self.convex})"
+            f"objects={self.geometry_model.ngeoms}, self_pairs={len(self.self_pairs)}, shapes={self.shapes!r})"
         )
 
     def pair_names(self, pairs: Sequence[tuple[int, int]]) -> list[tuple[str, str]]:

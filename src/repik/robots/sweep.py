@@ -26,7 +26,14 @@ import repik._kernel_cache  # noqa: F401  (chooses numba's cache folder before a
 from repik._kernel_cache import compiled_call
 from repik.robots.capsules import seg_box, seg_seg
 
-__all__ = ["JointSweep", "obstacle_lower_bounds", "pair_lower_bounds"]
+__all__ = [
+    "JointSweep",
+    "capsule_distances",
+    "capsule_obstacle_distances",
+    "obstacle_frames",
+    "obstacle_lower_bounds",
+    "pair_lower_bounds",
+]
 
 FloatArray = NDArray[np.float64]
 
@@ -75,7 +82,7 @@ def kinematic_tree(geometry: Any) -> tuple[Any, ...]:
     return parents, MR, Mp, kind, axis, col
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, parallel=True)
 def _tree_fk(parents, MR, Mp, kind, axis, col, q, obj_joint, obj_points):  # type: ignore[no-untyped-def]  # pragma: no cover
     """World rotations ``(S, J, 3, 3)``, positions ``(S, J, 3)`` of the joints along ``q`` ``(S, n)``, and the
     world positions ``(K, S, G, 3)`` of points ``obj_points`` ``(G, K, 3)`` fixed in the frames ``obj_joint``."""
@@ -84,9 +91,9 @@ def _tree_fk(parents, MR, Mp, kind, axis, col, q, obj_joint, obj_points):  # typ
     p = np.empty((S, J, 3))
     G, K = obj_points.shape[0], obj_points.shape[1]
     pts = np.empty((K, S, G, 3))
-    T = np.empty((3, 3))
-    Rot = np.empty((3, 3))
-    for s in range(S):
+    for s in nb.prange(S):
+        T = np.empty((3, 3))
+        Rot = np.empty((3, 3))
         for i in range(3):
             p[s, 0, i] = 0.0
             for c in range(3):
@@ -233,20 +240,21 @@ def _pair_motion(R, p, joint, A, B, rc, ia, ib):  # type: ignore[no-untyped-def]
     return out
 
 
-@nb.njit(cache=True)
-def _pair_bounds(C, rs, A, B, rc, ia, ib):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
+@nb.njit(cache=True, parallel=True)
+def _pair_bounds(C, rs, A, B, rc, ia, ib, spheres):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
     S, P = C.shape[0], ia.shape[0]
     out = np.empty((S, P))
-    for s in range(S):
+    for s in nb.prange(S):
         for k in range(P):
             g, h = ia[k], ib[k]
-            sq = 0.0
-            for i in range(3):
-                x = C[s, g, i] - C[s, h, i]
-                sq += x * x
-            spheres = math.sqrt(sq) - rs[g] - rs[h]
-            caps = seg_seg(A[s, g], B[s, g], A[s, h], B[s, h]) - rc[g] - rc[h]
-            out[s, k] = max(spheres, caps)
+            d = seg_seg(A[s, g], B[s, g], A[s, h], B[s, h]) - rc[g] - rc[h]
+            if spheres:
+                sq = 0.0
+                for i in range(3):
+                    x = C[s, g, i] - C[s, h, i]
+                    sq += x * x
+                d = max(d, math.sqrt(sq) - rs[g] - rs[h])
+            out[s, k] = d
     return out
 
 
@@ -255,22 +263,30 @@ def pair_lower_bounds(sweep: JointSweep, radii: FloatArray, ia: Any, ib: Any) ->
     of the sphere bound (sphere radii ``radii``) and the capsule bound."""
     a, b = sweep.capsule_ends
     ia, ib = np.asarray(ia, dtype=np.int64), np.asarray(ib, dtype=np.int64)
-    out = compiled_call(_pair_bounds, sweep.centres, radii, a, b, sweep.capsule_radii, ia, ib)
+    out = compiled_call(_pair_bounds, sweep.centres, radii, a, b, sweep.capsule_radii, ia, ib, True)
     return out - ROUNDING
 
 
-@nb.njit(cache=True)
-def _obstacle_bounds(A, B, rc, ig, io, kind, M, m0, u, v, radius):  # type: ignore[no-untyped-def]  # pragma: no cover
+def capsule_distances(sweep: JointSweep, ia: Any, ib: Any) -> FloatArray:
+    """Signed distances ``(S, P)`` between the capsules of the object pairs ``(ia[k], ib[k])`` along ``sweep``
+    (exact for capsules, penetrations included: the distance of the segments less both radii)."""
+    a, b = sweep.capsule_ends
+    ia, ib = np.asarray(ia, dtype=np.int64), np.asarray(ib, dtype=np.int64)
+    return compiled_call(_pair_bounds, sweep.centres, sweep.capsule_radii, a, b, sweep.capsule_radii, ia, ib, False)
+
+
+@nb.njit(cache=True, parallel=True)
+def _obstacle_bounds(A, B, rc, ig, io, exact_below, kind, M, m0, u, v, radius):  # type: ignore[no-untyped-def]  # pragma: no cover
     """Capsules (world ends ``A``, ``B`` ``(S, G, 3)``, radii ``rc``) of the objects ``ig`` ``(P,)`` against the
     obstacles ``io`` ``(P,)``, obstacle ``o`` of ``kind[o]`` (0 sphere: centre ``u[o]``; 1 box: half extents
     ``u[o]``; 2 capsule: segment ``u[o]``–``v[o]``) of radius ``radius[o]``, in whose frame a world point ``x``
-    is at ``M[o] x + m0[o]``."""
+    is at ``M[o] x + m0[o]``; against a box, the exact segment distance only below ``exact_below``."""
     S, P = A.shape[0], ig.shape[0]
     out = np.empty((S, P))
-    a = np.empty(3)
-    b = np.empty(3)
-    knots, d3 = np.empty(8), np.empty(3)
-    for s in range(S):
+    for s in nb.prange(S):
+        a = np.empty(3)
+        b = np.empty(3)
+        knots, d3 = np.empty(8), np.empty(3)
         for k in range(P):
             g, o = ig[k], io[k]
             for i in range(3):
@@ -286,7 +302,7 @@ def _obstacle_bounds(A, B, rc, ig, io, kind, M, m0, u, v, radius):  # type: igno
                         sq += x * x
                     half += (b[i] - a[i]) ** 2
                 d = math.sqrt(sq) - 0.5 * math.sqrt(half)
-                if d < BOX_EXACT_BELOW:
+                if d < exact_below:
                     d = seg_box(a, b, u[o], knots, d3)
             else:  # a sphere is a capsule of zero length
                 d = seg_seg(a, b, u[o], v[o])
@@ -294,12 +310,10 @@ def _obstacle_bounds(A, B, rc, ig, io, kind, M, m0, u, v, radius):  # type: igno
     return out
 
 
-def obstacle_lower_bounds(
-    sweep: JointSweep, obstacles: Any, world: tuple[FloatArray, FloatArray], ig: Any, io: Any
-) -> FloatArray:
-    """Lower bounds ``(S, P)`` on the distances between the objects ``ig`` ``(P,)`` of ``sweep`` (their
-    capsules) and the sphere, box or capsule obstacles ``obstacles[io]`` given in the base frame, whose
-    placement in the world is ``world = (R, t)``."""
+def obstacle_frames(obstacles: Any, world: tuple[FloatArray, FloatArray]) -> tuple[Any, ...]:
+    """The sphere, box and capsule ``obstacles`` (base frame, whose placement in the world is ``world = (R,
+    t)``) as the arrays of :func:`obstacle_lower_bounds`: kind, world-to-obstacle rotation and offset, the
+    centre / half extents / first end, the second end, the radius."""
     Rw, tw = (np.asarray(x, dtype=np.float64) for x in world)
     O = len(obstacles)
     kind = np.zeros(O, dtype=np.int64)
@@ -317,7 +331,22 @@ def obstacle_lower_bounds(
             kind[o], u[o], v[o], radius[o] = 2, ob.a, ob.b, ob.radius
         M[o] = RO.T @ Rw.T  # world -> base: Rw^T (x - tw); base -> obstacle: RO^T (y - cO)
         m0[o] = -(M[o] @ tw) - RO.T @ cO
+    return kind, M, m0, u, v, radius
+
+
+def obstacle_lower_bounds(sweep: JointSweep, frames: tuple[Any, ...], ig: Any, io: Any) -> FloatArray:
+    """Lower bounds ``(S, P)`` on the distances between the objects ``ig`` ``(P,)`` of ``sweep`` (their
+    capsules) and the obstacles ``io`` ``(P,)`` of ``frames`` (:func:`obstacle_frames`)."""
     A, B = sweep.capsule_ends
     ig, io = np.asarray(ig, dtype=np.int64), np.asarray(io, dtype=np.int64)
-    out = compiled_call(_obstacle_bounds, A, B, sweep.capsule_radii, ig, io, kind, M, m0, u, v, radius)
-    return out - ROUNDING
+    args = (A, B, sweep.capsule_radii, ig, io, BOX_EXACT_BELOW, *frames)
+    return compiled_call(_obstacle_bounds, *args) - ROUNDING
+
+
+def capsule_obstacle_distances(sweep: JointSweep, frames: tuple[Any, ...], ig: Any, io: Any) -> FloatArray:
+    """Distances ``(S, P)`` between the capsules of the objects ``ig`` and the obstacles ``io`` of ``frames``,
+    exact where they are apart; where they meet, less than zero by the capsule's radius (a capsule against a
+    box: at least that deep), by the overlap of the radii against a sphere or capsule."""
+    A, B = sweep.capsule_ends
+    ig, io = np.asarray(ig, dtype=np.int64), np.asarray(io, dtype=np.int64)
+    return compiled_call(_obstacle_bounds, A, B, sweep.capsule_radii, ig, io, np.inf, *frames)
