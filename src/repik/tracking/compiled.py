@@ -28,7 +28,7 @@ from numpy.typing import NDArray
 
 import repik._kernel_cache  # noqa: F401  (chooses numba's cache folder before any kernel is defined)
 from repik._kernel_cache import compiled_call
-from repik._linalg_kernels import apply, cholesky_det, gram, lambda_min_sym, product, solve_small
+from repik._linalg_kernels import cholesky_det
 from repik.robots.chain import Chain, chain_state, jacobian_rows, planar_chain
 
 FloatArray = NDArray[np.float64]
@@ -189,12 +189,158 @@ def _task_error(task, xt, xc, e, M):  # pragma: no cover - compiled
 
 
 @nb.njit(cache=True, inline="always")
-def _restricted(J, Nb, use_aug, M):  # pragma: no cover - compiled
-    """The m x m matrix of the Newton step: ``J N_P`` (augmented, eq. 5) or ``J J^T`` (pseudo-inverse, eq. 4)."""
-    if use_aug:
-        product(J, Nb, M)
-    else:
-        gram(J, M)
+def _solve_small(A, b, y, M, r):  # pragma: no cover - compiled
+    """Gaussian elimination with partial pivoting for a small m x m system (work arrays ``M``, ``r``);
+    returns False if singular."""
+    m = b.shape[0]
+    for i in range(m):
+        r[i] = b[i]
+        for j in range(m):
+            M[i, j] = A[i, j]
+    for c in range(m):
+        p = c
+        best = abs(M[c, c])
+        for i in range(c + 1, m):
+            if abs(M[i, c]) > best:
+                best = abs(M[i, c])
+                p = i
+        if best == 0.0:
+            return False
+        if p != c:
+            for j in range(m):
+                t = M[c, j]
+                M[c, j] = M[p, j]
+                M[p, j] = t
+            t = r[c]
+            r[c] = r[p]
+            r[p] = t
+        for i in range(c + 1, m):
+            f = M[i, c] / M[c, c]
+            for j in range(c, m):
+                M[i, j] -= f * M[c, j]
+            r[i] -= f * r[c]
+    for i in range(m - 1, -1, -1):
+        s = r[i]
+        for j in range(i + 1, m):
+            s -= M[i, j] * y[j]
+        y[i] = s / M[i, i]
+    return True
+
+
+@nb.njit(cache=True, inline="always")
+def _lambda_min_sym(G, W):  # pragma: no cover - compiled
+    """Smallest eigenvalue of a small symmetric matrix (``W`` a work array of its size)."""
+    m = G.shape[0]
+    if m == 1:
+        return G[0, 0]
+    if m == 2:
+        tr = G[0, 0] + G[1, 1]
+        det = G[0, 0] * G[1, 1] - G[0, 1] * G[1, 0]
+        disc = max(tr * tr * 0.25 - det, 0.0)
+        return tr * 0.5 - math.sqrt(disc)
+    if m == 3:
+        # closed form (trigonometric solution of the characteristic cubic): no LAPACK call per sample
+        p1 = G[0, 1] * G[0, 1] + G[0, 2] * G[0, 2] + G[1, 2] * G[1, 2]
+        q = (G[0, 0] + G[1, 1] + G[2, 2]) / 3.0
+        d0 = G[0, 0] - q
+        d1 = G[1, 1] - q
+        d2 = G[2, 2] - q
+        p2 = d0 * d0 + d1 * d1 + d2 * d2 + 2.0 * p1
+        if p2 == 0.0:
+            return q
+        pp = math.sqrt(p2 / 6.0)
+        b00 = d0 / pp
+        b11 = d1 / pp
+        b22 = d2 / pp
+        b01 = G[0, 1] / pp
+        b02 = G[0, 2] / pp
+        b12 = G[1, 2] / pp
+        r = 0.5 * (b00 * (b11 * b22 - b12 * b12) - b01 * (b01 * b22 - b12 * b02) + b02 * (b01 * b12 - b11 * b02))
+        r = min(max(r, -1.0), 1.0)
+        phi = math.acos(r) / 3.0
+        return q + 2.0 * pp * math.cos(phi + 2.0 * math.pi / 3.0)
+    # cyclic Jacobi rotations (m > 3): converges quadratically, no LAPACK call and no allocation per sample
+    scale = 0.0
+    for i in range(m):
+        for j in range(m):
+            W[i, j] = G[i, j]
+            scale += G[i, j] * G[i, j]
+    for _sweep in range(60):
+        off = 0.0
+        for i in range(m):
+            for j in range(i + 1, m):
+                off += W[i, j] * W[i, j]
+        if off <= 1e-32 * scale:
+            break
+        for i in range(m):
+            for j in range(i + 1, m):
+                apq = W[i, j]
+                if apq == 0.0:
+                    continue
+                theta = (W[j, j] - W[i, i]) / (2.0 * apq)
+                if abs(theta) > 1e150:
+                    t = 0.5 / theta
+                else:
+                    t = 1.0 / (abs(theta) + math.sqrt(theta * theta + 1.0))
+                    if theta < 0.0:
+                        t = -t
+                c = 1.0 / math.sqrt(t * t + 1.0)
+                sn = t * c
+                W[i, i] -= t * apq
+                W[j, j] += t * apq
+                W[i, j] = 0.0
+                W[j, i] = 0.0
+                for k in range(m):
+                    if k != i and k != j:
+                        aki = W[k, i]
+                        akj = W[k, j]
+                        W[k, i] = c * aki - sn * akj
+                        W[i, k] = W[k, i]
+                        W[k, j] = sn * aki + c * akj
+                        W[j, k] = W[k, j]
+    lo = W[0, 0]
+    for i in range(1, m):
+        lo = min(lo, W[i, i])
+    return lo
+
+
+@nb.njit(cache=True, inline="always")
+def _det_sym(G, M):  # pragma: no cover - compiled
+    """Determinant of a small symmetric positive semi-definite matrix (work array ``M``)."""
+    m = G.shape[0]
+    if m == 1:
+        return G[0, 0]
+    if m == 2:
+        return G[0, 0] * G[1, 1] - G[0, 1] * G[1, 0]
+    if m == 3:
+        return (
+            G[0, 0] * (G[1, 1] * G[2, 2] - G[1, 2] * G[2, 1])
+            - G[0, 1] * (G[1, 0] * G[2, 2] - G[1, 2] * G[2, 0])
+            + G[0, 2] * (G[1, 0] * G[2, 1] - G[1, 1] * G[2, 0])
+        )
+    for i in range(m):
+        for j in range(m):
+            M[i, j] = G[i, j]
+    det = 1.0
+    for c in range(m):
+        p = c
+        for i in range(c + 1, m):
+            if abs(M[i, c]) > abs(M[p, c]):
+                p = i
+        if M[p, c] == 0.0:
+            return 0.0
+        if p != c:
+            det = -det
+            for j in range(m):
+                t = M[c, j]
+                M[c, j] = M[p, j]
+                M[p, j] = t
+        det *= M[c, c]
+        for i in range(c + 1, m):
+            f = M[i, c] / M[c, c]
+            for j in range(c, m):
+                M[i, j] -= f * M[c, j]
+    return det
 
 
 @nb.njit(cache=True)
@@ -212,12 +358,12 @@ def _track_one(
     detail = 0.0
     max_err = 0.0
     min_sv = np.inf
-    min_lam = np.inf
     min_manip = np.inf
     iters = 0
     length = 0.0
     q = q0b.copy()
-    xk, J, origins, zs, p, R, T, E = _eval_work(n, m, d)
+    xk = np.empty(d)
+    J = np.empty((m, n))
     e = np.empty(m)
     y = np.empty(m)
     M = np.empty((m, m))
@@ -225,11 +371,17 @@ def _track_one(
     W = np.empty((m, m))
     rw = np.empty(m)
     dq = np.empty(n)
+    origins = np.empty((n, 3))
+    zs = np.empty((n, 3))
+    p = np.empty(3)
+    R = np.empty((3, 3))
+    T = np.empty((3, 3))
+    E = np.empty((3, 3))
     r = Pb.shape[0]
     w = np.empty(max(r, 1))
     nrm = 0.0
+    min_lam = np.inf
     for k in range(S):
-        # whether M holds J N_P of the J at hand (the polishing step computed it)
         have_jn = False
         if k == 0:
             _task_eval(chain, task, q, xk, J, origins, zs, p, R, T, E)
@@ -249,9 +401,11 @@ def _track_one(
                     for c in range(n):
                         s += Pb[i, c] * (q0b[c] - q[c])
                     w[i] = s
-                apply(Ppinvb, w, dq)
                 for c in range(n):
-                    q[c] += dq[c]
+                    s = 0.0
+                    for i in range(r):
+                        s += Ppinvb[c, i] * w[i]
+                    q[c] += s
             converged = False
             singular = False
             xt = x[k]
@@ -263,25 +417,53 @@ def _track_one(
                     if use_aug and nrm > 0.0:
                         # polish with the Jacobian already at hand (no new evaluation): the residual
                         # drops to rounding, so the loop closes to machine precision
-                        product(J, Nb, M)
                         have_jn = True
-                        if solve_small(M, e, y, W, rw):
-                            apply(Nb, y, dq)
+                        for i in range(m):
+                            for j in range(m):
+                                s = 0.0
+                                for c in range(n):
+                                    s += J[i, c] * Nb[c, j]
+                                M[i, j] = s
+                        if _solve_small(M, e, y, W, rw):
                             for c in range(n):
-                                q[c] += dq[c]
+                                s = 0.0
+                                for j in range(m):
+                                    s += Nb[c, j] * y[j]
+                                q[c] += s
                     break
                 if it == max_newton:
                     detail = nrm
                     break
                 iters += 1
-                _restricted(J, Nb, use_aug, M)
-                if not solve_small(M, e, y, W, rw):
+                if use_aug:
+                    for i in range(m):
+                        for j in range(m):
+                            s = 0.0
+                            for c in range(n):
+                                s += J[i, c] * Nb[c, j]
+                            M[i, j] = s
+                else:
+                    for i in range(m):
+                        for j in range(m):
+                            s = 0.0
+                            for c in range(n):
+                                s += J[i, c] * J[j, c]
+                            M[i, j] = s
+                if not _solve_small(M, e, y, W, rw):
                     singular = True
                     break
                 if use_aug:
-                    apply(Nb, y, dq)
+                    for c in range(n):
+                        s = 0.0
+                        for j in range(m):
+                            s += Nb[c, j] * y[j]
+                        dq[c] = s
                 else:
-                    apply(J.T, y, dq)
+                    for c in range(n):
+                        s = 0.0
+                        for j in range(m):
+                            s += J[j, c] * y[j]
+                        dq[c] = s
                 for c in range(n):
                     q[c] += xi * dq[c]
             if not converged:
@@ -308,19 +490,31 @@ def _track_one(
         for c in range(n):
             path_b[k, c] = q[c]
         # manipulability sqrt(det(J J^T)) (eq. 8) and the singularity measure
-        gram(J, G)
-        manip = math.sqrt(cholesky_det(G, 0.0, W))
+        for i in range(m):
+            for j in range(m):
+                s = 0.0
+                for c in range(n):
+                    s += J[i, c] * J[j, c]
+                G[i, j] = s
+        manip = math.sqrt(max(_det_sym(G, W), 0.0))
         if manip < min_manip:
             min_manip = manip
         if use_aug:
             if not have_jn:
-                product(J, Nb, M)
-            gram(M.T, G)
-        # its smallest eigenvalue lam: a new minimum or below the tolerance needs its value; elsewhere a Cholesky
-        # factorisation of G - min_lam I proves lam > min_lam (>= singular_tol^2), cheaper than the eigenvalue
-        # of a matrix larger than 3 x 3 (the first sample, min_lam = inf, always computes it)
+                for i in range(m):
+                    for j in range(m):
+                        s = 0.0
+                        for c in range(n):
+                            s += J[i, c] * Nb[c, j]
+                        M[i, j] = s
+            for i in range(m):
+                for j in range(m):
+                    s = 0.0
+                    for c in range(m):
+                        s += M[c, i] * M[c, j]
+                    G[i, j] = s
         if m <= 3 or cholesky_det(G, min_lam, W) == 0.0:
-            lam = lambda_min_sym(G, W)
+            lam = _lambda_min_sym(G, W)
             if lam < min_lam:
                 min_lam = lam
             sv = math.sqrt(max(lam, 0.0))

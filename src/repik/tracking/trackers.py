@@ -153,7 +153,11 @@ def with_measured_error(robot: Kinematics, x: FloatArray, result: TrackResult) -
     path = np.asarray(result.path)
     flat = path.reshape(-1, *path.shape[-2:])
     ok = np.asarray(result.ok).reshape(-1)
-    if compiled_engine_applies(robot, None, False):  # the kernels' fk and task error, no temporaries
+    from repik.robots.planar import PlanarArm
+
+    # a chain's fk and task error in the compiled kernel (no temporaries); the planar arm's closed-form fk is
+    # vectorised in numpy, faster there (B = 2,000 loops of 361 samples: 0.059 s against 0.072 s)
+    if type(robot) is not PlanarArm and compiled_engine_applies(robot, None, False):
         from repik.tracking import compiled
 
         measured = compiled.path_errors(robot, x, flat, ok)
