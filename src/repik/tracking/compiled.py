@@ -318,29 +318,7 @@ def _det_sym(G, M):  # pragma: no cover - compiled
             - G[0, 1] * (G[1, 0] * G[2, 2] - G[1, 2] * G[2, 0])
             + G[0, 2] * (G[1, 0] * G[2, 1] - G[1, 1] * G[2, 0])
         )
-    for i in range(m):
-        for j in range(m):
-            M[i, j] = G[i, j]
-    det = 1.0
-    for c in range(m):
-        p = c
-        for i in range(c + 1, m):
-            if abs(M[i, c]) > abs(M[p, c]):
-                p = i
-        if M[p, c] == 0.0:
-            return 0.0
-        if p != c:
-            det = -det
-            for j in range(m):
-                t = M[c, j]
-                M[c, j] = M[p, j]
-                M[p, j] = t
-        det *= M[c, c]
-        for i in range(c + 1, m):
-            f = M[i, c] / M[c, c]
-            for j in range(c, m):
-                M[i, j] -= f * M[c, j]
-    return det
+    return cholesky_det(G, 0.0, M)  # the product of the Cholesky pivots; 0.0 unless positive definite
 
 
 @nb.njit(cache=True)
@@ -692,3 +670,16 @@ def task_error_one(task: tuple[Any, ...], x_target: FloatArray, x: FloatArray) -
     return compiled_call(
         _task_error_kernel, task, np.ascontiguousarray(x_target, np.float64), np.ascontiguousarray(x, np.float64)
     )
+
+
+@nb.njit(cache=True)
+def _measures_kernel(G, shift):  # pragma: no cover - compiled
+    W = np.empty_like(G)
+    return cholesky_det(G, shift, W), _lambda_min_sym(G, W)
+
+
+def symmetric_measures(G: FloatArray, shift: float) -> tuple[float, float]:
+    """``cholesky_det`` of ``G - shift I`` and the tracker's smallest eigenvalue of one small symmetric matrix
+    ``G`` (the two singularity measures of the kernel, for tests)."""
+    return compiled_call(_measures_kernel, np.ascontiguousarray(G, np.float64), float(shift))
+
