@@ -1,6 +1,6 @@
 """Compiled (numba) linear-algebra kernels: for stacks of small matrices (null-space rows, polar factors), and
-the small dense operations of one tracker step (products, a pivoted solve, the Cholesky test and the smallest
-eigenvalue of a symmetric matrix), inlined into the tracker kernel of :mod:`repik.tracking.compiled`.
+the Cholesky test of a small symmetric matrix (``cholesky_det``), inlined into the tracker kernel of
+:mod:`repik.tracking.compiled`.
 
 Used by :mod:`repik.nullspace` on the large stacks of the region fit, where numpy's per-call overhead dominates.
 """
