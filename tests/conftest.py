@@ -1,4 +1,4 @@
-"""Shared test settings and the paper's data (shared/reference/paper.md, tables 1 and 2, NOTES.md).
+"""Shared test settings and the paper's data (Dulęba & Karcz-Dulęba 2017, tables 1 and 2).
 
 Hypothesis runs derandomized (the examples are a function of the test alone), without deadlines: the suite
 is deterministic. The paper's tables are fixtures so that tests parametrize over row indices.
@@ -20,7 +20,8 @@ settings.register_profile(
 )
 settings.load_profile("repik")
 
-#: Table 1 (third simulation; centre (1.5, 0.5), R = 0.9 per NOTES.md): (n, q_init in degrees, printed length)
+#: Table 1 (third simulation; centre (1.5, 0.5), R = 0.9, the radius that reproduces the tables: the paper's
+#: printed one is a misprint): (n, q_init in degrees, printed length)
 TABLE1_ROWS: list[tuple[int, tuple[float, ...], float]] = [
     (3, (51.0, -34.0, -52.0), 238.0),
     (3, (-33.8, 86.7, -37.9), 338.0),
@@ -46,7 +47,8 @@ def table2_n3() -> dict[str, object]:
 
 @pytest.fixture(scope="session")
 def paper_circle_args() -> tuple[tuple[float, float], float]:
-    """Centre and radius of the circle of Tables 1 and 2 (the corrected misprint of NOTES.md)."""
+    """Centre and radius of the circle of Tables 1 and 2 (R = 0.9 reproduces them; the paper's printed radius is
+    a misprint)."""
     return (1.5, 0.5), 0.9
 
 

@@ -1,4 +1,4 @@
-"""The iterative algorithm of section 4 (Steps 1-7, stop rule eq. 39) (issue 2, §7)."""
+"""The iterative algorithm of section 4 (Steps 1-7, stop rule eq. 39) ."""
 
 from __future__ import annotations
 

@@ -1,4 +1,5 @@
-"""Fitting k_add on a region: alternating alignment and fit (eq. 21-24; NOTES.md), and the Augmentation object."""
+"""Fitting k_add on a region: alternating alignment and fit (eq. 21-24; the bases aligned to a common orientation
+first), and the Augmentation object."""
 
 from __future__ import annotations
 

@@ -31,7 +31,7 @@ def test_tracks_the_loop_at_every_sample() -> None:
 
 
 def test_closure_improves_as_the_gain_grows_and_costs_length() -> None:
-    """Issue 4: drift compensation closes better as k grows; the price is length. On the n = 4 Table 1 entry
+    """Drift compensation closes better as k grows; the price is length. On the n = 4 Table 1 entry
     (120 samples) the closure falls by at least a factor 1.5 at each step of k = 0, 1, 5, 20, 120, while the
     loop at k = 20 and k = 120 is longer than the uncompensated one."""
     gains = np.array([0.0, 1.0, 5.0, 20.0, 120.0])

@@ -1,4 +1,4 @@
-"""``repik search`` and ``repik reproduce`` from the command line (issue 3)."""
+"""``repik search`` and ``repik reproduce`` from the command line."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""``repik solve`` and ``repik demo``: the command-line contract of issue 2, §8.
+"""``repik solve`` and ``repik demo``: the command-line contract.
 
 JSON keys, exit codes 0 / 1 / 2, one-line errors without a traceback, --loop-csv, --task pose, --plot, the rich
 table, and agreement with the Python API.

@@ -1,4 +1,4 @@
-"""The compiled engine agrees with the generic numpy engine (issue 5: the same numbers as before)."""
+"""The compiled engine agrees with the generic numpy engine (the same numbers)."""
 
 from __future__ import annotations
 

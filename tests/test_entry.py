@@ -1,4 +1,4 @@
-"""Entry configurations, acceptability and entry search (issue 3, sections 1-4)."""
+"""Entry configurations, acceptability and entry search."""
 
 from __future__ import annotations
 
@@ -165,7 +165,7 @@ def test_search_rejects_unreachable_loop_and_empty_set() -> None:
 
 @pytest.mark.slow
 def test_search_five_links_beats_the_paper() -> None:
-    """Issue 3 acceptance: default settings reach <= 139 deg (the paper's best), aim 134."""
+    """Default settings reach <= 139 deg (the paper's best), aim 134."""
     res = search(PlanarArm((1.0,) * 5), CIRCLE)
     assert res.best is not None
     assert res.best.length_deg <= 139.0

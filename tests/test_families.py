@@ -1,4 +1,4 @@
-"""Approximating families k_add(p, q) (issue 2, §6; paper eq. 23-31).
+"""Approximating families k_add(p, q) (paper eq. 23-31).
 
 Gradients against finite differences and against the paper's formulas, closed forms (eq. 27, 31) against the
 generic least squares of the base class, eq. (26) on one configuration, exact recovery of representable

@@ -1,4 +1,4 @@
-"""Planar pendula, eq. (40): forward kinematics, analytic Jacobian, batch shapes, argument checks (issue 2, §2)."""
+"""Planar pendula, eq. (40): forward kinematics, analytic Jacobian, batch shapes, argument checks."""
 
 from __future__ import annotations
 
@@ -47,7 +47,7 @@ def test_fk_n3_is_eq40_written_out() -> None:
 
 
 def test_paper_example_of_notes() -> None:
-    """NOTES.md: q = (51, -34, -52) deg with unit links reaches (2.404, 0.496)."""
+    """The paper's Table 1 entry q = (51, -34, -52) deg with unit links reaches (2.404, 0.496)."""
     x = PlanarArm((1.0, 1.0, 1.0)).fk(np.deg2rad([51.0, -34.0, -52.0]))
     np.testing.assert_allclose(x, [2.404, 0.496], atol=1e-3)
 

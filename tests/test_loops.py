@@ -1,4 +1,4 @@
-"""Task-space loops: the circle of eq. (41), ellipses, closed polylines by arc length, CSV input (issue 2, §3)."""
+"""Task-space loops: the circle of eq. (41), ellipses, closed polylines by arc length, CSV input."""
 
 from __future__ import annotations
 

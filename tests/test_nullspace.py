@@ -1,4 +1,4 @@
-"""Orthonormal augmentation and what the paper proves about it (issue 2, §5; paper §2.2, §2.3, §3).
+"""Orthonormal augmentation and what the paper proves about it (paper §2.2, §2.3, §3).
 
 |det J_aug| = manipulability (eq. 8, 9); the first m columns of J_aug^-1 are J^# (eq. 14, 15); SVD and symbolic
 Gram-Schmidt completions agree up to O(r) (Observation 2); Theorem 1 (a constant rotation of k_add changes
@@ -137,7 +137,7 @@ def test_nullspace_functions_take_a_batch(rng: np.random.Generator) -> None:
         assert mi[idx] == pytest.approx(manipulability(J[idx]), rel=1e-12)
 
 
-# -- Procrustes and alignment (NOTES.md: averaging needs a common orientation) -----------------------------
+# -- Procrustes and alignment (averaging null-space bases needs a common orientation) -----------------------------
 @settings(max_examples=40)
 @given(st.integers(2, 4), st.data())
 def test_procrustes_recovers_a_rotation(r: int, data: st.DataObject) -> None:

@@ -201,7 +201,7 @@ def test_never_longer_than_a_given_start_path(seed: int, n: int) -> None:
 
 
 def test_acceptance_bar_of_the_paper_arms() -> None:
-    """Issue 4: n = 3, 4 no longer than the paper's 238 and 170 deg plus 0.5; n = 5 at most 133 deg.
+    """n = 3, 4 no longer than the paper's 238 and 170 deg plus 0.5; n = 5 at most 133 deg.
     (Fewer samples than the 360 of the acceptance, which docs/COMPARISON.md measures; the discrete length
     changes by less than 0.01 deg between 120 and 360 samples.)"""
     bars = {3: 238.5, 4: 170.5, 5: 133.0}

@@ -1,6 +1,7 @@
-"""Acceptance of issue 2: Tables 1 and 2 of the paper, through the Python API and through ``repik solve``.
+"""Tables 1 and 2 of the paper, through the Python API and through ``repik solve``.
 
-Settings of NOTES.md: centre (1.5, 0.5), R = 0.9 (the misprint corrected), 360 equal steps in s, Newton to 1e-10,
+Settings: centre (1.5, 0.5), R = 0.9 (the radius that reproduces the paper's tables; its printed one is a
+misprint), 360 equal steps in s, Newton to 1e-10,
 length eq. (38) as the sum of chords, region N = 100, delta = 1e-3 deg; printed q_init projected onto x(0).
 """
 
@@ -64,7 +65,7 @@ def test_table2_n3_cli(capsys: pytest.CaptureFixture[str], table2_n3: dict[str, 
 
 
 def test_table2_n4_as_in_notes() -> None:
-    """NOTES.md: n = 4 from (-60.4, 45.4, 55, 40): about 171 deg (paper 170.4), end near (-51.4, 33.7, 53.5, 53.5)."""
+    """n = 4 from (-60.4, 45.4, 55, 40): about 171 deg (paper 170.4), end near (-51.4, 33.7, 53.5, 53.5)."""
     res = track_pinv(PlanarArm((1.0,) * 4), LOOP, np.deg2rad([-60.4, 45.4, 55.0, 40.0]))
     assert res.status == "ok"
     assert abs(res.length_deg - 170.4) / 170.4 <= 0.01, res.length_deg

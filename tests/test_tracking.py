@@ -1,4 +1,4 @@
-"""Newton trackers along a sampled X-loop: eq. (4) and eq. (5), statuses and argument checks (issue 2, §4)."""
+"""Newton trackers along a sampled X-loop: eq. (4) and eq. (5), statuses and argument checks."""
 
 from __future__ import annotations
 

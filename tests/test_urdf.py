@@ -264,8 +264,8 @@ TABLE1 = {3: (51.0, -34.0, -52.0), 4: (72.0, -23.0, -69.0, -40.0), 5: (-106.0, 9
 @pytest.mark.slow
 @pytest.mark.parametrize("n", [3, 4, 5])
 def test_pendulum_urdf_loop_lengths_match_planar_arm(n: int) -> None:
-    """Table 1 entries, circle (1.5, 0.5), R = 0.9 (NOTES.md): pinv (eq. 4) and the section-4 algorithm give the
-    same loops for the URDF pendulum as for PlanarArm, within 1e-9."""
+    """Table 1 entries, circle (1.5, 0.5), R = 0.9 (the radius that reproduces the paper's tables): pinv (eq. 4)
+    and the section-4 algorithm give the same loops for the URDF pendulum as for PlanarArm, within 1e-9."""
     arm = UrdfArm(packaged_urdf(f"pendulum{n}"), "tip", axes="xy")
     planar = repik.PlanarArm((1.0,) * n)
     loop = repik.Circle((1.5, 0.5), 0.9)
