@@ -14,6 +14,7 @@ coal queries, printed against the number of (sample, pair) cells.
 
 from __future__ import annotations
 
+import itertools
 import sys
 import time
 from pathlib import Path
@@ -66,8 +67,8 @@ def collision_benchmark(console: Any, *, repeat: int = 20) -> dict[str, Any]:
         check_all(cons, tr.path)  # capsules fitted, kernels loaded
         # the two checks of one path share its sweep of placements (kept for the next call on the same path):
         # alternating the path and its reverse times a fresh sweep every run
-        paths = [tr.path, np.ascontiguousarray(tr.path[::-1])]
-        t_check, _ = _best(lambda cons=cons, paths=paths: check_all(cons, paths.reverse() or paths[0]), repeat)
+        paths = itertools.cycle([tr.path, np.ascontiguousarray(tr.path[::-1])])
+        t_check, _ = _best(lambda cons=cons, paths=paths: check_all(cons, next(paths)), repeat)
         v = check_all(cons, tr.path)
         pairs = len(geo.self_pairs) + len(cons[1].pairs)
         queries = _count_queries(bounded, lambda cons=cons: check_all(cons, tr.path))

@@ -206,35 +206,6 @@ def test_panda_bounded_check_queries_few_cells(panda):
 
 
 # -- the capsules as the collision geometry (shapes="capsules") ------------------------------------------
-BALL_ARM = """<robot name="ball">
-  <link name="base"/>
-  <link name="arm"><collision><origin xyz="0.5 0 0"/><geometry><sphere radius="0.05"/></geometry></collision></link>
-  <joint name="j1" type="revolute"><parent link="base"/><child link="arm"/><axis xyz="0 0 1"/>
-    <limit lower="-3.1" upper="3.1" effort="1" velocity="1"/></joint>
-</robot>"""
-
-
-def test_capsule_shapes_are_exact_for_a_ball():
-    """A sphere's capsule is the sphere itself: the simplified check gives the analytic distances."""
-    arm = UrdfArm.from_xml(BALL_ARM, "arm")
-    geo = CollisionGeometry(arm, shapes="capsules")
-    q = np.linspace(0.0, np.pi, 181)[:, None]
-    centres = np.stack([0.5 * np.cos(q[:, 0]), 0.5 * np.sin(q[:, 0]), np.zeros(181)], axis=-1)
-    centre = np.array([0.0, 0.8, 0.1])
-    for radius, status in ((0.1, "ok"), (0.3, "collision")):
-        v = Obstacles(arm, [Sphere(centre, radius, name="ball")], geometry=geo).check(q)
-        d = np.linalg.norm(centres - centre, axis=-1) - 0.05 - radius
-        assert v.status == status and v.min_clearance == pytest.approx(d.min(), abs=1e-12)
-        if status != "ok":
-            assert v.sample == int(np.argmax(d <= 0)) and v.amount == pytest.approx(-d.min(), abs=1e-12)
-    box = Box((0.5, 0.0, -0.5), (1.0, 1.0, 0.2))  # top face at z = -0.4
-    v = Obstacles(arm, [box], geometry=geo).check(np.zeros((1, 1)))
-    assert v.min_clearance == pytest.approx(0.35, abs=1e-12)
-    with pytest.raises(InvalidArgumentError) as e:
-        CollisionGeometry(arm, shapes="spheres")
-    assert e.value.argument == "shapes"
-
-
 def test_panda_capsule_shapes_are_conservative(panda):
     """Capsules contain the hulls: every contact the hulls have, the capsules have, no later, and their
     clearance is never larger."""

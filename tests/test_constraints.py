@@ -205,6 +205,27 @@ def test_sphere_clearance_matches_the_analytic_distance():
     assert v.min_clearance == pytest.approx(d.min(), abs=1e-6)
 
 
+def test_capsule_shapes_are_exact_for_a_ball():
+    """A sphere's capsule is the sphere itself: the simplified check gives the analytic distances."""
+    arm = _sphere_arm()
+    geo = CollisionGeometry(arm, shapes="capsules")
+    q = np.linspace(0.0, np.pi, 181)[:, None]
+    centres = _ball_centres(q[:, 0])
+    centre = np.array([0.0, 0.8, 0.1])
+    for radius, status in ((0.1, "ok"), (0.3, "collision")):
+        v = Obstacles(arm, [Sphere(centre, radius, name="ball")], geometry=geo).check(q)
+        d = np.linalg.norm(centres - centre, axis=-1) - 0.05 - radius
+        assert v.status == status and v.min_clearance == pytest.approx(d.min(), abs=1e-12)
+        if status != "ok":
+            assert v.sample == int(np.argmax(d <= 0)) and v.amount == pytest.approx(-d.min(), abs=1e-12)
+    box = Box((0.5, 0.0, -0.5), (1.0, 1.0, 0.2))  # top face at z = -0.4
+    v = Obstacles(arm, [box], geometry=geo).check(np.zeros((1, 1)))
+    assert v.min_clearance == pytest.approx(0.35, abs=1e-12)
+    with pytest.raises(InvalidArgumentError) as e:
+        CollisionGeometry(arm, shapes="spheres")
+    assert e.value.argument == "shapes"
+
+
 def test_box_and_capsule_clearances_match_the_analytic_distance():
     arm = _sphere_arm()
     q = np.zeros((1, 1))  # the ball at (0.5, 0, 0)

@@ -74,20 +74,17 @@ def _coal_check(
     ``pair_objects`` ``(P, 2)``: the robot objects of each pair (second column -1 for all: pairs with obstacles,
     which do not move). ``workspace``: the caller's, where the Pinocchio data of ``model`` is kept between calls."""
     parts = []
+    static = bool(np.all(pair_objects[:, 1] < 0))  # against obstacles, which do not move
     for b in range(p.shape[0]):
         finite = np.all(np.isfinite(p[b]), axis=-1)
         whole = bool(finite.all())
         q = p[b] if whole else np.where(finite[:, None], p[b], 0.0)
         sweep = geometry.sweep(q)
         lb = bounds(sweep) if whole else np.where(finite[:, None], bounds(sweep), np.inf)
-        if np.all(pair_objects[:, 1] < 0):  # against obstacles, which do not move
 
-            def motion(pairs: Any, sw: Any = sweep) -> FloatArray:
-                return sw.motion(pair_objects[pairs, 0])
-        else:
-
-            def motion(pairs: Any, sw: Any = sweep) -> FloatArray:
-                return sw.pair_motion(pair_objects[pairs, 0], pair_objects[pairs, 1])
+        def motion(pairs: Any, sw: Any = sweep) -> FloatArray:
+            a = pair_objects[pairs, 0]
+            return sw.motion(a) if static else sw.pair_motion(a, pair_objects[pairs, 1])
 
         exact = ExactDistances(geometry.arm, model, q, workspace.get("data"))
         workspace["data"] = exact.workspace

@@ -161,8 +161,7 @@ def _flat(*arrays: Any) -> tuple[tuple[int, ...], list[FloatArray]]:
 def point_segment_distance(p: Any, a: Any, b: Any) -> FloatArray:
     """Distances between points ``p`` and segments ``a``–``b`` (``(..., 3)``, broadcast)."""
     shape, (p, a, b) = _flat(p, a, b)
-    z = np.zeros_like(p)
-    return compiled_call(_segment_distances, p, p + z, a, b).reshape(shape)
+    return compiled_call(_segment_distances, p, p, a, b).reshape(shape)
 
 
 def segment_distance(p1: Any, q1: Any, p2: Any, q2: Any) -> FloatArray:

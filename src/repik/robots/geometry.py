@@ -119,6 +119,7 @@ class CollisionGeometry:
                     g.buildConvexRepresentation(False)
                     obj.geometry = g.convex
         self.geometry_model = geom
+        self._last_sweep: tuple[FloatArray, Any] | None = None
         frames = self.model.frames
         self.body_names = tuple(str(frames[obj.parentFrame].name) for obj in geom.geometryObjects)
         self.available = geom.ngeoms > 0
@@ -205,7 +206,7 @@ class CollisionGeometry:
         kept for the next call with the same ``q`` (the self-collision and obstacle checks of one path share it)."""
         from repik.robots.sweep import JointSweep
 
-        last = getattr(self, "_last_sweep", None)
+        last = self._last_sweep
         if last is not None and last[0].shape == q.shape and np.array_equal(last[0], q):
             return last[1]
         sw = JointSweep(self, q)
