@@ -11,7 +11,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from numpy.typing import ArrayLike
 
-from repik.constraints.base import Constraint, check_all, scalar_value
+from repik.constraints.base import Constraint, check_all, is_constraint, scalar_value
 from repik.constraints.limits import JointLimits
 from repik.errors import InvalidArgumentError
 from repik.status import Status
@@ -27,7 +27,7 @@ def resolve_constraints(robot: Any, constraints: Iterable[Constraint] | Constrai
     :class:`JointLimits` (which then replaces them) or the robot has none."""
     if constraints is None:
         items: tuple[Any, ...] = ()
-    elif isinstance(constraints, Constraint):
+    elif is_constraint(constraints):
         items = (constraints,)
     else:
         try:
@@ -35,7 +35,7 @@ def resolve_constraints(robot: Any, constraints: Iterable[Constraint] | Constrai
         except TypeError:
             raise InvalidArgumentError("constraints", f"expected a list of constraints, got {constraints!r}") from None
     for c in items:
-        if not isinstance(c, Constraint):
+        if not is_constraint(c):
             raise InvalidArgumentError(
                 "constraints", f"expected constraint objects (JointLimits, SelfCollision, Obstacles), got {c!r}"
             )

@@ -123,6 +123,12 @@ class Constraint(Protocol):
     def check(self, path: ArrayLike) -> Violation: ...
 
 
+def is_constraint(obj: Any) -> bool:
+    """``isinstance(obj, Constraint)`` (a ``status`` and a callable ``check``), without the cost of a runtime
+    protocol check (tens of microseconds, paid on every check of a path)."""
+    return hasattr(obj, "status") and callable(getattr(obj, "check", None))
+
+
 def as_paths(path: ArrayLike, n: int, *, argument: str = "path") -> tuple[FloatArray, tuple[int, ...]]:
     """``(..., S, n)`` -> flat ``(B, S, n)`` float array and the batch shape (NaN rows allowed)."""
     try:
@@ -145,12 +151,12 @@ def check_all(constraints: Iterable[Constraint] | Constraint | None, path: Array
     of constraints that could not check are joined. With no constraint: every path is ok."""
     if constraints is None:
         items: Sequence[Constraint] = ()
-    elif isinstance(constraints, Constraint):
+    elif is_constraint(constraints):
         items = (constraints,)
     else:
         items = tuple(constraints)
     for c in items:
-        if not isinstance(c, Constraint):
+        if not is_constraint(c):
             raise InvalidArgumentError("constraints", f"expected constraint objects with check(path), got {c!r}")
     p = np.asarray(path, dtype=np.float64)
     if p.ndim < 2:

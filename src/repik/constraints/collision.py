@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import os
 from collections.abc import Sequence
+from functools import partial
 from typing import Any
 
 import numpy as np
@@ -70,23 +71,27 @@ def _coal_check(
     workspace: dict[str, Any],
 ) -> Any:
     """Per path of ``p`` ``(B, S, n)``: the sweep of the placements (shared between checks of the same path),
-    the volume and motion bounds, the exact distances of ``model``'s pairs where the bounds cannot decide.
+    the volume bounds (``bounds(sweep, need, out)``: those of the cells ``need`` into ``out``) and motion bounds,
+    the exact distances of ``model``'s pairs where the bounds cannot decide.
     ``pair_objects`` ``(P, 2)``: the robot objects of each pair (second column -1 for all: pairs with obstacles,
     which do not move). ``workspace``: the caller's, where the Pinocchio data of ``model`` is kept between calls."""
+    from repik.robots.sweep import VolumeBounds
+
     parts = []
     static = bool(np.all(pair_objects[:, 1] < 0))  # against obstacles, which do not move
     for b in range(p.shape[0]):
         finite = np.all(np.isfinite(p[b]), axis=-1)
-        whole = bool(finite.all())
-        q = p[b] if whole else np.where(finite[:, None], p[b], 0.0)
-        sweep = geometry.sweep(q)
-        lb = bounds(sweep) if whole else np.where(finite[:, None], bounds(sweep), np.inf)
+        if not finite.any():
+            parts.append(("ok", "", -1, float("nan"), None, float("nan"), float("nan")))
+            continue
+        sweep = geometry.sweep(p[b] if finite.all() else np.where(finite[:, None], p[b], 0.0))
+        lb = VolumeBounds(sweep, partial(bounds, sweep), pair_objects, finite)
 
         def motion(pairs: Any, sw: Any = sweep) -> FloatArray:
             a = pair_objects[pairs, 0]
             return sw.motion(a) if static else sw.pair_motion(a, pair_objects[pairs, 1])
 
-        exact = ExactDistances(geometry.arm, model, q, workspace.get("data"))
+        exact = ExactDistances(geometry.model, model, sweep.pinocchio_q, workspace.get("data"))
         workspace["data"] = exact.workspace
         parts.append(bounded_contact(lb, motion, exact, names, status, what))
     return _stack(parts)
@@ -156,11 +161,10 @@ class SelfCollision:
     def __repr__(self) -> str:
         return f"SelfCollision({self.robot!r}, mode={self.mode!r})"
 
-    def _bounds(self, sweep: Any) -> FloatArray:
+    def _bounds(self, sweep: Any, need: Any, out: FloatArray) -> None:
         from repik.robots.sweep import pair_lower_bounds
 
-        g = self.geometry
-        return pair_lower_bounds(sweep, g.sphere_radius, self._ia, self._ib)
+        pair_lower_bounds(sweep, self.geometry.sphere_radius, self._ia, self._ib, need, out)
 
     def check(self, path: ArrayLike) -> Violation:
         p, batch = as_paths(path, self.robot.n)
@@ -272,10 +276,10 @@ class Obstacles:
             self._frames = obstacle_frames(self._solids, self.geometry.world_base)
         return self._frames
 
-    def _bounds(self, sweep: Any) -> FloatArray:
+    def _bounds(self, sweep: Any, need: Any, out: FloatArray) -> None:
         from repik.robots.sweep import obstacle_lower_bounds
 
-        return obstacle_lower_bounds(sweep, self._obstacle_frames(), self._ig, self._io)
+        obstacle_lower_bounds(sweep, self._obstacle_frames(), self._ig, self._io, need, out)
 
     def check(self, path: ArrayLike) -> Violation:
         p, batch = as_paths(path, self.robot.n)

@@ -184,38 +184,31 @@ def _clip01(x):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
 
 
 @nb.njit(cache=True, inline="always")
-def _seg_sq(p1, q1, p2, q2, s, t):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
-    sq = 0.0
-    for i in range(3):
-        x = (p1[i] - p2[i]) + s * (q1[i] - p1[i]) - t * (q2[i] - p2[i])
-        sq += x * x
-    return sq
+def _sq(w0, w1, w2, u0, u1, u2, v0, v1, v2, s, t):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
+    x, y, z = w0 + s * u0 - t * v0, w1 + s * u1 - t * v1, w2 + s * u2 - t * v2
+    return x * x + y * y + z * z
 
 
-@nb.njit(cache=True, inline="always")
-def seg_seg(p1, q1, p2, q2):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
-    """Distance between the segments ``p1``–``q1`` and ``p2``–``q2`` (3-vectors): the clamped minimiser of the
-    squared distance over the unit square of the two parameters (the first from the free minimiser, clamped;
-    the second from it, clamped; the first again from the second), a point for a segment handled apart. For
-    nearly parallel segments (angle below about 1e-3 rad), where that minimiser is ill-conditioned, the four
+@nb.njit(cache=True)
+def seg_dist(w0, w1, w2, u0, u1, u2, v0, v1, v2):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
+    """Distance between the segments ``p1 + s u`` and ``p2 + t v`` (``s, t`` in [0, 1]), ``w = p1 - p2``, all
+    as scalars (what compiled loops over many segments call: no array is made or passed): the clamped minimiser
+    of the squared distance over the unit square of the two parameters (the first from the free minimiser,
+    clamped; the second from it, clamped; the first again from the second), a point for a segment handled apart.
+    For nearly parallel segments (angle below about 1e-3 rad), where that minimiser is ill-conditioned, the four
     end points' nearest points on the other segment are candidates too: for parallel segments one of them is
     the minimum."""
-    a = e = b = c = f = 0.0
-    for i in range(3):
-        d1 = q1[i] - p1[i]
-        d2 = q2[i] - p2[i]
-        w = p1[i] - p2[i]
-        a += d1 * d1
-        e += d2 * d2
-        b += d1 * d2
-        c += d1 * w
-        f += d2 * w
+    a = u0 * u0 + u1 * u1 + u2 * u2
+    e = v0 * v0 + v1 * v1 + v2 * v2
+    b = u0 * v0 + u1 * v1 + u2 * v2
+    c = u0 * w0 + u1 * w1 + u2 * w2
+    f = v0 * w0 + v1 * w1 + v2 * w2
     if a <= 0.0 and e <= 0.0:
-        return math.sqrt(_seg_sq(p1, q1, p2, q2, 0.0, 0.0))
+        return math.sqrt(_sq(w0, w1, w2, u0, u1, u2, v0, v1, v2, 0.0, 0.0))
     if a <= 0.0:
-        return math.sqrt(_seg_sq(p1, q1, p2, q2, 0.0, _clip01(f / e)))
+        return math.sqrt(_sq(w0, w1, w2, u0, u1, u2, v0, v1, v2, 0.0, _clip01(f / e)))
     if e <= 0.0:
-        return math.sqrt(_seg_sq(p1, q1, p2, q2, _clip01(-c / a), 0.0))
+        return math.sqrt(_sq(w0, w1, w2, u0, u1, u2, v0, v1, v2, _clip01(-c / a), 0.0))
     denom = a * e - b * b
     s = _clip01((b * f - c * e) / denom) if denom > 0.0 else 0.0
     t = (b * s + f) / e
@@ -223,13 +216,23 @@ def seg_seg(p1, q1, p2, q2):  # type: ignore[no-untyped-def]  # pragma: no cover
         t, s = 0.0, _clip01(-c / a)
     elif t > 1.0:
         t, s = 1.0, _clip01((b - c) / a)
-    best = _seg_sq(p1, q1, p2, q2, s, t)
+    best = _sq(w0, w1, w2, u0, u1, u2, v0, v1, v2, s, t)
     if denom <= 1e-6 * a * e:  # nearly parallel: the end points' nearest points too
-        best = min(best, _seg_sq(p1, q1, p2, q2, 0.0, _clip01(f / e)))
-        best = min(best, _seg_sq(p1, q1, p2, q2, 1.0, _clip01((b + f) / e)))
-        best = min(best, _seg_sq(p1, q1, p2, q2, _clip01(-c / a), 0.0))
-        best = min(best, _seg_sq(p1, q1, p2, q2, _clip01((b - c) / a), 1.0))
+        best = min(best, _sq(w0, w1, w2, u0, u1, u2, v0, v1, v2, 0.0, _clip01(f / e)))
+        best = min(best, _sq(w0, w1, w2, u0, u1, u2, v0, v1, v2, 1.0, _clip01((b + f) / e)))
+        best = min(best, _sq(w0, w1, w2, u0, u1, u2, v0, v1, v2, _clip01(-c / a), 0.0))
+        best = min(best, _sq(w0, w1, w2, u0, u1, u2, v0, v1, v2, _clip01((b - c) / a), 1.0))
     return math.sqrt(best)
+
+
+@nb.njit(cache=True, inline="always")
+def seg_seg(p1, q1, p2, q2):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
+    """Distance between the segments ``p1``–``q1`` and ``p2``–``q2`` (3-vectors; :func:`seg_dist`)."""
+    return seg_dist(
+        p1[0] - p2[0], p1[1] - p2[1], p1[2] - p2[2],
+        q1[0] - p1[0], q1[1] - p1[1], q1[2] - p1[2],
+        q2[0] - p2[0], q2[1] - p2[1], q2[2] - p2[2],
+    )  # fmt: skip
 
 
 @nb.njit(cache=True, inline="always")

@@ -201,6 +201,14 @@ class CollisionGeometry:
 
         return kinematic_tree(self)
 
+    @cached_property
+    def sweep_layout(self) -> tuple[Any, ...]:
+        """The objects' joints, bounding points and capsules as a sweep places them
+        (:func:`repik.robots.sweep.sweep_layout`)."""
+        from repik.robots.sweep import sweep_layout
+
+        return sweep_layout(self)
+
     def sweep(self, q: FloatArray) -> Any:
         """The :class:`~repik.robots.sweep.JointSweep` of the configurations ``q`` ``(S, n)`` (finite rows),
         kept for the next call with the same ``q`` (the self-collision and obstacle checks of one path share it)."""

@@ -16,6 +16,7 @@ does.
 from __future__ import annotations
 
 import math
+from functools import cached_property
 from typing import Any
 
 import numba as nb
@@ -24,10 +25,11 @@ from numpy.typing import NDArray
 
 import repik._kernel_cache  # noqa: F401  (chooses numba's cache folder before any kernel is defined)
 from repik._kernel_cache import compiled_call
-from repik.robots.capsules import seg_box, seg_seg
+from repik.robots.capsules import seg_box, seg_dist
 
 __all__ = [
     "JointSweep",
+    "VolumeBounds",
     "capsule_distances",
     "capsule_obstacle_distances",
     "obstacle_frames",
@@ -46,8 +48,22 @@ ROUNDING = 1e-7
 #: the exact segment-to-box distance (still a lower bound, cheaper to compute)
 BOX_EXACT_BELOW = 0.1
 
+#: every how many samples a check's volume bounds are computed for every pair (:class:`VolumeBounds`)
+COARSE = 8
+
 #: joint kinds of the tree kernel
 FIXED, REVOLUTE, PRISMATIC = 0, 1, 2
+
+
+def sweep_layout(geometry: Any) -> tuple[NDArray[np.int64], FloatArray, tuple[FloatArray, FloatArray, FloatArray]]:
+    """What a :class:`JointSweep` places along a path, in the frames of the joints that carry them: each robot
+    object's joint, its bounding sphere's centre and capsule ends as points ``(G, 3, 3)``, the capsules
+    ``(a, b, radius)``."""
+    gm = geometry.geometry_model
+    joint = np.array([int(o.parentJoint) for o in gm.geometryObjects[: geometry.robot_objects]], dtype=np.int64)
+    centre = np.einsum("gij,gj->gi", geometry.local_R, geometry.sphere_centre) + geometry.local_p
+    a, b, radii = geometry.capsules
+    return joint, np.ascontiguousarray(np.stack([centre, a, b], axis=1)), (a, b, radii)
 
 
 def kinematic_tree(geometry: Any) -> tuple[Any, ...]:
@@ -82,7 +98,7 @@ def kinematic_tree(geometry: Any) -> tuple[Any, ...]:
     return parents, MR, Mp, kind, axis, col
 
 
-@nb.njit(cache=True, parallel=True)
+@nb.njit(cache=True)
 def _tree_fk(parents, MR, Mp, kind, axis, col, q, obj_joint, obj_points):  # type: ignore[no-untyped-def]  # pragma: no cover
     """World rotations ``(S, J, 3, 3)``, positions ``(S, J, 3)`` of the joints along ``q`` ``(S, n)``, and the
     world positions ``(K, S, G, 3)`` of points ``obj_points`` ``(G, K, 3)`` fixed in the frames ``obj_joint``."""
@@ -91,9 +107,9 @@ def _tree_fk(parents, MR, Mp, kind, axis, col, q, obj_joint, obj_points):  # typ
     p = np.empty((S, J, 3))
     G, K = obj_points.shape[0], obj_points.shape[1]
     pts = np.empty((K, S, G, 3))
-    for s in nb.prange(S):
-        T = np.empty((3, 3))
-        Rot = np.empty((3, 3))
+    T = np.empty((3, 3))
+    Rot = np.empty((3, 3))
+    for s in range(S):
         for i in range(3):
             p[s, 0, i] = 0.0
             for c in range(3):
@@ -142,27 +158,40 @@ class JointSweep:
     samples (:attr:`motion`)."""
 
     def __init__(self, geometry: Any, q: FloatArray) -> None:
-        gm = geometry.geometry_model
-        self.joint = np.array(
-            [int(o.parentJoint) for o in gm.geometryObjects[: geometry.robot_objects]], dtype=np.int64
-        )
-        centre = np.einsum("gij,gj->gi", geometry.local_R, geometry.sphere_centre) + geometry.local_p
-        a, b, self.capsule_radii = geometry.capsules
-        self._local = (a, b, self.capsule_radii)
-        points = np.ascontiguousarray(np.stack([centre, a, b], axis=1))  # (G, 3, 3) in the joints' frames
+        self.joint, points, self._local = geometry.sweep_layout
+        self.capsule_radii = self._local[2]
         q = np.ascontiguousarray(q, dtype=np.float64)
+        self._arm, self.q = geometry.arm, q
         self.R, self.p, pts = compiled_call(_tree_fk, *geometry.tree, q, self.joint, points)
         self.centres = pts[0]
         #: world end points ``(S, G, 3)`` of the objects' capsules
         self.capsule_ends = (pts[1], pts[2])
 
+    @cached_property
+    def pinocchio_q(self) -> FloatArray:
+        """The configurations as Pinocchio's model takes them ``(S, nq)`` (for the exact queries of the checks
+        that share this sweep)."""
+        return self._arm.to_pinocchio(self.q)
+
+    @cached_property
+    def world_motion(self) -> FloatArray:
+        """Bounds ``(S - 1, G)`` on how far any point of each object moves in the world from one sample to the
+        next."""
+        A, B = self.capsule_ends
+        return compiled_call(_world_motion, self.R, A, B, self.joint, self.capsule_radii)
+
+    @cached_property
+    def world_travel(self) -> FloatArray:
+        """The cumulative bound ``(S, G)`` on how far each object has moved in the world along the path since
+        its first sample (the sum of :attr:`world_motion` over the steps)."""
+        out = np.zeros((self.q.shape[0], self.capsule_radii.shape[0]))
+        np.cumsum(self.world_motion, axis=0, out=out[1:])
+        return out
+
     def motion(self, objects: Any) -> FloatArray:
         """Bounds ``(S - 1, len(objects))`` on how far any point of each of ``objects`` moves from one sample to
         the next (in the world)."""
-        eye = np.ascontiguousarray(np.broadcast_to(np.eye(3), (self.R.shape[0], 3, 3)))
-        zero = np.zeros((self.R.shape[0], 3))
-        objects = np.asarray(objects, dtype=np.int64)
-        return compiled_call(_motion, self.R, self.p, self.joint, *self._local, eye, zero, objects)
+        return self.world_motion[:, np.asarray(objects, dtype=np.intp)]
 
     def pair_motion(self, ia: Any, ib: Any) -> FloatArray:
         """Bounds ``(S - 1, P)`` on how much the distance of each object pair ``(ia[k], ib[k])`` can change from
@@ -174,120 +203,119 @@ class JointSweep:
 
 
 @nb.njit(cache=True)
-def _motion_between(RA, pA, RB, pB, a, b, r):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
-    """Bounds ``(S - 1,)`` on the displacement of the capsule (ends ``a``, ``b`` and radius ``r`` in frame A)
-    seen from frame B, between consecutive samples of the frames ``RA``, ``pA``, ``RB``, ``pB`` ``(S, 3, 3)``,
-    ``(S, 3)``: the ends' displacement plus the radius times the spectral norm of the change of the relative
+def _world_motion(R, A, B, joint, rc):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
+    """Bounds ``(S - 1, G)`` on the displacement in the world of the capsules (world ends ``A``, ``B`` ``(S, G,
+    3)``, radii ``rc``) carried by the joints ``joint`` (placements ``R`` ``(S, J, 3, 3)``) between consecutive
+    samples: the ends' displacement plus the radius times the spectral norm of the change of the joint's
     rotation, ``2 sin(theta / 2)``."""
-    S = RA.shape[0]
-    ea = np.empty((S, 3))
-    eb = np.empty((S, 3))
-    Q = np.empty((S, 3, 3))
-    for s in range(S):
-        for i in range(3):
-            xa = 0.0
-            for c in range(3):
-                xa += RB[s, c, i] * (pA[s, c] - pB[s, c])
-            ea[s, i] = eb[s, i] = xa
-            for c in range(3):
-                acc = 0.0
-                for k in range(3):
-                    acc += RB[s, k, i] * RA[s, k, c]
-                Q[s, i, c] = acc
-        for i in range(3):
-            sa = sb = 0.0
-            for c in range(3):
-                sa += Q[s, i, c] * a[c]
-                sb += Q[s, i, c] * b[c]
-            ea[s, i] += sa
-            eb[s, i] += sb
-    out = np.empty(S - 1)
+    S, J, G = A.shape[0], R.shape[1], A.shape[1]
+    out = np.empty((max(S - 1, 0), G))
+    chord = np.empty(J)
     for s in range(S - 1):
-        da = db = 0.0
-        tr = 0.0
-        for i in range(3):
-            da += (ea[s + 1, i] - ea[s, i]) ** 2
-            db += (eb[s + 1, i] - eb[s, i]) ** 2
-            for c in range(3):
-                tr += Q[s, c, i] * Q[s + 1, c, i]
-        # the angle of Q_s^T Q_{s+1}: cos(theta) = (tr - 1) / 2, and 2 sin(theta / 2) = sqrt(2 - 2 cos(theta))
-        chord = math.sqrt(max(3.0 - tr, 0.0))
-        out[s] = math.sqrt(max(da, db)) + r * chord
-    return out
-
-
-@nb.njit(cache=True)
-def _motion(R, p, joint, A, B, rc, eye, zero, objects):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
-    S, G = R.shape[0], objects.shape[0]
-    out = np.empty((S - 1, G))
-    for i in range(G):
-        g = objects[i]
-        out[:, i] = _motion_between(R[:, joint[g]], p[:, joint[g]], eye, zero, A[g], B[g], rc[g])
+        for j in range(J):
+            tr = 0.0
+            for i in range(3):
+                for c in range(3):
+                    tr += R[s, j, i, c] * R[s + 1, j, i, c]
+            # the angle of R_s^T R_{s+1}: cos(theta) = (tr - 1) / 2, and 2 sin(theta / 2) = sqrt(2 - 2 cos(theta))
+            chord[j] = math.sqrt(max(3.0 - tr, 0.0))
+        for g in range(G):
+            da = db = 0.0
+            for i in range(3):
+                da += (A[s + 1, g, i] - A[s, g, i]) ** 2
+                db += (B[s + 1, g, i] - B[s, g, i]) ** 2
+            out[s, g] = math.sqrt(max(da, db)) + rc[g] * chord[joint[g]]
     return out
 
 
 @nb.njit(cache=True)
 def _pair_motion(R, p, joint, A, B, rc, ia, ib):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
+    """:meth:`JointSweep.pair_motion`: the relative placement ``Q``, ``t`` of object ``g``'s joint frame in
+    object ``h``'s once a sample, the ends of ``g``'s capsule seen from ``h`` (``Q x + t``) and of ``h``'s seen
+    from ``g`` (``Q^T (x - t)``); both ways round turn by the same angle."""
     S, P = R.shape[0], ia.shape[0]
     out = np.empty((S - 1, P))
+    Q = np.empty((2, 3, 3))
+    t = np.empty(3)
+    e = np.empty((2, 4, 3))  # g's ends seen from h, h's ends seen from g; this sample and the one before
     for k in range(P):
         g, h = ia[k], ib[k]
-        Rg, pg, Rh, ph = R[:, joint[g]], p[:, joint[g]], R[:, joint[h]], p[:, joint[h]]
-        one = _motion_between(Rg, pg, Rh, ph, A[g], B[g], rc[g])
-        other = _motion_between(Rh, ph, Rg, pg, A[h], B[h], rc[h])
-        for s in range(S - 1):
-            out[s, k] = min(one[s], other[s])
+        jg, jh = joint[g], joint[h]
+        for s in range(S):
+            cur = s % 2
+            for i in range(3):
+                ti = 0.0
+                for c in range(3):
+                    Q[cur, i, c] = (
+                        R[s, jh, 0, i] * R[s, jg, 0, c]
+                        + R[s, jh, 1, i] * R[s, jg, 1, c]
+                        + R[s, jh, 2, i] * R[s, jg, 2, c]
+                    )
+                    ti += R[s, jh, c, i] * (p[s, jg, c] - p[s, jh, c])
+                t[i] = ti
+            for i in range(3):
+                e[cur, 0, i] = t[i] + Q[cur, i, 0] * A[g, 0] + Q[cur, i, 1] * A[g, 1] + Q[cur, i, 2] * A[g, 2]
+                e[cur, 1, i] = t[i] + Q[cur, i, 0] * B[g, 0] + Q[cur, i, 1] * B[g, 1] + Q[cur, i, 2] * B[g, 2]
+                e[cur, 2, i] = (
+                    Q[cur, 0, i] * (A[h, 0] - t[0]) + Q[cur, 1, i] * (A[h, 1] - t[1]) + Q[cur, 2, i] * (A[h, 2] - t[2])
+                )
+                e[cur, 3, i] = (
+                    Q[cur, 0, i] * (B[h, 0] - t[0]) + Q[cur, 1, i] * (B[h, 1] - t[1]) + Q[cur, 2, i] * (B[h, 2] - t[2])
+                )
+            if s == 0:
+                continue
+            prev = 1 - cur
+            d0 = d1 = d2 = d3 = tr = 0.0
+            for i in range(3):
+                d0 += (e[cur, 0, i] - e[prev, 0, i]) ** 2
+                d1 += (e[cur, 1, i] - e[prev, 1, i]) ** 2
+                d2 += (e[cur, 2, i] - e[prev, 2, i]) ** 2
+                d3 += (e[cur, 3, i] - e[prev, 3, i]) ** 2
+                for c in range(3):
+                    tr += Q[prev, c, i] * Q[cur, c, i]
+            chord = math.sqrt(max(3.0 - tr, 0.0))
+            out[s - 1, k] = min(math.sqrt(max(d0, d1)) + rc[g] * chord, math.sqrt(max(d2, d3)) + rc[h] * chord)
     return out
 
 
-@nb.njit(cache=True, parallel=True)
-def _pair_bounds(C, rs, A, B, rc, ia, ib, spheres):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
+@nb.njit(cache=True)
+def _pair_bounds(C, rs, A, B, rc, ia, ib, spheres, need, out, shift):  # type: ignore[no-untyped-def]  # pragma: no cover
+    """Into ``out`` ``(S, P)``, where ``need``: the distance between the capsules of the pairs ``(ia, ib)`` (with
+    ``spheres``, the larger of it and the distance between their bounding spheres), less ``shift``; the larger of
+    that and what ``out`` holds. (Serial, and scalar: a check asks for a few thousand cells, less than it costs
+    to wake threads.)"""
     S, P = C.shape[0], ia.shape[0]
-    out = np.empty((S, P))
-    for s in nb.prange(S):
+    for s in range(S):
         for k in range(P):
+            if not need[s, k]:
+                continue
             g, h = ia[k], ib[k]
-            d = seg_seg(A[s, g], B[s, g], A[s, h], B[s, h]) - rc[g] - rc[h]
+            d = seg_dist(
+                A[s, g, 0] - A[s, h, 0], A[s, g, 1] - A[s, h, 1], A[s, g, 2] - A[s, h, 2],
+                B[s, g, 0] - A[s, g, 0], B[s, g, 1] - A[s, g, 1], B[s, g, 2] - A[s, g, 2],
+                B[s, h, 0] - A[s, h, 0], B[s, h, 1] - A[s, h, 1], B[s, h, 2] - A[s, h, 2],
+            ) - rc[g] - rc[h]  # fmt: skip
             if spheres:
-                sq = 0.0
-                for i in range(3):
-                    x = C[s, g, i] - C[s, h, i]
-                    sq += x * x
-                d = max(d, math.sqrt(sq) - rs[g] - rs[h])
-            out[s, k] = d
+                x, y, z = C[s, g, 0] - C[s, h, 0], C[s, g, 1] - C[s, h, 1], C[s, g, 2] - C[s, h, 2]
+                d = max(d, math.sqrt(x * x + y * y + z * z) - rs[g] - rs[h])
+            out[s, k] = max(out[s, k], d - shift)
     return out
 
 
-def pair_lower_bounds(sweep: JointSweep, radii: FloatArray, ia: Any, ib: Any) -> FloatArray:
-    """Lower bounds ``(S, P)`` on the distances of the object pairs ``(ia[k], ib[k])`` along ``sweep``: the larger
-    of the sphere bound (sphere radii ``radii``) and the capsule bound."""
-    a, b = sweep.capsule_ends
-    ia, ib = np.asarray(ia, dtype=np.int64), np.asarray(ib, dtype=np.int64)
-    out = compiled_call(_pair_bounds, sweep.centres, radii, a, b, sweep.capsule_radii, ia, ib, True)
-    return out - ROUNDING
-
-
-def capsule_distances(sweep: JointSweep, ia: Any, ib: Any) -> FloatArray:
-    """Signed distances ``(S, P)`` between the capsules of the object pairs ``(ia[k], ib[k])`` along ``sweep``
-    (exact for capsules, penetrations included: the distance of the segments less both radii)."""
-    a, b = sweep.capsule_ends
-    ia, ib = np.asarray(ia, dtype=np.int64), np.asarray(ib, dtype=np.int64)
-    return compiled_call(_pair_bounds, sweep.centres, sweep.capsule_radii, a, b, sweep.capsule_radii, ia, ib, False)
-
-
-@nb.njit(cache=True, parallel=True)
-def _obstacle_bounds(A, B, rc, ig, io, exact_below, kind, M, m0, u, v, radius):  # type: ignore[no-untyped-def]  # pragma: no cover
+@nb.njit(cache=True)
+def _obstacle_bounds(A, B, rc, ig, io, need, out, shift, exact_below, kind, M, m0, u, v, radius):  # type: ignore[no-untyped-def]  # pragma: no cover
     """Capsules (world ends ``A``, ``B`` ``(S, G, 3)``, radii ``rc``) of the objects ``ig`` ``(P,)`` against the
     obstacles ``io`` ``(P,)``, obstacle ``o`` of ``kind[o]`` (0 sphere: centre ``u[o]``; 1 box: half extents
     ``u[o]``; 2 capsule: segment ``u[o]``–``v[o]``) of radius ``radius[o]``, in whose frame a world point ``x``
-    is at ``M[o] x + m0[o]``; against a box, the exact segment distance only below ``exact_below``."""
+    is at ``M[o] x + m0[o]``; against a box, the exact segment distance only below ``exact_below``. Into ``out``
+    where ``need``, less ``shift`` (the larger of that and what ``out`` holds)."""
     S, P = A.shape[0], ig.shape[0]
-    out = np.empty((S, P))
-    for s in nb.prange(S):
-        a = np.empty(3)
-        b = np.empty(3)
-        knots, d3 = np.empty(8), np.empty(3)
+    a, b, h = np.empty(3), np.empty(3), np.empty(3)
+    knots, d3 = np.empty(8), np.empty(3)
+    for s in range(S):
         for k in range(P):
+            if not need[s, k]:
+                continue
             g, o = ig[k], io[k]
             for i in range(3):
                 a[i] = m0[o, i] + M[o, i, 0] * A[s, g, 0] + M[o, i, 1] * A[s, g, 1] + M[o, i, 2] * A[s, g, 2]
@@ -303,11 +331,45 @@ def _obstacle_bounds(A, B, rc, ig, io, exact_below, kind, M, m0, u, v, radius): 
                     half += (b[i] - a[i]) ** 2
                 d = math.sqrt(sq) - 0.5 * math.sqrt(half)
                 if d < exact_below:
-                    d = seg_box(a, b, u[o], knots, d3)
+                    h[0], h[1], h[2] = u[o, 0], u[o, 1], u[o, 2]
+                    d = seg_box(a, b, h, knots, d3)
             else:  # a sphere is a capsule of zero length
-                d = seg_seg(a, b, u[o], v[o])
-            out[s, k] = d - radius[o] - rc[g]
+                d = seg_dist(
+                    a[0] - u[o, 0], a[1] - u[o, 1], a[2] - u[o, 2],
+                    b[0] - a[0], b[1] - a[1], b[2] - a[2],
+                    v[o, 0] - u[o, 0], v[o, 1] - u[o, 1], v[o, 2] - u[o, 2],
+                )  # fmt: skip
+            out[s, k] = max(out[s, k], d - radius[o] - rc[g] - shift)
     return out
+
+
+def _every_cell(sweep: JointSweep, pairs: NDArray[Any]) -> tuple[NDArray[np.bool_], FloatArray]:
+    shape = (sweep.q.shape[0], len(pairs))
+    return np.ones(shape, dtype=np.bool_), np.full(shape, -np.inf)
+
+
+def pair_lower_bounds(
+    sweep: JointSweep, radii: FloatArray, ia: Any, ib: Any, need: Any = None, out: Any = None
+) -> FloatArray:
+    """Lower bounds ``(S, P)`` on the distances of the object pairs ``(ia[k], ib[k])`` along ``sweep``: the larger
+    of the sphere bound (sphere radii ``radii``) and the capsule bound; only the cells ``need`` ``(S, P)`` (all by
+    default), into ``out`` (where the larger of the two is kept)."""
+    a, b = sweep.capsule_ends
+    ia, ib = np.asarray(ia, dtype=np.int64), np.asarray(ib, dtype=np.int64)
+    if need is None:
+        need, out = _every_cell(sweep, ia)
+    args = (sweep.centres, radii, a, b, sweep.capsule_radii, ia, ib, True, need, out, ROUNDING)
+    return compiled_call(_pair_bounds, *args)
+
+
+def capsule_distances(sweep: JointSweep, ia: Any, ib: Any) -> FloatArray:
+    """Signed distances ``(S, P)`` between the capsules of the object pairs ``(ia[k], ib[k])`` along ``sweep``
+    (exact for capsules, penetrations included: the distance of the segments less both radii)."""
+    a, b = sweep.capsule_ends
+    ia, ib = np.asarray(ia, dtype=np.int64), np.asarray(ib, dtype=np.int64)
+    need, out = _every_cell(sweep, ia)
+    radii = sweep.capsule_radii
+    return compiled_call(_pair_bounds, sweep.centres, radii, a, b, radii, ia, ib, False, need, out, 0.0)
 
 
 def obstacle_frames(obstacles: Any, world: tuple[FloatArray, FloatArray]) -> tuple[Any, ...]:
@@ -334,13 +396,18 @@ def obstacle_frames(obstacles: Any, world: tuple[FloatArray, FloatArray]) -> tup
     return kind, M, m0, u, v, radius
 
 
-def obstacle_lower_bounds(sweep: JointSweep, frames: tuple[Any, ...], ig: Any, io: Any) -> FloatArray:
+def obstacle_lower_bounds(
+    sweep: JointSweep, frames: tuple[Any, ...], ig: Any, io: Any, need: Any = None, out: Any = None
+) -> FloatArray:
     """Lower bounds ``(S, P)`` on the distances between the objects ``ig`` ``(P,)`` of ``sweep`` (their
-    capsules) and the obstacles ``io`` ``(P,)`` of ``frames`` (:func:`obstacle_frames`)."""
+    capsules) and the obstacles ``io`` ``(P,)`` of ``frames`` (:func:`obstacle_frames`); only the cells ``need``
+    (all by default), into ``out`` (where the larger of the two is kept)."""
     A, B = sweep.capsule_ends
     ig, io = np.asarray(ig, dtype=np.int64), np.asarray(io, dtype=np.int64)
-    args = (A, B, sweep.capsule_radii, ig, io, BOX_EXACT_BELOW, *frames)
-    return compiled_call(_obstacle_bounds, *args) - ROUNDING
+    if need is None:
+        need, out = _every_cell(sweep, ig)
+    args = (A, B, sweep.capsule_radii, ig, io, need, out, ROUNDING, BOX_EXACT_BELOW, *frames)
+    return compiled_call(_obstacle_bounds, *args)
 
 
 def capsule_obstacle_distances(sweep: JointSweep, frames: tuple[Any, ...], ig: Any, io: Any) -> FloatArray:
@@ -349,4 +416,66 @@ def capsule_obstacle_distances(sweep: JointSweep, frames: tuple[Any, ...], ig: A
     box: at least that deep), by the overlap of the radii against a sphere or capsule."""
     A, B = sweep.capsule_ends
     ig, io = np.asarray(ig, dtype=np.int64), np.asarray(io, dtype=np.int64)
-    return compiled_call(_obstacle_bounds, A, B, sweep.capsule_radii, ig, io, np.inf, *frames)
+    need, out = _every_cell(sweep, ig)
+    return compiled_call(_obstacle_bounds, A, B, sweep.capsule_radii, ig, io, need, out, 0.0, np.inf, *frames)
+
+
+@nb.njit(cache=True)
+def _between(lb, rows, travel, ia, ib):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
+    """Into ``lb`` ``(S, P)`` between the sorted ``rows`` where it is known: the larger of the bounds of the two
+    rows around, less how far the pair's objects ``(ia, ib)`` (``ib < 0``: an obstacle, which does not move)
+    can have moved since (or until) then, from their cumulative world ``travel`` ``(S, G)``."""
+    P = lb.shape[1]
+    for r in range(rows.shape[0] - 1):
+        k0, k1 = rows[r], rows[r + 1]
+        for j in range(P):
+            g, h = ia[j], ib[j]
+            t0, t1 = travel[k0, g], travel[k1, g]
+            if h >= 0:
+                t0 += travel[k0, h]
+                t1 += travel[k1, h]
+            for k in range(k0 + 1, k1):
+                t = travel[k, g] + (travel[k, h] if h >= 0 else 0.0)
+                lb[k, j] = max(lb[k0, j] - (t - t0), lb[k1, j] - (t1 - t))
+
+
+@nb.njit(cache=True)
+def _needing(lb, done, level):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
+    """The cells not ``done`` whose bound is below ``level`` or not positive; they are marked done."""
+    S, P = lb.shape
+    need = np.zeros((S, P), dtype=np.bool_)
+    for k in range(S):
+        for j in range(P):
+            if not done[k, j] and (lb[k, j] < level or lb[k, j] <= 0.0):
+                need[k, j] = done[k, j] = True
+    return need
+
+
+class VolumeBounds:
+    """Lower bounds :attr:`lb` ``(S, P)`` on the distances of a check's pairs along one sweep, computed where they
+    matter: the volume bounds of every pair on every :data:`COARSE`-th sample (and the last); between those,
+    the bounds that follow from how far the objects can move in the world (a distance changes by no more
+    than the two bodies move), and the volume bound itself wherever :meth:`refine` asks for it.
+
+    ``fill(need, out)``: the volume bounds of the cells ``need`` ``(S, P)`` into ``out`` (the larger of the two
+    kept); ``objects`` ``(P, 2)``: the sweep's objects of each pair (second column ``-1``: an obstacle);
+    ``exists`` ``(S,)``: the samples of the path (the others get ``inf``)."""
+
+    def __init__(self, sweep: JointSweep, fill: Any, objects: NDArray[np.intp], exists: NDArray[np.bool_]) -> None:
+        S, P = exists.shape[0], objects.shape[0]
+        self._fill = fill
+        #: the samples where every pair's volume bound is computed
+        self.rows = np.unique(np.r_[np.arange(0, S, COARSE), S - 1]).astype(np.intp)
+        self._done = np.zeros((S, P), dtype=np.bool_)
+        self._done[self.rows] = True
+        self.lb = np.full((S, P), -np.inf)
+        fill(self._done, self.lb)
+        ia = np.ascontiguousarray(objects[:, 0], dtype=np.int64)
+        ib = np.ascontiguousarray(objects[:, 1], dtype=np.int64)
+        compiled_call(_between, self.lb, self.rows, sweep.world_travel, ia, ib)
+        self._done[~exists] = True
+        self.lb[~exists] = np.inf
+
+    def refine(self, level: float) -> None:
+        """The volume bounds of every cell whose bound is below ``level`` or not positive (once a cell)."""
+        self._fill(compiled_call(_needing, self.lb, self._done, level), self.lb)

@@ -20,6 +20,7 @@ Task coordinates (``axes``), all expressed in the base frame:
 from __future__ import annotations
 
 import os
+from functools import cached_property
 from pathlib import Path
 from typing import Any, Literal
 
@@ -49,6 +50,7 @@ from repik.robots.urdf_model import (
 __all__ = ["UrdfArm", "packaged_urdf", "packaged_urdfs", "parse_axes"]
 
 FloatArray = NDArray[np.float64]
+IndexArray = NDArray[np.intp]
 
 _ROTATION_FLAT_NAMES = tuple(f"r{i}{j}" for i in range(1, 4) for j in range(1, 4))
 
@@ -457,19 +459,34 @@ class UrdfArm:
     def to_pinocchio(self, q: ArrayLike) -> FloatArray:
         """Pinocchio configurations ``(..., model.nq)`` for ``q`` ``(..., n)``: chain joints set (a continuous
         joint as ``(cos, sin)``), every other joint at its neutral value."""
+        q = self._q(q)
+        neutral, plain, columns, cos_sin, turns = self._pinocchio_layout
+        out = np.empty(q.shape[:-1] + (neutral.shape[0],))
+        out[...] = neutral
+        out[..., plain] = q[..., columns]
+        if turns.size:
+            out[..., cos_sin] = np.cos(q[..., turns])
+            out[..., cos_sin + 1] = np.sin(q[..., turns])
+        return out
+
+    @cached_property
+    def _pinocchio_layout(self) -> tuple[FloatArray, IndexArray, IndexArray, IndexArray, IndexArray]:
+        """Where :meth:`to_pinocchio` puts each joint: the neutral configuration, the indices of one-value joints
+        in Pinocchio's ``q`` and their columns of ``q``, the first indices of the ``(cos, sin)`` joints and
+        their columns."""
         import pinocchio as pin
 
-        q = self._q(q)
-        out = np.broadcast_to(np.asarray(pin.neutral(self.model), dtype=np.float64), q.shape[:-1] + (self.model.nq,))
-        out = out.copy()
+        plain, columns, cos_sin, turns = [], [], [], []
         for i, j in enumerate(self._chain):
             jm = self.model.joints[j]
             if jm.nq == 2:
-                out[..., jm.idx_q] = np.cos(q[..., i])
-                out[..., jm.idx_q + 1] = np.sin(q[..., i])
+                cos_sin.append(jm.idx_q)
+                turns.append(i)
             else:
-                out[..., jm.idx_q] = q[..., i]
-        return out
+                plain.append(jm.idx_q)
+                columns.append(i)
+        neutral = np.asarray(pin.neutral(self.model), dtype=np.float64).copy()
+        return neutral, *(np.array(x, dtype=np.intp) for x in (plain, columns, cos_sin, turns))  # type: ignore[return-value]
 
     @property
     def pinocchio_joint_ids(self) -> tuple[int, ...]:
