@@ -31,6 +31,7 @@ queries a small fraction of the cells.
 
 from __future__ import annotations
 
+import math
 from typing import Any
 
 import numba as nb
@@ -44,8 +45,11 @@ __all__ = ["ExactDistances", "bounded_contact", "first_contact"]
 
 FloatArray = NDArray[np.float64]
 
+#: subtracted from every separation bound, for rounding (metres)
+SEPARATION_ROUNDING = 1e-7
+
 #: sample strides of the clearance search's rounds (the last one queries every remaining candidate)
-STRIDES = (32, 8, 2, 1)
+STRIDES = (16, 4, 1)
 
 
 def first_contact(dist: FloatArray, names: list[tuple[str, str]], status: str, what: str) -> tuple[NDArray[Any], ...]:
@@ -86,14 +90,24 @@ class ExactDistances:
     ``workspace``: the ``(data, geometry_data)`` of an earlier instance on the same models, reused."""
 
     def __init__(
-        self, model: Any, geometry_model: Any, q: FloatArray, workspace: tuple[Any, Any] | None = None
+        self,
+        model: Any,
+        geometry_model: Any,
+        q: FloatArray,
+        workspace: tuple[Any, Any] | None = None,
+        *,
+        normals: bool = False,
     ) -> None:
         self.model = model
         self.geometry_model = geometry_model
         self.workspace = workspace or (model.createData(), geometry_model.createData())
         self.data, self.geometry_data = self.workspace
         self.q = q
-        self.values = np.full((q.shape[0], len(geometry_model.collisionPairs)), np.nan)
+        shape = (q.shape[0], len(geometry_model.collisionPairs))
+        self.values = np.full(shape, np.nan)
+        #: with ``normals``: the direction ``(S, P, 3)`` (world) coal found from each pair's first body to its
+        #: second, where a distance was computed (where :attr:`values` is not NaN; undefined elsewhere)
+        self.normals = np.empty((*shape, 3)) if normals else None
         self.queries = 0
 
     def query(self, ks: NDArray[np.intp], js: NDArray[np.intp]) -> float:
@@ -102,66 +116,179 @@ class ExactDistances:
         import pinocchio as pin
 
         current = -1
-        gm, gd, values = self.geometry_model, self.geometry_data, self.values
+        gm, gd, values, normals = self.geometry_model, self.geometry_data, self.values, self.normals
         least = np.inf
         for k, j in zip(ks.tolist(), js.tolist(), strict=True):
             if k != current:
                 pin.updateGeometryPlacements(self.model, self.data, gm, gd, self.q[k])
                 current = k
-            d = pin.computeDistance(gm, gd, j).min_distance
-            values[k, j] = d
+            result = pin.computeDistance(gm, gd, j)
+            d = values[k, j] = result.min_distance
+            if normals is not None:
+                normals[k, j] = result.normal
             least = min(least, d)
         self.queries += len(ks)
         return least
 
 
 @nb.njit(cache=True)
-def _bounds(lb, values, travel, cols):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
-    """The bounds ``(S, len(cols))`` of the cells of the pairs ``cols``: the larger of the volume bound ``lb`` and
-    the motion bounds from the known ``values`` (NaN: unknown) and the cumulative motion ``travel``."""
+def _bounds(lb, values, floor, travel, cols):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
+    """The bounds ``(S, len(cols))`` of the cells of the pairs ``cols``: the largest of the volume bound ``lb``,
+    the separation bound ``floor`` (NaN: none) and the motion bounds from the known ``values`` (NaN: unknown)
+    or, where none is known, the separation bounds, with the cumulative motion ``travel``."""
     S = lb.shape[0]
     out = np.empty((S, cols.shape[0]))
     for i in range(cols.shape[0]):
         c = cols[i]
         run = -np.inf
         for k in range(S):
-            v = values[k, c]
+            v = values[k, c] if values[k, c] == values[k, c] else floor[k, c]
             if v == v:
                 run = max(run, v + travel[k, c])
             out[k, i] = max(lb[k, c], run - travel[k, c])
         run = -np.inf
         for k in range(S - 1, -1, -1):
-            v = values[k, c]
+            v = values[k, c] if values[k, c] == values[k, c] else floor[k, c]
             if v == v:
                 run = max(run, v - travel[k, c])
             out[k, i] = max(out[k, i], run + travel[k, c])
     return out
 
 
+@nb.njit(cache=True, inline="always")
+def _turn(R, k, j, x0, x1, x2, inverse):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
+    """``R[k, j] x`` (``R[k, j]^T x`` with ``inverse``); ``x`` itself for ``j < 0`` (the world)."""
+    if j < 0:
+        return x0, x1, x2
+    if inverse:
+        return (
+            R[k, j, 0, 0] * x0 + R[k, j, 1, 0] * x1 + R[k, j, 2, 0] * x2,
+            R[k, j, 0, 1] * x0 + R[k, j, 1, 1] * x1 + R[k, j, 2, 1] * x2,
+            R[k, j, 0, 2] * x0 + R[k, j, 1, 2] * x1 + R[k, j, 2, 2] * x2,
+        )
+    return (
+        R[k, j, 0, 0] * x0 + R[k, j, 0, 1] * x1 + R[k, j, 0, 2] * x2,
+        R[k, j, 1, 0] * x0 + R[k, j, 1, 1] * x1 + R[k, j, 1, 2] * x2,
+        R[k, j, 2, 0] * x0 + R[k, j, 2, 1] * x1 + R[k, j, 2, 2] * x2,
+    )
+
+
+@nb.njit(cache=True, inline="always")
+def _reach(pts, lo, hi, d0, d1, d2):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
+    """The largest ``d . x`` over the points ``pts[lo:hi]``."""
+    out = -np.inf
+    for v in range(lo, hi):
+        out = max(out, d0 * pts[v, 0] + d1 * pts[v, 1] + d2 * pts[v, 2])
+    return out
+
+
 @nb.njit(cache=True)
-def _below(lb, values, travel, cols, level, stride):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
+def _separation(k, j, kn, normals, fixed, R, p, bj, pts, off, rad, pb):  # type: ignore[no-untyped-def]  # pragma: no cover
+    """A lower bound on the signed distance of pair ``j`` at sample ``k``: how far apart its two bodies are along
+    the direction ``normals[kn, j]`` (world, from the first body to the second) found at sample ``kn``, held
+    fixed in the frame of the body with more support points, whose reach along it is then the same at every
+    sample (kept in ``fixed[kn, j]``); ``-inf`` for no direction. Body ``b`` is the support set
+    ``pts[off[b]:off[b + 1]]`` swept by a ball of ``rad[b]``, in the frame of joint ``bj[b]`` (``-1``: the world)
+    placed at ``R``, ``p``; ``pb[j]``: the pair's bodies."""
+    m0, m1, m2 = normals[kn, j, 0], normals[kn, j, 1], normals[kn, j, 2]
+    norm = math.sqrt(m0 * m0 + m1 * m1 + m2 * m2)
+    if not norm > 0.5:  # no direction (NaN), or none coal could give (bodies touching at a point)
+        return -np.inf
+    b1, b2 = pb[j, 0], pb[j, 1]
+    # the fixed body F and the other one O, the direction pointing away from F (sep = O's low - F's high)
+    sign = 1.0 / norm
+    F, O = b1, b2
+    if off[b2 + 1] - off[b2] > off[b1 + 1] - off[b1]:
+        F, O, sign = b2, b1, -sign
+    m0, m1, m2 = sign * m0, sign * m1, sign * m2
+    jf, jo = bj[F], bj[O]
+    f0, f1, f2 = _turn(R, kn, jf, m0, m1, m2, True)  # in F's frame
+    if not fixed[kn, j] == fixed[kn, j]:  # (NaN: not yet)
+        fixed[kn, j] = _reach(pts, off[F], off[F + 1], f0, f1, f2) + rad[F]
+    n0, n1, n2 = _turn(R, k, jf, f0, f1, f2, False)  # in the world at k
+    high = fixed[kn, j]
+    if jf >= 0:
+        high += n0 * p[k, jf, 0] + n1 * p[k, jf, 1] + n2 * p[k, jf, 2]
+    d0, d1, d2 = _turn(R, k, jo, n0, n1, n2, True)  # in O's frame at k
+    low = -_reach(pts, off[O], off[O + 1], -d0, -d1, -d2) - rad[O]
+    if jo >= 0:
+        low += n0 * p[k, jo, 0] + n1 * p[k, jo, 1] + n2 * p[k, jo, 2]
+    return low - high - SEPARATION_ROUNDING
+
+
+@nb.njit(cache=True)
+def _nearest_normals(values, cols):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
+    """For each sample and pair of ``cols``: the nearest sample before (``prev``) and after (``next``) it where a
+    distance, and with it a direction, is known (``-1``: none)."""
+    S, C = values.shape[0], cols.shape[0]
+    prev = np.full((S, C), -1, dtype=np.intp)
+    after = np.full((S, C), -1, dtype=np.intp)
+    for i in range(C):
+        last = -1
+        for k in range(S):
+            if values[k, cols[i]] == values[k, cols[i]]:
+                last = k
+            prev[k, i] = last
+        last = -1
+        for k in range(S - 1, -1, -1):
+            if values[k, cols[i]] == values[k, cols[i]]:
+                last = k
+            after[k, i] = last
+    return prev, after
+
+
+@nb.njit(cache=True)
+def _separated(k, i, j, level, floor, prev, after, normals, fixed, R, p, bj, pts, off, rad, pb):  # type: ignore[no-untyped-def]  # pragma: no cover
+    """Whether the separation bound of cell ``(k, j)`` (from the nearest directions known before and after it;
+    kept in ``floor``) reaches ``level`` (``i``: the column of ``j`` in ``prev``, ``after``)."""
+    c = -np.inf
+    for kn in (prev[k, i], after[k, i]):
+        if kn >= 0:
+            c = max(c, _separation(k, j, kn, normals, fixed, R, p, bj, pts, off, rad, pb))
+    if c > -np.inf and not floor[k, j] >= c:
+        floor[k, j] = c
+    return c >= level
+
+
+@nb.njit(cache=True)
+def _below(lb, values, floor, travel, cols, level, stride, normals, fixed, R, p, bj, pts, off, rad, pb):  # type: ignore[no-untyped-def]  # pragma: no cover
     """The unknown cells ``(ks, js)`` of the pairs ``cols`` whose bound is below ``level``, on the samples that are
-    multiples of ``stride``, sorted by sample."""
-    bound = _bounds(lb, values, travel, cols)
+    multiples of ``stride``, sorted by sample; with directions (``normals`` not empty), not those whose
+    separation bound reaches it (each such bound also bounding the samples after it, by the motion)."""
+    bound = _bounds(lb, values, floor, travel, cols)
     S, C = bound.shape
+    separating = normals.shape[0] == S
+    if separating:
+        prev, after = _nearest_normals(values, cols)
     ks = np.empty(S * C, dtype=np.intp)
     js = np.empty(S * C, dtype=np.intp)
     n = 0
-    for k in range(0, S, stride):
-        for i in range(C):
-            if bound[k, i] < level and values[k, cols[i]] != values[k, cols[i]]:
-                ks[n], js[n] = k, cols[i]
-                n += 1
-    return ks[:n], js[:n]
+    for i in range(C):
+        j = cols[i]
+        ahead = -np.inf  # the motion bound of the separation bounds found in this pass
+        for k in range(0, S, stride):
+            if not (max(bound[k, i], ahead - travel[k, j]) < level and values[k, j] != values[k, j]):
+                continue
+            if separating:
+                if _separated(k, i, j, level, floor, prev, after, normals, fixed, R, p, bj, pts, off, rad, pb):
+                    ahead = max(ahead, floor[k, j] + travel[k, j])
+                    continue
+            ks[n], js[n] = k, j
+            n += 1
+    order = np.argsort(ks[:n], kind="mergesort")
+    return ks[:n][order], js[:n][order]
 
 
 @nb.njit(cache=True)
-def _first_touch(lb, values, travel, cols):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
+def _first_touch(lb, values, floor, travel, cols, normals, fixed, R, p, bj, pts, off, rad, pb):  # type: ignore[no-untyped-def]  # pragma: no cover
     """The first sample ``k`` where a pair of ``cols`` may touch: ``touch`` True when a known value there is not
     positive and no unknown cell there can be deeper; otherwise ``js``, the unknown cells whose bound is not
     positive (nor above the deepest known value there). ``k = -1``: no sample."""
-    bound = _bounds(lb, values, travel, cols)
+    bound = _bounds(lb, values, floor, travel, cols)
     S, C = bound.shape
+    separating = normals.shape[0] == S
+    if separating:
+        prev, after = _nearest_normals(values, cols)
     js = np.empty(C, dtype=np.intp)
     for k in range(S):
         deepest = np.inf
@@ -172,20 +299,34 @@ def _first_touch(lb, values, travel, cols):  # type: ignore[no-untyped-def]  # p
         level = min(deepest, 0.0)
         n = 0
         for i in range(C):
-            if values[k, cols[i]] != values[k, cols[i]] and bound[k, i] <= level:
-                js[n] = cols[i]
+            j = cols[i]
+            if values[k, j] != values[k, j] and bound[k, i] <= level:
+                if separating and _separated(
+                    k, i, j, np.nextafter(level, np.inf), floor, prev, after, normals, fixed, R, p, bj, pts, off, rad,
+                    pb,
+                ):
+                    continue
+                js[n] = j
                 n += 1
         if n or deepest <= 0.0:
             return k, n == 0, js[:n]
     return -1, False, js[:0]
 
 
-def _least(lb: FloatArray, values: FloatArray, travel: FloatArray, cols: NDArray[np.intp], best: float,
-           exact: ExactDistances) -> float:  # fmt: skip
+#: the separation arguments of the kernels when no direction is kept (nothing to bound with)
+_NO_SEPARATION = (
+    np.empty((0, 0, 3)), np.empty((0, 0)), np.empty((0, 0, 3, 3)), np.empty((0, 0, 3)), np.empty(0, dtype=np.int64),
+    np.empty((0, 3)), np.zeros(1, dtype=np.intp), np.empty(0), np.empty((0, 2), dtype=np.int64),
+)  # fmt: skip
+
+
+def _least(search: tuple[Any, ...], cols: NDArray[np.intp], best: float, exact: ExactDistances) -> float:
     """The smallest distance of the cells of the pairs ``cols`` (``best``: the smallest known so far): the
-    rounds of the module docstring, until no unknown cell's bound is below it."""
+    rounds of the module docstring, until no unknown cell's bound is below it. ``search``: ``(lb, values,
+    floor, travel, separation)``."""
+    lb, values, floor, travel, separation = search
     for stride in STRIDES:
-        ks, js = compiled_call(_below, lb, values, travel, cols, best, stride)
+        ks, js = compiled_call(_below, lb, values, floor, travel, cols, best, stride, *separation)
         if ks.size:
             best = min(best, exact.query(ks, js))
     return best
@@ -231,12 +372,20 @@ SEED_BATCH = 4
 
 
 def bounded_contact(
-    volume: Any, motion: Any, exact: ExactDistances, names: list[tuple[str, str]], status: str, what: str
+    volume: Any,
+    motion: Any,
+    exact: ExactDistances,
+    names: list[tuple[str, str]],
+    status: str,
+    what: str,
+    separation: tuple[Any, ...] | None = None,
 ) -> tuple[Any, ...]:
     """The result of :func:`first_contact` for one path (status, reason, sample, s, bodies, depth, clearance)
     from the volume bounds ``volume`` (a :class:`~repik.robots.sweep.VolumeBounds`, ``inf`` for samples that do
     not exist, at least one sample that does), the motion bounds ``motion(pairs)`` ``(S - 1, len(pairs))`` of
-    the pairs asked for and the exact distances on demand (module docstring)."""
+    the pairs asked for and the exact distances on demand (module docstring). ``separation``: the bodies as
+    support sets, for the separation bounds (``exact`` keeps its normals), ``(R, p, joint, points, offsets,
+    radii, pair_bodies)`` as :func:`_separation` takes them; ``None``: no separation bounds."""
     lb = volume.lb
     S, P = lb.shape
     ok = ("ok", "", -1, float("nan"), None, float("nan"), float("nan"))
@@ -259,12 +408,17 @@ def bounded_contact(
     travel = np.zeros((S, P))
     if cols.size:
         travel[1:, cols] = np.cumsum(motion(cols), axis=0)
+    if separation is None or exact.normals is None:
+        sep = _NO_SEPARATION
+    else:
+        sep = (exact.normals, np.full((S, P), np.nan), *separation)
+    search = (lb, values, np.full((S, P), np.nan), travel, sep)
     if closer.size:
-        best = _least(lb, values, travel, closer, best, exact)
+        best = _least(search, closer, best, exact)
     if best > 0.0:
         return (*ok[:6], best)
     while True:  # the first contact: the samples in order, each one's cells that may touch computed
-        k, touch, js = compiled_call(_first_touch, lb, values, travel, touching)
+        k, touch, js = compiled_call(_first_touch, *search[:4], touching, *sep)
         if touch:
             break
         if k < 0:  # cannot happen: the cell of the smallest distance, not positive, is known
@@ -273,5 +427,5 @@ def bounded_contact(
     j = int(np.argmin(np.where(values[k] <= 0.0, values[k], np.inf)))
     depth = float(np.nanmin(values[:, j]))
     if depth > best:  # another pair holds the smallest distance: this one's smallest, searched for
-        depth = _least(lb, values, travel, np.array([j]), depth, exact)
+        depth = _least(search, np.array([j]), depth, exact)
     return (*_contact(k, S, names[j], -depth, status, what), best)

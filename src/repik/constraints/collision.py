@@ -69,12 +69,14 @@ def _coal_check(
     status: str,
     what: str,
     workspace: dict[str, Any],
+    bodies: tuple[Any, ...] | None = None,
 ) -> Any:
     """Per path of ``p`` ``(B, S, n)``: the sweep of the placements (shared between checks of the same path),
     the volume bounds (``bounds(sweep, need, out)``: those of the cells ``need`` into ``out``) and motion bounds,
     the exact distances of ``model``'s pairs where the bounds cannot decide.
     ``pair_objects`` ``(P, 2)``: the robot objects of each pair (second column -1 for all: pairs with obstacles,
-    which do not move). ``workspace``: the caller's, where the Pinocchio data of ``model`` is kept between calls."""
+    which do not move). ``workspace``: the caller's, where the Pinocchio data of ``model`` is kept between calls.
+    ``bodies``: the pairs' bodies as support sets (:func:`_support_bodies`), for separation bounds."""
     from repik.robots.sweep import VolumeBounds
 
     parts = []
@@ -91,10 +93,34 @@ def _coal_check(
             a = pair_objects[pairs, 0]
             return sw.motion(a) if static else sw.pair_motion(a, pair_objects[pairs, 1])
 
-        exact = ExactDistances(geometry.model, model, sweep.pinocchio_q, workspace.get("data"))
+        exact = ExactDistances(
+            geometry.model, model, sweep.pinocchio_q, workspace.get("data"), normals=bodies is not None
+        )
         workspace["data"] = exact.workspace
-        parts.append(bounded_contact(lb, motion, exact, names, status, what))
+        separation = None if bodies is None else (sweep.R, sweep.p, *bodies)
+        parts.append(bounded_contact(lb, motion, exact, names, status, what, separation))
     return _stack(parts)
+
+
+def _support_bodies(geometry: Any, pairs: NDArray[np.intp], obstacles: Any = ()) -> tuple[Any, ...] | None:
+    """The bodies of a check as :func:`repik.constraints.bounded.bounded_contact` takes them for its separation
+    bounds: each body's joint (``-1``: fixed in the world), support points, their offsets, radii, and the bodies
+    of each pair ``pairs`` ``(P, 2)`` (robot objects, then ``obstacles``, in the world); ``None`` when the
+    geometry has no support sets (meshes)."""
+    supports = geometry.supports
+    if supports is None:
+        return None
+    from repik.robots.sweep import obstacle_supports
+
+    points, offsets, radii = supports
+    joint = np.asarray(geometry.sweep_layout[0], dtype=np.int64)
+    if len(obstacles):
+        more, counts, more_radii = obstacle_supports(obstacles, geometry.world_base)
+        points = np.concatenate([points, more])
+        offsets = np.concatenate([offsets, offsets[-1] + np.cumsum(counts)]).astype(np.intp)
+        radii = np.concatenate([radii, more_radii])
+        joint = np.concatenate([joint, np.full(len(obstacles), -1, dtype=np.int64)])
+    return joint, np.ascontiguousarray(points), offsets, radii, np.ascontiguousarray(pairs, dtype=np.int64)
 
 
 def _capsule_check(geometry: Any, p: FloatArray, distances: Any, names: Any, status: str, what: str) -> Any:
@@ -182,9 +208,11 @@ class SelfCollision:
             ))  # fmt: skip
         if self.mode == "coal":
             objects = np.stack([self._ia, self._ib], axis=1)
+            if "bodies" not in self._workspace:
+                self._workspace["bodies"] = _support_bodies(self.geometry, objects)
             return _violation(batch, B, _coal_check(
                 self.geometry, p, self._bounds, self._gm, objects, self.pairs, self.status, "self-collision",
-                self._workspace,
+                self._workspace, self._workspace["bodies"],
             ))  # fmt: skip
         finite = np.all(np.isfinite(p), axis=-1)
         pts = self.robot.joint_positions(np.where(finite[..., None], p, 0.0))
@@ -298,9 +326,12 @@ class Obstacles:
                 parts = _capsule_check(self.geometry, p, distances, self.pairs, self.status, "collision")
             else:
                 objects = np.stack([self._ig, np.full_like(self._ig, -1)], axis=1)
+                if "bodies" not in self._workspace:
+                    pairs = np.stack([self._ig, self.geometry.robot_objects + self._io], axis=1)
+                    self._workspace["bodies"] = _support_bodies(self.geometry, pairs, self._solids)
                 parts = _coal_check(
                     self.geometry, p, self._bounds, self._gm, objects, self.pairs, self.status, "collision",
-                    self._workspace,
+                    self._workspace, self._workspace["bodies"],
                 )  # fmt: skip
             st, reason, sample, s, bodies, amount, _ = self._static
             if st[0] != "ok":  # a body fixed to the base in an obstacle: every existing loop collides at s = 0

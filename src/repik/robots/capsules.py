@@ -31,10 +31,12 @@ from repik._kernel_cache import compiled_call
 __all__ = [
     "Capsule",
     "bounding_capsule",
+    "box_corners",
     "point_segment_distance",
     "segment_box_distance",
     "segment_distance",
     "shape_capsule",
+    "shape_support",
 ]
 
 FloatArray = NDArray[np.float64]
@@ -121,6 +123,12 @@ def bounding_capsule(points: Any, margin: float = 0.0) -> Capsule:
     return best
 
 
+def box_corners(half: Any) -> FloatArray:
+    """The eight corners ``(8, 3)`` of the box ``|x_i| <= half_i``."""
+    hx, hy, hz = np.asarray(half, dtype=np.float64)
+    return np.array([[sx * hx, sy * hy, sz * hz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)])
+
+
 def shape_capsule(shape: Any) -> Capsule:
     """A capsule containing the coal collision ``shape``, in the shape's frame (module docstring)."""
     import coal
@@ -134,9 +142,7 @@ def shape_capsule(shape: Any) -> Capsule:
         h = shape.halfLength
         return Capsule([0.0, 0.0, -h], [0.0, 0.0, h], shape.radius)
     if isinstance(shape, coal.Box):
-        hx, hy, hz = np.asarray(shape.halfSide, dtype=np.float64)
-        corners = np.array([[sx * hx, sy * hy, sz * hz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)])
-        return bounding_capsule(corners)
+        return bounding_capsule(box_corners(shape.halfSide))
     if hasattr(shape, "points") and callable(shape.points):
         pts = np.asarray(shape.points(), dtype=np.float64).reshape(-1, 3)
         if len(pts):
@@ -149,6 +155,27 @@ def shape_capsule(shape: Any) -> Capsule:
     lo, hi = np.asarray(shape.aabb_local.min_), np.asarray(shape.aabb_local.max_)
     corners = np.array([[x, y, z] for x in (lo[0], hi[0]) for y in (lo[1], hi[1]) for z in (lo[2], hi[2])])
     return bounding_capsule(corners)
+
+
+def shape_support(shape: Any) -> tuple[FloatArray, float]:
+    """Points ``(V, 3)`` and a radius, in the frame of the coal ``shape``, whose balls' convex hull contains the
+    shape (exactly: a convex mesh's vertices, a box's corners, a sphere's centre or a capsule's axis with its
+    radius; a cylinder or cone its axis with its radius, anything else its local bounding box): its support in a
+    direction ``n`` is at most ``max(points @ n) + radius``."""
+    import coal
+
+    if isinstance(shape, (coal.Sphere, coal.Capsule, coal.Cylinder, coal.Cone)):
+        cap = shape_capsule(shape)
+        return np.stack([cap.a, cap.b]), cap.radius
+    if isinstance(shape, coal.Box):
+        return box_corners(shape.halfSide), 0.0
+    if hasattr(shape, "points") and callable(shape.points):
+        pts = np.asarray(shape.points(), dtype=np.float64).reshape(-1, 3)
+        if len(pts):
+            return pts, 0.0
+    shape.computeLocalAABB()
+    lo, hi = np.asarray(shape.aabb_local.min_), np.asarray(shape.aabb_local.max_)
+    return np.array([[x, y, z] for x in (lo[0], hi[0]) for y in (lo[1], hi[1]) for z in (lo[2], hi[2])]), 0.0
 
 
 def _flat(*arrays: Any) -> tuple[tuple[int, ...], list[FloatArray]]:

@@ -195,6 +195,24 @@ class CollisionGeometry:
         return a, b, np.array([c.radius for c in caps])
 
     @cached_property
+    def supports(self) -> tuple[FloatArray, NDArray[np.intp], FloatArray] | None:
+        """The robot objects as their support sets in their joints' frames (:func:`repik.robots.capsules.
+        shape_support`): points ``(V, 3)``, the offsets ``(G + 1,)`` of each object's points, radii ``(G,)``;
+        ``None`` unless every object is convex (``shapes="hulls"``), where a direction's separation bounds the
+        distance (the separating-axis bounds of :mod:`repik.constraints.bounded`)."""
+        from repik.robots.capsules import shape_support
+
+        if self.shapes != "hulls":
+            return None
+        pts, radii, offsets = [], [], [0]
+        for g, o in enumerate(self.geometry_model.geometryObjects[: self.robot_objects]):
+            v, r = shape_support(o.geometry)
+            pts.append(v @ self.local_R[g].T + self.local_p[g])
+            radii.append(r)
+            offsets.append(offsets[-1] + len(v))
+        return np.concatenate(pts), np.array(offsets, dtype=np.intp), np.array(radii)
+
+    @cached_property
     def tree(self) -> tuple[Any, ...]:
         """The model's kinematic tree as arrays for the compiled placements of a sweep."""
         from repik.robots.sweep import kinematic_tree

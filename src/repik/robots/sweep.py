@@ -25,7 +25,7 @@ from numpy.typing import NDArray
 
 import repik._kernel_cache  # noqa: F401  (chooses numba's cache folder before any kernel is defined)
 from repik._kernel_cache import compiled_call
-from repik.robots.capsules import seg_box, seg_dist
+from repik.robots.capsules import box_corners, seg_box, seg_dist
 
 __all__ = [
     "JointSweep",
@@ -394,6 +394,26 @@ def obstacle_frames(obstacles: Any, world: tuple[FloatArray, FloatArray]) -> tup
         M[o] = RO.T @ Rw.T  # world -> base: Rw^T (x - tw); base -> obstacle: RO^T (y - cO)
         m0[o] = -(M[o] @ tw) - RO.T @ cO
     return kind, M, m0, u, v, radius
+
+
+def obstacle_supports(obstacles: Any, world: tuple[FloatArray, FloatArray]) -> tuple[FloatArray, list[int], FloatArray]:
+    """The sphere, box and capsule ``obstacles`` (base frame, placed in the world at ``world = (R, t)``) as
+    support sets in the world: points ``(V, 3)``, the number of points of each, radii (a sphere's centre, a box's
+    corners, a capsule's axis)."""
+    Rw, tw = (np.asarray(x, dtype=np.float64) for x in world)
+    pts, counts, radii = [], [], []
+    for ob in obstacles:
+        if ob.kind == "sphere":
+            v, r = np.asarray(ob.center, dtype=np.float64)[None], ob.radius
+        elif ob.kind == "box":
+            corners = box_corners(0.5 * np.asarray(ob.size, dtype=np.float64))
+            v, r = corners @ np.asarray(ob.rotation, dtype=np.float64).T + np.asarray(ob.center), 0.0
+        else:  # capsule
+            v, r = np.array([ob.a, ob.b], dtype=np.float64), ob.radius
+        pts.append(v @ Rw.T + tw)
+        counts.append(len(v))
+        radii.append(float(r))
+    return np.concatenate(pts).reshape(-1, 3), counts, np.array(radii)
 
 
 def obstacle_lower_bounds(
