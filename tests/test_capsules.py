@@ -19,7 +19,7 @@ from repik.robots.capsules import (
     shape_capsule,
 )
 from repik.robots.geometry import CollisionGeometry, example_robot_data
-from repik.robots.sweep import obstacle_frames, obstacle_lower_bounds, pair_lower_bounds
+from repik.robots.sweep import lower_bounds, obstacle_frames
 
 coords = st.floats(-2.0, 2.0, allow_nan=False, allow_infinity=False)
 points3 = arrays(np.float64, (3,), elements=coords)
@@ -159,10 +159,9 @@ def test_panda_bounds_never_exceed_the_exact_distance(panda):
         q = _random_path(arm, seed, samples=25)
         sw = geo.sweep(q)
         exact = geo.distances(sc._gm, q)
-        lb = pair_lower_bounds(sw, geo.sphere_radius, sc._ia, sc._ib)
-        _below(lb, exact)
+        _below(lower_bounds(sw, sc._ia, sc._ib), exact)
         exact = geo.distances(ob._gm, q)
-        _below(obstacle_lower_bounds(sw, obstacle_frames(OBSTACLES, geo.world_base), ob._ig, ob._io), exact)
+        _below(lower_bounds(sw, ob._ig, -1 - ob._io, obstacle_frames(OBSTACLES, geo.world_base)), exact)
         assert (exact < 0).any() and (exact > 0).any()  # both cases met
 
 

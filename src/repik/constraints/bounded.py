@@ -32,6 +32,7 @@ queries a small fraction of the cells.
 from __future__ import annotations
 
 import math
+from functools import partial
 from typing import Any
 
 import numba as nb
@@ -40,10 +41,14 @@ from numpy.typing import NDArray
 
 import repik._kernel_cache  # noqa: F401  (chooses numba's cache folder before any kernel is defined)
 from repik._kernel_cache import compiled_call
+from repik.robots.sweep import lower_bounds
 
-__all__ = ["ExactDistances", "bounded_contact", "first_contact"]
+__all__ = ["ExactDistances", "VolumeBounds", "bounded_contact", "first_contact"]
 
 FloatArray = NDArray[np.float64]
+
+#: every how many samples a check's volume bounds are computed for every pair (:class:`VolumeBounds`)
+COARSE = 8
 
 #: subtracted from every separation bound, for rounding (metres)
 SEPARATION_ROUNDING = 1e-7
@@ -81,6 +86,69 @@ def _contact(k: int, S: int, pair: tuple[str, str], depth: float, status: str, w
     depth = max(depth, 0.0)
     reason = f"{what} between {pair[0]} and {pair[1]} at s = {s:.4f} (sample {k}), {1000 * depth:.1f} mm deep at most"
     return status, reason, k, s, pair, depth
+
+
+@nb.njit(cache=True)
+def _derive(lb, travel, ia, ib, exists, level):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
+    """Into ``lb`` ``(S, P)`` between the coarse samples: the larger of the bounds of the two coarse samples
+    around, less how far the pair's objects (``ia``, ``ib``: :mod:`repik.robots.sweep`; obstacles do not move)
+    can have moved since (or until) then in the world (cumulative ``travel`` ``(S, G)``); ``inf`` on the samples
+    that do not exist (``exists``). Returns the cells ``(S, P)`` where that is below ``level`` or not positive
+    (they need their own volume bound, which can only be larger), and the pairs with a cell below ``level``
+    (``closer``), not positive (``touching``), both: every pair that may hold a cell closer than ``level``, or a
+    contact, is among them (a known distance is never below its cell's bound)."""
+    S, P = lb.shape
+    need = np.zeros((S, P), dtype=np.bool_)
+    closer = np.zeros(P, dtype=np.bool_)
+    touching = np.zeros(P, dtype=np.bool_)
+    for s in range(S):
+        k0 = (s // COARSE) * COARSE
+        k1 = min(k0 + COARSE, S - 1)
+        coarse = s == k0 or s == S - 1
+        for k in range(P):
+            d = lb[s, k]
+            if not coarse:
+                g, o = ia[k], ib[k]
+                t, t0, t1 = travel[s, g], travel[k0, g], travel[k1, g]
+                if o >= 0:
+                    t, t0, t1 = t + travel[s, o], t0 + travel[k0, o], t1 + travel[k1, o]
+                d = max(lb[k0, k] - (t - t0), lb[k1, k] - (t1 - t))
+                lb[s, k] = d
+                need[s, k] = exists[s] and (d < level or d <= 0.0)
+            if exists[s]:
+                closer[k] |= d < level
+                touching[k] |= d <= 0.0
+    for s in range(S):
+        if not exists[s]:
+            lb[s, :] = np.inf
+    return need, np.flatnonzero(closer), np.flatnonzero(touching), np.flatnonzero(closer | touching)
+
+
+class VolumeBounds:
+    """Lower bounds :attr:`lb` ``(S, P)`` from the capsules (:mod:`repik.robots.sweep`) of a check's pairs
+    ``(ia, ib)`` (``frames``: the obstacles') along ``sweep``, computed where they matter: on every
+    :data:`COARSE`-th sample (and the last) for every pair; between those, once :meth:`settle` gives the level
+    that matters, the bounds that follow from how far the objects can move in the world (a distance changes by
+    no more than the two bodies move), and the capsule bound itself wherever that is not enough. ``exists``
+    ``(S,)``: the samples of the path (the others get ``inf``: until :meth:`settle`, the coarse samples hold
+    the bounds of the configurations put in their place)."""
+
+    def __init__(self, sweep: Any, ia: Any, ib: Any, frames: tuple[Any, ...], exists: NDArray[np.bool_]) -> None:
+        S = exists.shape[0]
+        self._sweep, self._ia, self._ib, self.exists = sweep, ia, ib, exists
+        self.lb = np.full((S, len(ia)), -np.inf)
+        coarse = (np.arange(S) % COARSE == 0) | (np.arange(S) == S - 1)
+        self._fill = partial(lower_bounds, sweep, ia, ib, frames)
+        self._fill(np.broadcast_to(coarse[:, None], self.lb.shape), self.lb)
+        #: the coarse samples that exist
+        self.rows = np.flatnonzero(coarse & exists).astype(np.intp)
+
+    def settle(self, level: float) -> tuple[NDArray[np.intp], ...]:
+        """Every bound, the cells below ``level`` or not positive from their capsules; returns the pairs that
+        may hold a cell closer than ``level``, those that may touch, both (:func:`_derive`)."""
+        need, *pairs = compiled_call(_derive, self.lb, self._sweep.world_travel, self._ia, self._ib, self.exists, level)
+        self._fill(need, self.lb)
+        return tuple(pairs)
 
 
 class ExactDistances:
@@ -135,24 +203,40 @@ class ExactDistances:
 def _bounds(lb, values, floor, travel, cols):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
     """The bounds ``(S, len(cols))`` of the cells of the pairs ``cols``: the largest of the volume bound ``lb``,
     the separation bound ``floor`` (NaN: none) and the motion bounds from the known ``values`` (NaN: unknown)
-    or, where none is known, the separation bounds, with the cumulative motion ``travel``."""
-    S = lb.shape[0]
-    out = np.empty((S, cols.shape[0]))
-    for i in range(cols.shape[0]):
+    or, where none is known, the separation bounds, with the cumulative motion ``travel``; and for each cell the
+    nearest sample before it (``prev``) and after it (``after``) whose distance, and with it a direction, is
+    known (``-1``: none)."""
+    S, C = lb.shape[0], cols.shape[0]
+    out = np.empty((S, C))
+    prev = np.empty((S, C), dtype=np.intp)
+    after = np.empty((S, C), dtype=np.intp)
+    for i in range(C):
         c = cols[i]
         run = -np.inf
+        last = -1
         for k in range(S):
-            v = values[k, c] if values[k, c] == values[k, c] else floor[k, c]
+            v = values[k, c]
+            if v == v:
+                last = k
+            else:
+                v = floor[k, c]
             if v == v:
                 run = max(run, v + travel[k, c])
             out[k, i] = max(lb[k, c], run - travel[k, c])
+            prev[k, i] = last
         run = -np.inf
+        last = -1
         for k in range(S - 1, -1, -1):
-            v = values[k, c] if values[k, c] == values[k, c] else floor[k, c]
+            v = values[k, c]
+            if v == v:
+                last = k
+            else:
+                v = floor[k, c]
             if v == v:
                 run = max(run, v - travel[k, c])
             out[k, i] = max(out[k, i], run + travel[k, c])
-    return out
+            after[k, i] = last
+    return out, prev, after
 
 
 @nb.njit(cache=True, inline="always")
@@ -217,27 +301,6 @@ def _separation(k, j, kn, normals, fixed, R, p, bj, pts, off, rad, pb):  # type:
 
 
 @nb.njit(cache=True)
-def _nearest_normals(values, cols):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
-    """For each sample and pair of ``cols``: the nearest sample before (``prev``) and after (``next``) it where a
-    distance, and with it a direction, is known (``-1``: none)."""
-    S, C = values.shape[0], cols.shape[0]
-    prev = np.full((S, C), -1, dtype=np.intp)
-    after = np.full((S, C), -1, dtype=np.intp)
-    for i in range(C):
-        last = -1
-        for k in range(S):
-            if values[k, cols[i]] == values[k, cols[i]]:
-                last = k
-            prev[k, i] = last
-        last = -1
-        for k in range(S - 1, -1, -1):
-            if values[k, cols[i]] == values[k, cols[i]]:
-                last = k
-            after[k, i] = last
-    return prev, after
-
-
-@nb.njit(cache=True)
 def _separated(k, i, j, level, floor, prev, after, normals, fixed, R, p, bj, pts, off, rad, pb):  # type: ignore[no-untyped-def]  # pragma: no cover
     """Whether the separation bound of cell ``(k, j)`` (from the nearest directions known before and after it;
     kept in ``floor``) reaches ``level`` (``i``: the column of ``j`` in ``prev``, ``after``)."""
@@ -255,11 +318,9 @@ def _below(lb, values, floor, travel, cols, level, stride, normals, fixed, R, p,
     """The unknown cells ``(ks, js)`` of the pairs ``cols`` whose bound is below ``level``, on the samples that are
     multiples of ``stride``, sorted by sample; with directions (``normals`` not empty), not those whose
     separation bound reaches it (each such bound also bounding the samples after it, by the motion)."""
-    bound = _bounds(lb, values, floor, travel, cols)
+    bound, prev, after = _bounds(lb, values, floor, travel, cols)
     S, C = bound.shape
     separating = normals.shape[0] == S
-    if separating:
-        prev, after = _nearest_normals(values, cols)
     ks = np.empty(S * C, dtype=np.intp)
     js = np.empty(S * C, dtype=np.intp)
     n = 0
@@ -284,11 +345,9 @@ def _first_touch(lb, values, floor, travel, cols, normals, fixed, R, p, bj, pts,
     """The first sample ``k`` where a pair of ``cols`` may touch: ``touch`` True when a known value there is not
     positive and no unknown cell there can be deeper; otherwise ``js``, the unknown cells whose bound is not
     positive (nor above the deepest known value there). ``k = -1``: no sample."""
-    bound = _bounds(lb, values, floor, travel, cols)
+    bound, prev, after = _bounds(lb, values, floor, travel, cols)
     S, C = bound.shape
     separating = normals.shape[0] == S
-    if separating:
-        prev, after = _nearest_normals(values, cols)
     js = np.empty(C, dtype=np.intp)
     for k in range(S):
         deepest = np.inf
@@ -349,24 +408,6 @@ def _seeds(lb, rows):  # type: ignore[no-untyped-def]  # pragma: no cover - comp
     return best[order], order, least[order]
 
 
-@nb.njit(cache=True)
-def _live(lb, values, best):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
-    """The pairs with an unknown cell whose bound is below ``best`` (``closer``), and those that may touch: an
-    unknown cell whose bound is not positive, or a known value that is not (``touching``)."""
-    S, P = lb.shape
-    closer = np.zeros(P, dtype=np.bool_)
-    touching = np.zeros(P, dtype=np.bool_)
-    for j in range(P):
-        for k in range(S):
-            v = values[k, j]
-            if v != v:
-                closer[j] |= lb[k, j] < best
-                touching[j] |= lb[k, j] <= 0.0
-            else:
-                touching[j] |= v <= 0.0
-    return np.flatnonzero(closer), np.flatnonzero(touching), np.flatnonzero(closer | touching)
-
-
 #: seeds queried together (one placement update and one Python round trip for several)
 SEED_BATCH = 4
 
@@ -395,16 +436,17 @@ def bounded_contact(
     # the pairs' most likely closest cells first (among the samples where every volume bound is known), in the
     # order of their bounds, while a bound is below the smallest distance found: they set the bar the other
     # cells' bounds must reach; then the volume bounds of the cells below that bar, or touching
-    rows, order, least = compiled_call(_seeds, lb, volume.rows)
-    best, i = np.inf, 0
+    best, i = np.inf, P
+    if volume.rows.size:  # (none when no coarse sample exists: no seed)
+        rows, order, least = compiled_call(_seeds, lb, volume.rows)
+        i = 0
     while i < P and least[i] < best:
         take = np.flatnonzero(least[i : i + SEED_BATCH] < best) + i
         sort = np.argsort(rows[take], kind="stable")
         best = min(best, exact.query(rows[take][sort], order[take][sort]))
         i += SEED_BATCH
-    volume.refine(best)
-    # the pairs that may hold a closer cell (their rounds), or a contact: their motion bounds only
-    closer, touching, cols = compiled_call(_live, lb, values, best)
+    # every volume bound; the pairs that may hold a closer cell (their rounds), or a contact: their motion bounds
+    closer, touching, cols = volume.settle(best)
     travel = np.zeros((S, P))
     if cols.size:
         travel[1:, cols] = np.cumsum(motion(cols), axis=0)

@@ -11,17 +11,17 @@ from __future__ import annotations
 
 import os
 from collections.abc import Sequence
-from functools import partial
 from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from repik.constraints.base import Violation, as_paths
-from repik.constraints.bounded import ExactDistances, bounded_contact, first_contact
+from repik.constraints.bounded import ExactDistances, VolumeBounds, bounded_contact, first_contact
 from repik.constraints.obstacles import Circle, Obstacle
 from repik.constraints.planar import circle_distances, segment_distances
 from repik.errors import InvalidArgumentError
+from repik.robots.sweep import NO_OBSTACLES
 
 __all__ = ["Obstacles", "SelfCollision"]
 
@@ -62,9 +62,8 @@ def _stack(parts: list[tuple[Any, ...]]) -> tuple[NDArray[Any], ...]:
 def _coal_check(
     geometry: Any,
     p: FloatArray,
-    bounds: Any,
+    pairs: tuple[NDArray[np.int64], NDArray[np.int64], tuple[Any, ...]],
     model: Any,
-    pair_objects: NDArray[np.intp],
     names: Any,
     status: str,
     what: str,
@@ -72,33 +71,31 @@ def _coal_check(
     bodies: tuple[Any, ...] | None = None,
 ) -> Any:
     """Per path of ``p`` ``(B, S, n)``: the sweep of the placements (shared between checks of the same path),
-    the volume bounds (``bounds(sweep, need, out)``: those of the cells ``need`` into ``out``) and motion bounds,
-    the exact distances of ``model``'s pairs where the bounds cannot decide.
-    ``pair_objects`` ``(P, 2)``: the robot objects of each pair (second column -1 for all: pairs with obstacles,
-    which do not move). ``workspace``: the caller's, where the Pinocchio data of ``model`` is kept between calls.
-    ``bodies``: the pairs' bodies as support sets (:func:`_support_bodies`), for separation bounds."""
-    from repik.robots.sweep import VolumeBounds
-
+    the volume bounds and motion bounds of the ``pairs`` ``(ia, ib, frames)`` (:mod:`repik.robots.sweep`: robot
+    object ``ia[k]`` against robot object ``ib[k]``, or against obstacle ``-ib[k] - 1`` of ``frames``), the exact
+    distances of ``model``'s pairs (the same, in order) where the bounds cannot decide. ``workspace``: the
+    caller's, where the Pinocchio data of ``model`` is kept between calls. ``bodies``: the pairs' bodies as
+    support sets (:func:`_support_bodies`), for separation bounds."""
+    ia, ib, frames = pairs
     parts = []
-    static = bool(np.all(pair_objects[:, 1] < 0))  # against obstacles, which do not move
+    static = bool(np.all(ib < 0))  # against obstacles, which do not move
     for b in range(p.shape[0]):
         finite = np.all(np.isfinite(p[b]), axis=-1)
         if not finite.any():
             parts.append(("ok", "", -1, float("nan"), None, float("nan"), float("nan")))
             continue
         sweep = geometry.sweep(p[b] if finite.all() else np.where(finite[:, None], p[b], 0.0))
-        lb = VolumeBounds(sweep, partial(bounds, sweep), pair_objects, finite)
+        volume = VolumeBounds(sweep, ia, ib, frames, finite)
 
-        def motion(pairs: Any, sw: Any = sweep) -> FloatArray:
-            a = pair_objects[pairs, 0]
-            return sw.motion(a) if static else sw.pair_motion(a, pair_objects[pairs, 1])
+        def motion(cols: Any, sw: Any = sweep) -> FloatArray:
+            return sw.motion(ia[cols]) if static else sw.pair_motion(ia[cols], ib[cols])
 
         exact = ExactDistances(
             geometry.model, model, sweep.pinocchio_q, workspace.get("data"), normals=bodies is not None
         )
         workspace["data"] = exact.workspace
         separation = None if bodies is None else (sweep.R, sweep.p, *bodies)
-        parts.append(bounded_contact(lb, motion, exact, names, status, what, separation))
+        parts.append(bounded_contact(volume, motion, exact, names, status, what, separation))
     return _stack(parts)
 
 
@@ -123,13 +120,16 @@ def _support_bodies(geometry: Any, pairs: NDArray[np.intp], obstacles: Any = ())
     return joint, np.ascontiguousarray(points), offsets, radii, np.ascontiguousarray(pairs, dtype=np.int64)
 
 
-def _capsule_check(geometry: Any, p: FloatArray, distances: Any, names: Any, status: str, what: str) -> Any:
-    """Per path of ``p`` ``(B, S, n)``: ``distances(sweep)`` ``(S, P)`` of the capsules (the simplified geometry,
-    ``shapes="capsules"``), every cell in closed form; the first contact and clearance from them."""
+def _capsule_check(geometry: Any, p: FloatArray, pairs: tuple[Any, ...], names: Any, status: str, what: str) -> Any:
+    """Per path of ``p`` ``(B, S, n)``: the distances ``(S, P)`` of the capsules of the ``pairs`` ``(ia, ib,
+    frames)`` (the simplified geometry, ``shapes="capsules"``), every cell in closed form; the first contact and
+    clearance from them."""
+    from repik.robots.sweep import capsule_distances
+
     out = []
     for b in range(p.shape[0]):
         finite = np.all(np.isfinite(p[b]), axis=-1)
-        d = distances(geometry.sweep(np.where(finite[:, None], p[b], 0.0)))
+        d = capsule_distances(geometry.sweep(np.where(finite[:, None], p[b], 0.0)), *pairs)
         out.append(np.where(finite[:, None], d, np.nan))
     return first_contact(np.stack(out), names, status, what)
 
@@ -178,8 +178,9 @@ class SelfCollision:
             self.mode = "capsules" if self.geometry.shapes == "capsules" else "coal"
             self._gm = self.geometry.self_model()
             self.pairs = self.geometry.pair_names(self.geometry.self_pairs)
-            self._ia = np.array([a for a, _ in self.geometry.self_pairs], dtype=np.intp)
-            self._ib = np.array([b for _, b in self.geometry.self_pairs], dtype=np.intp)
+            self._ia = np.array([a for a, _ in self.geometry.self_pairs], dtype=np.int64)
+            self._ib = np.array([b for _, b in self.geometry.self_pairs], dtype=np.int64)
+            self._pairs = (self._ia, self._ib, NO_OBSTACLES)
         elif _is_planar(robot):
             self.mode = "segments"
         self.note = "" if self.mode != "none" else f"self-collision not checked: {_no_geometry(robot)}"
@@ -187,31 +188,20 @@ class SelfCollision:
     def __repr__(self) -> str:
         return f"SelfCollision({self.robot!r}, mode={self.mode!r})"
 
-    def _bounds(self, sweep: Any, need: Any, out: FloatArray) -> None:
-        from repik.robots.sweep import pair_lower_bounds
-
-        pair_lower_bounds(sweep, self.geometry.sphere_radius, self._ia, self._ib, need, out)
-
     def check(self, path: ArrayLike) -> Violation:
         p, batch = as_paths(path, self.robot.n)
         B = p.shape[0]
         if self.mode == "none":
             return Violation.empty(batch, checked=False, note=self.note)
         if self.mode == "capsules":
-            from repik.robots.sweep import capsule_distances
-
-            def distances(sweep: Any) -> FloatArray:
-                return capsule_distances(sweep, self._ia, self._ib)
-
             return _violation(batch, B, _capsule_check(
-                self.geometry, p, distances, self.pairs, self.status, "self-collision"
+                self.geometry, p, self._pairs, self.pairs, self.status, "self-collision"
             ))  # fmt: skip
         if self.mode == "coal":
-            objects = np.stack([self._ia, self._ib], axis=1)
             if "bodies" not in self._workspace:
-                self._workspace["bodies"] = _support_bodies(self.geometry, objects)
+                self._workspace["bodies"] = _support_bodies(self.geometry, np.stack([self._ia, self._ib], axis=1))
             return _violation(batch, B, _coal_check(
-                self.geometry, p, self._bounds, self._gm, objects, self.pairs, self.status, "self-collision",
+                self.geometry, p, self._pairs, self._gm, self.pairs, self.status, "self-collision",
                 self._workspace, self._workspace["bodies"],
             ))  # fmt: skip
         finite = np.all(np.isfinite(p), axis=-1)
@@ -263,11 +253,11 @@ class Obstacles:
                 self.mode = "capsules" if self.geometry.shapes == "capsules" else "coal"
                 self._gm, self.pairs = self._pairs(solids, moving=True)
                 self._workspace: dict[str, Any] = {}
-                self._frames: tuple[Any, ...] | None = None
+                self._pair_arrays: tuple[Any, ...] | None = None
                 self._solids = solids
                 n_robot = self.geometry.robot_objects
-                self._ig = np.array([int(cp.first) for cp in self._gm.collisionPairs], dtype=np.intp)
-                self._io = np.array([int(cp.second) - n_robot for cp in self._gm.collisionPairs], dtype=np.intp)
+                self._ig = np.array([int(cp.first) for cp in self._gm.collisionPairs], dtype=np.int64)
+                self._io = np.array([int(cp.second) - n_robot for cp in self._gm.collisionPairs], dtype=np.int64)
                 # bodies fixed to the base (link 0 on its table): their distances are the same all along the
                 # loop, so they are measured once; a contact there is a collision at s = 0 of every loop
                 gm, names = self._pairs(solids, moving=False)
@@ -297,17 +287,13 @@ class Obstacles:
     def __repr__(self) -> str:
         return f"Obstacles({len(self.obstacles)} obstacles, mode={self.mode!r})"
 
-    def _obstacle_frames(self) -> tuple[Any, ...]:
-        if self._frames is None:
+    def _bound_pairs(self) -> tuple[Any, ...]:
+        """The pairs as the sweep's bounds take them: robot objects against obstacles ``-ib - 1``."""
+        if self._pair_arrays is None:
             from repik.robots.sweep import obstacle_frames
 
-            self._frames = obstacle_frames(self._solids, self.geometry.world_base)
-        return self._frames
-
-    def _bounds(self, sweep: Any, need: Any, out: FloatArray) -> None:
-        from repik.robots.sweep import obstacle_lower_bounds
-
-        obstacle_lower_bounds(sweep, self._obstacle_frames(), self._ig, self._io, need, out)
+            self._pair_arrays = (self._ig, -1 - self._io, obstacle_frames(self._solids, self.geometry.world_base))
+        return self._pair_arrays
 
     def check(self, path: ArrayLike) -> Violation:
         p, batch = as_paths(path, self.robot.n)
@@ -318,19 +304,13 @@ class Obstacles:
             return Violation.empty(batch)
         if self.mode in ("coal", "capsules"):
             if self.mode == "capsules":
-                from repik.robots.sweep import capsule_obstacle_distances
-
-                def distances(sweep: Any) -> FloatArray:
-                    return capsule_obstacle_distances(sweep, self._obstacle_frames(), self._ig, self._io)
-
-                parts = _capsule_check(self.geometry, p, distances, self.pairs, self.status, "collision")
+                parts = _capsule_check(self.geometry, p, self._bound_pairs(), self.pairs, self.status, "collision")
             else:
-                objects = np.stack([self._ig, np.full_like(self._ig, -1)], axis=1)
                 if "bodies" not in self._workspace:
                     pairs = np.stack([self._ig, self.geometry.robot_objects + self._io], axis=1)
                     self._workspace["bodies"] = _support_bodies(self.geometry, pairs, self._solids)
                 parts = _coal_check(
-                    self.geometry, p, self._bounds, self._gm, objects, self.pairs, self.status, "collision",
+                    self.geometry, p, self._bound_pairs(), self._gm, self.pairs, self.status, "collision",
                     self._workspace, self._workspace["bodies"],
                 )  # fmt: skip
             st, reason, sample, s, bodies, amount, _ = self._static

@@ -159,17 +159,10 @@ class CollisionGeometry:
         self.self_pairs: tuple[tuple[int, int], ...] = tuple(pairs)
         geom.removeAllCollisionPairs()
 
-        # what the bounded check needs: each object's placement in its joint's frame and bounding sphere
+        # what the bounded check needs: each object's placement in its joint's frame
         self.robot_objects = geom.ngeoms
         self.local_R = np.array([np.asarray(o.placement.rotation) for o in geom.geometryObjects]).reshape(-1, 3, 3)
         self.local_p = np.array([np.asarray(o.placement.translation) for o in geom.geometryObjects]).reshape(-1, 3)
-        centres, radii = [], []
-        for o in geom.geometryObjects:
-            o.geometry.computeLocalAABB()
-            centres.append(np.asarray(o.geometry.aabb_center, dtype=np.float64))
-            radii.append(float(o.geometry.aabb_radius))
-        self.sphere_centre = np.array(centres).reshape(-1, 3)
-        self.sphere_radius = np.array(radii)
 
         data = self.model.createData()
         pin.framesForwardKinematics(self.model, data, pin.neutral(self.model))

@@ -1,16 +1,17 @@
-"""Batched placements of a URDF arm's collision objects along a joint path, their bounding spheres and
-capsules, and the lower bounds on pair distances that let a check skip the exact (coal) query wherever two
-bodies are apart.
+"""Batched placements of a URDF arm's collision objects along a joint path, their bounding capsules, the
+lower bounds on pair distances that let a check skip the exact (coal) query wherever two bodies are apart, and
+how far the bodies can move between samples.
 
 The placements are the forward kinematics of the whole tree (joints off the chain stay at their neutral value),
-the bounds closed-form distances, all in compiled (numba) loops over the samples. Each object has two bounding
-volumes: the sphere coal puts about its local AABB and a capsule fitted to it (:mod:`repik.robots.capsules`).
-The distance between two objects is at least the larger of the distance between their spheres and the distance
-between their capsules; between an object and a sphere, box or capsule obstacle at least the distance from its
-capsule to the obstacle (exact, in closed form). These bound the signed distance where the bodies are apart;
-where they touch, the bound is not positive (a penetration may be deeper than it says). Only the pairs and
-samples whose bound is small enough reach coal's GJK/EPA query, and every cell with a bound that is not positive
-does.
+the bounds closed-form distances, all in compiled (numba) loops over the samples. Each object has a capsule
+fitted to it (:mod:`repik.robots.capsules`): the distance between two objects is at least the distance between
+their capsules; between an object and a sphere, box or capsule obstacle at least the distance from its capsule to
+the obstacle (exact, in closed form). These bound the signed distance where the bodies are apart; where they
+touch, the bound is not positive (a penetration may be deeper than it says). Only the pairs and samples whose
+bound is small enough reach coal's GJK/EPA query, and every cell with a bound that is not positive does.
+
+A check's pairs are two arrays ``ia``, ``ib``: robot object ``ia[k]`` against robot object ``ib[k]``, or, where
+``ib[k] < 0``, against obstacle ``-ib[k] - 1`` of the check's obstacle frames (:func:`obstacle_frames`).
 """
 
 from __future__ import annotations
@@ -28,13 +29,12 @@ from repik._kernel_cache import compiled_call
 from repik.robots.capsules import box_corners, seg_box, seg_dist
 
 __all__ = [
+    "NO_OBSTACLES",
     "JointSweep",
-    "VolumeBounds",
     "capsule_distances",
-    "capsule_obstacle_distances",
+    "lower_bounds",
     "obstacle_frames",
-    "obstacle_lower_bounds",
-    "pair_lower_bounds",
+    "obstacle_supports",
 ]
 
 FloatArray = NDArray[np.float64]
@@ -48,22 +48,17 @@ ROUNDING = 1e-7
 #: the exact segment-to-box distance (still a lower bound, cheaper to compute)
 BOX_EXACT_BELOW = 0.1
 
-#: every how many samples a check's volume bounds are computed for every pair (:class:`VolumeBounds`)
-COARSE = 8
-
 #: joint kinds of the tree kernel
 FIXED, REVOLUTE, PRISMATIC = 0, 1, 2
 
 
 def sweep_layout(geometry: Any) -> tuple[NDArray[np.int64], FloatArray, tuple[FloatArray, FloatArray, FloatArray]]:
     """What a :class:`JointSweep` places along a path, in the frames of the joints that carry them: each robot
-    object's joint, its bounding sphere's centre and capsule ends as points ``(G, 3, 3)``, the capsules
-    ``(a, b, radius)``."""
+    object's joint, its capsule's ends as points ``(G, 2, 3)``, the capsules ``(a, b, radius)``."""
     gm = geometry.geometry_model
     joint = np.array([int(o.parentJoint) for o in gm.geometryObjects[: geometry.robot_objects]], dtype=np.int64)
-    centre = np.einsum("gij,gj->gi", geometry.local_R, geometry.sphere_centre) + geometry.local_p
     a, b, radii = geometry.capsules
-    return joint, np.ascontiguousarray(np.stack([centre, a, b], axis=1)), (a, b, radii)
+    return joint, np.ascontiguousarray(np.stack([a, b], axis=1)), (a, b, radii)
 
 
 def kinematic_tree(geometry: Any) -> tuple[Any, ...]:
@@ -153,9 +148,8 @@ def _tree_fk(parents, MR, Mp, kind, axis, col, q, obj_joint, obj_points):  # typ
 
 class JointSweep:
     """World placements ``R`` ``(S, J, 3, 3)``, ``p`` ``(S, J, 3)`` of every joint of ``geometry``'s model along
-    ``q`` ``(S, n)``; for the robot's collision objects, the world centres ``(S, G, 3)`` of their bounding
-    spheres, the world end points of their capsules (:attr:`capsule_ends`) and the motion bounds between
-    samples (:attr:`motion`)."""
+    ``q`` ``(S, n)``; for the robot's collision objects, the world end points of their capsules
+    (:attr:`capsule_ends`) and the motion bounds between samples (:attr:`motion`, :meth:`pair_motion`)."""
 
     def __init__(self, geometry: Any, q: FloatArray) -> None:
         self.joint, points, self._local = geometry.sweep_layout
@@ -163,9 +157,8 @@ class JointSweep:
         q = np.ascontiguousarray(q, dtype=np.float64)
         self._arm, self.q = geometry.arm, q
         self.R, self.p, pts = compiled_call(_tree_fk, *geometry.tree, q, self.joint, points)
-        self.centres = pts[0]
         #: world end points ``(S, G, 3)`` of the objects' capsules
-        self.capsule_ends = (pts[1], pts[2])
+        self.capsule_ends = (pts[0], pts[1])
 
     @cached_property
     def pinocchio_q(self) -> FloatArray:
@@ -279,50 +272,37 @@ def _pair_motion(R, p, joint, A, B, rc, ia, ib):  # type: ignore[no-untyped-def]
 
 
 @nb.njit(cache=True)
-def _pair_bounds(C, rs, A, B, rc, ia, ib, spheres, need, out, shift):  # type: ignore[no-untyped-def]  # pragma: no cover
-    """Into ``out`` ``(S, P)``, where ``need``: the distance between the capsules of the pairs ``(ia, ib)`` (with
-    ``spheres``, the larger of it and the distance between their bounding spheres), less ``shift``; the larger of
-    that and what ``out`` holds. (Serial, and scalar: a check asks for a few thousand cells, less than it costs
-    to wake threads.)"""
-    S, P = C.shape[0], ia.shape[0]
-    for s in range(S):
-        for k in range(P):
-            if not need[s, k]:
-                continue
-            g, h = ia[k], ib[k]
-            d = seg_dist(
-                A[s, g, 0] - A[s, h, 0], A[s, g, 1] - A[s, h, 1], A[s, g, 2] - A[s, h, 2],
-                B[s, g, 0] - A[s, g, 0], B[s, g, 1] - A[s, g, 1], B[s, g, 2] - A[s, g, 2],
-                B[s, h, 0] - A[s, h, 0], B[s, h, 1] - A[s, h, 1], B[s, h, 2] - A[s, h, 2],
-            ) - rc[g] - rc[h]  # fmt: skip
-            if spheres:
-                x, y, z = C[s, g, 0] - C[s, h, 0], C[s, g, 1] - C[s, h, 1], C[s, g, 2] - C[s, h, 2]
-                d = max(d, math.sqrt(x * x + y * y + z * z) - rs[g] - rs[h])
-            out[s, k] = max(out[s, k], d - shift)
-    return out
-
-
-@nb.njit(cache=True)
-def _obstacle_bounds(A, B, rc, ig, io, need, out, shift, exact_below, kind, M, m0, u, v, radius):  # type: ignore[no-untyped-def]  # pragma: no cover
-    """Capsules (world ends ``A``, ``B`` ``(S, G, 3)``, radii ``rc``) of the objects ``ig`` ``(P,)`` against the
-    obstacles ``io`` ``(P,)``, obstacle ``o`` of ``kind[o]`` (0 sphere: centre ``u[o]``; 1 box: half extents
-    ``u[o]``; 2 capsule: segment ``u[o]``–``v[o]``) of radius ``radius[o]``, in whose frame a world point ``x``
-    is at ``M[o] x + m0[o]``; against a box, the exact segment distance only below ``exact_below``. Into ``out``
-    where ``need``, less ``shift`` (the larger of that and what ``out`` holds)."""
-    S, P = A.shape[0], ig.shape[0]
+def _volumes(A, B, rc, ia, ib, exact_below, obstacles, need, out, shift):  # type: ignore[no-untyped-def]  # pragma: no cover
+    """Into ``out`` ``(S, P)``, where ``need``: the distance between the capsules of pair ``k`` (``ia[k]``,
+    ``ib[k]``: module docstring) at sample ``s`` less ``shift``, the larger of that and what ``out`` holds.
+    Capsules of world ends ``A``, ``B`` ``(S, G, 3)`` and radii ``rc``; ``obstacles`` as :func:`obstacle_frames`
+    gives them: obstacle ``o`` of ``kind[o]`` (0 sphere: centre ``u[o]``; 1 box: half extents ``u[o]``; 2
+    capsule: segment ``u[o]``–``v[o]``) of radius ``radius[o]``, in whose frame a world point ``x`` is at
+    ``M[o] x + m0[o]``; against a box, a cheaper bound (the distance from the capsule's middle, less its half
+    length) where that is above ``exact_below``. (Serial and scalar, every cell's code in the loop: a check asks
+    for a few thousand cells, fewer than it takes to pay for waking threads or passing arrays to a helper.)"""
+    S, P = need.shape
+    kind, M, m0, u, v, radius = obstacles
     a, b, h = np.empty(3), np.empty(3), np.empty(3)
     knots, d3 = np.empty(8), np.empty(3)
     for s in range(S):
         for k in range(P):
             if not need[s, k]:
                 continue
-            g, o = ig[k], io[k]
+            g, o = ia[k], ib[k]
+            if o >= 0:
+                d = seg_dist(
+                    A[s, g, 0] - A[s, o, 0], A[s, g, 1] - A[s, o, 1], A[s, g, 2] - A[s, o, 2],
+                    B[s, g, 0] - A[s, g, 0], B[s, g, 1] - A[s, g, 1], B[s, g, 2] - A[s, g, 2],
+                    B[s, o, 0] - A[s, o, 0], B[s, o, 1] - A[s, o, 1], B[s, o, 2] - A[s, o, 2],
+                ) - rc[g] - rc[o]  # fmt: skip
+                out[s, k] = max(out[s, k], d - shift)
+                continue
+            o = -o - 1
             for i in range(3):
                 a[i] = m0[o, i] + M[o, i, 0] * A[s, g, 0] + M[o, i, 1] * A[s, g, 1] + M[o, i, 2] * A[s, g, 2]
                 b[i] = m0[o, i] + M[o, i, 0] * B[s, g, 0] + M[o, i, 1] * B[s, g, 1] + M[o, i, 2] * B[s, g, 2]
             if kind[o] == 1:
-                # the distance from the capsule's middle to the box, less its half length, bounds it from
-                # below; the exact segment distance only where that is small enough to matter
                 sq = half = 0.0
                 for i in range(3):
                     x = abs(0.5 * (a[i] + b[i])) - u[o, i]
@@ -343,33 +323,39 @@ def _obstacle_bounds(A, B, rc, ig, io, need, out, shift, exact_below, kind, M, m
     return out
 
 
-def _every_cell(sweep: JointSweep, pairs: NDArray[Any]) -> tuple[NDArray[np.bool_], FloatArray]:
-    shape = (sweep.q.shape[0], len(pairs))
-    return np.ones(shape, dtype=np.bool_), np.full(shape, -np.inf)
+#: the obstacle frames of a check without obstacles (:func:`obstacle_frames` of none)
+NO_OBSTACLES = (
+    np.zeros(0, dtype=np.int64), np.zeros((0, 3, 3)), np.zeros((0, 3)), np.zeros((0, 3)), np.zeros((0, 3)),
+    np.zeros(0),
+)  # fmt: skip
 
 
-def pair_lower_bounds(
-    sweep: JointSweep, radii: FloatArray, ia: Any, ib: Any, need: Any = None, out: Any = None
+def lower_bounds(
+    sweep: JointSweep, ia: Any, ib: Any, frames: tuple[Any, ...] = NO_OBSTACLES, need: Any = None, out: Any = None
 ) -> FloatArray:
-    """Lower bounds ``(S, P)`` on the distances of the object pairs ``(ia[k], ib[k])`` along ``sweep``: the larger
-    of the sphere bound (sphere radii ``radii``) and the capsule bound; only the cells ``need`` ``(S, P)`` (all by
-    default), into ``out`` (where the larger of the two is kept)."""
-    a, b = sweep.capsule_ends
+    """Lower bounds ``(S, P)`` on the distances of the pairs ``(ia, ib)`` (module docstring; ``frames``: the
+    obstacles' :func:`obstacle_frames`) along ``sweep``, from their capsules, less :data:`ROUNDING`; only the
+    cells ``need`` ``(S, P)`` (all by default), into ``out`` (where the larger of the two is kept)."""
+    A, B = sweep.capsule_ends
     ia, ib = np.asarray(ia, dtype=np.int64), np.asarray(ib, dtype=np.int64)
     if need is None:
         need, out = _every_cell(sweep, ia)
-    args = (sweep.centres, radii, a, b, sweep.capsule_radii, ia, ib, True, need, out, ROUNDING)
-    return compiled_call(_pair_bounds, *args)
+    return compiled_call(_volumes, A, B, sweep.capsule_radii, ia, ib, BOX_EXACT_BELOW, frames, need, out, ROUNDING)
 
 
-def capsule_distances(sweep: JointSweep, ia: Any, ib: Any) -> FloatArray:
-    """Signed distances ``(S, P)`` between the capsules of the object pairs ``(ia[k], ib[k])`` along ``sweep``
-    (exact for capsules, penetrations included: the distance of the segments less both radii)."""
-    a, b = sweep.capsule_ends
+def capsule_distances(sweep: JointSweep, ia: Any, ib: Any, frames: tuple[Any, ...] = NO_OBSTACLES) -> FloatArray:
+    """Signed distances ``(S, P)`` between the capsules of the pairs ``(ia, ib)`` along ``sweep``: exact where
+    they are apart; where they meet, the distance of the segments (or of the segment and the obstacle's core)
+    less the radii — against a box, at least as deep as the capsule's radius."""
+    A, B = sweep.capsule_ends
     ia, ib = np.asarray(ia, dtype=np.int64), np.asarray(ib, dtype=np.int64)
     need, out = _every_cell(sweep, ia)
-    radii = sweep.capsule_radii
-    return compiled_call(_pair_bounds, sweep.centres, radii, a, b, radii, ia, ib, False, need, out, 0.0)
+    return compiled_call(_volumes, A, B, sweep.capsule_radii, ia, ib, np.inf, frames, need, out, 0.0)
+
+
+def _every_cell(sweep: JointSweep, pairs: NDArray[Any]) -> tuple[NDArray[np.bool_], FloatArray]:
+    shape = (sweep.q.shape[0], len(pairs))
+    return np.ones(shape, dtype=np.bool_), np.full(shape, -np.inf)
 
 
 def obstacle_frames(obstacles: Any, world: tuple[FloatArray, FloatArray]) -> tuple[Any, ...]:
@@ -414,88 +400,3 @@ def obstacle_supports(obstacles: Any, world: tuple[FloatArray, FloatArray]) -> t
         counts.append(len(v))
         radii.append(float(r))
     return np.concatenate(pts).reshape(-1, 3), counts, np.array(radii)
-
-
-def obstacle_lower_bounds(
-    sweep: JointSweep, frames: tuple[Any, ...], ig: Any, io: Any, need: Any = None, out: Any = None
-) -> FloatArray:
-    """Lower bounds ``(S, P)`` on the distances between the objects ``ig`` ``(P,)`` of ``sweep`` (their
-    capsules) and the obstacles ``io`` ``(P,)`` of ``frames`` (:func:`obstacle_frames`); only the cells ``need``
-    (all by default), into ``out`` (where the larger of the two is kept)."""
-    A, B = sweep.capsule_ends
-    ig, io = np.asarray(ig, dtype=np.int64), np.asarray(io, dtype=np.int64)
-    if need is None:
-        need, out = _every_cell(sweep, ig)
-    args = (A, B, sweep.capsule_radii, ig, io, need, out, ROUNDING, BOX_EXACT_BELOW, *frames)
-    return compiled_call(_obstacle_bounds, *args)
-
-
-def capsule_obstacle_distances(sweep: JointSweep, frames: tuple[Any, ...], ig: Any, io: Any) -> FloatArray:
-    """Distances ``(S, P)`` between the capsules of the objects ``ig`` and the obstacles ``io`` of ``frames``,
-    exact where they are apart; where they meet, less than zero by the capsule's radius (a capsule against a
-    box: at least that deep), by the overlap of the radii against a sphere or capsule."""
-    A, B = sweep.capsule_ends
-    ig, io = np.asarray(ig, dtype=np.int64), np.asarray(io, dtype=np.int64)
-    need, out = _every_cell(sweep, ig)
-    return compiled_call(_obstacle_bounds, A, B, sweep.capsule_radii, ig, io, need, out, 0.0, np.inf, *frames)
-
-
-@nb.njit(cache=True)
-def _between(lb, rows, travel, ia, ib):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
-    """Into ``lb`` ``(S, P)`` between the sorted ``rows`` where it is known: the larger of the bounds of the two
-    rows around, less how far the pair's objects ``(ia, ib)`` (``ib < 0``: an obstacle, which does not move)
-    can have moved since (or until) then, from their cumulative world ``travel`` ``(S, G)``."""
-    P = lb.shape[1]
-    for r in range(rows.shape[0] - 1):
-        k0, k1 = rows[r], rows[r + 1]
-        for j in range(P):
-            g, h = ia[j], ib[j]
-            t0, t1 = travel[k0, g], travel[k1, g]
-            if h >= 0:
-                t0 += travel[k0, h]
-                t1 += travel[k1, h]
-            for k in range(k0 + 1, k1):
-                t = travel[k, g] + (travel[k, h] if h >= 0 else 0.0)
-                lb[k, j] = max(lb[k0, j] - (t - t0), lb[k1, j] - (t1 - t))
-
-
-@nb.njit(cache=True)
-def _needing(lb, done, level):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
-    """The cells not ``done`` whose bound is below ``level`` or not positive; they are marked done."""
-    S, P = lb.shape
-    need = np.zeros((S, P), dtype=np.bool_)
-    for k in range(S):
-        for j in range(P):
-            if not done[k, j] and (lb[k, j] < level or lb[k, j] <= 0.0):
-                need[k, j] = done[k, j] = True
-    return need
-
-
-class VolumeBounds:
-    """Lower bounds :attr:`lb` ``(S, P)`` on the distances of a check's pairs along one sweep, computed where they
-    matter: the volume bounds of every pair on every :data:`COARSE`-th sample (and the last); between those,
-    the bounds that follow from how far the objects can move in the world (a distance changes by no more
-    than the two bodies move), and the volume bound itself wherever :meth:`refine` asks for it.
-
-    ``fill(need, out)``: the volume bounds of the cells ``need`` ``(S, P)`` into ``out`` (the larger of the two
-    kept); ``objects`` ``(P, 2)``: the sweep's objects of each pair (second column ``-1``: an obstacle);
-    ``exists`` ``(S,)``: the samples of the path (the others get ``inf``)."""
-
-    def __init__(self, sweep: JointSweep, fill: Any, objects: NDArray[np.intp], exists: NDArray[np.bool_]) -> None:
-        S, P = exists.shape[0], objects.shape[0]
-        self._fill = fill
-        #: the samples where every pair's volume bound is computed
-        self.rows = np.unique(np.r_[np.arange(0, S, COARSE), S - 1]).astype(np.intp)
-        self._done = np.zeros((S, P), dtype=np.bool_)
-        self._done[self.rows] = True
-        self.lb = np.full((S, P), -np.inf)
-        fill(self._done, self.lb)
-        ia = np.ascontiguousarray(objects[:, 0], dtype=np.int64)
-        ib = np.ascontiguousarray(objects[:, 1], dtype=np.int64)
-        compiled_call(_between, self.lb, self.rows, sweep.world_travel, ia, ib)
-        self._done[~exists] = True
-        self.lb[~exists] = np.inf
-
-    def refine(self, level: float) -> None:
-        """The volume bounds of every cell whose bound is below ``level`` or not positive (once a cell)."""
-        self._fill(compiled_call(_needing, self.lb, self._done, level), self.lb)
