@@ -8,8 +8,8 @@ tracker (eq. 5, the linear family fitted at the ready pose: the algorithm's firs
 section 4 on that loop, and the self-collision plus obstacle check of the 361 configurations the pseudo-inverse
 tracker returns, on convex hulls of the meshes (what repik uses by default), on the bounding capsules alone (the
 simplified geometry, ``shapes="capsules"``: no coal query) and on the meshes themselves (for comparison). The
-check's broad phase (bounding capsules and motion bounds, see ``repik.constraints.bounded``) leaves a count of exact
-coal queries, printed against the number of (sample, pair) cells.
+check's broad phase (bounding capsules, motion and separation bounds, see ``repik.constraints.bounded``) leaves
+a count of exact coal queries, printed against the number of (sample, pair) cells.
 """
 
 from __future__ import annotations

@@ -1,5 +1,6 @@
 """The collision check's broad phase: closed-form distances, bounding capsules, and the bounds built on them
-(never above the exact distance), the motion bounds between samples, and how few exact queries remain."""
+(never above the exact distance), the motion bounds between samples, the separation bounds from coal's
+directions, and how few exact queries remain."""
 
 from __future__ import annotations
 
@@ -17,6 +18,7 @@ from repik.robots.capsules import (
     segment_box_distance,
     segment_distance,
     shape_capsule,
+    shape_support,
 )
 from repik.robots.geometry import CollisionGeometry, example_robot_data
 from repik.robots.sweep import lower_bounds, obstacle_frames
@@ -112,6 +114,34 @@ def test_shape_capsules_contain_the_shapes():
     assert shape_capsule(hull).contains(pts)
 
 
+def test_support_sets_reach_as_far_as_the_shapes():
+    """Along any direction a shape reaches no farther than its support set (points and radius) says, and a
+    primitive's support set reaches exactly as far (sampled surfaces)."""
+    import coal
+
+    rng = np.random.default_rng(2)
+    n = rng.normal(size=(500, 3))
+    n /= np.linalg.norm(n, axis=1, keepdims=True)
+    ang = np.linspace(0, 2 * np.pi, 721)
+    disc = np.stack([np.cos(ang), np.sin(ang), np.zeros_like(ang)], 1)
+    sphere_pts = rng.normal(size=(4000, 3))
+    sphere_pts /= np.linalg.norm(sphere_pts, axis=1, keepdims=True)
+    surfaces = {
+        "box": (coal.Box(0.2, 0.1, 0.4), np.array([[x, y, z] for x in (-0.1, 0.1) for y in (-0.05, 0.05)
+                                                    for z in (-0.2, 0.2)])),
+        "sphere": (coal.Sphere(0.3), 0.3 * sphere_pts),
+        "capsule": (coal.Capsule(0.05, 0.4), np.concatenate([0.05 * sphere_pts + [0, 0, z] for z in (-0.2, 0.2)])),
+        "cylinder": (coal.Cylinder(0.1, 0.3), np.concatenate([0.1 * disc + [0, 0, z] for z in (-0.15, 0.15)])),
+    }  # fmt: skip
+    for name, (shape, surface) in surfaces.items():
+        pts, radius = shape_support(shape)
+        reach = np.max(n @ pts.T, axis=1) + radius
+        true = np.max(n @ surface.T, axis=1)
+        assert np.all(true <= reach + 1e-12), name
+        if name != "cylinder":  # (a cylinder's set is its capsule: it reaches farther past the rims)
+            assert np.max(reach - true) < 2e-3, name
+
+
 # -- the Panda of example-robot-data ---------------------------------------------------------------------
 READY = np.array([0.0, -np.pi / 4, 0.0, -3 * np.pi / 4, 0.0, np.pi / 2, np.pi / 4])
 OBSTACLES = [Box((0.4, 0.0, -0.011), (1.0, 1.2, 0.02), rpy_deg=(0.0, 0.0, 20.0), name="table"),
@@ -165,6 +195,40 @@ def test_panda_bounds_never_exceed_the_exact_distance(panda):
         assert (exact < 0).any() and (exact > 0).any()  # both cases met
 
 
+def test_panda_separation_bounds_never_exceed_the_exact_distance(panda):
+    """A direction coal found at one sample, held in the frame of one body of the pair, bounds the pair's
+    signed distance at every other sample (apart or penetrating), and at its own sample it is the distance."""
+    from repik.constraints.bounded import ExactDistances, _separation
+    from repik.constraints.collision import _support_bodies
+
+    arm, geo = panda
+    sc = SelfCollision(arm, geometry=geo)
+    ob = Obstacles(arm, OBSTACLES, geometry=geo)
+    checks = [
+        (sc._gm, _support_bodies(geo, np.stack([sc._ia, sc._ib], axis=1))),
+        (ob._gm, _support_bodies(geo, np.stack([ob._ig, geo.robot_objects + ob._io], axis=1), OBSTACLES)),
+    ]
+    rng = np.random.default_rng(7)
+    penetrating = 0
+    for seed in range(4):
+        q = _random_path(arm, seed, samples=25)
+        sw = geo.sweep(q)
+        for gm, bodies in checks:
+            exact = ExactDistances(arm.model, gm, sw.pinocchio_q, normals=True)
+            S, P = exact.values.shape
+            kn = rng.integers(0, S, size=P)
+            exact.query(kn[np.argsort(kn)], np.argsort(kn))
+            every = geo.distances(gm, q)
+            fixed = np.full((S, P), np.nan)
+            for j in range(P):
+                sep = np.array([_separation(k, j, kn[j], exact.normals, fixed, sw.R, sw.p, *bodies) for k in range(S)])
+                assert np.all(sep <= every[:, j] + 1e-9), (j, float(np.max(sep - every[:, j])))
+                if every[kn[j], j] > 1e-3:  # apart: the direction of the witness points is the distance's own
+                    assert sep[kn[j]] == pytest.approx(every[kn[j], j], abs=1e-5)  # (GJK stops within its tolerance)
+                penetrating += int(np.any(every[:, j] < 0))
+    assert penetrating  # pairs that penetrate were met too
+
+
 def test_panda_motion_bounds_hold_between_samples(panda):
     arm, geo = panda
     sc = SelfCollision(arm, geometry=geo)
@@ -201,7 +265,7 @@ def test_panda_bounded_check_queries_few_cells(panda):
     counted = [e.queries for e in made]
     cells = path.shape[0] * len(sc.pairs)
     assert v.status == "ok" and v.min_clearance == pytest.approx(np.min(geo.distances(sc._gm, path)), abs=1e-12)
-    assert sum(counted) < 0.02 * cells, (sum(counted), cells)
+    assert sum(counted) < 0.005 * cells, (sum(counted), cells)
 
 
 # -- the capsules as the collision geometry (shapes="capsules") ------------------------------------------
@@ -219,3 +283,24 @@ def test_panda_capsule_shapes_are_conservative(panda):
                 assert capsule.status[b] == hull.status[b] and capsule.sample[b] <= hull.sample[b]
             assert capsule.min_clearance[b] <= hull.min_clearance[b] + 1e-12
         assert (capsule.status != "ok").sum() >= (hull.status != "ok").sum()
+
+
+def test_panda_bounded_check_equals_the_exhaustive_one_on_random_paths(panda):
+    """Random paths through the joint limits (some with the NaN tail of a failed run): the status, sample,
+    bodies, depth and clearance of the bounded check are those of every pair at every sample."""
+    from repik.constraints.bounded import first_contact
+
+    arm, geo = panda
+    rng = np.random.default_rng(11)
+    folded = np.array([-0.288, 1.045, -1.561, -2.916, -0.553, 0.731, -2.371])  # the hand inside link 1
+    paths = np.stack([*(_random_path(arm, 40 + seed, samples=90) for seed in range(6)), np.linspace(READY, folded, 90)])
+    for b in (1, 4):
+        paths[b, rng.integers(20, 80) :] = np.nan
+    for c in (SelfCollision(arm, geometry=geo), Obstacles(arm, OBSTACLES, geometry=geo)):
+        v = c.check(paths)
+        ref = first_contact(np.stack([geo.distances(c._gm, p) for p in paths]), c.pairs, c.status, "x")
+        assert list(v.status) == list(ref[0]) and list(v.sample) == list(ref[2])
+        assert [tuple(x) if x is not None else None for x in v.bodies] == list(ref[4])
+        np.testing.assert_allclose(v.amount, ref[5], atol=1e-9)
+        np.testing.assert_allclose(v.min_clearance, ref[6], atol=1e-9)
+        assert len(set(v.status)) == 2  # both outcomes met

@@ -373,8 +373,10 @@ def test_bounded_check_equals_every_pair_at_every_sample(panda):
                  Capsule((0.2, -0.4, 0.0), (0.2, -0.4, 0.8), 0.06, name="post"),
                  Sphere((0.3, 0.0, 0.3), 0.05, name="ball")]  # fmt: skip
     rng = np.random.default_rng(3)
-    paths = np.stack([np.linspace(READY, FOLDED, 40), READY + 0.3 * np.sin(np.linspace(0, 2 * np.pi, 40))[:, None]
-                      * rng.normal(size=7)])  # fmt: skip
+    wave = np.sin(np.linspace(0, 2 * np.pi, 130))[:, None]
+    paths = np.stack([np.linspace(READY, FOLDED, 130), READY + 0.3 * wave * rng.normal(size=7),
+                      READY + 0.8 * wave * rng.normal(size=7), np.linspace(FOLDED, READY, 130)])  # fmt: skip
+    paths[3, 97:] = np.nan  # the tail of a failed run
     for c in (SelfCollision(arm, geometry=geo), Obstacles(arm, obstacles, geometry=geo)):
         v = c.check(paths)
         gm = c._gm

@@ -1,24 +1,35 @@
 """The exact collision check of a URDF arm along one joint path, with as few exact distance queries as bounds allow.
 
-Two kinds of bound spare the exact (coal, through Pinocchio) queries:
+Three kinds of bound spare the exact (coal, through Pinocchio) queries:
 
-* **volume bounds** ``lb`` ``(S, P)``: for every sample and pair, from bounding spheres and capsules
-  (:mod:`repik.robots.sweep`), a lower bound on the pair's distance where the bodies are apart, not positive where
-  they touch;
+* **volume bounds** ``lb`` ``(S, P)`` (:class:`VolumeBounds`): from the bodies' bounding capsules
+  (:mod:`repik.robots.sweep`), a lower bound on each pair's distance where the bodies are apart, not positive
+  where they touch; computed for every pair on every :data:`COARSE`-th sample, between those derived from how
+  far the bodies can move in the world, and computed for the cell itself only where that derived bound is below
+  the level that matters or not positive;
 * **motion bounds**: a signed distance between two rigid bodies changes by no more than one of them moves in the
   frame of the other (it is 1-Lipschitz in the Hausdorff distance), and between two samples no point of a body
   moves farther than its capsule's end points do plus its radius times the turn of its frame (``motion``
-  ``(S - 1, P)``; against an obstacle, the body's motion in the world). So an exact distance at one sample bounds
-  the pair's distance at the samples around it: ``d(k) >= d(k') - |travel(k) - travel(k')|``, ``travel`` the
-  cumulative motion bound along the path.
+  ``(S - 1, P)``; against an obstacle, the body's motion in the world). So a distance, or a lower bound on it,
+  at one sample bounds the pair's distance at the samples around it: ``d(k) >= d(k') - |travel(k) -
+  travel(k')|``, ``travel`` the cumulative motion bound along the path;
+* **separation bounds** (convex bodies: hulls and primitives): for two convex bodies and any unit direction
+  ``n``, the gap between them along ``n`` (the least ``n . x`` over the second body less the largest over the
+  first) is at most their signed distance, with equality for the best direction (a penetration's depth is the
+  least overlap over all directions). Each exact query gives coal's direction for its pair; held fixed in the
+  frame of one of the two bodies, it bounds the pair's distance at the other samples, losing only what the
+  relative turn of the bodies costs: within a few millimetres along a whole loop where the motion bound loses
+  centimetres. Evaluated from the bodies' support points (:func:`_separation`), the direction held in the
+  frame of the body with more points, whose reach along it then stays the same.
 
 The check answers three questions with a branch and bound over the ``(sample, pair)`` cells, each cell's bound the
-larger of its volume bound and the motion bounds from the cells computed so far:
+largest of its volume bound, its separation bound and the motion bounds from the cells known so far:
 
 1. the **minimum clearance**, the smallest distance over all cells: the pairs' cells of least volume bound first
-   (in the order of those bounds, while one is below the smallest distance found), then, in rounds, a spread of
-   the cells whose bound is below the smallest distance found so far (every 64th sample, then every 16th, 4th,
-   2nd, every one), until no cell's bound is below it;
+   (on the coarse samples, in the order of those bounds, while one is below the smallest distance found), then,
+   in rounds, a spread of the cells whose bound is below the smallest distance found so far (every
+   :data:`STRIDES`-th sample), each one's separation bound tried before its exact query, until no cell's bound is
+   below it;
 2. when that minimum is not positive, the **first contact**: the samples in order, each one's cells whose bound is
    not positive computed, until one of them touches (an exact distance at one sample rules out the samples after
    it that it bounds above zero);
@@ -26,7 +37,7 @@ larger of its volume bound and the motion bounds from the cells computed so far:
    cells only).
 
 The result equals an exhaustive check of every pair at every sample (the tests compare them); it typically
-queries a small fraction of the cells.
+queries well under one cell in a hundred.
 """
 
 from __future__ import annotations

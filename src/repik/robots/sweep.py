@@ -94,7 +94,7 @@ def kinematic_tree(geometry: Any) -> tuple[Any, ...]:
 
 
 @nb.njit(cache=True)
-def _tree_fk(parents, MR, Mp, kind, axis, col, q, obj_joint, obj_points):  # type: ignore[no-untyped-def]  # pragma: no cover
+def _tree_fk(parents, MR, Mp, kind, axis, col, q, sin_q, cos_q, obj_joint, obj_points):  # type: ignore[no-untyped-def]  # pragma: no cover
     """World rotations ``(S, J, 3, 3)``, positions ``(S, J, 3)`` of the joints along ``q`` ``(S, n)``, and the
     world positions ``(K, S, G, 3)`` of points ``obj_points`` ``(G, K, 3)`` fixed in the frames ``obj_joint``."""
     S, J = q.shape[0], parents.shape[0]
@@ -119,7 +119,7 @@ def _tree_fk(parents, MR, Mp, kind, axis, col, q, obj_joint, obj_points):  # typ
                 p[s, j, i] = p[s, a, i] + acc
             if kind[j] == 1:
                 x, y, z = axis[j, 0], axis[j, 1], axis[j, 2]
-                sn, cs = math.sin(q[s, col[j]]), math.cos(q[s, col[j]])
+                sn, cs = sin_q[s, col[j]], cos_q[s, col[j]]
                 v = 1.0 - cs
                 Rot[0, 0], Rot[0, 1], Rot[0, 2] = cs + x * x * v, x * y * v - z * sn, x * z * v + y * sn
                 Rot[1, 0], Rot[1, 1], Rot[1, 2] = y * x * v + z * sn, cs + y * y * v, y * z * v - x * sn
@@ -156,7 +156,8 @@ class JointSweep:
         self.capsule_radii = self._local[2]
         q = np.ascontiguousarray(q, dtype=np.float64)
         self._arm, self.q = geometry.arm, q
-        self.R, self.p, pts = compiled_call(_tree_fk, *geometry.tree, q, self.joint, points)
+        # (the sines and cosines vectorised by numpy: a scalar libm call for each would cost more than the rest)
+        self.R, self.p, pts = compiled_call(_tree_fk, *geometry.tree, q, np.sin(q), np.cos(q), self.joint, points)
         #: world end points ``(S, G, 3)`` of the objects' capsules
         self.capsule_ends = (pts[0], pts[1])
 
