@@ -223,30 +223,24 @@ def _bounds(lb, values, floor, travel, cols):  # type: ignore[no-untyped-def]  #
     after = np.empty((S, C), dtype=np.intp)
     for i in range(C):
         c = cols[i]
-        run = -np.inf
-        last = -1
-        for k in range(S):
-            v = values[k, c]
-            if v == v:
-                last = k
-            else:
-                v = floor[k, c]
-            if v == v:
-                run = max(run, v + travel[k, c])
-            out[k, i] = max(lb[k, c], run - travel[k, c])
-            prev[k, i] = last
-        run = -np.inf
-        last = -1
-        for k in range(S - 1, -1, -1):
-            v = values[k, c]
-            if v == v:
-                last = k
-            else:
-                v = floor[k, c]
-            if v == v:
-                run = max(run, v - travel[k, c])
-            out[k, i] = max(out[k, i], run + travel[k, c])
-            after[k, i] = last
+        for way in (1.0, -1.0):  # forward: the bounds from the samples before; backward: from those after
+            run = -np.inf
+            last = -1
+            for step in range(S):
+                k = step if way > 0 else S - 1 - step
+                v = values[k, c]
+                if v == v:
+                    last = k
+                else:
+                    v = floor[k, c]
+                if v == v:
+                    run = max(run, v + way * travel[k, c])
+                if way > 0:
+                    out[k, i] = max(lb[k, c], run - travel[k, c])
+                    prev[k, i] = last
+                else:
+                    out[k, i] = max(out[k, i], run + travel[k, c])
+                    after[k, i] = last
     return out, prev, after
 
 
