@@ -194,14 +194,19 @@ class ExactDistances:
         computed again), the placements once a sample; returns the smallest of them (``inf`` for none)."""
         import pinocchio as pin
 
+        if not len(ks):
+            return np.inf
+        update, distance = pin.updateGeometryPlacements, pin.computeDistance
+        model, data, gm, gd, q = self.model, self.data, self.geometry_model, self.geometry_data, self.q
+        values, normals = self.values, self.normals
         current = -1
-        gm, gd, values, normals = self.geometry_model, self.geometry_data, self.values, self.normals
         least = np.inf
         for k, j in zip(ks.tolist(), js.tolist(), strict=True):
             if k != current:
-                pin.updateGeometryPlacements(self.model, self.data, gm, gd, self.q[k])
+                update(model, data, gm, gd, q[k])
                 current = k
-            result = pin.computeDistance(gm, gd, j)
+            # (the result is Pinocchio's, overwritten by the next query of the same pair: read it now)
+            result = distance(gm, gd, j)
             d = values[k, j] = result.min_distance
             if normals is not None:
                 normals[k, j] = result.normal
