@@ -101,25 +101,38 @@ def _contact(k: int, S: int, pair: tuple[str, str], depth: float, status: str, w
 
 @nb.njit(cache=True)
 def _derive(lb, travel, ia, ib, exists, level):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
-    """Into ``lb`` ``(S, P)`` between the coarse samples: the larger of the bounds of the two coarse samples
+    """Between the coarse samples of ``lb`` ``(S, P)``: the larger of the bounds of the two coarse samples
     around, less how far the pair's objects (``ia``, ``ib``: :mod:`repik.robots.sweep`; obstacles do not move)
     can have moved since (or until) then in the world (cumulative ``travel`` ``(S, G)``); ``inf`` on the samples
     that do not exist (``exists``). Returns the cells ``(S, P)`` where that is below ``level`` or not positive
     (they need their own volume bound, which can only be larger), and the pairs with a cell below ``level``
     (``closer``), not positive (``touching``), both: every pair that may hold a cell closer than ``level``, or a
-    contact, is among them (a known distance is never below its cell's bound)."""
+    contact, is among them (a known distance is never below its cell's bound). Only those pairs' cells are
+    written: between two coarse samples no derived bound is below the mean of the two bounds carried to the
+    same time, which decides the other pairs at once."""
     S, P = lb.shape
     need = np.zeros((S, P), dtype=np.bool_)
     closer = np.zeros(P, dtype=np.bool_)
     touching = np.zeros(P, dtype=np.bool_)
-    for s in range(S):
-        k0 = (s // COARSE) * COARSE
-        k1 = min(k0 + COARSE, S - 1)
-        coarse = s == k0 or s == S - 1
-        for k in range(P):
+    for k in range(P):
+        g, o = ia[k], ib[k]
+        low = np.inf  # the least bound any cell of the pair can get
+        for k0 in range(0, S - 1, COARSE):
+            k1 = min(k0 + COARSE, S - 1)
+            t0, t1 = travel[k0, g], travel[k1, g]
+            if o >= 0:
+                t0, t1 = t0 + travel[k0, o], t1 + travel[k1, o]
+            a, b = lb[k0, k] + t0, lb[k1, k] - t1  # a cell at travel t gets max(a - t, b + t)
+            low = min(low, lb[k0, k], lb[k1, k], max(0.5 * (a + b), a - t1, b + t0))
+        if S == 1:
+            low = lb[0, k]
+        if not (low < level or low <= 0.0):
+            continue
+        for s in range(S):
+            k0 = (s // COARSE) * COARSE
+            k1 = min(k0 + COARSE, S - 1)
             d = lb[s, k]
-            if not coarse:
-                g, o = ia[k], ib[k]
+            if s != k0 and s != S - 1:
                 t, t0, t1 = travel[s, g], travel[k0, g], travel[k1, g]
                 if o >= 0:
                     t, t0, t1 = t + travel[s, o], t0 + travel[k0, o], t1 + travel[k1, o]
