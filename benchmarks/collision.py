@@ -35,7 +35,7 @@ def _best(fn: Any, repeat: int) -> tuple[float, Any]:
     return best, out
 
 
-def collision_benchmark(console: Any, *, repeat: int = 20) -> dict[str, Any]:
+def collision_benchmark(console: Any, *, repeat: int = 100) -> dict[str, Any]:
     """Print one table and return its numbers (an empty dict when example-robot-data is missing)."""
     from rich.table import Table
 
@@ -55,26 +55,36 @@ def collision_benchmark(console: Any, *, repeat: int = 20) -> dict[str, Any]:
     t_build, hulls = _best(lambda: CollisionGeometry(arm, srdf=srdf), repeat)
     meshes = CollisionGeometry(arm, srdf=srdf, shapes="meshes")
     capsules = CollisionGeometry(arm, srdf=srdf, shapes="capsules")
-    t_pinv, tr = _best(lambda: track_pinv(arm, loop, READY), repeat)
+    tr = track_pinv(arm, loop, READY)
     aug, _ = fit_augmentation(arm, READY[None, :], "linear")
     track_augmented(arm, loop, READY, aug)  # compiled kernels loaded
-    t_cycle, _ = _best(lambda: track_augmented(arm, loop, READY, aug), repeat)
     t_solve, _ = _best(lambda: solve(arm, loop, READY, constraints=[]), 1)
     t_fit, _ = _best(lambda: CollisionGeometry(arm, srdf=srdf).capsules, 1)
-    rows = []
-    for name, geo in (("convex hulls", hulls), ("capsules", capsules), ("meshes", meshes)):
-        cons = [SelfCollision(arm, geometry=geo), Obstacles(arm, obstacles, geometry=geo)]
+    names = ("convex hulls", "capsules", "meshes")
+    checks = {name: [SelfCollision(arm, geometry=g), Obstacles(arm, obstacles, geometry=g)]
+              for name, g in zip(names, (hulls, capsules, meshes), strict=True)}  # fmt: skip
+    for cons in checks.values():
         check_all(cons, tr.path)  # capsules fitted, kernels loaded
-        # the two checks of one path share its sweep of placements (kept for the next call on the same path):
-        # alternating the path and its reverse times a fresh sweep every run
-        paths = itertools.cycle([tr.path, np.ascontiguousarray(tr.path[::-1])])
-        t_check, _ = _best(lambda cons=cons, paths=paths: check_all(cons, next(paths)), repeat)
+    # the two checks of one path share its sweep of placements (kept for the next call on the same path):
+    # alternating the path and its reverse times a fresh sweep every run; each check takes turns with the two
+    # trackers (as in a search, which tracks a loop, checks it, tracks the next), so that the figures of a row are
+    # the best of the same minutes of the machine
+    paths = itertools.cycle([tr.path, np.ascontiguousarray(tr.path[::-1])])
+    rows = []
+    for name, cons in checks.items():
+        runs = {"pinv": lambda: track_pinv(arm, loop, READY), "cycle": lambda: track_augmented(arm, loop, READY, aug),
+                "check": lambda cons=cons: check_all(cons, next(paths))}  # fmt: skip
+        best = dict.fromkeys(runs, np.inf)
+        for _ in range(repeat):
+            for key, run in runs.items():
+                best[key] = min(best[key], _best(run, 1)[0])
+        geo = cons[0].geometry
         v = check_all(cons, tr.path)
         pairs = len(geo.self_pairs) + len(cons[1].pairs)
         queries = _count_queries(bounded, lambda cons=cons: check_all(cons, tr.path))
-        rows.append({"geometry": name, "check_s": t_check, "pairs": pairs, "status": str(v.status),
-                     "min_clearance_m": float(v.min_clearance), "exact_queries": queries,
-                     "cells": pairs * tr.path.shape[0]})  # fmt: skip
+        rows.append({"geometry": name, "check_s": best["check"], "pinv_s": best["pinv"], "cycle_s": best["cycle"],
+                     "pairs": pairs, "status": str(v.status), "min_clearance_m": float(v.min_clearance),
+                     "exact_queries": queries, "cells": pairs * tr.path.shape[0]})  # fmt: skip
     table = Table(title="collision check along a 360-step loop, Panda with its collision geometry (docs/URDF.md)")
     for col in ("geometry", "pairs", "exact queries / cells", "check (ms)", "pinv tracking (ms)",
                 "augmented cycle (ms)", "check / pinv", "check / cycle", "check / algorithm", "status",
@@ -83,8 +93,8 @@ def collision_benchmark(console: Any, *, repeat: int = 20) -> dict[str, Any]:
     for r in rows:
         table.add_row(
             r["geometry"], str(r["pairs"]), f"{r['exact_queries']} / {r['cells']}", f"{1e3 * r['check_s']:.2f}",
-            f"{1e3 * t_pinv:.2f}", f"{1e3 * t_cycle:.2f}", f"{r['check_s'] / t_pinv:.2f}",
-            f"{r['check_s'] / t_cycle:.2f}", f"{r['check_s'] / t_solve:.3f}", r["status"],
+            f"{1e3 * r['pinv_s']:.2f}", f"{1e3 * r['cycle_s']:.2f}", f"{r['check_s'] / r['pinv_s']:.2f}",
+            f"{r['check_s'] / r['cycle_s']:.2f}", f"{r['check_s'] / t_solve:.3f}", r["status"],
             f"{r['min_clearance_m']:.4f}",
         )  # fmt: skip
     console.print(table)
@@ -92,8 +102,7 @@ def collision_benchmark(console: Any, *, repeat: int = 20) -> dict[str, Any]:
         f"geometry built once in {1e3 * t_build:.0f} ms, its capsules fitted once in {1e3 * t_fit:.0f} ms; the "
         f"full algorithm of section 4 on the same loop {t_solve:.3f} s; best of {repeat} runs"
     )
-    return {"geometry_build_s": t_build, "capsule_fit_s": t_fit, "pinv_s": t_pinv, "cycle_s": t_cycle,
-            "algorithm_s": t_solve, "checks": rows}  # fmt: skip
+    return {"geometry_build_s": t_build, "capsule_fit_s": t_fit, "algorithm_s": t_solve, "checks": rows}
 
 
 def _count_queries(bounded: Any, run: Any) -> int:

@@ -192,7 +192,7 @@ def main() -> int:
             record["serial_chains"] = chains
     from collision import collision_benchmark
 
-    record["collision_check"] = collision_benchmark(console, repeat=1 if args.quick else 20)
+    record["collision_check"] = collision_benchmark(console, repeat=1 if args.quick else 100)
     if not args.quick:
         count, peak, before, ok = peak_memory_subprocess(10_000)
         console.print(
