@@ -219,9 +219,10 @@ def test_panda_separation_bounds_never_exceed_the_exact_distance(panda):
             kn = rng.integers(0, S, size=P)
             exact.query(kn[np.argsort(kn)], np.argsort(kn))
             every = geo.distances(gm, q)
-            fixed = np.full((S, P), np.nan)
+            fixed, every_pair = np.full((S, P), np.nan), np.arange(P)
             for j in range(P):
-                sep = np.array([_separation(k, j, kn[j], exact.normals, fixed, sw.R, sw.p, *bodies) for k in range(S)])
+                sep = np.array([_separation(k, j, kn[j], exact.normals, fixed, every_pair, sw.R, sw.p, *bodies)
+                                for k in range(S)])  # fmt: skip
                 assert np.all(sep <= every[:, j] + 1e-9), (j, float(np.max(sep - every[:, j])))
                 if every[kn[j], j] > 1e-3:  # apart: the direction of the witness points is the distance's own
                     assert sep[kn[j]] == pytest.approx(every[kn[j], j], abs=1e-5)  # (GJK stops within its tolerance)

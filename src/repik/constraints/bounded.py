@@ -229,10 +229,11 @@ class ExactDistances:
 
 
 @nb.njit(cache=True)
-def _bounds(lb, values, floor, travel, cols):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
+def _bounds(lb, values, floor, travel, at, cols):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
     """The bounds ``(S, len(cols))`` of the cells of the pairs ``cols``: the largest of the volume bound ``lb``,
     the separation bound ``floor`` (NaN: none) and the motion bounds from the known ``values`` (NaN: unknown)
-    or, where none is known, the separation bounds, with the cumulative motion ``travel``; and for each cell the
+    or, where none is known, the separation bounds, with the cumulative motion ``travel`` (``floor`` and
+    ``travel`` hold pair ``j`` in column ``at[j]``); and for each cell the
     nearest sample before it (``prev``) and after it (``after``) whose distance, and with it a direction, is
     known (``-1``: none)."""
     S, C = lb.shape[0], cols.shape[0]
@@ -250,14 +251,14 @@ def _bounds(lb, values, floor, travel, cols):  # type: ignore[no-untyped-def]  #
                 if v == v:
                     last = k
                 else:
-                    v = floor[k, c]
+                    v = floor[k, at[c]]
                 if v == v:
-                    run = max(run, v + way * travel[k, c])
+                    run = max(run, v + way * travel[k, at[c]])
                 if way > 0:
-                    out[k, i] = max(lb[k, c], run - travel[k, c])
+                    out[k, i] = max(lb[k, c], run - travel[k, at[c]])
                     prev[k, i] = last
                 else:
-                    out[k, i] = max(out[k, i], run + travel[k, c])
+                    out[k, i] = max(out[k, i], run + travel[k, at[c]])
                     after[k, i] = last
     return out, prev, after
 
@@ -290,11 +291,11 @@ def _reach(pts, lo, hi, d0, d1, d2):  # type: ignore[no-untyped-def]  # pragma: 
 
 
 @nb.njit(cache=True)
-def _separation(k, j, kn, normals, fixed, R, p, bj, pts, off, rad, pb):  # type: ignore[no-untyped-def]  # pragma: no cover
+def _separation(k, j, kn, normals, fixed, at, R, p, bj, pts, off, rad, pb):  # type: ignore[no-untyped-def]  # pragma: no cover
     """A lower bound on the signed distance of pair ``j`` at sample ``k``: how far apart its two bodies are along
     the direction ``normals[kn, j]`` (world, from the first body to the second) found at sample ``kn``, held
     fixed in the frame of the body with more support points, whose reach along it is then the same at every
-    sample (kept in ``fixed[kn, j]``); ``-inf`` for no direction. Body ``b`` is the support set
+    sample (kept in ``fixed[kn, at[j]]``); ``-inf`` for no direction. Body ``b`` is the support set
     ``pts[off[b]:off[b + 1]]`` swept by a ball of ``rad[b]``, in the frame of joint ``bj[b]`` (``-1``: the world)
     placed at ``R``, ``p``; ``pb[j]``: the pair's bodies."""
     m0, m1, m2 = normals[kn, j, 0], normals[kn, j, 1], normals[kn, j, 2]
@@ -310,10 +311,10 @@ def _separation(k, j, kn, normals, fixed, R, p, bj, pts, off, rad, pb):  # type:
     m0, m1, m2 = sign * m0, sign * m1, sign * m2
     jf, jo = bj[F], bj[O]
     f0, f1, f2 = _turn(R, kn, jf, m0, m1, m2, True)  # in F's frame
-    if not fixed[kn, j] == fixed[kn, j]:  # (NaN: not yet)
-        fixed[kn, j] = _reach(pts, off[F], off[F + 1], f0, f1, f2) + rad[F]
+    if not fixed[kn, at[j]] == fixed[kn, at[j]]:  # (NaN: not yet)
+        fixed[kn, at[j]] = _reach(pts, off[F], off[F + 1], f0, f1, f2) + rad[F]
     n0, n1, n2 = _turn(R, k, jf, f0, f1, f2, False)  # in the world at k
-    high = fixed[kn, j]
+    high = fixed[kn, at[j]]
     if jf >= 0:
         high += n0 * p[k, jf, 0] + n1 * p[k, jf, 1] + n2 * p[k, jf, 2]
     d0, d1, d2 = _turn(R, k, jo, n0, n1, n2, True)  # in O's frame at k
@@ -324,24 +325,24 @@ def _separation(k, j, kn, normals, fixed, R, p, bj, pts, off, rad, pb):  # type:
 
 
 @nb.njit(cache=True)
-def _separated(k, i, j, level, floor, prev, after, normals, fixed, R, p, bj, pts, off, rad, pb):  # type: ignore[no-untyped-def]  # pragma: no cover
+def _separated(k, i, j, level, floor, at, prev, after, normals, fixed, R, p, bj, pts, off, rad, pb):  # type: ignore[no-untyped-def]  # pragma: no cover
     """Whether the separation bound of cell ``(k, j)`` (from the nearest directions known before and after it;
     kept in ``floor``) reaches ``level`` (``i``: the column of ``j`` in ``prev``, ``after``)."""
     c = -np.inf
     for kn in (prev[k, i], after[k, i]):
         if kn >= 0:
-            c = max(c, _separation(k, j, kn, normals, fixed, R, p, bj, pts, off, rad, pb))
-    if c > -np.inf and not floor[k, j] >= c:
-        floor[k, j] = c
+            c = max(c, _separation(k, j, kn, normals, fixed, at, R, p, bj, pts, off, rad, pb))
+    if c > -np.inf and not floor[k, at[j]] >= c:
+        floor[k, at[j]] = c
     return c >= level
 
 
 @nb.njit(cache=True)
-def _below(lb, values, floor, travel, cols, level, stride, normals, fixed, R, p, bj, pts, off, rad, pb):  # type: ignore[no-untyped-def]  # pragma: no cover
+def _below(lb, values, floor, travel, at, cols, level, stride, normals, fixed, R, p, bj, pts, off, rad, pb):  # type: ignore[no-untyped-def]  # pragma: no cover
     """The unknown cells ``(ks, js)`` of the pairs ``cols`` whose bound is below ``level``, on the samples that are
     multiples of ``stride``, sorted by sample; with directions (``normals`` not empty), not those whose
     separation bound reaches it (each such bound also bounding the samples after it, by the motion)."""
-    bound, prev, after = _bounds(lb, values, floor, travel, cols)
+    bound, prev, after = _bounds(lb, values, floor, travel, at, cols)
     S, C = bound.shape
     separating = normals.shape[0] == S
     ks = np.empty(S * C, dtype=np.intp)
@@ -351,11 +352,11 @@ def _below(lb, values, floor, travel, cols, level, stride, normals, fixed, R, p,
         j = cols[i]
         ahead = -np.inf  # the motion bound of the separation bounds found in this pass
         for k in range(0, S, stride):
-            if not (max(bound[k, i], ahead - travel[k, j]) < level and values[k, j] != values[k, j]):
+            if not (max(bound[k, i], ahead - travel[k, at[j]]) < level and values[k, j] != values[k, j]):
                 continue
             if separating:
-                if _separated(k, i, j, level, floor, prev, after, normals, fixed, R, p, bj, pts, off, rad, pb):
-                    ahead = max(ahead, floor[k, j] + travel[k, j])
+                if _separated(k, i, j, level, floor, at, prev, after, normals, fixed, R, p, bj, pts, off, rad, pb):
+                    ahead = max(ahead, floor[k, at[j]] + travel[k, at[j]])
                     continue
             ks[n], js[n] = k, j
             n += 1
@@ -364,11 +365,11 @@ def _below(lb, values, floor, travel, cols, level, stride, normals, fixed, R, p,
 
 
 @nb.njit(cache=True)
-def _first_touch(lb, values, floor, travel, cols, normals, fixed, R, p, bj, pts, off, rad, pb):  # type: ignore[no-untyped-def]  # pragma: no cover
+def _first_touch(lb, values, floor, travel, at, cols, normals, fixed, R, p, bj, pts, off, rad, pb):  # type: ignore[no-untyped-def]  # pragma: no cover
     """The first sample ``k`` where a pair of ``cols`` may touch: ``touch`` True when a known value there is not
     positive and no unknown cell there can be deeper; otherwise ``js``, the unknown cells whose bound is not
     positive (nor above the deepest known value there). ``k = -1``: no sample."""
-    bound, prev, after = _bounds(lb, values, floor, travel, cols)
+    bound, prev, after = _bounds(lb, values, floor, travel, at, cols)
     S, C = bound.shape
     separating = normals.shape[0] == S
     js = np.empty(C, dtype=np.intp)
@@ -384,8 +385,8 @@ def _first_touch(lb, values, floor, travel, cols, normals, fixed, R, p, bj, pts,
             j = cols[i]
             if values[k, j] != values[k, j] and bound[k, i] <= level:
                 if separating and _separated(
-                    k, i, j, np.nextafter(level, np.inf), floor, prev, after, normals, fixed, R, p, bj, pts, off, rad,
-                    pb,
+                    k, i, j, np.nextafter(level, np.inf), floor, at, prev, after, normals, fixed, R, p, bj, pts, off,
+                    rad, pb,
                 ):
                     continue
                 js[n] = j
@@ -405,10 +406,11 @@ _NO_SEPARATION = (
 def _least(search: tuple[Any, ...], cols: NDArray[np.intp], best: float, exact: ExactDistances) -> float:
     """The smallest distance of the cells of the pairs ``cols`` (``best``: the smallest known so far): the
     rounds of the module docstring, until no unknown cell's bound is below it. ``search``: ``(lb, values,
-    floor, travel, separation)``."""
-    lb, values, floor, travel, separation = search
+    floor, travel, at, separation)`` (the separation bound and cumulative motion of pair ``j`` in column ``at[j]``
+    of ``floor`` and ``travel``)."""
+    lb, values, floor, travel, at, separation = search
     for stride in STRIDES:
-        ks, js = compiled_call(_below, lb, values, floor, travel, cols, best, stride, *separation)
+        ks, js = compiled_call(_below, lb, values, floor, travel, at, cols, best, stride, *separation)
         if ks.size:
             best = min(best, exact.query(ks, js))
     return best
@@ -470,20 +472,23 @@ def bounded_contact(
         i += SEED_BATCH
     # every volume bound; the pairs that may hold a closer cell (their rounds), or a contact: their motion bounds
     closer, touching, cols = volume.settle(best)
-    travel = np.zeros((S, P))
+    # the motion, separation and known reach of the live pairs only: pair cols[i] in column i
+    at = np.full(P, -1, dtype=np.intp)
+    at[cols] = np.arange(cols.size)
+    travel = np.zeros((S, cols.size))
     if cols.size:
-        travel[1:, cols] = np.cumsum(motion(cols), axis=0)
+        np.cumsum(motion(cols), axis=0, out=travel[1:])
     if separation is None or exact.normals is None:
         sep = _NO_SEPARATION
     else:
-        sep = (exact.normals, np.full((S, P), np.nan), *separation)
-    search = (lb, values, np.full((S, P), np.nan), travel, sep)
+        sep = (exact.normals, np.full((S, cols.size), np.nan), *separation)
+    search = (lb, values, np.full((S, cols.size), np.nan), travel, at, sep)
     if closer.size:
         best = _least(search, closer, best, exact)
     if best > 0.0:
         return (*ok[:6], best)
     while True:  # the first contact: the samples in order, each one's cells that may touch computed
-        k, touch, js = compiled_call(_first_touch, *search[:4], touching, *sep)
+        k, touch, js = compiled_call(_first_touch, *search[:5], touching, *sep)
         if touch:
             break
         if k < 0:  # cannot happen: the cell of the smallest distance, not positive, is known
