@@ -447,7 +447,7 @@ def bounded_contact(
     separation: tuple[Any, ...] | None = None,
 ) -> tuple[Any, ...]:
     """The result of :func:`first_contact` for one path (status, reason, sample, s, bodies, depth, clearance)
-    from the volume bounds ``volume`` (a :class:`~repik.robots.sweep.VolumeBounds`, ``inf`` for samples that do
+    from the volume bounds ``volume`` (a :class:`VolumeBounds`, ``inf`` for samples that do
     not exist, at least one sample that does), the motion bounds ``motion(pairs)`` ``(S - 1, len(pairs))`` of
     the pairs asked for and the exact distances on demand (module docstring). ``separation``: the bodies as
     support sets, for the separation bounds (``exact`` keeps its normals), ``(R, p, joint, points, offsets,

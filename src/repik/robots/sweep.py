@@ -361,7 +361,7 @@ def _every_cell(sweep: JointSweep, pairs: NDArray[Any]) -> tuple[NDArray[np.bool
 
 def obstacle_frames(obstacles: Any, world: tuple[FloatArray, FloatArray]) -> tuple[Any, ...]:
     """The sphere, box and capsule ``obstacles`` (base frame, whose placement in the world is ``world = (R,
-    t)``) as the arrays of :func:`obstacle_lower_bounds`: kind, world-to-obstacle rotation and offset, the
+    t)``) as the arrays of :func:`lower_bounds`: kind, world-to-obstacle rotation and offset, the
     centre / half extents / first end, the second end, the radius."""
     Rw, tw = (np.asarray(x, dtype=np.float64) for x in world)
     O = len(obstacles)
