@@ -129,6 +129,13 @@ def box_corners(half: Any) -> FloatArray:
     return np.array([[sx * hx, sy * hy, sz * hz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)])
 
 
+def _aabb_corners(shape: Any) -> FloatArray:
+    """The eight corners of the coal ``shape``'s local bounding box."""
+    shape.computeLocalAABB()
+    lo, hi = np.asarray(shape.aabb_local.min_), np.asarray(shape.aabb_local.max_)
+    return box_corners(0.5 * (hi - lo)) + 0.5 * (hi + lo)
+
+
 def shape_capsule(shape: Any) -> Capsule:
     """A capsule containing the coal collision ``shape``, in the shape's frame (module docstring)."""
     import coal
@@ -151,10 +158,7 @@ def shape_capsule(shape: Any) -> Capsule:
         pts = np.asarray(shape.vertices(), dtype=np.float64).reshape(-1, 3)
         if len(pts):
             return bounding_capsule(pts)
-    shape.computeLocalAABB()
-    lo, hi = np.asarray(shape.aabb_local.min_), np.asarray(shape.aabb_local.max_)
-    corners = np.array([[x, y, z] for x in (lo[0], hi[0]) for y in (lo[1], hi[1]) for z in (lo[2], hi[2])])
-    return bounding_capsule(corners)
+    return bounding_capsule(_aabb_corners(shape))
 
 
 def shape_support(shape: Any) -> tuple[FloatArray, float]:
@@ -173,9 +177,7 @@ def shape_support(shape: Any) -> tuple[FloatArray, float]:
         pts = np.asarray(shape.points(), dtype=np.float64).reshape(-1, 3)
         if len(pts):
             return pts, 0.0
-    shape.computeLocalAABB()
-    lo, hi = np.asarray(shape.aabb_local.min_), np.asarray(shape.aabb_local.max_)
-    return np.array([[x, y, z] for x in (lo[0], hi[0]) for y in (lo[1], hi[1]) for z in (lo[2], hi[2])]), 0.0
+    return _aabb_corners(shape), 0.0
 
 
 def _flat(*arrays: Any) -> tuple[tuple[int, ...], list[FloatArray]]:
