@@ -40,8 +40,11 @@ def collision_benchmark(console: Any, *, repeat: int = 100) -> dict[str, Any]:
     from rich.table import Table
 
     import repik.constraints.bounded as bounded
-    from repik import Circle3D, InvalidArgumentError, UrdfArm, fit_augmentation, solve, track_augmented, track_pinv
+    from repik import InvalidArgumentError, solve, track_augmented, track_pinv
+    from repik.augmentation import fit_augmentation
     from repik.constraints import Obstacles, SelfCollision, check_all, load_obstacles
+    from repik.loops import Circle3D
+    from repik.robots import UrdfArm
     from repik.robots.geometry import CollisionGeometry, example_robot_data
 
     try:

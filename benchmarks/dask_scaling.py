@@ -59,7 +59,8 @@ families = ["linear", "diagonal-quadratic"]
 
 def _warm_up() -> int:
     """Run a tiny chunk on a worker: imports, numba's cached kernels, the numpy path of the quadratic family."""
-    from repik.studies import compute_chunk, parse_study
+    from repik.studies import parse_study
+    from repik.studies.compute import compute_chunk
 
     plan = parse_study(STUDY.format(samples=2, chunk=2).replace("radius = [0.5, 0.75, 1.0, 1.25]", "radius = 0.5"))
     for chunk in plan.plan().chunks:

@@ -31,9 +31,10 @@ from rich.table import Table
 sys.path.insert(0, str(Path(__file__).parent))
 
 from reference import reference_solve
-from repik import Circle, PlanarArm, solve_many, track_pinv
+from repik import solve_many, track_pinv
 from repik.entry import random_entries
-from repik.loops import sample_loop
+from repik.loops import Circle, sample_loop
+from repik.robots import PlanarArm
 
 LOOP = Circle((1.5, 0.5), 0.9)
 
@@ -65,7 +66,9 @@ def reference_lengths(arm: PlanarArm, x: np.ndarray, q: np.ndarray) -> np.ndarra
 def peak_memory_subprocess(B: int) -> float:
     code = f"""
 import resource, numpy as np
-from repik import Circle, PlanarArm, solve_many
+from repik import solve_many
+from repik.loops import Circle
+from repik.robots import PlanarArm
 from repik.entry import random_entries
 arm = PlanarArm((1.0,) * 5); loop = Circle((1.5, 0.5), 0.9)
 q = random_entries(arm, loop(0.0), samples={B}, seed=0).q

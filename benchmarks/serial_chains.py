@@ -30,8 +30,11 @@ from typing import Any
 
 import numpy as np
 
-from repik import Circle3D, UrdfArm, fit_augmentation, solve, solve_many, track_augmented
+from repik import solve, solve_many, track_augmented
+from repik.augmentation import fit_augmentation
 from repik.entry import random_entries
+from repik.loops import Circle3D
+from repik.robots import UrdfArm
 
 Q0_DEG = (0.0, -45.0, 0.0, -135.0, 0.0, 90.0, 45.0)
 RADIUS = 0.1

@@ -22,8 +22,8 @@ CYCLES = 3
 def main() -> None:
     page = Path(sys.argv[1] if len(sys.argv) > 1 else "out/panda_loop.html")
     page.parent.mkdir(parents=True, exist_ok=True)
-    arm = repik.UrdfArm(example_robot_urdf("panda"), tip="panda_link8")
-    loop = repik.Circle3D((0.37, 0.0, 0.52), (0.0, 0.0, 1.0), 0.1)
+    arm = repik.robots.UrdfArm(example_robot_urdf("panda"), tip="panda_link8")
+    loop = repik.loops.Circle3D((0.37, 0.0, 0.52), (0.0, 0.0, 1.0), 0.1)
     q_init = np.deg2rad([0, -17.19, 0, -126.05, 0, 114.59, 44.69])
     solved = repik.solve(arm, loop, q_init)
     aug = chain_cycles(lambda q: repik.track_augmented(arm, loop, q, solved.augmentation), solved.q_init, CYCLES)

@@ -11,9 +11,11 @@ from pathlib import Path
 
 import numpy as np
 
-from repik import Circle3D, UrdfArm, solve
+from repik import solve
 from repik.constraints import Obstacles, SelfCollision, load_obstacles
 from repik.entry import search
+from repik.loops import Circle3D
+from repik.robots import UrdfArm
 from repik.robots.geometry import CollisionGeometry, example_robot_data
 
 HERE = Path(__file__).resolve().parent

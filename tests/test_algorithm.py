@@ -7,23 +7,14 @@ import inspect
 import numpy as np
 import pytest
 
-from repik import (
-    BatchSolveResult,
-    Circle,
-    InvalidArgumentError,
-    PlanarArm,
-    SolveResult,
-    fit_augmentation,
-    project_to_task,
-    sample_loop,
-    solve,
-    solve_many,
-    track_augmented,
-    track_pinv,
-)
+from repik import BatchSolveResult, InvalidArgumentError, SolveResult, solve, solve_many, track_augmented, track_pinv
 from repik.algorithm import resample_loop
+from repik.augmentation import fit_augmentation
 from repik.families import FAMILIES
+from repik.loops import Circle, sample_loop
 from repik.options import AlgorithmOptions, TrackerOptions
+from repik.robots import PlanarArm
+from repik.task import project_to_task
 
 LOOP = Circle((1.5, 0.5), 0.9)
 ARM3 = PlanarArm((1.0, 1.0, 1.0))

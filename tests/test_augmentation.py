@@ -8,11 +8,13 @@ import pytest
 from scipy.stats import ortho_group
 
 import repik.augmentation as augmentation_module
-from repik import Augmentation, Circle, PlanarArm, fit_augmentation, track_pinv
+from repik import track_pinv
 from repik.algorithm import resample_loop
-from repik.augmentation import criterion
+from repik.augmentation import Augmentation, criterion, fit_augmentation
 from repik.families import FAMILIES, DiagonalQuadraticFamily, LinearFamily, QuadraticFamily
+from repik.loops import Circle
 from repik.nullspace import null_space_rows
+from repik.robots import PlanarArm
 
 ENTRIES = {
     3: [51.0, -34.0, -52.0],

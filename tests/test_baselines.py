@@ -5,8 +5,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from repik import Circle, InvalidArgumentError, PlanarArm, track_drift_compensated, track_pinv
+from repik import InvalidArgumentError, track_drift_compensated, track_pinv
+from repik.loops import Circle
 from repik.nullspace import null_space_rows
+from repik.robots import PlanarArm
 from repik.tracking.drift import DEFAULT_GAIN
 
 LOOP = Circle((1.5, 0.5), 0.9)

@@ -10,8 +10,10 @@ from hypothesis import example, given, settings
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
-from repik import Circle3D, InvalidArgumentError, UrdfArm, track_pinv
+from repik import InvalidArgumentError, track_pinv
 from repik.constraints import Box, Capsule, Obstacles, SelfCollision, Sphere
+from repik.loops import Circle3D
+from repik.robots import UrdfArm
 from repik.robots.capsules import (
     bounding_capsule,
     point_segment_distance,

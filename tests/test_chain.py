@@ -13,8 +13,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
-from repik import PlanarArm
-from repik.robots import UrdfArm, packaged_urdf
+from repik.robots import PlanarArm, UrdfArm, packaged_urdf
 from repik.robots.chain import chain_states, planar_chain
 
 #: revolute and prismatic joints mixed, unaligned axes, offsets, a fixed tool joint

@@ -10,8 +10,10 @@ from typing import Any
 import numpy as np
 import pytest
 
-from repik import Circle, PlanarArm, optimal_loop, solve, track_drift_compensated, track_pinv
+from repik import optimal_loop, solve, track_drift_compensated, track_pinv
 from repik.cli import main
+from repik.loops import Circle
+from repik.robots import PlanarArm
 
 ARM3 = ("--arm", "1,1,1", "--circle", "1.5,0.5,0.9")
 Q3 = "51,-34,-52"

@@ -15,8 +15,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from repik import Circle, PlanarArm, Polyline, project_to_task, solve, track_pinv
+from repik import solve, track_pinv
 from repik.cli import main
+from repik.loops import Circle, Polyline
+from repik.robots import PlanarArm
+from repik.task import project_to_task
 
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
 REQUIRED_KEYS = {

@@ -8,8 +8,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from repik import Circle, PlanarArm, solve, time_parametrize
+from repik import solve, time_parametrize
 from repik.cli import main
+from repik.loops import Circle
+from repik.robots import PlanarArm
 
 BASE = ["trajectory", "--arm", "1,1,1", "--circle", "1.5,0.5,0.9", "--q-init", "51,-34,-52", "--points", "120"]
 REQUIRED = {"status", "cycle_time_s", "peak_velocity_ratio", "peak_acceleration_ratio", "max_task_error", "length_deg"}

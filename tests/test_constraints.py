@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from repik import InvalidArgumentError, PlanarArm, UrdfArm, packaged_urdf
+from repik import InvalidArgumentError
 from repik.constraints import (
     Box,
     Capsule,
@@ -19,6 +19,7 @@ from repik.constraints import (
     load_obstacles,
     parse_obstacles,
 )
+from repik.robots import PlanarArm, UrdfArm, packaged_urdf
 from repik.robots.geometry import CollisionGeometry, example_robot_data
 
 # a one-joint arm whose link carries a collision sphere of radius 0.05 at 0.5 m on its x axis (turns about z)

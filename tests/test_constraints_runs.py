@@ -8,12 +8,14 @@ import json
 import numpy as np
 import pytest
 
-from repik import Circle, InvalidArgumentError, PlanarArm, UrdfArm, packaged_urdf, solve, solve_many, track_pinv
+from repik import InvalidArgumentError, solve, solve_many, track_pinv
 from repik.cli import main
 from repik.constraints import Circle as Disc
 from repik.constraints import JointLimits, Obstacles, SelfCollision
 from repik.constraints.planar import circle_distances
 from repik.entry import search
+from repik.loops import Circle
+from repik.robots import PlanarArm, UrdfArm, packaged_urdf
 from repik.status import Status
 from repik.tracking import track_drift_compensated
 

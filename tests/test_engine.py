@@ -7,9 +7,11 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from repik import Circle, InvalidArgumentError, PlanarArm, solve_many, track_pinv
+from repik import InvalidArgumentError, solve_many, track_pinv
 from repik.entry import random_entries
+from repik.loops import Circle
 from repik.nullspace import null_space_rows, procrustes
+from repik.robots import PlanarArm
 
 
 @pytest.mark.parametrize("n", [3, 5])
@@ -98,7 +100,7 @@ def test_cholesky_shift_test_agrees_with_the_smallest_eigenvalue(m: int, cols: i
 
 # -- serial chains from URDF -----------------------------------------------------------------------------
 def _panda(task: str, axes: str | None = None):  # type: ignore[no-untyped-def]
-    from repik import UrdfArm, packaged_urdf
+    from repik.robots import UrdfArm, packaged_urdf
 
     return UrdfArm(packaged_urdf("panda"), "panda_link8", task=task, axes=axes)  # type: ignore[arg-type]
 
@@ -106,7 +108,7 @@ def _panda(task: str, axes: str | None = None):  # type: ignore[no-untyped-def]
 def _panda_circle(arm, radius: float = 0.1, normal=(0.0, 0.0, 1.0)):  # type: ignore[no-untyped-def]
     """A circle of ``radius`` through the tip at the ready pose, normal z unless said (constant orientation for a
     pose)."""
-    from repik import Circle3D
+    from repik.loops import Circle3D
 
     q0 = np.deg2rad([0.0, -45.0, 0.0, -135.0, 0.0, 90.0, 45.0])
     T = arm.frame_pose(q0)
@@ -154,7 +156,8 @@ def test_pose_min_singular_value_is_the_minimum_along_the_path(tracker: str) -> 
     Cholesky factorisation instead of computing the eigenvalue): the reported smallest singular value is the
     minimum over the returned path of the measure, ``J`` (pseudo-inverse) or ``J`` restricted to null(P). On this
     circle (normal y) the measure falls over part of the loop, so both the proof and the eigenvalue are taken."""
-    from repik import fit_augmentation, track_augmented
+    from repik import track_augmented
+    from repik.augmentation import fit_augmentation
     from repik.tracking.numpy_engine import restricted_null
 
     arm = _panda("pose")
@@ -214,7 +217,7 @@ def test_urdf_pose_rotation_error_near_a_half_turn() -> None:
 def test_planar_urdf_runs_compiled_like_the_planar_arm(task: str, axes: str) -> None:
     """A packaged planar pendulum as a URDF (position, and the single-angle task of a planar chain): the compiled
     tracker gives the loops of the numpy engine and of the PlanarArm it describes."""
-    from repik import UrdfArm, packaged_urdf
+    from repik.robots import UrdfArm, packaged_urdf
 
     urdf = UrdfArm(packaged_urdf("pendulum4"), "tip", task=task, axes=axes)  # type: ignore[arg-type]
     arm = PlanarArm((1.0,) * 4, task=task)  # type: ignore[arg-type]

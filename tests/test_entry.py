@@ -7,7 +7,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from repik import Circle, InvalidArgumentError, PlanarArm, solve, solve_many
+from repik import InvalidArgumentError, solve, solve_many
 from repik.entry import (
     EntrySet,
     check_configurations,
@@ -19,6 +19,8 @@ from repik.entry import (
     search,
     segment_distances,
 )
+from repik.loops import Circle
+from repik.robots import PlanarArm
 
 CIRCLE = Circle((1.5, 0.5), 0.9)
 X0 = CIRCLE(0.0)

@@ -14,8 +14,16 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from repik import Family, InvalidArgumentError, get_family
-from repik.families import FAMILIES, DiagonalQuadraticFamily, HarmonicFamily, LinearFamily, QuadraticFamily
+from repik import InvalidArgumentError
+from repik.families import (
+    FAMILIES,
+    DiagonalQuadraticFamily,
+    Family,
+    HarmonicFamily,
+    LinearFamily,
+    QuadraticFamily,
+    get_family,
+)
 
 ALL = [LinearFamily(), DiagonalQuadraticFamily(), QuadraticFamily(), HarmonicFamily()]
 IDS = [f.name for f in ALL]

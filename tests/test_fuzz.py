@@ -25,21 +25,11 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from repik import (
-    Circle,
-    Ellipse,
-    InvalidArgumentError,
-    PlanarArm,
-    Polyline,
-    Spline3D,
-    UrdfArm,
-    optimal_loop,
-    solve,
-    solve_many,
-    track_pinv,
-)
+from repik import InvalidArgumentError, optimal_loop, solve, solve_many, track_pinv
 from repik.cli import main
 from repik.entry import search
+from repik.loops import Circle, Ellipse, Polyline, Spline3D
+from repik.robots import PlanarArm, UrdfArm
 from repik.robots.urdf import packaged_urdf
 
 pytestmark = pytest.mark.slow

@@ -10,23 +10,14 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from repik import (
-    Circle,
-    Ellipse,
-    InvalidArgumentError,
-    PlanarArm,
-    Polyline,
-    UrdfArm,
-    optimal_loop,
-    solve,
-    solve_many,
-    track_pinv,
-)
+from repik import InvalidArgumentError, optimal_loop, solve, solve_many, track_pinv
 from repik.cli import main
 from repik.compare import compare
 from repik.entry import search
 from repik.families import FAMILIES
 from repik.limits import MEMORY_LIMIT_ENV, check_bytes, grid_cells, memory_limit, tracking_batch_limit
+from repik.loops import Circle, Ellipse, Polyline
+from repik.robots import PlanarArm, UrdfArm
 from repik.robots.urdf import packaged_urdf
 
 A = ["--arm", "1,1,1", "--circle", "1.5,0.5,0.9"]

@@ -9,7 +9,8 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from repik import InvalidArgumentError, Kinematics, PlanarArm
+from repik import InvalidArgumentError
+from repik.robots import Kinematics, PlanarArm
 from repik.robots.base import wrap_angle
 
 ANGLE = st.floats(-2 * math.pi, 2 * math.pi, allow_nan=False, allow_infinity=False)

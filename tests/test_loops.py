@@ -11,7 +11,8 @@ import pytest
 from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
-from repik import Circle, Ellipse, InvalidArgumentError, Loop, Polyline, sample_loop
+from repik import InvalidArgumentError
+from repik.loops import Circle, Ellipse, Loop, Polyline, sample_loop
 
 S_VALUES = st.lists(st.floats(0.0, 1.0, allow_nan=False), min_size=1, max_size=20)
 

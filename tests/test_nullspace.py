@@ -23,10 +23,11 @@ from numpy.typing import ArrayLike, NDArray
 from scipy.linalg import expm
 from scipy.stats import ortho_group
 
-from repik import Circle, Kinematics, PlanarArm, fit_augmentation, project_to_task, solve, track_augmented, track_pinv
+from repik import solve, track_augmented, track_pinv
 from repik.algorithm import resample_loop
-from repik.augmentation import criterion
+from repik.augmentation import criterion, fit_augmentation
 from repik.families import FAMILIES
+from repik.loops import Circle
 from repik.nullspace import (
     align_bases,
     augmented_jacobian,
@@ -37,6 +38,8 @@ from repik.nullspace import (
     procrustes,
     pseudo_inverse,
 )
+from repik.robots import Kinematics, PlanarArm
+from repik.task import project_to_task
 
 ANGLE = st.floats(-math.pi, math.pi, allow_nan=False)
 LINK = st.floats(0.2, 2.0, allow_nan=False)
@@ -179,7 +182,7 @@ GS_CASES = [(3, "position"), (4, "position"), (5, "position"), (4, "pose"), (5, 
 _GS_SCRIPT = """
 import json, sys
 import numpy as np
-from repik import PlanarArm
+from repik.robots import PlanarArm
 from repik.nullspace import gram_schmidt_completion
 n, task, links, q = int(sys.argv[1]), sys.argv[2], json.loads(sys.argv[3]), np.array(json.loads(sys.argv[4]))
 print(json.dumps(gram_schmidt_completion(PlanarArm(tuple(links[:n]), task=task))(q).tolist()))

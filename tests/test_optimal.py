@@ -8,10 +8,13 @@ import pytest
 from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 
-from repik import Circle, InvalidArgumentError, PlanarArm, loop_length, optimal_loop, solve, track_pinv
+from repik import InvalidArgumentError, optimal_loop, solve, track_pinv
+from repik.loops import Circle
 from repik.optimal import close_up
 from repik.optimal.problem import Problem, band_layout, decrease, min_eigen
+from repik.robots import PlanarArm
 from repik.task import prepare_loop, project_to_task
+from repik.tracking import loop_length
 
 LOOP = Circle((1.5, 0.5), 0.9)
 #: Table 1 of the paper, shortest loops (degrees)

@@ -7,12 +7,14 @@ import json
 import numpy as np
 import pytest
 
-from repik import Circle, InvalidArgumentError, PlanarArm, solve
+from repik import InvalidArgumentError, solve
 from repik.cli import main
 from repik.constraints import JointLimits
 from repik.entry import search
 from repik.entry.polish import polish_coefficients
+from repik.loops import Circle
 from repik.options import TrackerOptions
+from repik.robots import PlanarArm
 from repik.task import prepare_loop
 
 ARM = PlanarArm((1.0, 1.0, 1.0))

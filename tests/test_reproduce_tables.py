@@ -12,9 +12,11 @@ import json
 import numpy as np
 import pytest
 
-from repik import Circle, PlanarArm, SolveResult, sample_loop, solve, track_pinv
+from repik import SolveResult, solve, track_pinv
 from repik.cli import main
 from repik.families import FAMILIES
+from repik.loops import Circle, sample_loop
+from repik.robots import PlanarArm
 
 pytestmark = pytest.mark.slow
 

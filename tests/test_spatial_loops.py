@@ -12,6 +12,7 @@ from scipy.spatial.transform import Rotation
 
 import repik
 import repik.nullspace
+import repik.task
 from repik.augmentation import fit_augmentation
 from repik.errors import InvalidArgumentError
 from repik.families import FAMILIES
@@ -51,7 +52,7 @@ def test_circle3d_geometry(center: np.ndarray, normal: np.ndarray, radius: float
 def test_circle3d_in_the_xy_plane_is_the_planar_circle() -> None:
     s = np.linspace(0, 1, 37)
     x3 = Circle3D((1.5, 0.5, 0.25), (0, 0, 2.0), 0.9)(s)
-    np.testing.assert_allclose(x3[:, :2], repik.Circle((1.5, 0.5), 0.9)(s), atol=1e-15)
+    np.testing.assert_allclose(x3[:, :2], repik.loops.Circle((1.5, 0.5), 0.9)(s), atol=1e-15)
     np.testing.assert_allclose(x3[:, 2], 0.25)
     # a normal along x starts the circle on the y axis
     np.testing.assert_allclose(Circle3D((0, 0, 0), (1, 0, 0), 2.0).start_direction, [0, 1, 0])
@@ -99,7 +100,8 @@ def test_spline_passes_through_the_waypoints_and_is_smooth_across_s0() -> None:
 
 def test_linear_spline_is_the_polyline() -> None:
     s = np.linspace(0, 1, 101)
-    np.testing.assert_allclose(Spline3D(WAYPOINTS, interpolation="linear")(s), repik.Polyline(WAYPOINTS)(s), atol=1e-15)
+    linear = Spline3D(WAYPOINTS, interpolation="linear")
+    np.testing.assert_allclose(linear(s), repik.loops.Polyline(WAYPOINTS)(s), atol=1e-15)
 
 
 def test_orientations_are_slerped_along_the_loop() -> None:
@@ -224,7 +226,7 @@ def test_solve_many_on_the_panda_matches_single_runs() -> None:
     loop = _circle_through(x0, (0.0, 0.0, 1.0), 0.1)
     # a second entry on the same self-motion manifold: move along the null space, project back
     N = repik.nullspace.null_space_rows(arm.jacobian(Q_READY))
-    q_other, ok = repik.project_to_task(arm, Q_READY + 0.3 * N[0], x0)
+    q_other, ok = repik.task.project_to_task(arm, Q_READY + 0.3 * N[0], x0)
     assert ok
     batch = repik.solve_many(arm, loop, np.stack([Q_READY, q_other]), points=90)
     for i, q in enumerate((Q_READY, q_other)):
@@ -241,7 +243,7 @@ def test_loop_outside_the_reach_is_bad_input() -> None:
         repik.solve(arm, loop, Q_READY)
     assert exc.value.argument == "loop"
     with pytest.raises(InvalidArgumentError, match="task coordinates") as exc:
-        repik.track_pinv(arm, repik.Circle((0.4, 0.0), 0.1), Q_READY)  # a planar loop for an xyz task
+        repik.track_pinv(arm, repik.loops.Circle((0.4, 0.0), 0.1), Q_READY)  # a planar loop for an xyz task
     assert exc.value.argument == "loop"
 
 

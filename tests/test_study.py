@@ -12,8 +12,9 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from repik import InvalidArgumentError, PlanarArm
+from repik import InvalidArgumentError
 from repik.limits import memory_limit
+from repik.robots import PlanarArm
 from repik.studies.parse import load_study, parse_study
 from repik.studies.sizes import format_bytes
 from repik.studies.spec import stable_hash

@@ -22,9 +22,11 @@ from typing import Any
 import numpy as np
 import pytest
 
-from repik import Circle, InvalidArgumentError, PlanarArm, solve_many
+from repik import InvalidArgumentError, solve_many
 from repik.cli import main
 from repik.entry import check_configurations, check_paths
+from repik.loops import Circle
+from repik.robots import PlanarArm
 from repik.studies.compute import RESULT_COLUMNS, ChunkResult, compute_chunk
 from repik.studies.parse import parse_study
 from repik.studies.results import read_rows, read_summary

@@ -7,23 +7,15 @@ import pytest
 from hypothesis import assume, event, given, settings
 from hypothesis import strategies as st
 
-from repik import (
-    Augmentation,
-    Circle,
-    InvalidArgumentError,
-    PlanarArm,
-    Polyline,
-    TrackResult,
-    fit_augmentation,
-    loop_length,
-    project_to_task,
-    sample_loop,
-    track_augmented,
-    track_pinv,
-)
+from repik import InvalidArgumentError, TrackResult, track_augmented, track_pinv
 from repik.algorithm import resample_loop
+from repik.augmentation import Augmentation, fit_augmentation
 from repik.families import LinearFamily
+from repik.loops import Circle, Polyline, sample_loop
 from repik.nullspace import null_space_rows
+from repik.robots import PlanarArm
+from repik.task import project_to_task
+from repik.tracking import loop_length
 
 ENGINES = ["auto", "numpy"]
 FAILURES = {"no_convergence", "singular_jacobian", "singular_augmented_jacobian", "joint_jump", "not_closed"}

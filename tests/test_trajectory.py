@@ -10,18 +10,9 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from repik import (
-    Circle,
-    Circle3D,
-    InvalidArgumentError,
-    PlanarArm,
-    RepikError,
-    Trajectory,
-    UrdfArm,
-    packaged_urdf,
-    solve,
-    time_parametrize,
-)
+from repik import InvalidArgumentError, RepikError, Trajectory, solve, time_parametrize
+from repik.loops import Circle, Circle3D
+from repik.robots import PlanarArm, UrdfArm, packaged_urdf
 from repik.status import Status
 from repik.trajectory import PeriodicJointPath, cycle_times, plot_trajectory
 

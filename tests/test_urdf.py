@@ -115,7 +115,7 @@ def test_panda_urdf_is_the_published_dh_table(q: np.ndarray) -> None:
 
 def test_panda_limits_and_zero_pose() -> None:
     arm = UrdfArm(PANDA, "panda_link8")
-    assert isinstance(arm, repik.Kinematics)
+    assert isinstance(arm, repik.robots.Kinematics)
     assert arm.n == 7 and arm.m == 3 and arm.d == 3
     assert arm.joint_names == tuple(f"panda_joint{i}" for i in range(1, 8))
     lower, upper = arm.joint_limits
@@ -234,7 +234,7 @@ def test_newton_converges_quadratically_on_rotations() -> None:
 @pytest.mark.parametrize("n", [3, 4, 5])
 def test_pendulum_urdf_is_the_planar_arm(n: int) -> None:
     arm = UrdfArm(packaged_urdf(f"pendulum{n}"), "tip", axes="xy")
-    planar = repik.PlanarArm((1.0,) * n)
+    planar = repik.robots.PlanarArm((1.0,) * n)
     assert (arm.n, arm.m, arm.d) == (n, 2, 2)
     assert arm.joint_limits is None and arm.joint_types == ("continuous",) * n
     q = np.random.default_rng(n).uniform(-2 * np.pi, 2 * np.pi, (200, n))
@@ -248,7 +248,7 @@ def test_pendulum_urdf_is_the_planar_arm(n: int) -> None:
     np.testing.assert_allclose(arm.joint_positions(q), planar.joint_positions(q), atol=1e-12)
     if n >= 4:
         arm_pose = UrdfArm(packaged_urdf(f"pendulum{n}"), "tip", task="pose", axes="xy,rz")
-        planar_pose = repik.PlanarArm((1.0,) * n, task="pose")
+        planar_pose = repik.robots.PlanarArm((1.0,) * n, task="pose")
         x = arm_pose.fk(q)
         np.testing.assert_allclose(x, planar_pose.fk(q), atol=1e-11)  # the angle is the unwrapped sum
         np.testing.assert_allclose(arm_pose.jacobian(q), planar_pose.jacobian(q), atol=1e-12)
@@ -267,8 +267,8 @@ def test_pendulum_urdf_loop_lengths_match_planar_arm(n: int) -> None:
     """Table 1 entries, circle (1.5, 0.5), R = 0.9 (the radius that reproduces the paper's tables): pinv (eq. 4)
     and the section-4 algorithm give the same loops for the URDF pendulum as for PlanarArm, within 1e-9."""
     arm = UrdfArm(packaged_urdf(f"pendulum{n}"), "tip", axes="xy")
-    planar = repik.PlanarArm((1.0,) * n)
-    loop = repik.Circle((1.5, 0.5), 0.9)
+    planar = repik.robots.PlanarArm((1.0,) * n)
+    loop = repik.loops.Circle((1.5, 0.5), 0.9)
     q0 = np.deg2rad(TABLE1[n])
     for a, b in ((repik.track_pinv(arm, loop, q0), repik.track_pinv(planar, loop, q0)),):
         assert a.status == b.status == "ok"
@@ -285,10 +285,10 @@ def test_pendulum_urdf_loop_lengths_match_planar_arm(n: int) -> None:
 @pytest.mark.slow
 def test_pendulum_pose_task_loops_match_planar_arm() -> None:
     arm = UrdfArm(packaged_urdf("pendulum5"), "tip", task="pose", axes="xy,rz")
-    planar = repik.PlanarArm((1.0,) * 5, task="pose")
+    planar = repik.robots.PlanarArm((1.0,) * 5, task="pose")
     q0 = np.deg2rad([-106.0, 92.0, 14.0, 45.0, 45.0])
     x0 = planar.fk(q0)
-    loop = repik.Circle((x0[0] - 0.5, x0[1]), 0.5, orientation=float(x0[2]))
+    loop = repik.loops.Circle((x0[0] - 0.5, x0[1]), 0.5, orientation=float(x0[2]))
     a, b = repik.track_pinv(arm, loop, q0, points=180), repik.track_pinv(planar, loop, q0, points=180)
     assert a.status == b.status == "ok" and abs(a.length - b.length) <= 1e-9
     a, b = repik.solve(arm, loop, q0, points=180), repik.solve(planar, loop, q0, points=180)

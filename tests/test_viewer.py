@@ -22,7 +22,7 @@ from repik.viewer.bodies import robot_bodies
 from repik.viewer.frames import as_paths, frame_paths
 from repik.viewer.shapes import obstacle_parts
 
-PLANAR = repik.PlanarArm((1.0, 1.0, 1.0, 1.0))
+PLANAR = repik.robots.PlanarArm((1.0, 1.0, 1.0, 1.0))
 Q0 = np.deg2rad([28.3, -6.7, -21.6, -20.0])
 
 
@@ -43,7 +43,7 @@ def panda_urdf() -> Path:
 # -- inputs ---------------------------------------------------------------------------------------------
 def test_paths_are_read_from_arrays_results_and_lists() -> None:
     p = swing(Q0)
-    tr = repik.track_pinv(PLANAR, repik.Circle((2.5, 0.5), 1.25), Q0, points=60)
+    tr = repik.track_pinv(PLANAR, repik.loops.Circle((2.5, 0.5), 1.25), Q0, points=60)
     assert len(as_paths(p, 4)) == 1
     assert len(as_paths(tr, 4)) == 1
     assert len(as_paths([p, tr, p], 4)) == 3
@@ -126,7 +126,7 @@ def test_obstacles_from_mappings_and_objects() -> None:
 # -- geometry and placements ----------------------------------------------------------------------------
 @pytest.mark.parametrize(
     "robot",
-    [PLANAR, repik.UrdfArm(repik.packaged_urdf("panda"), tip="panda_link8")],
+    [PLANAR, repik.robots.UrdfArm(repik.robots.packaged_urdf("panda"), tip="panda_link8")],
     ids=["planar", "panda-dh-no-meshes"],
 )
 def test_stick_figure_links_join_the_joint_origins(robot) -> None:
@@ -155,7 +155,7 @@ def test_stick_figure_links_join_the_joint_origins(robot) -> None:
 
 @pytest.mark.slow
 def test_panda_visual_meshes_follow_the_kinematics() -> None:
-    arm = repik.UrdfArm(panda_urdf(), tip="panda_link8")
+    arm = repik.robots.UrdfArm(panda_urdf(), tip="panda_link8")
     q = swing(np.deg2rad([0, -17.19, 0, -126.05, 0, 114.59, 44.69]), samples=5, amplitude=0.4)
     (bodies,) = robot_bodies(arm, [q])
     meshes = {b.name: b for b in bodies if b.parts[0].kind == "mesh"}
@@ -184,7 +184,7 @@ def test_missing_meshes_name_the_package_dirs(tmp_path: Path) -> None:
         '<origin xyz="1 0 0"/><axis xyz="0 0 1"/><limit lower="-1" upper="1" effort="1" velocity="1"/></joint>'
         "</robot>"
     )
-    arm = repik.UrdfArm(urdf, tip="l2", axes="x")
+    arm = repik.robots.UrdfArm(urdf, tip="l2", axes="x")
     with pytest.raises(InvalidArgumentError) as info:
         write_html(arm, np.zeros((3, 2)), out=tmp_path / "x.html")
     assert info.value.argument == "package_dirs"
@@ -193,7 +193,7 @@ def test_missing_meshes_name_the_package_dirs(tmp_path: Path) -> None:
 
 # -- the page -------------------------------------------------------------------------------------------
 def test_page_is_self_contained_and_plays_looping(tmp_path: Path) -> None:
-    loop = repik.Circle((2.5, 0.5), 1.25)
+    loop = repik.loops.Circle((2.5, 0.5), 1.25)
     out = write_html(
         PLANAR,
         [swing(Q0), swing(Q0, amplitude=0.3)],
@@ -226,7 +226,7 @@ def test_page_is_self_contained_and_plays_looping(tmp_path: Path) -> None:
 @pytest.mark.slow
 def test_panda_page_size(tmp_path: Path) -> None:
     """The Panda with its meshes, two paths side by side and their entry ghosts: under 15 MB."""
-    arm = repik.UrdfArm(panda_urdf(), tip="panda_link8")
+    arm = repik.robots.UrdfArm(panda_urdf(), tip="panda_link8")
     q0 = np.deg2rad([0, -17.19, 0, -126.05, 0, 114.59, 44.69])
     out = write_html(arm, [swing(q0, amplitude=0.3), swing(q0, amplitude=0.2)], out=tmp_path / "panda.html")
     size = out.stat().st_size
@@ -249,12 +249,12 @@ def test_gif_has_the_frames_and_moves(tmp_path: Path, spatial: bool) -> None:
     from PIL import Image
 
     if spatial:
-        robot = repik.UrdfArm(repik.packaged_urdf("panda"), tip="panda_link8")
+        robot = repik.robots.UrdfArm(repik.robots.packaged_urdf("panda"), tip="panda_link8")
         q = swing(np.deg2rad([0, -17.19, 0, -126.05, 0, 114.59, 44.69]), amplitude=0.4)
-        loop = repik.Circle3D((0.37, 0.0, 0.52), (0, 0, 1), 0.1)
+        loop = repik.loops.Circle3D((0.37, 0.0, 0.52), (0, 0, 1), 0.1)
         obstacles = [{"kind": "box", "center": [0.4, 0.3, 0.2], "size": [0.2, 0.2, 0.4]}]
     else:
-        robot, q, loop = PLANAR, swing(Q0), repik.Circle((2.5, 0.5), 1.25)
+        robot, q, loop = PLANAR, swing(Q0), repik.loops.Circle((2.5, 0.5), 1.25)
         obstacles = [{"type": "sphere", "center": [0.5, 1.5], "radius": 0.2}]
     out = animate(robot, q, loop=loop, obstacles=obstacles, out=tmp_path / "a.gif", duration=1.0, fps=6, dpi=40)
     im = Image.open(out)
@@ -275,7 +275,7 @@ def test_mp4_is_written_with_ffmpeg(tmp_path: Path) -> None:
 def test_chain_cycles_starts_each_pass_where_the_last_ended() -> None:
     from repik.viewer import chain_cycles
 
-    loop = repik.Circle((2.5, 0.5), 1.25)
+    loop = repik.loops.Circle((2.5, 0.5), 1.25)
     one = repik.track_pinv(PLANAR, loop, Q0, points=60)
     three = chain_cycles(lambda q: repik.track_pinv(PLANAR, loop, q, points=60), Q0, 3)
     assert three.shape == (3 * 60 + 1, 4)
@@ -289,7 +289,7 @@ def test_chain_cycles_starts_each_pass_where_the_last_ended() -> None:
 @pytest.mark.slow
 def test_panda_meshes_in_a_base_frame() -> None:
     """With ``base="panda_link1"`` the scene is in link 1's frame: its mesh stays at the origin."""
-    arm = repik.UrdfArm(panda_urdf(), tip="panda_link8", base="panda_link1")
+    arm = repik.robots.UrdfArm(panda_urdf(), tip="panda_link8", base="panda_link1")
     q = swing(np.deg2rad([-17.19, 0, -126.05, 0, 114.59, 44.69]), samples=4, amplitude=0.4)
     (bodies,) = robot_bodies(arm, [q])
     meshes = {b.name: b for b in bodies}

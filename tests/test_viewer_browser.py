@@ -58,12 +58,12 @@ def changed(a: np.ndarray, b: np.ndarray) -> float:
 
 
 def test_planar_arms_are_drawn_and_move(tmp_path: Path) -> None:
-    arm = repik.PlanarArm((1.0, 1.0, 1.0, 1.0))
+    arm = repik.robots.PlanarArm((1.0, 1.0, 1.0, 1.0))
     q0 = np.deg2rad([28.3, -6.7, -21.6, -20.0])
     page = write_html(
         arm,
         [swing(q0), swing(q0, amplitude=0.3)],
-        loop=repik.Circle((2.5, 0.5), 1.25),
+        loop=repik.loops.Circle((2.5, 0.5), 1.25),
         path_labels=["first", "second"],
         duration=4.0,
         out=tmp_path / "planar.html",
@@ -85,12 +85,12 @@ def test_panda_meshes_are_drawn_and_move(tmp_path: Path) -> None:
         urdf = example_robot_urdf("panda")
     except InvalidArgumentError as exc:
         pytest.skip(f"needs the example-robot-data package: {exc.message}")
-    arm = repik.UrdfArm(urdf, tip="panda_link8")
+    arm = repik.robots.UrdfArm(urdf, tip="panda_link8")
     q0 = np.deg2rad([0, -17.19, 0, -126.05, 0, 114.59, 44.69])
     page = write_html(
         arm,
         swing(q0, amplitude=0.5),
-        loop=repik.Circle3D((0.37, 0.0, 0.52), (0, 0, 1), 0.1),
+        loop=repik.loops.Circle3D((0.37, 0.0, 0.52), (0, 0, 1), 0.1),
         duration=4.0,
         ghost=False,
         out=tmp_path / "panda.html",

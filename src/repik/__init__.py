@@ -3,64 +3,64 @@
 Reference: I. Dulęba and I. Karcz-Dulęba, "Suboptimal approximations in repeatable inverse kinematics for
 robot manipulators", Bull. Pol. Ac.: Tech. 65(2), 2017. Radians inside, degrees at the edges.
 
-The top level holds what a user needs: robots, loops, the trackers, the algorithm (:func:`solve`,
-:func:`solve_many`), the entry search, the optimum, the comparison, studies, their options, statuses and
-errors. Everything else stays importable from its module (``repik.nullspace``, ``repik.families``, ...).
+The top level holds the verbs and the types they return: the trackers (:func:`track_pinv`,
+:func:`track_augmented`, :func:`track_drift_compensated`), the algorithm (:func:`solve`, :func:`solve_many`),
+the entry search (:func:`search`), the optimum (:func:`optimal_loop`), the comparison (:func:`compare`), the
+time law (:func:`time_parametrize`), their options, the statuses and the errors. The nouns live in named
+submodules, each with its own ``__all__``: :mod:`repik.robots`, :mod:`repik.loops`, :mod:`repik.constraints`,
+:mod:`repik.trajectory`, :mod:`repik.viewer`, :mod:`repik.studies`, :mod:`repik.families`,
+:mod:`repik.augmentation`, :mod:`repik.tracking`. Everything else stays importable from its module.
 """
 
+import importlib
+from types import ModuleType
+
+# the named submodules (``repik.loops.Circle`` works after ``import repik``), re-exported as such
+from repik import augmentation as augmentation
+from repik import constraints as constraints
+from repik import families as families
+from repik import loops as loops
+from repik import robots as robots
+from repik import studies as studies
+from repik import tracking as tracking
+from repik import trajectory as trajectory
 from repik.algorithm import BatchSolveResult, SolveResult, solve, solve_many
-from repik.augmentation import Augmentation, fit_augmentation
 from repik.compare import Comparison, compare
 from repik.entry import SearchResult, search
 from repik.errors import InvalidArgumentError, RepikError
-from repik.families import Family, get_family
-from repik.loops import Circle, Circle3D, Ellipse, Loop, Polyline, Spline3D, sample_loop
 from repik.optimal import OptimalResult, optimal_loop
-from repik.options import AlgorithmOptions, TrackerOptions
-from repik.robots import Kinematics, PlanarArm, UrdfArm, packaged_urdf
+from repik.options import AlgorithmOptions, SearchOptions, TrackerOptions
 from repik.status import Status
-from repik.studies import Study, load_study, run_sweep
-from repik.task import project_to_task
-from repik.tracking import TrackResult, loop_length, track_augmented, track_drift_compensated, track_pinv
+from repik.tracking import TrackResult, track_augmented, track_drift_compensated, track_pinv
 from repik.trajectory import Trajectory, time_parametrize
 
 __version__ = "0.1.0"
 
+
+def __getattr__(name: str) -> ModuleType:
+    """``repik.viewer`` on first use (it loads matplotlib; the other named submodules are imported above)."""
+    if name == "viewer":
+        return importlib.import_module("repik.viewer")
+    raise AttributeError(f"module 'repik' has no attribute {name!r}")
+
+
+# at most 25 names: the verbs, the results they return, their options, statuses and errors
 __all__ = [
     "AlgorithmOptions",
-    "Augmentation",
     "BatchSolveResult",
-    "Circle",
-    "Circle3D",
     "Comparison",
-    "Ellipse",
-    "Family",
     "InvalidArgumentError",
-    "Kinematics",
-    "Loop",
     "OptimalResult",
-    "PlanarArm",
-    "Polyline",
     "RepikError",
+    "SearchOptions",
     "SearchResult",
     "SolveResult",
-    "Spline3D",
     "Status",
-    "Study",
     "TrackResult",
     "TrackerOptions",
     "Trajectory",
-    "UrdfArm",
     "compare",
-    "fit_augmentation",
-    "get_family",
-    "load_study",
-    "loop_length",
     "optimal_loop",
-    "packaged_urdf",
-    "project_to_task",
-    "run_sweep",
-    "sample_loop",
     "search",
     "solve",
     "solve_many",

@@ -166,7 +166,7 @@ def _gram_schmidt_lambdified(link_lengths: tuple[float, ...], pose: bool) -> Cal
 
 
 def gram_schmidt_completion(arm: object) -> Callable[[ArrayLike], FloatArray]:
-    """Symbolic Gram-Schmidt completion of the Jacobian of a :class:`~repik.PlanarArm` (section 2.2).
+    """Symbolic Gram-Schmidt completion of the Jacobian of a :class:`~repik.robots.PlanarArm` (section 2.2).
 
     The rows of ``J`` and then the unit vectors ``e_n, e_{n-1}, ...`` are orthonormalised in symbolic form
     with sympy and lambdified. Returns ``f(q) -> (..., r, n)``: orthonormal rows spanning null(J(q)), equal

@@ -1,13 +1,17 @@
-"""Options of the trackers and of the region algorithm: one frozen dataclass each, passed down every layer.
+"""Options of the trackers, of the region algorithm and of the entry search: one frozen dataclass each, passed
+down every layer.
 
-The public functions take either an options object (``tracker=TrackerOptions(tol=1e-8)``) or the same fields
-as keyword arguments (``solve(arm, loop, q, tol=1e-8, region_size=50)``); both build the same objects with
-:func:`split_options`, which validates every value (errors name the field) and rejects unknown names.
+The public functions take either an options object (``tracker=TrackerOptions(tol=1e-8)``,
+``search(..., options=SearchOptions(samples=50))``) or the same fields as keyword arguments
+(``solve(arm, loop, q, tol=1e-8, region_size=50)``, ``search(arm, loop, samples=50, tol=1e-8)``); both build
+the same objects with :func:`split_options` (and :func:`split_search_options`), which validate every value
+(errors name the field) and reject unknown names.
 """
 
 from __future__ import annotations
 
 import dataclasses
+from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
 
@@ -16,13 +20,26 @@ import numpy as np
 from repik._validation import positive_float, positive_int
 from repik.errors import InvalidArgumentError
 
-__all__ = ["DEFAULT_DELTA_DEG", "ENGINES", "AlgorithmOptions", "TrackerOptions", "split_options"]
+__all__ = [
+    "DEFAULT_DELTA_DEG",
+    "ENGINES",
+    "AlgorithmOptions",
+    "SearchOptions",
+    "TrackerOptions",
+    "split_options",
+    "split_search_options",
+]
 
 #: default stop threshold of eq. (39), degrees
 DEFAULT_DELTA_DEG = 1e-3
 #: tracker engines: compiled where it applies, compiled only, numpy only
 ENGINES = ("auto", "numba", "numpy")
 ALIGNMENTS = ("previous", "settle")
+#: how the entry search draws its candidates, and what it minimises
+SEARCH_METHODS = ("random", "grid")
+OBJECTIVES = ("length", "cycle-time")
+#: the rate limits of the cycle-time objective (``SearchOptions.timing``)
+TIMING_KEYS = ("vmax", "amax", "max_tool_speed", "gridpoints")
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -85,8 +102,69 @@ class AlgorithmOptions:
             raise InvalidArgumentError("alignment", f"expected 'previous' or 'settle', got {self.alignment!r}")
 
 
+@dataclass(frozen=True, kw_only=True)
+class SearchOptions:
+    """How the entry search (:func:`repik.search`) draws, evaluates and refines its candidates.
+
+    Candidates: ``method="random"`` (``samples`` draws with ``seed``, projected onto ``x(0)`` by Newton) or
+    ``"grid"`` (planar arms, a grid of step ``grid_step_deg``). Each runs the full algorithm with ``family``
+    (``"all"``: each of the four families, keeping the shortest acceptable loop), in batches of at most
+    ``chunk``; with ``self_collision`` the robot's self-collision is checked along each loop. The ``refine``
+    best distinct entries are then refined by a compass search over the self-motion manifold (at most
+    ``refine_rounds`` rounds, step ``refine_step_deg`` halved down to ``refine_min_step_deg``).
+    ``objective``: ``"length"`` (eq. 38) or ``"cycle-time"`` (the time-optimal periodic cycle under the rate
+    limits of ``timing``: ``vmax``, ``amax``, ``max_tool_speed``, ``gridpoints``). ``polish``: the best loop's
+    coefficients then chosen for length (``polish_family``: another family started from the linear loop).
+    """
+
+    family: str = "linear"
+    method: str = "random"
+    samples: int = 300
+    seed: int = 0
+    grid_step_deg: float = 30.0
+    refine: int = 6
+    refine_rounds: int = 40
+    refine_step_deg: float = 8.0
+    refine_min_step_deg: float = 0.05
+    self_collision: bool = True
+    chunk: int = 2000
+    objective: str = "length"
+    timing: Mapping[str, Any] | None = None
+    polish: bool = False
+    polish_family: str | None = None
+
+    def __post_init__(self) -> None:
+        set_ = object.__setattr__
+        set_(self, "samples", positive_int(self.samples, "samples"))
+        set_(self, "seed", positive_int(self.seed, "seed", minimum=0))
+        set_(self, "grid_step_deg", positive_float(self.grid_step_deg, "grid_step_deg"))
+        set_(self, "refine", positive_int(self.refine, "refine", minimum=0))
+        set_(self, "refine_rounds", positive_int(self.refine_rounds, "refine_rounds", minimum=0))
+        set_(self, "refine_step_deg", positive_float(self.refine_step_deg, "refine_step_deg"))
+        set_(self, "refine_min_step_deg", positive_float(self.refine_min_step_deg, "refine_min_step_deg"))
+        set_(self, "chunk", positive_int(self.chunk, "chunk"))
+        set_(self, "self_collision", bool(self.self_collision))
+        set_(self, "polish", bool(self.polish))
+        if self.method not in SEARCH_METHODS:
+            raise InvalidArgumentError("method", f"expected 'random' or 'grid', got {self.method!r}")
+        if self.objective not in OBJECTIVES:
+            raise InvalidArgumentError("objective", f"expected 'length' or 'cycle-time', got {self.objective!r}")
+        if self.polish and self.objective != "length":
+            raise InvalidArgumentError(
+                "polish", f"polishes the loop length; it needs objective 'length', not {self.objective!r}"
+            )
+        if self.timing is not None:
+            if not isinstance(self.timing, Mapping):
+                raise InvalidArgumentError("timing", f"expected a mapping, got {type(self.timing).__name__}")
+            unknown = sorted(set(self.timing) - set(TIMING_KEYS))
+            if unknown:
+                raise InvalidArgumentError("timing", f"unknown option {unknown[0]!r}: use {', '.join(TIMING_KEYS)}")
+            set_(self, "timing", dict(self.timing))
+
+
 _TRACKER_FIELDS = frozenset(f.name for f in dataclasses.fields(TrackerOptions))
 _ALGORITHM_FIELDS = frozenset(f.name for f in dataclasses.fields(AlgorithmOptions))
+_SEARCH_FIELDS = frozenset(f.name for f in dataclasses.fields(SearchOptions))
 
 
 def split_options(
@@ -116,3 +194,28 @@ def split_options(
     tracker = dataclasses.replace(tracker, **t) if tracker is not None else TrackerOptions(**t)
     algorithm = dataclasses.replace(algorithm, **a) if algorithm is not None else AlgorithmOptions(**a)
     return tracker, algorithm
+
+
+def split_search_options(
+    overrides: dict[str, Any],
+    *,
+    options: SearchOptions | None = None,
+    tracker: TrackerOptions | None = None,
+    algorithm: AlgorithmOptions | None = None,
+    where: str = "search",
+) -> tuple[SearchOptions, TrackerOptions, AlgorithmOptions]:
+    """:func:`split_options` with the fields of :class:`SearchOptions` too: the three options objects from their
+    bases (or the defaults) and keyword overrides, each field validated, an unknown keyword an error naming it."""
+    if options is not None and not isinstance(options, SearchOptions):
+        raise InvalidArgumentError("options", f"expected SearchOptions, got {type(options).__name__}")
+    allowed = _SEARCH_FIELDS | _TRACKER_FIELDS | _ALGORITHM_FIELDS
+    unknown = sorted(set(overrides) - allowed)
+    if unknown:
+        raise InvalidArgumentError(
+            unknown[0], f"is not an option of {where}; options are {', '.join(sorted(allowed))}"
+        )
+    s = {k: v for k, v in overrides.items() if k in _SEARCH_FIELDS}
+    rest = {k: v for k, v in overrides.items() if k not in _SEARCH_FIELDS}
+    topts, aopts = split_options(rest, tracker=tracker, algorithm=algorithm, where=where)
+    sopts = dataclasses.replace(options, **s) if options is not None else SearchOptions(**s)
+    return sopts, topts, aopts

@@ -56,8 +56,8 @@ def make_robot(
     axes: str | None = None,
     task: str = "position",
 ) -> Kinematics:
-    """The robot of ``--arm`` (a :class:`~repik.PlanarArm`) or of ``--urdf/--tip/--base/--axes`` (a
-    :class:`~repik.UrdfArm`, revolute and continuous joints only: the CLI reads joint angles in degrees)."""
+    """The robot of ``--arm`` (a :class:`~repik.robots.PlanarArm`) or of ``--urdf/--tip/--base/--axes`` (a
+    :class:`~repik.robots.UrdfArm`, revolute and continuous joints only: the CLI reads joint angles in degrees)."""
     if task not in ("position", "pose"):
         raise InvalidArgumentError("--task", f"expected position or pose, got {task!r}")
     if urdf is None:
@@ -78,7 +78,7 @@ def make_robot(
         raise InvalidArgumentError(
             "--urdf",
             f"prismatic joint(s) {', '.join(prismatic)} on the chain: the CLI reads joint angles in degrees; "
-            "use repik.UrdfArm from Python for such chains",
+            "use repik.robots.UrdfArm from Python for such chains",
         )
     return robot
 

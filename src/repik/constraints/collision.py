@@ -1,8 +1,8 @@
 """Self-collision and obstacles as constraints.
 
-A :class:`~repik.UrdfArm` with collision geometry is checked with Pinocchio's geometry model and coal
+A :class:`~repik.robots.UrdfArm` with collision geometry is checked with Pinocchio's geometry model and coal
 (:class:`~repik.robots.geometry.CollisionGeometry`: convex hulls of the meshes, adjacent links left out, an
-SRDF's disabled pairs honoured). A planar chain (a :class:`~repik.PlanarArm`, or a planar URDF arm without
+SRDF's disabled pairs honoured). A planar chain (a :class:`~repik.robots.PlanarArm`, or a planar URDF arm without
 collision geometry) keeps the segment test of its links, and meets circular obstacles. A robot with neither
 is not checked, and the :class:`~repik.constraints.Violation` says so (``checked=False`` and a ``note``).
 """

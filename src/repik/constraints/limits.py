@@ -1,4 +1,4 @@
-"""Joint limits as a constraint: the robot's own (a URDF's ``<limit>``, a :class:`~repik.PlanarArm`'s
+"""Joint limits as a constraint: the robot's own (a URDF's ``<limit>``, a :class:`~repik.robots.PlanarArm`'s
 ``joint_limits``) or the user's, shrunk by a margin."""
 
 from __future__ import annotations

@@ -4,7 +4,7 @@
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from typing import Any
 
 import numpy as np
@@ -13,7 +13,6 @@ from numpy.typing import NDArray
 from repik.algorithm import BatchSolveResult, SolveResult, solve_many
 from repik.constraints import JointLimits, SelfCollision, check_all
 from repik.constraints.apply import resolve_constraints
-from repik.errors import InvalidArgumentError
 from repik.families import FAMILIES
 from repik.robots.base import Kinematics
 
@@ -133,19 +132,13 @@ def most_often(constraints: tuple[Any, ...], paths: FloatArray, status: NDArray[
 
 
 def objective_score(
-    robot: Kinematics, objective: str, timing: dict[str, Any] | None
+    robot: Kinematics, objective: str, timing: Mapping[str, Any] | None
 ) -> Callable[[FloatArray, FloatArray], FloatArray] | None:
     """``None`` for the loop length, else the cycle time of the loops that passed (checked before any work)."""
-    if objective not in ("length", "cycle-time"):
-        raise InvalidArgumentError("objective", f"expected 'length' or 'cycle-time', got {objective!r}")
-    if objective == "length":
+    if objective == "length":  # objective and timing keys checked by SearchOptions
         return None
     from repik.trajectory import cycle_times, resolve_limits
 
     opts = dict(timing or {})
-    unknown = sorted(set(opts) - {"vmax", "amax", "max_tool_speed", "gridpoints"})
-    if unknown:
-        known = "vmax, amax, max_tool_speed, gridpoints"
-        raise InvalidArgumentError("timing", f"unknown option {unknown[0]!r}: use {known}")
     resolve_limits(robot, **{k: v for k, v in opts.items() if k != "gridpoints"})
     return lambda paths, lengths: cycle_times(robot, paths, mask=np.isfinite(lengths), **opts)

@@ -12,7 +12,6 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from repik._validation import positive_float, positive_int
 from repik.algorithm import BatchSolveResult, SolveResult
 from repik.constraints import JointLimits
 from repik.entry.evaluate import ALL_FAMILIES, entry_filter, evaluate, most_often, objective_score, search_constraints
@@ -30,7 +29,7 @@ from repik.errors import InvalidArgumentError
 from repik.families import FAMILIES, get_family
 from repik.limits import tracking_batch_limit
 from repik.loops import Loop
-from repik.options import AlgorithmOptions, TrackerOptions, split_options
+from repik.options import AlgorithmOptions, SearchOptions, TrackerOptions, split_search_options
 from repik.robots.base import Kinematics
 from repik.robots.planar import PlanarArm
 from repik.task import prepare_loop
@@ -42,27 +41,13 @@ def search(
     robot: Kinematics,
     loop: Loop,
     *,
-    family: str = "linear",
     entries: EntrySet | ArrayLike | None = None,
-    method: str = "random",
-    samples: int = 300,
-    seed: int = 0,
-    grid_step_deg: float = 30.0,
-    refine: int = 6,
-    refine_rounds: int = 40,
-    refine_step_deg: float = 8.0,
-    refine_min_step_deg: float = 0.05,
     joint_limits: Any = None,
-    self_collision: bool = True,
     constraints: Any = None,
-    chunk: int = 2000,
     progress: Callable[[str, int, int], None] | None = None,
+    options: SearchOptions | None = None,
     tracker: TrackerOptions | None = None,
     algorithm: AlgorithmOptions | None = None,
-    objective: str = "length",
-    timing: dict[str, Any] | None = None,
-    polish: bool = False,
-    polish_family: str | None = None,
     **overrides: Any,
 ) -> SearchResult:
     """Free entry configuration: the outer loop of section 4.
@@ -70,56 +55,79 @@ def search(
     1. Candidates on the self-motion manifold at ``x(0)``: ``entries`` when given, else ``method="random"``
        (``samples`` draws projected by Newton, any robot) or ``"grid"`` (planar arms, ``grid_step_deg``).
     2. Acceptability at the entry (joint limits, self-collision, obstacles); the full algorithm
-       (:func:`solve_many`) on every accepted entry, in chunks of ``chunk``; a loop that breaks a constraint
-       anywhere is not passed (its status says which: ``joint_limit``, ``self_collision``, ``collision``).
-
-    Constraints: ``constraints`` (a list of :mod:`repik.constraints` objects), the robot's joint limits (or
-    ``joint_limits = (lower, upper)`` in their place) and, with ``self_collision``, a
-    :class:`~repik.constraints.SelfCollision` of the robot when the list has none (the segment test of a
-    planar chain; a URDF arm's collision geometry, or a note in ``unchecked`` when it has none).
+       (:func:`~repik.solve_many`) on every accepted entry, in chunks of ``chunk``; a loop that breaks a
+       constraint anywhere is not passed (its status says which: ``joint_limit``, ``self_collision``,
+       ``collision``).
     3. Refinement of the ``refine`` best distinct entries by a batched compass search over the manifold:
        each round moves every centre by +-``step`` along an orthonormal basis of its tangent space (the null
        space of ``J``), projects the moves back onto ``x(0)``, evaluates them all with the full algorithm and
        keeps an improvement; otherwise the step halves, down to ``refine_min_step_deg``.
 
-    ``objective``: ``"length"`` (eq. 38) or ``"cycle-time"``, the time-optimal periodic cycle of the loop under
-    the rate limits (:func:`~repik.trajectory.cycle_times` with the ``timing`` options ``vmax``, ``amax``,
-    ``max_tool_speed``, ``gridpoints``; about 0.1-0.3 s per passed entry on top of the algorithm).
-    ``family="all"``: every candidate (and every move of the refinement) runs with each of the four families
-    and keeps its shortest acceptable loop, so the search also chooses the family per entry (four times the
-    work). ``polish``: the best loop's augmenting function then gets the coefficients that minimise its length
-    (:func:`~repik.entry.polish.polish_coefficients`: BFGS from the fit of eq. (24), the entry and the family
-    kept, or the family ``polish_family`` started from a linear loop; ``result.polish`` says what it gave);
-    objective ``"length"`` only. ``progress(stage, done, total)``
-    is called as work completes. Tracker and algorithm options as for
-    :func:`~repik.solve` (objects or their fields by keyword); every candidate runs with the same ones.
+    Constraints: ``constraints`` (a list of :mod:`repik.constraints` objects), the robot's joint limits (or
+    ``joint_limits = (lower, upper)`` in their place) and, with ``self_collision``, a
+    :class:`~repik.constraints.SelfCollision` of the robot when the list has none (the segment test of a
+    planar chain; a URDF arm's collision geometry, or a note in ``unchecked`` when it has none).
+
+    The search's own options are the fields of one :class:`~repik.SearchOptions` (``options=``) or the same
+    names as keywords (``samples=50``), which override it. ``objective``: ``"length"`` (eq. 38) or
+    ``"cycle-time"``, the time-optimal periodic cycle of the loop under the rate limits
+    (:func:`~repik.trajectory.cycle_times` with the ``timing`` options ``vmax``, ``amax``, ``max_tool_speed``,
+    ``gridpoints``; about 0.1-0.3 s per passed entry on top of the algorithm). ``family="all"``: every
+    candidate (and every move of the refinement) runs with each of the four families and keeps its shortest
+    acceptable loop, so the search also chooses the family per entry (four times the work). ``polish``: the
+    best loop's augmenting function then gets the coefficients that minimise its length
+    (:func:`~repik.entry.polish_coefficients`: BFGS from the fit of eq. (24), the entry and the family kept,
+    or the family ``polish_family`` started from a linear loop; ``result.polish`` says what it gave);
+    objective ``"length"`` only. ``progress(stage, done, total)`` is called as work completes. Tracker and
+    algorithm options as for :func:`~repik.solve` (objects or their fields by keyword); every candidate runs
+    with the same ones.
+
+    Parameters
+    ----------
+    robot, loop
+        The arm and the closed task-space loop.
+    entries
+        Candidate entries ``(B, n)`` (projected onto ``x(0)``) or an :class:`~repik.entry.EntrySet`; ``None``
+        draws them with ``method``.
+    joint_limits
+        ``(lower, upper)`` in place of the robot's own limits.
+    constraints
+        Further :mod:`repik.constraints` objects checked along every loop.
+    progress
+        ``progress(stage, done, total)``, called as work completes.
+    options, tracker, algorithm
+        :class:`~repik.SearchOptions`, :class:`~repik.TrackerOptions`, :class:`~repik.AlgorithmOptions`.
+    **overrides
+        Fields of any of the three options objects by name.
+
+    Returns
+    -------
+    SearchResult
+        The best and worst loops, the counts of the candidates and why each was rejected.
+
+    Raises
+    ------
+    InvalidArgumentError
+        A bad argument or option (named), before any work.
     """
     t0 = time.perf_counter()
-    topts, aopts = split_options(overrides, tracker=tracker, algorithm=algorithm, where="search")
-    samples = positive_int(samples, "samples")
-    seed = positive_int(seed, "seed", minimum=0)
-    grid_step_deg = positive_float(grid_step_deg, "grid_step_deg")
-    if method not in ("random", "grid"):
-        raise InvalidArgumentError("method", f"expected 'random' or 'grid', got {method!r}")
-    if method == "grid" and entries is None and not isinstance(robot, PlanarArm):
+    o, topts, aopts = split_search_options(overrides, options=options, tracker=tracker, algorithm=algorithm)
+    if o.method == "grid" and entries is None and not isinstance(robot, PlanarArm):
         raise InvalidArgumentError("method", "grid entries need a planar arm; use method='random' for other robots")
-    if polish and objective != "length":
-        raise InvalidArgumentError(
-            "polish", f"polishes the loop length; it needs objective 'length', not {objective!r}"
-        )
-    check_polish_family(polish, polish_family, family)
+    check_polish_family(o.polish, o.polish_family, o.family)
     solve_options: dict[str, Any] = {"tracker": topts, "algorithm": aopts}
     joint_limit_arrays(robot, joint_limits)  # checked before any work
-    score = objective_score(robot, objective, timing)
+    score = objective_score(robot, o.objective, o.timing)
     x = prepare_loop(robot, loop, topts.points)
     x0 = x[0]
-    entry_set = _candidates(robot, x0, entries, method=method, samples=samples, seed=seed, step_deg=grid_step_deg)
-    refine = positive_int(refine, "refine", minimum=0)
-    chunk = _chunk_size(robot, x, family, aopts, positive_int(chunk, "chunk"))
-    cons = search_constraints(robot, constraints, joint_limits, self_collision)
+    entry_set = _candidates(
+        robot, x0, entries, method=o.method, samples=o.samples, seed=o.seed, step_deg=o.grid_step_deg
+    )
+    chunk = _chunk_size(robot, x, o.family, aopts, o.chunk)
+    cons = search_constraints(robot, constraints, joint_limits, o.self_collision)
     accepted_mask, entry_why = entry_filter(cons, entry_set.q)
     q_acc = entry_set.q[accepted_mask]
-    opts = {"family": family, "constraints": cons, "solve_options": solve_options, "score": score}
+    opts = {"family": o.family, "constraints": cons, "solve_options": solve_options, "score": score}
     lengths, status, reason, batches = _evaluate_all(robot, loop, q_acc, chunk, opts, progress)
     evaluations = len(q_acc)
     values = lengths
@@ -127,8 +135,8 @@ def search(
         lengths = np.where(np.isfinite(values), np.concatenate([r.length for _, r in batches]), np.nan)
     passed = int(np.sum(np.isfinite(values)))
     refiner = _Refiner(
-        robot, loop, x0, q_acc, batches, passed, refine, np.deg2rad(refine_step_deg),
-        np.deg2rad(refine_min_step_deg), refine_rounds, progress, opts,
+        robot, loop, x0, q_acc, batches, passed, o.refine, np.deg2rad(o.refine_step_deg),
+        np.deg2rad(o.refine_min_step_deg), o.refine_rounds, progress, opts,
     )  # fmt: skip
     best = worst = shortest = None
     refinement: list[dict[str, Any]] = []
@@ -143,9 +151,9 @@ def search(
             shortest, _, n_eval = refiner.best(lengths, None, "best_length_deg")
             evaluations += n_eval
     polished = None
-    if polish and best is not None:
+    if o.polish and best is not None:
         best, polished = polish_coefficients(
-            robot, x, best, tracker=topts, family=polish_family, constraints=cons, region_size=aopts.region_size
+            robot, x, best, tracker=topts, family=o.polish_family, constraints=cons, region_size=aopts.region_size
         )
         shortest = best
     rejected = _rejected(entry_set, accepted_mask, entry_why, status, values)
@@ -167,7 +175,7 @@ def search(
         evaluations=evaluations,
         seconds=time.perf_counter() - t0,
         batch=batches[0][1] if len(batches) == 1 and isinstance(batches[0][1], BatchSolveResult) else None,
-        objective=objective,
+        objective=o.objective,
         values=values,
         shortest=shortest,
         polish=polished,

@@ -64,7 +64,7 @@ def _default_dirs(urdf_path: Path | None) -> list[str]:
 
 
 class CollisionGeometry:
-    """The collision bodies of ``arm`` (a :class:`~repik.UrdfArm`), built once.
+    """The collision bodies of ``arm`` (a :class:`~repik.robots.UrdfArm`), built once.
 
     ``package_dirs``: folders where ``package://NAME/...`` mesh paths are looked up (``NAME`` a sub-folder of
     one of them), tried before the URDF's own folder and its ancestors. ``srdf``: an SRDF file whose

@@ -6,27 +6,20 @@ The modules, in the order of the data flow: ``spec`` (the descriptions: study, c
 (:func:`run_sweep`) and ``results`` (summary, exports, plots). Each imports only the ones before it.
 """
 
-from repik.studies.compute import RESULT_COLUMNS, ChunkResult, compute_chunk
+from repik.studies.compute import RESULT_COLUMNS
 from repik.studies.parse import load_study, parse_study
 from repik.studies.results import export_results, plot_results, read_rows, read_summary
 from repik.studies.runner import SweepInterrupted, SweepReport, run_sweep
-from repik.studies.spec import Cell, Chunk, Plan, Study
-from repik.studies.store import StudyDatabase, open_database
+from repik.studies.spec import Study
 
+# what a user of studies needs; the chunks, the plan and the database stay in their modules
 __all__ = [
     "RESULT_COLUMNS",
-    "Cell",
-    "Chunk",
-    "ChunkResult",
-    "Plan",
     "Study",
-    "StudyDatabase",
     "SweepInterrupted",
     "SweepReport",
-    "compute_chunk",
     "export_results",
     "load_study",
-    "open_database",
     "parse_study",
     "plot_results",
     "read_rows",

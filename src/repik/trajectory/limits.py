@@ -1,9 +1,9 @@
 """The rate limits a timed trajectory respects: joint velocities and accelerations, optionally the tool's speed.
 
 Joint limits come from the user (``vmax``, ``amax``), else from the robot (``velocity_limits``,
-``acceleration_limits`` of :class:`~repik.UrdfArm`, read from the URDF), else 1 rad/s and 1 rad/s² per joint
+``acceleration_limits`` of :class:`~repik.robots.UrdfArm`, read from the URDF), else 1 rad/s and 1 rad/s² per joint
 (the paper's planar pendula carry no rates). The tool is the position part of the task (m/s for a URDF arm,
-link lengths per second for a :class:`~repik.PlanarArm`; the whole task where it has no position, e.g. an
+link lengths per second for a :class:`~repik.robots.PlanarArm`; the whole task where it has no position, e.g. an
 angle in rad/s).
 """
 
