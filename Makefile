@@ -6,7 +6,7 @@ STAMP := $(VENV)/.installed
 TEST_STAMP := $(VENV)/.installed-test
 BENCH_STAMP := $(VENV)/.installed-bench
 
-.PHONY: demo test test-fast lint bench clean
+.PHONY: demo test test-fast lint typecheck surface package-check bench clean
 
 $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
@@ -31,17 +31,34 @@ demo: $(STAMP)
 lint: $(TEST_STAMP)
 	$(BIN)/ruff check src tests benchmarks
 
+# pyright over src/ (settings in pyproject.toml's [tool.pyright]); zero errors
+typecheck: $(TEST_STAMP)
+	$(BIN)/pyright --pythonpath $(BIN)/python
+
+# the public-surface snapshot (tests/data/public_surface.txt) after an intended change of the public API
+surface: $(STAMP)
+	PYTHONPATH=src $(BIN)/python tests/public_surface.py --write
+
+# pytest-xdist: one worker per core (2 on the CI machine); PYTEST_WORKERS=0 runs in one process
+PYTEST_WORKERS ?= auto
+
 test: $(TEST_STAMP)
 	$(BIN)/ruff check src tests benchmarks
-	$(BIN)/python -m pytest -q
+	$(BIN)/pyright --pythonpath $(BIN)/python
+	$(BIN)/python -m pytest -q -n $(PYTEST_WORKERS)
 
 # between edits: ruff and the tests not marked slow (under a minute on two cores)
 test-fast: $(TEST_STAMP)
 	$(BIN)/ruff check src tests benchmarks
-	$(BIN)/python -m pytest -q -m "not slow"
+	$(BIN)/python -m pytest -q -n $(PYTEST_WORKERS) -m "not slow"
+
+# the released package: the wheel built with python -m build, installed into a fresh venv (with the
+# dependencies this venv already has, from pip's cache) and run; CITATION.cff validated with cffconvert
+package-check: $(TEST_STAMP)
+	bash .ci/package-check
 
 bench: $(BENCH_STAMP)
 	$(BIN)/python benchmarks/run.py
 
 clean:
-	rm -rf $(VENV) build *.egg-info src/*.egg-info .pytest_cache .ruff_cache
+	rm -rf $(VENV) build dist *.egg-info src/*.egg-info .pytest_cache .ruff_cache

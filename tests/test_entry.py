@@ -2,12 +2,14 @@
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from repik import InvalidArgumentError, solve, solve_many
+from repik import InvalidArgumentError, SearchOptions, solve, solve_many
 from repik.entry import (
     EntrySet,
     check_configurations,
@@ -208,3 +210,36 @@ def test_search_objective_and_limits_are_checked_first() -> None:
     with pytest.raises(InvalidArgumentError) as err:
         search(arm, CIRCLE, samples=5, objective="cycle-time", timing={"speed": 1.0})
     assert err.value.argument == "timing"
+
+
+def test_search_options_object_and_keywords_give_the_same_search() -> None:
+    arm = PlanarArm((1.0, 1.0, 1.0))
+    opts = SearchOptions(samples=12, seed=3, refine=0)
+    by_object = search(arm, CIRCLE, options=opts, points=90)
+    by_keywords = search(arm, CIRCLE, samples=12, seed=3, refine=0, points=90)
+    np.testing.assert_array_equal(by_object.entries, by_keywords.entries)
+    np.testing.assert_array_equal(by_object.lengths, by_keywords.lengths)
+    # a keyword overrides the object's field; the object itself is frozen
+    assert search(arm, CIRCLE, options=opts, samples=6, points=90).generated <= 6
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        opts.samples = 5  # type: ignore[misc]  # assigning to a frozen field is what is tested
+
+
+def test_search_options_are_checked_and_named() -> None:
+    arm = PlanarArm((1.0, 1.0, 1.0))
+    for kwargs, name in [
+        ({"samples": 0}, "samples"),
+        ({"refine_step_deg": -1.0}, "refine_step_deg"),
+        ({"method": "sobol"}, "method"),
+        ({"polish": True, "objective": "cycle-time"}, "polish"),
+        ({"timing": 3.0}, "timing"),
+    ]:
+        with pytest.raises(InvalidArgumentError) as err:
+            SearchOptions(**kwargs)
+        assert err.value.argument == name
+    with pytest.raises(InvalidArgumentError) as err:
+        search(arm, CIRCLE, sampels=5)
+    assert err.value.argument == "sampels" and "samples" in err.value.message
+    with pytest.raises(InvalidArgumentError) as err:
+        search(arm, CIRCLE, options={"samples": 5})  # type: ignore[arg-type]  # a dict in place of the object
+    assert err.value.argument == "options"

@@ -16,12 +16,12 @@ import repik._kernel_cache  # noqa: F401  (chooses numba's cache folder before a
 from repik._kernel_cache import compiled_call
 
 
-def null_rows(J):  # type: ignore[no-untyped-def]
+def null_rows(J):
     """Orthonormal rows spanning null(J) for a stack ``J`` (K, m, n), by Householder QR of ``J^T``."""
     return compiled_call(_null_rows, J)
 
 
-def polar_factors(M):  # type: ignore[no-untyped-def]
+def polar_factors(M):
     """Orthogonal polar factors ``U V^T`` of a stack of small square matrices ``M`` (K, r, r)."""
     return compiled_call(_polar_factors, M)
 

@@ -200,7 +200,7 @@ class _Best:
         self.length = np.full(B, np.inf)
         self.path = np.full((B, S, n), np.nan)
         self.coeffs = np.full((B, r, P), np.nan)
-        self.track: dict[str, NDArray[Any]] = {}
+        self.track: dict[str, Any] = {}  # the TrackResult fields by name (arrays of their types)
 
     def update(self, c: int, ids: NDArray[np.intp], tr: TrackResult, aug: Augmentation, length: FloatArray) -> None:
         ok = np.asarray(tr.status) == Status.OK

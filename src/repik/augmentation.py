@@ -9,6 +9,7 @@ they settle: align every configuration's basis to the current fit (orthogonal Pr
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -45,7 +46,7 @@ class Augmentation:
         """``dk_add/dq`` ``(..., r, n)``: the rows appended to ``J`` in ``J_aug``."""
         return self.family.gradient(self.coefficients, np.asarray(q, dtype=np.float64))
 
-    def __getitem__(self, index: int | tuple[int, ...] | slice) -> Augmentation:
+    def __getitem__(self, index: int | tuple[int, ...] | slice | NDArray[Any]) -> Augmentation:
         return Augmentation(self.family, self.coefficients[index])
 
     def rotated(self, rotation: ArrayLike) -> Augmentation:

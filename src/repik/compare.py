@@ -179,7 +179,7 @@ def compare(
     *,
     points: int = 360,
     gains: Sequence[float] = (DEFAULT_GAIN,),
-    families: Sequence[str] = FAMILIES,
+    families: Sequence[str] = tuple(FAMILIES),
     search_entries: int = DEFAULT_SEARCH_ENTRIES,
     seed: int = 0,
     constraints: Any = None,

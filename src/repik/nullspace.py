@@ -60,7 +60,7 @@ def pseudo_inverse(J: ArrayLike) -> FloatArray:
     """Moore-Penrose inverse of a full-rank ``J``: ``J^T (J J^T)^-1`` ``(..., n, m)`` (eq. 4)."""
     J = np.asarray(J, dtype=np.float64)
     jt = np.swapaxes(J, -1, -2)
-    return np.swapaxes(np.linalg.solve(J @ jt, J), -1, -2)
+    return np.asarray(np.swapaxes(np.linalg.solve(J @ jt, J), -1, -2), dtype=np.float64)
 
 
 def manipulability(J: ArrayLike) -> FloatArray:
@@ -157,12 +157,13 @@ def gram_schmidt_program(link_lengths: tuple[float, ...], pose: bool = False) ->
 
 
 @lru_cache(maxsize=32)
-def _gram_schmidt_lambdified(link_lengths: tuple[float, ...], pose: bool) -> Callable[..., object]:
+def _gram_schmidt_lambdified(link_lengths: tuple[float, ...], pose: bool) -> Callable[..., Any]:
     import sympy as sp
 
     defs, rows, q = gram_schmidt_program(link_lengths, pose)
     # the program's own definitions play the role of common subexpressions
-    return sp.lambdify([q], rows, modules="numpy", cse=lambda exprs: (defs, exprs))
+    # sympy's annotation says bool; its documentation and code take a callable too (what is used here)
+    return sp.lambdify([q], rows, modules="numpy", cse=lambda exprs: (defs, exprs))  # pyright: ignore[reportArgumentType]
 
 
 def gram_schmidt_completion(arm: object) -> Callable[[ArrayLike], FloatArray]:

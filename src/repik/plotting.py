@@ -5,7 +5,7 @@ Matplotlib with the Agg backend (no screen needed). Angles are plotted in degree
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -77,7 +77,7 @@ def save_stroboscopic(
     return out
 
 
-def plot_joints(path_png: str | Path, curves: dict[str, ArrayLike], *, title: str | None = None) -> Path:
+def plot_joints(path_png: str | Path, curves: Mapping[str, ArrayLike], *, title: str | None = None) -> Path:
     """Joint angles (degrees) against s for several methods: ``curves[name] = path (S, n)`` radians."""
     first = np.asarray(next(iter(curves.values())))
     n = first.shape[-1]

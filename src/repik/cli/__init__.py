@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import importlib
 import sys
+from typing import Any, cast
 
 import typer
 
@@ -62,7 +63,9 @@ _OPTION_NAMES = {
 
 # typer's exceptions come from click (older typer) or from its own copy of click (typer >= 0.2x): take them
 # from typer itself, so that both work without importing click
-_CLICK_ERRORS = tuple(c for c in typer.BadParameter.__mro__ if c.__name__ == "ClickException")
+_CLICK_ERRORS = tuple(
+    c for c in typer.BadParameter.__mro__ if issubclass(c, Exception) and c.__name__ == "ClickException"
+)
 _EXITS = (typer.Exit,)
 _ABORTS = (typer.Abort,)
 
@@ -78,7 +81,7 @@ def main(argv: list[str] | None = None) -> int:
         print("repik: aborted", file=sys.stderr)
         return 130
     except _CLICK_ERRORS as exc:
-        msg = " ".join(exc.format_message().split())
+        msg = " ".join(cast(Any, exc).format_message().split())  # a ClickException (typer's copy or click's)
         # an empty message (no arguments at all): the usage was printed already; still one line on stderr
         print(f"repik: error: {msg or 'no command given (see repik --help)'}", file=sys.stderr)
         return int(getattr(exc, "exit_code", 2))

@@ -7,7 +7,7 @@ import math
 import sys
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
-from typing import Any
+from typing import Any, overload
 
 import numpy as np
 from rich.console import Console
@@ -30,6 +30,10 @@ console = Console(width=None if sys.stdout.isatty() else 110)
 err_console = Console(stderr=True)
 
 
+@overload
+def parse_floats(text: str, option: str, *, count: int | None = None) -> list[float]: ...
+@overload
+def parse_floats(text: None, option: str, *, count: int | None = None) -> None: ...
 def parse_floats(text: str | None, option: str, *, count: int | None = None) -> list[float] | None:
     """``"1,2.5,-3"`` -> ``[1.0, 2.5, -3.0]``: the one parser of comma lists of numbers.
 
@@ -70,9 +74,9 @@ def make_arm(arm: str | None, task: str) -> PlanarArm:
     if arm is None:
         raise InvalidArgumentError("--arm", "is required (link lengths, e.g. --arm 1,1,1,1)")
     links = parse_floats(arm, "--arm")
-    assert links is not None
     try:
-        return PlanarArm(tuple(links), task=task)  # type: ignore[arg-type]
+        # PlanarArm checks the task's name itself (an error naming task, mapped to --task below)
+        return PlanarArm(tuple(links), task=task)  # pyright: ignore[reportArgumentType]
     except InvalidArgumentError as exc:
         name = "--task" if exc.argument == "task" else "--arm"
         raise InvalidArgumentError(name, exc.message) from None
@@ -91,7 +95,7 @@ def make_loop(circle: str | None, loop_csv: str | None, task: str, orientation: 
         )
     orient = None if orientation is None or task != "pose" else math.radians(orientation)
     if circle is not None:
-        cx, cy, radius = parse_floats(circle, "--circle", count=3)  # type: ignore[misc]
+        cx, cy, radius = parse_floats(circle, "--circle", count=3)
         if radius <= 0:
             raise InvalidArgumentError("--circle", f"radius must be positive, got {radius:g}")
         try:
@@ -100,7 +104,8 @@ def make_loop(circle: str | None, loop_csv: str | None, task: str, orientation: 
             raise InvalidArgumentError(
                 "--circle", f"{_CIRCLE_PARTS.get(exc.argument, exc.argument)} {exc.message}"
             ) from None
-    poly = Polyline.from_csv(loop_csv)  # type: ignore[arg-type]
+    assert loop_csv is not None  # exactly one of circle and loop_csv, checked above
+    poly = Polyline.from_csv(loop_csv)
     if task == "pose":
         if poly.orientations is None:
             if orient is None:

@@ -70,7 +70,7 @@ def make_robot(
     if tip is None:
         raise InvalidArgumentError("--tip", "is required with --urdf (the frame that traces the loop)")
     try:
-        robot = UrdfArm(_urdf_path(urdf), tip, base=base, task=task, axes=axes)  # type: ignore[arg-type]
+        robot = UrdfArm(_urdf_path(urdf), tip, base=base, task=task, axes=axes)
     except InvalidArgumentError as exc:
         raise _renamed(exc, _URDF_ARGS, "--urdf") from None
     prismatic = [name for name, kind in zip(robot.joint_names, robot.joint_types, strict=True) if kind == "prismatic"]
@@ -86,7 +86,7 @@ def make_robot(
 def _rpy(rpy: str | None) -> np.ndarray | None:
     if rpy is None:
         return None
-    roll, pitch, yaw = parse_floats(rpy, "--rpy", count=3)  # type: ignore[misc]
+    roll, pitch, yaw = parse_floats(rpy, "--rpy", count=3)
     return rpy_matrix(roll, pitch, yaw, degrees=True)
 
 
@@ -166,7 +166,8 @@ def _spatial_loop(
                 "--rpy", "a pose task needs --rpy ROLL,PITCH,YAW (the constant tool orientation)"
             )
         return _circle3d(circle3d, R)
-    loop = Spline3D.from_csv(loop_csv, interpolation=interpolation)  # type: ignore[arg-type]
+    assert loop_csv is not None  # exactly one of circle3d and loop_csv, checked before
+    loop = Spline3D.from_csv(loop_csv, interpolation=interpolation)
     if pose:
         if loop.orientations is None:
             if R is None:
@@ -182,7 +183,7 @@ def _spatial_loop(
 
 
 def _circle3d(circle3d: str, R: np.ndarray | None) -> Circle3D:
-    cx, cy, cz, nx, ny, nz, radius = parse_floats(circle3d, "--circle3d", count=7)  # type: ignore[misc]
+    cx, cy, cz, nx, ny, nz, radius = parse_floats(circle3d, "--circle3d", count=7)
     if radius <= 0:
         raise InvalidArgumentError("--circle3d", f"radius must be positive, got {radius:g}")
     if math.hypot(nx, ny, nz) < 1e-12:

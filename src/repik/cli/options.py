@@ -18,7 +18,7 @@ import functools
 import inspect
 import math
 import typing
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Annotated, Any
@@ -77,7 +77,8 @@ def _expand(fn: Callable[..., Any]) -> Callable[..., Any]:
             kwargs[name] = cls(**{n: kwargs.pop(n) for n in names})
         return fn(**kwargs)
 
-    wrapper.__signature__ = inspect.Signature(params)  # type: ignore[attr-defined]
+    # inspect.signature reads __signature__, which no type declares on a function
+    wrapper.__signature__ = inspect.Signature(params)  # pyright: ignore[reportAttributeAccessIssue]
     wrapper.__annotations__ = {p.name: p.annotation for p in params}
     del wrapper.__wrapped__  # typer reads the expanded signature, not the original one
     return wrapper
@@ -264,7 +265,7 @@ class Views:
         self,
         robot: Kinematics,
         x_loop: Any,
-        shows: list[tuple[str, Any, Callable[[Any], Any] | None]],
+        shows: Sequence[tuple[str, Any, Callable[[Any], Any] | None]],
         *,
         title: str,
         payload: dict[str, Any],

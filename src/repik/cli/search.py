@@ -131,6 +131,8 @@ def _write_views(views: Views, robot: Any, loop: Any, points: int, result: Searc
     from repik.task import prepare_loop
 
     names = ("shortest", "longest") if result.objective == "length" else ("fastest cycle", "slowest cycle")
+    if result.best is None:  # nothing passed: nothing to show
+        return
     shows = [(f"{names[0]}: {result.best.length_deg:.1f} deg", result.best.path, None)]
     if result.worst is not None:
         shows.append((f"{names[1]}: {result.worst.length_deg:.1f} deg", result.worst.path, None))

@@ -6,7 +6,7 @@ from __future__ import annotations
 
 import dataclasses
 from collections.abc import Iterable
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, cast
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -31,7 +31,7 @@ def resolve_constraints(robot: Any, constraints: Iterable[Constraint] | Constrai
         items = (constraints,)
     else:
         try:
-            items = tuple(constraints)
+            items = tuple(cast(Iterable[Any], constraints))  # not one constraint: a collection of them
         except TypeError:
             raise InvalidArgumentError("constraints", f"expected a list of constraints, got {constraints!r}") from None
     for c in items:
@@ -39,7 +39,7 @@ def resolve_constraints(robot: Any, constraints: Iterable[Constraint] | Constrai
             raise InvalidArgumentError(
                 "constraints", f"expected constraint objects (JointLimits, SelfCollision, Obstacles), got {c!r}"
             )
-        if getattr(c, "robot", robot) is not robot and getattr(c.robot, "n", robot.n) != robot.n:  # type: ignore[attr-defined]
+        if getattr(c, "robot", robot) is not robot and getattr(c.robot, "n", robot.n) != robot.n:
             raise InvalidArgumentError("constraints", f"{c!r} belongs to a robot with another number of joints")
     if not any(isinstance(c, JointLimits) for c in items) and getattr(robot, "joint_limits", None) is not None:
         limits = JointLimits.of(robot)

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
-from typing import Any, Protocol, runtime_checkable
+from typing import Any, Protocol, cast, runtime_checkable
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -152,9 +152,9 @@ def check_all(constraints: Iterable[Constraint] | Constraint | None, path: Array
     if constraints is None:
         items: Sequence[Constraint] = ()
     elif is_constraint(constraints):
-        items = (constraints,)
+        items = (cast(Constraint, constraints),)
     else:
-        items = tuple(constraints)
+        items = tuple(cast(Iterable[Constraint], constraints))  # is_constraint ruled out a single one
     for c in items:
         if not is_constraint(c):
             raise InvalidArgumentError("constraints", f"expected constraint objects with check(path), got {c!r}")

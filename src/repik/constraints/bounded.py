@@ -100,7 +100,7 @@ def _contact(k: int, S: int, pair: tuple[str, str], depth: float, status: str, w
 
 
 @nb.njit(cache=True)
-def _derive(lb, travel, ia, ib, exists, level):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
+def _derive(lb, travel, ia, ib, exists, level):  # pragma: no cover - compiled
     """Between the coarse samples of ``lb`` ``(S, P)``: the larger of the bounds of the two coarse samples
     around, less how far the pair's objects (``ia``, ``ib``: :mod:`repik.robots.sweep`; obstacles do not move)
     can have moved since (or until) then in the world (cumulative ``travel`` ``(S, G)``); ``inf`` on the samples
@@ -229,7 +229,7 @@ class ExactDistances:
 
 
 @nb.njit(cache=True)
-def _bounds(lb, values, floor, travel, at, cols):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
+def _bounds(lb, values, floor, travel, at, cols):  # pragma: no cover - compiled
     """The bounds ``(S, len(cols))`` of the cells of the pairs ``cols``: the largest of the volume bound ``lb``,
     the separation bound ``floor`` (NaN: none) and the motion bounds from the known ``values`` (NaN: unknown)
     or, where none is known, the separation bounds, with the cumulative motion ``travel`` (``floor`` and
@@ -264,7 +264,7 @@ def _bounds(lb, values, floor, travel, at, cols):  # type: ignore[no-untyped-def
 
 
 @nb.njit(cache=True, inline="always")
-def _turn(R, k, j, x0, x1, x2, inverse):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
+def _turn(R, k, j, x0, x1, x2, inverse):  # pragma: no cover - compiled
     """``R[k, j] x`` (``R[k, j]^T x`` with ``inverse``); ``x`` itself for ``j < 0`` (the world)."""
     if j < 0:
         return x0, x1, x2
@@ -282,7 +282,7 @@ def _turn(R, k, j, x0, x1, x2, inverse):  # type: ignore[no-untyped-def]  # prag
 
 
 @nb.njit(cache=True, inline="always")
-def _reach(pts, lo, hi, d0, d1, d2):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
+def _reach(pts, lo, hi, d0, d1, d2):  # pragma: no cover - compiled
     """The largest ``d . x`` over the points ``pts[lo:hi]``."""
     out = -np.inf
     for v in range(lo, hi):
@@ -291,7 +291,7 @@ def _reach(pts, lo, hi, d0, d1, d2):  # type: ignore[no-untyped-def]  # pragma: 
 
 
 @nb.njit(cache=True)
-def _separation(k, j, kn, normals, fixed, at, R, p, bj, pts, off, rad, pb):  # type: ignore[no-untyped-def]  # pragma: no cover
+def _separation(k, j, kn, normals, fixed, at, R, p, bj, pts, off, rad, pb):  # pragma: no cover
     """A lower bound on the signed distance of pair ``j`` at sample ``k``: how far apart its two bodies are along
     the direction ``normals[kn, j]`` (world, from the first body to the second) found at sample ``kn``, held
     fixed in the frame of the body with more support points, whose reach along it is then the same at every
@@ -325,7 +325,7 @@ def _separation(k, j, kn, normals, fixed, at, R, p, bj, pts, off, rad, pb):  # t
 
 
 @nb.njit(cache=True)
-def _separated(k, i, j, level, floor, at, prev, after, normals, fixed, R, p, bj, pts, off, rad, pb):  # type: ignore[no-untyped-def]  # pragma: no cover
+def _separated(k, i, j, level, floor, at, prev, after, normals, fixed, R, p, bj, pts, off, rad, pb):  # pragma: no cover
     """Whether the separation bound of cell ``(k, j)`` (from the nearest directions known before and after it;
     kept in ``floor``) reaches ``level`` (``i``: the column of ``j`` in ``prev``, ``after``)."""
     c = -np.inf
@@ -338,7 +338,9 @@ def _separated(k, i, j, level, floor, at, prev, after, normals, fixed, R, p, bj,
 
 
 @nb.njit(cache=True)
-def _below(lb, values, floor, travel, at, cols, level, stride, normals, fixed, R, p, bj, pts, off, rad, pb):  # type: ignore[no-untyped-def]  # pragma: no cover
+def _below(  # pragma: no cover - compiled
+    lb, values, floor, travel, at, cols, level, stride, normals, fixed, R, p, bj, pts, off, rad, pb
+):
     """The unknown cells ``(ks, js)`` of the pairs ``cols`` whose bound is below ``level``, on the samples that are
     multiples of ``stride``, sorted by sample; with directions (``normals`` not empty), not those whose
     separation bound reaches it (each such bound also bounding the samples after it, by the motion)."""
@@ -365,7 +367,7 @@ def _below(lb, values, floor, travel, at, cols, level, stride, normals, fixed, R
 
 
 @nb.njit(cache=True)
-def _first_touch(lb, values, floor, travel, at, cols, normals, fixed, R, p, bj, pts, off, rad, pb):  # type: ignore[no-untyped-def]  # pragma: no cover
+def _first_touch(lb, values, floor, travel, at, cols, normals, fixed, R, p, bj, pts, off, rad, pb):  # pragma: no cover
     """The first sample ``k`` where a pair of ``cols`` may touch: ``touch`` True when a known value there is not
     positive and no unknown cell there can be deeper; otherwise ``js``, the unknown cells whose bound is not
     positive (nor above the deepest known value there). ``k = -1``: no sample."""
@@ -417,7 +419,7 @@ def _least(search: tuple[Any, ...], cols: NDArray[np.intp], best: float, exact: 
 
 
 @nb.njit(cache=True)
-def _seeds(lb, rows):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
+def _seeds(lb, rows):  # pragma: no cover - compiled
     """Each pair's cell of least bound among the samples ``rows``: its sample, in the order of those bounds
     (samples, pairs, bounds)."""
     P = lb.shape[1]
@@ -462,6 +464,8 @@ def bounded_contact(
     # order of their bounds, while a bound is below the smallest distance found: they set the bar the other
     # cells' bounds must reach; then the volume bounds of the cells below that bar, or touching
     best, i = np.inf, P
+    rows = order = np.zeros(0, dtype=np.intp)
+    least = np.zeros(0)
     if volume.rows.size:  # (none when no coarse sample exists: no seed)
         rows, order, least = compiled_call(_seeds, lb, volume.rows)
         i = 0

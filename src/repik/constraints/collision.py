@@ -242,7 +242,7 @@ class Obstacles:
         self.obstacles = obstacles
         circles = [o for o in obstacles if isinstance(o, Circle)]
         solids = [o for o in obstacles if not isinstance(o, Circle)]
-        self.geometry = None
+        self.geometry: Any = None
         self.mode = "none"
         self.static_clearance = float("nan")
         if solids:
@@ -278,7 +278,7 @@ class Obstacles:
             self.mode = "empty"
         self.note = "" if self.mode != "none" else f"obstacles not checked: {_no_geometry(robot)}"
 
-    def _pairs(self, solids: list[Obstacle], *, moving: bool) -> tuple[Any, list[tuple[str, str]]]:
+    def _pairs(self, solids: Sequence[Obstacle], *, moving: bool) -> tuple[Any, list[tuple[str, str]]]:
         gm, names = self.geometry.with_obstacles(solids, moving=moving)
         robot_names = self.geometry.body_names
         pairs = [(robot_names[int(cp.first)], names[int(cp.second) - len(robot_names)]) for cp in gm.collisionPairs]

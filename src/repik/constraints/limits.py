@@ -147,7 +147,7 @@ class JointLimits:
         B, S, _ = p.shape
         e = self.excess(p)  # (B, S, n)
         out_any = np.nan_to_num(e, nan=0.0) > 0  # (B, S, n)
-        row_bad = out_any.any(axis=-1)
+        row_bad = np.asarray(out_any.any(axis=-1))
         status = np.full(B, "ok", dtype=object)
         reason = np.full(B, "", dtype=object)
         sample = np.full(B, -1, dtype=np.int64)

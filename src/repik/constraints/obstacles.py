@@ -120,7 +120,7 @@ class Capsule:
         if norm == 0:
             return np.eye(3)
         z = d / norm
-        rot, _ = Rotation.align_vectors([z], [[0.0, 0.0, 1.0]])
+        rot = Rotation.align_vectors([z], [[0.0, 0.0, 1.0]])[0]
         return rot.as_matrix()
 
 

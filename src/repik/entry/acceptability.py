@@ -43,8 +43,9 @@ def check_configurations(
         for ix in map(tuple, idx):
             j = int(np.argmax(bad_joint[ix]))
             reason[ix] = f"joint {j + 1} at {np.rad2deg(q[ix][j]):.2f} deg outside its limits"
-    if self_collision and hasattr(robot, "joint_positions"):
-        dist, pairs = segment_distances(robot.joint_positions(q))  # type: ignore[attr-defined]
+    joint_positions = getattr(robot, "joint_positions", None)  # a planar chain's joints (not in Kinematics)
+    if self_collision and joint_positions is not None:
+        dist, pairs = segment_distances(joint_positions(q))
         hit = dist < clearance
         idx = np.argwhere(np.any(hit, axis=-1) & (reason == ""))
         for ix in map(tuple, idx):

@@ -37,8 +37,8 @@ def periodic_joints(robot: Kinematics, q: ArrayLike | None = None) -> NDArray[np
     """Joints along which the kinematics repeats after a full turn (revolute joints), checked numerically at
     ``q`` (default: zeros); a prismatic joint is never periodic."""
     n = robot.n
-    q = np.zeros(n) if q is None else np.asarray(q, dtype=np.float64).reshape(-1, n)[0]
-    err = np.linalg.norm(robot.task_error(robot.fk(q), robot.fk(q + 2.0 * np.pi * np.eye(n))), axis=-1)
+    q0 = np.zeros(n) if q is None else np.asarray(q, dtype=np.float64).reshape(-1, n)[0]
+    err = np.linalg.norm(robot.task_error(robot.fk(q0), robot.fk(q0 + 2.0 * np.pi * np.eye(n))), axis=-1)
     return err < 1e-9
 
 
@@ -62,7 +62,7 @@ def dedupe(q: ArrayLike, *, tol: float = 1e-6, periodic: ArrayLike | None = None
     """Remove configurations equal to an earlier one within ``tol`` (max-norm); angles of the ``periodic``
     joints (default: all) are compared modulo 2 pi. Uses a periodic k-d tree (scipy), so it scales to large
     candidate sets; the first of each group of duplicates is kept, order preserved."""
-    from scipy.spatial import cKDTree
+    from scipy.spatial import KDTree
 
     q = np.asarray(q, dtype=np.float64)
     if len(q) <= 1:
@@ -74,7 +74,7 @@ def dedupe(q: ArrayLike, *, tol: float = 1e-6, periodic: ArrayLike | None = None
     data = np.where(per, np.mod(q, two_pi), q - lo)
     box = np.where(per, two_pi, span + 4.0 * tol + 1.0)
     data = np.where(data >= box, data - box, data)
-    pairs = cKDTree(data, boxsize=box).query_pairs(r=tol, p=np.inf, output_type="ndarray")
+    pairs = KDTree(data, boxsize=box).query_pairs(r=tol, p=np.inf, output_type="ndarray")
     keep = np.ones(len(q), dtype=bool)
     if len(pairs):
         pairs = np.sort(pairs, axis=1)

@@ -101,7 +101,7 @@ def refine_entries(
         )
         if progress is not None:
             progress("refine", rnd + 1, rounds)
-    found = [(best_len[k], best_res[k]) for k in range(K) if best_res[k] is not None]
+    found = [(best_len[k], r) for k, r in enumerate(best_res) if r is not None]
     if not found:
         return None, float("nan"), history, evaluations
     value, res = min(found, key=lambda t: t[0])

@@ -7,7 +7,7 @@ from __future__ import annotations
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -206,7 +206,7 @@ def _candidates(
         entry_set = random_entries(robot, x0, samples=samples, seed=seed)
     elif entries is None:
         try:
-            entry_set = grid_entries(robot, x0, step_deg=step_deg)  # type: ignore[arg-type]
+            entry_set = grid_entries(cast(PlanarArm, robot), x0, step_deg=step_deg)  # search() checked it is one
         except InvalidArgumentError as exc:
             if exc.argument != "step_deg":
                 raise

@@ -29,6 +29,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from functools import lru_cache
+from typing import Any
 
 import numpy as np
 import scipy.linalg as sla
@@ -51,7 +52,7 @@ BARRIER_WEIGHT = 1e-6
 
 
 @lru_cache(maxsize=32)
-def band_layout(S: int, r: int) -> tuple[NDArray[np.intp], ...]:
+def band_layout(S: int, r: int) -> tuple[NDArray[Any], ...]:
     """Index arrays placing the ``(S, r, r)`` diagonal blocks and the ``(S, r, r)`` couplings of samples
     ``k, k+1`` (periodic) into LAPACK lower band storage, samples ordered ``0, 1, S-1, 2, S-2, ...``."""
     order = [0]

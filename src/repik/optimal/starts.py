@@ -4,7 +4,7 @@ section-4 algorithm and pseudo-inverse loops closed up), from given paths, and f
 from __future__ import annotations
 
 from collections.abc import Sequence
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -59,9 +59,9 @@ def read_starts(starts: Any, n: int, S: int) -> tuple[list[FloatArray], list[Flo
         items = [starts]
     entries: list[FloatArray] = []
     paths: list[FloatArray] = []
-    for item in items:
+    for item in cast(list[Any], items):  # arrays, or results with a path
         from_result = hasattr(item, "path") and not isinstance(item, np.ndarray)
-        arr = as_float_array(item.path if from_result else item, "starts", last_dim=n, min_ndim=1)
+        arr = as_float_array(cast(Any, item).path if from_result else item, "starts", last_dim=n, min_ndim=1)
         if arr.ndim == 1:
             entries.append(arr)
         elif arr.ndim == 2 and not from_result and not isinstance(starts, (list, tuple)):

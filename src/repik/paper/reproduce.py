@@ -16,7 +16,7 @@ from typing import Any
 
 import numpy as np
 
-from repik.algorithm import solve_many
+from repik.algorithm import SolveResult, solve_many
 from repik.entry import SearchResult, check_configurations, check_paths, grid_entries, search
 from repik.loops import Circle, sample_loop
 from repik.robots.planar import PlanarArm
@@ -329,22 +329,23 @@ class Reproduction:
         arm = PlanarArm((1.0,) * 4)
         loop = Circle(FIG2_CENTRE, 1.25)
         res = self._search(4, FIG2_CENTRE, 1.25)
+        best, worst = _best_and_worst(res)
         paper = PAPER["fig3"]
         printed = solve_many(arm, loop, np.deg2rad([paper["shortest"][0], paper["longest"][0]]))
         x = sample_loop(loop, 360)
-        loops = [res.best.path, res.worst.path, printed[0].path, printed[1].path]
+        loops = [best.path, worst.path, printed[0].path, printed[1].path]
         titles = [
-            f"shortest found: {res.best.length_deg:.1f} deg",
-            f"longest found: {res.worst.length_deg:.1f} deg",
+            f"shortest found: {best.length_deg:.1f} deg",
+            f"longest found: {worst.length_deg:.1f} deg",
             f"paper's shortest q_init: {printed[0].length_deg:.1f} deg (paper 242.3)",
             f"paper's longest q_init: {printed[1].length_deg:.1f} deg (paper 411.8)",
         ]
         save_stroboscopic(self.out / "fig3.png", arm, loops, titles=titles, x_loop=x)
         return {
-            "shortest_length_deg": res.best.length_deg,
-            "shortest_q_init_deg": np.rad2deg(res.best.q_init),
-            "longest_length_deg": res.worst.length_deg,
-            "longest_q_init_deg": np.rad2deg(res.worst.q_init),
+            "shortest_length_deg": best.length_deg,
+            "shortest_q_init_deg": np.rad2deg(best.q_init),
+            "longest_length_deg": worst.length_deg,
+            "longest_q_init_deg": np.rad2deg(worst.q_init),
             "paper_entries_length_deg": printed.length_deg,
             "passed": res.passed,
             "generated": res.generated,
@@ -359,16 +360,16 @@ class Reproduction:
         fig, axes = plt.subplots(2, 3, figsize=(15, 10))
         lengths = {}
         for j, n in enumerate((3, 4, 5)):
-            res = self._search(n, CENTRE, 0.9)
+            best, worst = _best_and_worst(self._search(n, CENTRE, 0.9))
             arm = PlanarArm((1.0,) * n)
             x = sample_loop(Circle(CENTRE, 0.9), 360)
             plot_stroboscopic(
-                axes[0, j], arm, res.best.path, x_loop=x, title=f"n = {n}, shortest: {res.best.length_deg:.1f} deg"
+                axes[0, j], arm, best.path, x_loop=x, title=f"n = {n}, shortest: {best.length_deg:.1f} deg"
             )
             plot_stroboscopic(
-                axes[1, j], arm, res.worst.path, x_loop=x, title=f"n = {n}, longest: {res.worst.length_deg:.1f} deg"
+                axes[1, j], arm, worst.path, x_loop=x, title=f"n = {n}, longest: {worst.length_deg:.1f} deg"
             )
-            lengths[n] = (res.best.length_deg, res.worst.length_deg)
+            lengths[n] = (best.length_deg, worst.length_deg)
         fig.tight_layout()
         fig.savefig(self.out / "fig4.png", dpi=110)
         plt.close(fig)
@@ -481,3 +482,10 @@ def _table3_line(row: dict[str, Any]) -> list[Any]:
         row["delta_min_collision_free_deg"],
         row["delta_max_collision_free_deg"],
     ]
+
+
+def _best_and_worst(res: SearchResult) -> tuple[SolveResult, SolveResult]:
+    """The shortest and longest loops of a search of the paper's set-up (it always finds some)."""
+    if res.best is None or res.worst is None:
+        raise RuntimeError(f"the entry search of the paper's set-up found no loop: {res.message}")
+    return res.best, res.worst

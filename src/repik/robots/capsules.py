@@ -208,18 +208,18 @@ def segment_box_distance(a: Any, b: Any, half: Any) -> FloatArray:
 
 
 @nb.njit(cache=True, inline="always")
-def _clip01(x):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
+def _clip01(x):  # pragma: no cover - compiled
     return 0.0 if x < 0.0 else (1.0 if x > 1.0 else x)
 
 
 @nb.njit(cache=True, inline="always")
-def _sq(w0, w1, w2, u0, u1, u2, v0, v1, v2, s, t):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
+def _sq(w0, w1, w2, u0, u1, u2, v0, v1, v2, s, t):  # pragma: no cover - compiled
     x, y, z = w0 + s * u0 - t * v0, w1 + s * u1 - t * v1, w2 + s * u2 - t * v2
     return x * x + y * y + z * z
 
 
 @nb.njit(cache=True)
-def seg_dist(w0, w1, w2, u0, u1, u2, v0, v1, v2):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
+def seg_dist(w0, w1, w2, u0, u1, u2, v0, v1, v2):  # pragma: no cover - compiled
     """Distance between the segments ``p1 + s u`` and ``p2 + t v`` (``s, t`` in [0, 1]), ``w = p1 - p2``, all
     as scalars (what compiled loops over many segments call: no array is made or passed): the clamped minimiser
     of the squared distance over the unit square of the two parameters (the first from the free minimiser,
@@ -255,7 +255,7 @@ def seg_dist(w0, w1, w2, u0, u1, u2, v0, v1, v2):  # type: ignore[no-untyped-def
 
 
 @nb.njit(cache=True, inline="always")
-def seg_seg(p1, q1, p2, q2):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
+def seg_seg(p1, q1, p2, q2):  # pragma: no cover - compiled
     """Distance between the segments ``p1``–``q1`` and ``p2``–``q2`` (3-vectors; :func:`seg_dist`)."""
     return seg_dist(
         p1[0] - p2[0], p1[1] - p2[1], p1[2] - p2[2],
@@ -265,7 +265,7 @@ def seg_seg(p1, q1, p2, q2):  # type: ignore[no-untyped-def]  # pragma: no cover
 
 
 @nb.njit(cache=True, inline="always")
-def _box_gap(a, d, h, t):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
+def _box_gap(a, d, h, t):  # pragma: no cover - compiled
     sq = 0.0
     for i in range(3):
         x = abs(a[i] + t * d[i]) - h[i]
@@ -275,7 +275,7 @@ def _box_gap(a, d, h, t):  # type: ignore[no-untyped-def]  # pragma: no cover - 
 
 
 @nb.njit(cache=True, inline="always")
-def seg_box(a, b, h, knots, d):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
+def seg_box(a, b, h, knots, d):  # pragma: no cover - compiled
     """Distance between the segment ``a``–``b`` and the box ``|x_i| <= h_i`` (3-vectors, the box's frame);
     ``knots`` (8) and ``d`` (3) are scratch space. The squared distance along the segment is convex and
     piecewise quadratic, its pieces split where a coordinate crosses a face plane: the least of each piece's
@@ -317,7 +317,7 @@ def seg_box(a, b, h, knots, d):  # type: ignore[no-untyped-def]  # pragma: no co
 
 
 @nb.njit(cache=True)
-def _segment_distances(P1, Q1, P2, Q2):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
+def _segment_distances(P1, Q1, P2, Q2):  # pragma: no cover - compiled
     out = np.empty(P1.shape[0])
     for k in range(P1.shape[0]):
         out[k] = seg_seg(P1[k], Q1[k], P2[k], Q2[k])
@@ -325,7 +325,7 @@ def _segment_distances(P1, Q1, P2, Q2):  # type: ignore[no-untyped-def]  # pragm
 
 
 @nb.njit(cache=True)
-def _segment_box_distances(A, B, H):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
+def _segment_box_distances(A, B, H):  # pragma: no cover - compiled
     out = np.empty(A.shape[0])
     knots, d = np.empty(8), np.empty(3)
     for k in range(A.shape[0]):

@@ -203,7 +203,7 @@ def jacobian_rows(revolute, origins, zs, p, rows, J):  # pragma: no cover - comp
                 J[k, c] = zs[c, 0] * dy - zs[c, 1] * dx
 
 
-def _make_batch(parallel: bool):  # type: ignore[no-untyped-def]
+def _make_batch(parallel: bool):  # returns a numba dispatcher (its type comes from numba)
     @nb.njit(cache=True, parallel=parallel)
     def batch(planar, revolute, rot, trans, axis, base_R, base_t, tip_R, tip_t, Q, rows, want_jac):  # pragma: no cover
         B, n = Q.shape

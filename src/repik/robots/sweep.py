@@ -94,7 +94,7 @@ def kinematic_tree(geometry: Any) -> tuple[Any, ...]:
 
 
 @nb.njit(cache=True)
-def _tree_fk(parents, MR, Mp, kind, axis, col, q, sin_q, cos_q, obj_joint, obj_points):  # type: ignore[no-untyped-def]  # pragma: no cover
+def _tree_fk(parents, MR, Mp, kind, axis, col, q, sin_q, cos_q, obj_joint, obj_points):  # pragma: no cover
     """World rotations ``(S, J, 3, 3)``, positions ``(S, J, 3)`` of the joints along ``q`` ``(S, n)``, and the
     world positions ``(K, S, G, 3)`` of points ``obj_points`` ``(G, K, 3)`` fixed in the frames ``obj_joint``."""
     S, J = q.shape[0], parents.shape[0]
@@ -197,7 +197,7 @@ class JointSweep:
 
 
 @nb.njit(cache=True)
-def _world_motion(R, A, B, joint, rc):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
+def _world_motion(R, A, B, joint, rc):  # pragma: no cover - compiled
     """Bounds ``(S - 1, G)`` on the displacement in the world of the capsules (world ends ``A``, ``B`` ``(S, G,
     3)``, radii ``rc``) carried by the joints ``joint`` (placements ``R`` ``(S, J, 3, 3)``) between consecutive
     samples: the ends' displacement plus the radius times the spectral norm of the change of the joint's
@@ -223,7 +223,7 @@ def _world_motion(R, A, B, joint, rc):  # type: ignore[no-untyped-def]  # pragma
 
 
 @nb.njit(cache=True)
-def _pair_motion(R, p, joint, A, B, rc, ia, ib):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
+def _pair_motion(R, p, joint, A, B, rc, ia, ib):  # pragma: no cover - compiled
     """:meth:`JointSweep.pair_motion`: the relative placement ``Q``, ``t`` of object ``g``'s joint frame in
     object ``h``'s once a sample, the ends of ``g``'s capsule seen from ``h`` (``Q x + t``) and of ``h``'s seen
     from ``g`` (``Q^T (x - t)``); both ways round turn by the same angle."""
@@ -273,7 +273,7 @@ def _pair_motion(R, p, joint, A, B, rc, ia, ib):  # type: ignore[no-untyped-def]
 
 
 @nb.njit(cache=True)
-def _volumes(A, B, rc, ia, ib, exact_below, obstacles, need, out, shift):  # type: ignore[no-untyped-def]  # pragma: no cover
+def _volumes(A, B, rc, ia, ib, exact_below, obstacles, need, out, shift):  # pragma: no cover
     """Into ``out`` ``(S, P)``, where ``need``: the distance between the capsules of pair ``k`` (``ia[k]``,
     ``ib[k]``: module docstring) at sample ``s`` less ``shift``, the larger of that and what ``out`` holds.
     Capsules of world ends ``A``, ``B`` ``(S, G, 3)`` and radii ``rc``; ``obstacles`` as :func:`obstacle_frames`

@@ -374,7 +374,8 @@ class UrdfArm:
         velocity of the tip's origin and angular velocity, the rows of the kept axes."""
         q = self._q(q)
         if self.engine == "numba":
-            return chain_states(self.chain, q, self._rows)[4]  # type: ignore[return-value]
+            # with rows asked for, the kernel's Jacobian slot is an array, never None
+            return chain_states(self.chain, q, self._rows)[4]  # pyright: ignore[reportReturnType]
         origins, zs, p, _ = self._chain_state(q)
         rev = self._revolute[:, None]
         lin = np.where(rev, np.cross(zs, p[..., None, :] - origins), zs)
@@ -486,7 +487,8 @@ class UrdfArm:
                 plain.append(jm.idx_q)
                 columns.append(i)
         neutral = np.asarray(pin.neutral(self.model), dtype=np.float64).copy()
-        return neutral, *(np.array(x, dtype=np.intp) for x in (plain, columns, cos_sin, turns))  # type: ignore[return-value]
+        idx = [np.array(x, dtype=np.intp) for x in (plain, columns, cos_sin, turns)]
+        return neutral, idx[0], idx[1], idx[2], idx[3]
 
     @property
     def pinocchio_joint_ids(self) -> tuple[int, ...]:
@@ -498,6 +500,7 @@ class UrdfArm:
 def _rebuild(
     xml: str, tip: str, base: str | None, task: str, axes: str, path: Path | None, engine: str = "numba"
 ) -> UrdfArm:
-    arm = UrdfArm.from_xml(xml, tip, base=base, task=task, axes=axes, engine=engine)  # type: ignore[arg-type]
+    # from_xml checks the task's and the engine's names itself (they come from an arm that passed it)
+    arm = UrdfArm.from_xml(xml, tip, base=base, task=task, axes=axes, engine=engine)  # pyright: ignore[reportArgumentType]
     arm.path = path
     return arm

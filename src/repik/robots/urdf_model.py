@@ -194,6 +194,7 @@ def build_model(xml: str, where: str) -> Any:
     if root.tag != "robot":
         raise InvalidArgumentError("path", f"{where}: the root element is <{root.tag}>, a URDF needs <robot>")
     check_joints(root, where)
+    error = ""
     with captured_stderr() as lines:
         try:
             model = pin.buildModelFromXML(xml)

@@ -33,9 +33,11 @@ def _version() -> str:
 
 def worker_info() -> dict[str, Any]:
     """What a worker reports about itself (run on every worker by :func:`check_workers`)."""
-    import numba
+    from numba.core import config
 
-    return {"repik": _version(), "numba_threads": int(numba.config.NUMBA_NUM_THREADS), "pid": os.getpid()}
+    # numba sets its configuration's attributes at run time, from the environment: none is declared
+    threads = int(config.NUMBA_NUM_THREADS)  # pyright: ignore[reportAttributeAccessIssue]
+    return {"repik": _version(), "numba_threads": threads, "pid": os.getpid()}
 
 
 def _local_cluster(workers: int | None) -> tuple[Any, Any]:
@@ -49,7 +51,8 @@ def _local_cluster(workers: int | None) -> tuple[Any, Any]:
         threads_per_worker=1,
         processes=True,
         host="127.0.0.1",
-        dashboard_address=None,
+        # distributed annotates a str; None (documented) starts no dashboard, so no port is taken
+        dashboard_address=None,  # pyright: ignore[reportArgumentType]
         silence_logs=logging.ERROR,
         env=WORKER_ENV,
     )

@@ -253,7 +253,7 @@ def export_results(db: str | Path, out: str | Path, *, summary: dict[str, Any] |
     rows = read_rows(db)
     files: list[str] = []
     skipped: list[str] = []
-    cols = list(RESULT_COLUMNS)
+    cols: list[str] = list(RESULT_COLUMNS)
     _write_csv(out / "results.csv", cols, [[r[c] for c in cols] for r in rows])
     files.append(str(out / "results.csv"))
     why = _write_parquet(out / "results.parquet", rows)

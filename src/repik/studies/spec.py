@@ -70,8 +70,10 @@ class ArmSpec:
     def robot(self) -> PlanarArm:
         limits = None
         if self.joint_limits_deg is not None:
-            limits = tuple(tuple(math.radians(v) for v in side) for side in self.joint_limits_deg)
-        return PlanarArm(self.links, task=self.task, joint_limits=limits)  # type: ignore[arg-type]
+            lo, hi = self.joint_limits_deg
+            limits = (tuple(math.radians(v) for v in lo), tuple(math.radians(v) for v in hi))
+        # PlanarArm checks the task's name itself (the study file's parser did already)
+        return PlanarArm(self.links, task=self.task, joint_limits=limits)  # pyright: ignore[reportArgumentType]
 
     def params(self) -> dict[str, Any]:
         out: dict[str, Any] = {"links": list(self.links), "task": self.task}
@@ -106,11 +108,11 @@ class LoopSpec:
         orient = p.get("orientation_deg")
         orient_rad = None if orient is None else math.radians(orient)
         if self.kind == "circle":
-            return Circle(tuple(p["center"]), p["radius"], orientation=orient_rad)  # type: ignore[arg-type]
+            return Circle(tuple(p["center"]), p["radius"], orientation=orient_rad)
         if self.kind == "ellipse":
             return Ellipse(
-                tuple(p["center"]),  # type: ignore[arg-type]
-                tuple(p["semi_axes"]),  # type: ignore[arg-type]
+                tuple(p["center"]),
+                tuple(p["semi_axes"]),
                 math.radians(p.get("angle_deg", 0.0)),
                 orientation=orient_rad,
             )

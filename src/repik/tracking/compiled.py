@@ -576,7 +576,7 @@ def track(
     max_newton: int,
     jump_bound: float,
     singular_tol: float,
-) -> tuple[FloatArray, ...]:
+) -> tuple[NDArray[Any], ...]:
     """:func:`track_chain` for ``robot`` (a PlanarArm or a UrdfArm), entries ``q0`` (B, n); ``P`` (B, r, n) the
     linear augmenting rows, ``N`` (B, n, m) a basis of null(P), ``Ppinv`` (B, n, r) (all ``None``: pseudo-inverse)."""
     chain, task = _model(robot)
@@ -593,7 +593,7 @@ def track(
         nb.set_parallel_chunksize(previous)
 
 
-def _call(chain, task, x, q0, N, P, Ppinv, use_aug, xi, tol, max_newton, jump_bound, singular_tol):  # type: ignore[no-untyped-def]
+def _call(chain, task, x, q0, N, P, Ppinv, use_aug, xi, tol, max_newton, jump_bound, singular_tol):
     return compiled_call(
         track_chain,
         chain.arrays,
@@ -636,7 +636,7 @@ def path_errors(robot: Any, x: FloatArray, paths: FloatArray, ok: NDArray[np.boo
     """The largest task error ``max_s |x(s) - k(q(s))|`` of each path ``paths`` (B, S, n) of ``robot`` (a PlanarArm
     or a UrdfArm) on the samples ``x`` (S, d), for the entries ``ok`` (B,) (NaN for the others)."""
     chain, task = _model(robot)
-    return compiled_call(  # type: ignore[no-any-return]
+    return compiled_call(
         _path_errors,
         chain.arrays,
         task,

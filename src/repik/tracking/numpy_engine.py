@@ -58,12 +58,15 @@ class _Run:
 
     def __init__(self, robot: Kinematics, x: FloatArray, q0f: FloatArray, fam: Any, coeffs: FloatArray | None,
                  opts: TrackerOptions) -> None:  # fmt: skip
-        self.robot, self.x, self.fam, self.coeffs, self.opts = robot, x, fam, coeffs, opts
         B, n = q0f.shape
+        # without coefficients (the pseudo-inverse tracker) no augmented row is ever read: empty ones stand in
+        self.robot, self.x, self.fam, self.opts = robot, x, fam, opts
+        self.coeffs: FloatArray = coeffs if coeffs is not None else np.zeros((B, 0))
         S = x.shape[0]
         self.aug = coeffs is not None
         self.hold = self.aug and opts.hold_augmented
-        self.c0 = fam.value(coeffs, q0f) if self.aug else None  # k_add(q_init): held constant along the loop
+        # k_add(q_init): held constant along the loop
+        self.c0: FloatArray = fam.value(coeffs, q0f) if coeffs is not None else np.zeros((B, 0))
         self.path = np.full((B, S, n), np.nan)
         self.path[:, 0] = q0f
         self.q = q0f.copy()
@@ -76,7 +79,7 @@ class _Run:
         self.min_sv = np.full(B, np.inf)
         self.min_manip = np.full(B, np.inf)
 
-    def fail(self, ids: NDArray[np.intp], k: int, code: int, values: FloatArray) -> None:
+    def fail(self, ids: NDArray[np.intp], k: int, code: int, values: NDArray[Any]) -> None:
         self.alive[ids] = False
         self.status[ids] = code
         self.failed[ids] = k
@@ -134,7 +137,7 @@ class _Run:
             sol = np.linalg.solve(lhs, rhs[..., None])[..., 0]
         except np.linalg.LinAlgError:
             sol = np.einsum("bij,bj->bi", np.linalg.pinv(lhs), rhs)
-        return sol if self.aug else np.einsum("bmn,bm->bn", J, sol)
+        return np.asarray(sol if self.aug else np.einsum("bmn,bm->bn", J, sol), dtype=np.float64)
 
     def polish(self, done: NDArray[np.intp], qk: FloatArray, res: FloatArray) -> None:
         """One more Newton step on the converged entries of the augmented system: the residual drops to rounding."""
@@ -188,7 +191,7 @@ def track_numpy(
     opts: TrackerOptions,
     *,
     pull: tuple[FloatArray, FloatArray] | None = None,
-) -> tuple[FloatArray, ...]:
+) -> tuple[NDArray[Any], ...]:
     """Generic engine: any Kinematics and any family, vectorised over the batch with numpy.
 
     Returns ``(path, status codes, failed sample, detail, max error, min singular value, min manipulability,

@@ -128,7 +128,7 @@ def _run_compiled(
     P = N = Ppinv = None
     if coeffs is not None:
         P = np.ascontiguousarray(coeffs, dtype=np.float64)
-        N, Ppinv = restricted_null(P), np.linalg.pinv(P)
+        N, Ppinv = restricted_null(P), np.asarray(np.linalg.pinv(P), dtype=np.float64)
     return compiled.track(
         robot,
         x,

@@ -56,7 +56,7 @@ def _tool_speed(robot: Kinematics, q: FloatArray, qd: FloatArray, rows: slice) -
 
 def _samples(law: TimeLaw, rate: float) -> tuple[FloatArray, tuple[FloatArray, FloatArray, FloatArray]]:
     count = max(int(np.ceil(law.duration * rate)), 8)
-    t = np.arange(count) * (law.duration / count)
+    t = np.asarray(np.arange(count) * (law.duration / count), dtype=np.float64)
     return t, law(t)
 
 
@@ -144,7 +144,7 @@ def time_parametrize(
     length = float(loop_length(jpath.samples))
     empty = np.zeros((0, robot.n))
     nan_n = np.full(robot.n, np.nan)
-    common = dict(
+    common: dict[str, Any] = dict(
         vmax=limits.velocity,
         amax=limits.acceleration,
         velocity_limit_source=limits.velocity_source,
@@ -167,8 +167,9 @@ def time_parametrize(
     cv, ca = np.abs(cqd) / limits.velocity, np.abs(cqdd) / limits.acceleration
     bound_tool = limits.tool_speed is not None
     ctool = _tool_speed(robot, cq, cqd, rows) if bound_tool else None
-    scale = 1.0
-    for _ in range(_SCALE_ROUNDS):
+    scale, rounds = 1.0, 0
+    while True:  # at most _SCALE_ROUNDS rounds
+        rounds += 1
         t, (ss, sd, u) = _samples(law, sample_rate)
         q, qd, qdd = joint_rates(jpath, ss, sd, u)
         v, a = np.abs(qd) / limits.velocity, np.abs(qdd) / limits.acceleration
@@ -181,11 +182,14 @@ def time_parametrize(
         k = max(float(v_all.max()), float(np.sqrt(a_all.max())))
         if bound_tool:
             tool = _tool_speed(robot, q, qd, rows)
+            assert ctool is not None and limits.tool_speed is not None  # bound_tool
             k = max(k, float(np.concatenate([tool, ctool / scale]).max()) / limits.tool_speed)
         if k <= 1.0:
             break
         k *= 1.0 + 1e-12
         law, scale = law.scaled(k), scale * k
+        if rounds == _SCALE_ROUNDS:
+            break
     tool = _tool_speed(robot, q, qd, rows)
     err = float("nan")
     if loop is not None:

@@ -85,7 +85,7 @@ def _toppra_problem(path: PeriodicJointPath, limits: RateLimits, gridpoints: int
     import toppra.algorithm as algo
     import toppra.constraint as constraint
 
-    class _Path(toppra.interpolator.AbstractGeometricPath):  # type: ignore[misc]
+    class _Path(toppra.interpolator.AbstractGeometricPath):
         def __call__(self, s: Any, order: int = 0) -> Any:
             return path(s, order)
 
@@ -97,7 +97,7 @@ def _toppra_problem(path: PeriodicJointPath, limits: RateLimits, gridpoints: int
         def path_interval(self) -> Any:
             return np.array([0.0, 1.0])
 
-    class _ToolSpeed(constraint.LinearConstraint):  # type: ignore[misc]
+    class _ToolSpeed(constraint.LinearConstraint):
         """``|dp/ds| sd <= V``: an upper bound on ``x = sd^2`` at each gridpoint."""
 
         def __init__(self) -> None:

@@ -160,8 +160,8 @@ def _visual_model(
         return None
     parts = []
     for g in gmodel.geometryObjects:
-        rgb = tuple(float(c) for c in np.asarray(g.meshColor)[:3])
-        parts.append(_coal_part(g.geometry, np.asarray(g.meshScale, dtype=np.float64), rgb, reduction))  # type: ignore[arg-type]
+        r, gr, b = (float(c) for c in np.asarray(g.meshColor)[:3])
+        parts.append(_coal_part(g.geometry, np.asarray(g.meshScale, dtype=np.float64), (r, gr, b), reduction))
     return gmodel, parts
 
 
@@ -198,10 +198,11 @@ def _coal_part(geom: Any, scale: FloatArray, color: tuple[float, float, float], 
         if reduction > 0.0 and len(faces) >= _MIN_DECIMATED:
             import fast_simplification
 
-            v, faces = fast_simplification.simplify(v, faces, target_reduction=reduction)
+            v, faces = fast_simplification.simplify(v, faces.astype(np.int32), target_reduction=reduction)[:2]
         return Part("mesh", color, vertices=np.asarray(v, dtype=np.float64), faces=np.asarray(faces, dtype=np.uint32))
     if kind == "Box":
-        return Part("box", color, size=tuple(float(2.0 * h) for h in np.asarray(geom.halfSide)))  # type: ignore[arg-type]
+        hx, hy, hz = (float(2.0 * h) for h in np.asarray(geom.halfSide))
+        return Part("box", color, size=(hx, hy, hz))
     if kind == "Sphere":
         return Part("sphere", color, radius=float(geom.radius))
     if kind in ("Cylinder", "Capsule"):  # coal: along z; three.js cylinders: along y

@@ -163,7 +163,8 @@ def scene_html(
                     fr.set_transform(b.poses[f])
                     if b.scale is not None:
                         fr.set_property("scale", "vector3", [float(v) for v in b.scale[f]])
-    vis.set_animation(anim, play=True, repetitions=math.inf)
+    # meshcat annotates an int; three.js takes Infinity for a loop without end
+    vis.set_animation(anim, play=True, repetitions=math.inf)  # pyright: ignore[reportArgumentType]
     legend = list(zip(labels, colors, strict=True))
     note = "left to right: " if layout == "side" and len(qs) > 1 else ""
     return _page(
@@ -241,14 +242,16 @@ def _set_floor(vis: Any, lo: FloatArray, hi: FloatArray, z: float, diag: float) 
     seg = [((x, y0), (x, y1)) for x in np.arange(x0, x1 + 0.5 * step, step)]
     seg += [((x0, y), (x1, y)) for y in np.arange(y0, y1 + 0.5 * step, step)]
     p = np.array([[a[0], a[1], z] for pair in seg for a in pair], dtype=np.float32).T
-    vis.set_object(mg.LineSegments(mg.PointsGeometry(p), mg.LineBasicMaterial(color=0xB4BAC4)))
+    # meshcat annotates every object's material as MeshPhongMaterial; lines take a LineBasicMaterial
+    vis.set_object(mg.LineSegments(mg.PointsGeometry(p), mg.LineBasicMaterial(color=0xB4BAC4)))  # pyright: ignore[reportArgumentType]
 
 
 def _set_line(vis: Any, points: FloatArray, color: Sequence[float]) -> None:
     import meshcat.geometry as mg
 
     p = np.asarray(points, dtype=np.float32).T
-    vis.set_object(mg.Line(mg.PointsGeometry(p), mg.LineBasicMaterial(color=_hex(color), linewidth=2.0)))
+    material = mg.LineBasicMaterial(color=_hex(color), linewidth=2.0)
+    vis.set_object(mg.Line(mg.PointsGeometry(p), material))  # pyright: ignore[reportArgumentType]  # as above
 
 
 class _Recorder:

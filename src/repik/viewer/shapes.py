@@ -82,11 +82,11 @@ def obstacle_parts(obstacles: Sequence[Any] | None, *, opacity: float = 0.55) ->
     for i, ob in enumerate(obstacles):
         where = f"obstacle {i}"
         kind = _kind(ob, where)
-        color = tuple(_get(ob, "color") or OBSTACLE_COLOR)
+        color = _color(_get(ob, "color") or OBSTACLE_COLOR, where)
         if kind == "sphere":
             c = _point(_get(ob, "center", "position"), where, "center")
             r = _positive(_get(ob, "radius"), where, "radius")
-            parts.append(Part("sphere", color, local=_place(c), radius=r, opacity=opacity))  # type: ignore[arg-type]
+            parts.append(Part("sphere", color, local=_place(c), radius=r, opacity=opacity))
         elif kind == "box":
             c = _point(_get(ob, "center", "position"), where, "center")
             size = _get(ob, "size", "lengths")
@@ -99,7 +99,8 @@ def obstacle_parts(obstacles: Sequence[Any] | None, *, opacity: float = 0.55) ->
                 raise InvalidArgumentError("obstacles", f"{where}: a box needs a positive size (2 or 3 numbers)")
             rot = _get(ob, "rotation")
             R = np.eye(3) if rot is None else np.asarray(rot, dtype=np.float64).reshape(3, 3)
-            parts.append(Part("box", color, local=_place(c, R), size=tuple(sz.tolist()), opacity=opacity))  # type: ignore[arg-type]
+            size = (float(sz[0]), float(sz[1]), float(sz[2]))
+            parts.append(Part("box", color, local=_place(c, R), size=size, opacity=opacity))
         else:
             a = _point(_get(ob, "a", "p0", "start"), where, "a")
             b = _point(_get(ob, "b", "p1", "end"), where, "b")
@@ -113,11 +114,11 @@ def obstacle_parts(obstacles: Sequence[Any] | None, *, opacity: float = 0.55) ->
                     radius=r,
                     length=length,
                     opacity=opacity,
-                )  # type: ignore[arg-type]
+                )
             )
             if kind == "capsule":
                 for p in (a, b):
-                    parts.append(Part("sphere", color, local=_place(p), radius=r, opacity=opacity))  # type: ignore[arg-type]
+                    parts.append(Part("sphere", color, local=_place(p), radius=r, opacity=opacity))
     return parts
 
 
@@ -137,3 +138,11 @@ def _y_to(d: FloatArray) -> FloatArray:
     x = np.cross(y, helper)
     x /= np.linalg.norm(x)
     return np.stack([x, y, np.cross(x, y)], axis=-1)
+
+
+def _color(value: Any, where: str) -> tuple[float, float, float]:
+    """An obstacle's colour: three numbers (red, green, blue in [0, 1])."""
+    rgb = tuple(float(v) for v in value)
+    if len(rgb) != 3:
+        raise InvalidArgumentError("obstacles", f"{where}: color needs three numbers (r, g, b), got {value!r}")
+    return rgb[0], rgb[1], rgb[2]
