@@ -22,6 +22,23 @@ app = typer.Typer(
     pretty_exceptions_enable=False,
 )
 
+def _print_version(value: bool) -> None:
+    if value:
+        from repik import __version__
+
+        print(f"repik {__version__}")
+        raise typer.Exit()
+
+
+@app.callback()
+def _options(
+    version: bool = typer.Option(
+        False, "--version", help="Print repik's version and exit.", callback=_print_version, is_eager=True
+    ),
+) -> None:
+    """Repeatable inverse kinematics of redundant manipulators."""
+
+
 #: modules that register commands on ``app`` (one concept a module)
 COMMAND_MODULES = ["solve", "search", "reproduce", "compare", "study", "trajectory"]
 
