@@ -78,7 +78,7 @@ def test_cholesky_shift_test_agrees_with_the_smallest_eigenvalue(m: int, cols: i
     smallest eigenvalue of G exceeds the shift (symmetric positive semi-definite G, of lower rank when A has
     fewer columns than rows; shifts on both sides of that eigenvalue, near-ties left out); the determinant and
     the smallest eigenvalue are numpy's."""
-    from repik.tracking.compiled import symmetric_measures
+    from repik.tracking.small_linalg import symmetric_measures
 
     A = np.random.default_rng(seed).normal(size=(m, cols))
     G = A @ A.T
@@ -115,7 +115,7 @@ def _panda_circle(arm, radius: float = 0.1, normal=(0.0, 0.0, 1.0)):  # type: ig
         center=tuple(tip - np.array([radius, 0.0, 0.0])),
         normal=normal,
         radius=radius,
-        orientation=T[:3, :3] if arm.task == "pose" else None,
+        orientation=T[:3, :3] if arm.task.name == "pose" else None,
     )
 
 
@@ -180,14 +180,14 @@ def test_pose_min_singular_value_is_the_minimum_along_the_path(tracker: str) -> 
 def test_compiled_path_errors_match_the_robot(robot: str, task: str) -> None:
     """The measured tracking error of the compiled kernels (fk and task error per sample, the largest norm of each
     path) is the robot's own ``task_error`` of its ``fk``; entries not asked for are NaN."""
-    from repik.tracking import compiled
+    from repik.tracking import task_kernels
 
     arm = _panda(task) if robot == "panda" else PlanarArm((1.0,) * 5, task=task)  # type: ignore[arg-type]
     rng = np.random.default_rng(3)
     paths = rng.uniform(-2.0, 2.0, (5, 40, arm.n))
     x = arm.fk(rng.uniform(-2.0, 2.0, (40, arm.n)))
     ok = np.array([True, True, False, True, True])
-    got = compiled.path_errors(arm, x, paths, ok)
+    got = task_kernels.path_errors(arm, x, paths, ok)
     ref = np.linalg.norm(arm.task_error(x, arm.fk(paths)), axis=-1).max(axis=-1)
     np.testing.assert_allclose(got[ok], ref[ok], rtol=1e-12)
     assert np.isnan(got[2])
@@ -195,7 +195,7 @@ def test_compiled_path_errors_match_the_robot(robot: str, task: str) -> None:
 
 def test_urdf_pose_rotation_error_near_a_half_turn() -> None:
     """The compiled SO(3) log agrees with the numpy one on rotations close to a half turn (its other branch)."""
-    from repik.tracking import compiled
+    from repik.tracking import task_kernels
 
     arm = _panda("pose")
     rng = np.random.default_rng(8)
@@ -203,9 +203,9 @@ def test_urdf_pose_rotation_error_near_a_half_turn() -> None:
     xt = arm.fk(q)
     xc = arm.fk(q + rng.uniform(-3.0, 3.0, (200, 7)))
     ref = arm.task_error(xt, xc)
-    model = compiled.kernel_model(arm)
+    model = task_kernels.kernel_model(arm)
     assert model is not None
-    got = np.array([compiled.task_error_one(model[1], xt[i], xc[i]) for i in range(200)])
+    got = np.array([task_kernels.task_error_one(model[1], xt[i], xc[i]) for i in range(200)])
     assert np.max(np.linalg.norm(ref[:, 3:], axis=-1)) > 3.0  # some errors are near a half turn
     np.testing.assert_allclose(got, ref, atol=1e-9)
 

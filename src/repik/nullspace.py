@@ -176,7 +176,7 @@ def gram_schmidt_completion(arm: object) -> Callable[[ArrayLike], FloatArray]:
 
     if not isinstance(arm, PlanarArm):
         raise TypeError("gram_schmidt_completion needs a PlanarArm")
-    fn = _gram_schmidt_lambdified(arm.link_lengths, arm.task == "pose")
+    fn = _gram_schmidt_lambdified(arm.link_lengths, arm.m == 3)
     n = arm.n
 
     def completion(q: ArrayLike) -> FloatArray:

@@ -135,7 +135,7 @@ def make_task_loop(
             raise InvalidArgumentError("--rpy", f"the task {robot.axes} has one angle: give --orientation DEG")
         if interpolation == "spline":
             raise InvalidArgumentError("--interpolation", "spline applies to spatial CSV loops (x,y,z columns)")
-        return make_loop(circle, loop_csv, robot.task, orientation)
+        return make_loop(circle, loop_csv, "pose" if robot.task.rotation_axes else "position", orientation)
     if not spatial:
         raise InvalidArgumentError(
             "--axes",

@@ -118,7 +118,7 @@ def grid_entries(arm: PlanarArm, x0: ArrayLike, *, step_deg: float = 30.0, tol: 
     x0 = as_float_array(x0, "x0", last_dim=arm.m)
     a = np.asarray(arm.link_lengths)
     n = arm.n
-    free = n - 2 if arm.task == "position" else n - 3
+    free = n - arm.m
     check_grid("step_deg", step, step_deg=step, free=free, n=n)
     values = np.deg2rad(np.arange(-180.0, 180.0 - 1e-9, step))
     if free > 0:
@@ -130,14 +130,14 @@ def grid_entries(arm: PlanarArm, x0: ArrayLike, *, step_deg: float = 30.0, tol: 
     p = np.stack([np.cos(theta) @ a[:free], np.sin(theta) @ a[:free]], axis=-1) if free else np.zeros((1, 2))
     base = theta[:, -1] if free else np.zeros(1)
     target = x0[:2]
-    if arm.task == "pose":
+    if arm.m == 3:
         target = x0[:2] - a[-1] * np.array([np.cos(x0[2]), np.sin(x0[2])])
     i = free
     branches = _two_link(p, target, a[i], a[i + 1], base)
     rows = []
     for br in branches:
         q = np.concatenate([head, br], axis=-1)
-        if arm.task == "pose":
+        if arm.m == 3:
             last = (x0[2] - np.sum(q, axis=-1) + np.pi) % (2 * np.pi) - np.pi
             q = np.concatenate([q, last[:, None]], axis=-1)
         rows.append(q)

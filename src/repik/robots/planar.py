@@ -3,14 +3,14 @@
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Literal
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from repik._validation import MAX_MAGNITUDE, as_float_array
 from repik.errors import InvalidArgumentError
-from repik.robots.base import wrap_angle
+from repik.robots.chain import Chain, planar_chain
+from repik.tasks import ChainGeometry, PlanarPose, Position, Task, as_task
 
 FloatArray = NDArray[np.float64]
 
@@ -19,16 +19,19 @@ FloatArray = NDArray[np.float64]
 class PlanarArm:
     """Planar pendulum with revolute joints and relative joint angles, eq. (40).
 
-    ``task="position"``: ``x = (x, y)`` of the tip, ``m = 2``. ``task="pose"``: adds the tip orientation
-    ``q_1 + ... + q_n`` as a third coordinate, ``m = 3``; orientation differences are wrapped to ``[-pi, pi)``.
+    ``task="position"`` (:class:`~repik.tasks.Position` ``("xy")``): ``x = (x, y)`` of the tip, ``m = 2``.
+    ``task="pose"`` (:class:`~repik.tasks.PlanarPose`): adds the tip orientation ``q_1 + ... + q_n`` as a third
+    coordinate, ``m = 3``; orientation differences are wrapped to ``[-pi, pi)``. After construction ``task`` is
+    the task object, bound to the arm.
     ``joint_limits``: optional ``(lower, upper)`` in radians, used by the acceptability checks of
     :mod:`repik.entry` (the trackers themselves do not clip).
     """
 
     link_lengths: tuple[float, ...]
-    task: Literal["position", "pose"] = "position"
+    task: Task | str = "position"
     joint_limits: tuple[tuple[float, ...], tuple[float, ...]] | None = None
     _a: FloatArray = field(init=False, repr=False, compare=False)
+    _chain: Chain = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         a = as_float_array(self.link_lengths, "link_lengths", max_abs=MAX_MAGNITUDE)
@@ -38,8 +41,7 @@ class PlanarArm:
             raise InvalidArgumentError("link_lengths", f"a planar arm needs at least 2 links, got {a.size}")
         if np.any(a <= 0):
             raise InvalidArgumentError("link_lengths", f"every link length must be positive, got {a.tolist()}")
-        if self.task not in ("position", "pose"):
-            raise InvalidArgumentError("task", f"expected 'position' or 'pose', got {self.task!r}")
+        object.__setattr__(self, "task", _planar_task(self.task, a.size))
         object.__setattr__(self, "link_lengths", tuple(float(v) for v in a))
         if self.joint_limits is not None:
             lim = as_float_array(self.joint_limits, "joint_limits")
@@ -53,6 +55,7 @@ class PlanarArm:
             object.__setattr__(self, "joint_limits", (tuple(lim[0].tolist()), tuple(lim[1].tolist())))
         a.setflags(write=False)
         object.__setattr__(self, "_a", a)
+        object.__setattr__(self, "_chain", planar_chain(a))
 
     # -- sizes -----------------------------------------------------------------------------------------
     @property
@@ -61,7 +64,20 @@ class PlanarArm:
 
     @property
     def m(self) -> int:
-        return 3 if self.task == "pose" else 2
+        return self.task.m  # type: ignore[union-attr]  # a Task after __post_init__
+
+    @property
+    def chain(self) -> Chain:
+        """The arm as a chain of z-revolute joints (closed-form kernels)."""
+        return self._chain
+
+    def compiled_model(self) -> tuple[Chain, Task]:
+        """The chain and the task the compiled kernels run."""
+        return self._chain, self.task  # type: ignore[return-value]
+
+    @property
+    def _pose(self) -> bool:
+        return isinstance(self.task, PlanarPose)
 
     @property
     def reach(self) -> float:
@@ -79,32 +95,33 @@ class PlanarArm:
 
     def fk(self, q: ArrayLike) -> FloatArray:
         """Task coordinates, eq. (40): ``(..., n) -> (..., m)``."""
-        theta = np.cumsum(self._q(q), axis=-1)
+        q = self._q(q)
+        theta = np.cumsum(q, axis=-1)
         x = np.cos(theta) @ self._a
         y = np.sin(theta) @ self._a
-        cols = [x, y] if self.task == "position" else [x, y, theta[..., -1]]
-        return np.stack(cols, axis=-1)
+        p = np.stack([x, y, np.zeros_like(x)], axis=-1)
+        return self.task.values(p, None, q)  # type: ignore[union-attr]
 
-    def jacobian(self, q: ArrayLike) -> FloatArray:
-        """Analytic Jacobian ``(..., m, n)``: column i sums the links from i to the tip."""
+    def geometric_jacobian(self, q: ArrayLike) -> FloatArray:
+        """The 6 x n geometric Jacobian ``(..., 6, n)`` of the tip: linear x, y (column i sums the links from i to
+        the tip), then the angular velocity about z (ones)."""
         theta = np.cumsum(self._q(q), axis=-1)
         ac = self._a * np.cos(theta)
         as_ = self._a * np.sin(theta)
+        J6 = np.zeros(theta.shape[:-1] + (6, self.n))
         # reverse cumulative sums: column i collects links i..n-1
-        jx = -np.flip(np.cumsum(np.flip(as_, -1), -1), -1)
-        jy = np.flip(np.cumsum(np.flip(ac, -1), -1), -1)
-        rows = [jx, jy]
-        if self.task == "pose":
-            rows.append(np.ones_like(jx))
-        return np.stack(rows, axis=-2)
+        J6[..., 0, :] = -np.flip(np.cumsum(np.flip(as_, -1), -1), -1)
+        J6[..., 1, :] = np.flip(np.cumsum(np.flip(ac, -1), -1), -1)
+        J6[..., 5, :] = 1.0
+        return J6
+
+    def jacobian(self, q: ArrayLike) -> FloatArray:
+        """Analytic Jacobian ``(..., m, n)``: the task's rows of :meth:`geometric_jacobian`."""
+        return self.task.rows(self.geometric_jacobian(q), None)  # type: ignore[union-attr]
 
     def task_error(self, x_target: ArrayLike, x: ArrayLike) -> FloatArray:
         """``x_target - x``, with the orientation difference wrapped for a pose task."""
-        e = np.asarray(x_target, dtype=np.float64) - np.asarray(x, dtype=np.float64)
-        if self.task == "pose":
-            e = e.copy()
-            e[..., 2] = wrap_angle(e[..., 2])
-        return e
+        return self.task.residual(x_target, x)  # type: ignore[union-attr]
 
     def joint_positions(self, q: ArrayLike) -> FloatArray:
         """Positions of the base, every joint and the tip: ``(..., n + 1, 2)``."""
@@ -118,7 +135,7 @@ class PlanarArm:
         for the position part alone; for a pose task the wrist point must lie in the annulus of the
         first n - 1 links)."""
         x = np.asarray(x, dtype=np.float64)
-        if self.task == "pose":
+        if self._pose:
             a_last = self._a[-1]
             p = x[..., :2] - a_last * np.stack([np.cos(x[..., 2]), np.sin(x[..., 2])], axis=-1)
             rest = self._a[:-1]
@@ -128,3 +145,18 @@ class PlanarArm:
             outer, inner = self.reach, self.inner_reach
         d = np.linalg.norm(p, axis=-1)
         return (d <= outer - margin) & (d >= inner + margin)
+
+
+def _planar_task(task: Task | str, n: int) -> Task:
+    """The task of a planar arm (position or planar pose in the x-y plane), bound to its ``n`` z-revolute joints."""
+    t = as_task(task, planar=True)
+    in_plane = set(t.position_axes) <= {0, 1}
+    if not (isinstance(t, Position) or (isinstance(t, PlanarPose) and t.rotation_axes == (2,))) or not in_plane:
+        raise InvalidArgumentError(
+            "task", f"a planar arm moves in the x-y plane: use 'position' or 'pose' (Position('xy'), PlanarPose()), "
+            f"got {t!r}"
+        )
+    z = np.zeros((n, 3))
+    z[:, 2] = 1.0
+    names = tuple(f"joint{i + 1}" for i in range(n))
+    return t.bind(ChainGeometry(np.ones(n, dtype=bool), z, np.eye(3), names))

@@ -30,13 +30,9 @@ from scipy.spatial.transform import Rotation
 
 from repik._validation import as_float_array
 from repik.errors import InvalidArgumentError
-from repik.robots.base import wrap_angle
 from repik.robots.chain import Chain, chain_states
 from repik.robots.urdf_model import (
     CONTINUOUS,
-    POSITION_NAMES,
-    ROTATION_NAMES,
-    axes_text,
     build_model,
     chain_joints,
     find_chain,
@@ -46,15 +42,17 @@ from repik.robots.urdf_model import (
     rate_limits,
     skew,
 )
+from repik.tasks import ChainGeometry, PlanarPose, Task, as_task
 
 __all__ = ["UrdfArm", "packaged_urdf", "packaged_urdfs", "parse_axes"]
 
 FloatArray = NDArray[np.float64]
 IndexArray = NDArray[np.intp]
 
-_ROTATION_FLAT_NAMES = tuple(f"r{i}{j}" for i in range(1, 4) for j in range(1, 4))
+#: the six rows of the geometric Jacobian (linear, then angular)
+_ALL_ROWS = (0, 1, 2, 3, 4, 5)
 
-#: an axis of a single-rotation (planar) task must be this close to parallel to every revolute joint axis
+#: a joint axis this close to parallel (or normal) to a plane's normal counts as such for the planar test
 _PARALLEL_TOL = 1e-9
 
 
@@ -94,8 +92,9 @@ class UrdfArm:
         tip: str,
         *,
         base: str | None = None,
-        task: Literal["position", "pose"] = "position",
+        task: Task | str = "position",
         axes: str | None = None,
+        tcp: ArrayLike | None = None,
         engine: Literal["numba", "numpy"] = "numba",
     ) -> None:
         if not isinstance(path, (str, os.PathLike)):
@@ -107,7 +106,7 @@ class UrdfArm:
             xml = p.read_text(encoding="utf-8")
         except (OSError, UnicodeDecodeError) as exc:
             raise InvalidArgumentError("path", f"cannot read {p}: {exc}") from None
-        self._init(xml, str(p), tip, base=base, task=task, axes=axes, path=p, engine=engine)
+        self._init(xml, str(p), tip, base=base, task=task, axes=axes, tcp=tcp, path=p, engine=engine)
 
     @classmethod
     def from_xml(
@@ -116,20 +115,21 @@ class UrdfArm:
         tip: str,
         *,
         base: str | None = None,
-        task: Literal["position", "pose"] = "position",
+        task: Task | str = "position",
         axes: str | None = None,
+        tcp: ArrayLike | None = None,
         engine: Literal["numba", "numpy"] = "numba",
     ) -> UrdfArm:
         """The same robot from URDF text instead of a file."""
         if not isinstance(xml, str):
             raise InvalidArgumentError("path", f"expected URDF text, got {type(xml).__name__}")
         self = cls.__new__(cls)
-        self._init(xml, "the URDF text", tip, base=base, task=task, axes=axes, path=None, engine=engine)
+        self._init(xml, "the URDF text", tip, base=base, task=task, axes=axes, tcp=tcp, path=None, engine=engine)
         return self
 
     def __reduce__(self) -> tuple[Any, tuple[Any, ...]]:
         # rebuilt from the URDF text (the Pinocchio model itself is not needed to pickle the robot)
-        return _rebuild, (self._xml, self.tip, self.base, self.task, self.axes, self.path, self.engine)
+        return _rebuild, (self._xml, self.tip, self.base, self.task, self.path, self.engine, self.tcp)
 
     # -- construction ----------------------------------------------------------------------------------
     def _init(
@@ -139,13 +139,14 @@ class UrdfArm:
         tip: str,
         *,
         base: str | None,
-        task: str,
+        task: Task | str,
         axes: str | None,
+        tcp: ArrayLike | None,
         path: Path | None,
         engine: str = "numba",
     ) -> None:
-        if task not in ("position", "pose"):
-            raise InvalidArgumentError("task", f"expected 'position' or 'pose', got {task!r}")
+        task_obj = as_task(task, axes)
+        tcp_T = tcp_transform(tcp)
         if engine not in ("numba", "numpy"):
             raise InvalidArgumentError("engine", f"expected 'numba' or 'numpy', got {engine!r}")
         self.engine = engine
@@ -153,7 +154,6 @@ class UrdfArm:
         self._xml = xml
         self.path = path
         self.model = model
-        self.task = task
         chain, tip_frame, base_placement = find_chain(model, xml, tip, base)
         self.tip = tip
         self.base = base
@@ -170,8 +170,12 @@ class UrdfArm:
         self._axis = np.stack(joints["axis"])
         self._K = np.stack([skew(a) for a in self._axis])
         self._K2 = self._K @ self._K
-        self._tip_R = np.asarray(tip_frame.placement.rotation, dtype=np.float64)
-        self._tip_t = np.asarray(tip_frame.placement.translation, dtype=np.float64)
+        frame_R = np.asarray(tip_frame.placement.rotation, dtype=np.float64)
+        frame_t = np.asarray(tip_frame.placement.translation, dtype=np.float64)
+        # the tool centre point: the tip frame's placement composed with the TCP offset
+        self.tcp = tcp_T
+        self._tip_R = frame_R @ tcp_T[:3, :3]
+        self._tip_t = frame_t + frame_R @ tcp_T[:3, 3]
         if base_placement is None:
             self._base_R, self._base_t = np.eye(3), np.zeros(3)
         else:  # the task is expressed in the base frame: start from its inverse
@@ -196,25 +200,16 @@ class UrdfArm:
         self._lower, self._upper = lower_a, upper_a
         self.velocity_limits, self.acceleration_limits = rate_limits(xml, model, chain)
 
-        self._set_task(task, axes)
+        self._set_task(task_obj)
 
-    def _set_task(self, task: str, axes: str | None) -> None:
-        """The task coordinates kept (``axes``), the ball of reach, and the planar / single-angle checks."""
-        default = "xyz" if task == "position" else "xyz,rxryrz"
-        pos, rot = parse_axes(default if axes is None else axes)
-        if task == "position" and rot:
-            raise InvalidArgumentError("axes", f"{axes!r} keeps rotation axes: they need task='pose'")
-        if task == "pose" and not rot:
-            raise InvalidArgumentError("axes", f"{axes!r} keeps no rotation axis: use task='position'")
-        if len(rot) == 2:
-            raise InvalidArgumentError(
-                "axes", f"{axes!r} keeps two rotation axes: keep all three (rxryrz) or one axis of a planar chain"
-            )
-        self._pos = pos
-        self._rot = rot
-        self.axes = axes_text(pos, rot)
-        self._rows = pos + tuple(3 + i for i in rot)
+    def _set_task(self, task: Task) -> None:
+        """The task bound to this chain, the ball of reach, and the planar check."""
         origins, zs, tip0, R0 = self._chain_state_numpy(np.zeros(self.n))
+        geometry = ChainGeometry(self._revolute, zs, R0, self.joint_names)
+        self.task: Task = task.bind(geometry)
+        pos = self.task.position_axes
+        self._pos = pos
+        self._rows = pos + tuple(3 + i for i in self.task.rotation_axes)
         # ball of reach about the first joint's origin (fixed in the base frame): links' lengths plus travel
         travel = np.where(self._revolute, 0.0, np.maximum(np.abs(self._lower), np.abs(self._upper)))
         self._center = origins[0].copy()
@@ -230,26 +225,6 @@ class UrdfArm:
             self._planar = bool(
                 np.all(np.where(self._revolute, turns, slides)) and np.ptp(heights) <= 1e-12 * max(1.0, self._reach)
             )
-        self._angle_axis: int | None = None
-        if len(rot) == 1:
-            k = rot[0]
-            zr = zs[self._revolute]
-            bad = np.flatnonzero(np.abs(zr[:, k]) < 1.0 - _PARALLEL_TOL)
-            if bad.size:
-                i = int(np.flatnonzero(self._revolute)[bad[0]])
-                raise InvalidArgumentError(
-                    "axes",
-                    f"{ROTATION_NAMES[k]} alone needs every revolute joint to turn about {POSITION_NAMES[k]}, but "
-                    f"{self.joint_names[i]!r} turns about {np.array2string(zs[i], precision=3)} at q = 0: use rxryrz",
-                )
-            c, b = (k + 1) % 3, (k + 2) % 3
-            if np.hypot(R0[c, c], R0[b, c]) < 1e-6:
-                raise InvalidArgumentError(
-                    "axes", f"the tip frame's {POSITION_NAMES[c]} axis is parallel to {POSITION_NAMES[k]}: no angle"
-                )
-            self._angle_axis = k
-            self._angle0 = float(np.arctan2(R0[b, c], R0[c, c]))
-            self._angle_sign = np.where(self._revolute, np.sign(zs[:, k]), 0.0)
 
     # -- sizes and descriptions ------------------------------------------------------------------------
     @property
@@ -258,25 +233,28 @@ class UrdfArm:
 
     @property
     def m(self) -> int:
-        return len(self._rows)
+        return self.task.m
 
     @property
     def d(self) -> int:
-        """Number of task coordinates ``fk`` returns (``m``, or ``m + 6`` with a full rotation)."""
-        return len(self.coordinates)
+        """Number of task coordinates ``fk`` returns (``m``, ``m + 6`` with a full rotation, ``m + 1`` with a
+        tool axis)."""
+        return self.task.d
+
+    @property
+    def axes(self) -> str:
+        """The task's coordinates as text, e.g. ``"xyz"``, ``"xy,rz"``, ``"xyz,rxryrz"``, ``"xyz,axis(z)"``."""
+        return self.task.axes
 
     @property
     def coordinates(self) -> tuple[str, ...]:
         """Names of the ``fk`` columns, e.g. ``("x", "y", "rz")`` or ``("x", "y", "z", "r11", ..., "r33")``."""
-        names = tuple(POSITION_NAMES[i] for i in self._pos)
-        if len(self._rot) == 3:
-            return names + _ROTATION_FLAT_NAMES
-        return names + tuple(ROTATION_NAMES[i] for i in self._rot)
+        return self.task.coordinates
 
     @property
     def error_coordinates(self) -> tuple[str, ...]:
         """Names of the ``m`` rows of the Jacobian and of ``task_error``."""
-        return tuple(POSITION_NAMES[i] for i in self._pos) + tuple(ROTATION_NAMES[i] for i in self._rot)
+        return self.task.error_coordinates
 
     @property
     def position_axes(self) -> tuple[int, ...]:
@@ -285,15 +263,21 @@ class UrdfArm:
 
     @property
     def rotation_axes(self) -> tuple[int, ...]:
-        return self._rot
+        """Angular rows of the geometric Jacobian the task keeps as they are: ``(0, 1, 2)`` for a full pose, one
+        for a planar pose, none for a position or a tool-axis task."""
+        return self.task.rotation_axes
 
     @property
     def angle_map(self) -> tuple[float, FloatArray] | None:
-        """For a single-rotation task: ``(angle0, signs)``, the tip angle being ``angle0 + signs @ q``
+        """For a planar-pose task: ``(angle0, signs)``, the tip angle being ``angle0 + signs @ q``
         (unwrapped); ``None`` for other tasks."""
-        if self._angle_axis is None:
+        if not isinstance(self.task, PlanarPose) or self.task.signs is None:
             return None
-        return self._angle0, np.array(self._angle_sign, dtype=np.float64)
+        return self.task.angle0, np.array(self.task.signs, dtype=np.float64)
+
+    def compiled_model(self) -> tuple[Chain, Task]:
+        """The chain and the task the compiled kernels run."""
+        return self.chain, self.task
 
     @property
     def reach(self) -> float:
@@ -309,9 +293,8 @@ class UrdfArm:
     def __repr__(self) -> str:
         src = self.path.name if self.path is not None else self.model.name
         base = f", base={self.base!r}" if self.base is not None else ""
-        return (
-            f"UrdfArm({src!r}, tip={self.tip!r}{base}, task={self.task!r}, axes={self.axes!r}, n={self.n}, m={self.m})"
-        )
+        tcp = "" if np.array_equal(self.tcp, np.eye(4)) else ", tcp=..."
+        return f"UrdfArm({src!r}, tip={self.tip!r}{base}, task={self.task!r}{tcp}, n={self.n}, m={self.m})"
 
     # -- kinematics ------------------------------------------------------------------------------------
     def _q(self, q: ArrayLike) -> FloatArray:
@@ -358,47 +341,38 @@ class UrdfArm:
         return T
 
     def fk(self, q: ArrayLike) -> FloatArray:
-        """Forward kinematics (eq. 1), ``(..., n) -> (..., d)``: the kept position coordinates, then the
-        rotation matrix row by row (three rotation axes) or the unwrapped angle (one axis)."""
+        """Forward kinematics (eq. 1), ``(..., n) -> (..., d)``: the task's sample of each configuration (see
+        :mod:`repik.tasks`: the kept position coordinates, then the rotation matrix row by row, the unwrapped
+        angle or the tool axis)."""
         q = self._q(q)
         _, _, p, R = self._chain_state(q)
-        cols = [p[..., list(self._pos)]]
-        if len(self._rot) == 3:
-            cols.append(R.reshape(R.shape[:-2] + (9,)))
-        elif self._angle_axis is not None:
-            cols.append((self._angle0 + q @ self._angle_sign)[..., None])
-        return np.concatenate(cols, axis=-1)
+        return self.task.values(p, R, q)
 
-    def jacobian(self, q: ArrayLike) -> FloatArray:
-        """Geometric Jacobian ``(..., m, n)`` in the base frame (Pinocchio's LOCAL_WORLD_ALIGNED): linear
-        velocity of the tip's origin and angular velocity, the rows of the kept axes."""
-        q = self._q(q)
+    def geometric_jacobian(self, q: ArrayLike) -> FloatArray:
+        """The 6 x n geometric Jacobian ``(..., 6, n)`` of the tool centre point in the base frame (Pinocchio's
+        LOCAL_WORLD_ALIGNED): linear velocity of its origin, then the angular velocity."""
+        return self._jacobian6(self._q(q))[0]
+
+    def _jacobian6(self, q: FloatArray) -> tuple[FloatArray, FloatArray]:
         if self.engine == "numba":
-            return chain_states(self.chain, q, self._rows)[4]  # type: ignore[return-value]
-        origins, zs, p, _ = self._chain_state(q)
+            _, _, _, R, J6 = chain_states(self.chain, q, _ALL_ROWS)
+            return J6, R  # type: ignore[return-value]
+        origins, zs, p, R = self._chain_state(q)
         rev = self._revolute[:, None]
         lin = np.where(rev, np.cross(zs, p[..., None, :] - origins), zs)
         ang = np.where(rev, zs, 0.0)
-        J6 = np.concatenate([lin, ang], axis=-1)  # (..., n, 6)
-        return np.swapaxes(J6[..., list(self._rows)], -1, -2)
+        return np.swapaxes(np.concatenate([lin, ang], axis=-1), -1, -2), R
+
+    def jacobian(self, q: ArrayLike) -> FloatArray:
+        """Task Jacobian ``(..., m, n)``: the task's rows of the geometric Jacobian (:meth:`geometric_jacobian`),
+        the derivative of :meth:`fk` in the coordinates of :meth:`task_error`."""
+        J6, R = self._jacobian6(self._q(q))
+        return self.task.rows(J6, R)
 
     def task_error(self, x_target: ArrayLike, x: ArrayLike) -> FloatArray:
-        """Newton residual ``(..., m)``: position difference, then the rotation error ``log3(R_target R^T)``
-        (world frame; three rotation axes) or the wrapped angle difference (one axis)."""
-        xt = np.asarray(x_target, dtype=np.float64)
-        xc = np.asarray(x, dtype=np.float64)
-        p = len(self._pos)
-        e_pos = xt[..., :p] - xc[..., :p]
-        if not self._rot:
-            return e_pos
-        if self._angle_axis is not None:
-            return np.concatenate([e_pos, wrap_angle(xt[..., p:] - xc[..., p:])], axis=-1)
-        Rt = xt[..., p : p + 9].reshape(xt.shape[:-1] + (3, 3))
-        Rc = xc[..., p : p + 9].reshape(xc.shape[:-1] + (3, 3))
-        M = Rt @ np.swapaxes(Rc, -1, -2)
-        rv = Rotation.from_matrix(M.reshape(-1, 3, 3)).as_rotvec().reshape(M.shape[:-2] + (3,))
-        e_pos, rv = np.broadcast_arrays(e_pos, rv)
-        return np.concatenate([e_pos, rv], axis=-1)
+        """Newton residual ``(..., m)`` of the task (:meth:`repik.tasks.Task.residual`): position difference,
+        then the rotation error ``log3(R_target R^T)``, the wrapped angle difference or the tool-axis residual."""
+        return self.task.residual(x_target, x)
 
     def in_workspace(self, x: ArrayLike, *, margin: float = 0.0) -> NDArray[np.bool_]:
         """Whether the position part of task points ``(..., d)`` lies within :attr:`reach` of the first joint
@@ -495,9 +469,31 @@ class UrdfArm:
         return self._chain
 
 
+def tcp_transform(tcp: ArrayLike | None) -> FloatArray:
+    """The tool centre point relative to the tip frame as a 4 x 4 transform: ``None`` (the tip frame itself),
+    ``(x, y, z, roll, pitch, yaw)`` (metres, radians, URDF roll-pitch-yaw: ``Rz(yaw) Ry(pitch) Rx(roll)``) or a
+    4 x 4 homogeneous transform (its rotation checked). Errors name ``tcp``."""
+    if tcp is None:
+        return np.eye(4)
+    v = as_float_array(tcp, "tcp")
+    if v.shape == (6,):
+        T = np.eye(4)
+        T[:3, :3] = Rotation.from_euler("xyz", v[3:]).as_matrix()
+        T[:3, 3] = v[:3]
+        return T
+    if v.shape == (4, 4):
+        R = v[:3, :3]
+        if np.abs(R @ R.T - np.eye(3)).max() > 1e-6 or np.linalg.det(R) <= 0 or np.any(v[3] != (0, 0, 0, 1)):
+            raise InvalidArgumentError("tcp", "a 4 x 4 transform needs a rotation block and a last row 0, 0, 0, 1")
+        T = v.copy()
+        T[:3, :3] = Rotation.from_matrix(R).as_matrix()
+        return T
+    raise InvalidArgumentError("tcp", f"expected (x, y, z, roll, pitch, yaw) or a 4 x 4 transform, got shape {v.shape}")
+
+
 def _rebuild(
-    xml: str, tip: str, base: str | None, task: str, axes: str, path: Path | None, engine: str = "numba"
+    xml: str, tip: str, base: str | None, task: Task, path: Path | None, engine: str = "numba", tcp: Any = None
 ) -> UrdfArm:
-    arm = UrdfArm.from_xml(xml, tip, base=base, task=task, axes=axes, engine=engine)  # type: ignore[arg-type]
+    arm = UrdfArm.from_xml(xml, tip, base=base, task=task, tcp=tcp, engine=engine)  # type: ignore[arg-type]
     arm.path = path
     return arm

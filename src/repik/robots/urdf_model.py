@@ -20,6 +20,7 @@ from numpy.typing import NDArray
 
 from repik._validation import MAX_MAGNITUDE
 from repik.errors import InvalidArgumentError
+from repik.tasks import parse_axes
 
 __all__ = [
     "build_model",
@@ -33,8 +34,6 @@ __all__ = [
 
 FloatArray = NDArray[np.float64]
 
-POSITION_NAMES = ("x", "y", "z")
-ROTATION_NAMES = ("rx", "ry", "rz")
 
 #: Pinocchio joint models on a chain this module handles: revolute (bounded), continuous and prismatic
 REVOLUTE = {"JointModelRX", "JointModelRY", "JointModelRZ", "JointModelRevoluteUnaligned"}
@@ -63,35 +62,6 @@ def packaged_urdf(name: str) -> Path:
     if stem not in available:
         raise InvalidArgumentError("name", f"no packaged URDF {name!r}; available: {', '.join(available)}")
     return Path(str(resources.files("repik.robots").joinpath("data", f"{stem}.urdf")))
-
-
-# -- task coordinates ------------------------------------------------------------------------------------
-def parse_axes(axes: str) -> tuple[tuple[int, ...], tuple[int, ...]]:
-    """``"xy,rz"`` -> position indices ``(0, 1)`` and rotation indices ``(2,)`` (canonical order x, y, z).
-
-    Tokens are ``x``, ``y``, ``z``, ``rx``, ``ry``, ``rz``, written together or separated by commas or spaces
-    (``"xyz,rxryrz"``, ``"x y rz"``); each at most once.
-    """
-    if not isinstance(axes, str) or not axes.strip():
-        raise InvalidArgumentError("axes", f"expected task coordinates such as 'xy', 'xy,rz' or 'xyz', got {axes!r}")
-    tokens: list[str] = []
-    for chunk in re.split(r"[\s,]+", axes.strip().lower()):
-        if not chunk:
-            continue
-        if not re.fullmatch(r"(r?[xyz])+", chunk):
-            raise InvalidArgumentError("axes", f"cannot read {chunk!r} in {axes!r}: use x, y, z, rx, ry, rz")
-        tokens += re.findall(r"r?[xyz]", chunk)
-    dup = sorted({t for t in tokens if tokens.count(t) > 1})
-    if dup:
-        raise InvalidArgumentError("axes", f"{', '.join(dup)} given more than once in {axes!r}")
-    pos = tuple(i for i, a in enumerate(POSITION_NAMES) if a in tokens)
-    rot = tuple(i for i, a in enumerate(ROTATION_NAMES) if a in tokens)
-    return pos, rot
-
-
-def axes_text(pos: tuple[int, ...], rot: tuple[int, ...]) -> str:
-    parts = ["".join(POSITION_NAMES[i] for i in pos), "".join(ROTATION_NAMES[i] for i in rot)]
-    return ",".join(p for p in parts if p)
 
 
 # -- parsing ---------------------------------------------------------------------------------------------

@@ -34,12 +34,11 @@ CLOSURE_TOL = 1e-6
 
 
 def compiled_engine_applies(robot: Kinematics, fam: Any, hold_augmented: bool) -> bool:
-    """Whether the compiled kernel runs this robot and family (planar and URDF arms, pseudo-inverse or linear)."""
+    """Whether the compiled kernel runs this robot and family: a robot that offers ``compiled_model()`` (a chain
+    and a task; planar and URDF arms) with the pseudo-inverse step or a linear augmentation."""
     from repik.families import LinearFamily
-    from repik.robots.planar import PlanarArm
-    from repik.robots.urdf import UrdfArm
 
-    chain = type(robot) is PlanarArm or type(robot) is UrdfArm
+    chain = callable(getattr(robot, "compiled_model", None))
     return chain and (fam is None or (type(fam) is LinearFamily and hold_augmented))
 
 
@@ -153,14 +152,12 @@ def with_measured_error(robot: Kinematics, x: FloatArray, result: TrackResult) -
     path = np.asarray(result.path)
     flat = path.reshape(-1, *path.shape[-2:])
     ok = np.asarray(result.ok).reshape(-1)
-    from repik.robots.planar import PlanarArm
-
     # a chain's fk and task error in the compiled kernel (no temporaries); the planar arm's closed-form fk is
     # vectorised in numpy, faster there (B = 2,000 loops of 361 samples: 0.059 s against 0.072 s)
-    if type(robot) is not PlanarArm and compiled_engine_applies(robot, None, False):
-        from repik.tracking import compiled
+    if compiled_engine_applies(robot, None, False) and not robot.compiled_model()[0].planar:  # type: ignore[attr-defined]
+        from repik.tracking import task_kernels
 
-        measured = compiled.path_errors(robot, x, flat, ok)
+        measured = task_kernels.path_errors(robot, x, flat, ok)
     else:
         measured = np.full(len(flat), np.nan)
         for start in range(0, len(flat), 512):  # in pieces: a batch of 10,000 loops would need ~0.5 GB at once
