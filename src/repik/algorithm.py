@@ -27,7 +27,7 @@ from repik.loops import Loop
 from repik.options import AlgorithmOptions, TrackerOptions, split_options
 from repik.robots.base import Kinematics
 from repik.status import Status
-from repik.task import prepare_loop, prepare_q_init
+from repik.task import complete_loop, prepare_loop, prepare_q_init
 from repik.tracking.result import TrackResult
 from repik.tracking.trackers import run_tracker, with_measured_error
 from repik.units import Degrees
@@ -368,7 +368,7 @@ def solve_many(
         raise InvalidArgumentError("q_inits", f"expected shape (B, n), got {q_arr.shape}")
     if q_arr.shape[0] == 0:
         raise InvalidArgumentError("q_inits", "is empty (shape (0, n)): give at least one entry configuration")
-    x = prepare_loop(robot, loop, topts.points)
+    x = prepare_loop(robot, complete_loop(robot, loop, q_arr), topts.points)
     B, S, n = q_arr.shape[0], x.shape[0], robot.n
     check_tracking("q_inits", f"a batch of {B} entries", batch=B, samples=S, n=n, d=x.shape[-1])
     check_history("max_iterations", aopts.max_iterations, batch=B, iterations=aopts.max_iterations)

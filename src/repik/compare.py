@@ -25,7 +25,7 @@ from repik.limits import check_optimal, check_samples
 from repik.loops import Loop
 from repik.optimal import DEFAULT_SEARCH_ENTRIES, OptimalResult, optimal_loop, start_entries
 from repik.robots.base import Kinematics
-from repik.task import prepare_loop, prepare_q_init
+from repik.task import complete_loop, prepare_loop, prepare_q_init
 from repik.tracking.drift import DEFAULT_GAIN, track_drift_compensated
 from repik.tracking.result import TrackResult
 from repik.tracking.trackers import track_pinv
@@ -201,7 +201,7 @@ def compare(
     if search_entries:
         check_samples("search_entries", search_entries, count=search_entries, n=robot.n, m=robot.m)
     cons = resolve_constraints(robot, constraints)
-    x = prepare_loop(robot, loop, points)
+    x = prepare_loop(robot, complete_loop(robot, loop, q_init), points)
     if q_init is None:
         q0, source = default_entry(robot, x, search_entries, seed)
     else:

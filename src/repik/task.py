@@ -5,6 +5,8 @@ This is the robot/loop side of the data flow; trackers, the region algorithm and
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
@@ -12,7 +14,9 @@ from repik._validation import as_float_array, check_kinematics
 from repik.errors import InvalidArgumentError
 from repik.limits import check_tracking
 from repik.loops import Loop, sample_loop
+from repik.loops.base import Held
 from repik.robots.base import Kinematics
+from repik.tasks import Task
 
 FloatArray = NDArray[np.float64]
 
@@ -20,6 +24,27 @@ FloatArray = NDArray[np.float64]
 PROJECT_LIMIT = 0.1
 
 # -- argument preparation --------------------------------------------------------------------------------
+def complete_loop(robot: Kinematics, loop: Any, q_ref: ArrayLike | None) -> Any:
+    """``loop`` as it is, or, when it gives positions only and the robot's task also needs an orientation or a
+    tool direction, the loop with that part of ``fk(q_ref)`` held (a :class:`~repik.loops.Held`; for a batch
+    ``q_ref`` the first entry's). Arrays of samples and complete loops pass unchanged."""
+    task = getattr(robot, "task", None)
+    dim = getattr(loop, "dim", None)
+    if q_ref is None or not isinstance(task, Task) or not callable(loop) or dim is None:
+        return loop
+    k = len(task.position_axes)
+    if int(dim) != k or task.d == k:
+        return loop
+    q = as_float_array(q_ref, "q_init", min_ndim=1)
+    if q.shape[-1] != robot.n:
+        return loop  # the entry's own check names the wrong shape
+    first = q.reshape(-1, robot.n)[0]
+    tail = np.asarray(robot.fk(first), dtype=np.float64)[k:]
+    if not np.all(np.isfinite(tail)):
+        return loop
+    return Held(loop, tuple(float(v) for v in tail), what=f"the {task.name} part of the entry, held")
+
+
 def prepare_loop(robot: Kinematics, loop: Loop | ArrayLike, points: int) -> FloatArray:
     """Samples ``(points + 1, d)`` of the X-loop, checked against the robot's task and workspace."""
     check_kinematics(robot)
@@ -34,6 +59,13 @@ def prepare_loop(robot: Kinematics, loop: Loop | ArrayLike, points: int) -> Floa
             raise InvalidArgumentError("loop", f"expected a loop object or samples (S, d), got shape {x.shape}")
     d = np.asarray(robot.fk(np.zeros(robot.n))).shape[-1]
     if x.shape[-1] != d:
+        task = getattr(robot, "task", None)
+        if isinstance(task, Task) and x.shape[-1] == len(task.position_axes):
+            need = "a tool direction" if task.name == "tool-axis" else "an orientation"
+            raise InvalidArgumentError(
+                "loop", f"gives positions only, but the {task.name} task also needs {need} per sample: give it with "
+                "the loop, or an entry configuration whose value is held along the loop"
+            )
         raise InvalidArgumentError(
             "loop", f"has {x.shape[-1]} task coordinates but the robot's task has {d} (check task/orientation)"
         )

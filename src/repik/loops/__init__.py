@@ -1,6 +1,6 @@
 """Closed task-space loops x(s), s in [0, 1] (the X-loop of eq. 2): planar and spatial."""
 
-from repik.loops.base import Loop, read_csv_table, sample_loop
+from repik.loops.base import Held, Loop, read_csv_table, sample_loop
 from repik.loops.planar import Circle, Ellipse, Polyline
 from repik.loops.spatial import Circle3D, Spline3D, rpy_matrix
 
@@ -8,6 +8,7 @@ __all__ = [
     "Circle",
     "Circle3D",
     "Ellipse",
+    "Held",
     "Loop",
     "Polyline",
     "Spline3D",

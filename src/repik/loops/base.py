@@ -6,6 +6,7 @@ A loop maps an array of ``s`` of any shape to task coordinates ``(..., d)``; ``x
 from __future__ import annotations
 
 import csv
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Protocol, runtime_checkable
 
@@ -27,6 +28,24 @@ class Loop(Protocol):
     def dim(self) -> int: ...
 
     def __call__(self, s: ArrayLike) -> FloatArray: ...
+
+
+@dataclass(frozen=True)
+class Held:
+    """``loop`` with a constant ``tail`` appended to every sample: the orientation or tool direction of an entry
+    configuration held along a loop that gives positions only (see :func:`repik.task.complete_loop`)."""
+
+    loop: Loop
+    tail: tuple[float, ...]
+    what: str = "held"
+
+    @property
+    def dim(self) -> int:
+        return int(self.loop.dim) + len(self.tail)
+
+    def __call__(self, s: ArrayLike) -> FloatArray:
+        x = np.asarray(self.loop(s), dtype=np.float64)
+        return np.concatenate([x, np.broadcast_to(np.asarray(self.tail), x.shape[:-1] + (len(self.tail),))], axis=-1)
 
 
 #: largest CSV file read as a loop (bytes); a longer one is rejected before it is read
@@ -98,6 +117,8 @@ def csv_message(exc: InvalidArgumentError) -> str:
         return exc.message
     if exc.argument == "orientations":
         return f"the orientation column(s): {exc.message}"
+    if exc.argument == "directions":
+        return f"the direction columns ax,ay,az: {exc.message}"
     return f"{exc.argument}: {exc.message}"
 
 

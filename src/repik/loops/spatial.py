@@ -1,4 +1,4 @@
-"""Spatial loops (x, y, z), optionally with an orientation for pose tasks."""
+"""Spatial loops (x, y, z), optionally with an orientation (pose tasks) or a tool direction (tool-axis tasks)."""
 
 from __future__ import annotations
 
@@ -13,6 +13,7 @@ from scipy.spatial.transform import Rotation, Slerp
 from repik._validation import MAX_MAGNITUDE, as_float_array, positive_float
 from repik.errors import InvalidArgumentError
 from repik.loops.base import closed_knots, csv_message, read_csv_table
+from repik.loops.directions import check_arcs, great_circle, unit_directions
 
 FloatArray = NDArray[np.float64]
 
@@ -58,12 +59,16 @@ class Circle3D:
 
     ``orientation`` (a ``scipy.spatial.transform.Rotation`` or a rotation matrix), when given, is held constant
     and appended row by row (9 numbers) for a pose task of :class:`~repik.urdf.UrdfArm`: ``dim`` is then 12.
+    ``tool_direction`` (three numbers, normalised), when given, is held constant and appended for a tool-axis
+    task (:class:`repik.tasks.ToolAxis`): ``dim`` is then 6. Without it a tool-axis task holds the tool axis of
+    the entry configuration.
     """
 
     center: tuple[float, float, float]
     normal: tuple[float, float, float]
     radius: float
     orientation: FloatArray | None = None
+    tool_direction: tuple[float, float, float] | None = None
     _u: FloatArray = field(init=False, repr=False, compare=False)
     _v: FloatArray = field(init=False, repr=False, compare=False)
 
@@ -96,12 +101,19 @@ class Circle3D:
             if o.shape != (3, 3):
                 raise InvalidArgumentError("orientation", f"expected one rotation (3, 3), got shape {o.shape}")
             object.__setattr__(self, "orientation", o)
+        if self.tool_direction is not None:
+            if self.orientation is not None:
+                raise InvalidArgumentError("tool_direction", "give an orientation (pose) or a tool direction, not both")
+            t, _ = unit_directions(self.tool_direction, "tool_direction")
+            if t.shape != (3,):
+                raise InvalidArgumentError("tool_direction", f"expected one direction (3,), got shape {t.shape}")
+            object.__setattr__(self, "tool_direction", (float(t[0]), float(t[1]), float(t[2])))
         object.__setattr__(self, "_u", u)
         object.__setattr__(self, "_v", v)
 
     @property
     def dim(self) -> int:
-        return 3 if self.orientation is None else 12
+        return 12 if self.orientation is not None else 6 if self.tool_direction is not None else 3
 
     @property
     def start_direction(self) -> FloatArray:
@@ -112,6 +124,8 @@ class Circle3D:
         s = np.asarray(s, dtype=np.float64)
         ang = 2.0 * np.pi * s[..., None]
         x = np.asarray(self.center) + self.radius * (np.cos(ang) * self._u + np.sin(ang) * self._v)
+        if self.tool_direction is not None:
+            return np.concatenate([x, np.broadcast_to(self.tool_direction, s.shape + (3,))], axis=-1)
         if self.orientation is None:
             return x
         rot = np.broadcast_to(self.orientation.reshape(9), s.shape + (9,))
@@ -130,11 +144,18 @@ class Spline3D:
     along the loop by spherical linear interpolation (``Slerp``, the shorter arc between waypoints). With an
     orientation each sample appends the rotation matrix row by row (``dim`` 12), the pose representation of
     :class:`~repik.urdf.UrdfArm`.
+
+    ``directions``: ``None``; one tool direction ``(3,)``, held; or one per waypoint ``(K, 3)``, interpolated along
+    the shorter great circle between waypoints (a tool-axis task, :class:`repik.tasks.ToolAxis`: ``dim`` 6). Each
+    is normalised; :attr:`normalised_directions` lists the waypoints (from 0) whose direction was not of unit
+    length. Orientations and directions exclude each other.
     """
 
     waypoints: FloatArray
     orientations: FloatArray | None = None
     interpolation: str = "spline"
+    directions: FloatArray | None = None
+    normalised_directions: tuple[int, ...] = field(init=False, default=(), repr=False, compare=False)
     _knots: FloatArray = field(init=False, repr=False, compare=False)
     _spline: CubicSpline | None = field(init=False, repr=False, compare=False)
     _slerp: Slerp | None = field(init=False, repr=False, compare=False)
@@ -171,6 +192,7 @@ class Spline3D:
             if orient.ndim == 3:
                 keys = Rotation.from_matrix(np.concatenate([orient, orient[:1]]))
                 slerp = Slerp(knots, keys)
+        self._set_directions(len(w), explicitly_closed)
         closed.setflags(write=False)
         knots.setflags(write=False)
         object.__setattr__(self, "waypoints", closed)
@@ -180,9 +202,29 @@ class Spline3D:
         object.__setattr__(self, "_spline", spline)
         object.__setattr__(self, "_slerp", slerp)
 
+    def _set_directions(self, k: int, explicitly_closed: bool) -> None:
+        changed: tuple[int, ...] = ()
+        if self.directions is not None:
+            if self.orientations is not None:
+                raise InvalidArgumentError("directions", "give orientations (pose) or tool directions, not both")
+            t, changed = unit_directions(self.directions, "directions")
+            if t.ndim == 2:
+                if t.shape[0] == k + 1 and explicitly_closed:
+                    t = t[:-1]
+                if t.shape[0] == 1:
+                    t = t[0]
+                elif t.shape[0] != k:
+                    raise InvalidArgumentError(
+                        "directions", f"expected one direction or one per waypoint ({k}), got {t.shape[0]}"
+                    )
+                else:
+                    check_arcs(t, "directions")
+            object.__setattr__(self, "directions", t)
+        object.__setattr__(self, "normalised_directions", changed)
+
     @property
     def dim(self) -> int:
-        return 3 if self.orientations is None else 12
+        return 12 if self.orientations is not None else 6 if self.directions is not None else 3
 
     @property
     def knots(self) -> FloatArray:
@@ -201,49 +243,72 @@ class Spline3D:
             else:
                 rot = np.broadcast_to(self.orientations.reshape(9), (flat.size, 9))
             x = np.concatenate([x, rot], axis=-1)
+        elif self.directions is not None:
+            if self.directions.ndim == 2:
+                t = great_circle(self.directions, self._knots, flat)
+            else:
+                t = np.broadcast_to(self.directions, (flat.size, 3))
+            x = np.concatenate([x, t], axis=-1)
         return x.reshape(shape + (x.shape[-1],))
 
     @classmethod
-    def from_csv(cls, path: str | Path, *, interpolation: str = "spline") -> Spline3D:
-        """Waypoints from CSV: columns ``x,y,z`` and optionally ``roll_deg,pitch_deg,yaw_deg`` (URDF
-        roll-pitch-yaw in degrees, one orientation per waypoint); a header row naming them is optional (without
-        one the columns are read in this order, 3 or 6 of them). The first row is ``x(0)``."""
+    def from_csv(cls, path: str | Path, *, interpolation: str = "spline", directions: bool = False) -> Spline3D:
+        """Waypoints from CSV: columns ``x,y,z``, then optionally ``roll_deg,pitch_deg,yaw_deg`` (URDF roll-pitch-yaw
+        in degrees, one orientation per waypoint) or ``ax,ay,az`` (a tool direction per waypoint, normalised). A
+        header row naming them is optional; without one the columns are read in this order, 3 or 6 of them, the
+        last three taken as directions when ``directions`` is true (a tool-axis task) and as roll-pitch-yaw
+        otherwise. The first row is ``x(0)``."""
         path = Path(path)
         header, data = read_csv_table(path)
         rpy_names = ("roll_deg", "pitch_deg", "yaw_deg")
+        dir_names = ("ax", "ay", "az")
         if header is not None:
-            missing = [c for c in ("x", "y", "z") if c not in header]
-            if missing:
-                raise InvalidArgumentError(
-                    "loop_csv", f"{path}: the header {','.join(header)} lacks column(s) {', '.join(missing)}"
-                )
-            unknown = [c for c in header if c not in ("x", "y", "z", *rpy_names)]
-            if unknown:
-                raise InvalidArgumentError(
-                    "loop_csv",
-                    f"{path}: unknown column(s) {', '.join(unknown)} in the header; "
-                    "expected x,y,z[,roll_deg,pitch_deg,yaw_deg]",
-                )
-            found = [c for c in rpy_names if c in header]
-            if found and len(found) != 3:
-                lacking = [c for c in rpy_names if c not in header]
-                raise InvalidArgumentError(
-                    "loop_csv",
-                    f"{path}: orientation needs all of roll_deg,pitch_deg,yaw_deg (lacks {', '.join(lacking)})",
-                )
-            pos = data[:, [header.index(c) for c in ("x", "y", "z")]]
-            rpy = data[:, [header.index(c) for c in rpy_names]] if found else None
+            pos, rpy, dirs = _csv_columns(path, header, data, rpy_names, dir_names)
         else:
             if data.shape[1] not in (3, 6):
                 raise InvalidArgumentError(
-                    "loop_csv", f"{path}: expected columns x,y,z[,roll_deg,pitch_deg,yaw_deg], got {data.shape[1]}"
+                    "loop_csv",
+                    f"{path}: expected columns x,y,z[,roll_deg,pitch_deg,yaw_deg] or x,y,z,ax,ay,az, "
+                    f"got {data.shape[1]}",
                 )
             pos = data[:, :3]
-            rpy = data[:, 3:] if data.shape[1] == 6 else None
+            extra = data[:, 3:] if data.shape[1] == 6 else None
+            rpy, dirs = (None, extra) if directions else (extra, None)
         orient = None if rpy is None else Rotation.from_euler("xyz", rpy, degrees=True).as_matrix()
         try:
-            return cls(pos, orient, interpolation=interpolation)
+            return cls(pos, orient, interpolation=interpolation, directions=dirs)
         except InvalidArgumentError as exc:
             if exc.argument == "interpolation":
                 raise
             raise InvalidArgumentError("loop_csv", f"{path}: {csv_message(exc)}") from None
+
+
+def _csv_columns(
+    path: Path, header: list[str], data: FloatArray, rpy_names: tuple[str, ...], dir_names: tuple[str, ...]
+) -> tuple[FloatArray, FloatArray | None, FloatArray | None]:
+    """Positions, roll-pitch-yaw and directions of a CSV with a header (errors name ``loop_csv``)."""
+    missing = [c for c in ("x", "y", "z") if c not in header]
+    if missing:
+        raise InvalidArgumentError(
+            "loop_csv", f"{path}: the header {','.join(header)} lacks column(s) {', '.join(missing)}"
+        )
+    unknown = [c for c in header if c not in ("x", "y", "z", *rpy_names, *dir_names)]
+    if unknown:
+        raise InvalidArgumentError(
+            "loop_csv",
+            f"{path}: unknown column(s) {', '.join(unknown)} in the header; "
+            "expected x,y,z[,roll_deg,pitch_deg,yaw_deg] or x,y,z,ax,ay,az",
+        )
+    groups = []
+    for names, what in ((rpy_names, "orientation"), (dir_names, "a tool direction")):
+        found = [c for c in names if c in header]
+        if found and len(found) != 3:
+            lacking = [c for c in names if c not in header]
+            raise InvalidArgumentError(
+                "loop_csv", f"{path}: {what} needs all of {','.join(names)} (lacks {', '.join(lacking)})"
+            )
+        groups.append(data[:, [header.index(c) for c in names]] if found else None)
+    if groups[0] is not None and groups[1] is not None:
+        raise InvalidArgumentError("loop_csv", f"{path}: give roll_deg,pitch_deg,yaw_deg or ax,ay,az, not both")
+    pos = data[:, [header.index(c) for c in ("x", "y", "z")]]
+    return pos, groups[0], groups[1]

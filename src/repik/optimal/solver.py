@@ -30,7 +30,7 @@ from repik.optimal.results import OptimalResult, StartRecord, failed_start
 from repik.optimal.starts import DEFAULT_SEARCH_ENTRIES, collect_starts
 from repik.robots.base import Kinematics
 from repik.status import Status
-from repik.task import prepare_loop
+from repik.task import complete_loop, prepare_loop
 from repik.tracking.result import loop_length
 
 __all__ = ["optimal_loop"]
@@ -99,7 +99,7 @@ def optimal_loop(
     cons = resolve_constraints(robot, constraints)
     limits = [c for c in cons if isinstance(c, JointLimits)][:1]
     others = [c for c in cons if not isinstance(c, JointLimits)]
-    x = prepare_loop(robot, loop, points)
+    x = prepare_loop(robot, complete_loop(robot, loop, _entries_of(starts, robot.n)), points)
     if robot.n - robot.m < 1:
         raise InvalidArgumentError("robot", f"is not redundant (n = {robot.n}, m = {robot.m})")
 
@@ -227,3 +227,15 @@ def _result(
         min_clearance_m=float(v.min_clearance),
         unchecked=v.note,
     )
+
+
+def _entries_of(starts: Any, n: int) -> Any:
+    """``starts`` when it holds entry configurations ``(n,)`` or ``(B, n)`` (whose orientation or tool direction a
+    position-only loop then holds), else ``None``."""
+    if starts is None or (isinstance(starts, (list, tuple)) and any(hasattr(s, "path") for s in starts)):
+        return None
+    try:
+        arr = np.asarray(starts, dtype=np.float64)
+    except (TypeError, ValueError):
+        return None
+    return arr if arr.ndim in (1, 2) and arr.shape[-1] == n else None

@@ -33,7 +33,7 @@ from repik.errors import InvalidArgumentError
 from repik.loops import Loop
 from repik.options import TrackerOptions, split_options
 from repik.robots.base import Kinematics
-from repik.task import prepare_loop, prepare_q_init
+from repik.task import complete_loop, prepare_loop, prepare_q_init
 from repik.tracking.result import TrackResult
 from repik.tracking.trackers import run_tracker
 
@@ -65,7 +65,7 @@ def track_drift_compensated(
     """
     opts, _ = split_options(overrides, tracker=options, accept_algorithm=False, where="track_drift_compensated")
     cons = resolve_constraints(robot, constraints)
-    x = prepare_loop(robot, loop, opts.points)
+    x = prepare_loop(robot, complete_loop(robot, loop, q_init), opts.points)
     q0 = prepare_q_init(robot, x[0], q_init, tol=opts.tol)
     check_entries(cons, q0)
     steps = x.shape[0] - 1  # = points, or the number of steps of a loop given as samples

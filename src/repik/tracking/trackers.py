@@ -22,7 +22,7 @@ from repik.loops import Loop
 from repik.options import TrackerOptions, split_options
 from repik.robots.base import Kinematics
 from repik.status import TRACKER_CODES
-from repik.task import prepare_loop, prepare_q_init
+from repik.task import complete_loop, prepare_loop, prepare_q_init
 from repik.tracking.numpy_engine import NOT_CLOSED, failure_reason, restricted_null, track_numpy
 from repik.tracking.result import TrackResult, loop_length, unwrap_scalar
 
@@ -190,7 +190,7 @@ def track_pinv(
     """
     opts, _ = split_options(overrides, tracker=options, accept_algorithm=False, where="track_pinv")
     cons = resolve_constraints(robot, constraints)
-    x = prepare_loop(robot, loop, opts.points)
+    x = prepare_loop(robot, complete_loop(robot, loop, q_init), opts.points)
     q0 = prepare_q_init(robot, x[0], q_init, tol=opts.tol)
     check_entries(cons, q0)
     return apply_constraints(run_tracker(robot, x, q0, None, dataclasses.replace(opts, hold_augmented=False)), cons)
@@ -226,7 +226,7 @@ def track_augmented(
         raise InvalidArgumentError(
             "augmentation", f"has {augmentation.r} rows, the robot's redundancy is {robot.n - robot.m}"
         )
-    x = prepare_loop(robot, loop, opts.points)
+    x = prepare_loop(robot, complete_loop(robot, loop, q_init), opts.points)
     q0 = prepare_q_init(robot, x[0], q_init, tol=opts.tol)
     check_entries(cons, q0)
     return apply_constraints(with_measured_error(robot, x, run_tracker(robot, x, q0, augmentation, opts)), cons)
