@@ -28,7 +28,7 @@ from repik.robots.base import Kinematics
 from repik.task import complete_loop, prepare_loop, prepare_q_init
 from repik.tracking.drift import DEFAULT_GAIN, track_drift_compensated
 from repik.tracking.result import TrackResult
-from repik.tracking.trackers import track_pinv
+from repik.tracking.trackers import track_augmented, track_pinv
 
 __all__ = ["Comparison", "MethodRow", "compare", "default_entry"]
 
@@ -87,6 +87,7 @@ class Comparison:
     search_entries: int
     seed: int
     points: int
+    cycles: int = 1
 
     @property
     def ok(self) -> bool:
@@ -106,6 +107,7 @@ class Comparison:
                 "families": self.families,
                 "search_entries": self.search_entries,
                 "seed": self.seed,
+                "cycles": self.cycles,
             },
             "methods": [r.as_dict() for r in self.rows],
         }
@@ -140,6 +142,23 @@ def _optimal_row(cons: Sequence[Any], label: str, res: OptimalResult) -> MethodR
         "optimal", label, res.path, str(res.status), res.reason, res.length, res.closure_max, res.max_tracking_error,
         res.time, acceptable, why, extra, clearance,
     )  # fmt: skip
+
+
+def _drift(q0: FloatArray, first: TrackResult, cycles: int, run: Any) -> dict[str, Any]:
+    """``cycles`` passes from ``q0`` (the first already run): the distance of the last end from ``q0`` in degrees
+    (NaN, with the reason, where a pass fails or its entry leaves the joint limits)."""
+    out: dict[str, Any] = {"cycles": cycles}
+    tr = first
+    for c in range(1, cycles + 1):
+        if c > 1:
+            try:
+                tr = run(np.asarray(tr.path)[-1])
+            except InvalidArgumentError as exc:
+                return {**out, "drift_deg": float("nan"), "drift_reason": f"pass {c}: {exc.message}"}
+        if str(tr.status) != "ok":
+            return {**out, "drift_deg": float("nan"), "drift_reason": f"pass {c}: {tr.status} {tr.reason}".strip()}
+    end = np.asarray(tr.path)[-1]
+    return {**out, "drift_deg": float(np.rad2deg(np.linalg.norm(end - q0)))}
 
 
 def default_entry(robot: Kinematics, x: FloatArray, count: int, seed: int) -> tuple[FloatArray, str]:
@@ -183,14 +202,19 @@ def compare(
     search_entries: int = DEFAULT_SEARCH_ENTRIES,
     seed: int = 0,
     constraints: Any = None,
+    cycles: int = 1,
 ) -> Comparison:
     """Run every method on ``loop`` from ``q_init`` (default: the entry of the shortest linear loop among
     ``search_entries`` random entries). The free-entry optimum starts from every closed loop found, the loop
     through the entry included, so it is never longer than the optimum through the entry. ``constraints`` (the
     robot's joint limits always) go to every method and decide ``acceptable``; an entry outside the joint
-    limits is an error naming ``q_init``."""
+    limits is an error naming ``q_init``. ``cycles``: each tracker (pseudo-inverse, drift compensation, the
+    augmented loop with its fitted functions) also runs that many passes of the loop, each from where the last
+    ended, and its row's ``extra`` gives ``drift_deg``, the distance from the entry after them (degrees)."""
     check_kinematics(robot)
     points = positive_int(points, "points", minimum=4)
+    cycles = positive_int(cycles, "cycles")
+    check_samples("cycles", cycles * (points + 1), count=cycles, n=robot.n, m=robot.m)
     seed = positive_int(seed, "seed", minimum=0)
     try:
         gains, families = [float(g) for g in gains], list(families)
@@ -210,22 +234,23 @@ def compare(
     track_pinv(robot, x[:4], q0, constraints=cons)
     rows: list[MethodRow] = []
     t = time.perf_counter()
-    rows.append(
-        _track_row(cons, "pinv", "pinv (eq. 4)", track_pinv(robot, x, q0, constraints=cons), time.perf_counter() - t)
-    )
+    pinv = track_pinv(robot, x, q0, constraints=cons)
+    more = _drift(q0, pinv, cycles, lambda q: track_pinv(robot, x, q, constraints=cons))
+    rows.append(_track_row(cons, "pinv", "pinv (eq. 4)", pinv, time.perf_counter() - t, **more))
     for k in gains:
         t = time.perf_counter()
         dc = track_drift_compensated(robot, x, q0, gain=k, constraints=cons)
-        rows.append(
-            _track_row(cons, "drift_compensation", f"drift compensation k={k:g}", dc, time.perf_counter() - t, gain=k)
-        )
+        more = _drift(q0, dc, cycles, lambda q, k=k: track_drift_compensated(robot, x, q, gain=k, constraints=cons))
+        rows.append(_track_row(cons, "drift_compensation", f"drift compensation k={k:g}", dc,
+                               time.perf_counter() - t, gain=k, **more))  # fmt: skip
     closed: list[FloatArray] = []
     for name in families:
         t = time.perf_counter()
         res = solve(robot, x, q0, family=name, constraints=cons)
-        rows.append(
-            _track_row(cons, "augmented", f"augmented {name}", res.track, time.perf_counter() - t, family=name)
-        )
+        aug = res.augmentation
+        more = _drift(q0, res.track, cycles, lambda q, a=aug: track_augmented(robot, x, q, a, constraints=cons))
+        rows.append(_track_row(cons, "augmented", f"augmented {name}", res.track, time.perf_counter() - t,
+                               family=name, **more))  # fmt: skip
         if res.ok:
             closed.append(res.path)
     starts = [q0, *closed]
@@ -234,4 +259,4 @@ def compare(
     free_starts = starts + ([fixed.path] if fixed.start is not None else [])
     free = optimal_loop(robot, x, starts=free_starts, search_entries=search_entries, seed=seed, constraints=cons)
     rows.append(_optimal_row(cons, "optimal, free entry", free))
-    return Comparison(q0, source, rows, gains, families, search_entries, seed, points)
+    return Comparison(q0, source, rows, gains, families, search_entries, seed, points, cycles)

@@ -140,3 +140,17 @@ def prepare_q_init(
     polished, _ = project_to_task(robot, qp, x0, tol=1e-15, max_iterations=3)
     return polished
 
+
+def path_task_errors(robot: Kinematics, x: ArrayLike, path: ArrayLike) -> dict[str, float]:
+    """The largest error of a joint path ``(S, n)`` against its samples ``x`` ``(S, d)`` in the units reports
+    state: ``max_position_error_m`` and, by the task, ``max_orientation_error_deg`` or ``max_tool_axis_error_deg``
+    (NaN for a path with NaN rows, the tail of a failed run). Robots without a task object give ``{}``."""
+    task = getattr(robot, "task", None)
+    if not isinstance(task, Task):
+        return {}
+    q = np.asarray(path, dtype=np.float64)
+    if q.ndim != 2 or not np.all(np.isfinite(q)):
+        errors = {k: np.array([np.nan]) for k in task.sample_errors(np.zeros(task.d), np.zeros(task.d))}
+    else:
+        errors = task.sample_errors(np.asarray(x, dtype=np.float64), robot.fk(q))
+    return {f"max_{name}": float(np.max(v)) for name, v in errors.items()}

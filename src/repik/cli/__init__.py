@@ -58,6 +58,10 @@ _OPTION_NAMES = {
     "obstacles": "--obstacles",
     "package_dir": "--package-dir",
     "srdf": "--srdf",
+    "tool_direction": "--tool-direction",
+    "tool_axis": "--tool-axis",
+    "tcp": "--tcp",
+    "cycles": "--cycles",
 }
 
 # typer's exceptions come from click (older typer) or from its own copy of click (typer >= 0.2x): take them

@@ -4,13 +4,20 @@ Every command that takes a robot and an X-loop declares the options below and ca
 :func:`make_robot_and_loop` with the raw strings; errors name the option (exit code 2 through ``main``).
 
 Planar arm: ``--arm 1,1,1 [--task pose --orientation DEG] (--circle CX,CY,R | --loop-csv FILE)``.
-URDF: ``--urdf FILE --tip FRAME [--base FRAME] [--task position|pose] [--axes ...]`` with
+URDF: ``--urdf FILE --tip FRAME [--base FRAME] [--task position|pose|tool-axis] [--axes ...] [--tcp X,Y,Z,R,P,Y]``
+with
 
 - a planar task (two position axes, e.g. ``--axes xy``, or ``xy,rz`` for a pose): ``--circle`` or
   ``--loop-csv`` (columns x,y[,orientation_deg]) exactly as for ``--arm``;
 - a spatial task (``xyz``, or ``xyz,rxryrz`` for a pose, the defaults): ``--circle3d CX,CY,CZ,NX,NY,NZ,R`` or
   ``--loop-csv`` (columns x,y,z[,roll_deg,pitch_deg,yaw_deg]); a pose task takes its orientation from the CSV
-  or, constant, from ``--rpy ROLL,PITCH,YAW`` (degrees, URDF convention).
+  or, constant, from ``--rpy ROLL,PITCH,YAW`` (degrees, URDF convention);
+- a tool-axis task (``--task tool-axis [--tool-axis z|x|y|AX,AY,AZ]``: position and the direction of one axis of
+  the tool frame, spin free): ``--circle3d`` or ``--loop-csv`` (columns x,y,z[,ax,ay,az]); the direction comes
+  from the CSV, from ``--tool-direction DX,DY,DZ`` (constant) or, without either, the entry's tool axis is held.
+
+``--tcp X,Y,Z,ROLL,PITCH,YAW`` (metres, degrees) places the tool centre point in the tip frame. A task that leaves
+the robot no redundancy (m >= n) is refused naming ``--task``.
 """
 
 from __future__ import annotations
@@ -21,15 +28,19 @@ from typing import Any
 
 import numpy as np
 
-from repik.cli._common import make_arm, make_loop, parse_floats
+from repik.cli._common import err_console, make_arm, make_loop, parse_floats
 from repik.errors import InvalidArgumentError
 from repik.loops import Circle3D, Spline3D, rpy_matrix
 from repik.robots.base import Kinematics
 from repik.robots.urdf import UrdfArm, packaged_urdf, packaged_urdfs
+from repik.tasks import TASK_NAMES, Task, ToolAxis, as_task, unit_direction
 
 __all__ = ["make_robot", "make_robot_and_loop", "make_task_loop"]
 
-_URDF_ARGS = {"path": "--urdf", "tip": "--tip", "base": "--base", "axes": "--axes", "task": "--task"}
+_URDF_ARGS = {"path": "--urdf", "tip": "--tip", "base": "--base", "axes": "--axes", "task": "--task", "tcp": "--tcp"}
+
+#: the tasks the CLI offers, with their dimension on a spatial chain (for the advice when one leaves no redundancy)
+_SPATIAL_M = (("position", 3), ("tool-axis", 5), ("pose", 6))
 
 
 def _renamed(exc: InvalidArgumentError, mapping: dict[str, str], default: str) -> InvalidArgumentError:
@@ -55,22 +66,29 @@ def make_robot(
     base: str | None = None,
     axes: str | None = None,
     task: str = "position",
+    tool_axis: str | None = None,
+    tcp: str | None = None,
 ) -> Kinematics:
-    """The robot of ``--arm`` (a :class:`~repik.PlanarArm`) or of ``--urdf/--tip/--base/--axes`` (a
+    """The robot of ``--arm`` (a :class:`~repik.PlanarArm`) or of ``--urdf/--tip/--base/--axes/--task/--tcp`` (a
     :class:`~repik.UrdfArm`, revolute and continuous joints only: the CLI reads joint angles in degrees)."""
-    if task not in ("position", "pose"):
-        raise InvalidArgumentError("--task", f"expected position or pose, got {task!r}")
+    if task not in TASK_NAMES:
+        raise InvalidArgumentError("--task", f"expected {', '.join(TASK_NAMES)}, got {task!r}")
+    if tool_axis is not None and task != "tool-axis":
+        raise InvalidArgumentError("--tool-axis", f"belongs to --task tool-axis, not --task {task}")
     if urdf is None:
-        for value, option in ((tip, "--tip"), (base, "--base"), (axes, "--axes")):
+        for value, option in ((tip, "--tip"), (base, "--base"), (axes, "--axes"), (tcp, "--tcp")):
             if value is not None:
                 raise InvalidArgumentError(option, "belongs to a URDF robot: give --urdf FILE (or use --arm alone)")
-        return make_arm(arm, task)
+        if task == "tool-axis":
+            raise InvalidArgumentError("--task", "tool-axis needs a spatial chain (--urdf): a planar arm has none")
+        return make_arm(arm, "pose" if task == "planar-pose" else task)
     if arm is not None:
         raise InvalidArgumentError("--urdf", "give either --arm (planar link lengths) or --urdf FILE, not both")
     if tip is None:
         raise InvalidArgumentError("--tip", "is required with --urdf (the frame that traces the loop)")
+    task_obj = cli_task(task, axes, tool_axis)
     try:
-        robot = UrdfArm(_urdf_path(urdf), tip, base=base, task=task, axes=axes)  # type: ignore[arg-type]
+        robot = UrdfArm(_urdf_path(urdf), tip, base=base, task=task_obj, tcp=_tcp(tcp))
     except InvalidArgumentError as exc:
         raise _renamed(exc, _URDF_ARGS, "--urdf") from None
     prismatic = [name for name, kind in zip(robot.joint_names, robot.joint_types, strict=True) if kind == "prismatic"]
@@ -80,7 +98,51 @@ def make_robot(
             f"prismatic joint(s) {', '.join(prismatic)} on the chain: the CLI reads joint angles in degrees; "
             "use repik.UrdfArm from Python for such chains",
         )
+    check_redundant(robot, task)
     return robot
+
+
+def cli_task(task: str, axes: str | None, tool_axis: str | None) -> Task:
+    """The task object of ``--task``, ``--axes`` and ``--tool-axis`` (errors name them)."""
+    try:
+        if task == "tool-axis":
+            if axes is not None:
+                raise InvalidArgumentError("--axes", "a tool-axis task keeps x, y, z and the tool axis: drop --axes")
+            return ToolAxis(_axis(tool_axis))
+        return as_task(task, axes)
+    except InvalidArgumentError as exc:
+        raise _renamed(exc, {**_URDF_ARGS, "tool_axis": "--tool-axis"}, "--task") from None
+
+
+def _axis(text: str | None) -> Any:
+    """``--tool-axis``: ``x``, ``y``, ``z`` (signed) or ``AX,AY,AZ`` (default ``z``)."""
+    if text is None:
+        return "z"
+    if "," in text:
+        return unit_direction(parse_floats(text, "--tool-axis", count=3), "--tool-axis")
+    return unit_direction(text, "--tool-axis")
+
+
+def _tcp(text: str | None) -> np.ndarray | None:
+    """``--tcp X,Y,Z,ROLL,PITCH,YAW`` (metres, degrees) as the library's ``tcp`` (metres, radians)."""
+    if text is None:
+        return None
+    v = np.array(parse_floats(text, "--tcp", count=6), dtype=np.float64)
+    v[3:] = np.deg2rad(v[3:])
+    return v
+
+
+def check_redundant(robot: Kinematics, task: str) -> None:
+    """Refuse, naming ``--task``, a task that leaves the robot no redundancy (m >= n), saying which would."""
+    if robot.m < robot.n:
+        return
+    others = [f"{name} (m = {m})" for name, m in _SPATIAL_M if m < robot.n and name != task]
+    advice = f"; tasks that leave some: {', '.join(others)}" if others else "; no task of the CLI leaves any"
+    raise InvalidArgumentError(
+        "--task",
+        f"{task} has m = {robot.m} task coordinates for the chain's n = {robot.n} joints: no redundancy left "
+        f"(repeatable inverse kinematics needs m < n){advice}",
+    )
 
 
 def _rpy(rpy: str | None) -> np.ndarray | None:
@@ -100,6 +162,7 @@ def make_task_loop(
     rpy: str | None = None,
     interpolation: str = "linear",
     task: str = "position",
+    tool_direction: str | None = None,
 ) -> Any:
     """The X-loop of ``--circle``, ``--circle3d`` or ``--loop-csv`` (exactly one), in the task coordinates of
     ``robot`` (see the module docstring for which loop fits which task)."""
@@ -115,6 +178,8 @@ def make_task_loop(
         raise InvalidArgumentError("--interpolation", f"expected linear or spline, got {interpolation!r}")
     if interpolation == "spline" and loop_csv is None:
         raise InvalidArgumentError("--interpolation", "applies to --loop-csv only")
+    if tool_direction is not None and not isinstance(getattr(robot, "task", None), ToolAxis):
+        raise InvalidArgumentError("--tool-direction", "belongs to --task tool-axis (the direction of the tool axis)")
     if not isinstance(robot, UrdfArm):
         if interpolation == "spline":
             raise InvalidArgumentError("--interpolation", "spline applies to spatial CSV loops (x,y,z columns)")
@@ -148,7 +213,41 @@ def make_task_loop(
         )
     if orientation is not None:
         raise InvalidArgumentError("--orientation", "a spatial pose takes --rpy ROLL,PITCH,YAW (degrees)")
+    if isinstance(robot.task, ToolAxis):
+        return _tool_axis_loop(circle3d, loop_csv, rpy, interpolation, tool_direction)
     return _spatial_loop(robot, circle3d, loop_csv, rpy, interpolation)
+
+
+def _tool_axis_loop(
+    circle3d: str | None, loop_csv: str | None, rpy: str | None, interpolation: str, tool_direction: str | None
+) -> Any:
+    """``--circle3d`` or ``--loop-csv`` (x,y,z[,ax,ay,az]) for a tool-axis task; the direction from the CSV, from
+    ``--tool-direction`` or (neither) the entry's tool axis, held."""
+    if rpy is not None:
+        raise InvalidArgumentError("--rpy", "a tool-axis task takes --tool-direction DX,DY,DZ (its spin is free)")
+    direction = None
+    if tool_direction is not None:
+        direction = unit_direction(parse_floats(tool_direction, "--tool-direction", count=3), "--tool-direction")
+    if circle3d is not None:
+        circle = _circle3d(circle3d, None)
+        if direction is None:
+            return circle
+        return Circle3D(circle.center, circle.normal, circle.radius, tool_direction=tuple(direction))
+    loop = Spline3D.from_csv(loop_csv, interpolation=interpolation, directions=True)  # type: ignore[arg-type]
+    if loop.orientations is not None:
+        raise InvalidArgumentError(
+            "--loop-csv", "a tool-axis task reads directions ax,ay,az, not roll_deg,pitch_deg,yaw_deg"
+        )
+    if loop.directions is not None and direction is not None:
+        raise InvalidArgumentError("--tool-direction", "the CSV already gives a direction per waypoint")
+    if direction is not None:
+        loop = Spline3D(loop.waypoints[:-1], interpolation=interpolation, directions=direction)
+    if loop.normalised_directions:
+        rows = ", ".join(str(i + 1) for i in loop.normalised_directions[:10])
+        more = "" if len(loop.normalised_directions) <= 10 else f" and {len(loop.normalised_directions) - 10} more"
+        err_console.print(f"note: --loop-csv: the direction of waypoint(s) {rows}{more} was not of unit length: "
+                          "normalised")  # fmt: skip
+    return loop
 
 
 def _spatial_loop(
@@ -197,7 +296,24 @@ def _circle3d(circle3d: str, R: np.ndarray | None) -> Circle3D:
 def make_robot_and_loop(**options: Any) -> tuple[Kinematics, Any]:
     """``(robot, loop)`` from the raw option values of a command (``None`` where an option was not given): the
     keywords of :func:`make_robot` and :func:`make_task_loop`."""
-    robot_keys = ("arm", "urdf", "tip", "base", "axes", "task")
+    robot_keys = ("arm", "urdf", "tip", "base", "axes", "task", "tool_axis", "tcp")
     robot = make_robot(**{k: v for k, v in options.items() if k in robot_keys})
-    loop_options = {k: v for k, v in options.items() if k not in robot_keys[:-1]}
+    loop_options = {k: v for k, v in options.items() if k not in robot_keys or k == "task"}
     return robot, make_task_loop(robot, **loop_options)
+
+
+def complete_cli_loop(robot: Kinematics, loop: Any, q0: np.ndarray | None, option: str) -> Any:
+    """The loop with the entry's tool axis held where a tool-axis loop gives no direction; without an entry that
+    is an error naming ``option``."""
+    from repik.task import complete_loop
+
+    task = getattr(robot, "task", None)
+    if isinstance(task, ToolAxis) and getattr(loop, "dim", 6) == 3:
+        if q0 is None:
+            where = f" and no entry ({option}) to hold it from" if option else ""
+            raise InvalidArgumentError(
+                "--tool-direction",
+                f"the loop gives no tool direction{where}: give --tool-direction DX,DY,DZ or CSV columns ax,ay,az",
+            )
+        return complete_loop(robot, loop, q0)
+    return loop

@@ -12,6 +12,7 @@ from rich.markup import escape
 from rich.table import Table
 
 from repik.cli._common import console, fmt_deg, kv_table, parse_floats, parse_names, print_json, q_from_deg
+from repik.cli._robot import complete_cli_loop
 from repik.cli.checks import Checks
 from repik.cli.options import Output, Problem, Tracking, Views, check_output_path, command, named_errors
 from repik.compare import DEFAULT_SEARCH_ENTRIES, Comparison, compare
@@ -144,6 +145,7 @@ def optimal_cmd(
     constraints = checks.build(robot)
     x = named_errors(lambda: prepare_loop(robot, loop, tracker.points), {"loop": problem.loop_option})
     entries = [q_from_deg(q, "--q-init", robot.n) for q in q_init] if q_init else None
+    loop = complete_cli_loop(robot, loop, entries[0] if entries else None, "--q-init")
     res = optimal_loop(
         robot, x, points=tracker.points, starts=entries, fix_entry=fix_entry, search_entries=search_entries,
         max_starts=starts, seed=seed, gtol=gtol, max_iterations=max_iterations, constraints=constraints,
@@ -233,7 +235,8 @@ def compare_cmd(
     ] = None,
 ) -> int:
     """One X-loop, one entry: pseudo-inverse (eq. 4), drift compensation, augmented with each family (section 4)
-    and the optimal closed loops (through the entry and free), side by side. Times are wall-clock seconds."""
+    and the optimal closed loops (through the entry and free), side by side. Times are wall-clock seconds. Each
+    tracker also runs --cycles passes of the loop: its drift from the entry after them is in the JSON."""
     tracker = tracking.tracker()
     if plot is not None:
         check_output_path(plot, "--plot", suffixes=(".png",))
@@ -243,8 +246,10 @@ def compare_cmd(
     robot, loop = problem.build()
     constraints = checks.build(robot)
     q0 = None if q_init is None else q_from_deg(q_init, "--q-init", robot.n)
+    loop = complete_cli_loop(robot, loop, q0, "--q-init")
     result = compare(robot, loop, q0, points=tracker.points, gains=gains or [], families=fams,
-                     search_entries=search_entries, seed=seed, constraints=constraints)  # fmt: skip
+                     search_entries=search_entries, seed=seed, constraints=constraints,
+                     cycles=views.cycles)  # fmt: skip
     payload = result.as_dict()
     payload["inputs"] = {**problem.inputs(), **payload["inputs"]}
     if plot is not None:

@@ -112,8 +112,29 @@ class Problem:
         ),
     ] = None
     task: Annotated[
-        str, typer.Option("--task", help="position or pose (planar: m = 2 or 3; URDF: m = 3 or 6 before --axes).")
+        str,
+        typer.Option(
+            "--task",
+            help="position, pose or tool-axis (planar: m = 2 or 3; URDF: m = 3, 6 or 5 (position and a tool axis, "
+            "spin free) before --axes).",
+        ),
     ] = "position"
+    tool_axis: Annotated[
+        str | None,
+        typer.Option("--tool-axis", help="Tool-axis task: the axis of the tool frame, z (default), x, y or AX,AY,AZ."),
+    ] = None
+    tool_direction: Annotated[
+        str | None,
+        typer.Option(
+            "--tool-direction",
+            help="Tool-axis task: constant direction DX,DY,DZ of the tool axis (base frame); default: from the CSV, "
+            "else the entry's tool axis, held.",
+        ),
+    ] = None
+    tcp: Annotated[
+        str | None,
+        typer.Option("--tcp", help="Tool centre point in the tip frame X,Y,Z,ROLL,PITCH,YAW (m, deg; URDF rpy)."),
+    ] = None
     circle: Annotated[str | None, typer.Option("--circle", help="Circle CX,CY,R (eq. 41).")] = None
     circle3d: Annotated[
         str | None, typer.Option("--circle3d", help="Spatial circle CX,CY,CZ,NX,NY,NZ,R (URDF arms, base frame).")
@@ -154,6 +175,9 @@ class Problem:
             "base": self.base,
             "axes": self.axes,
             "task": self.task,
+            "tool_axis": self.tool_axis,
+            "tool_direction": parse_floats(self.tool_direction, "--tool-direction") if self.tool_direction else None,
+            "tcp": parse_floats(self.tcp, "--tcp") if self.tcp else None,
             "circle": parse_floats(self.circle, "--circle") if self.circle else None,
             "circle3d": parse_floats(self.circle3d, "--circle3d") if self.circle3d else None,
             "loop_csv": self.loop_csv,
@@ -236,7 +260,12 @@ class Views:
     animate: Annotated[
         Path | None, typer.Option("--animate", help="Write an animation: FILE.gif, or FILE.mp4 (needs ffmpeg).")
     ] = None
-    cycles: Annotated[int, typer.Option("--cycles", help="Passes of the loop shown by --html and --animate.")] = 3
+    cycles: Annotated[
+        int,
+        typer.Option(
+            "--cycles", help="Passes of the loop: shown by --html and --animate; compare: each tracker's drift after them."
+        ),
+    ] = 3
 
     def check(self) -> None:
         """Output paths (and what writing them needs) are checked before any work."""

@@ -10,6 +10,7 @@ import numpy as np
 import typer
 
 from repik.cli._common import console, err_console, fmt_deg, kv_table, print_json, progress_bar
+from repik.cli._robot import complete_cli_loop
 from repik.cli.checks import Checks
 from repik.cli.options import Algorithm, Output, Problem, Tracking, Views, command, named_errors
 from repik.cli.solve import check_planar_plot
@@ -178,6 +179,7 @@ def search_cmd(
     out.check()
     views.check()
     robot, loop = problem.build()
+    loop = complete_cli_loop(robot, loop, None, "")
     from repik.trajectory import resolve_limits
 
     named_errors(lambda: resolve_limits(robot, **rate_limits), OPTIONS)

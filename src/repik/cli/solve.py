@@ -10,6 +10,7 @@ import typer
 
 from repik.algorithm import SolveResult, solve
 from repik.cli._common import console, fmt_deg, kv_table, print_json
+from repik.cli._robot import complete_cli_loop
 from repik.cli.checks import Checks
 from repik.cli.options import Algorithm, Entry, Output, Problem, Tracking, Views, check_output_path, command
 from repik.errors import InvalidArgumentError
@@ -95,12 +96,27 @@ def print_solve_table(payload: dict[str, Any], title: str) -> None:
             str(payload["iterations"]) + (f" (stop: {payload['stop_reason']})" if payload["stop_reason"] else ""),
         ),
     ]
+    for key, label in (("max_position_error_m", "max position error [m]"),
+                       ("max_orientation_error_deg", "max orientation error [deg]"),
+                       ("max_tool_axis_error_deg", "max tool-axis error [deg]")):  # fmt: skip
+        if key in payload:
+            rows.append((label, f"{payload[key]:.3g}"))
     if np.isfinite(payload.get("min_clearance_m", np.nan)):
         rows.append(("min clearance [m]", f"{payload['min_clearance_m']:.4f}"))
     if payload.get("unchecked"):
         rows.append(("not checked", payload["unchecked"]))
     rows += [("augmenting function", f) for f in payload["functions"]]
     console.print(kv_table(title, rows))
+
+
+def _task_fields(robot: Any, loop: Any, points: int, path: np.ndarray) -> dict[str, Any]:
+    """The task and its errors along the loop in report units (degrees for directions)."""
+    from repik.task import path_task_errors, prepare_loop
+
+    task = getattr(robot, "task", None)
+    if task is None:
+        return {}
+    return {"task": task.to_dict(), **path_task_errors(robot, prepare_loop(robot, loop, points), path)}
 
 
 def check_planar_plot(robot: Any, out: Output) -> None:
@@ -131,6 +147,7 @@ def solve_cmd(
     check_planar_plot(robot, out)
     constraints = checks.build(robot)
     q0 = entry.build(robot)
+    loop = complete_cli_loop(robot, loop, q0, "--q-init")
     if method == "pinv":
         result: SolveResult | TrackResult = track_pinv(robot, loop, q0, options=tracker, constraints=constraints)
     else:
@@ -138,6 +155,7 @@ def solve_cmd(
             robot, loop, q0, family=algo.family, tracker=tracker, algorithm=algorithm, constraints=constraints
         )
     payload = result_payload(result, method=method, m=robot.m, q_init=q0)
+    payload.update(_task_fields(robot, loop, tracker.points, result.path))
     if out.plot is not None:
         from repik.plotting import save_stroboscopic
         from repik.task import prepare_loop

@@ -12,6 +12,7 @@ import typer
 
 from repik.algorithm import SolveResult, solve
 from repik.cli._common import console, fmt_deg, kv_table, parse_floats, print_json
+from repik.cli._robot import complete_cli_loop
 from repik.cli.options import Algorithm, Entry, Problem, Tracking, check_output_path, command, named_errors
 from repik.errors import InvalidArgumentError
 from repik.status import Status
@@ -164,6 +165,7 @@ def trajectory_cmd(
     robot, loop = problem.build()
     named_errors(lambda: resolve_limits(robot, **limits), OPTIONS)  # limits checked against n before work
     q0 = entry.build(robot)
+    loop = complete_cli_loop(robot, loop, q0, "--q-init")
     if method == "pinv":
         result: SolveResult | TrackResult = track_pinv(robot, loop, q0, options=tracker)
     else:

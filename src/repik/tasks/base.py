@@ -176,12 +176,13 @@ class Task(ABC):
         return spec(self.position_axes, ROT_NONE, 0.0, np.zeros(n), rows, np.zeros(3))
 
     def sample_errors(self, x_target: ArrayLike, x: ArrayLike) -> dict[str, FloatArray]:
-        """Errors of samples ``x`` against ``x_target`` in units a report states: ``position_m`` (the distance)
-        and, for tasks with an orientation, ``orientation_deg`` or ``tool_axis_deg`` (the angle)."""
+        """Errors of samples ``x`` against ``x_target`` in units a report states: ``position_error_m`` (the
+        distance) and, for tasks with an orientation, ``orientation_error_deg`` or ``tool_axis_error_deg`` (the
+        angle)."""
         xt = np.asarray(x_target, dtype=np.float64)
         xc = np.asarray(x, dtype=np.float64)
         k = len(self.position_axes)
-        return {"position_m": np.linalg.norm(xt[..., :k] - xc[..., :k], axis=-1)}
+        return {"position_error_m": np.linalg.norm(xt[..., :k] - xc[..., :k], axis=-1)}
 
 
 def spec(pos: tuple[int, ...], mode: int, angle0: float, sign: ArrayLike, rows: tuple[int, ...], axis: ArrayLike):  # type: ignore[no-untyped-def]

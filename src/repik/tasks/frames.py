@@ -126,7 +126,7 @@ class Pose(Task):
         out = super().sample_errors(x_target, x)
         k = len(self.position_axes)
         rv = self._rotation_residual(np.asarray(x_target, float)[..., k:], np.asarray(x, float)[..., k:])
-        out["orientation_deg"] = np.rad2deg(np.linalg.norm(rv, axis=-1))
+        out["orientation_error_deg"] = np.rad2deg(np.linalg.norm(rv, axis=-1))
         return out
 
     def __repr__(self) -> str:
@@ -237,7 +237,7 @@ class PlanarPose(Task):
         out = super().sample_errors(x_target, x)
         k = len(self.position_axes)
         d = self._rotation_residual(np.asarray(x_target, float)[..., k], np.asarray(x, float)[..., k])
-        out["orientation_deg"] = np.rad2deg(np.abs(d))
+        out["orientation_error_deg"] = np.rad2deg(np.abs(d))
         return out
 
     def __repr__(self) -> str:

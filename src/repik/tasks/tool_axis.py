@@ -151,7 +151,8 @@ class ToolAxis(Task):
 
     def sample_errors(self, x_target: ArrayLike, x: ArrayLike) -> dict[str, FloatArray]:
         out = super().sample_errors(x_target, x)
-        out["tool_axis_deg"] = axis_angle_deg(np.asarray(x_target, float)[..., 3:6], np.asarray(x, float)[..., 3:6])
+        xt, xc = np.asarray(x_target, float), np.asarray(x, float)
+        out["tool_axis_error_deg"] = axis_angle_deg(xt[..., 3:6], xc[..., 3:6])
         return out
 
     def __repr__(self) -> str:
