@@ -263,7 +263,8 @@ class Views:
     cycles: Annotated[
         int,
         typer.Option(
-            "--cycles", help="Passes of the loop: shown by --html and --animate; compare: each tracker's drift after them."
+            "--cycles",
+            help="Passes of the loop: shown by --html and --animate; compare: each tracker's drift after them.",
         ),
     ] = 3
 
