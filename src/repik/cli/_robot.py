@@ -44,6 +44,8 @@ _SPATIAL_M = (("position", 3), ("tool-axis", 5), ("pose", 6))
 
 
 def _renamed(exc: InvalidArgumentError, mapping: dict[str, str], default: str) -> InvalidArgumentError:
+    if exc.argument.startswith("--"):  # already an option's name
+        return exc
     return InvalidArgumentError(mapping.get(exc.argument, default), exc.message)
 
 
@@ -87,8 +89,9 @@ def make_robot(
     if tip is None:
         raise InvalidArgumentError("--tip", "is required with --urdf (the frame that traces the loop)")
     task_obj = cli_task(task, axes, tool_axis)
+    tcp_value = _tcp(tcp)
     try:
-        robot = UrdfArm(_urdf_path(urdf), tip, base=base, task=task_obj, tcp=_tcp(tcp))
+        robot = UrdfArm(_urdf_path(urdf), tip, base=base, task=task_obj, tcp=tcp_value)
     except InvalidArgumentError as exc:
         raise _renamed(exc, _URDF_ARGS, "--urdf") from None
     prismatic = [name for name, kind in zip(robot.joint_names, robot.joint_types, strict=True) if kind == "prismatic"]
