@@ -28,6 +28,7 @@ __all__ = [
     "has_visual_geometry",
     "robot_bodies",
     "tip_positions",
+    "tool_bodies",
     "urdf_package_dirs",
 ]
 
@@ -135,8 +136,41 @@ def robot_bodies(
     if has_visual_geometry(robot, meshes):
         loaded = _visual_model(robot, package_dirs, mesh_reduction)
         if loaded is not None:
-            return [_visual_bodies(robot, q, *loaded) for q in qs]
-    return [_stick_bodies(robot, q, c) for q, c in zip(qs, colors, strict=True)]
+            return [_visual_bodies(robot, q, *loaded) + tool_bodies(robot, q) for q in qs]
+    return [_stick_bodies(robot, q, c) + tool_bodies(robot, q) for q, c in zip(qs, colors, strict=True)]
+
+
+#: colour of the tool (from the tip frame to the tool centre point) and of its axis
+TOOL_COLOR = (0.85, 0.45, 0.10)
+
+
+def tool_bodies(robot: Any, q: FloatArray) -> list[Body]:
+    """The tool of a robot with a tool centre point away from its tip frame (``tcp``): a rod from the tip frame's
+    origin to the TCP; and, for a tool-axis task, a short rod along the tool axis through the TCP. None for
+    others."""
+    tcp = getattr(robot, "tcp", None)
+    task = getattr(robot, "task", None)
+    axis = getattr(task, "axis", None)
+    has_tool = tcp is not None and not np.allclose(tcp, np.eye(4))
+    if not has_tool and axis is None:
+        return []
+    T = np.asarray(robot.frame_pose(q), dtype=np.float64)  # the TCP, (F, 4, 4)
+    p, R = T[:, :3, 3], T[:, :3, :3]
+    reach = float(getattr(robot, "reach", 1.0)) or 1.0
+    out = []
+    if has_tool:  # rigid: one cylinder of the tool's length, no stretching
+        t = np.asarray(tcp, dtype=np.float64)
+        flange = p - R @ (t[:3, :3].T @ t[:3, 3])
+        seg = p - flange
+        length = float(np.linalg.norm(t[:3, 3]))
+        part = Part("cylinder", TOOL_COLOR, radius=0.012 * reach, length=length)
+        out.append(Body("tool", (part,), _segment_poses(flange, seg, np.full(len(q), length))))
+    if axis is not None:
+        z = R @ np.asarray(axis, dtype=np.float64)
+        half = 0.06 * reach
+        part = Part("cylinder", TOOL_COLOR, radius=0.003 * reach, length=2.0 * half, opacity=0.9)
+        out.append(Body("tool_axis", (part,), _segment_poses(p - half * z, 2.0 * half * z, np.full(len(q), 2 * half))))
+    return out
 
 
 def has_visual_geometry(robot: Any, meshes: bool = True) -> bool:

@@ -132,3 +132,23 @@ def scene_frames(
     if len(labels) != len(qs):
         raise InvalidArgumentError("path_labels", f"{len(labels)} labels for {len(qs)} paths")
     return qs, labels, None if loop is None else loop_points(robot, loop)
+
+
+#: tool directions drawn along a tool-axis loop
+DIRECTION_MARKS = 24
+
+
+def loop_directions(robot: Any, loop: Any) -> tuple[FloatArray, FloatArray] | None:
+    """For a tool-axis task: ``DIRECTION_MARKS`` points of the loop ``(K, 3)`` and the tool directions the loop asks
+    for there ``(K, 3)``; ``None`` for other tasks or a loop that gives no direction."""
+    task = getattr(robot, "task", None)
+    if getattr(task, "name", None) != "tool-axis" or loop is None:
+        return None
+    if callable(loop):
+        x = np.asarray(loop(np.linspace(0.0, 1.0, DIRECTION_MARKS, endpoint=False)), dtype=np.float64)
+    else:
+        x = np.asarray(loop, dtype=np.float64)
+        x = x[:: max(1, len(x) // DIRECTION_MARKS)]
+    if x.ndim != 2 or x.shape[1] < 6:
+        return None
+    return x[:, :3], x[:, 3:6]

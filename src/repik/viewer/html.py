@@ -29,8 +29,8 @@ import numpy as np
 from numpy.typing import NDArray
 
 from repik.errors import InvalidArgumentError
-from repik.viewer.bodies import Body, Part, robot_bodies, tip_positions
-from repik.viewer.frames import check_out, scene_frames
+from repik.viewer.bodies import TOOL_COLOR, Body, Part, robot_bodies, tip_positions
+from repik.viewer.frames import check_out, loop_directions, scene_frames
 from repik.viewer.shapes import obstacle_parts
 
 __all__ = ["PATH_COLORS", "scene_html", "write_html"]
@@ -154,6 +154,10 @@ def scene_html(
         if layout == "side" or i == 0:
             if x_loop is not None:
                 _set_line(node["loop"], x_loop, LOOP_COLOR)
+            marks = loop_directions(robot, loop)
+            if marks is not None:  # the tool directions the loop asks for
+                a, d = marks
+                _set_segments(node["directions"], a, a + 0.04 * diag * d, TOOL_COLOR)
             for k, part in enumerate(obstacle_list):
                 _set_part(node["obstacles"][f"o{k}"], part, opacity=part.opacity)
         for f in range(frames):
@@ -249,6 +253,13 @@ def _set_line(vis: Any, points: FloatArray, color: Sequence[float]) -> None:
 
     p = np.asarray(points, dtype=np.float32).T
     vis.set_object(mg.Line(mg.PointsGeometry(p), mg.LineBasicMaterial(color=_hex(color), linewidth=2.0)))
+
+
+def _set_segments(vis: Any, starts: FloatArray, ends: FloatArray, color: Sequence[float]) -> None:
+    import meshcat.geometry as mg
+
+    p = np.stack([starts, ends], axis=1).reshape(-1, 3).astype(np.float32).T
+    vis.set_object(mg.LineSegments(mg.PointsGeometry(p), mg.LineBasicMaterial(color=_hex(color), linewidth=2.0)))
 
 
 class _Recorder:
