@@ -237,3 +237,14 @@ def test_cli_planar_arm_has_no_tool_axis(capsys: pytest.CaptureFixture[str]) -> 
     code, _, err = run(capsys, "solve", "--arm", "1,1,1", "--task", "tool-axis", "--circle", "1.5,0.5,0.9",
                        "--q-init", "51,-34,-52")  # fmt: skip
     assert code == 2 and "--task" in err
+
+
+def test_a_tool_axis_on_the_last_joint_says_nothing_drifts() -> None:
+    """A straight tool along tool0's z (the last joint's axis): the spin is that joint alone; the result says
+    so. The bent torch has no such note."""
+    straight = repik.UrdfArm(ur5_urdf(), "tool0", task=ToolAxis("z"), tcp=(0.0, 0.0, 0.2, 0.0, 0.0, 0.0))
+    assert "last joint ('wrist_3_joint')" in straight.redundancy_note
+    assert torch_workload()[0].redundancy_note == ""
+    p0 = straight.frame_pose(Q_UR5)[:3, 3]
+    res = repik.solve(straight, repik.Circle3D(tuple(p0 - [RADIUS, 0, 0]), (0, 0, 1), RADIUS), Q_UR5, points=90)
+    assert res.note == straight.redundancy_note

@@ -57,7 +57,8 @@ class SolveResult:
 
     ``track`` is the loop (a :class:`TrackResult`), ``augmentation`` the fitted ``k_add`` that produced it,
     ``history`` one record per iteration. ``status`` is ``"ok"`` when a closed loop was found, otherwise
-    the first iteration's failure; ``stop_reason`` says why the iterations ended.
+    the first iteration's failure; ``stop_reason`` says why the iterations ended. ``note``: what the robot's task
+    says of the result (e.g. that its only self-motion is a spin of the last joint, so nothing drifts anyway).
     """
 
     q_init: FloatArray
@@ -67,6 +68,7 @@ class SolveResult:
     iterations: int
     stop_reason: str
     family: str
+    note: str = ""
 
     @property
     def status(self) -> str:
@@ -117,6 +119,7 @@ class BatchSolveResult:
     history_reason: NDArray[Any]
     region_sizes: list[int]
     family: str
+    note: str = ""
 
     @property
     def status(self) -> NDArray[Any]:
@@ -163,6 +166,7 @@ class BatchSolveResult:
             iterations=c,
             stop_reason=str(self.stop_reason[index]),
             family=self.family,
+            note=self.note,
         )
 
 
@@ -291,6 +295,7 @@ def _solve_batch(
         history_reason=h_reason,
         region_sizes=region_sizes,
         family=fam.name,
+        note=str(getattr(robot, "redundancy_note", "") or ""),
     )
 
 

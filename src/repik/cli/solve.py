@@ -105,6 +105,8 @@ def print_solve_table(payload: dict[str, Any], title: str) -> None:
         rows.append(("min clearance [m]", f"{payload['min_clearance_m']:.4f}"))
     if payload.get("unchecked"):
         rows.append(("not checked", payload["unchecked"]))
+    if payload.get("note"):
+        rows.append(("note", payload["note"]))
     rows += [("augmenting function", f) for f in payload["functions"]]
     console.print(kv_table(title, rows))
 
@@ -116,7 +118,11 @@ def _task_fields(robot: Any, loop: Any, points: int, path: np.ndarray) -> dict[s
     task = getattr(robot, "task", None)
     if task is None:
         return {}
-    return {"task": task.to_dict(), **path_task_errors(robot, prepare_loop(robot, loop, points), path)}
+    out = {"task": task.to_dict(), **path_task_errors(robot, prepare_loop(robot, loop, points), path)}
+    note = getattr(robot, "redundancy_note", "")
+    if note:
+        out["note"] = note
+    return out
 
 
 def check_planar_plot(robot: Any, out: Output) -> None:

@@ -42,7 +42,7 @@ from repik.robots.urdf_model import (
     rate_limits,
     skew,
 )
-from repik.tasks import ChainGeometry, PlanarPose, Task, as_task
+from repik.tasks import ChainGeometry, PlanarPose, Task, ToolAxis, as_task
 
 __all__ = ["UrdfArm", "packaged_urdf", "packaged_urdfs", "parse_axes"]
 
@@ -274,6 +274,25 @@ class UrdfArm:
         if not isinstance(self.task, PlanarPose) or self.task.signs is None:
             return None
         return self.task.angle0, np.array(self.task.signs, dtype=np.float64)
+
+    @cached_property
+    def redundancy_note(self) -> str:
+        """What the task leaves free, where it says something about the result: for a tool-axis task whose tool
+        axis is the last joint's axis through the TCP, the free spin is that joint alone (nothing drifts, with or
+        without augmentation); empty otherwise."""
+        if not isinstance(self.task, ToolAxis) or not self._revolute[-1] or self.n - self.m != 1:
+            return ""
+        origins, zs, p, R = self._chain_state_numpy(np.zeros(self.n))
+        axis = R @ np.asarray(self.task.axis)
+        z_last = zs[-1]
+        parallel = np.linalg.norm(np.cross(axis, z_last)) < 1e-9
+        through = np.linalg.norm(np.cross(p - origins[-1], z_last)) < 1e-9 * max(1.0, self.reach)
+        if not (parallel and through):
+            return ""
+        return (
+            f"the tool axis is the axis of the last joint ({self.joint_names[-1]!r}): the free spin is that joint "
+            "alone, so the loop's only self-motion turns it and nothing drifts, augmented or not"
+        )
 
     def compiled_model(self) -> tuple[Chain, Task]:
         """The chain and the task the compiled kernels run."""
