@@ -248,3 +248,24 @@ def test_a_tool_axis_on_the_last_joint_says_nothing_drifts() -> None:
     p0 = straight.frame_pose(Q_UR5)[:3, 3]
     res = repik.solve(straight, repik.Circle3D(tuple(p0 - [RADIUS, 0, 0]), (0, 0, 1), RADIUS), Q_UR5, points=90)
     assert res.note == straight.redundancy_note
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize(
+    "command",
+    [
+        ["search", "--samples", "40", "--refine", "1", "--tool-direction", "0.7071068,0,-0.7071068"],
+        ["optimal", "--q-init", "0,-90,90,-90,-90,0"],
+        ["trajectory", "--q-init", "0,-90,90,-90,-90,0", "--vmax", "1", "--amax", "2"],
+    ],
+    ids=lambda c: c[0],
+)
+def test_every_command_runs_the_tool_axis_task(capsys: pytest.CaptureFixture[str], command: list[str]) -> None:
+    """search (entries on the curve of x(0) with the direction given), optimal and trajectory on the bent torch,
+    with the UR5's SRDF for self-collision."""
+    srdf = ur5_urdf().parents[1] / "srdf" / "ur5.srdf"
+    args = [a for a in _torch_args() if a not in ("--q-init", "0,-90,90,-90,-90,0")]
+    extra = [] if command[0] == "trajectory" else ["--srdf", str(srdf)]
+    code, payload, err = run(capsys, command[0], *args, *command[1:], *extra, "--json")
+    assert code == 0, err
+    assert payload["status"] == "ok" if "status" in payload else payload["best"] is not None

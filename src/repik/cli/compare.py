@@ -143,9 +143,9 @@ def optimal_cmd(
         check_output_path(path_csv, "--path-csv", suffixes=(".csv",))
     robot, loop = problem.build()
     constraints = checks.build(robot)
-    x = named_errors(lambda: prepare_loop(robot, loop, tracker.points), {"loop": problem.loop_option})
     entries = [q_from_deg(q, "--q-init", robot.n) for q in q_init] if q_init else None
     loop = complete_cli_loop(robot, loop, entries[0] if entries else None, "--q-init")
+    x = named_errors(lambda: prepare_loop(robot, loop, tracker.points), {"loop": problem.loop_option})
     res = optimal_loop(
         robot, x, points=tracker.points, starts=entries, fix_entry=fix_entry, search_entries=search_entries,
         max_starts=starts, seed=seed, gtol=gtol, max_iterations=max_iterations, constraints=constraints,
