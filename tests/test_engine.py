@@ -78,7 +78,7 @@ def test_cholesky_shift_test_agrees_with_the_smallest_eigenvalue(m: int, cols: i
     smallest eigenvalue of G exceeds the shift (symmetric positive semi-definite G, of lower rank when A has
     fewer columns than rows; shifts on both sides of that eigenvalue, near-ties left out); the determinant and
     the smallest eigenvalue are numpy's."""
-    from repik.tracking.small_linalg import symmetric_measures
+    from repik.tracking.compiled import symmetric_measures
 
     A = np.random.default_rng(seed).normal(size=(m, cols))
     G = A @ A.T

@@ -106,25 +106,19 @@ class UrdfArm:
             xml = p.read_text(encoding="utf-8")
         except (OSError, UnicodeDecodeError) as exc:
             raise InvalidArgumentError("path", f"cannot read {p}: {exc}") from None
-        self._init(xml, str(p), tip, base=base, task=task, axes=axes, tcp=tcp, path=p, engine=engine)
+        self._init(xml, str(p), tip, p, {"base": base, "task": task, "axes": axes, "tcp": tcp, "engine": engine})
 
     @classmethod
-    def from_xml(
-        cls,
-        xml: str,
-        tip: str,
-        *,
-        base: str | None = None,
-        task: Task | str = "position",
-        axes: str | None = None,
-        tcp: ArrayLike | None = None,
-        engine: Literal["numba", "numpy"] = "numba",
-    ) -> UrdfArm:
-        """The same robot from URDF text instead of a file."""
+    def from_xml(cls, xml: str, tip: str, **options: Any) -> UrdfArm:
+        """The same robot from URDF text instead of a file; ``options``: the keywords of :class:`UrdfArm`
+        (``base``, ``task``, ``axes``, ``tcp``, ``engine``)."""
         if not isinstance(xml, str):
             raise InvalidArgumentError("path", f"expected URDF text, got {type(xml).__name__}")
+        unknown = sorted(set(options) - {"base", "task", "axes", "tcp", "engine"})
+        if unknown:
+            raise InvalidArgumentError(unknown[0], "is not an option of UrdfArm (base, task, axes, tcp, engine)")
         self = cls.__new__(cls)
-        self._init(xml, "the URDF text", tip, base=base, task=task, axes=axes, tcp=tcp, path=None, engine=engine)
+        self._init(xml, "the URDF text", tip, None, options)
         return self
 
     def __reduce__(self) -> tuple[Any, tuple[Any, ...]]:
@@ -132,21 +126,12 @@ class UrdfArm:
         return _rebuild, (self._xml, self.tip, self.base, self.task, self.path, self.engine, self.tcp)
 
     # -- construction ----------------------------------------------------------------------------------
-    def _init(
-        self,
-        xml: str,
-        where: str,
-        tip: str,
-        *,
-        base: str | None,
-        task: Task | str,
-        axes: str | None,
-        tcp: ArrayLike | None,
-        path: Path | None,
-        engine: str = "numba",
-    ) -> None:
-        task_obj = as_task(task, axes)
-        tcp_T = tcp_transform(tcp)
+    def _init(self, xml: str, where: str, tip: str, path: Path | None, options: dict[str, Any]) -> None:
+        """Build from URDF text; ``options`` the keywords of :class:`UrdfArm` (defaults where absent)."""
+        base = options.get("base")
+        engine = options.get("engine", "numba")
+        task_obj = as_task(options.get("task", "position"), options.get("axes"))
+        tcp_T = tcp_transform(options.get("tcp"))
         if engine not in ("numba", "numpy"):
             raise InvalidArgumentError("engine", f"expected 'numba' or 'numpy', got {engine!r}")
         self.engine = engine

@@ -30,12 +30,10 @@ FloatArray = NDArray[np.float64]
 
 # -- position --------------------------------------------------------------------------------------------
 @dataclass(frozen=True)
-class Position(Task):
-    """The tip's position coordinates ``axes`` (any subset of ``"xyz"``, e.g. ``"xy"`` for a planar arm)."""
+class _PositionPart(Task):
+    """A task whose position part is a subset ``axes`` of ``"xyz"`` (kept as its canonical text)."""
 
     axes_: str = "xyz"
-    name: ClassVar[str] = "position"
-    needs_rotation: ClassVar[bool] = False
 
     def __init__(self, axes: str = "xyz") -> None:
         pos = position_axes_of(axes)
@@ -44,6 +42,14 @@ class Position(Task):
     @property
     def position_axes(self) -> tuple[int, ...]:
         return parse_axes(self.axes_)[0]
+
+
+@dataclass(frozen=True)
+class Position(_PositionPart):
+    """The tip's position coordinates ``axes`` (any subset of ``"xyz"``, e.g. ``"xy"`` for a planar arm)."""
+
+    name: ClassVar[str] = "position"
+    needs_rotation: ClassVar[bool] = False
 
     @property
     def m(self) -> int:
@@ -69,20 +75,11 @@ class Position(Task):
 
 # -- full pose -------------------------------------------------------------------------------------------
 @dataclass(frozen=True)
-class Pose(Task):
+class Pose(_PositionPart):
     """Position (``axes``, default all three) and the full orientation of the tip; a sample holds the position
     then the rotation matrix row by row (``d = m + 6``)."""
 
-    axes_: str = "xyz"
     name: ClassVar[str] = "pose"
-
-    def __init__(self, axes: str = "xyz") -> None:
-        pos = position_axes_of(axes)
-        object.__setattr__(self, "axes_", axes_text(pos, ()))
-
-    @property
-    def position_axes(self) -> tuple[int, ...]:
-        return parse_axes(self.axes_)[0]
 
     @property
     def rotation_axes(self) -> tuple[int, ...]:
