@@ -8,7 +8,7 @@ The top level holds the verbs and the types they return: the trackers (:func:`tr
 the entry search (:func:`search`), the optimum (:func:`optimal_loop`), the comparison (:func:`compare`), the
 time law (:func:`time_parametrize`), their options, the statuses and the errors. The nouns live in named
 submodules, each with its own ``__all__``: :mod:`repik.robots`, :mod:`repik.loops`, :mod:`repik.constraints`,
-:mod:`repik.trajectory`, :mod:`repik.viewer`, :mod:`repik.studies`, :mod:`repik.families`,
+:mod:`repik.trajectory`, :mod:`repik.viewer`, :mod:`repik.studies`, :mod:`repik.tasks`, :mod:`repik.families`,
 :mod:`repik.augmentation`, :mod:`repik.tracking`. Everything else stays importable from its module.
 """
 
@@ -22,6 +22,7 @@ from repik import families as families
 from repik import loops as loops
 from repik import robots as robots
 from repik import studies as studies
+from repik import tasks as tasks
 from repik import tracking as tracking
 from repik import trajectory as trajectory
 from repik.algorithm import BatchSolveResult, SolveResult, solve, solve_many

@@ -75,8 +75,7 @@ def make_arm(arm: str | None, task: str) -> PlanarArm:
         raise InvalidArgumentError("--arm", "is required (link lengths, e.g. --arm 1,1,1,1)")
     links = parse_floats(arm, "--arm")
     try:
-        # PlanarArm checks the task's name itself (an error naming task, mapped to --task below)
-        return PlanarArm(tuple(links), task=task)  # pyright: ignore[reportArgumentType]
+        return PlanarArm(tuple(links), task=task)
     except InvalidArgumentError as exc:
         name = "--task" if exc.argument == "task" else "--arm"
         raise InvalidArgumentError(name, exc.message) from None

@@ -72,8 +72,7 @@ class ArmSpec:
         if self.joint_limits_deg is not None:
             lo, hi = self.joint_limits_deg
             limits = (tuple(math.radians(v) for v in lo), tuple(math.radians(v) for v in hi))
-        # PlanarArm checks the task's name itself (the study file's parser did already)
-        return PlanarArm(self.links, task=self.task, joint_limits=limits)  # pyright: ignore[reportArgumentType]
+        return PlanarArm(self.links, task=self.task, joint_limits=limits)
 
     def params(self) -> dict[str, Any]:
         out: dict[str, Any] = {"links": list(self.links), "task": self.task}
