@@ -137,13 +137,10 @@ def time_parametrize(
         details.update(info)
         mode = "time-optimal"
     else:
-        law, mode = (
-            constant_speed_law(jpath, speed=tool_speed, gridpoints=gridpoints, tool_speed=tool_rate),
-            ("constant-tool-speed"),
-        )
+        law = constant_speed_law(jpath, speed=tool_speed, gridpoints=gridpoints, tool_speed=tool_rate)
+        mode = "constant-tool-speed"
     length = float(loop_length(jpath.samples))
-    empty = np.zeros((0, robot.n))
-    nan_n = np.full(robot.n, np.nan)
+    empty, nan_n = np.zeros((0, robot.n)), np.full(robot.n, np.nan)
     common: dict[str, Any] = dict(
         vmax=limits.velocity,
         amax=limits.acceleration,
@@ -165,8 +162,8 @@ def time_parametrize(
     check = law.check_points()
     cq, cqd, cqdd = joint_rates(jpath, *check)
     cv, ca = np.abs(cqd) / limits.velocity, np.abs(cqdd) / limits.acceleration
-    bound_tool = limits.tool_speed is not None
-    ctool = _tool_speed(robot, cq, cqd, rows) if bound_tool else None
+    tool_limit = limits.tool_speed
+    ctool = _tool_speed(robot, cq, cqd, rows) if tool_limit is not None else np.zeros(0)
     scale, rounds = 1.0, 0
     while True:  # at most _SCALE_ROUNDS rounds
         rounds += 1
@@ -180,10 +177,9 @@ def time_parametrize(
                 raise _infeasible_speed(tool_speed, tool_speed_unit(robot), s_all, v_all, a_all, names)
             break
         k = max(float(v_all.max()), float(np.sqrt(a_all.max())))
-        if bound_tool:
+        if tool_limit is not None:
             tool = _tool_speed(robot, q, qd, rows)
-            assert ctool is not None and limits.tool_speed is not None  # bound_tool
-            k = max(k, float(np.concatenate([tool, ctool / scale]).max()) / limits.tool_speed)
+            k = max(k, float(np.concatenate([tool, ctool / scale]).max()) / tool_limit)
         if k <= 1.0:
             break
         k *= 1.0 + 1e-12
