@@ -33,19 +33,14 @@ FloatArray = NDArray[np.float64]
 
 def example_robot_data(robot: str = "panda") -> tuple[Path, Path | None, Path]:
     """``(urdf, srdf or None, package_dir)`` of a robot of the example-robot-data package (PyPI
-    ``example-robot-data``, the optional extra ``examples``), e.g. its Franka Panda with collision meshes.
+    ``example-robot-data``, the optional extra ``examples``) laid out as ``robots/NAME_description/urdf/NAME.urdf``,
+    e.g. its Franka Panda with collision meshes (:func:`repik.robots.load` knows every arm it ships by name).
 
     Raises :class:`~repik.InvalidArgumentError` naming ``robot`` when the package or the robot is missing.
     """
-    import importlib.metadata
+    from repik.robots.registry import example_robot_data_share
 
-    try:
-        dist = importlib.metadata.distribution("example-robot-data")
-    except importlib.metadata.PackageNotFoundError:
-        raise InvalidArgumentError(
-            "robot", "example-robot-data is not installed (pip install example-robot-data)"
-        ) from None
-    share = Path(str(dist.locate_file("cmeel.prefix/share")))
+    share = example_robot_data_share("robot")
     desc = share / "example-robot-data" / "robots" / f"{robot}_description"
     urdf = desc / "urdf" / f"{robot}.urdf"
     if not urdf.is_file():
@@ -63,11 +58,17 @@ def _default_dirs(urdf_path: Path | None) -> list[str]:
     return [str(p), *(str(a) for a in p.parents)]
 
 
+def _own_dirs(arm: Any) -> list[str]:
+    """The package folders the arm itself names (a robot of :func:`repik.robots.load`), then its URDF's."""
+    return [str(d) for d in getattr(arm, "package_dirs", ())] + _default_dirs(arm.path)
+
+
 class CollisionGeometry:
     """The collision bodies of ``arm`` (a :class:`~repik.UrdfArm`), built once.
 
     ``package_dirs``: folders where ``package://NAME/...`` mesh paths are looked up (``NAME`` a sub-folder of
-    one of them), tried before the URDF's own folder and its ancestors. ``srdf``: an SRDF file whose
+    one of them), tried before the arm's own ``package_dirs`` (a robot of :func:`repik.robots.load`), the
+    URDF's folder and its ancestors. ``srdf``: an SRDF file whose
     ``<disable_collisions>`` pairs are not checked. ``shapes``: what the checks measure, ``"hulls"`` (the
     default: meshes replaced by their convex hulls, see the module docstring; primitives — boxes, spheres,
     cylinders, capsules — kept as they are), ``"meshes"`` (the meshes themselves: slower, less conservative) or
@@ -104,7 +105,7 @@ class CollisionGeometry:
         self.shapes = shapes
         try:
             geom = pin.buildGeomFromUrdfString(
-                self.model, arm.urdf_xml, pin.GeometryType.COLLISION, package_dirs=dirs + _default_dirs(arm.path)
+                self.model, arm.urdf_xml, pin.GeometryType.COLLISION, package_dirs=dirs + _own_dirs(arm)
             )
         except (ValueError, RuntimeError, OSError) as exc:
             raise InvalidArgumentError(

@@ -88,6 +88,13 @@ class UrdfArm:
     numpy reference (the same numbers to rounding).
     """
 
+    #: set by :func:`repik.robots.load` for a robot chosen by name: its name, SRDF (None: none shipped), the
+    #: folders its ``package://`` meshes resolve from and its ready configuration (radians, metres)
+    name: str | None = None
+    srdf_path: Path | None = None
+    package_dirs: tuple[Path, ...] = ()
+    ready: FloatArray | None = None
+
     def __init__(
         self,
         path: str | os.PathLike[str],
@@ -127,9 +134,11 @@ class UrdfArm:
         self._init(xml, "the URDF text", tip, base=base, task=task, axes=axes, path=None, engine=engine)
         return self
 
-    def __reduce__(self) -> tuple[Any, tuple[Any, ...]]:
-        # rebuilt from the URDF text (the Pinocchio model itself is not needed to pickle the robot)
-        return _rebuild, (self._xml, self.tip, self.base, self.task, self.axes, self.path, self.engine)
+    def __reduce__(self) -> tuple[Any, ...]:
+        # rebuilt from the URDF text (the Pinocchio model itself is not needed to pickle the robot); the
+        # attributes of a robot chosen by name (``name``, ``srdf_path``...) travel as its state
+        named = {k: v for k, v in vars(self).items() if k in ("name", "srdf_path", "package_dirs", "ready")}
+        return _rebuild, (self._xml, self.tip, self.base, self.task, self.axes, self.path, self.engine), named or None
 
     # -- construction ----------------------------------------------------------------------------------
     def _init(

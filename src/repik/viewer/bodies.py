@@ -70,15 +70,19 @@ class Body:
     scale: FloatArray | None = None
 
 
-def urdf_package_dirs(urdf: str | os.PathLike[str], extra: list[str | os.PathLike[str]] | None = None) -> list[str]:
+def urdf_package_dirs(
+    urdf: str | os.PathLike[str] | None, extra: list[str | os.PathLike[str]] | None = None
+) -> list[str]:
     """Folders where ``package://NAME/...`` URIs of ``urdf`` may be found: ``extra`` first, then every folder
-    above the URDF file (a URDF installed inside its own package, as example-robot-data ships them)."""
+    above the URDF file (a URDF installed inside its own package, as example-robot-data ships them; none for
+    URDF text, ``urdf`` None)."""
     dirs = [str(Path(d)) for d in (extra or [])]
     for d in dirs:
         if not Path(d).is_dir():
             raise InvalidArgumentError("package_dirs", f"{d} is not a folder")
-    here = Path(urdf).resolve().parent
-    dirs += [str(p) for p in (here, *here.parents)]
+    if urdf is not None:
+        here = Path(urdf).resolve().parent
+        dirs += [str(p) for p in (here, *here.parents)]
     return dirs
 
 
@@ -86,17 +90,12 @@ def example_robot_urdf(name: str = "panda") -> Path:
     """The URDF of a robot of the ``example-robot-data`` package (installed, with its meshes, by
     ``pip install example-robot-data``): ``robots/NAME_description/urdf/NAME.urdf`` of its data folder. Its
     ``package://example-robot-data/...`` URIs resolve from the folders above it (see :func:`urdf_package_dirs`)."""
-    from importlib import metadata
+    from repik.robots.geometry import example_robot_data
 
     try:
-        dist = metadata.distribution("example-robot-data")
-    except metadata.PackageNotFoundError:
-        raise InvalidArgumentError("name", "the example-robot-data package is not installed") from None
-    rel = f"cmeel.prefix/share/example-robot-data/robots/{name}_description/urdf/{name}.urdf"
-    path = Path(str(dist.locate_file(rel)))
-    if not path.is_file():
-        raise InvalidArgumentError("name", f"example-robot-data has no {name}_description/urdf/{name}.urdf")
-    return path
+        return example_robot_data(name)[0]
+    except InvalidArgumentError as exc:
+        raise InvalidArgumentError("name", exc.message) from None
 
 
 def tip_positions(robot: Any, q: FloatArray) -> FloatArray:
@@ -140,8 +139,10 @@ def robot_bodies(
 
 
 def has_visual_geometry(robot: Any, meshes: bool = True) -> bool:
-    """Whether ``robot`` is a URDF arm read from a file (whose visual geometry :func:`robot_bodies` loads)."""
-    return bool(meshes and getattr(robot, "path", None) is not None and hasattr(robot, "to_pinocchio"))
+    """Whether ``robot`` is a URDF arm read from a file or naming its mesh folders (a robot of
+    :func:`repik.robots.load`), whose visual geometry :func:`robot_bodies` loads."""
+    located = getattr(robot, "path", None) is not None or bool(getattr(robot, "package_dirs", ()))
+    return bool(meshes and located and hasattr(robot, "to_pinocchio"))
 
 
 # -- visual geometry of a URDF ---------------------------------------------------------------------------
@@ -151,11 +152,17 @@ def _visual_model(
     """Pinocchio's visual ``GeometryModel`` of the URDF and one :class:`Part` per object (None if it has none)."""
     import pinocchio as pin
 
-    dirs = urdf_package_dirs(robot.path, package_dirs)
+    dirs = urdf_package_dirs(robot.path, [*(package_dirs or []), *getattr(robot, "package_dirs", ())])
     try:
-        gmodel = pin.buildGeomFromUrdf(robot.model, str(robot.path), pin.GeometryType.VISUAL, package_dirs=dirs)
+        if robot.path is not None:
+            gmodel = pin.buildGeomFromUrdf(robot.model, str(robot.path), pin.GeometryType.VISUAL, package_dirs=dirs)
+        else:  # URDF text (a robot on a linear track) whose meshes resolve from its package folders
+            gmodel = pin.buildGeomFromUrdfString(
+                robot.model, robot.urdf_xml, pin.GeometryType.VISUAL, package_dirs=dirs
+            )
     except ValueError as exc:  # a mesh that cannot be found or read
-        raise InvalidArgumentError("package_dirs", f"cannot load the visual geometry of {robot.path}: {exc}") from None
+        where = robot.path or robot.model.name
+        raise InvalidArgumentError("package_dirs", f"cannot load the visual geometry of {where}: {exc}") from None
     if gmodel.ngeoms == 0:
         return None
     parts = []
