@@ -77,18 +77,23 @@ def save_stroboscopic(
     return out
 
 
-def plot_joints(path_png: str | Path, curves: dict[str, ArrayLike], *, title: str | None = None) -> Path:
-    """Joint angles (degrees) against s for several methods: ``curves[name] = path (S, n)`` radians."""
+def plot_joints(
+    path_png: str | Path, curves: dict[str, ArrayLike], *, title: str | None = None, units: Sequence[str] | None = None
+) -> Path:
+    """Joint angles (degrees) against s for several methods: ``curves[name] = path (S, n)`` radians; ``units``
+    one ``"deg"`` or ``"m"`` a joint (default all degrees: a prismatic joint, ``"m"``, is drawn in metres)."""
     first = np.asarray(next(iter(curves.values())))
     n = first.shape[-1]
+    units = list(units) if units is not None else ["deg"] * n
+    scale = np.array([1.0 if u == "m" else 180.0 / np.pi for u in units])
     fig, axes = plt.subplots(n, 1, figsize=(8, 1.8 * n + 0.6), sharex=True, squeeze=False)
     for name, q in curves.items():
         q = np.asarray(q)
         s = np.linspace(0, 1, q.shape[0])
         for j in range(n):
-            axes[j, 0].plot(s, np.rad2deg(q[:, j]), lw=1.2, label=name)
+            axes[j, 0].plot(s, q[:, j] * scale[j], lw=1.2, label=name)
     for j in range(n):
-        axes[j, 0].set_ylabel(f"q{j + 1} [deg]")
+        axes[j, 0].set_ylabel(f"q{j + 1} [{units[j]}]")
         axes[j, 0].grid(True, alpha=0.3)
     axes[-1, 0].set_xlabel("s")
     axes[0, 0].legend(fontsize=7, ncol=3, loc="best")

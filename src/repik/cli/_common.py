@@ -111,11 +111,49 @@ def make_loop(circle: str | None, loop_csv: str | None, task: str, orientation: 
     return poly
 
 
-def q_from_deg(text: str | None, option: str, n: int) -> np.ndarray:
+# -- joint values at the command line: revolute joints in degrees, prismatic joints in metres ----------------
+def joint_units(robot: Any) -> list[str]:
+    """The unit of each joint at the command line: ``"deg"`` (revolute, continuous), ``"m"`` (prismatic)."""
+    kinds = getattr(robot, "joint_types", None) or ("revolute",) * int(robot.n)
+    return ["m" if kind == "prismatic" else "deg" for kind in kinds]
+
+
+def joint_scale(robot: Any) -> np.ndarray:
+    """Per joint, what turns radians or metres into the command line's unit (180/pi, or 1 for metres)."""
+    return np.array([1.0 if u == "m" else 180.0 / math.pi for u in joint_units(robot)])
+
+
+def q_to_cli(robot: Any, q: Any) -> np.ndarray:
+    """Joint values ``(..., n)`` (radians, metres) as the command line shows them (degrees, metres)."""
+    return np.asarray(q, dtype=np.float64) * joint_scale(robot)
+
+
+def q_from_cli(text: str | None, option: str, robot: Any) -> np.ndarray:
+    """``--q-init``-style joint values (degrees; metres for a prismatic joint) in radians and metres;
+    ``ready`` gives the ready configuration of a robot chosen by name."""
+    n = int(robot.n)
+    units = joint_units(robot)
+    if text is not None and text.strip() == "ready":
+        ready = getattr(robot, "ready", None)
+        if ready is None:
+            raise InvalidArgumentError(option, "ready: only a robot chosen by --robot NAME has a ready configuration")
+        return np.array(ready, dtype=np.float64)
     if text is None:
-        raise InvalidArgumentError(option, f"is required ({n} joint angles in degrees)")
+        what = f"{n} joint angles in degrees" if "m" not in units else f"{n} joint values ({q_units_text(robot)})"
+        raise InvalidArgumentError(option, f"is required ({what})")
     vals = parse_floats(text, option, count=n)
-    return np.deg2rad(np.asarray(vals))
+    return np.asarray(vals) / joint_scale(robot)
+
+
+def q_units_text(robot: Any) -> str:
+    """``"deg"``, or e.g. ``"deg; q1 in m"`` for a chain with prismatic joints (table labels)."""
+    return units_text(joint_units(robot))
+
+
+def units_text(units: list[str]) -> str:
+    """:func:`q_units_text` from a list of :func:`joint_units`."""
+    metres = [f"q{i + 1}" for i, u in enumerate(units) if u == "m"]
+    return "deg" if not metres else f"deg; {', '.join(metres)} in m"
 
 
 def to_jsonable(value: Any) -> Any:

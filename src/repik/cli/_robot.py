@@ -4,6 +4,7 @@ Every command that takes a robot and an X-loop declares the options below and ca
 :func:`make_robot_and_loop` with the raw strings; errors name the option (exit code 2 through ``main``).
 
 Planar arm: ``--arm 1,1,1 [--task pose --orientation DEG] (--circle CX,CY,R | --loop-csv FILE)``.
+A robot by name: ``--robot NAME [--tip FRAME]`` (``repik robots`` lists them; example-robot-data's arms).
 URDF: ``--urdf FILE --tip FRAME [--base FRAME] [--task position|pose] [--axes ...]`` with
 
 - a planar task (two position axes, e.g. ``--axes xy``, or ``xy,rz`` for a pose): ``--circle`` or
@@ -27,7 +28,7 @@ from repik.loops import Circle3D, Spline3D, rpy_matrix
 from repik.robots.base import Kinematics
 from repik.robots.urdf import UrdfArm, packaged_urdf, packaged_urdfs
 
-__all__ = ["make_robot", "make_robot_and_loop", "make_task_loop"]
+__all__ = ["make_named_robot", "make_robot", "make_robot_and_loop", "make_task_loop"]
 
 _URDF_ARGS = {"path": "--urdf", "tip": "--tip", "base": "--base", "axes": "--axes", "task": "--task"}
 
@@ -47,6 +48,24 @@ def _urdf_path(urdf: str) -> Path:
     raise InvalidArgumentError("--urdf", f"no URDF file at {urdf} (packaged robots: {', '.join(packaged_urdfs())})")
 
 
+def make_named_robot(
+    robot: str, *, arm: str | None, urdf: str | None, tip: str | None, base: str | None, axes: str | None, task: str
+) -> UrdfArm:
+    """The robot of ``--robot NAME`` (:func:`repik.robots.load`; ``--tip`` replaces its flange frame)."""
+    for value, option in ((arm, "--arm"), (urdf, "--urdf")):
+        if value is not None:
+            raise InvalidArgumentError(option, "give either --robot NAME, --urdf FILE or --arm, not two of them")
+    for value, option in ((base, "--base"), (axes, "--axes")):
+        if value is not None:
+            raise InvalidArgumentError(option, "belongs to --urdf FILE: --robot NAME keeps its base and all axes")
+    from repik.robots.registry import load
+
+    try:
+        return load(robot, tip=tip, task=task)
+    except InvalidArgumentError as exc:
+        raise _renamed(exc, {"robot": "--robot", "tip": "--tip", "task": "--task"}, "--robot") from None
+
+
 def make_robot(
     *,
     arm: str | None = None,
@@ -55,11 +74,15 @@ def make_robot(
     base: str | None = None,
     axes: str | None = None,
     task: str = "position",
+    robot: str | None = None,
 ) -> Kinematics:
-    """The robot of ``--arm`` (a :class:`~repik.PlanarArm`) or of ``--urdf/--tip/--base/--axes`` (a
-    :class:`~repik.UrdfArm`, revolute and continuous joints only: the CLI reads joint angles in degrees)."""
+    """The robot of ``--arm`` (a :class:`~repik.PlanarArm`), of ``--robot NAME`` or of
+    ``--urdf/--tip/--base/--axes`` (a :class:`~repik.UrdfArm`: its revolute joints read and shown in degrees,
+    prismatic ones in metres)."""
     if task not in ("position", "pose"):
         raise InvalidArgumentError("--task", f"expected position or pose, got {task!r}")
+    if robot is not None:
+        return make_named_robot(robot, arm=arm, urdf=urdf, tip=tip, base=base, axes=axes, task=task)
     if urdf is None:
         for value, option in ((tip, "--tip"), (base, "--base"), (axes, "--axes")):
             if value is not None:
@@ -70,17 +93,9 @@ def make_robot(
     if tip is None:
         raise InvalidArgumentError("--tip", "is required with --urdf (the frame that traces the loop)")
     try:
-        robot = UrdfArm(_urdf_path(urdf), tip, base=base, task=task, axes=axes)  # type: ignore[arg-type]
+        return UrdfArm(_urdf_path(urdf), tip, base=base, task=task, axes=axes)  # type: ignore[arg-type]
     except InvalidArgumentError as exc:
         raise _renamed(exc, _URDF_ARGS, "--urdf") from None
-    prismatic = [name for name, kind in zip(robot.joint_names, robot.joint_types, strict=True) if kind == "prismatic"]
-    if prismatic:
-        raise InvalidArgumentError(
-            "--urdf",
-            f"prismatic joint(s) {', '.join(prismatic)} on the chain: the CLI reads joint angles in degrees; "
-            "use repik.UrdfArm from Python for such chains",
-        )
-    return robot
 
 
 def _rpy(rpy: str | None) -> np.ndarray | None:
@@ -197,7 +212,7 @@ def _circle3d(circle3d: str, R: np.ndarray | None) -> Circle3D:
 def make_robot_and_loop(**options: Any) -> tuple[Kinematics, Any]:
     """``(robot, loop)`` from the raw option values of a command (``None`` where an option was not given): the
     keywords of :func:`make_robot` and :func:`make_task_loop`."""
-    robot_keys = ("arm", "urdf", "tip", "base", "axes", "task")
+    robot_keys = ("arm", "urdf", "tip", "base", "axes", "robot", "task")
     robot = make_robot(**{k: v for k, v in options.items() if k in robot_keys})
     loop_options = {k: v for k, v in options.items() if k not in robot_keys[:-1]}
     return robot, make_task_loop(robot, **loop_options)

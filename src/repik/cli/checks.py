@@ -1,5 +1,7 @@
 """The constraint options of the commands that track (``solve``, ``search``, ``optimal``, ``compare``):
 ``--obstacles FILE.toml``, ``--package-dir DIR`` (where a URDF's meshes are), ``--srdf FILE`` (disabled pairs).
+A robot by name (``--robot``) takes its own SRDF and mesh folder unless ``--srdf`` / ``--package-dir`` say
+otherwise.
 
 For a URDF arm the collision geometry of the URDF is always loaded (self-collision is checked when it has
 any; a planar chain without any keeps the segment test of its links; otherwise the output says that
@@ -77,14 +79,15 @@ class Checks:
         if not urdf:
             if self.package_dir or self.srdf is not None or self.collision_shapes != "hulls":
                 given = "srdf" if self.srdf is not None else ("package_dir" if self.package_dir else "shapes")
-                raise InvalidArgumentError(given, "applies to --urdf robots")
+                raise InvalidArgumentError(given, "applies to --urdf and --robot robots")
             out = [SelfCollision(robot)] if self_collision else []
             return out + ([Obstacles(robot, obstacles)] if obstacles else [])
         from repik.robots.geometry import CollisionGeometry
 
-        geometry = CollisionGeometry(
-            robot, package_dirs=self.package_dir or (), srdf=self.srdf, shapes=self.collision_shapes
-        )
+        # a robot by name (--robot) brings its SRDF and mesh folder; --srdf and --package-dir come first
+        srdf = self.srdf if self.srdf is not None else getattr(robot, "srdf_path", None)
+        dirs = self.package_dir or ()
+        geometry = CollisionGeometry(robot, package_dirs=dirs, srdf=srdf, shapes=self.collision_shapes)
         out: list[Any] = [SelfCollision(robot, geometry=geometry)] if self_collision else []
         if obstacles:
             out.append(Obstacles(robot, obstacles, geometry=geometry))

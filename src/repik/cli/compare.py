@@ -11,7 +11,19 @@ import typer
 from rich.markup import escape
 from rich.table import Table
 
-from repik.cli._common import console, fmt_deg, kv_table, parse_floats, parse_names, print_json, q_from_deg
+from repik.cli._common import (
+    console,
+    fmt_deg,
+    joint_scale,
+    joint_units,
+    kv_table,
+    parse_floats,
+    parse_names,
+    print_json,
+    q_from_cli,
+    q_to_cli,
+    units_text,
+)
 from repik.cli.checks import Checks
 from repik.cli.options import Output, Problem, Tracking, Views, check_output_path, command, named_errors
 from repik.compare import DEFAULT_SEARCH_ENTRIES, Comparison, compare
@@ -43,8 +55,8 @@ def _start_payload(rec: StartRecord) -> dict[str, Any]:
     }
 
 
-def optimal_payload(res: OptimalResult) -> dict[str, Any]:
-    """The JSON contract of ``repik optimal`` (degrees)."""
+def optimal_payload(res: OptimalResult, robot: Any) -> dict[str, Any]:
+    """The JSON contract of ``repik optimal`` (degrees; a prismatic joint's value in metres, ``joint_units``)."""
     return {
         "status": res.status,
         "reason": res.reason,
@@ -53,8 +65,9 @@ def optimal_payload(res: OptimalResult) -> dict[str, Any]:
         "length_deg": res.length_deg,
         "length_rad": res.length,
         "closure_deg": res.closure_deg,
-        "q_init_deg": np.rad2deg(res.q_init),
-        "q_end_deg": np.rad2deg(res.q_end),
+        "q_init_deg": q_to_cli(robot, res.q_init),
+        "q_end_deg": q_to_cli(robot, res.q_end),
+        "joint_units": joint_units(robot),
         "max_tracking_error": res.max_tracking_error,
         "max_joint_step_deg": res.max_joint_step_deg,
         "optimality": res.optimality,
@@ -72,12 +85,12 @@ def optimal_payload(res: OptimalResult) -> dict[str, Any]:
     }
 
 
-def _write_path_csv(path_csv: Path, path: np.ndarray, s: np.ndarray) -> None:
+def _write_path_csv(path_csv: Path, robot: Any, path: np.ndarray, s: np.ndarray) -> None:
     try:
         with path_csv.open("w", newline="") as fh:
             w = csv.writer(fh)
-            w.writerow(["s"] + [f"q{i + 1}_deg" for i in range(path.shape[-1])])
-            for sk, q in zip(s, np.rad2deg(path), strict=True):
+            w.writerow(["s"] + [f"q{i + 1}_{unit}" for i, unit in enumerate(joint_units(robot))])
+            for sk, q in zip(s, q_to_cli(robot, path), strict=True):
                 w.writerow([f"{sk:.10g}"] + [f"{v:.12g}" for v in q])
     except OSError as exc:
         raise InvalidArgumentError("--path-csv", f"cannot write {path_csv}: {exc.strerror}") from None
@@ -86,7 +99,7 @@ def _write_path_csv(path_csv: Path, path: np.ndarray, s: np.ndarray) -> None:
 def print_optimal_table(res: OptimalResult, payload: dict[str, Any]) -> None:
     rows = [
         ("status", payload["status"] + f" ({payload['reason']})"),
-        ("q_init [deg]", fmt_deg(payload["q_init_deg"])),
+        (f"q_init [{units_text(payload['joint_units'])}]", fmt_deg(payload["q_init_deg"])),
         ("loop length [deg]", f"{res.length_deg:.4f}"),
         ("closure [deg]", f"{res.closure_deg:.3g}"),
         ("max tracking error", f"{res.max_tracking_error:.3g}"),
@@ -118,7 +131,9 @@ def optimal_cmd(
     views: Views,
     q_init: Annotated[
         list[str] | None,
-        typer.Option("--q-init", help="Entry configuration (deg, comma-separated) to start from; repeatable."),
+        typer.Option(
+            "--q-init", help="Entry configuration (deg; m for a prismatic joint) to start from; repeatable."
+        ),
     ] = None,
     starts: Annotated[int, typer.Option("--starts", help="How many of the shortest starts are optimised.")] = 4,
     search_entries: Annotated[
@@ -132,7 +147,9 @@ def optimal_cmd(
     fix_entry: Annotated[bool, typer.Option("--fix-entry", help="Keep q(0) at the start's entry.")] = False,
     gtol: Annotated[float, typer.Option("--gtol", help="Stop when the projected gradient's norm is below.")] = 1e-9,
     max_iterations: Annotated[int, typer.Option("--max-iterations", help="Newton iterations per start.")] = 300,
-    path_csv: Annotated[Path | None, typer.Option("--path-csv", help="Write the loop (s, q in deg) as CSV.")] = None,
+    path_csv: Annotated[
+        Path | None, typer.Option("--path-csv", help="Write the loop (s, q in deg; m for prismatic) as CSV.")
+    ] = None,
 ) -> int:
     """The shortest closed Q-loop tracing the X-loop (a local optimum from several starts; angles in degrees)."""
     tracker = tracking.tracker()
@@ -143,15 +160,15 @@ def optimal_cmd(
     robot, loop = problem.build()
     constraints = checks.build(robot)
     x = named_errors(lambda: prepare_loop(robot, loop, tracker.points), {"loop": problem.loop_option})
-    entries = [q_from_deg(q, "--q-init", robot.n) for q in q_init] if q_init else None
+    entries = [q_from_cli(q, "--q-init", robot) for q in q_init] if q_init else None
     res = optimal_loop(
         robot, x, points=tracker.points, starts=entries, fix_entry=fix_entry, search_entries=search_entries,
         max_starts=starts, seed=seed, gtol=gtol, max_iterations=max_iterations, constraints=constraints,
     )  # fmt: skip
-    payload = optimal_payload(res)
+    payload = optimal_payload(res, robot)
     payload["acceptable"], payload["acceptability"] = acceptability(robot, res.path, constraints)
     if path_csv is not None and res.start is not None:
-        _write_path_csv(path_csv, res.path, res.s)
+        _write_path_csv(path_csv, robot, res.path, res.s)
         payload["path_csv"] = str(path_csv)
     if out.plot is not None and res.start is not None:
         from repik.plotting import save_stroboscopic
@@ -167,11 +184,13 @@ def optimal_cmd(
     return 0 if res.ok else 1
 
 
-def print_comparison_table(result: Comparison, rows: list[dict[str, Any]]) -> None:
+def print_comparison_table(result: Comparison, payload: dict[str, Any]) -> None:
     source = result.q_init_source
+    entry = fmt_deg(payload["inputs"]["q_init_deg"], 2)
     table = Table(
-        title=f"repik compare: entry {fmt_deg(np.rad2deg(result.q_init), 2)} deg ({source})", title_justify="left"
+        title=f"repik compare: entry {entry} {units_text(payload['joint_units'])} ({source})", title_justify="left"
     )
+    rows = payload["methods"]
     for col in (
         "method",
         "length [deg]",
@@ -217,7 +236,8 @@ def compare_cmd(
     checks: Checks,
     views: Views,
     q_init: Annotated[
-        str | None, typer.Option("--q-init", help="Entry configuration (deg); default: found by a start search.")
+        str | None,
+        typer.Option("--q-init", help="Entry configuration (deg; m for prismatic); default: from a start search."),
     ] = None,
     gain: Annotated[
         str, typer.Option("--gain", help="Drift-compensation gain(s) k per traversal, comma-separated.")
@@ -242,22 +262,23 @@ def compare_cmd(
     fams = parse_names(families, "--families")
     robot, loop = problem.build()
     constraints = checks.build(robot)
-    q0 = None if q_init is None else q_from_deg(q_init, "--q-init", robot.n)
+    q0 = None if q_init is None else q_from_cli(q_init, "--q-init", robot)
     result = compare(robot, loop, q0, points=tracker.points, gains=gains or [], families=fams,
                      search_entries=search_entries, seed=seed, constraints=constraints)  # fmt: skip
-    payload = result.as_dict()
+    payload = {**result.as_dict(joint_scale(robot)), "joint_units": joint_units(robot)}
     payload["inputs"] = {**problem.inputs(), **payload["inputs"]}
     if plot is not None:
         from repik.plotting import plot_joints
 
-        plot_joints(plot, result.paths, title=f"joint trajectories, entry {fmt_deg(np.rad2deg(result.q_init), 1)} deg")
+        entry = f"{fmt_deg(payload['inputs']['q_init_deg'], 1)} {units_text(payload['joint_units'])}"
+        plot_joints(plot, result.paths, title=f"joint trajectories, entry {entry}", units=payload["joint_units"])
         payload["plot"] = str(plot)
     if views.wanted:
         _write_views(views, robot, loop, tracker, result, payload)
     if json_out:
         print_json(payload)
     else:
-        print_comparison_table(result, payload["methods"])
+        print_comparison_table(result, payload)
         if plot is not None:
             console.print(f"wrote {plot}")
     return 0 if result.ok else 1

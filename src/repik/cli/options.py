@@ -28,7 +28,7 @@ import typer
 
 from repik._validation import output_file
 from repik.cli import app
-from repik.cli._common import parse_floats, q_from_deg
+from repik.cli._common import parse_floats, q_from_cli
 from repik.cli._robot import make_robot_and_loop
 from repik.errors import InvalidArgumentError
 from repik.families import FAMILIES
@@ -96,9 +96,13 @@ def command(name: str) -> Callable[[Callable[..., Any]], Callable[..., Any]]:
 # -- shared groups ----------------------------------------------------------------------------------------
 @dataclass
 class Problem:
-    """The robot (planar ``--arm`` or ``--urdf``) and the X-loop it traces."""
+    """The robot (planar ``--arm``, ``--robot NAME`` or ``--urdf``) and the X-loop it traces."""
 
     arm: Annotated[str | None, typer.Option("--arm", help="Link lengths of a planar arm, e.g. 1,1,1,1.")] = None
+    robot: Annotated[
+        str | None,
+        typer.Option("--robot", help="A robot by name, e.g. ur5, panda, ur5_rail (repik robots lists them)."),
+    ] = None
     urdf: Annotated[
         str | None,
         typer.Option("--urdf", help="URDF file in place of --arm, or a URDF shipped with repik: panda, pendulum3/4/5."),
@@ -149,6 +153,7 @@ class Problem:
         """The robot and loop as the user gave them (numbers parsed), for a JSON record of the run."""
         return {
             "arm": parse_floats(self.arm, "--arm") if self.arm else None,
+            "robot": self.robot,
             "urdf": self.urdf,
             "tip": self.tip,
             "base": self.base,
@@ -164,14 +169,17 @@ class Problem:
 
 @dataclass
 class Entry:
-    """One entry configuration in degrees."""
+    """One entry configuration: degrees (metres for a prismatic joint), or ``ready`` for a robot by name."""
 
-    q_init: Annotated[str | None, typer.Option("--q-init", help="Entry configuration in degrees, comma-separated.")] = (
-        None
-    )
+    q_init: Annotated[
+        str | None,
+        typer.Option(
+            "--q-init", help="Entry configuration in degrees (m for a prismatic joint), comma-separated; or ready."
+        ),
+    ] = None
 
     def build(self, robot: Kinematics) -> np.ndarray:
-        return q_from_deg(self.q_init, "--q-init", robot.n)
+        return q_from_cli(self.q_init, "--q-init", robot)
 
 
 @dataclass

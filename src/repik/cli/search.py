@@ -9,7 +9,17 @@ from typing import Annotated, Any
 import numpy as np
 import typer
 
-from repik.cli._common import console, err_console, fmt_deg, kv_table, print_json, progress_bar
+from repik.cli._common import (
+    console,
+    err_console,
+    fmt_deg,
+    joint_units,
+    kv_table,
+    print_json,
+    progress_bar,
+    q_to_cli,
+    units_text,
+)
 from repik.cli.checks import Checks
 from repik.cli.options import Algorithm, Output, Problem, Tracking, Views, command, named_errors
 from repik.cli.solve import check_planar_plot
@@ -18,13 +28,13 @@ from repik.entry import SearchResult, search
 from repik.errors import InvalidArgumentError
 
 
-def loop_summary(res: Any) -> dict[str, Any] | None:
+def loop_summary(res: Any, robot: Any) -> dict[str, Any] | None:
     if res is None:
         return None
     return {
         "length_deg": res.length_deg,
         "family": res.family,
-        "q_init_deg": np.rad2deg(res.q_init),
+        "q_init_deg": q_to_cli(robot, res.q_init),
         "closure_deg": res.closure_deg,
         "iterations": res.iterations,
         "max_tracking_error": res.track.max_tracking_error,
@@ -34,7 +44,7 @@ def loop_summary(res: Any) -> dict[str, Any] | None:
 
 def timed_summary(res: Any, robot: Any, limits: dict[str, Any]) -> dict[str, Any] | None:
     """The loop summary with the loop's time-optimal periodic cycle time under ``limits`` (seconds)."""
-    summary = loop_summary(res)
+    summary = loop_summary(res, robot)
     if summary is not None:
         from repik.trajectory import time_parametrize
 
@@ -49,7 +59,8 @@ def search_payload(result: SearchResult, robot: Any, limits: dict[str, Any]) -> 
         "objective": result.objective,
         "best": timed_summary(result.best, robot, limits),
         "shortest": timed_summary(result.shortest, robot, limits),
-        "worst": loop_summary(result.worst),
+        "worst": loop_summary(result.worst, robot),
+        "joint_units": joint_units(robot),
         "generated": result.generated,
         "accepted": result.accepted,
         "passed": result.passed,
@@ -85,7 +96,7 @@ def print_search_table(result: SearchResult, payload: dict[str, Any]) -> None:
             rows.append((f"{name} loop length [deg]", f"{s['length_deg']:.3f}"))
             if "cycle_time_s" in s:
                 rows.append((f"{name} loop: cycle time [s]", f"{s['cycle_time_s']:.4f}"))
-            rows.append((f"{name} q_init [deg]", fmt_deg(s["q_init_deg"])))
+            rows.append((f"{name} q_init [{units_text(payload['joint_units'])}]", fmt_deg(s["q_init_deg"])))
             rows.append((f"{name} closure [deg]", f"{s['closure_deg']:.3g}"))
     if result.polish is not None:
         p = result.polish
@@ -126,6 +137,16 @@ def _check_options(
     return None if joint_limit is None else (-np.deg2rad(joint_limit), np.deg2rad(joint_limit))
 
 
+def _revolute_limits(robot: Any, limits: tuple[float, float] | None) -> Any:
+    """``--joint-limit`` for the revolute joints; a prismatic joint keeps its URDF travel (metres)."""
+    units = joint_units(robot)
+    if limits is None or "m" not in units:
+        return limits
+    travel = getattr(robot, "joint_limits", None) or (np.full(robot.n, -np.inf), np.full(robot.n, np.inf))
+    metres = np.array([u == "m" for u in units])
+    return np.where(metres, travel[0], limits[0]), np.where(metres, travel[1], limits[1])
+
+
 def _write_views(views: Views, robot: Any, loop: Any, points: int, result: SearchResult, payload: Any) -> None:
     """The 3-D page / animation of the best (and worst) loop."""
     from repik.task import prepare_loop
@@ -151,7 +172,10 @@ def search_cmd(
     method: Annotated[str, typer.Option("--method", help="random (any robot) or grid (planar).")] = "random",
     grid_step: Annotated[float, typer.Option("--grid-step", help="Grid step in degrees (--method grid).")] = 30.0,
     refine: Annotated[int, typer.Option("--refine", help="Best entries refined over the manifold (0: none).")] = 6,
-    joint_limit: Annotated[float | None, typer.Option("--joint-limit", help="|q_i| <= DEG for every joint.")] = None,
+    joint_limit: Annotated[
+        float | None,
+        typer.Option("--joint-limit", help="|q_i| <= DEG for every revolute joint (prismatic: URDF travel)."),
+    ] = None,
     objective: Annotated[
         str, typer.Option("--objective", help="length (eq. 38) or cycle-time (time-optimal periodic cycle).")
     ] = "length",
@@ -180,6 +204,7 @@ def search_cmd(
     robot, loop = problem.build()
     from repik.trajectory import resolve_limits
 
+    limits = _revolute_limits(robot, limits)
     named_errors(lambda: resolve_limits(robot, **rate_limits), OPTIONS)
     check_planar_plot(robot, out)
     constraints = checks.build(robot)

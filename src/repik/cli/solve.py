@@ -9,7 +9,7 @@ import numpy as np
 import typer
 
 from repik.algorithm import SolveResult, solve
-from repik.cli._common import console, fmt_deg, kv_table, print_json
+from repik.cli._common import console, fmt_deg, joint_units, kv_table, print_json, q_to_cli, units_text
 from repik.cli.checks import Checks
 from repik.cli.options import Algorithm, Entry, Output, Problem, Tracking, Views, check_output_path, command
 from repik.errors import InvalidArgumentError
@@ -21,10 +21,11 @@ MethodOpt = Annotated[str, typer.Option("--method", help="augmented (section 4) 
 
 
 def result_payload(
-    result: SolveResult | TrackResult, *, method: str, m: int, q_init: np.ndarray | None = None
+    result: SolveResult | TrackResult, *, method: str, m: int, robot: Any, q_init: np.ndarray | None = None
 ) -> dict[str, Any]:
-    """The JSON contract of ``repik solve`` (degrees); ``q_init`` (radians) is the entry given, reported when
-    the path has none (a run that fails at s = 0)."""
+    """The JSON contract of ``repik solve`` (degrees; a prismatic joint's value in metres, as ``joint_units``
+    says); ``q_init`` (radians) is the entry given, reported when the path has none (a run that fails at
+    s = 0)."""
     if isinstance(result, SolveResult):
         tr = result.track
         aug = result.augmentation
@@ -62,8 +63,9 @@ def result_payload(
             "length_rad": tr.length,
             "closure_deg": tr.closure_deg,
             # the entry the run started from: a run that fails at s = 0 has no path, but its entry is known
-            "q_init_deg": np.rad2deg(_entry(result, q_init)),
-            "q_end_deg": np.rad2deg(tr.q_end),
+            "q_init_deg": q_to_cli(robot, _entry(result, q_init)),
+            "q_end_deg": q_to_cli(robot, tr.q_end),
+            "joint_units": joint_units(robot),
             "max_tracking_error": tr.max_tracking_error,
             "min_manipulability": tr.min_manipulability,
             "min_singular_value": tr.min_singular_value,
@@ -84,8 +86,8 @@ def print_solve_table(payload: dict[str, Any], title: str) -> None:
     rows = [
         ("status", payload["status"] + (f" ({payload['reason']})" if payload["reason"] else "")),
         ("method", payload["method"] + (f", family {payload['family']}" if payload["family"] else "")),
-        ("q_init [deg]", fmt_deg(payload["q_init_deg"])),
-        ("q_end [deg]", fmt_deg(payload["q_end_deg"])),
+        (f"q_init [{units_text(payload['joint_units'])}]", fmt_deg(payload["q_init_deg"])),
+        (f"q_end [{units_text(payload['joint_units'])}]", fmt_deg(payload["q_end_deg"])),
         ("loop length [deg]", f"{payload['length_deg']:.3f}"),
         ("closure [deg]", f"{payload['closure_deg']:.3g}"),
         ("max tracking error", f"{payload['max_tracking_error']:.3g}"),
@@ -121,7 +123,7 @@ def solve_cmd(
     views: Views,
     method: MethodOpt = "augmented",
 ) -> int:
-    """Track one X-loop from one entry configuration (angles in degrees)."""
+    """Track one X-loop from one entry configuration (angles in degrees, prismatic joints in metres)."""
     if method not in ("augmented", "pinv"):
         raise InvalidArgumentError("--method", f"expected augmented or pinv, got {method!r}")
     tracker, algorithm = tracking.tracker(), algo.algorithm()
@@ -137,7 +139,7 @@ def solve_cmd(
         result = solve(
             robot, loop, q0, family=algo.family, tracker=tracker, algorithm=algorithm, constraints=constraints
         )
-    payload = result_payload(result, method=method, m=robot.m, q_init=q0)
+    payload = result_payload(result, method=method, m=robot.m, robot=robot, q_init=q0)
     if out.plot is not None:
         from repik.plotting import save_stroboscopic
         from repik.task import prepare_loop

@@ -11,7 +11,7 @@ import numpy as np
 import typer
 
 from repik.algorithm import SolveResult, solve
-from repik.cli._common import console, fmt_deg, kv_table, parse_floats, print_json
+from repik.cli._common import console, fmt_deg, joint_units, kv_table, parse_floats, print_json, q_to_cli, units_text
 from repik.cli.options import Algorithm, Entry, Problem, Tracking, check_output_path, command, named_errors
 from repik.errors import InvalidArgumentError
 from repik.status import Status
@@ -37,10 +37,12 @@ class Limits:
     """Joint rate limits overriding the robot's (URDF) ones; 1 rad/s and 1 rad/s² where neither gives one."""
 
     vmax: Annotated[
-        str | None, typer.Option("--vmax", help="Joint velocity limits, rad/s: one value or one per joint.")
+        str | None,
+        typer.Option("--vmax", help="Joint velocity limits, rad/s (m/s prismatic): one value or one per joint."),
     ] = None
     amax: Annotated[
-        str | None, typer.Option("--amax", help="Joint acceleration limits, rad/s²: one value or one per joint.")
+        str | None,
+        typer.Option("--amax", help="Joint acceleration limits, rad/s² (m/s² prismatic): one value or one per joint."),
     ] = None
 
     def limits(self) -> dict[str, Any]:
@@ -85,7 +87,8 @@ class TrajectoryOutput:
 
     json_out: Annotated[bool, typer.Option("--json", help="Print one JSON object.")] = False
     csv: Annotated[
-        Path | None, typer.Option("--csv", help="Write one cycle: t, q1..qn, qd1..qdn, qdd1..qddn (s, rad).")
+        Path | None,
+        typer.Option("--csv", help="Write one cycle: t, q1..qn, qd1..qdn, qdd1..qddn (s, rad; m for prismatic)."),
     ] = None
     plot: Annotated[
         Path | None, typer.Option("--plot", help="Write a PNG of q, qd, qdd against t with the limits.")
@@ -113,17 +116,18 @@ def print_trajectory_table(traj: Trajectory, payload: dict[str, Any]) -> None:
         rows.append(("cycle time stopping at the seam [s]", f"{payload['stop_and_go_cycle_time_s']:.4f}"))
     rows += [
         ("loop length [deg]", f"{traj.length_deg:.3f}"),
-        ("q_init [deg]", fmt_deg(payload["solve"]["q_init_deg"])),
+        (f"q_init [{units_text(payload['joint_units'])}]", fmt_deg(payload["solve"]["q_init_deg"])),
         ("max task error (dense)", f"{traj.max_task_error:.3g}"),
         ("tool speed min / max", f"{traj.tool_speed_range[0]:.4g} / {traj.tool_speed_range[1]:.4g}"),
         ("samples", f"{len(traj.t)} (every {traj.cycle_time_s / len(traj.t) * 1e3:.4f} ms)"),
     ]
-    for j, name in enumerate(traj.joint_names):
+    for j, (name, unit) in enumerate(zip(traj.joint_names, payload["joint_units"], strict=True)):
+        per = "m" if unit == "m" else "rad"
         rows.append(
             (
                 f"{name}: peak |qd|/vmax, |qdd|/amax",
-                f"{traj.peak_velocity_ratio[j]:.3f} of {traj.vmax[j]:g} rad/s, "
-                f"{traj.peak_acceleration_ratio[j]:.3f} of {traj.amax[j]:g} rad/s²",
+                f"{traj.peak_velocity_ratio[j]:.3f} of {traj.vmax[j]:g} {per}/s, "
+                f"{traj.peak_acceleration_ratio[j]:.3f} of {traj.amax[j]:g} {per}/s²",
             )
         )
     rows += [(f"wrote {k}", payload[k]) for k in ("csv", "plot") if k in payload]
@@ -173,7 +177,7 @@ def trajectory_cmd(
         "family": algo.family if method == "augmented" else None,
         "status": str(result.status),
         "reason": str(result.reason),
-        "q_init_deg": np.rad2deg(result.path[0]),
+        "q_init_deg": q_to_cli(robot, result.path[0]),
         "closure_deg": float(result.closure_deg) if np.isfinite(result.closure_deg) else None,
         "points": tracker.points,
     }
@@ -186,12 +190,12 @@ def trajectory_cmd(
         ),
         OPTIONS,
     )  # fmt: skip
-    payload = {**traj.to_dict(), "solve": solve_info}
+    payload = {**traj.to_dict(), "joint_units": joint_units(robot), "solve": solve_info}
     if traj.ok and out.csv is not None:
         traj.write_csv(out.csv)
         payload["csv"] = str(out.csv)
     if traj.ok and out.plot is not None:
-        plot_trajectory(traj, out.plot)
+        plot_trajectory(traj, out.plot, units=payload["joint_units"])
         payload["plot"] = str(out.plot)
     if out.json_out:
         print_json(payload)

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
@@ -15,11 +16,17 @@ __all__ = ["plot_trajectory"]
 
 
 def plot_trajectory(
-    trajectory: Trajectory, path: str | os.PathLike[str], *, cycles: int = 2, title: str | None = None
+    trajectory: Trajectory,
+    path: str | os.PathLike[str],
+    *,
+    cycles: int = 2,
+    title: str | None = None,
+    units: Sequence[str] | None = None,
 ) -> Path:
     """Save a PNG of ``cycles`` repetitions of the cycle: joint positions, velocities (with ``±vmax``) and
     accelerations (with ``±amax``), each joint in its own colour, its limits dashed in the same colour; a
-    vertical line marks each seam. Angles in degrees."""
+    vertical line marks each seam. Angles in degrees; ``units`` one ``"deg"`` or ``"m"`` a joint (default all
+    degrees): a prismatic joint, ``"m"``, is drawn in metres."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -29,13 +36,16 @@ def plot_trajectory(
         raise RepikError(f"the trajectory failed ({trajectory.status}): nothing to plot")
     T = trajectory.cycle_time_s
     t = np.concatenate([trajectory.t + c * T for c in range(cycles)] + [[cycles * T]])
-    q, qd, qdd = (np.rad2deg(a) for a in trajectory.at(t))
+    units = list(units) if units is not None else ["deg"] * trajectory.n
+    scale = np.array([1.0 if u == "m" else 180.0 / np.pi for u in units])
+    q, qd, qdd = (a * scale for a in trajectory.at(t))
+    unit = "deg" if "m" not in units else ("m" if "deg" not in units else "deg or m")
     fig, axes = plt.subplots(3, 1, figsize=(10, 9), sharex=True, constrained_layout=True)
     colors = plt.rcParams["axes.prop_cycle"].by_key()["color"]
     rows: list[tuple[Any, Any, Any, str]] = [
-        (axes[0], q, None, "q [deg]"),
-        (axes[1], qd, np.rad2deg(trajectory.vmax), "qd [deg/s]"),
-        (axes[2], qdd, np.rad2deg(trajectory.amax), "qdd [deg/s²]"),
+        (axes[0], q, None, f"q [{unit}]"),
+        (axes[1], qd, trajectory.vmax * scale, f"qd [{unit}/s]"),
+        (axes[2], qdd, trajectory.amax * scale, f"qdd [{unit}/s²]"),
     ]
     for ax, values, limit, label in rows:
         for j in range(trajectory.n):
