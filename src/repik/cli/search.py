@@ -172,10 +172,7 @@ def search_cmd(
     method: Annotated[str, typer.Option("--method", help="random (any robot) or grid (planar).")] = "random",
     grid_step: Annotated[float, typer.Option("--grid-step", help="Grid step in degrees (--method grid).")] = 30.0,
     refine: Annotated[int, typer.Option("--refine", help="Best entries refined over the manifold (0: none).")] = 6,
-    joint_limit: Annotated[
-        float | None,
-        typer.Option("--joint-limit", help="|q_i| <= DEG for every revolute joint (prismatic: URDF travel)."),
-    ] = None,
+    joint_limit: Annotated[float | None, typer.Option("--joint-limit", help="|q_i| <= DEG, revolute joints.")] = None,
     objective: Annotated[
         str, typer.Option("--objective", help="length (eq. 38) or cycle-time (time-optimal periodic cycle).")
     ] = "length",
