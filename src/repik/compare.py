@@ -8,7 +8,7 @@ Times are wall-clock seconds of each method after the compiled kernels are loade
 from __future__ import annotations
 
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -34,8 +34,6 @@ __all__ = ["Comparison", "MethodRow", "compare", "default_entry"]
 
 FloatArray = NDArray[np.float64]
 
-#: radians to degrees, the default unit of the joint values of :meth:`Comparison.as_dict`
-_DEGREES = 180.0 / np.pi
 
 
 @dataclass(frozen=True)
@@ -58,9 +56,9 @@ class MethodRow:
     extra: dict[str, Any] = field(default_factory=dict)
     min_clearance_m: float = float("nan")
 
-    def as_dict(self, q_scale: ArrayLike = _DEGREES) -> dict[str, Any]:
-        """JSON-able row: norms in degrees, ``q_init_deg``/``q_end_deg`` the path's ends times ``q_scale``
-        (degrees by default; the command line gives 1 for a prismatic joint: metres)."""
+    def as_dict(self, shown: Callable[[FloatArray], Any] = np.rad2deg) -> dict[str, Any]:
+        """JSON-able row: norms in degrees, ``q_init_deg``/``q_end_deg`` the path's ends through ``shown``
+        (degrees by default; the command line keeps a prismatic joint in metres)."""
         finite = bool(np.all(np.isfinite(self.path)))
         steps = np.abs(np.diff(self.path, axis=0)) if finite else np.full((1,), np.nan)
         return {
@@ -73,8 +71,8 @@ class MethodRow:
             "max_joint_step_deg": float(np.rad2deg(np.max(steps))),
             "max_tracking_error": float(self.max_tracking_error),
             "time_s": self.seconds,
-            "q_init_deg": self.path[0] * np.asarray(q_scale),
-            "q_end_deg": self.path[-1] * np.asarray(q_scale),
+            "q_init_deg": shown(self.path[0]),
+            "q_end_deg": shown(self.path[-1]),
             **self.extra,
             "acceptable": self.acceptable,
             "acceptability": self.acceptability,
@@ -101,19 +99,19 @@ class Comparison:
     def paths(self) -> dict[str, FloatArray]:
         return {r.label: r.path for r in self.rows}
 
-    def as_dict(self, q_scale: ArrayLike = _DEGREES) -> dict[str, Any]:
-        """JSON-able comparison; joint values times ``q_scale`` (see :meth:`MethodRow.as_dict`)."""
+    def as_dict(self, shown: Callable[[FloatArray], Any] = np.rad2deg) -> dict[str, Any]:
+        """JSON-able comparison; joint values through ``shown`` (see :meth:`MethodRow.as_dict`)."""
         return {
             "inputs": {
                 "points": self.points,
-                "q_init_deg": self.q_init * np.asarray(q_scale),
+                "q_init_deg": shown(self.q_init),
                 "q_init_source": self.q_init_source,
                 "gains": self.gains,
                 "families": self.families,
                 "search_entries": self.search_entries,
                 "seed": self.seed,
             },
-            "methods": [r.as_dict(q_scale) for r in self.rows],
+            "methods": [r.as_dict(shown) for r in self.rows],
         }
 
 

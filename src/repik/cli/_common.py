@@ -118,14 +118,14 @@ def joint_units(robot: Any) -> list[str]:
     return ["m" if kind == "prismatic" else "deg" for kind in kinds]
 
 
-def joint_scale(robot: Any) -> np.ndarray:
-    """Per joint, what turns radians or metres into the command line's unit (180/pi, or 1 for metres)."""
-    return np.array([1.0 if u == "m" else 180.0 / math.pi for u in joint_units(robot)])
+def _metres(robot: Any) -> np.ndarray:
+    return np.array([u == "m" for u in joint_units(robot)], dtype=bool)
 
 
 def q_to_cli(robot: Any, q: Any) -> np.ndarray:
     """Joint values ``(..., n)`` (radians, metres) as the command line shows them (degrees, metres)."""
-    return np.asarray(q, dtype=np.float64) * joint_scale(robot)
+    q = np.asarray(q, dtype=np.float64)
+    return np.where(_metres(robot), q, np.rad2deg(q))
 
 
 def q_from_cli(text: str | None, option: str, robot: Any) -> np.ndarray:
@@ -141,8 +141,8 @@ def q_from_cli(text: str | None, option: str, robot: Any) -> np.ndarray:
     if text is None:
         what = f"{n} joint angles in degrees" if "m" not in units else f"{n} joint values ({q_units_text(robot)})"
         raise InvalidArgumentError(option, f"is required ({what})")
-    vals = parse_floats(text, option, count=n)
-    return np.asarray(vals) / joint_scale(robot)
+    vals = np.asarray(parse_floats(text, option, count=n))
+    return np.where(_metres(robot), vals, np.deg2rad(vals))
 
 
 def q_units_text(robot: Any) -> str:

@@ -14,7 +14,6 @@ from rich.table import Table
 from repik.cli._common import (
     console,
     fmt_deg,
-    joint_scale,
     joint_units,
     kv_table,
     parse_floats,
@@ -265,7 +264,7 @@ def compare_cmd(
     q0 = None if q_init is None else q_from_cli(q_init, "--q-init", robot)
     result = compare(robot, loop, q0, points=tracker.points, gains=gains or [], families=fams,
                      search_entries=search_entries, seed=seed, constraints=constraints)  # fmt: skip
-    payload = {**result.as_dict(joint_scale(robot)), "joint_units": joint_units(robot)}
+    payload = {**result.as_dict(lambda q: q_to_cli(robot, q)), "joint_units": joint_units(robot)}
     payload["inputs"] = {**problem.inputs(), **payload["inputs"]}
     if plot is not None:
         from repik.plotting import plot_joints
