@@ -167,8 +167,8 @@ def test_without_example_robot_data_the_error_gives_the_install_command(
 
 @pytest.mark.parametrize(
     ("extra", "option"),
-    [(["--urdf", "panda"], "--urdf"), (["--arm", "1,1,1"], "--arm"), (["--axes", "xy"], "--axes"),
-     (["--base", "base_link"], "--base")],
+    [(["--urdf", "panda"], "--urdf"), (["--arm", "1,1,1"], "--arm"), (["--base", "base_link"], "--base"),
+     (["--task", "pose"], "--task")],
 )  # fmt: skip
 def test_robot_refuses_options_of_other_robots(
     capsys: pytest.CaptureFixture[str], extra: list[str], option: str

@@ -20,6 +20,7 @@ from repik.cli._common import (
     q_to_cli,
     units_text,
 )
+from repik.cli._robot import complete_cli_loop
 from repik.cli.checks import Checks
 from repik.cli.options import Algorithm, Output, Problem, Tracking, Views, command, named_errors
 from repik.cli.solve import check_planar_plot
@@ -199,6 +200,7 @@ def search_cmd(
     out.check()
     views.check()
     robot, loop = problem.build()
+    loop = complete_cli_loop(robot, loop, None, "")
     from repik.trajectory import resolve_limits
 
     limits = _revolute_limits(robot, limits)
