@@ -241,7 +241,7 @@ def test_solve_rail_robot_reads_and_shows_metres_for_the_prismatic_joint(capsys:
     assert load("ur5_rail").ready[0] == 0.0
     code = main(args)
     table = capsys.readouterr().out
-    assert code == 0 and "q_init [deg; q1 in m]" in table and "(0.20, 0.00, -90.00" in table
+    assert code == 0 and "q_init [deg; q1 in m]" in table and "(0.2000, 0.00, -90.00" in table
 
 
 @needs_erd

@@ -184,6 +184,17 @@ def fmt_deg(values: Any, digits: int = 2) -> str:
     return "(" + ", ".join(f"{v:.{digits}f}" for v in arr) + ")"
 
 
+def fmt_q(values: Any, units: list[str], digits: int = 2) -> str:
+    """Joint values as :func:`fmt_deg` shows them, a prismatic joint's metres (``units``) with 2 more digits."""
+    arr = np.atleast_1d(np.asarray(values, dtype=float))
+    return "(" + ", ".join(f"{v:.{digits + 2 if u == 'm' else digits}f}" for v, u in zip(arr, units, strict=True)) + ")"
+
+
+def q_row(label: str, values: Any, units: list[str]) -> tuple[str, str]:
+    """A table row of joint values: ``("q_init [deg; q1 in m]", "(0.2000, -90.00, ...)")``."""
+    return f"{label} [{units_text(units)}]", fmt_q(values, units)
+
+
 def kv_table(title: str, rows: list[tuple[str, str]]) -> Table:
     table = Table(title=title, show_header=False, title_justify="left")
     table.add_column("quantity", style="bold")

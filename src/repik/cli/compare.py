@@ -13,13 +13,14 @@ from rich.table import Table
 
 from repik.cli._common import (
     console,
-    fmt_deg,
+    fmt_q,
     joint_units,
     kv_table,
     parse_floats,
     parse_names,
     print_json,
     q_from_cli,
+    q_row,
     q_to_cli,
     units_text,
 )
@@ -99,7 +100,7 @@ def _write_path_csv(path_csv: Path, robot: Any, path: np.ndarray, s: np.ndarray)
 def print_optimal_table(res: OptimalResult, payload: dict[str, Any]) -> None:
     rows = [
         ("status", payload["status"] + f" ({payload['reason']})"),
-        (f"q_init [{units_text(payload['joint_units'])}]", fmt_deg(payload["q_init_deg"])),
+        q_row("q_init", payload["q_init_deg"], payload["joint_units"]),
         ("loop length [deg]", f"{res.length_deg:.4f}"),
         ("closure [deg]", f"{res.closure_deg:.3g}"),
         ("max tracking error", f"{res.max_tracking_error:.3g}"),
@@ -187,7 +188,7 @@ def optimal_cmd(
 
 def print_comparison_table(result: Comparison, payload: dict[str, Any]) -> None:
     source = result.q_init_source
-    entry = fmt_deg(payload["inputs"]["q_init_deg"], 2)
+    entry = fmt_q(payload["inputs"]["q_init_deg"], payload["joint_units"], 2)
     table = Table(
         title=f"repik compare: entry {entry} {units_text(payload['joint_units'])} ({source})", title_justify="left"
     )
@@ -274,7 +275,8 @@ def compare_cmd(
     if plot is not None:
         from repik.plotting import plot_joints
 
-        entry = f"{fmt_deg(payload['inputs']['q_init_deg'], 1)} {units_text(payload['joint_units'])}"
+        units = payload["joint_units"]
+        entry = f"{fmt_q(payload['inputs']['q_init_deg'], units, 1)} {units_text(units)}"
         plot_joints(plot, result.paths, title=f"joint trajectories, entry {entry}", units=payload["joint_units"])
         payload["plot"] = str(plot)
     if views.wanted:

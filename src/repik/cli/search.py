@@ -12,13 +12,12 @@ import typer
 from repik.cli._common import (
     console,
     err_console,
-    fmt_deg,
     joint_units,
     kv_table,
     print_json,
     progress_bar,
+    q_row,
     q_to_cli,
-    units_text,
 )
 from repik.cli._robot import complete_cli_loop
 from repik.cli.checks import Checks
@@ -97,7 +96,7 @@ def print_search_table(result: SearchResult, payload: dict[str, Any]) -> None:
             rows.append((f"{name} loop length [deg]", f"{s['length_deg']:.3f}"))
             if "cycle_time_s" in s:
                 rows.append((f"{name} loop: cycle time [s]", f"{s['cycle_time_s']:.4f}"))
-            rows.append((f"{name} q_init [{units_text(payload['joint_units'])}]", fmt_deg(s["q_init_deg"])))
+            rows.append(q_row(f"{name} q_init", s["q_init_deg"], payload["joint_units"]))
             rows.append((f"{name} closure [deg]", f"{s['closure_deg']:.3g}"))
     if result.polish is not None:
         p = result.polish

@@ -9,7 +9,7 @@ import numpy as np
 import typer
 
 from repik.algorithm import SolveResult, solve
-from repik.cli._common import console, fmt_deg, joint_units, kv_table, print_json, q_to_cli, units_text
+from repik.cli._common import console, fmt_deg, joint_units, kv_table, print_json, q_row, q_to_cli
 from repik.cli._robot import complete_cli_loop
 from repik.cli.checks import Checks
 from repik.cli.options import Algorithm, Entry, Output, Problem, Tracking, Views, check_output_path, command
@@ -87,8 +87,8 @@ def print_solve_table(payload: dict[str, Any], title: str) -> None:
     rows = [
         ("status", payload["status"] + (f" ({payload['reason']})" if payload["reason"] else "")),
         ("method", payload["method"] + (f", family {payload['family']}" if payload["family"] else "")),
-        (f"q_init [{units_text(payload['joint_units'])}]", fmt_deg(payload["q_init_deg"])),
-        (f"q_end [{units_text(payload['joint_units'])}]", fmt_deg(payload["q_end_deg"])),
+        q_row("q_init", payload["q_init_deg"], payload["joint_units"]),
+        q_row("q_end", payload["q_end_deg"], payload["joint_units"]),
         ("loop length [deg]", f"{payload['length_deg']:.3f}"),
         ("closure [deg]", f"{payload['closure_deg']:.3g}"),
         ("max tracking error", f"{payload['max_tracking_error']:.3g}"),

@@ -11,7 +11,15 @@ import numpy as np
 import typer
 
 from repik.algorithm import SolveResult, solve
-from repik.cli._common import console, fmt_deg, joint_units, kv_table, parse_floats, print_json, q_to_cli, units_text
+from repik.cli._common import (
+    console,
+    joint_units,
+    kv_table,
+    parse_floats,
+    print_json,
+    q_row,
+    q_to_cli,
+)
 from repik.cli._robot import complete_cli_loop
 from repik.cli.options import Algorithm, Entry, Problem, Tracking, check_output_path, command, named_errors
 from repik.errors import InvalidArgumentError
@@ -117,7 +125,7 @@ def print_trajectory_table(traj: Trajectory, payload: dict[str, Any]) -> None:
         rows.append(("cycle time stopping at the seam [s]", f"{payload['stop_and_go_cycle_time_s']:.4f}"))
     rows += [
         ("loop length [deg]", f"{traj.length_deg:.3f}"),
-        (f"q_init [{units_text(payload['joint_units'])}]", fmt_deg(payload["solve"]["q_init_deg"])),
+        q_row("q_init", payload["solve"]["q_init_deg"], payload["joint_units"]),
         ("max task error (dense)", f"{traj.max_task_error:.3g}"),
         ("tool speed min / max", f"{traj.tool_speed_range[0]:.4g} / {traj.tool_speed_range[1]:.4g}"),
         ("samples", f"{len(traj.t)} (every {traj.cycle_time_s / len(traj.t) * 1e3:.4f} ms)"),
