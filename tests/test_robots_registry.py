@@ -277,3 +277,14 @@ def test_viewer_draws_the_rail_robot_with_meshes() -> None:
     assert {"mesh", "box"} <= kinds
     carriage = next(b for b in bodies if b.parts[0].kind == "box" and b.poses[1, 0, 3] != b.poses[0, 0, 3])
     assert carriage.poses[1, 0, 3] - carriage.poses[0, 0, 3] == pytest.approx(0.5, abs=1e-12)
+
+
+@needs_erd
+def test_rail_entry_outside_its_travel_is_bad_input_in_metres(capsys: pytest.CaptureFixture[str]) -> None:
+    """The track's joint limits are read in metres at the command line: 1.2 m is 0.2 m beyond its travel."""
+    args = ["solve", "--robot", "ur5_rail", "--circle3d", "1.5869,0.10915,0.47186,0,0,1,0.1"]
+    code, _, err = _cli(capsys, *args, "--q-init", "1.2,0,-90,90,-90,-90,0")
+    assert code == 2
+    assert err.strip() == (
+        "repik: error: --q-init: rail_joint = 1.2000 m is outside its limits [-1.0000 m, 1.0000 m] by 0.2000 m"
+    )
