@@ -288,3 +288,17 @@ def test_rail_entry_outside_its_travel_is_bad_input_in_metres(capsys: pytest.Cap
     assert err.strip() == (
         "repik: error: --q-init: rail_joint = 1.2000 m is outside its limits [-1.0000 m, 1.0000 m] by 0.2000 m"
     )
+
+
+@needs_erd
+def test_checks_take_the_robots_srdf_unless_srdf_is_given() -> None:
+    """The constraint options of the commands: a robot by name brings its SRDF (and mesh folder); ``--srdf``
+    replaces it (here ERD's SRDF of the joint-limited UR5, which disables three pairs more)."""
+    from repik.cli.checks import Checks
+
+    arm = load("ur5")
+    default = Checks().build(arm)[0]
+    assert len(default.pairs) == len(CollisionGeometry(arm, srdf=arm.srdf_path).self_pairs)
+    other = arm.srdf_path.parent / "ur5_joint_limited_robot.srdf"
+    given = Checks(srdf=other).build(arm)[0]
+    assert len(given.pairs) == len(CollisionGeometry(arm, srdf=other).self_pairs) < len(default.pairs)
