@@ -42,7 +42,7 @@ from repik.robots.urdf_model import (
     rate_limits,
     skew,
 )
-from repik.tasks import ChainGeometry, PlanarPose, Task, as_task
+from repik.tasks import ChainGeometry, PlanarPose, Task, ToolAxis, as_task
 
 __all__ = ["UrdfArm", "packaged_urdf", "packaged_urdfs", "parse_axes"]
 
@@ -113,25 +113,19 @@ class UrdfArm:
             xml = p.read_text(encoding="utf-8")
         except (OSError, UnicodeDecodeError) as exc:
             raise InvalidArgumentError("path", f"cannot read {p}: {exc}") from None
-        self._init(xml, str(p), tip, base=base, task=task, axes=axes, tcp=tcp, path=p, engine=engine)
+        self._init(xml, str(p), tip, p, {"base": base, "task": task, "axes": axes, "tcp": tcp, "engine": engine})
 
     @classmethod
-    def from_xml(
-        cls,
-        xml: str,
-        tip: str,
-        *,
-        base: str | None = None,
-        task: Task | str = "position",
-        axes: str | None = None,
-        tcp: ArrayLike | None = None,
-        engine: Literal["numba", "numpy"] = "numba",
-    ) -> UrdfArm:
-        """The same robot from URDF text instead of a file."""
+    def from_xml(cls, xml: str, tip: str, **options: Any) -> UrdfArm:
+        """The same robot from URDF text instead of a file; ``options``: the keywords of :class:`UrdfArm`
+        (``base``, ``task``, ``axes``, ``tcp``, ``engine``)."""
         if not isinstance(xml, str):
             raise InvalidArgumentError("path", f"expected URDF text, got {type(xml).__name__}")
+        unknown = sorted(set(options) - {"base", "task", "axes", "tcp", "engine"})
+        if unknown:
+            raise InvalidArgumentError(unknown[0], "is not an option of UrdfArm (base, task, axes, tcp, engine)")
         self = cls.__new__(cls)
-        self._init(xml, "the URDF text", tip, base=base, task=task, axes=axes, tcp=tcp, path=None, engine=engine)
+        self._init(xml, "the URDF text", tip, None, options)
         return self
 
     def __reduce__(self) -> tuple[Any, ...]:
@@ -141,21 +135,12 @@ class UrdfArm:
         return _rebuild, (self._xml, self.tip, self.base, self.task, self.path, self.engine, self.tcp), named or None
 
     # -- construction ----------------------------------------------------------------------------------
-    def _init(
-        self,
-        xml: str,
-        where: str,
-        tip: str,
-        *,
-        base: str | None,
-        task: Task | str,
-        axes: str | None,
-        tcp: ArrayLike | None,
-        path: Path | None,
-        engine: str = "numba",
-    ) -> None:
-        task_obj = as_task(task, axes)
-        tcp_T = tcp_transform(tcp)
+    def _init(self, xml: str, where: str, tip: str, path: Path | None, options: dict[str, Any]) -> None:
+        """Build from URDF text; ``options`` the keywords of :class:`UrdfArm` (defaults where absent)."""
+        base = options.get("base")
+        engine = options.get("engine", "numba")
+        task_obj = as_task(options.get("task", "position"), options.get("axes"))
+        tcp_T = tcp_transform(options.get("tcp"))
         if engine not in ("numba", "numpy"):
             raise InvalidArgumentError("engine", f"expected 'numba' or 'numpy', got {engine!r}")
         self.engine = engine
@@ -283,6 +268,25 @@ class UrdfArm:
         if not isinstance(self.task, PlanarPose) or self.task.signs is None:
             return None
         return self.task.angle0, np.array(self.task.signs, dtype=np.float64)
+
+    @cached_property
+    def redundancy_note(self) -> str:
+        """What the task leaves free, where it says something about the result: for a tool-axis task whose tool
+        axis is the last joint's axis through the TCP, the free spin is that joint alone (nothing drifts, with or
+        without augmentation); empty otherwise."""
+        if not isinstance(self.task, ToolAxis) or not self._revolute[-1] or self.n - self.m != 1:
+            return ""
+        origins, zs, p, R = self._chain_state_numpy(np.zeros(self.n))
+        axis = R @ np.asarray(self.task.axis)
+        z_last = zs[-1]
+        parallel = np.linalg.norm(np.cross(axis, z_last)) < 1e-9
+        through = np.linalg.norm(np.cross(p - origins[-1], z_last)) < 1e-9 * max(1.0, self.reach)
+        if not (parallel and through):
+            return ""
+        return (
+            f"the tool axis is the axis of the last joint ({self.joint_names[-1]!r}): the free spin is that joint "
+            "alone, so the loop's only self-motion turns it and nothing drifts, augmented or not"
+        )
 
     def compiled_model(self) -> tuple[Chain, Task]:
         """The chain and the task the compiled kernels run."""
