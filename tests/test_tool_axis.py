@@ -269,3 +269,33 @@ def test_every_command_runs_the_tool_axis_task(capsys: pytest.CaptureFixture[str
     code, payload, err = run(capsys, command[0], *args, *command[1:], *extra, "--json")
     assert code == 0, err
     assert payload["status"] == "ok" if "status" in payload else payload["best"] is not None
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", ["ur3", "ur10", "kinova", "ur5_rail", "panda"])
+def test_other_arms_close_a_tool_axis_loop(name: str) -> None:
+    """Arms of example-robot-data by name (the UR5 on a linear rail: 7 joints, a prismatic one, m = 5; the Panda:
+    r = 2), a tool tilted 0.5 rad and 0.1 m out, a horizontal circle through the TCP at the ready configuration:
+    closed, on the circle and the axis held, checked with Pinocchio from the arm's URDF text."""
+    from repik.robots import load
+
+    ur5_urdf()  # skips without example-robot-data
+    tcp = (0.0, 0.0, 0.1, 0.5, 0.0, 0.0)
+    arm = load(name, task=ToolAxis("z"), tcp=tcp)
+    q0 = np.asarray(arm.ready, dtype=float)
+    p0 = arm.frame_pose(q0)[:3, 3]
+    loop = repik.Circle3D(tuple(p0 - [0.05, 0.0, 0.0]), (0.0, 0.0, 1.0), 0.05)
+    res = repik.solve(arm, loop, q0)
+    assert res.status == "ok", res.reason
+    assert res.closure_deg < 1e-8
+    model = pin.buildModelFromXML(arm.urdf_xml)
+    data = model.createData()
+    fid = model.getFrameId(arm.tip)
+    M_tcp = pin.SE3(pin.rpy.rpyToMatrix(*tcp[3:]), np.array(tcp[:3]))
+    s = np.linspace(0.0, 1.0, res.path.shape[0])
+    target = arm.fk(q0)[3:]
+    for q, x in zip(res.path[::15], loop(s)[::15], strict=True):
+        pin.framesForwardKinematics(model, data, arm.to_pinocchio(q))
+        M = data.oMf[fid] * M_tcp
+        assert np.linalg.norm(M.translation - x) < 1e-9
+        assert axis_angle_deg(target, M.rotation[:, 2]) < 1e-6
