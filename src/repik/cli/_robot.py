@@ -4,6 +4,7 @@ Every command that takes a robot and an X-loop declares the options below and ca
 :func:`make_robot_and_loop` with the raw strings; errors name the option (exit code 2 through ``main``).
 
 Planar arm: ``--arm 1,1,1 [--task pose --orientation DEG] (--circle CX,CY,R | --loop-csv FILE)``.
+A robot by name: ``--robot NAME [--tip FRAME]`` (``repik robots`` lists them; example-robot-data's arms).
 URDF: ``--urdf FILE --tip FRAME [--base FRAME] [--task position|pose|tool-axis] [--axes ...] [--tcp X,Y,Z,R,P,Y]``
 with
 
@@ -35,7 +36,7 @@ from repik.robots.base import Kinematics
 from repik.robots.urdf import UrdfArm, packaged_urdf, packaged_urdfs
 from repik.tasks import TASK_NAMES, Task, ToolAxis, as_task, unit_direction
 
-__all__ = ["make_robot", "make_robot_and_loop", "make_task_loop"]
+__all__ = ["make_named_robot", "make_robot", "make_robot_and_loop", "make_task_loop"]
 
 _URDF_ARGS = {"path": "--urdf", "tip": "--tip", "base": "--base", "axes": "--axes", "task": "--task", "tcp": "--tcp"}
 
@@ -60,6 +61,36 @@ def _urdf_path(urdf: str) -> Path:
     raise InvalidArgumentError("--urdf", f"no URDF file at {urdf} (packaged robots: {', '.join(packaged_urdfs())})")
 
 
+def make_named_robot(
+    robot: str,
+    *,
+    arm: str | None,
+    urdf: str | None,
+    tip: str | None,
+    base: str | None,
+    axes: str | None,
+    task: str,
+    tool_axis: str | None,
+    tcp: str | None,
+) -> UrdfArm:
+    """The robot of ``--robot NAME`` (:func:`repik.robots.load`; ``--tip`` replaces its flange frame), with the
+    task of ``--task/--axes/--tool-axis`` and the tool of ``--tcp``."""
+    for value, option in ((arm, "--arm"), (urdf, "--urdf")):
+        if value is not None:
+            raise InvalidArgumentError(option, "give either --robot NAME, --urdf FILE or --arm, not two of them")
+    if base is not None:
+        raise InvalidArgumentError("--base", "belongs to --urdf FILE: --robot NAME keeps its base frame")
+    from repik.robots.registry import load
+
+    task_obj = cli_task(task, axes, tool_axis)
+    try:
+        named = load(robot, tip=tip, task=task_obj, tcp=_tcp(tcp))
+    except InvalidArgumentError as exc:
+        raise _renamed(exc, {**_URDF_ARGS, "robot": "--robot"}, "--robot") from None
+    check_redundant(named, task)
+    return named
+
+
 def make_robot(
     *,
     arm: str | None = None,
@@ -70,13 +101,18 @@ def make_robot(
     task: str = "position",
     tool_axis: str | None = None,
     tcp: str | None = None,
+    robot: str | None = None,
 ) -> Kinematics:
-    """The robot of ``--arm`` (a :class:`~repik.robots.PlanarArm`) or of ``--urdf/--tip/--base/--axes/--task/--tcp`` (a
-    :class:`~repik.robots.UrdfArm`, revolute and continuous joints only: the CLI reads joint angles in degrees)."""
+    """The robot of ``--arm`` (a :class:`~repik.robots.PlanarArm`), of ``--robot NAME`` or of
+    ``--urdf/--tip/--base/--axes/--task/--tcp`` (a :class:`~repik.robots.UrdfArm`: its revolute joints read and shown
+    in degrees, prismatic ones in metres)."""
     if task not in TASK_NAMES:
         raise InvalidArgumentError("--task", f"expected {', '.join(TASK_NAMES)}, got {task!r}")
     if tool_axis is not None and task != "tool-axis":
         raise InvalidArgumentError("--tool-axis", f"belongs to --task tool-axis, not --task {task}")
+    if robot is not None:
+        return make_named_robot(robot, arm=arm, urdf=urdf, tip=tip, base=base, axes=axes, task=task,
+                                tool_axis=tool_axis, tcp=tcp)  # fmt: skip
     if urdf is None:
         for value, option in ((tip, "--tip"), (base, "--base"), (axes, "--axes"), (tcp, "--tcp")):
             if value is not None:
@@ -91,18 +127,11 @@ def make_robot(
     task_obj = cli_task(task, axes, tool_axis)
     tcp_value = _tcp(tcp)
     try:
-        robot = UrdfArm(_urdf_path(urdf), tip, base=base, task=task_obj, tcp=tcp_value)
+        chain_arm = UrdfArm(_urdf_path(urdf), tip, base=base, task=task_obj, tcp=tcp_value)
     except InvalidArgumentError as exc:
         raise _renamed(exc, _URDF_ARGS, "--urdf") from None
-    prismatic = [name for name, kind in zip(robot.joint_names, robot.joint_types, strict=True) if kind == "prismatic"]
-    if prismatic:
-        raise InvalidArgumentError(
-            "--urdf",
-            f"prismatic joint(s) {', '.join(prismatic)} on the chain: the CLI reads joint angles in degrees; "
-            "use repik.robots.UrdfArm from Python for such chains",
-        )
-    check_redundant(robot, task)
-    return robot
+    check_redundant(chain_arm, task)
+    return chain_arm
 
 
 def cli_task(task: str, axes: str | None, tool_axis: str | None) -> Task:
@@ -301,7 +330,7 @@ def _circle3d(circle3d: str, R: np.ndarray | None) -> Circle3D:
 def make_robot_and_loop(**options: Any) -> tuple[Kinematics, Any]:
     """``(robot, loop)`` from the raw option values of a command (``None`` where an option was not given): the
     keywords of :func:`make_robot` and :func:`make_task_loop`."""
-    robot_keys = ("arm", "urdf", "tip", "base", "axes", "task", "tool_axis", "tcp")
+    robot_keys = ("arm", "urdf", "tip", "base", "axes", "robot", "task", "tool_axis", "tcp")
     robot = make_robot(**{k: v for k, v in options.items() if k in robot_keys})
     loop_options = {k: v for k, v in options.items() if k not in robot_keys or k == "task"}
     return robot, make_task_loop(robot, **loop_options)
