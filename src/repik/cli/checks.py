@@ -1,10 +1,11 @@
-"""The constraint options of the commands that track (``solve``, ``search``, ``optimal``, ``compare``):
+"""The constraint options of the commands that track (``solve``, ``search``, ``optimal``, ``compare``, ``trajectory``):
 ``--obstacles FILE.toml``, ``--package-dir DIR`` (where a URDF's meshes are), ``--srdf FILE`` (disabled pairs).
 
 For a URDF arm the collision geometry of the URDF is always loaded (self-collision is checked when it has
 any; a planar chain without any keeps the segment test of its links; otherwise the output says that
 self-collision was not checked); a planar arm (``--arm``) has the segment test and meets ``[[circle]]``
-obstacles.
+obstacles. With ``--no-collision-check`` and no obstacles the geometry is not loaded at all, so a URDF whose
+meshes are not at hand runs; without it, a mesh that is not found is one line naming it and both ways out.
 """
 
 from __future__ import annotations
@@ -62,10 +63,27 @@ class Checks:
 
     def build(self, robot: Any) -> list[Any]:
         """The constraint objects (joint limits are added by the library); errors name the option."""
+        from repik.robots.geometry import MissingGeometryError
+
         try:
             return self._build(robot, self_collision=self.self_collision)
+        except MissingGeometryError as exc:
+            raise InvalidArgumentError(self._missing_option, self._missing(exc)) from None
         except InvalidArgumentError as exc:
             raise InvalidArgumentError(_OPTIONS.get(exc.argument, "--obstacles"), exc.message) from None
+
+    @property
+    def _missing_option(self) -> str:
+        return "--package-dir" if self.package_dir else "--urdf"
+
+    def _missing(self, exc: Any) -> str:
+        """A URDF's geometry that cannot be loaded: the mesh, and the ways out on this command line."""
+        if self.no_collision:  # only the obstacles need the geometry
+            return f"{exc.what}: give the folder that holds its package with --package-dir DIR (the obstacles need it)"
+        return (
+            f"{exc.what}: give the folder that holds its package with --package-dir DIR, or check no collisions with "
+            "--no-collision-check"
+        )
 
     def _build(self, robot: Any, *, self_collision: bool) -> list[Any]:
         from repik.robots.geometry import SHAPES
@@ -82,6 +100,13 @@ class Checks:
             return out + ([Obstacles(robot, obstacles)] if obstacles else [])
         from repik.robots.geometry import CollisionGeometry
 
+        if not self_collision and not obstacles:  # nothing needs the geometry: a URDF without its meshes runs
+            for d in self.package_dir or ():
+                if not d.is_dir():
+                    raise InvalidArgumentError("package_dir", f"no folder at {d}")
+            if self.srdf is not None and not self.srdf.is_file():
+                raise InvalidArgumentError("srdf", f"no SRDF file at {self.srdf}")
+            return []
         geometry = CollisionGeometry(
             robot, package_dirs=self.package_dir or (), srdf=self.srdf, shapes=self.collision_shapes
         )

@@ -12,6 +12,7 @@ import typer
 
 from repik.algorithm import SolveResult, solve
 from repik.cli._common import console, fmt_deg, kv_table, parse_floats, print_json
+from repik.cli.checks import Checks
 from repik.cli.options import Algorithm, Entry, Problem, Tracking, check_output_path, command, named_errors
 from repik.errors import InvalidArgumentError
 from repik.status import Status
@@ -150,6 +151,7 @@ def trajectory_cmd(
     algo: Algorithm,
     rates: Limits,
     timing: Timing,
+    checks: Checks,
     out: TrajectoryOutput,
     method: Annotated[str, typer.Option("--method", help="augmented (section 4) or pinv (eq. 4).")] = "augmented",
 ) -> int:
@@ -163,11 +165,14 @@ def trajectory_cmd(
     out.check()
     robot, loop = problem.build()
     named_errors(lambda: resolve_limits(robot, **limits), OPTIONS)  # limits checked against n before work
+    constraints = checks.build(robot)
     q0 = entry.build(robot)
     if method == "pinv":
-        result: SolveResult | TrackResult = track_pinv(robot, loop, q0, options=tracker)
+        result: SolveResult | TrackResult = track_pinv(robot, loop, q0, options=tracker, constraints=constraints)
     else:
-        result = solve(robot, loop, q0, family=algo.family, tracker=tracker, algorithm=algorithm)
+        result = solve(
+            robot, loop, q0, family=algo.family, tracker=tracker, algorithm=algorithm, constraints=constraints
+        )
     solve_info = {
         "method": method,
         "family": algo.family if method == "augmented" else None,

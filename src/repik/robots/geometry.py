@@ -23,7 +23,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from repik.errors import InvalidArgumentError
 
-__all__ = ["SHAPES", "CollisionGeometry", "example_robot_data"]
+__all__ = ["SHAPES", "CollisionGeometry", "MissingGeometryError", "example_robot_data"]
 
 #: what a collision check measures (:class:`CollisionGeometry`)
 SHAPES = ("hulls", "meshes", "capsules")
@@ -61,6 +61,28 @@ def _default_dirs(urdf_path: Path | None) -> list[str]:
         return []
     p = urdf_path.resolve().parent
     return [str(p), *(str(a) for a in p.parents)]
+
+
+class MissingGeometryError(InvalidArgumentError):
+    """The collision geometry of a URDF cannot be built (argument ``package_dir``): :attr:`mesh` is the mesh that
+    was not found (``None`` when Pinocchio failed otherwise). The ways out are a folder that holds the mesh
+    packages (``package_dirs``) or no collision check."""
+
+    def __init__(self, robot: str, error: str) -> None:
+        import re
+
+        found = re.search(r"[Mm]esh (\S+) could not be found", error)
+        self.mesh = found.group(1) if found else None
+        self.robot = robot
+        what = f"the mesh {self.mesh} of {robot!r} is not found" if self.mesh else (
+            f"cannot load the collision geometry of {robot!r}: {error.rstrip('. ')}"
+        )  # fmt: skip
+        self.what = what
+        super().__init__(
+            "package_dir",
+            f"{what}: give the folder that holds its package in package_dirs (the folder with the package's name "
+            "as a sub-folder), or check no collisions",
+        )
 
 
 class CollisionGeometry:
@@ -107,11 +129,7 @@ class CollisionGeometry:
                 self.model, arm.urdf_xml, pin.GeometryType.COLLISION, package_dirs=dirs + _default_dirs(arm.path)
             )
         except (ValueError, RuntimeError, OSError) as exc:
-            raise InvalidArgumentError(
-                "package_dir",
-                f"cannot load the collision geometry of {arm.model.name!r}: {exc}. Give the folder that holds the "
-                "mesh packages (the one with the package's name as a sub-folder)",
-            ) from None
+            raise MissingGeometryError(arm.model.name, str(exc)) from None
         if shapes != "meshes":  # hulls (also the capsules' source: a hull's vertices)
             for obj in geom.geometryObjects:
                 g = obj.geometry
