@@ -66,7 +66,7 @@ def test_the_obstacles_still_need_the_meshes(capsys: pytest.CaptureFixture[str],
     obstacles.write_text("[[sphere]]\ncenter = [0.5, 0.5, 0.5]\nradius = 0.05\n")
     pkg = tmp_path / "pkgs"
     pkg.mkdir()
-    code, out, err = run(
+    code, _, err = run(
         capsys, [*COMMANDS["solve"], "--no-collision-check", "--obstacles", str(obstacles), "--package-dir", str(pkg)]
     )
     assert code == 2 and err.count("\n") == 1 and err.startswith("repik: error: --package-dir: ")
