@@ -85,6 +85,8 @@ def test_self_collision_and_clearance_on_results():
     d = circle_distances(arm.joint_positions(res.path), [disc.center], [disc.radius])
     seg = SelfCollision(arm).check(res.path).min_clearance
     assert res.status == "ok" and res.min_clearance_m == pytest.approx(min(d.min(), seg), abs=1e-12)
+    assert res.min_obstacle_clearance_m == pytest.approx(d.min(), abs=1e-12) and res.min_self_clearance_m == seg
+    assert res.obstacle_clearance_bodies[1] == "ball" and res.self_clearance_bodies == ("link 1", "link 3")
     elbow = arm.joint_positions(res.path[180])[3]  # the tip half-way round the loop, x(0.5)
     res = track_pinv(arm, LOOP, Q0, constraints=[Obstacles(arm, [Disc(elbow, 0.05, name="ball")])])
     assert res.status == Status.COLLISION and "ball" in res.reason and 0 < res.failed_sample <= 180
@@ -155,12 +157,13 @@ def test_cli_json_carries_clearance_and_unchecked(tmp_path, capsys):
     code = main(["solve", "--arm", "1,1,1", "--circle", "1.5,0.5,0.5", "--q-init", "-0.5,-28.4,111.7"]
                 + ["--method", "pinv", "--obstacles", str(obs), "--json"])  # fmt: skip
     payload = json.loads(capsys.readouterr().out)
-    assert code == 0 and payload["status"] == "ok" and 0 < payload["min_clearance_m"] < 1.5
+    assert code == 0 and payload["status"] == "ok" and 0 < payload["min_obstacle_clearance_m"] < 1.5
+    assert payload["obstacle_clearance_bodies"][1] == "circle 1" and payload["min_self_clearance_m"] > 0
     code = main(["search", "--arm", "1,1,1", "--circle", "1.5,0.5,0.5", "--samples", "12", "--refine", "0"]
                 + ["--max-iterations", "1", "--obstacles", str(obs), "--json"])  # fmt: skip
     payload = json.loads(capsys.readouterr().out)
     assert payload["passed"] + sum(payload["rejected"].values()) == payload["generated"] == 12
-    assert "message" in payload and "min_clearance_m" in payload
+    assert "message" in payload and "min_obstacle_clearance_m" in payload and "min_self_clearance_m" in payload
 
 
 def test_optimal_loop_keeps_the_loop_inside_the_limits():

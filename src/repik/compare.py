@@ -17,7 +17,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from repik._validation import check_kinematics, positive_int
 from repik.algorithm import solve, solve_many
-from repik.constraints import check_all
+from repik.constraints import Violation, check_all
 from repik.constraints.apply import resolve_constraints
 from repik.errors import InvalidArgumentError
 from repik.families import FAMILIES
@@ -39,7 +39,8 @@ FloatArray = NDArray[np.float64]
 class MethodRow:
     """One method's loop: lengths and closures in radians, ``acceptable`` by the constraints of the comparison
     (the joint limits, and the collision constraints given) along the loop (``None`` when there is no loop),
-    ``min_clearance_m`` the smallest distance they measured."""
+    ``min_clearance_m`` the smallest distance they measured, ``clearances`` the self and obstacle ones apart with
+    their bodies (:meth:`repik.constraints.Violation.clearances`)."""
 
     method: str
     label: str
@@ -54,6 +55,7 @@ class MethodRow:
     acceptability: str
     extra: dict[str, Any] = field(default_factory=dict)
     min_clearance_m: float = float("nan")
+    clearances: dict[str, Any] = field(default_factory=dict)
 
     def as_dict(self) -> dict[str, Any]:
         finite = bool(np.all(np.isfinite(self.path)))
@@ -73,7 +75,7 @@ class MethodRow:
             **self.extra,
             "acceptable": self.acceptable,
             "acceptability": self.acceptability,
-            "min_clearance_m": self.min_clearance_m,
+            **{k: (list(v) if k.endswith("bodies") and v is not None else v) for k, v in self.clearances.items()},
         }
 
 
@@ -111,26 +113,26 @@ class Comparison:
         }
 
 
-def _acceptability(cons: Sequence[Any], path: FloatArray) -> tuple[bool | None, str, float]:
+def _acceptability(cons: Sequence[Any], path: FloatArray) -> tuple[bool | None, str, float, dict[str, Any]]:
     if not np.all(np.isfinite(path)):
-        return None, "no loop", float("nan")
+        return None, "no loop", float("nan"), Violation.empty(()).clearances()
     v = check_all(cons, path)
     why = v.reason or ("" if v.checked else v.note)
-    return bool(v.status == "ok"), str(why), float(v.min_clearance)
+    return bool(v.status == "ok"), str(why), float(v.min_clearance), v.clearances()
 
 
 def _track_row(
     cons: Sequence[Any], method: str, label: str, tr: TrackResult, seconds: float, **extra: Any
 ) -> MethodRow:
-    acceptable, why, clearance = _acceptability(cons, tr.path)
+    acceptable, why, clearance, apart = _acceptability(cons, tr.path)
     return MethodRow(
         method, label, tr.path, str(tr.status), str(tr.reason), float(tr.length), float(tr.closure_max),
-        float(tr.max_tracking_error), seconds, acceptable, why, extra, clearance,
+        float(tr.max_tracking_error), seconds, acceptable, why, extra, clearance, apart,
     )  # fmt: skip
 
 
 def _optimal_row(cons: Sequence[Any], label: str, res: OptimalResult) -> MethodRow:
-    acceptable, why, clearance = _acceptability(cons, res.path)
+    acceptable, why, clearance, apart = _acceptability(cons, res.path)
     extra = {
         "fix_entry": res.fix_entry,
         "optimality": res.optimality,
@@ -138,7 +140,7 @@ def _optimal_row(cons: Sequence[Any], label: str, res: OptimalResult) -> MethodR
     }
     return MethodRow(
         "optimal", label, res.path, str(res.status), res.reason, res.length, res.closure_max, res.max_tracking_error,
-        res.time, acceptable, why, extra, clearance,
+        res.time, acceptable, why, extra, clearance, apart,
     )  # fmt: skip
 
 

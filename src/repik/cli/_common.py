@@ -136,6 +136,36 @@ def to_jsonable(value: Any) -> Any:
     return value
 
 
+#: the clearances of a result in the JSON of the commands, apart: the self one with its two bodies, the obstacle
+#: one with the body and the obstacle
+CLEARANCE_KEYS = (
+    "min_self_clearance_m", "self_clearance_bodies", "min_obstacle_clearance_m", "obstacle_clearance_bodies",
+)  # fmt: skip
+
+
+def clearance_payload(result: Any) -> dict[str, Any]:
+    """The clearances of ``result`` (a track, an optimal loop: anything with the fields of
+    :data:`CLEARANCE_KEYS`) for the JSON; bodies as lists, ``None`` where not measured."""
+    out: dict[str, Any] = {}
+    for key in CLEARANCE_KEYS:
+        v = getattr(result, key, None)
+        out[key] = (list(v) if v is not None else None) if key.endswith("bodies") else v
+    return out
+
+
+def clearance_rows(payload: dict[str, Any], prefix: str = "") -> list[tuple[str, str]]:
+    """The table rows of the clearances of :func:`clearance_payload` that were measured."""
+    rows = []
+    for what, key, bodies in (("self", "min_self_clearance_m", "self_clearance_bodies"),
+                              ("obstacle", "min_obstacle_clearance_m", "obstacle_clearance_bodies")):  # fmt: skip
+        v = payload.get(key)
+        if v is not None and math.isfinite(v):
+            pair = payload.get(bodies)
+            text = f"{v:.4f}" + (f" ({pair[0]}, {pair[1]})" if pair else "")
+            rows.append((f"{prefix}min {what} clearance [m]", text))
+    return rows
+
+
 def print_json(payload: dict[str, Any]) -> None:
     sys.stdout.write(json.dumps(to_jsonable(payload), indent=2) + "\n")
     sys.stdout.flush()

@@ -11,7 +11,17 @@ import typer
 from rich.markup import escape
 from rich.table import Table
 
-from repik.cli._common import console, fmt_deg, kv_table, parse_floats, parse_names, print_json, q_from_deg
+from repik.cli._common import (
+    clearance_payload,
+    clearance_rows,
+    console,
+    fmt_deg,
+    kv_table,
+    parse_floats,
+    parse_names,
+    print_json,
+    q_from_deg,
+)
 from repik.cli.checks import Checks
 from repik.cli.options import Output, Problem, Tracking, Views, check_output_path, command, named_errors
 from repik.compare import DEFAULT_SEARCH_ENTRIES, Comparison, compare
@@ -62,7 +72,7 @@ def optimal_payload(res: OptimalResult) -> dict[str, Any]:
         "min_hessian_eigenvalue": res.min_hessian_eigenvalue,
         "min_singular_value": res.min_singular_value,
         "within_joint_limits": res.within_joint_limits,
-        "min_clearance_m": res.min_clearance_m,
+        **clearance_payload(res),
         "unchecked": res.unchecked,
         "iterations": res.iterations,
         "time_s": res.time,
@@ -95,7 +105,7 @@ def print_optimal_table(res: OptimalResult, payload: dict[str, Any]) -> None:
         ("smallest Hessian eigenvalue", f"{res.min_hessian_eigenvalue:.3g}"),
         ("Newton iterations", str(res.iterations)),
         ("acceptable (limits, collisions)", str(payload["acceptable"]) + f" {payload['acceptability']}".rstrip()),
-        ("min clearance [m]", "-" if not np.isfinite(res.min_clearance_m) else f"{res.min_clearance_m:.4f}"),
+        *clearance_rows(payload),
         ("start", "-" if res.start is None else f"{res.start.label}: {res.start.initial_length_deg:.3f} deg"),
         ("time [s]", f"{res.time:.2f}"),
     ]

@@ -9,7 +9,16 @@ from typing import Annotated, Any
 import numpy as np
 import typer
 
-from repik.cli._common import console, err_console, fmt_deg, kv_table, print_json, progress_bar
+from repik.cli._common import (
+    clearance_payload,
+    clearance_rows,
+    console,
+    err_console,
+    fmt_deg,
+    kv_table,
+    print_json,
+    progress_bar,
+)
 from repik.cli.checks import Checks
 from repik.cli.options import Algorithm, Output, Problem, Tracking, Views, command, named_errors
 from repik.cli.solve import check_planar_plot
@@ -56,7 +65,7 @@ def search_payload(result: SearchResult, robot: Any, limits: dict[str, Any]) -> 
         "rejected": result.rejected,
         "most_often": result.most_often,
         "message": result.message,
-        "min_clearance_m": None if result.best is None else result.best.track.min_clearance_m,
+        **clearance_payload(None if result.best is None else result.best.track),
         "unchecked": result.unchecked,
         "evaluations": result.evaluations,
         "seconds": result.seconds,
@@ -72,9 +81,7 @@ def print_search_table(result: SearchResult, payload: dict[str, Any]) -> None:
         rows.append((f"rejected: {why}", f"{count}{often}"))
     if not result.passed:
         rows.append(("outcome", result.message))
-    clearance = payload.get("min_clearance_m")
-    if clearance is not None and np.isfinite(clearance):
-        rows.append(("best loop min clearance [m]", f"{clearance:.4f}"))
+    rows += clearance_rows(payload, "best loop ")
     if result.unchecked:
         rows.append(("not checked", result.unchecked))
     rows.append(("objective", result.objective))

@@ -9,7 +9,7 @@ import numpy as np
 import typer
 
 from repik.algorithm import SolveResult, solve
-from repik.cli._common import console, fmt_deg, kv_table, print_json
+from repik.cli._common import clearance_payload, clearance_rows, console, fmt_deg, kv_table, print_json
 from repik.cli.checks import Checks
 from repik.cli.options import Algorithm, Entry, Output, Problem, Tracking, Views, check_output_path, command
 from repik.errors import InvalidArgumentError
@@ -67,7 +67,7 @@ def result_payload(
             "max_tracking_error": tr.max_tracking_error,
             "min_manipulability": tr.min_manipulability,
             "min_singular_value": tr.min_singular_value,
-            "min_clearance_m": tr.min_clearance_m,
+            **clearance_payload(tr),
             "unchecked": tr.unchecked,
             "points": int(tr.path.shape[-2] - 1),
         }
@@ -95,8 +95,7 @@ def print_solve_table(payload: dict[str, Any], title: str) -> None:
             str(payload["iterations"]) + (f" (stop: {payload['stop_reason']})" if payload["stop_reason"] else ""),
         ),
     ]
-    if np.isfinite(payload.get("min_clearance_m", np.nan)):
-        rows.append(("min clearance [m]", f"{payload['min_clearance_m']:.4f}"))
+    rows += clearance_rows(payload)
     if payload.get("unchecked"):
         rows.append(("not checked", payload["unchecked"]))
     rows += [("augmenting function", f) for f in payload["functions"]]

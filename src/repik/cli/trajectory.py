@@ -11,7 +11,7 @@ import numpy as np
 import typer
 
 from repik.algorithm import SolveResult, solve
-from repik.cli._common import console, fmt_deg, kv_table, parse_floats, print_json
+from repik.cli._common import clearance_payload, clearance_rows, console, fmt_deg, kv_table, parse_floats, print_json
 from repik.cli.checks import Checks
 from repik.cli.options import Algorithm, Entry, Problem, Tracking, check_output_path, command, named_errors
 from repik.errors import InvalidArgumentError
@@ -118,6 +118,7 @@ def print_trajectory_table(traj: Trajectory, payload: dict[str, Any]) -> None:
         ("max task error (dense)", f"{traj.max_task_error:.3g}"),
         ("tool speed min / max", f"{traj.tool_speed_range[0]:.4g} / {traj.tool_speed_range[1]:.4g}"),
         ("samples", f"{len(traj.t)} (every {traj.cycle_time_s / len(traj.t) * 1e3:.4f} ms)"),
+        *clearance_rows(payload),
     ]
     for j, name in enumerate(traj.joint_names):
         rows.append(
@@ -191,7 +192,8 @@ def trajectory_cmd(
         ),
         OPTIONS,
     )  # fmt: skip
-    payload = {**traj.to_dict(), "solve": solve_info}
+    track = result.track if isinstance(result, SolveResult) else result
+    payload = {**traj.to_dict(), **clearance_payload(track), "solve": solve_info}
     if traj.ok and out.csv is not None:
         traj.write_csv(out.csv)
         payload["csv"] = str(out.csv)

@@ -58,7 +58,8 @@ def check_entries(constraints: Iterable[Constraint], q: ArrayLike, *, argument: 
 
 def apply_constraints(track: TrackResult, constraints: Iterable[Constraint]) -> TrackResult:
     """``track`` with each closed loop checked: the first violation becomes its status, ``reason`` and
-    ``failed_sample``; ``min_clearance_m`` and ``unchecked`` filled in for every run."""
+    ``failed_sample``; the clearances (``min_clearance_m``, the self and obstacle ones apart with their bodies)
+    and ``unchecked`` filled in for every run."""
     items = tuple(constraints)
     if not items:
         return track
@@ -79,6 +80,7 @@ def apply_constraints(track: TrackResult, constraints: Iterable[Constraint]) -> 
         failed_sample=_unwrap(failed),
         min_clearance_m=_unwrap(a["min_clearance"]),
         unchecked=v.note,
+        **v.clearances(),
     )
 
 

@@ -38,8 +38,11 @@ class Violation:
     bodies (``None``) concerned; ``amount`` is how far beyond the limit (radians or metres) at its worst for
     that joint, or the penetration depth in metres; ``min_clearance`` is the smallest distance in metres
     between the bodies the constraint watches over the whole path (NaN when it measures no distance or
-    nothing was checked). ``checked`` is False when the constraint could not look at all (a robot without
-    collision geometry); ``note`` then says why.
+    nothing was checked). The clearances apart: ``min_self_clearance`` with ``self_clearance_bodies`` (the two
+    bodies of the robot that have it) from a self-collision constraint, ``min_obstacle_clearance`` with
+    ``obstacle_clearance_bodies`` (the body and the obstacle) from an obstacle constraint (NaN and ``None`` where
+    no such constraint measured one); ``min_clearance`` is the smaller of the two. ``checked`` is False when the
+    constraint could not look at all (a robot without collision geometry); ``note`` then says why.
     """
 
     status: Any
@@ -52,6 +55,10 @@ class Violation:
     min_clearance: Any
     checked: bool = True
     note: str = ""
+    min_self_clearance: Any = float("nan")
+    self_clearance_bodies: Any = None
+    min_obstacle_clearance: Any = float("nan")
+    obstacle_clearance_bodies: Any = None
 
     @property
     def ok(self) -> Any:
@@ -73,6 +80,7 @@ class Violation:
             min_clearance=np.full(batch_shape, np.nan),
             checked=checked,
             note=note,
+            **_no_clearances(batch_shape),
         )
 
     @classmethod
@@ -88,23 +96,65 @@ class Violation:
     def arrays(self) -> dict[str, NDArray[Any]]:
         """The batched fields as arrays (object arrays for the text fields)."""
         out = {}
-        for name in ("status", "reason", "joint", "bodies"):
+        for name in ("status", "reason", "joint", "bodies", *BODY_FIELDS):
             v = getattr(self, name)
             a = np.empty(np.shape(v) if isinstance(v, np.ndarray) else (), dtype=object)
             a[...] = v if isinstance(v, np.ndarray) else _boxed(v)
             out[name] = a
         out["sample"] = np.asarray(self.sample, dtype=np.int64)
-        for name in ("s", "amount", "min_clearance"):
-            out[name] = np.asarray(getattr(self, name), dtype=np.float64)
+        shape = out["status"].shape
+        for name in ("s", "amount", "min_clearance", *CLEARANCE_FIELDS):
+            out[name] = np.broadcast_to(np.asarray(getattr(self, name), dtype=np.float64), shape)
+        for name in BODY_FIELDS:
+            if out[name].shape != shape:
+                out[name] = np.full(shape, None, dtype=object)
         return out
+
+    def clearances(self) -> dict[str, Any]:
+        """The two clearances and their bodies, as a :class:`~repik.TrackResult` names them (``_m``: metres)."""
+        a = self.arrays()
+        return {
+            "min_self_clearance_m": scalar_value(a["min_self_clearance"]),
+            "self_clearance_bodies": scalar_value(a["self_clearance_bodies"]),
+            "min_obstacle_clearance_m": scalar_value(a["min_obstacle_clearance"]),
+            "obstacle_clearance_bodies": scalar_value(a["obstacle_clearance_bodies"]),
+        }
 
     def __getitem__(self, index: Any) -> Violation:
         a = self.arrays()
         if a["status"].ndim == 0:
             raise IndexError("not a batch")
-        vals = {k: v[index] for k, v in a.items()}
+        vals = {k: _boxed(v[index]) if v.dtype == object and v[index].__class__ is not np.ndarray else v[index]
+                for k, v in a.items()}  # fmt: skip
         shape = np.shape(vals["status"])
         return Violation.from_arrays(shape, checked=self.checked, note=self.note, **vals)
+
+
+#: the clearances of a :class:`Violation` apart, and the fields naming their bodies
+CLEARANCE_FIELDS = ("min_self_clearance", "min_obstacle_clearance")
+BODY_FIELDS = ("self_clearance_bodies", "obstacle_clearance_bodies")
+
+#: which clearance a constraint's own ``min_clearance`` is, by its status
+CLEARANCE_OF = {"self_collision": "self", "collision": "obstacle"}
+
+
+def _no_clearances(batch_shape: tuple[int, ...]) -> dict[str, Any]:
+    out: dict[str, Any] = {k: np.full(batch_shape, np.nan) for k in CLEARANCE_FIELDS}
+    out.update({k: np.full(batch_shape, None, dtype=object) for k in BODY_FIELDS})
+    return out
+
+
+def clearance_fields(status: str, clearance: Any, bodies: Any, batch_shape: tuple[int, ...]) -> dict[str, Any]:
+    """The clearance fields of a :class:`Violation` of a constraint of ``status`` whose smallest distance is
+    ``clearance`` between ``bodies``: self or obstacle (:data:`CLEARANCE_OF`), the other one NaN."""
+    out = _no_clearances(batch_shape)
+    kind = CLEARANCE_OF.get(status)
+    if kind is not None:
+        out[f"min_{kind}_clearance"] = np.asarray(clearance, dtype=np.float64).reshape(batch_shape)
+        b = np.empty(batch_shape, dtype=object)
+        b[...] = np.asarray(bodies, dtype=object).reshape(batch_shape) if np.ndim(bodies) else _boxed(bodies)
+        out[f"{kind}_clearance_bodies"] = b
+    return out
 
 
 def _boxed(v: Any) -> Any:
@@ -175,5 +225,10 @@ def check_all(constraints: Iterable[Constraint] | Constraint | None, path: Array
             out[k] = np.where(take, a[k], out[k])
         first = np.minimum(first, cand)
         out["min_clearance"] = np.fmin(out["min_clearance"], a["min_clearance"])
+        for k, names in zip(CLEARANCE_FIELDS, BODY_FIELDS, strict=True):
+            closer = a[k] < out[k]
+            closer |= np.isnan(out[k]) & ~np.isnan(a[k])
+            out[k] = np.where(closer, a[k], out[k])
+            out[names] = np.where(closer, a[names], out[names])
     notes = "; ".join(r.note for r in results if r.note)
     return Violation.from_arrays(batch, checked=all(r.checked for r in results), note=notes, **out)

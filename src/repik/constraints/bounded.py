@@ -69,7 +69,8 @@ STRIDES = (16, 4, 1)
 
 
 def first_contact(dist: FloatArray, names: list[tuple[str, str]], status: str, what: str) -> tuple[NDArray[Any], ...]:
-    """From distances ``(B, S, P)`` (NaN cells skipped): the first sample where a pair touches (``<= 0``)."""
+    """From distances ``(B, S, P)`` (NaN cells skipped): the first sample where a pair touches (``<= 0``); status,
+    reason, sample, s, bodies, depth, the smallest distance and the pair that has it (``None``: none)."""
     B, S, P = dist.shape
     st = np.full(B, "ok", dtype=object)
     reason = np.full(B, "", dtype=object)
@@ -80,13 +81,16 @@ def first_contact(dist: FloatArray, names: list[tuple[str, str]], status: str, w
     with np.errstate(invalid="ignore"):
         clearance = np.min(np.where(np.isnan(dist), np.inf, dist), axis=(1, 2)) if P else np.full(B, np.inf)
     clearance = np.where(np.isinf(clearance), np.nan, clearance)
+    closest = np.full(B, None, dtype=object)
+    for b in np.flatnonzero(np.isfinite(clearance)):
+        closest[b] = names[int(np.nanargmin(np.nanmin(dist[b], axis=0)))]
     hit = np.nan_to_num(dist, nan=1.0) <= 0.0
     for b in np.flatnonzero(hit.any(axis=(1, 2))):
         k = int(np.argmax(hit[b].any(axis=-1)))
         j = int(np.argmin(np.where(hit[b, k], dist[b, k], np.inf)))
         depth = float(-np.nanmin(dist[b, :, j]))
         st[b], reason[b], sample[b], s[b], bodies[b], amount[b] = _contact(k, S, names[j], depth, status, what)
-    return st, reason, sample, s, bodies, amount, clearance
+    return st, reason, sample, s, bodies, amount, clearance, closest
 
 
 def _contact(k: int, S: int, pair: tuple[str, str], depth: float, status: str, what: str) -> tuple[Any, ...]:
@@ -446,7 +450,8 @@ def bounded_contact(
     what: str,
     separation: tuple[Any, ...] | None = None,
 ) -> tuple[Any, ...]:
-    """The result of :func:`first_contact` for one path (status, reason, sample, s, bodies, depth, clearance)
+    """The result of :func:`first_contact` for one path (status, reason, sample, s, bodies, depth, clearance, the
+    pair of the clearance)
     from the volume bounds ``volume`` (a :class:`VolumeBounds`, ``inf`` for samples that do
     not exist, at least one sample that does), the motion bounds ``motion(pairs)`` ``(S - 1, len(pairs))`` of
     the pairs asked for and the exact distances on demand (module docstring). ``separation``: the bodies as
@@ -454,7 +459,7 @@ def bounded_contact(
     radii, pair_bodies)`` as :func:`_separation` takes them; ``None``: no separation bounds."""
     lb = volume.lb
     S, P = lb.shape
-    ok = ("ok", "", -1, float("nan"), None, float("nan"), float("nan"))
+    ok = ("ok", "", -1, float("nan"), None, float("nan"), float("nan"), None)
     if P == 0:
         return ok
     values = exact.values
@@ -486,7 +491,7 @@ def bounded_contact(
     if closer.size:
         best = _least(search, closer, best, exact)
     if best > 0.0:
-        return (*ok[:6], best)
+        return (*ok[:6], best, _closest(values, names))
     while True:  # the first contact: the samples in order, each one's cells that may touch computed
         k, touch, js = compiled_call(_first_touch, *search[:5], touching, *sep)
         if touch:
@@ -498,4 +503,11 @@ def bounded_contact(
     depth = float(np.nanmin(values[:, j]))
     if depth > best:  # another pair holds the smallest distance: this one's smallest, searched for
         depth = _least(search, np.array([j]), depth, exact)
-    return (*_contact(k, S, names[j], -depth, status, what), best)
+    return (*_contact(k, S, names[j], -depth, status, what), best, _closest(values, names))
+
+
+def _closest(values: FloatArray, names: list[tuple[str, str]]) -> tuple[str, str]:
+    """The pair of the smallest known distance (the check's clearance is always one it computed)."""
+    with np.errstate(invalid="ignore"):
+        least = np.nanmin(np.where(np.isnan(values), np.inf, values), axis=0)
+    return names[int(np.argmin(least))]

@@ -16,7 +16,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from repik.constraints.base import Violation, as_paths
+from repik.constraints.base import Violation, as_paths, clearance_fields
 from repik.constraints.bounded import ExactDistances, VolumeBounds, bounded_contact, first_contact
 from repik.constraints.obstacles import Circle, Obstacle
 from repik.constraints.planar import circle_distances, segment_distances
@@ -51,7 +51,7 @@ def _is_planar(robot: Any) -> bool:
 def _stack(parts: list[tuple[Any, ...]]) -> tuple[NDArray[Any], ...]:
     B = len(parts)
     cols = []
-    for i, dtype in enumerate((object, object, np.int64, float, object, float, float)):
+    for i, dtype in enumerate((object, object, np.int64, float, object, float, float, object)):
         a = np.empty(B, dtype=dtype)
         for b in range(B):
             a[b] = parts[b][i]
@@ -82,7 +82,7 @@ def _coal_check(
     for b in range(p.shape[0]):
         finite = np.all(np.isfinite(p[b]), axis=-1)
         if not finite.any():
-            parts.append(("ok", "", -1, float("nan"), None, float("nan"), float("nan")))
+            parts.append(("ok", "", -1, float("nan"), None, float("nan"), float("nan"), None))
             continue
         sweep = geometry.sweep(p[b] if finite.all() else np.where(finite[:, None], p[b], 0.0))
         volume = VolumeBounds(sweep, ia, ib, frames, finite)
@@ -134,10 +134,13 @@ def _capsule_check(geometry: Any, p: FloatArray, pairs: tuple[Any, ...], names: 
     return first_contact(np.stack(out), names, status, what)
 
 
-def _violation(batch: tuple[int, ...], B: int, parts: tuple[NDArray[Any], ...]) -> Violation:
-    st, reason, sample, s, bodies, amount, clearance = parts
+def _violation(batch: tuple[int, ...], B: int, parts: tuple[NDArray[Any], ...], status: str) -> Violation:
+    """A constraint's violation from the columns of :func:`first_contact`; its clearance is the self or the
+    obstacle one by ``status``."""
+    st, reason, sample, s, bodies, amount, clearance, closest = parts
     return Violation.from_arrays(
         batch,
+        **clearance_fields(status, clearance, closest, (B,)),
         status=st,
         reason=reason,
         sample=sample,
@@ -196,22 +199,22 @@ class SelfCollision:
         if self.mode == "capsules":
             return _violation(batch, B, _capsule_check(
                 self.geometry, p, self._pairs, self.pairs, self.status, "self-collision"
-            ))  # fmt: skip
+            ), self.status)  # fmt: skip
         if self.mode == "coal":
             if "bodies" not in self._workspace:
                 self._workspace["bodies"] = _support_bodies(self.geometry, np.stack([self._ia, self._ib], axis=1))
             return _violation(batch, B, _coal_check(
                 self.geometry, p, self._pairs, self._gm, self.pairs, self.status, "self-collision",
                 self._workspace, self._workspace["bodies"],
-            ))  # fmt: skip
+            ), self.status)  # fmt: skip
         finite = np.all(np.isfinite(p), axis=-1)
         pts = self.robot.joint_positions(np.where(finite[..., None], p, 0.0))
         dist, pairs = segment_distances(pts)
         dist = np.where(finite[..., None], dist - self.clearance, np.nan)
         names = [(f"link {i + 1}", f"link {j + 1}") for i, j in pairs]
         parts = list(first_contact(dist, names, self.status, "self-collision"))
-        parts[-1] = parts[-1] + self.clearance  # report the distance itself
-        return _violation(batch, B, tuple(parts))
+        parts[-2] = parts[-2] + self.clearance  # report the distance itself
+        return _violation(batch, B, tuple(parts), self.status)
 
 
 class Obstacles:
@@ -313,19 +316,19 @@ class Obstacles:
                     self.geometry, p, self._bound_pairs(), self._gm, self.pairs, self.status, "collision",
                     self._workspace, self._workspace["bodies"],
                 )  # fmt: skip
-            st, reason, sample, s, bodies, amount, _ = self._static
+            st, reason, sample, s, bodies, amount, *_ = self._static
             if st[0] != "ok":  # a body fixed to the base in an obstacle: every existing loop collides at s = 0
                 exists = np.all(np.isfinite(p[:, 0]), axis=-1)
                 for arr, val in zip(parts[:6], (st, reason, sample, s, bodies, amount), strict=True):
                     arr[exists] = val[0]
-            return _violation(batch, B, parts)
+            return _violation(batch, B, parts, self.status)
         finite = np.all(np.isfinite(p), axis=-1)
         pts = self.robot.joint_positions(np.where(finite[..., None], p, 0.0))
         d = circle_distances(pts, self._centers, self._radii)  # (B, S, n, C)
         d = np.where(finite[..., None, None], d, np.nan).reshape(B, S, -1)
         circles = [o.name for o in self.obstacles]
         names = [(f"link {i + 1}", c) for i in range(n) for c in circles]
-        return _violation(batch, B, first_contact(d, names, self.status, "collision"))
+        return _violation(batch, B, first_contact(d, names, self.status, "collision"), self.status)
 
 
 def _no_geometry(robot: Any) -> str:

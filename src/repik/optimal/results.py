@@ -54,7 +54,8 @@ class OptimalResult:
     winning start, ``starts`` those of all starts; ``time`` the wall time of the whole call in seconds.
     Joint limits are bounds of the transcription (a logarithmic barrier in the objective, and no step may
     leave them): ``within_joint_limits`` says whether the loop respects them (None when there are none).
-    ``min_clearance_m`` and ``unchecked`` as on a :class:`~repik.TrackResult` (collision constraints are
+    The clearances (``min_clearance_m``; the self and obstacle ones apart, with their bodies) and ``unchecked``
+    as on a :class:`~repik.TrackResult` (collision constraints are
     checked on the returned loop: status ``self_collision`` or ``collision`` when it breaks one).
     """
 
@@ -79,6 +80,10 @@ class OptimalResult:
     starts: tuple[StartRecord, ...] = field(default=())
     min_clearance_m: float = float("nan")
     unchecked: str = ""
+    min_self_clearance_m: float = float("nan")
+    self_clearance_bodies: tuple[str, str] | None = None
+    min_obstacle_clearance_m: float = float("nan")
+    obstacle_clearance_bodies: tuple[str, str] | None = None
 
     @property
     def ok(self) -> bool:

@@ -226,4 +226,5 @@ def _result(
         starts=tuple(records),
         min_clearance_m=float(v.min_clearance),
         unchecked=v.note,
+        **v.clearances(),
     )

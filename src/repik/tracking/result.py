@@ -36,9 +36,11 @@ class TrackResult:
     (``no_convergence``, ``singular_jacobian``, ``singular_augmented_jacobian``, ``joint_jump``) and
     ``reason`` says where and why; an augmented loop that ends on another branch (``not_closed``) is a failure
     too, and so is a closed loop that breaks a constraint (``joint_limit``, ``self_collision``, ``collision``:
-    it keeps its path and length, ``failed_sample`` is where it first breaks it). ``min_clearance_m`` is the
-    smallest distance in metres between the bodies the collision constraints watch along the loop (NaN when
-    none measured one); ``unchecked`` says what a constraint could not check. Lengths and closures are in
+    it keeps its path and length, ``failed_sample`` is where it first breaks it). The clearances in metres
+    along the loop, apart: ``min_self_clearance_m`` between two bodies of the robot (``self_clearance_bodies``),
+    ``min_obstacle_clearance_m`` between a body and an obstacle (``obstacle_clearance_bodies``: the body, the
+    obstacle), NaN where no constraint measured one; ``min_clearance_m`` is the smaller of the two.
+    ``unchecked`` says what a constraint could not check. Lengths and closures are in
     radians; the ``*_deg`` properties convert.
     """
 
@@ -58,6 +60,14 @@ class TrackResult:
     min_clearance_m: Scalar = float("nan")
     #: what a constraint could not check (e.g. a URDF without collision geometry); "" when all were checked
     unchecked: str = ""
+    #: smallest distance (m) between two bodies of the robot along the loop (NaN: self-collision not measured)
+    min_self_clearance_m: Scalar = float("nan")
+    #: the two bodies of :attr:`min_self_clearance_m` (None: not measured)
+    self_clearance_bodies: Any = None
+    #: smallest distance (m) between a body the chain moves and an obstacle (NaN: no obstacle measured)
+    min_obstacle_clearance_m: Scalar = float("nan")
+    #: the body and the obstacle of :attr:`min_obstacle_clearance_m` (None: not measured)
+    obstacle_clearance_bodies: Any = None
 
     @property
     def ok(self) -> bool | NDArray[np.bool_]:
@@ -129,9 +139,16 @@ class TrackResult:
         vals = {}
         for f in fields(self):
             v = getattr(self, f.name)
-            shared = f.name in ("s", "unchecked") or (f.name == "min_clearance_m" and np.ndim(v) == 0)
+            shared = f.name in ("s", "unchecked") or (f.name in _CLEARANCES and not isinstance(v, np.ndarray))
             vals[f.name] = v if shared else unwrap_scalar(np.asarray(v)[index])
         return TrackResult(**vals)
+
+
+#: the clearance fields, unset (one NaN or None for a whole batch) until the constraints are applied
+_CLEARANCES = (
+    "min_clearance_m", "min_self_clearance_m", "self_clearance_bodies", "min_obstacle_clearance_m",
+    "obstacle_clearance_bodies",
+)  # fmt: skip
 
 
 def unwrap_scalar(v: Any) -> Any:
