@@ -1,5 +1,6 @@
 """The constraint options of the commands that track (``solve``, ``search``, ``optimal``, ``compare``, ``trajectory``):
-``--obstacles FILE.toml``, ``--package-dir DIR`` (where a URDF's meshes are), ``--srdf FILE`` (disabled pairs).
+``--obstacles FILE.toml``, ``--package-dir DIR`` (where a URDF's meshes are), ``--srdf FILE`` (disabled pairs),
+``--floor Z`` / ``--no-floor`` (the mounting surface, a half-space that the base and the links fixed to it ignore).
 
 For a URDF arm the collision geometry of the URDF is always loaded (self-collision is checked when it has
 any; a planar chain without any keeps the segment test of its links; otherwise the output says that
@@ -10,6 +11,7 @@ meshes are not at hand runs; without it, a mesh that is not found is one line na
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Annotated, Any
@@ -56,21 +58,49 @@ class Checks:
             help="URDF bodies as hulls (convex hulls of the meshes), meshes, or capsules (bounding, fastest).",
         ),
     ] = "hulls"
+    floor: Annotated[
+        float | None,
+        typer.Option(
+            "--floor",
+            help="The robot stands on the plane z = Z of its base frame (m): the moving links keep above it.",
+        ),
+    ] = None
+    no_floor: Annotated[
+        bool, typer.Option("--no-floor", help="No mounting surface (robots loaded by name stand on z = 0).")
+    ] = False
 
     @property
     def self_collision(self) -> bool:
         return not self.no_collision
 
-    def build(self, robot: Any) -> list[Any]:
-        """The constraint objects (joint limits are added by the library); errors name the option."""
+    def obstacles_of(self, robot: Any, *, floor_default: bool = False) -> tuple[Any, ...]:
+        """The obstacles of ``--obstacles`` and the mounting surface: ``--floor Z``, or ``z = 0`` where
+        ``floor_default`` (a robot loaded by name) unless ``--no-floor``."""
+        from repik.constraints import HalfSpace
+
+        if self.floor is not None:
+            if self.no_floor:
+                raise InvalidArgumentError("--no-floor", "give either --floor Z or --no-floor, not both")
+            if not math.isfinite(self.floor):
+                raise InvalidArgumentError("--floor", f"must be a finite height in metres, got {self.floor}")
+            if not hasattr(robot, "pinocchio_joint_ids"):
+                raise InvalidArgumentError("--floor", "applies to --urdf robots (a planar arm moves in its plane)")
+        obstacles = load_obstacles(self.obstacles) if self.obstacles is not None else ()
+        z = self.floor if self.floor is not None else (0.0 if floor_default and not self.no_floor else None)
+        return obstacles if z is None else (*obstacles, HalfSpace.floor(z))
+
+    def build(self, robot: Any, *, floor_default: bool = False) -> list[Any]:
+        """The constraint objects (joint limits are added by the library); errors name the option.
+        ``floor_default``: the robot stands on ``z = 0`` unless ``--no-floor`` (robots loaded by name)."""
         from repik.robots.geometry import MissingGeometryError
 
         try:
-            return self._build(robot, self_collision=self.self_collision)
+            return self._build(robot, self.obstacles_of(robot, floor_default=floor_default))
         except MissingGeometryError as exc:
             raise InvalidArgumentError(self._missing_option, self._missing(exc)) from None
         except InvalidArgumentError as exc:
-            raise InvalidArgumentError(_OPTIONS.get(exc.argument, "--obstacles"), exc.message) from None
+            option = exc.argument if exc.argument.startswith("--") else _OPTIONS.get(exc.argument, "--obstacles")
+            raise InvalidArgumentError(option, exc.message) from None
 
     @property
     def _missing_option(self) -> str:
@@ -85,12 +115,12 @@ class Checks:
             "--no-collision-check"
         )
 
-    def _build(self, robot: Any, *, self_collision: bool) -> list[Any]:
+    def _build(self, robot: Any, obstacles: tuple[Any, ...]) -> list[Any]:
         from repik.robots.geometry import SHAPES
 
+        self_collision = self.self_collision
         if self.collision_shapes not in SHAPES:
             raise InvalidArgumentError("shapes", f"expected one of {', '.join(SHAPES)}, got {self.collision_shapes!r}")
-        obstacles = load_obstacles(self.obstacles) if self.obstacles is not None else ()
         urdf = hasattr(robot, "pinocchio_joint_ids")
         if not urdf:
             if self.package_dir or self.srdf is not None or self.collision_shapes != "hulls":
@@ -122,4 +152,6 @@ class Checks:
             "srdf": None if self.srdf is None else str(self.srdf),
             "self_collision": self.self_collision,
             "collision_shapes": self.collision_shapes,
+            "floor_z": self.floor,
+            "no_floor": self.no_floor,
         }

@@ -5,13 +5,23 @@ optimum and the studies."""
 from repik.constraints.base import Constraint, Violation, check_all
 from repik.constraints.collision import Obstacles, SelfCollision
 from repik.constraints.limits import JointLimits
-from repik.constraints.obstacles import Box, Capsule, Circle, Obstacle, Sphere, load_obstacles, parse_obstacles
+from repik.constraints.obstacles import (
+    Box,
+    Capsule,
+    Circle,
+    HalfSpace,
+    Obstacle,
+    Sphere,
+    load_obstacles,
+    parse_obstacles,
+)
 
 __all__ = [
     "Box",
     "Capsule",
     "Circle",
     "Constraint",
+    "HalfSpace",
     "JointLimits",
     "Obstacle",
     "Obstacles",

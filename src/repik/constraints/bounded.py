@@ -307,6 +307,8 @@ def _separation(k, j, kn, normals, fixed, at, R, p, bj, pts, off, rad, pb):  # t
     if not norm > 0.5:  # no direction (NaN), or none coal could give (bodies touching at a point)
         return -np.inf
     b1, b2 = pb[j, 0], pb[j, 1]
+    if off[b1 + 1] == off[b1] or off[b2 + 1] == off[b2]:  # an unbounded body (a half-space): no support set
+        return -np.inf
     # the fixed body F and the other one O, the direction pointing away from F (sep = O's low - F's high)
     sign = 1.0 / norm
     F, O = b1, b2

@@ -240,7 +240,9 @@ class Obstacles:
         obstacles = tuple(obstacles)
         for ob in obstacles:
             if not hasattr(ob, "kind"):
-                raise InvalidArgumentError("obstacles", f"expected Sphere, Box, Capsule or Circle, got {ob!r}")
+                raise InvalidArgumentError(
+                    "obstacles", f"expected Sphere, Box, Capsule, HalfSpace or Circle, got {ob!r}"
+                )
         self.robot = robot
         self.obstacles = obstacles
         circles = [o for o in obstacles if isinstance(o, Circle)]

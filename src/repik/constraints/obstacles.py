@@ -1,5 +1,5 @@
-"""Obstacles in the robot's base frame (metres): spheres, boxes and capsules for spatial arms, circles for
-planar ones; from Python or from a TOML file::
+"""Obstacles in the robot's base frame (metres): spheres, boxes, capsules and half-spaces (a floor, a wall) for
+spatial arms, circles for planar ones; from Python or from a TOML file::
 
     [[sphere]]
     center = [0.5, 0.0, 0.3]
@@ -11,11 +11,18 @@ planar ones; from Python or from a TOML file::
     a = [0.3, 0.3, 0.0]
     b = [0.3, 0.3, 0.6]
     radius = 0.04
+    [[halfspace]]                # the solid below the plane normal . x = offset (normal: unit, outward)
+    normal = [0.0, 0.0, 1.0]
+    offset = -0.02
     [[circle]]                   # planar arms
     center = [1.0, 0.5]
     radius = 0.2
 
 Each entry may carry a ``name`` (default ``sphere 1``, ``box 1``...). Unknown keys are an error naming them.
+
+A half-space is unbounded: the bodies fixed to the robot's base (its base link, standing on its mounting
+surface, and the links rigidly joined to it) ignore it; the bodies the chain moves must keep out of it.
+:meth:`HalfSpace.floor` is the mounting surface, the plane ``z = Z`` of the base frame.
 """
 
 from __future__ import annotations
@@ -32,7 +39,7 @@ from scipy.spatial.transform import Rotation
 
 from repik.errors import InvalidArgumentError
 
-__all__ = ["Box", "Capsule", "Circle", "Obstacle", "Sphere", "load_obstacles", "parse_obstacles"]
+__all__ = ["Box", "Capsule", "Circle", "HalfSpace", "Obstacle", "Sphere", "load_obstacles", "parse_obstacles"]
 
 FloatArray = NDArray[np.float64]
 
@@ -138,13 +145,43 @@ class Circle:
         object.__setattr__(self, "radius", _positive(self.radius, f"{self.name}: radius", "obstacles"))
 
 
-Obstacle = Sphere | Box | Capsule | Circle
+@dataclass(frozen=True)
+class HalfSpace:
+    """The solid ``normal . x <= offset`` (base frame, metres): everything on the far side of a plane whose
+    ``normal`` (normalised here) points out of the solid, into the free space. Bodies fixed to the robot's base
+    ignore it (module docstring)."""
+
+    normal: tuple[float, float, float]
+    offset: float = 0.0
+    name: str = "halfspace"
+    kind: str = field(default="halfspace", init=False, repr=False)
+
+    def __post_init__(self) -> None:
+        n = np.asarray(_vec(self.normal, 3, f"{self.name}: normal", "obstacles"))
+        norm = float(np.linalg.norm(n))
+        if not norm > 1e-9:
+            raise InvalidArgumentError("obstacles", f"{self.name}: normal must not be zero, got {self.normal!r}")
+        object.__setattr__(self, "normal", tuple(float(x) for x in n / norm))
+        if isinstance(self.offset, bool) or not isinstance(self.offset, (int, float, np.floating, np.integer)):
+            raise InvalidArgumentError("obstacles", f"{self.name}: offset: expected a number, got {self.offset!r}")
+        if not np.isfinite(self.offset):
+            raise InvalidArgumentError("obstacles", f"{self.name}: offset must be finite, got {self.offset!r}")
+        object.__setattr__(self, "offset", float(self.offset) / norm)
+
+    @classmethod
+    def floor(cls, z: float = 0.0, name: str = "floor") -> HalfSpace:
+        """The mounting surface: everything below the plane ``z`` of the base frame."""
+        return cls((0.0, 0.0, 1.0), z, name=name)
+
+
+Obstacle = Sphere | Box | Capsule | HalfSpace | Circle
 
 _KINDS: dict[str, tuple[type, tuple[str, ...], tuple[str, ...]]] = {
     # kind: (class, required keys, optional keys)
     "sphere": (Sphere, ("center", "radius"), ("name",)),
     "box": (Box, ("center", "size"), ("rpy_deg", "name")),
     "capsule": (Capsule, ("a", "b", "radius"), ("name",)),
+    "halfspace": (HalfSpace, ("normal",), ("offset", "name")),
     "circle": (Circle, ("center", "radius"), ("name",)),
 }
 
@@ -152,7 +189,9 @@ _KINDS: dict[str, tuple[type, tuple[str, ...], tuple[str, ...]]] = {
 def parse_obstacles(data: Any, *, where: str = "the obstacles", argument: str = "obstacles") -> tuple[Obstacle, ...]:
     """Obstacles from the parsed TOML mapping ``{"sphere": [{...}, ...], "box": [...], ...}``."""
     if not isinstance(data, dict):
-        raise InvalidArgumentError(argument, f"{where}: expected tables [[sphere]], [[box]], [[capsule]], [[circle]]")
+        raise InvalidArgumentError(
+            argument, f"{where}: expected tables [[sphere]], [[box]], [[capsule]], [[halfspace]], [[circle]]"
+        )
     out: list[Obstacle] = []
     for kind, entries in data.items():
         if kind not in _KINDS:

@@ -262,7 +262,8 @@ class CollisionGeometry:
     def with_obstacles(self, obstacles: Sequence[Any], *, moving: bool = True) -> tuple[Any, list[str]]:
         """A copy of the geometry model with ``obstacles`` (base frame) fixed to the world, paired with every
         robot body the chain moves (``moving=False``: with every body fixed to the base instead, whose
-        distances do not change along a loop); returns the model and the obstacles' names."""
+        distances do not change along a loop; those ignore half-spaces, the surface the robot stands on);
+        returns the model and the obstacles' names."""
         import coal
         import pinocchio as pin
 
@@ -277,6 +278,8 @@ class CollisionGeometry:
             elif ob.kind == "capsule":
                 shape, R = coal.Capsule(ob.radius, ob.length), ob.rotation
                 t = 0.5 * (np.asarray(ob.a) + np.asarray(ob.b))
+            elif ob.kind == "halfspace":
+                shape, R, t = coal.Halfspace(np.asarray(ob.normal), ob.offset), np.eye(3), np.zeros(3)
             else:
                 raise InvalidArgumentError("obstacles", f"{ob.name}: a {ob.kind} belongs to a planar arm")
             placement = self._world_base * pin.SE3(R, t)
@@ -286,7 +289,8 @@ class CollisionGeometry:
             if self.moving[g] != moving:
                 continue
             for o in range(first, gm.ngeoms):
-                gm.addCollisionPair(pin.CollisionPair(g, o))
+                if moving or obstacles[o - first].kind != "halfspace":
+                    gm.addCollisionPair(pin.CollisionPair(g, o))
         return gm, names
 
     def self_model(self) -> Any:

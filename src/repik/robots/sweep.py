@@ -278,10 +278,11 @@ def _volumes(A, B, rc, ia, ib, exact_below, obstacles, need, out, shift):  # typ
     ``ib[k]``: module docstring) at sample ``s`` less ``shift``, the larger of that and what ``out`` holds.
     Capsules of world ends ``A``, ``B`` ``(S, G, 3)`` and radii ``rc``; ``obstacles`` as :func:`obstacle_frames`
     gives them: obstacle ``o`` of ``kind[o]`` (0 sphere: centre ``u[o]``; 1 box: half extents ``u[o]``; 2
-    capsule: segment ``u[o]``–``v[o]``) of radius ``radius[o]``, in whose frame a world point ``x`` is at
-    ``M[o] x + m0[o]``; against a box, a cheaper bound (the distance from the capsule's middle, less its half
-    length) where that is above ``exact_below``. (Serial and scalar, every cell's code in the loop: a check asks
-    for a few thousand cells, fewer than it takes to pay for waking threads or passing arrays to a helper.)"""
+    capsule: segment ``u[o]``-``v[o]``; 3 half-space ``u[o] . y <= v[o, 0]``, exact) of radius ``radius[o]``,
+    in whose frame a world point ``x`` is at ``M[o] x + m0[o]``; against a box, a cheaper bound (the distance
+    from the capsule's middle, less its half length) where that is above ``exact_below``. (Serial and scalar,
+    every cell's code in the loop: a check asks for a few thousand cells, fewer than it takes to pay for waking
+    threads or passing arrays to a helper.)"""
     S, P = need.shape
     kind, M, m0, u, v, radius = obstacles
     a, b, h = np.empty(3), np.empty(3), np.empty(3)
@@ -303,7 +304,11 @@ def _volumes(A, B, rc, ia, ib, exact_below, obstacles, need, out, shift):  # typ
             for i in range(3):
                 a[i] = m0[o, i] + M[o, i, 0] * A[s, g, 0] + M[o, i, 1] * A[s, g, 1] + M[o, i, 2] * A[s, g, 2]
                 b[i] = m0[o, i] + M[o, i, 0] * B[s, g, 0] + M[o, i, 1] * B[s, g, 1] + M[o, i, 2] * B[s, g, 2]
-            if kind[o] == 1:
+            if kind[o] == 3:  # the capsule's lower end point over the plane, less its radius
+                d = min(
+                    u[o, 0] * a[0] + u[o, 1] * a[1] + u[o, 2] * a[2], u[o, 0] * b[0] + u[o, 1] * b[1] + u[o, 2] * b[2]
+                ) - v[o, 0]
+            elif kind[o] == 1:
                 sq = half = 0.0
                 for i in range(3):
                     x = abs(0.5 * (a[i] + b[i])) - u[o, i]
@@ -376,6 +381,8 @@ def obstacle_frames(obstacles: Any, world: tuple[FloatArray, FloatArray]) -> tup
         elif ob.kind == "box":
             RO, cO = np.asarray(ob.rotation, dtype=np.float64), np.asarray(ob.center, dtype=np.float64)
             kind[o], u[o] = 1, 0.5 * np.asarray(ob.size, dtype=np.float64)
+        elif ob.kind == "halfspace":
+            kind[o], u[o], v[o, 0] = 3, ob.normal, ob.offset
         else:  # capsule
             kind[o], u[o], v[o], radius[o] = 2, ob.a, ob.b, ob.radius
         M[o] = RO.T @ Rw.T  # world -> base: Rw^T (x - tw); base -> obstacle: RO^T (y - cO)
@@ -386,7 +393,7 @@ def obstacle_frames(obstacles: Any, world: tuple[FloatArray, FloatArray]) -> tup
 def obstacle_supports(obstacles: Any, world: tuple[FloatArray, FloatArray]) -> tuple[FloatArray, list[int], FloatArray]:
     """The sphere, box and capsule ``obstacles`` (base frame, placed in the world at ``world = (R, t)``) as
     support sets in the world: points ``(V, 3)``, the number of points of each, radii (a sphere's centre, a box's
-    corners, a capsule's axis)."""
+    corners, a capsule's axis; a half-space, unbounded, has none: no separation bound)."""
     Rw, tw = (np.asarray(x, dtype=np.float64) for x in world)
     pts, counts, radii = [], [], []
     for ob in obstacles:
@@ -395,6 +402,8 @@ def obstacle_supports(obstacles: Any, world: tuple[FloatArray, FloatArray]) -> t
         elif ob.kind == "box":
             corners = box_corners(0.5 * np.asarray(ob.size, dtype=np.float64))
             v, r = corners @ np.asarray(ob.rotation, dtype=np.float64).T + np.asarray(ob.center), 0.0
+        elif ob.kind == "halfspace":
+            v, r = np.empty((0, 3)), 0.0
         else:  # capsule
             v, r = np.array([ob.a, ob.b], dtype=np.float64), ob.radius
         pts.append(v @ Rw.T + tw)

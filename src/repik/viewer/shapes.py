@@ -81,6 +81,8 @@ def obstacle_parts(obstacles: Sequence[Any] | None, *, opacity: float = 0.55) ->
     parts: list[Part] = []
     for i, ob in enumerate(obstacles):
         where = f"obstacle {i}"
+        if _get(ob, "kind") == "halfspace":  # unbounded (the floor): the scene's ground shows it
+            continue
         kind = _kind(ob, where)
         color = tuple(_get(ob, "color") or OBSTACLE_COLOR)
         if kind == "sphere":
