@@ -65,6 +65,12 @@ class Checks:
             help="The robot stands on the plane z = Z of its base frame (m): the moving links keep above it.",
         ),
     ] = None
+    clearance_margin: Annotated[
+        float,
+        typer.Option(
+            "--clearance-margin", help="Bodies closer than M metres count as colliding (self and obstacles)."
+        ),
+    ] = 0.0
     no_floor: Annotated[
         bool, typer.Option("--no-floor", help="No mounting surface (robots loaded by name stand on z = 0).")
     ] = False
@@ -119,6 +125,9 @@ class Checks:
         from repik.robots.geometry import SHAPES
 
         self_collision = self.self_collision
+        margin = self.clearance_margin
+        if not (math.isfinite(margin) and margin >= 0.0):
+            raise InvalidArgumentError("--clearance-margin", f"must be a non-negative distance in metres, got {margin}")
         if self.collision_shapes not in SHAPES:
             raise InvalidArgumentError("shapes", f"expected one of {', '.join(SHAPES)}, got {self.collision_shapes!r}")
         urdf = hasattr(robot, "pinocchio_joint_ids")
@@ -126,8 +135,8 @@ class Checks:
             if self.package_dir or self.srdf is not None or self.collision_shapes != "hulls":
                 given = "srdf" if self.srdf is not None else ("package_dir" if self.package_dir else "shapes")
                 raise InvalidArgumentError(given, "applies to --urdf robots")
-            out = [SelfCollision(robot)] if self_collision else []
-            return out + ([Obstacles(robot, obstacles)] if obstacles else [])
+            out = [SelfCollision(robot, margin=margin)] if self_collision else []
+            return out + ([Obstacles(robot, obstacles, margin=margin)] if obstacles else [])
         from repik.robots.geometry import CollisionGeometry
 
         if not self_collision and not obstacles:  # nothing needs the geometry: a URDF without its meshes runs
@@ -140,9 +149,9 @@ class Checks:
         geometry = CollisionGeometry(
             robot, package_dirs=self.package_dir or (), srdf=self.srdf, shapes=self.collision_shapes
         )
-        out: list[Any] = [SelfCollision(robot, geometry=geometry)] if self_collision else []
+        out: list[Any] = [SelfCollision(robot, geometry=geometry, margin=margin)] if self_collision else []
         if obstacles:
-            out.append(Obstacles(robot, obstacles, geometry=geometry))
+            out.append(Obstacles(robot, obstacles, geometry=geometry, margin=margin))
         return out
 
     def inputs(self) -> dict[str, Any]:
@@ -153,5 +162,6 @@ class Checks:
             "self_collision": self.self_collision,
             "collision_shapes": self.collision_shapes,
             "floor_z": self.floor,
+            "clearance_margin_m": self.clearance_margin,
             "no_floor": self.no_floor,
         }

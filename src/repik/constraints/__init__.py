@@ -5,6 +5,7 @@ optimum and the studies."""
 from repik.constraints.base import Constraint, Violation, check_all
 from repik.constraints.collision import Obstacles, SelfCollision
 from repik.constraints.limits import JointLimits
+from repik.constraints.motion import check_segment
 from repik.constraints.obstacles import (
     Box,
     Capsule,
@@ -29,6 +30,7 @@ __all__ = [
     "Sphere",
     "Violation",
     "check_all",
+    "check_segment",
     "load_obstacles",
     "parse_obstacles",
 ]

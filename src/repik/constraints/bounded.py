@@ -68,9 +68,12 @@ SEPARATION_ROUNDING = 1e-7
 STRIDES = (16, 4, 1)
 
 
-def first_contact(dist: FloatArray, names: list[tuple[str, str]], status: str, what: str) -> tuple[NDArray[Any], ...]:
-    """From distances ``(B, S, P)`` (NaN cells skipped): the first sample where a pair touches (``<= 0``); status,
-    reason, sample, s, bodies, depth, the smallest distance and the pair that has it (``None``: none)."""
+def first_contact(
+    dist: FloatArray, names: list[tuple[str, str]], status: str, what: str, margin: float = 0.0
+) -> tuple[NDArray[Any], ...]:
+    """From distances ``(B, S, P)`` (NaN cells skipped) less the clearance ``margin``: the first sample where a
+    pair touches (``<= 0``: closer than the margin); status, reason, sample, s, bodies, depth (into the margin),
+    the smallest distance (the margin added back) and the pair that has it (``None``: none)."""
     B, S, P = dist.shape
     st = np.full(B, "ok", dtype=object)
     reason = np.full(B, "", dtype=object)
@@ -89,17 +92,24 @@ def first_contact(dist: FloatArray, names: list[tuple[str, str]], status: str, w
         k = int(np.argmax(hit[b].any(axis=-1)))
         j = int(np.argmin(np.where(hit[b, k], dist[b, k], np.inf)))
         depth = float(-np.nanmin(dist[b, :, j]))
-        st[b], reason[b], sample[b], s[b], bodies[b], amount[b] = _contact(k, S, names[j], depth, status, what)
-    return st, reason, sample, s, bodies, amount, clearance, closest
+        st[b], reason[b], sample[b], s[b], bodies[b], amount[b] = _contact(k, S, names[j], depth, status, what, margin)
+    return st, reason, sample, s, bodies, amount, clearance + margin, closest
 
 
-def _contact(k: int, S: int, pair: tuple[str, str], depth: float, status: str, what: str) -> tuple[Any, ...]:
-    """Status, reason, sample, s, bodies and depth of a contact of ``pair`` first at sample ``k`` of ``S``."""
+def _contact(
+    k: int, S: int, pair: tuple[str, str], depth: float, status: str, what: str, margin: float = 0.0
+) -> tuple[Any, ...]:
+    """Status, reason, sample, s, bodies and depth (into the clearance ``margin``) of a contact of ``pair`` first
+    at sample ``k`` of ``S``."""
     from repik.constraints.base import s_of
 
     s = s_of(k, S)
     depth = max(depth, 0.0)
-    reason = f"{what} between {pair[0]} and {pair[1]} at s = {s:.4f} (sample {k}), {1000 * depth:.1f} mm deep at most"
+    where = f"{what} between {pair[0]} and {pair[1]} at s = {s:.4f} (sample {k})"
+    if depth < margin:
+        reason = f"{where}, {1000 * (margin - depth):.1f} mm apart, inside the {1000 * margin:g} mm margin"
+    else:
+        reason = f"{where}, {1000 * (depth - margin):.1f} mm deep at most"
     return status, reason, k, s, pair, depth
 
 
@@ -159,14 +169,17 @@ class VolumeBounds:
     that matters, the bounds that follow from how far the objects can move in the world (a distance changes by
     no more than the two bodies move), and the capsule bound itself wherever that is not enough. ``exists``
     ``(S,)``: the samples of the path (the others get ``inf``: until :meth:`settle`, the coarse samples hold
-    the bounds of the configurations put in their place)."""
+    the bounds of the configurations put in their place). ``margin``: subtracted from every bound (the bounds are
+    then of the distances beyond a clearance margin)."""
 
-    def __init__(self, sweep: Any, ia: Any, ib: Any, frames: tuple[Any, ...], exists: NDArray[np.bool_]) -> None:
+    def __init__(
+        self, sweep: Any, ia: Any, ib: Any, frames: tuple[Any, ...], exists: NDArray[np.bool_], margin: float = 0.0
+    ) -> None:
         S = exists.shape[0]
         self._sweep, self._ia, self._ib, self.exists = sweep, ia, ib, exists
         self.lb = np.full((S, len(ia)), -np.inf)
         coarse = (np.arange(S) % COARSE == 0) | (np.arange(S) == S - 1)
-        self._fill = partial(lower_bounds, sweep, ia, ib, frames)
+        self._fill = partial(lower_bounds, sweep, ia, ib, frames, margin=margin)
         self._fill(np.broadcast_to(coarse[:, None], self.lb.shape), self.lb)
         #: the coarse samples that exist
         self.rows = np.flatnonzero(coarse & exists).astype(np.intp)
@@ -183,7 +196,8 @@ class ExactDistances:
     """Signed distances (metres, negative inside) of the pairs of a Pinocchio ``geometry_model`` at the
     configurations ``q`` ``(S, model.nq)`` of one path of the Pinocchio ``model``, computed on demand by coal
     and kept in :attr:`values` ``(S, P)`` (NaN: not computed). Pair ``j`` is ``geometry_model.collisionPairs[j]``.
-    ``workspace``: the ``(data, geometry_data)`` of an earlier instance on the same models, reused."""
+    ``workspace``: the ``(data, geometry_data)`` of an earlier instance on the same models, reused. ``margin``:
+    subtracted from every distance kept (the distances beyond a clearance margin)."""
 
     def __init__(
         self,
@@ -193,7 +207,9 @@ class ExactDistances:
         workspace: tuple[Any, Any] | None = None,
         *,
         normals: bool = False,
+        margin: float = 0.0,
     ) -> None:
+        self.margin = float(margin)
         self.model = model
         self.geometry_model = geometry_model
         self.workspace = workspace or (model.createData(), geometry_model.createData())
@@ -215,7 +231,7 @@ class ExactDistances:
             return np.inf
         update, distance = pin.updateGeometryPlacements, pin.computeDistance
         model, data, gm, gd, q = self.model, self.data, self.geometry_model, self.geometry_data, self.q
-        values, normals = self.values, self.normals
+        values, normals, margin = self.values, self.normals, self.margin
         current = -1
         least = np.inf
         for k, j in zip(ks.tolist(), js.tolist(), strict=True):
@@ -224,7 +240,7 @@ class ExactDistances:
                 current = k
             # (the result is Pinocchio's, overwritten by the next query of the same pair: read it now)
             result = distance(gm, gd, j)
-            d = values[k, j] = result.min_distance
+            d = values[k, j] = result.min_distance - margin
             if normals is not None:
                 normals[k, j] = result.normal
             least = min(least, d)
@@ -492,8 +508,9 @@ def bounded_contact(
     search = (lb, values, np.full((S, cols.size), np.nan), travel, at, sep)
     if closer.size:
         best = _least(search, closer, best, exact)
+    margin = exact.margin
     if best > 0.0:
-        return (*ok[:6], best, _closest(values, names))
+        return (*ok[:6], best + margin, _closest(values, names))
     while True:  # the first contact: the samples in order, each one's cells that may touch computed
         k, touch, js = compiled_call(_first_touch, *search[:5], touching, *sep)
         if touch:
@@ -505,7 +522,7 @@ def bounded_contact(
     depth = float(np.nanmin(values[:, j]))
     if depth > best:  # another pair holds the smallest distance: this one's smallest, searched for
         depth = _least(search, np.array([j]), depth, exact)
-    return (*_contact(k, S, names[j], -depth, status, what), best, _closest(values, names))
+    return (*_contact(k, S, names[j], -depth, status, what, margin), best + margin, _closest(values, names))
 
 
 def _closest(values: FloatArray, names: list[tuple[str, str]]) -> tuple[str, str]:

@@ -69,13 +69,15 @@ def _coal_check(
     what: str,
     workspace: dict[str, Any],
     bodies: tuple[Any, ...] | None = None,
+    margin: float = 0.0,
 ) -> Any:
     """Per path of ``p`` ``(B, S, n)``: the sweep of the placements (shared between checks of the same path),
     the volume bounds and motion bounds of the ``pairs`` ``(ia, ib, frames)`` (:mod:`repik.robots.sweep`: robot
     object ``ia[k]`` against robot object ``ib[k]``, or against obstacle ``-ib[k] - 1`` of ``frames``), the exact
     distances of ``model``'s pairs (the same, in order) where the bounds cannot decide. ``workspace``: the
     caller's, where the Pinocchio data of ``model`` is kept between calls. ``bodies``: the pairs' bodies as
-    support sets (:func:`_support_bodies`), for separation bounds."""
+    support sets (:func:`_support_bodies`, their radii grown by the ``margin``), for separation bounds.
+    ``margin``: closer than this is a contact."""
     ia, ib, frames = pairs
     parts = []
     static = bool(np.all(ib < 0))  # against obstacles, which do not move
@@ -85,13 +87,13 @@ def _coal_check(
             parts.append(("ok", "", -1, float("nan"), None, float("nan"), float("nan"), None))
             continue
         sweep = geometry.sweep(p[b] if finite.all() else np.where(finite[:, None], p[b], 0.0))
-        volume = VolumeBounds(sweep, ia, ib, frames, finite)
+        volume = VolumeBounds(sweep, ia, ib, frames, finite, margin)
 
         def motion(cols: Any, sw: Any = sweep) -> FloatArray:
             return sw.motion(ia[cols]) if static else sw.pair_motion(ia[cols], ib[cols])
 
         exact = ExactDistances(
-            geometry.model, model, sweep.pinocchio_q, workspace.get("data"), normals=bodies is not None
+            geometry.model, model, sweep.pinocchio_q, workspace.get("data"), normals=bodies is not None, margin=margin
         )
         workspace["data"] = exact.workspace
         separation = None if bodies is None else (sweep.R, sweep.p, *bodies)
@@ -120,10 +122,12 @@ def _support_bodies(geometry: Any, pairs: NDArray[np.intp], obstacles: Any = ())
     return joint, np.ascontiguousarray(points), offsets, radii, np.ascontiguousarray(pairs, dtype=np.int64)
 
 
-def _capsule_check(geometry: Any, p: FloatArray, pairs: tuple[Any, ...], names: Any, status: str, what: str) -> Any:
+def _capsule_check(
+    geometry: Any, p: FloatArray, pairs: tuple[Any, ...], names: Any, status: str, what: str, margin: float = 0.0
+) -> Any:
     """Per path of ``p`` ``(B, S, n)``: the distances ``(S, P)`` of the capsules of the ``pairs`` ``(ia, ib,
-    frames)`` (the simplified geometry, ``shapes="capsules"``), every cell in closed form; the first contact and
-    clearance from them."""
+    frames)`` (the simplified geometry, ``shapes="capsules"``), every cell in closed form; the first contact
+    (closer than ``margin``) and clearance from them."""
     from repik.robots.sweep import capsule_distances
 
     out = []
@@ -131,7 +135,82 @@ def _capsule_check(geometry: Any, p: FloatArray, pairs: tuple[Any, ...], names: 
         finite = np.all(np.isfinite(p[b]), axis=-1)
         d = capsule_distances(geometry.sweep(np.where(finite[:, None], p[b], 0.0)), *pairs)
         out.append(np.where(finite[:, None], d, np.nan))
-    return first_contact(np.stack(out), names, status, what)
+    return first_contact(np.stack(out) - margin, names, status, what, margin)
+
+
+def _grown(bodies: tuple[Any, ...] | None, robot_objects: int, grow: float) -> tuple[Any, ...] | None:
+    """Support bodies (:func:`_support_bodies`) with the robot's radii grown by ``grow`` (a clearance margin:
+    two convex bodies grown by ``r1`` and ``r2`` are ``r1 + r2`` closer)."""
+    if bodies is None or grow == 0.0:
+        return bodies
+    joint, points, offsets, radii, pairs = bodies
+    radii = radii.copy()
+    radii[:robot_objects] += grow
+    return joint, points, offsets, radii, pairs
+
+
+def _margin(margin: float) -> float:
+    m = float(margin) if isinstance(margin, (int, float, np.floating, np.integer)) else float("nan")
+    if isinstance(margin, bool) or not (np.isfinite(m) and m >= 0.0):
+        raise InvalidArgumentError("margin", f"must be a non-negative distance in metres, got {margin!r}")
+    return m
+
+
+class _Checked:
+    """What both collision constraints share: the check of the samples (each class's :meth:`_sample_parts`) and
+    of the motion between them (:func:`repik.constraints.motion.between_samples`, with the class's pairs'
+    reach coefficients)."""
+
+    status: str
+    robot: Any
+    mode: str
+    note: str
+    margin: float
+    between: bool
+    what: str
+
+    def _sample_parts(self, p: FloatArray) -> tuple[NDArray[Any], ...]:  # pragma: no cover - overridden
+        raise NotImplementedError
+
+    def _reach(self, q_max: FloatArray) -> FloatArray:  # pragma: no cover - overridden
+        raise NotImplementedError
+
+    def check(self, path: ArrayLike) -> Violation:
+        """The first contact along each path ``(..., S, n)``, at the samples or between them (closer than
+        :attr:`margin` counts), and the clearance."""
+        p, batch = as_paths(path, self.robot.n)
+        if self.mode == "none":
+            return Violation.empty(batch, checked=False, note=self.note)
+        if self.mode == "empty":
+            return Violation.empty(batch)
+        parts = self._sample_parts(p)
+        if self.between and p.shape[1] > 1:
+            from repik.constraints.motion import between_samples
+
+            with np.errstate(invalid="ignore"):
+                q_max = np.nanmax(np.abs(p), axis=(0, 1)) if np.isfinite(p).any() else np.zeros(p.shape[-1])
+            C = self._reach(np.nan_to_num(q_max))
+
+            def step_bound(q0: FloatArray, q1: FloatArray) -> FloatArray:
+                return np.max(np.abs(q1 - q0) @ C, axis=1) if C.shape[1] else np.zeros(q0.shape[0])
+
+            parts = between_samples(self._sample_parts, step_bound, p, parts, self.margin, self.status, self.what)
+        return _violation(batch, p.shape[0], parts, self.status)
+
+
+def _planar_reach(robot: Any, pairs: Any) -> FloatArray:
+    """Reach coefficients ``(n, P)`` of a planar chain's link pairs ``(i, j)`` (``j`` a link, ``i`` a link or
+    ``-1``: the world), as :func:`repik.robots.sweep.reach_coefficients` gives them for a URDF: joint ``l``
+    moves link ``j`` by at most ``|dq_l|`` times the lengths of links ``l .. j``; for two links, only the joints
+    between them count."""
+    pts = np.asarray(robot.joint_positions(np.zeros(robot.n)), dtype=np.float64)
+    L = np.linalg.norm(np.diff(pts, axis=0), axis=1)
+    n = robot.n
+    C = np.zeros((n, len(pairs)))
+    for k, (i, j) in enumerate(pairs):
+        for l in range(i + 1, j + 1):
+            C[l, k] = float(np.sum(L[l : j + 1]))
+    return C
 
 
 def _violation(batch: tuple[int, ...], B: int, parts: tuple[NDArray[Any], ...], status: str) -> Violation:
@@ -152,15 +231,18 @@ def _violation(batch: tuple[int, ...], B: int, parts: tuple[NDArray[Any], ...], 
     )
 
 
-class SelfCollision:
-    """No two bodies of the robot touch along the path.
+class SelfCollision(_Checked):
+    """No two bodies of the robot touch along the path: at its samples nor on the joint segments between them
+    (``between``, :mod:`repik.constraints.motion`); closer than ``margin`` (metres) counts as touching.
 
     URDF arm: ``geometry`` (a :class:`~repik.robots.geometry.CollisionGeometry`, shared with an
     :class:`Obstacles`) or one built here from ``package_dirs`` and ``srdf``. Planar chain: links are
-    segments, non-adjacent ones must not come closer than ``clearance`` (in the arm's length unit).
+    segments, non-adjacent ones must not come closer than ``clearance`` (in the arm's length unit), or
+    ``margin`` when that is larger.
     """
 
     status = "self_collision"
+    what = "self-collision"
 
     def __init__(
         self,
@@ -170,9 +252,13 @@ class SelfCollision:
         package_dirs: Sequence[str | os.PathLike[str]] = (),
         srdf: str | os.PathLike[str] | None = None,
         clearance: float = 1e-9,
+        margin: float = 0.0,
+        between: bool = True,
     ) -> None:
         self.robot = robot
         self.clearance = float(clearance)
+        self.margin = _margin(margin)
+        self.between = bool(between)
         self.geometry = _geometry(robot, geometry, package_dirs, srdf)
         self._gm = None
         self._workspace: dict[str, Any] = {}
@@ -191,42 +277,48 @@ class SelfCollision:
     def __repr__(self) -> str:
         return f"SelfCollision({self.robot!r}, mode={self.mode!r})"
 
-    def check(self, path: ArrayLike) -> Violation:
-        p, batch = as_paths(path, self.robot.n)
-        B = p.shape[0]
-        if self.mode == "none":
-            return Violation.empty(batch, checked=False, note=self.note)
+    def _reach(self, q_max: FloatArray) -> FloatArray:
+        if self.mode == "segments":
+            n = self.robot.n
+            return _planar_reach(self.robot, [(i, j) for i in range(n) for j in range(i + 2, n)])
+        from repik.robots.sweep import reach_coefficients
+
+        return reach_coefficients(self.geometry, self._ia, self._ib, q_max)
+
+    def _sample_parts(self, p: FloatArray) -> tuple[NDArray[Any], ...]:
         if self.mode == "capsules":
-            return _violation(batch, B, _capsule_check(
-                self.geometry, p, self._pairs, self.pairs, self.status, "self-collision"
-            ), self.status)  # fmt: skip
+            return _capsule_check(self.geometry, p, self._pairs, self.pairs, self.status, self.what, self.margin)
         if self.mode == "coal":
             if "bodies" not in self._workspace:
-                self._workspace["bodies"] = _support_bodies(self.geometry, np.stack([self._ia, self._ib], axis=1))
-            return _violation(batch, B, _coal_check(
-                self.geometry, p, self._pairs, self._gm, self.pairs, self.status, "self-collision",
-                self._workspace, self._workspace["bodies"],
-            ), self.status)  # fmt: skip
+                bodies = _support_bodies(self.geometry, np.stack([self._ia, self._ib], axis=1))
+                self._workspace["bodies"] = _grown(bodies, self.geometry.robot_objects, self.margin / 2)
+            return _coal_check(
+                self.geometry, p, self._pairs, self._gm, self.pairs, self.status, self.what, self._workspace,
+                self._workspace["bodies"], self.margin,
+            )  # fmt: skip
         finite = np.all(np.isfinite(p), axis=-1)
         pts = self.robot.joint_positions(np.where(finite[..., None], p, 0.0))
         dist, pairs = segment_distances(pts)
-        dist = np.where(finite[..., None], dist - self.clearance, np.nan)
+        level = max(self.clearance, self.margin)
+        dist = np.where(finite[..., None], dist - level, np.nan)
         names = [(f"link {i + 1}", f"link {j + 1}") for i, j in pairs]
-        parts = list(first_contact(dist, names, self.status, "self-collision"))
-        parts[-2] = parts[-2] + self.clearance  # report the distance itself
-        return _violation(batch, B, tuple(parts), self.status)
+        return first_contact(dist, names, self.status, self.what, level)
 
 
-class Obstacles:
-    """No body of the robot touches any of ``obstacles`` (base frame) along the path; ``min_clearance`` is
-    the smallest distance between an obstacle and a body the chain moves. Spheres, boxes, capsules for a URDF
+class Obstacles(_Checked):
+    """No body of the robot touches any of ``obstacles`` (base frame) along the path, at its samples nor on the
+    joint segments between them (``between``, :mod:`repik.constraints.motion`); closer than ``margin`` (metres)
+    counts as touching. ``min_clearance`` is the smallest distance between an obstacle and a body the chain
+    moves. Spheres, boxes, capsules for a URDF
     arm with collision geometry; circles for a planar chain (its links as segments).
 
     Bodies the chain does not move (a URDF's base link) keep the same distances along every loop: they are
     measured once (:attr:`static_clearance`, e.g. the base standing on a table), and a contact there makes
-    every loop collide at ``s = 0``."""
+    every loop collide at ``s = 0`` (a contact, not a margin: a base on its table touches it by design).
+    Half-spaces (a floor) are not measured against them at all."""
 
     status = "collision"
+    what = "collision"
 
     def __init__(
         self,
@@ -236,7 +328,11 @@ class Obstacles:
         geometry: Any = None,
         package_dirs: Sequence[str | os.PathLike[str]] = (),
         srdf: str | os.PathLike[str] | None = None,
+        margin: float = 0.0,
+        between: bool = True,
     ) -> None:
+        self.margin = _margin(margin)
+        self.between = bool(between)
         obstacles = tuple(obstacles)
         for ob in obstacles:
             if not hasattr(ob, "kind"):
@@ -300,37 +396,43 @@ class Obstacles:
             self._pair_arrays = (self._ig, -1 - self._io, obstacle_frames(self._solids, self.geometry.world_base))
         return self._pair_arrays
 
-    def check(self, path: ArrayLike) -> Violation:
-        p, batch = as_paths(path, self.robot.n)
+    def _reach(self, q_max: FloatArray) -> FloatArray:
+        if self.mode == "circles":
+            n = self.robot.n
+            return _planar_reach(self.robot, [(-1, i) for i in range(n)])
+        from repik.robots.sweep import reach_coefficients
+
+        return reach_coefficients(self.geometry, self._ig, -1 - self._io, q_max)
+
+    def _sample_parts(self, p: FloatArray) -> tuple[NDArray[Any], ...]:
         B, S, n = p.shape
-        if self.mode == "none":
-            return Violation.empty(batch, checked=False, note=self.note)
-        if self.mode == "empty":
-            return Violation.empty(batch)
         if self.mode in ("coal", "capsules"):
             if self.mode == "capsules":
-                parts = _capsule_check(self.geometry, p, self._bound_pairs(), self.pairs, self.status, "collision")
+                parts = _capsule_check(
+                    self.geometry, p, self._bound_pairs(), self.pairs, self.status, self.what, self.margin
+                )
             else:
                 if "bodies" not in self._workspace:
                     pairs = np.stack([self._ig, self.geometry.robot_objects + self._io], axis=1)
-                    self._workspace["bodies"] = _support_bodies(self.geometry, pairs, self._solids)
+                    bodies = _support_bodies(self.geometry, pairs, self._solids)
+                    self._workspace["bodies"] = _grown(bodies, self.geometry.robot_objects, self.margin)
                 parts = _coal_check(
-                    self.geometry, p, self._bound_pairs(), self._gm, self.pairs, self.status, "collision",
-                    self._workspace, self._workspace["bodies"],
+                    self.geometry, p, self._bound_pairs(), self._gm, self.pairs, self.status, self.what,
+                    self._workspace, self._workspace["bodies"], self.margin,
                 )  # fmt: skip
             st, reason, sample, s, bodies, amount, *_ = self._static
             if st[0] != "ok":  # a body fixed to the base in an obstacle: every existing loop collides at s = 0
                 exists = np.all(np.isfinite(p[:, 0]), axis=-1)
                 for arr, val in zip(parts[:6], (st, reason, sample, s, bodies, amount), strict=True):
                     arr[exists] = val[0]
-            return _violation(batch, B, parts, self.status)
+            return parts
         finite = np.all(np.isfinite(p), axis=-1)
         pts = self.robot.joint_positions(np.where(finite[..., None], p, 0.0))
         d = circle_distances(pts, self._centers, self._radii)  # (B, S, n, C)
         d = np.where(finite[..., None, None], d, np.nan).reshape(B, S, -1)
         circles = [o.name for o in self.obstacles]
         names = [(f"link {i + 1}", c) for i in range(n) for c in circles]
-        return _violation(batch, B, first_contact(d, names, self.status, "collision"), self.status)
+        return first_contact(d - self.margin, names, self.status, self.what, self.margin)
 
 
 def _no_geometry(robot: Any) -> str:

@@ -35,6 +35,7 @@ __all__ = [
     "lower_bounds",
     "obstacle_frames",
     "obstacle_supports",
+    "reach_coefficients",
 ]
 
 FloatArray = NDArray[np.float64]
@@ -337,16 +338,64 @@ NO_OBSTACLES = (
 
 
 def lower_bounds(
-    sweep: JointSweep, ia: Any, ib: Any, frames: tuple[Any, ...] = NO_OBSTACLES, need: Any = None, out: Any = None
+    sweep: JointSweep,
+    ia: Any,
+    ib: Any,
+    frames: tuple[Any, ...] = NO_OBSTACLES,
+    need: Any = None,
+    out: Any = None,
+    margin: float = 0.0,
 ) -> FloatArray:
     """Lower bounds ``(S, P)`` on the distances of the pairs ``(ia, ib)`` (module docstring; ``frames``: the
-    obstacles' :func:`obstacle_frames`) along ``sweep``, from their capsules, less :data:`ROUNDING`; only the
-    cells ``need`` ``(S, P)`` (all by default), into ``out`` (where the larger of the two is kept)."""
+    obstacles' :func:`obstacle_frames`) along ``sweep``, from their capsules, less :data:`ROUNDING` and
+    ``margin``; only the cells ``need`` ``(S, P)`` (all by default), into ``out`` (where the larger of the two is
+    kept)."""
     A, B = sweep.capsule_ends
     ia, ib = np.asarray(ia, dtype=np.int64), np.asarray(ib, dtype=np.int64)
     if need is None:
         need, out = _every_cell(sweep, ia)
-    return compiled_call(_volumes, A, B, sweep.capsule_radii, ia, ib, BOX_EXACT_BELOW, frames, need, out, ROUNDING)
+    shift = ROUNDING + margin
+    return compiled_call(_volumes, A, B, sweep.capsule_radii, ia, ib, BOX_EXACT_BELOW, frames, need, out, shift)
+
+
+def reach_coefficients(geometry: Any, ia: Any, ib: Any, q_max: Any = None) -> FloatArray:
+    """Coefficients ``C`` ``(n, P)`` of a bound on how far the pairs ``(ia, ib)`` (module docstring) can move
+    along any joint motion: between two configurations joined by a straight joint segment ``dq``, no distance
+    of pair ``k`` changes by more than ``sum_i |dq_i| C[i, k]``, and at a fraction ``t`` of the way by no more
+    than ``t`` times that (the bound holds all along the segment, not only at its ends).
+
+    A revolute joint ``i`` turning by ``dq_i`` moves a point by at most ``|dq_i|`` times its distance from the
+    joint's origin, which is at most the lengths of the joint placements from joint ``i`` to the object's joint
+    plus the object's reach from its joint (the capsule's farther end plus its radius), in any configuration; a
+    prismatic joint moves it by ``|dq_i|`` (and lengthens the reach of the joints before it by at most
+    ``q_max``, the largest ``|q|`` of each joint along the motion). Joints that carry both objects of a robot
+    pair move them together and leave their distance unchanged: only the joints that carry one of them count
+    (against an obstacle, every joint that carries the object)."""
+    parents, _, Mp, kind, _, col = geometry.tree
+    joint, _, (a, b, radius) = geometry.sweep_layout
+    n = geometry.arm.n
+    qm = np.zeros(n) if q_max is None else np.abs(np.asarray(q_max, dtype=np.float64))
+    length = np.linalg.norm(Mp, axis=1) + np.where((kind == PRISMATIC) & (col >= 0), qm[np.maximum(col, 0)], 0.0)
+    ext = np.maximum(np.linalg.norm(a, axis=1), np.linalg.norm(b, axis=1)) + radius
+
+    def carried(g: int) -> dict[int, float]:
+        """The chain columns that move object ``g``, each with its coefficient."""
+        out, j, reach = {}, int(joint[g]), float(ext[g])
+        while j > 0:
+            if col[j] >= 0:
+                out[int(col[j])] = 1.0 if kind[j] == PRISMATIC else reach
+            reach += float(length[j])
+            j = int(parents[j])
+        return out
+
+    ia, ib = np.asarray(ia, dtype=np.int64), np.asarray(ib, dtype=np.int64)
+    cache = {g: carried(int(g)) for g in set(ia.tolist()) | set(ib[ib >= 0].tolist())}
+    C = np.zeros((n, len(ia)))
+    for k, (g, h) in enumerate(zip(ia.tolist(), ib.tolist(), strict=True)):
+        cg, ch = cache[g], (cache[h] if h >= 0 else {})
+        for i in set(cg) ^ set(ch):
+            C[i, k] = cg.get(i, 0.0) + ch.get(i, 0.0)
+    return C
 
 
 def capsule_distances(sweep: JointSweep, ia: Any, ib: Any, frames: tuple[Any, ...] = NO_OBSTACLES) -> FloatArray:

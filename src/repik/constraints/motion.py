@@ -1,0 +1,143 @@
+"""Collisions between samples: the motion from one configuration of a path to the next, not only the samples.
+
+A path is a list of configurations; the robot moves between them along the straight joint segments (what a
+controller interpolating the samples does). A collision check of the samples alone misses a thin obstacle that
+a link sweeps over between two of them. Each collision constraint gives a bound on how far its pairs' distances
+can change along a joint segment (:func:`repik.robots.sweep.reach_coefficients`: the sum over the joints of
+``|dq_i|`` times how far the object's points can be from joint ``i``; it holds at every fraction of the way).
+With the smallest distance ``c`` over the samples (beyond the clearance margin), a segment whose bound ``M``
+has ``M / 2 < c`` is free all along: at a fraction ``t`` of the way every distance is at least ``c - min(t, 1 -
+t) M``. The others are cut into pieces (each at most ``c`` long by the bound), their new configurations
+checked by the same bounded check as the samples, and again until every piece is free or one of them touches
+(then the status, with ``s`` between the two samples and a reason that says so).
+
+A path whose samples already touch keeps that first contact, and the first piece found touching ends the
+search (a contact between earlier samples is not searched for: the status is the same). A piece still not
+decided after :data:`ROUNDS` rounds is reported as a contact that may happen there (the bound cannot rule it
+out: the path grazes a body).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from repik.constraints.base import Violation
+
+__all__ = ["ROUNDS", "between_samples", "check_segment"]
+
+FloatArray = NDArray[np.float64]
+
+#: rounds of subdivision of a segment before a piece still undecided counts as a contact
+ROUNDS = 12
+
+#: at most this many pieces a segment is cut into in one round
+MAX_PIECES = 64
+
+#: at most this many configurations checked in one round (more: the pieces left count as a possible contact)
+MAX_CONFIGURATIONS = 200_000
+
+
+def check_segment(constraints: Any, q0: ArrayLike, q1: ArrayLike) -> Violation:
+    """Every constraint along the straight joint motion from ``q0`` to ``q1`` (``(..., n)`` each, broadcast
+    together): the collisions all along it (:func:`between_samples`), the joint limits at its two ends (a
+    straight segment between two configurations inside a box of limits stays inside). For moves that are not
+    loops (an approach from a home configuration to a loop's entry): a path ``(..., S, n)`` of several segments
+    goes to :func:`repik.constraints.check_all` as it is."""
+    from repik.constraints.base import check_all
+
+    a, b = np.broadcast_arrays(np.asarray(q0, dtype=np.float64), np.asarray(q1, dtype=np.float64))
+    return check_all(constraints, np.stack([a, b], axis=-2))
+
+
+def between_samples(
+    sample_parts: Callable[[FloatArray], tuple[NDArray[Any], ...]],
+    step_bound: Callable[[FloatArray, FloatArray], FloatArray],
+    p: FloatArray,
+    parts: tuple[NDArray[Any], ...],
+    margin: float,
+    status: str,
+    what: str,
+) -> tuple[NDArray[Any], ...]:
+    """``parts`` (the columns of :func:`repik.constraints.bounded.first_contact` for the paths ``p`` ``(B, S,
+    n)``, from ``sample_parts`` of the samples) with the motion between the samples checked (module docstring).
+    ``sample_parts(paths (B', S', n))`` checks configurations; ``step_bound(q0, q1)`` ``(K, n)`` bounds how far
+    any distance the constraint watches can change along each segment ``q0 -> q1`` ``(K,)``. ``margin``: the
+    clearance margin (the parts' clearances are distances; closer than ``margin`` counts as a contact)."""
+    st, reason, sample, s, bodies, amount, clearance, closest = (np.array(c, copy=True) for c in parts)
+    S = p.shape[1]
+    for b in range(p.shape[0]):
+        if st[b] != "ok" or not np.isfinite(clearance[b]):
+            continue
+        finite = np.all(np.isfinite(p[b]), axis=-1)
+        steps = np.flatnonzero(finite[:-1] & finite[1:])
+        if not steps.size:
+            continue
+        out = _refine(sample_parts, step_bound, p[b], steps.astype(np.float64), clearance[b] - margin, margin)
+        if out is None:
+            continue
+        found, least, pair = out
+        if least + margin < clearance[b]:
+            clearance[b], closest[b] = least + margin, pair
+        if found is not None:
+            t, pair, depth, sure = found
+            k = int(np.floor(t))
+            st[b], sample[b], s[b], bodies[b], amount[b] = status, k, t / max(S - 1, 1), pair, max(depth, 0.0)
+            reason[b] = _reason(what, pair, t, S, depth, margin, sure)
+    return st, reason, sample, s, bodies, amount, clearance, closest
+
+
+def _refine(
+    sample_parts: Callable[[FloatArray], tuple[NDArray[Any], ...]],
+    step_bound: Callable[[FloatArray, FloatArray], FloatArray],
+    path: FloatArray,
+    t0: FloatArray,
+    c: float,
+    margin: float,
+) -> tuple[Any, float, Any] | None:
+    """The segments of ``path`` from the (fractional) sample positions ``t0``, one sample long, ``c`` the
+    smallest distance beyond the margin over the samples: ``(contact, least, pair)``, the first contact between
+    samples ``(t, pair, depth into the margin, sure)`` or None, the smallest distance beyond the margin found
+    and its pair; None when every segment is free at once."""
+    S = path.shape[0]
+
+    def at(t: FloatArray) -> FloatArray:
+        k = np.minimum(np.floor(t).astype(np.intp), S - 2)
+        return path[k] + (t - k)[:, None] * (path[k + 1] - path[k])
+
+    h = np.ones_like(t0)  # each segment's length in samples
+    least, pair, refined = c, None, False
+    for round_ in range(ROUNDS + 1):
+        bound = step_bound(at(t0), at(t0 + h))
+        live = bound / 2.0 >= least
+        if not live.any():
+            return (None, least, pair) if refined else None
+        t0, h, bound = t0[live], h[live], bound[live]
+        if round_ == ROUNDS or t0.size * MAX_PIECES > MAX_CONFIGURATIONS:  # not decided: it may touch there
+            return (float(t0[0] + h[0] / 2), pair, 0.0, False), least, pair
+        pieces = np.clip(np.ceil(bound / max(least, 1e-12)), 2, MAX_PIECES).astype(np.intp)
+        starts = [t + hh * np.arange(m) / m for t, hh, m in zip(t0, h, pieces, strict=True)]
+        ts = np.concatenate([np.append(a, t + hh) for a, t, hh in zip(starts, t0, h, strict=True)])
+        st, _, k, _, bodies, depth, clearance, closest = (col[0] for col in sample_parts(at(ts)[None]))
+        refined = True
+        if clearance - margin < least:
+            least, pair = float(clearance - margin), closest
+        if st != "ok":  # the first contact of the pieces, in the order of the path
+            return (float(ts[k]), bodies, float(depth), True), least, pair
+        t0, h = np.concatenate(starts), np.repeat(h / pieces, pieces)
+    raise AssertionError("unreachable")  # pragma: no cover
+
+
+def _reason(what: str, pair: Any, t: float, S: int, depth: float, margin: float, sure: bool) -> str:
+    k = int(np.floor(t))
+    s = t / max(S - 1, 1)
+    where = f"at s = {s:.4f}, between samples {k} and {k + 1}"
+    names = f"{pair[0]} and {pair[1]}" if pair is not None else "two bodies"
+    if not sure:
+        return f"{what} between {names} {where}: cannot be ruled out (the motion grazes them)"
+    if margin > 0 and depth < margin:
+        return f"{what} between {names} {where}: {1000 * (margin - depth):.1f} mm apart, inside the margin"
+    return f"{what} between {names} {where}, {1000 * max(depth - margin, 0.0):.1f} mm deep at most"
