@@ -7,8 +7,9 @@ can change along a joint segment (:func:`repik.robots.sweep.reach_coefficients`:
 ``|dq_i|`` times how far the object's points can be from joint ``i``; it holds at every fraction of the way).
 With the smallest distance ``c`` over the samples (beyond the clearance margin), a segment whose bound ``M``
 has ``M / 2 < c`` is free all along: at a fraction ``t`` of the way every distance is at least ``c - min(t, 1 -
-t) M``. The others are cut into pieces (each at most ``c`` long by the bound), their new configurations
-checked by the same bounded check as the samples, and again until every piece is free or one of them touches
+t) M``. The others are cut into pieces (each at most ``c`` long by the bound), the pieces of each segment
+checked as one path of a batch by the same bounded check as the samples (so that each segment gets its own
+smallest distance, the level for its pieces), and again until every piece is free or one of them touches
 (then the status, with ``s`` between the two samples and a reason that says so).
 
 A path whose samples already touch keeps that first contact, and the first piece found touching ends the
@@ -35,7 +36,7 @@ FloatArray = NDArray[np.float64]
 ROUNDS = 12
 
 #: at most this many pieces a segment is cut into in one round
-MAX_PIECES = 64
+MAX_PIECES = 16
 
 #: at most this many configurations checked in one round (more: the pieces left count as a possible contact)
 MAX_CONFIGURATIONS = 200_000
@@ -101,33 +102,44 @@ def _refine(
     """The segments of ``path`` from the (fractional) sample positions ``t0``, one sample long, ``c`` the
     smallest distance beyond the margin over the samples: ``(contact, least, pair)``, the first contact between
     samples ``(t, pair, depth into the margin, sure)`` or None, the smallest distance beyond the margin found
-    and its pair; None when every segment is free at once."""
+    and its pair; None when every segment is free at once.
+
+    Each round checks the pieces of every open segment as one path of the batch, so that each segment gets its
+    own smallest distance (the level its pieces' bounds must stay under), not the path's."""
     S = path.shape[0]
 
     def at(t: FloatArray) -> FloatArray:
         k = np.minimum(np.floor(t).astype(np.intp), S - 2)
-        return path[k] + (t - k)[:, None] * (path[k + 1] - path[k])
+        return path[k] + (t - k)[..., None] * (path[k + 1] - path[k])
 
     h = np.ones_like(t0)  # each segment's length in samples
+    level = np.full(t0.shape, c)  # each segment's smallest distance beyond the margin at its ends, at least
     least, pair, refined = c, None, False
     for round_ in range(ROUNDS + 1):
         bound = step_bound(at(t0), at(t0 + h))
-        live = bound / 2.0 >= least
+        live = bound / 2.0 >= level
         if not live.any():
             return (None, least, pair) if refined else None
-        t0, h, bound = t0[live], h[live], bound[live]
+        t0, h, bound, level = t0[live], h[live], bound[live], level[live]
         if round_ == ROUNDS or t0.size * MAX_PIECES > MAX_CONFIGURATIONS:  # not decided: it may touch there
             return (float(t0[0] + h[0] / 2), pair, 0.0, False), least, pair
-        pieces = np.clip(np.ceil(bound / max(least, 1e-12)), 2, MAX_PIECES).astype(np.intp)
-        starts = [t + hh * np.arange(m) / m for t, hh, m in zip(t0, h, pieces, strict=True)]
-        ts = np.concatenate([np.append(a, t + hh) for a, t, hh in zip(starts, t0, h, strict=True)])
-        st, _, k, _, bodies, depth, clearance, closest = (col[0] for col in sample_parts(at(ts)[None]))
+        pieces = np.clip(np.ceil(bound / np.maximum(level, 1e-12)), 2, MAX_PIECES).astype(np.intp)
+        frac = np.minimum(np.arange(pieces.max() + 1)[None, :] / pieces[:, None], 1.0)  # the last one repeated
+        ts = t0[:, None] + h[:, None] * frac
+        st, _, k, _, bodies, depth, clearance, closest = sample_parts(at(ts))
         refined = True
-        if clearance - margin < least:
-            least, pair = float(clearance - margin), closest
-        if st != "ok":  # the first contact of the pieces, in the order of the path
-            return (float(ts[k]), bodies, float(depth), True), least, pair
-        t0, h = np.concatenate(starts), np.repeat(h / pieces, pieces)
+        beyond = np.asarray(clearance, dtype=np.float64) - margin
+        if np.nanmin(beyond) < least:
+            i = int(np.nanargmin(beyond))
+            least, pair = float(beyond[i]), closest[i]
+        hit = np.flatnonzero(st != "ok")
+        if hit.size:  # the first contact of the pieces, in the order of the path
+            i = int(hit[0])
+            return (float(ts[i, k[i]]), bodies[i], float(depth[i]), True), least, pair
+        keep = frac[:, :-1] < 1.0  # the pieces (not the repeats of the end)
+        t0 = ts[:, :-1][keep]
+        h = np.repeat(h / pieces, pieces)
+        level = np.repeat(beyond, pieces)
     raise AssertionError("unreachable")  # pragma: no cover
 
 
