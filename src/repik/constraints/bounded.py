@@ -85,8 +85,11 @@ def first_contact(
         clearance = np.min(np.where(np.isnan(dist), np.inf, dist), axis=(1, 2)) if P else np.full(B, np.inf)
     clearance = np.where(np.isinf(clearance), np.nan, clearance)
     closest = np.full(B, None, dtype=object)
-    for b in np.flatnonzero(np.isfinite(clearance)):
-        closest[b] = names[int(np.nanargmin(np.nanmin(dist[b], axis=0)))]
+    if P:
+        with np.errstate(invalid="ignore"):
+            least = np.min(np.where(np.isnan(dist), np.inf, dist), axis=1).argmin(axis=1)  # each path's pair
+        for b in np.flatnonzero(np.isfinite(clearance)):
+            closest[b] = names[int(least[b])]
     hit = np.nan_to_num(dist, nan=1.0) <= 0.0
     for b in np.flatnonzero(hit.any(axis=(1, 2))):
         k = int(np.argmax(hit[b].any(axis=-1)))

@@ -21,7 +21,7 @@ from repik.constraints.bounded import ExactDistances, VolumeBounds, bounded_cont
 from repik.constraints.obstacles import Circle, Obstacle
 from repik.constraints.planar import circle_distances, segment_distances
 from repik.errors import InvalidArgumentError
-from repik.robots.sweep import NO_OBSTACLES
+from repik.robots.sweep import NO_OBSTACLES, PRISMATIC
 
 __all__ = ["Obstacles", "SelfCollision"]
 
@@ -175,6 +175,21 @@ class _Checked:
     def _reach(self, q_max: FloatArray) -> FloatArray:  # pragma: no cover - overridden
         raise NotImplementedError
 
+    def _coefficients(self, p: FloatArray) -> FloatArray:
+        """The reach coefficients of the pairs for the paths ``p``: the same for every path unless a prismatic
+        joint on the chain lengthens the reach (then from the largest ``|q|`` of the paths)."""
+        cached = self.__dict__.get("_reach_cache")
+        if cached is not None:
+            return cached
+        tree = getattr(getattr(self, "geometry", None), "tree", None) if self.mode in ("coal", "capsules") else None
+        prismatic = tree is not None and bool(np.any((tree[3] == PRISMATIC) & (tree[5] >= 0)))
+        if not prismatic:
+            self.__dict__["_reach_cache"] = C = self._reach(np.zeros(p.shape[-1]))
+            return C
+        with np.errstate(invalid="ignore"):
+            q_max = np.nanmax(np.abs(p), axis=(0, 1)) if np.isfinite(p).any() else np.zeros(p.shape[-1])
+        return self._reach(np.nan_to_num(q_max))
+
     def check(self, path: ArrayLike) -> Violation:
         """The first contact along each path ``(..., S, n)``, at the samples or between them (closer than
         :attr:`margin` counts), and the clearance."""
@@ -187,9 +202,7 @@ class _Checked:
         if self.between and p.shape[1] > 1:
             from repik.constraints.motion import between_samples
 
-            with np.errstate(invalid="ignore"):
-                q_max = np.nanmax(np.abs(p), axis=(0, 1)) if np.isfinite(p).any() else np.zeros(p.shape[-1])
-            C = self._reach(np.nan_to_num(q_max))
+            C = self._coefficients(p)
 
             def step_bound(q0: FloatArray, q1: FloatArray) -> FloatArray:
                 return np.max(np.abs(q1 - q0) @ C, axis=1) if C.shape[1] else np.zeros(q0.shape[0])
