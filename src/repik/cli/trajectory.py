@@ -145,6 +145,16 @@ def _no_loop(result: SolveResult | TrackResult, solve_info: dict[str, Any], json
     return 1
 
 
+def _track(
+    method: str, robot: Any, loop: Any, q0: Any, family: str, tracker: Any, algorithm: Any, constraints: Any
+) -> SolveResult | TrackResult:
+    """The loop to time: the pseudo-inverse one (``pinv``) or the augmented one of section 4, checked by the
+    constraints (limits, collisions)."""
+    if method == "pinv":
+        return track_pinv(robot, loop, q0, options=tracker, constraints=constraints)
+    return solve(robot, loop, q0, family=family, tracker=tracker, algorithm=algorithm, constraints=constraints)
+
+
 @command("trajectory")
 def trajectory_cmd(
     problem: Problem,
@@ -170,12 +180,7 @@ def trajectory_cmd(
     constraints = checks.build(robot)
     q0 = entry.build(robot)
     loop = complete_cli_loop(robot, loop, q0, "--q-init")
-    if method == "pinv":
-        result: SolveResult | TrackResult = track_pinv(robot, loop, q0, options=tracker, constraints=constraints)
-    else:
-        result = solve(
-            robot, loop, q0, family=algo.family, tracker=tracker, algorithm=algorithm, constraints=constraints
-        )
+    result = _track(method, robot, loop, q0, algo.family, tracker, algorithm, constraints)
     solve_info = {
         "method": method,
         "family": algo.family if method == "augmented" else None,
