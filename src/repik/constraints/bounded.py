@@ -530,6 +530,4 @@ def bounded_contact(
 
 def _closest(values: FloatArray, names: list[tuple[str, str]]) -> tuple[str, str]:
     """The pair of the smallest known distance (the check's clearance is always one it computed)."""
-    with np.errstate(invalid="ignore"):
-        least = np.nanmin(np.where(np.isnan(values), np.inf, values), axis=0)
-    return names[int(np.argmin(least))]
+    return names[int(np.nanargmin(values) % values.shape[1])]

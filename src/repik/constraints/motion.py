@@ -77,7 +77,11 @@ def between_samples(
         steps = np.flatnonzero(finite[:-1] & finite[1:])
         if not steps.size:
             continue
-        out = _refine(sample_parts, step_bound, p[b], steps.astype(np.float64), clearance[b] - margin, margin)
+        c = clearance[b] - margin
+        open_ = step_bound(p[b, steps], p[b, steps + 1]) / 2.0 >= c  # the segments the samples cannot clear
+        if not open_.any():
+            continue
+        out = _refine(sample_parts, step_bound, p[b], steps[open_].astype(np.float64), c, margin)
         if out is None:
             continue
         found, least, pair = out
