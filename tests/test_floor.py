@@ -125,3 +125,37 @@ def test_cli_floor_options(ur5, capsys):
     assert main([*args, *down, "--floor", "0", "--json"]) == 1
     payload = json.loads(capsys.readouterr().out)
     assert payload["status"] == "collision" and "floor" in payload["reason"]
+
+
+def test_a_ur5_loaded_by_name_stands_on_its_base_plane(ur5, capsys):
+    """Robots by name stand on their base's plane by default (``--no-floor`` drops it): the UR5 with its elbow
+    0.32 m under its base collides with the floor; upright, it keeps above it."""
+    pytest.importorskip("repik.robots.registry")
+    args = ["solve", "--robot", "ur5", "--circle3d", "0.35,0.15,0.05,0,0,1,0.08", "--points", "60",
+            "--no-collision-check", "--json"]  # fmt: skip
+    down = ["--q-init=-136.1,104.1,129.3,-115.5,-10.9,157.6"]
+    up = ["--q-init=-155.7,-120.6,-109.5,-163.2,-146.6,148.2"]
+    assert main([*args, *down]) == 1
+    payload = json.loads(capsys.readouterr().out)
+    assert payload["status"] == "collision" and payload["obstacle_clearance_bodies"][1] == "floor"
+    assert main([*args, *down, "--no-floor"]) == 0
+    assert json.loads(capsys.readouterr().out)["obstacle_clearance_bodies"] is None
+    assert main([*args, *up]) == 0
+    assert json.loads(capsys.readouterr().out)["min_obstacle_clearance_m"] > 0
+
+
+def test_robots_by_name_are_free_of_their_floor_at_their_ready_pose():
+    """The plane goes through the bottom of each robot's base (the rail of the UR5 on a track, 5 cm under its
+    carriage), so no robot starts in collision with it."""
+    from repik.cli.checks import Checks
+    from repik.robots.registry import load, robot_names
+
+    for name in robot_names():
+        try:
+            arm = load(name)
+        except InvalidArgumentError as exc:
+            pytest.skip(f"example-robot-data not available: {exc.message}")
+        obstacles = [c for c in Checks(no_collision=True).build(arm) if isinstance(c, Obstacles)]
+        assert len(obstacles) == 1 and obstacles[0].obstacles[-1].name == "floor"
+        q = arm.ready if arm.ready is not None else np.zeros(arm.n)
+        assert obstacles[0].check(q[None]).status == "ok", name

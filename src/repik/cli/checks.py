@@ -1,6 +1,8 @@
 """The constraint options of the commands that track (``solve``, ``search``, ``optimal``, ``compare``, ``trajectory``):
 ``--obstacles FILE.toml``, ``--package-dir DIR`` (where a URDF's meshes are), ``--srdf FILE`` (disabled pairs),
-``--floor Z`` / ``--no-floor`` (the mounting surface, a half-space that the base and the links fixed to it ignore).
+``--floor Z`` / ``--no-floor`` (the mounting surface, a half-space that the base and the links fixed to it ignore),
+``--clearance-margin M``. A robot by name (``--robot``) takes its own SRDF and mesh folder unless ``--srdf`` /
+``--package-dir`` say otherwise, and stands on the plane ``z = 0`` of its base frame unless ``--no-floor``.
 
 For a URDF arm the collision geometry of the URDF is always loaded (self-collision is checked when it has
 any; a planar chain without any keeps the segment test of its links; otherwise the output says that
@@ -79,9 +81,10 @@ class Checks:
     def self_collision(self) -> bool:
         return not self.no_collision
 
-    def obstacles_of(self, robot: Any, *, floor_default: bool = False) -> tuple[Any, ...]:
-        """The obstacles of ``--obstacles`` and the mounting surface: ``--floor Z``, or ``z = 0`` where
-        ``floor_default`` (a robot loaded by name) unless ``--no-floor``."""
+    def obstacles_of(self, robot: Any, *, floor_default: bool = False) -> tuple[tuple[Any, ...], bool]:
+        """The obstacles of ``--obstacles`` and ``--floor Z``; and whether the robot stands on its own base's
+        plane (``floor_default``, a robot loaded by name, unless ``--no-floor``: added once the geometry says
+        where its base's bottom is)."""
         from repik.constraints import HalfSpace
 
         if self.floor is not None:
@@ -92,16 +95,18 @@ class Checks:
             if not hasattr(robot, "pinocchio_joint_ids"):
                 raise InvalidArgumentError("--floor", "applies to --urdf robots (a planar arm moves in its plane)")
         obstacles = load_obstacles(self.obstacles) if self.obstacles is not None else ()
-        z = self.floor if self.floor is not None else (0.0 if floor_default and not self.no_floor else None)
-        return obstacles if z is None else (*obstacles, HalfSpace.floor(z))
+        if self.floor is not None:
+            return (*obstacles, HalfSpace.floor(self.floor)), False
+        return obstacles, floor_default and not self.no_floor
 
     def build(self, robot: Any, *, floor_default: bool = False) -> list[Any]:
         """The constraint objects (joint limits are added by the library); errors name the option.
-        ``floor_default``: the robot stands on ``z = 0`` unless ``--no-floor`` (robots loaded by name)."""
+        ``floor_default``: the robot stands on ``z = 0`` unless ``--no-floor`` (so do robots loaded by name)."""
         from repik.robots.geometry import MissingGeometryError
 
         try:
-            return self._build(robot, self.obstacles_of(robot, floor_default=floor_default))
+            by_name = getattr(robot, "name", None) is not None  # repik.robots.load: it stands on its base plane
+            return self._build(robot, *self.obstacles_of(robot, floor_default=floor_default or by_name))
         except MissingGeometryError as exc:
             raise InvalidArgumentError(self._missing_option, self._missing(exc)) from None
         except InvalidArgumentError as exc:
@@ -121,7 +126,7 @@ class Checks:
             "--no-collision-check"
         )
 
-    def _build(self, robot: Any, obstacles: tuple[Any, ...]) -> list[Any]:
+    def _build(self, robot: Any, obstacles: tuple[Any, ...], own_floor: bool = False) -> list[Any]:
         from repik.robots.geometry import SHAPES
 
         self_collision = self.self_collision
@@ -134,22 +139,28 @@ class Checks:
         if not urdf:
             if self.package_dir or self.srdf is not None or self.collision_shapes != "hulls":
                 given = "srdf" if self.srdf is not None else ("package_dir" if self.package_dir else "shapes")
-                raise InvalidArgumentError(given, "applies to --urdf robots")
+                raise InvalidArgumentError(given, "applies to --urdf and --robot robots")
             out = [SelfCollision(robot, margin=margin)] if self_collision else []
             return out + ([Obstacles(robot, obstacles, margin=margin)] if obstacles else [])
         from repik.robots.geometry import CollisionGeometry
 
-        if not self_collision and not obstacles:  # nothing needs the geometry: a URDF without its meshes runs
+        if not self_collision and not obstacles and not own_floor:  # no geometry needed: a URDF without meshes runs
             for d in self.package_dir or ():
                 if not d.is_dir():
                     raise InvalidArgumentError("package_dir", f"no folder at {d}")
             if self.srdf is not None and not self.srdf.is_file():
                 raise InvalidArgumentError("srdf", f"no SRDF file at {self.srdf}")
             return []
-        geometry = CollisionGeometry(
-            robot, package_dirs=self.package_dir or (), srdf=self.srdf, shapes=self.collision_shapes
-        )
+        # a robot by name (--robot) brings its SRDF and mesh folder; --srdf and --package-dir come first
+        srdf = self.srdf if self.srdf is not None else getattr(robot, "srdf_path", None)
+        dirs = self.package_dir or ()
+        geometry = CollisionGeometry(robot, package_dirs=dirs, srdf=srdf, shapes=self.collision_shapes)
         out: list[Any] = [SelfCollision(robot, geometry=geometry, margin=margin)] if self_collision else []
+        if own_floor and geometry.available:  # the plane z = 0 of its base frame, or the base's bottom if lower
+            from repik.constraints import HalfSpace
+
+            bottom = geometry.base_bottom()
+            obstacles = (*obstacles, HalfSpace.floor(min(0.0, bottom if bottom is not None else 0.0)))
         if obstacles:
             out.append(Obstacles(robot, obstacles, geometry=geometry, margin=margin))
         return out

@@ -11,7 +11,17 @@ import numpy as np
 import typer
 
 from repik.algorithm import SolveResult, solve
-from repik.cli._common import clearance_payload, clearance_rows, console, fmt_deg, kv_table, parse_floats, print_json
+from repik.cli._common import (
+    clearance_payload,
+    clearance_rows,
+    console,
+    joint_units,
+    kv_table,
+    parse_floats,
+    print_json,
+    q_row,
+    q_to_cli,
+)
 from repik.cli._robot import complete_cli_loop
 from repik.cli.checks import Checks
 from repik.cli.options import Algorithm, Entry, Problem, Tracking, check_output_path, command, named_errors
@@ -39,10 +49,12 @@ class Limits:
     """Joint rate limits overriding the robot's (URDF) ones; 1 rad/s and 1 rad/s² where neither gives one."""
 
     vmax: Annotated[
-        str | None, typer.Option("--vmax", help="Joint velocity limits, rad/s: one value or one per joint.")
+        str | None,
+        typer.Option("--vmax", help="Joint velocity limits, rad/s (m/s prismatic): one value or one per joint."),
     ] = None
     amax: Annotated[
-        str | None, typer.Option("--amax", help="Joint acceleration limits, rad/s²: one value or one per joint.")
+        str | None,
+        typer.Option("--amax", help="Joint acceleration limits, rad/s² (m/s² prismatic): one value or one per joint."),
     ] = None
 
     def limits(self) -> dict[str, Any]:
@@ -87,7 +99,8 @@ class TrajectoryOutput:
 
     json_out: Annotated[bool, typer.Option("--json", help="Print one JSON object.")] = False
     csv: Annotated[
-        Path | None, typer.Option("--csv", help="Write one cycle: t, q1..qn, qd1..qdn, qdd1..qddn (s, rad).")
+        Path | None,
+        typer.Option("--csv", help="Write one cycle: t, q1..qn, qd1..qdn, qdd1..qddn (s, rad; m for prismatic)."),
     ] = None
     plot: Annotated[
         Path | None, typer.Option("--plot", help="Write a PNG of q, qd, qdd against t with the limits.")
@@ -115,18 +128,19 @@ def print_trajectory_table(traj: Trajectory, payload: dict[str, Any]) -> None:
         rows.append(("cycle time stopping at the seam [s]", f"{payload['stop_and_go_cycle_time_s']:.4f}"))
     rows += [
         ("loop length [deg]", f"{traj.length_deg:.3f}"),
-        ("q_init [deg]", fmt_deg(payload["solve"]["q_init_deg"])),
+        q_row("q_init", payload["solve"]["q_init_deg"], payload["joint_units"]),
         ("max task error (dense)", f"{traj.max_task_error:.3g}"),
         ("tool speed min / max", f"{traj.tool_speed_range[0]:.4g} / {traj.tool_speed_range[1]:.4g}"),
         ("samples", f"{len(traj.t)} (every {traj.cycle_time_s / len(traj.t) * 1e3:.4f} ms)"),
         *clearance_rows(payload),
     ]
-    for j, name in enumerate(traj.joint_names):
+    for j, (name, unit) in enumerate(zip(traj.joint_names, payload["joint_units"], strict=True)):
+        per = "m" if unit == "m" else "rad"
         rows.append(
             (
                 f"{name}: peak |qd|/vmax, |qdd|/amax",
-                f"{traj.peak_velocity_ratio[j]:.3f} of {traj.vmax[j]:g} rad/s, "
-                f"{traj.peak_acceleration_ratio[j]:.3f} of {traj.amax[j]:g} rad/s²",
+                f"{traj.peak_velocity_ratio[j]:.3f} of {traj.vmax[j]:g} {per}/s, "
+                f"{traj.peak_acceleration_ratio[j]:.3f} of {traj.amax[j]:g} {per}/s²",
             )
         )
     rows += [(f"wrote {k}", payload[k]) for k in ("csv", "plot") if k in payload]
@@ -186,7 +200,7 @@ def trajectory_cmd(
         "family": algo.family if method == "augmented" else None,
         "status": str(result.status),
         "reason": str(result.reason),
-        "q_init_deg": np.rad2deg(result.path[0]),
+        "q_init_deg": q_to_cli(robot, result.path[0]),
         "closure_deg": float(result.closure_deg) if np.isfinite(result.closure_deg) else None,
         "points": tracker.points,
     }
@@ -200,12 +214,12 @@ def trajectory_cmd(
         OPTIONS,
     )  # fmt: skip
     track = result.track if isinstance(result, SolveResult) else result
-    payload = {**traj.to_dict(), **clearance_payload(track), "solve": solve_info}
+    payload = {**traj.to_dict(), **clearance_payload(track), "joint_units": joint_units(robot), "solve": solve_info}
     if traj.ok and out.csv is not None:
         traj.write_csv(out.csv)
         payload["csv"] = str(out.csv)
     if traj.ok and out.plot is not None:
-        plot_trajectory(traj, out.plot)
+        plot_trajectory(traj, out.plot, units=payload["joint_units"])
         payload["plot"] = str(out.plot)
     if out.json_out:
         print_json(payload)
