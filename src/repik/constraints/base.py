@@ -53,12 +53,12 @@ class Violation:
     bodies: Any
     amount: Any
     min_clearance: Any
-    checked: bool = True
-    note: str = ""
     min_self_clearance: Any = float("nan")
     self_clearance_bodies: Any = None
     min_obstacle_clearance: Any = float("nan")
     obstacle_clearance_bodies: Any = None
+    checked: bool = True
+    note: str = ""
 
     @property
     def ok(self) -> Any:
