@@ -217,7 +217,7 @@ def test_solve_ur5_by_name_uses_its_srdf_and_ready_entry(capsys: pytest.CaptureF
     code, payload, err = _cli(capsys, *args)
     assert code == 0, err
     assert payload["status"] == "ok" and payload["closure_deg"] < 1e-8
-    assert payload["joint_units"] == ["deg"] * 6 and np.isfinite(payload["min_clearance_m"])
+    assert payload["joint_units"] == ["deg"] * 6 and np.isfinite(payload["min_self_clearance_m"])
     with_srdf = CollisionGeometry(arm, srdf=arm.srdf_path).self_pairs
     assert len(with_srdf) < len(CollisionGeometry(arm).self_pairs)
 
