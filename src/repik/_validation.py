@@ -10,6 +10,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from repik._atomic import check_target
 from repik.errors import InvalidArgumentError
 
 #: largest magnitude of a length or a task coordinate (beyond it squares and products lose all precision)
@@ -87,8 +88,9 @@ def positive_float(value: Any, name: str, *, allow_zero: bool = False) -> float:
 
 
 def output_file(out: Any, name: str, suffixes: Sequence[str]) -> Path:
-    """``out`` as a :class:`~pathlib.Path` of a file to write: ending in one of ``suffixes``, not a folder, in an
-    existing writable folder (checked before any work); errors name ``name``."""
+    """``out`` as a :class:`~pathlib.Path` of a file to write: ending in one of ``suffixes``, a regular file or
+    none yet (not a folder, a dangling link or a device), in an existing writable folder (checked before any
+    work); errors name ``name``."""
     if not isinstance(out, (str, os.PathLike)) or not str(out):
         raise InvalidArgumentError(name, f"expected a file name ending in {' or '.join(suffixes)}, got {out!r}")
     p = Path(out)
@@ -96,9 +98,5 @@ def output_file(out: Any, name: str, suffixes: Sequence[str]) -> Path:
         raise InvalidArgumentError(name, f"{p} is a directory; give a file name ending in {' or '.join(suffixes)}")
     if p.suffix.lower() not in suffixes:
         raise InvalidArgumentError(name, f"expected a file name ending in {' or '.join(suffixes)}, got {p}")
-    parent = p.parent if str(p.parent) else Path(".")
-    if not parent.is_dir():
-        raise InvalidArgumentError(name, f"the directory {parent} does not exist")
-    if not os.access(parent, os.W_OK):
-        raise InvalidArgumentError(name, f"the directory {parent} is not writable")
+    check_target(p, name)
     return p

@@ -16,6 +16,8 @@ import matplotlib.pyplot as plt
 import numpy as np
 from numpy.typing import ArrayLike
 
+from repik._atomic import atomic_path
+
 __all__ = ["plot_histogram", "plot_joints", "plot_stroboscopic", "save_stroboscopic"]
 
 
@@ -72,7 +74,8 @@ def save_stroboscopic(
     axes[0, 0].legend(loc="best", fontsize=8)
     fig.tight_layout()
     out = Path(path_png)
-    fig.savefig(out, dpi=120)
+    with atomic_path(out) as tmp:
+        fig.savefig(tmp, dpi=120)
     plt.close(fig)
     return out
 
@@ -96,7 +99,8 @@ def plot_joints(path_png: str | Path, curves: dict[str, ArrayLike], *, title: st
         fig.suptitle(title, fontsize=10)
     fig.tight_layout()
     out = Path(path_png)
-    fig.savefig(out, dpi=120)
+    with atomic_path(out) as tmp:
+        fig.savefig(tmp, dpi=120)
     plt.close(fig)
     return out
 

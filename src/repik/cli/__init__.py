@@ -7,11 +7,14 @@ Exit codes: 0 for a run whose status is ok, 1 for a failed run (its JSON is stil
 from __future__ import annotations
 
 import importlib
+import os
 import sys
 
 import typer
 
+from repik.cli._process import OutputFailed, Stopped, describe_os_error, quiet_stdout, stdout_closed, stop_signals
 from repik.errors import InvalidArgumentError, RepikError
+from repik.limits import MEMORY_LIMIT_ENV
 
 app = typer.Typer(
     name="repik",
@@ -68,10 +71,18 @@ _ABORTS = (typer.Abort,)
 
 
 def main(argv: list[str] | None = None) -> int:
-    """Entry point of the ``repik`` script; returns the exit code."""
+    """Entry point of the ``repik`` script; returns the exit code. Every failure is one line on stderr:
+    bad input 2, a failed write (a full disk, a closed stdout) 1, SIGINT 130, SIGTERM 143."""
     args = sys.argv[1:] if argv is None else argv
+    if stdout_closed():
+        print("repik: error: the standard output is closed (nothing the command prints could be read)", file=sys.stderr)
+        return 2
     try:
-        rv = app(args=args, prog_name="repik", standalone_mode=False)
+        with stop_signals():
+            rv = app(args=args, prog_name="repik", standalone_mode=False)
+    except Stopped as exc:
+        print(f"repik: {exc.message}", file=sys.stderr)
+        return 128 + exc.signum
     except _EXITS as exc:
         return int(getattr(exc, "exit_code", 0))
     except _ABORTS:
@@ -89,6 +100,18 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     except RepikError as exc:
         print(f"repik: error: {' '.join(str(exc).split())}", file=sys.stderr)
+        return 2
+    except OutputFailed as exc:
+        if exc.error.filename is None:
+            quiet_stdout()
+        print(f"repik: error: {describe_os_error(exc.error)}", file=sys.stderr)
+        return 1
+    except MemoryError:
+        print(
+            f"repik: error: out of memory: the machine refused an allocation within the size limit "
+            f"({MEMORY_LIMIT_ENV}={os.environ.get(MEMORY_LIMIT_ENV, 'unset')}); lower the sizes or the limit",
+            file=sys.stderr,
+        )
         return 2
     except KeyboardInterrupt:
         print("repik: interrupted", file=sys.stderr)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import errno
 import json
 import math
 import sys
@@ -26,7 +27,17 @@ from repik.errors import InvalidArgumentError
 from repik.loops import Circle, Polyline
 from repik.robots.planar import PlanarArm
 
-console = Console(width=None if sys.stdout.isatty() else 110)
+
+
+class _Console(Console):
+    """rich's console, whose closed pipe is the command's failed write (one line in ``main``), not a silent exit."""
+
+    def on_broken_pipe(self) -> None:
+        self.quiet = True
+        raise BrokenPipeError(errno.EPIPE, "Broken pipe")
+
+
+console = _Console(width=None if sys.stdout is not None and sys.stdout.isatty() else 110)
 err_console = Console(stderr=True)
 
 

@@ -11,6 +11,7 @@ import typer
 from rich.markup import escape
 from rich.table import Table
 
+from repik._atomic import atomic_write
 from repik.cli._common import console, fmt_deg, kv_table, parse_floats, parse_names, print_json, q_from_deg
 from repik.cli.checks import Checks
 from repik.cli.options import Output, Problem, Tracking, Views, check_output_path, command, named_errors
@@ -74,7 +75,7 @@ def optimal_payload(res: OptimalResult) -> dict[str, Any]:
 
 def _write_path_csv(path_csv: Path, path: np.ndarray, s: np.ndarray) -> None:
     try:
-        with path_csv.open("w", newline="") as fh:
+        with atomic_write(path_csv, newline="") as fh:
             w = csv.writer(fh)
             w.writerow(["s"] + [f"q{i + 1}_deg" for i in range(path.shape[-1])])
             for sk, q in zip(s, np.rad2deg(path), strict=True):

@@ -29,6 +29,7 @@ import typer
 from repik._validation import output_file
 from repik.cli import app
 from repik.cli._common import parse_floats, q_from_deg
+from repik.cli._process import OutputFailed
 from repik.cli._robot import make_robot_and_loop
 from repik.errors import InvalidArgumentError
 from repik.families import FAMILIES
@@ -75,7 +76,10 @@ def _expand(fn: Callable[..., Any]) -> Callable[..., Any]:
     def wrapper(**kwargs: Any) -> Any:
         for name, (cls, names) in groups.items():
             kwargs[name] = cls(**{n: kwargs.pop(n) for n in names})
-        return fn(**kwargs)
+        try:
+            return fn(**kwargs)
+        except OSError as exc:  # a full disk, a closed stdout: one line in main (click would hide a broken pipe)
+            raise OutputFailed(exc) from exc
 
     wrapper.__signature__ = inspect.Signature(params)  # type: ignore[attr-defined]
     wrapper.__annotations__ = {p.name: p.annotation for p in params}

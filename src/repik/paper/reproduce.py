@@ -16,6 +16,7 @@ from typing import Any
 
 import numpy as np
 
+from repik._atomic import atomic_path, atomic_write
 from repik.algorithm import solve_many
 from repik.entry import SearchResult, check_configurations, check_paths, grid_entries, search
 from repik.loops import Circle, sample_loop
@@ -58,11 +59,21 @@ FIG2_CENTRE = (2.5, 0.5)
 
 
 def _write_csv(path: Path, header: list[str], rows: list[list[Any]]) -> None:
-    with path.open("w", newline="") as fh:
+    with atomic_write(path, newline="") as fh:
         w = csv.writer(fh)
         w.writerow(header)
         for row in rows:
             w.writerow([f"{v:.6g}" if isinstance(v, float) else v for v in row])
+
+
+def _write_text(path: Path, text: str) -> None:
+    with atomic_write(path) as fh:
+        fh.write(text)
+
+
+def _savefig(fig: Any, path: Path, *, dpi: int) -> None:
+    with atomic_path(path) as tmp:
+        fig.savefig(tmp, dpi=dpi)
 
 
 def _md_table(header: list[str], rows: list[list[Any]]) -> str:
@@ -164,13 +175,13 @@ class Reproduction:
         ax.grid(True, alpha=0.3)
         ax.legend()
         fig.tight_layout()
-        fig.savefig(self.out / "fig2.png", dpi=120)
+        _savefig(fig, self.out / "fig2.png", dpi=120)
         plt.close(fig)
         md = _md_table(["R", "shortest length [deg]", "passed", "accepted"], rows)
         md += (
             f"\nLinear fit: length = {slope:.2f} R + {intercept:.2f} deg, R^2 = {r2:.5f}, reach limit R = {r_max:.4f}\n"
         )
-        (self.out / "fig2.md").write_text(md)
+        _write_text(self.out / "fig2.md", md)
         return {
             "radii": R_arr,
             "shortest_length_deg": L_arr,
@@ -236,7 +247,7 @@ class Reproduction:
             "len (ours, paper's q_init)",
         ]
         _write_csv(self.out / "table1.csv", header, out_rows)
-        (self.out / "table1.md").write_text(_md_table(header, out_rows))
+        _write_text(self.out / "table1.md", _md_table(header, out_rows))
         return {"rows": rows, "files": ["table1.md", "table1.csv"]}
 
     # -- Table 2 --------------------------------------------------------------------------------------------
@@ -300,7 +311,7 @@ class Reproduction:
             "its len",
         ]
         _write_csv(self.out / "table2.csv", header, out_rows)
-        (self.out / "table2.md").write_text(_md_table(header, out_rows))
+        _write_text(self.out / "table2.md", _md_table(header, out_rows))
         return {"rows": rows, "files": ["table2.md", "table2.csv"]}
 
     # -- Table 3 --------------------------------------------------------------------------------------------
@@ -319,7 +330,7 @@ class Reproduction:
             self._tick("table3 cells", i + 1, len(cells))
         out_rows = [_table3_line(row) for row in rows]
         _write_csv(self.out / "table3.csv", TABLE3_HEADER, out_rows)
-        (self.out / "table3.md").write_text(_md_table(TABLE3_HEADER, out_rows))
+        _write_text(self.out / "table3.md", _md_table(TABLE3_HEADER, out_rows))
         return {"rows": rows, "files": ["table3.md", "table3.csv"]}
 
     # -- Figures 3, 4, 5 ------------------------------------------------------------------------------------
@@ -370,7 +381,7 @@ class Reproduction:
             )
             lengths[n] = (res.best.length_deg, res.worst.length_deg)
         fig.tight_layout()
-        fig.savefig(self.out / "fig4.png", dpi=110)
+        _savefig(fig, self.out / "fig4.png", dpi=110)
         plt.close(fig)
         return {"lengths_deg": {str(k): v for k, v in lengths.items()}, "files": ["fig4.png"]}
 
@@ -389,7 +400,7 @@ class Reproduction:
                 xlabel="Δ = len(quadratic) - len(linear) [deg]",
             )
         fig.tight_layout()
-        fig.savefig(self.out / "fig5.png", dpi=110)
+        _savefig(fig, self.out / "fig5.png", dpi=110)
         plt.close(fig)
         return {"files": ["fig5.png"]}
 

@@ -17,6 +17,7 @@ from typing import Any
 
 import numpy as np
 
+from repik._atomic import atomic_path, atomic_write
 from repik.studies.compute import RESULT_COLUMNS
 from repik.studies.store import reading
 
@@ -196,7 +197,7 @@ def read_summary(db: str | Path) -> dict[str, Any]:
 
 # -- exports -------------------------------------------------------------------------------------------------
 def _write_csv(path: Path, header: list[str], rows: list[list[Any]]) -> None:
-    with path.open("w", newline="") as fh:
+    with atomic_write(path, newline="") as fh:
         w = csv.writer(fh)
         w.writerow(header)
         w.writerows(["" if v is None else v for v in row] for row in rows)
@@ -228,7 +229,8 @@ def _write_parquet(path: Path, rows: list[dict[str, Any]]) -> str | None:
     data = {c: [r[c] for r in rows] for c in RESULT_COLUMNS}
     for c in ("accepted", "passed"):
         data[c] = [bool(v) for v in data[c]]
-    pq.write_table(pa.Table.from_pydict(data, schema=schema), path)
+    with atomic_path(path) as tmp:
+        pq.write_table(pa.Table.from_pydict(data, schema=schema), tmp)
     return None
 
 
@@ -309,7 +311,8 @@ def _plot_lengths(plt: Any, summary: dict[str, Any], path: Path) -> bool:
     ax.grid(True, alpha=0.3)
     ax.legend(fontsize=7)
     fig.tight_layout()
-    fig.savefig(path, dpi=120)
+    with atomic_path(path) as tmp:
+        fig.savefig(tmp, dpi=120)
     plt.close(fig)
     return True
 
@@ -336,7 +339,8 @@ def _plot_deltas(plt: Any, summary: dict[str, Any], path: Path) -> bool:
     for ax in axes.ravel()[len(deltas) :]:
         ax.axis("off")
     fig.tight_layout()
-    fig.savefig(path, dpi=120)
+    with atomic_path(path) as tmp:
+        fig.savefig(tmp, dpi=120)
     plt.close(fig)
     return True
 

@@ -8,6 +8,7 @@ from typing import Any
 
 import numpy as np
 
+from repik._atomic import atomic_path
 from repik.errors import RepikError
 from repik.trajectory.result import Trajectory
 
@@ -58,6 +59,7 @@ def plot_trajectory(
         f"peak |qd|/vmax = {peak_v:.3f}, |qdd|/amax = {peak_a:.3f}; dashed: limits"
     )
     out = Path(path)
-    fig.savefig(out, dpi=110)
+    with atomic_path(out) as tmp:
+        fig.savefig(tmp, dpi=110)
     plt.close(fig)
     return out

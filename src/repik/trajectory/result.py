@@ -10,6 +10,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from repik._atomic import atomic_path
 from repik.errors import RepikError
 from repik.status import Status
 from repik.trajectory.path import PeriodicJointPath
@@ -136,5 +137,6 @@ class Trajectory:
         (seconds, radians, rad/s, rad/s², full double precision)."""
         out = Path(path)
         table = np.column_stack([self.t, self.q, self.qd, self.qdd])
-        np.savetxt(out, table, delimiter=",", header=",".join(self.csv_header()), comments="", fmt="%.17g")
+        with atomic_path(out) as tmp:
+            np.savetxt(tmp, table, delimiter=",", header=",".join(self.csv_header()), comments="", fmt="%.17g")
         return out

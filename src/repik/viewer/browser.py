@@ -13,6 +13,7 @@ import subprocess
 import tempfile
 from pathlib import Path
 
+from repik._atomic import atomic_path
 from repik.errors import InvalidArgumentError
 
 __all__ = ["CHROMIUM_NAMES", "find_chromium", "screenshot"]
@@ -63,20 +64,18 @@ def screenshot(
     program = find_chromium()
     if program is None:
         raise RuntimeError(f"no Chromium on PATH (tried {', '.join(CHROMIUM_NAMES)})")
-    with tempfile.TemporaryDirectory(prefix="repik-chromium-") as profile:
+    with tempfile.TemporaryDirectory(prefix="repik-chromium-") as profile, atomic_path(out) as tmp:
         cmd = [
             program,
             *_FLAGS,
             f"--user-data-dir={profile}",
             f"--window-size={size[0]},{size[1]}",
             f"--virtual-time-budget={int(virtual_time_ms)}",
-            f"--screenshot={out}",
+            f"--screenshot={tmp}",
             src.as_uri(),
         ]
-        if out.exists():
-            out.unlink()
         done = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout, check=False)
-    if not out.is_file():
-        tail = "\n".join((done.stderr or "").strip().splitlines()[-5:])
-        raise RuntimeError(f"Chromium wrote no screenshot (exit {done.returncode}): {tail}")
+        if not tmp.is_file() or tmp.stat().st_size == 0:  # the old screenshot, if any, stays
+            tail = "\n".join((done.stderr or "").strip().splitlines()[-5:])
+            raise RuntimeError(f"Chromium wrote no screenshot (exit {done.returncode}): {tail}")
     return out

@@ -28,6 +28,7 @@ from typing import Any, Literal
 import numpy as np
 from numpy.typing import NDArray
 
+from repik._atomic import atomic_write
 from repik.errors import InvalidArgumentError
 from repik.viewer.bodies import Body, Part, robot_bodies, tip_positions
 from repik.viewer.frames import check_out, scene_frames
@@ -54,7 +55,9 @@ def write_html(robot: Any, paths: Any, *, out: str | os.PathLike[str], **scene: 
     if unknown:
         raise InvalidArgumentError(unknown[0], f"is not an option of write_html; options are {', '.join(known)}")
     target = check_out(out, (".html", ".htm"), "out")
-    target.write_text(scene_html(robot, paths, **scene), encoding="utf-8")
+    page = scene_html(robot, paths, **scene)
+    with atomic_write(target, encoding="utf-8") as fh:
+        fh.write(page)
     return target
 
 

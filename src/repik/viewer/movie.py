@@ -24,6 +24,7 @@ from matplotlib import animation as mpl_animation
 from matplotlib import patches
 from numpy.typing import NDArray
 
+from repik._atomic import atomic_path
 from repik._validation import positive_int
 from repik.errors import InvalidArgumentError
 from repik.viewer.frames import check_out, scene_frames
@@ -101,7 +102,8 @@ def animate(
     anim = mpl_animation.FuncAnimation(fig, draw, frames=frames, interval=1000.0 / fps, blit=False)
     writer: Any = mpl_animation.FFMpegWriter(fps=fps) if mp4 else mpl_animation.PillowWriter(fps=fps)
     try:
-        anim.save(str(target), writer=writer, dpi=dpi)
+        with atomic_path(target) as tmp:
+            anim.save(str(tmp), writer=writer, dpi=dpi)
     finally:
         plt.close(fig)
     return target
