@@ -28,7 +28,6 @@ from repik.loops import Circle, Polyline
 from repik.robots.planar import PlanarArm
 
 
-
 class _Console(Console):
     """rich's console, whose closed pipe is the command's failed write (one line in ``main``), not a silent exit."""
 

@@ -22,7 +22,7 @@ import threading
 from collections.abc import Iterator
 from typing import Any
 
-__all__ = ["OutputFailed", "Stopped", "describe_os_error", "quiet_stdout", "stop_signals", "stdout_closed"]
+__all__ = ["OutputFailed", "Stopped", "describe_os_error", "quiet_stdout", "stdout_closed", "stop_signals"]
 
 #: the stop signals and what the line on stderr says (the exit code is 128 + the signal)
 SIGNALS = {signal.SIGINT: "interrupted", signal.SIGTERM: "stopped by SIGTERM"}
