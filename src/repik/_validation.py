@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+import stat
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
@@ -100,3 +101,50 @@ def output_file(out: Any, name: str, suffixes: Sequence[str]) -> Path:
         raise InvalidArgumentError(name, f"expected a file name ending in {' or '.join(suffixes)}, got {p}")
     check_target(p, name)
     return p
+
+
+#: largest text input read whole (a loop CSV, a study, an obstacle file, an SRDF); larger ones are refused
+MAX_INPUT_BYTES = 64 * 2**20
+
+
+def read_input(path: Any, name: str, *, what: str = "file", max_bytes: int = MAX_INPUT_BYTES) -> bytes:
+    """The bytes of an input file that is a regular file of at most ``max_bytes`` bytes, checked before it is
+    read: a FIFO, a device (``/dev/zero``, ``/dev/urandom``), a socket or a directory is refused at once, never
+    read (it may never end), and so is a larger file, or one that grows past the bound while it is read.
+    Errors name ``name``; ``what`` says what the file is (``"loop CSV"``)."""
+    p = Path(path)
+    try:
+        fd = os.open(p, os.O_RDONLY | getattr(os, "O_NONBLOCK", 0))  # opening a FIFO must not wait for a writer
+    except FileNotFoundError:
+        raise InvalidArgumentError(name, f"no {what} at {p}") from None
+    except IsADirectoryError:
+        raise InvalidArgumentError(name, f"{p} is a directory, not a {what}") from None
+    except OSError as exc:
+        raise InvalidArgumentError(name, f"cannot read {p}: {exc.strerror}") from None
+    with os.fdopen(fd, "rb") as fh:
+        info = os.fstat(fd)
+        if stat.S_ISDIR(info.st_mode):
+            raise InvalidArgumentError(name, f"{p} is a directory, not a {what}")
+        if not stat.S_ISREG(info.st_mode):
+            kind = "a FIFO (named pipe)" if stat.S_ISFIFO(info.st_mode) else "a device or a socket"
+            raise InvalidArgumentError(name, f"{p} is {kind}, not a regular {what}: it is not read")
+        if info.st_size > max_bytes:
+            raise InvalidArgumentError(name, f"{p} has {info.st_size} bytes; a {what} is at most {max_bytes} bytes")
+        try:
+            data = fh.read(max_bytes + 1)
+        except OSError as exc:
+            raise InvalidArgumentError(name, f"cannot read {p}: {exc.strerror}") from None
+    if len(data) > max_bytes:
+        raise InvalidArgumentError(name, f"{p} has more than {max_bytes} bytes; a {what} is at most {max_bytes} bytes")
+    return data
+
+
+def read_input_text(path: Any, name: str, *, what: str = "file", max_bytes: int = MAX_INPUT_BYTES) -> str:
+    """:func:`read_input` decoded as UTF-8 (a byte-order mark dropped); not UTF-8 is an error naming ``name``."""
+    raw = read_input(path, name, what=what, max_bytes=max_bytes)
+    try:
+        return raw.decode("utf-8-sig")
+    except UnicodeDecodeError as exc:
+        raise InvalidArgumentError(
+            name, f"{path} is not a UTF-8 text file (byte {exc.start} cannot be decoded)"
+        ) from None

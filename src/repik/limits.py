@@ -21,11 +21,16 @@ __all__ = [
     "MEMORY_LIMIT_ENV",
     "check_bytes",
     "check_grid",
+    "check_gridpoints",
     "check_history",
+    "check_model_dofs",
     "check_optimal",
     "check_region",
     "check_samples",
+    "check_timed_samples",
     "check_tracking",
+    "check_view_frames",
+    "check_workers",
     "grid_cells",
     "memory_limit",
     "tracking_batch_limit",
@@ -74,7 +79,9 @@ def check_bytes(argument: str, value: object, *, count: float, what: str, nbytes
     shown = f"{value:g}" if isinstance(value, (int, float)) and not isinstance(value, bool) else str(value)
     raise InvalidArgumentError(
         argument,
-        f"{shown} would make {count:.3g} {what}, about {_size(nbytes)} of memory; the limit is {_size(limit)} "
+        f"{shown} would make {count:.3g} {what}, "
+        f"{'about ' + _size(nbytes) if math.isfinite(nbytes) else 'an unbounded amount'} of memory; "
+        f"the limit is {_size(limit)} "
         f"(set {MEMORY_LIMIT_ENV} to change it)",
     )
 
@@ -149,3 +156,62 @@ def check_optimal(argument: str, value: object, *, samples: int, n: int, r: int)
     curvature and the banded Hessian (bandwidth ``3 r``)."""
     per = _F8 * (30 * n * n + 20 * n + 12 * r * r + 16)
     check_bytes(argument, value, count=samples, what="loop samples", nbytes=float(samples) * per)
+
+
+def check_timed_samples(
+    argument: str, value: object, *, duration_s: float, rate: float, n: int, cycles: int = 1
+) -> None:
+    """The samples of a timed cycle: ``rate`` per second over ``cycles`` cycles of ``duration_s`` seconds
+    (a lower bound of the duration before the time law exists, the duration itself after), each its time,
+    ``q``, ``qd``, ``qdd`` and their checks; an infinite duration (a zero rate limit) is refused too."""
+    count = float(rate) * float(duration_s) * float(cycles)
+    nbytes = count * _F8 * (12 * n + 16) if math.isfinite(count) else math.inf
+    what = (
+        f"samples ({cycles} cycle(s) of {duration_s:.4g} s at {rate:g} a second)"
+        if math.isfinite(duration_s)
+        else "samples (the cycle time is infinite: a rate limit is zero or too small)"
+    )
+    check_bytes(argument, value, count=count, what=what, nbytes=nbytes)
+
+
+def check_gridpoints(argument: str, value: object, *, gridpoints: int, n: int) -> None:
+    """toppra's grid: per gridpoint the path's derivatives, the constraint rows of every joint (velocity and
+    acceleration) and the controllable sets."""
+    nbytes = float(gridpoints) * _F8 * (40 * n + 64)
+    check_bytes(argument, value, count=gridpoints, what="time-law gridpoints", nbytes=nbytes)
+
+
+#: bytes per frame of a page or an animation (placements of every body, their encoding, the drawing)
+_FRAME_BYTES = 16 * 2**10
+
+
+def check_view_frames(argument: str, value: object, *, cycles: int, points: int, frames_per_pass: float) -> None:
+    """A page or an animation of ``cycles`` passes of a loop of ``points`` samples: the chained paths (of up to
+    64 joints) and ``frames_per_pass`` frames a pass."""
+    count = float(cycles) * float(frames_per_pass)
+    nbytes = float(cycles) * (float(points + 1) * _F8 * 64 * 4 + float(frames_per_pass) * _FRAME_BYTES)
+    check_bytes(argument, value, count=count, what="frames", nbytes=nbytes)
+
+
+def check_model_dofs(argument: str, value: object, *, dofs: int) -> None:
+    """A Pinocchio model of ``dofs`` degrees of freedom: its data (``createData``) holds per joint matrices of
+    every degree of freedom, about 64 ``dofs^3`` bytes (measured: 300 revolute joints take 1.7 GiB, 700 take
+    21 GiB), two of them at once."""
+    nbytes = 128.0 * float(dofs) ** 3 + 2**20
+    check_bytes(argument, value, count=dofs, what="degrees of freedom in the robot's model", nbytes=nbytes)
+
+
+#: local worker processes a CPU may have, and the memory one takes (a Python with numpy, numba and Pinocchio)
+WORKERS_PER_CPU = 4
+WORKER_BYTES = 512 * 2**20
+
+
+def check_workers(workers: int, argument: str = "workers") -> None:
+    """Local worker processes: at most :data:`WORKERS_PER_CPU` a CPU of this machine, and their memory
+    within the limit."""
+    cpus = os.cpu_count() or 1
+    if workers > WORKERS_PER_CPU * cpus:
+        raise InvalidArgumentError(
+            argument, f"{workers} worker processes on a machine with {cpus} CPUs; at most {WORKERS_PER_CPU * cpus}"
+        )
+    check_bytes(argument, workers, count=workers, what="worker processes", nbytes=float(workers) * WORKER_BYTES)

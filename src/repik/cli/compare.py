@@ -138,7 +138,7 @@ def optimal_cmd(
     """The shortest closed Q-loop tracing the X-loop (a local optimum from several starts; angles in degrees)."""
     tracker = tracking.tracker()
     out.check()
-    views.check()
+    views.check(tracker.points)
     if path_csv is not None:
         check_output_path(path_csv, "--path-csv", suffixes=(".csv",))
     robot, loop = problem.build()
@@ -238,7 +238,7 @@ def compare_cmd(
     tracker = tracking.tracker()
     if plot is not None:
         check_output_path(plot, "--plot", suffixes=(".png",))
-    views.check()
+    views.check(tracker.points)
     gains = parse_floats(gain, "--gain")
     fams = parse_names(families, "--families")
     robot, loop = problem.build()

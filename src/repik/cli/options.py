@@ -33,6 +33,7 @@ from repik.cli._process import OutputFailed
 from repik.cli._robot import make_robot_and_loop
 from repik.errors import InvalidArgumentError
 from repik.families import FAMILIES
+from repik.limits import check_view_frames
 from repik.options import AlgorithmOptions, TrackerOptions
 from repik.robots.base import Kinematics
 
@@ -95,6 +96,11 @@ def command(name: str) -> Callable[[Callable[..., Any]], Callable[..., Any]]:
         return fn
 
     return deco
+
+
+#: seconds a pass and frames a second of the page (--html) and of the animation (--animate)
+PAGE_SECONDS, PAGE_FPS = 6.0, 30
+MOVIE_SECONDS, MOVIE_FPS = 4.0, 12
 
 
 # -- shared groups ----------------------------------------------------------------------------------------
@@ -242,13 +248,19 @@ class Views:
     ] = None
     cycles: Annotated[int, typer.Option("--cycles", help="Passes of the loop shown by --html and --animate.")] = 3
 
-    def check(self) -> None:
-        """Output paths (and what writing them needs) are checked before any work."""
+    def check(self, points: int) -> None:
+        """Output paths (and what writing them needs) and the size of ``--cycles`` passes of ``points`` samples
+        are checked before any work."""
         import importlib.util
         import shutil
 
         if self.cycles < 1:
             raise InvalidArgumentError("--cycles", f"must be at least 1, got {self.cycles}")
+        if self.html is not None or self.animate is not None:
+            per_pass = (PAGE_SECONDS * PAGE_FPS if self.html is not None else 0) + (
+                MOVIE_SECONDS * MOVIE_FPS if self.animate is not None else 0
+            )
+            check_view_frames("--cycles", self.cycles, cycles=self.cycles, points=points, frames_per_pass=per_pass)
         if self.html is not None:
             check_output_path(self.html, "--html", suffixes=(".html", ".htm"))
             if importlib.util.find_spec("meshcat") is None:
@@ -295,13 +307,13 @@ class Views:
             return
         names = {"package_dirs": "--urdf", "loop": "--circle"}
         common = {"loop": x_loop, "path_labels": labels, "title": title}
-        if self.html is not None:  # 6 s a pass in the page, 4 s in the animation (12 frames a second)
-            html = self.html
-            _named(lambda: write_html(robot, paths, out=html, duration=6.0 * self.cycles, **common), names)
+        if self.html is not None:
+            html, seconds = self.html, PAGE_SECONDS * self.cycles
+            _named(lambda: write_html(robot, paths, out=html, duration=seconds, fps=PAGE_FPS, **common), names)
             payload["html"] = str(html)
         if self.animate is not None:
-            film = self.animate
-            _named(lambda: animate(robot, paths, out=film, duration=4.0 * self.cycles, fps=12, **common), names)
+            film, seconds = self.animate, MOVIE_SECONDS * self.cycles
+            _named(lambda: animate(robot, paths, out=film, duration=seconds, fps=MOVIE_FPS, **common), names)
             payload["animation"] = str(film)
 
 

@@ -176,7 +176,7 @@ def search_cmd(
     limits = _check_options(objective, polish, polish_family, algo.family, joint_limit)
     rate_limits = rates.limits()
     out.check()
-    views.check()
+    views.check(tracker.points)
     robot, loop = problem.build()
     from repik.trajectory import resolve_limits
 

@@ -126,7 +126,7 @@ def solve_cmd(
         raise InvalidArgumentError("--method", f"expected augmented or pinv, got {method!r}")
     tracker, algorithm = tracking.tracker(), algo.algorithm()
     out.check()
-    views.check()
+    views.check(tracker.points)
     robot, loop = problem.build()
     check_planar_plot(robot, out)
     constraints = checks.build(robot)

@@ -14,6 +14,7 @@ from repik.algorithm import SolveResult, solve
 from repik.cli._common import console, fmt_deg, kv_table, parse_floats, print_json
 from repik.cli.options import Algorithm, Entry, Problem, Tracking, check_output_path, command, named_errors
 from repik.errors import InvalidArgumentError
+from repik.limits import check_gridpoints
 from repik.status import Status
 from repik.tracking.result import TrackResult
 from repik.tracking.trackers import track_pinv
@@ -163,6 +164,7 @@ def trajectory_cmd(
     out.check()
     robot, loop = problem.build()
     named_errors(lambda: resolve_limits(robot, **limits), OPTIONS)  # limits checked against n before work
+    check_gridpoints("--gridpoints", timing.gridpoints, gridpoints=timing.gridpoints, n=robot.n)
     q0 = entry.build(robot)
     if method == "pinv":
         result: SolveResult | TrackResult = track_pinv(robot, loop, q0, options=tracker)

@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import os
 import tomllib
+from collections import Counter
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -30,11 +31,17 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy.spatial.transform import Rotation
 
+from repik._validation import read_input_text
 from repik.errors import InvalidArgumentError
 
 __all__ = ["Box", "Capsule", "Circle", "Obstacle", "Sphere", "load_obstacles", "parse_obstacles"]
 
 FloatArray = NDArray[np.float64]
+
+#: most obstacles one file or list may give (every link is checked against each, at every sample)
+MAX_OBSTACLES = 10_000
+#: largest obstacle file read (bytes)
+MAX_OBSTACLE_BYTES = 16 * 2**20
 
 
 def _vec(v: Any, size: int, what: str, argument: str) -> tuple[float, ...]:
@@ -153,6 +160,11 @@ def parse_obstacles(data: Any, *, where: str = "the obstacles", argument: str = 
     """Obstacles from the parsed TOML mapping ``{"sphere": [{...}, ...], "box": [...], ...}``."""
     if not isinstance(data, dict):
         raise InvalidArgumentError(argument, f"{where}: expected tables [[sphere]], [[box]], [[capsule]], [[circle]]")
+    total = sum(len(v) if isinstance(v, list) else 1 for v in data.values())
+    if total > MAX_OBSTACLES:
+        raise InvalidArgumentError(
+            argument, f"{where}: {total} obstacles; at most {MAX_OBSTACLES} are checked (merge small ones into boxes)"
+        )
     out: list[Obstacle] = []
     for kind, entries in data.items():
         if kind not in _KINDS:
@@ -185,8 +197,8 @@ def parse_obstacles(data: Any, *, where: str = "the obstacles", argument: str = 
                 out.append(cls(**kwargs, name=name))
             except InvalidArgumentError as exc:
                 raise InvalidArgumentError(argument, f"{where}: {exc.message}") from None
-    names = [o.name for o in out]
-    dup = sorted({v for v in names if names.count(v) > 1})
+    counts = Counter(o.name for o in out)
+    dup = sorted(v for v, c in counts.items() if c > 1)
     if dup:
         raise InvalidArgumentError(argument, f"{where}: obstacle name {dup[0]!r} used more than once")
     return tuple(out)
@@ -195,12 +207,9 @@ def parse_obstacles(data: Any, *, where: str = "the obstacles", argument: str = 
 def load_obstacles(path: str | os.PathLike[str], *, argument: str = "obstacles") -> tuple[Obstacle, ...]:
     """Obstacles from a TOML file (the form in this module's docstring); errors name ``argument``."""
     p = Path(path)
-    if not p.is_file():
-        raise InvalidArgumentError(argument, f"no obstacle file at {p}")
+    text = read_input_text(p, argument, what="obstacle file", max_bytes=MAX_OBSTACLE_BYTES)
     try:
-        data = tomllib.loads(p.read_text(encoding="utf-8"))
-    except (OSError, UnicodeDecodeError) as exc:
-        raise InvalidArgumentError(argument, f"cannot read {p}: {exc}") from None
+        data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise InvalidArgumentError(argument, f"{p} is not valid TOML: {exc}") from None
     return parse_obstacles(data, where=str(p), argument=argument)

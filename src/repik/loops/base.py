@@ -12,7 +12,7 @@ from typing import Protocol, runtime_checkable
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from repik._validation import finite_float, positive_int
+from repik._validation import MAX_INPUT_BYTES, finite_float, positive_int, read_input_text
 from repik.errors import InvalidArgumentError
 from repik.limits import check_tracking
 
@@ -29,31 +29,15 @@ class Loop(Protocol):
     def __call__(self, s: ArrayLike) -> FloatArray: ...
 
 
-#: largest CSV file read as a loop (bytes); a longer one is rejected before it is read
-MAX_CSV_BYTES = 64 * 2**20
+#: largest CSV file read as a loop (bytes); a longer one, a FIFO or a device is rejected before it is read
+MAX_CSV_BYTES = MAX_INPUT_BYTES
 
 
 def read_csv_table(path: Path) -> tuple[list[str] | None, FloatArray]:
     """Numeric CSV of waypoints: ``(header or None, data (K, columns))``; blank lines skipped, a first row that
     is not numeric taken as the header (lower-cased, a UTF-8 byte-order mark dropped); errors name ``loop_csv``
     and say which row is wrong (rows counted in the file, from 1)."""
-    try:
-        size = path.stat().st_size
-        if path.is_dir():
-            raise InvalidArgumentError("loop_csv", f"{path} is a directory, not a CSV file")
-        if size > MAX_CSV_BYTES:
-            raise InvalidArgumentError(
-                "loop_csv", f"{path} has {size} bytes; a loop CSV is at most {MAX_CSV_BYTES} bytes"
-            )
-        raw = path.read_bytes()
-    except OSError as exc:
-        raise InvalidArgumentError("loop_csv", f"cannot read {path}: {exc.strerror}") from None
-    try:
-        text = raw.decode("utf-8-sig")
-    except UnicodeDecodeError as exc:
-        raise InvalidArgumentError(
-            "loop_csv", f"{path} is not a UTF-8 text file (byte {exc.start} cannot be decoded)"
-        ) from None
+    text = read_input_text(path, "loop_csv", what="loop CSV", max_bytes=MAX_CSV_BYTES)
     if "\x00" in text:
         raise InvalidArgumentError("loop_csv", f"{path} is not a text file (it contains NUL bytes)")
     try:
@@ -126,4 +110,3 @@ def closed_knots(w: FloatArray) -> FloatArray:
         raise InvalidArgumentError("waypoints", f"waypoints {k} and {(k + 1) % len(w)} coincide")
     knots = np.concatenate([[0.0], np.cumsum(seg)])
     return knots / knots[-1]
-

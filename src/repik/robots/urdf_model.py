@@ -20,6 +20,7 @@ from numpy.typing import NDArray
 
 from repik._validation import MAX_MAGNITUDE
 from repik.errors import InvalidArgumentError
+from repik.limits import check_model_dofs
 
 __all__ = [
     "build_model",
@@ -32,6 +33,12 @@ __all__ = [
 ]
 
 FloatArray = NDArray[np.float64]
+
+#: most joints (fixed ones included) a URDF may have; beyond it even parsing takes long (and urdfdom crashes at
+#: a few thousand)
+MAX_JOINTS = 2000
+#: degrees of freedom of the URDF joint types
+_DOFS = {"revolute": 1, "continuous": 1, "prismatic": 1, "planar": 3, "floating": 6}
 
 POSITION_NAMES = ("x", "y", "z")
 ROTATION_NAMES = ("rx", "ry", "rz")
@@ -129,8 +136,14 @@ def urdfdom_reason(lines: list[str]) -> str:
 
 def check_joints(root: ET.Element, where: str) -> None:
     """What urdfdom accepts but kinematics cannot use: a moving joint's zero or non-finite axis, non-finite or
-    inverted limits (lower > upper). Errors name ``path`` and the joint."""
-    for joint in root.iter("joint"):
+    inverted limits (lower > upper). Errors name ``path`` and the joint. The joints are counted first: the
+    model Pinocchio builds grows with the cube of its degrees of freedom (see :func:`repik.limits.check_model_dofs`)."""
+    joints = list(root.iter("joint"))
+    if len(joints) > MAX_JOINTS:
+        raise InvalidArgumentError("path", f"{where} has {len(joints)} joints; at most {MAX_JOINTS} are read")
+    dofs = sum(_DOFS.get(j.get("type", ""), 0) for j in joints)
+    check_model_dofs("path", where, dofs=dofs)
+    for joint in joints:
         name, kind = joint.get("name", "?"), joint.get("type", "")
         origin = joint.find("origin")
         for key in ("xyz", "rpy"):

@@ -36,6 +36,7 @@ from typing import Any
 
 import numpy as np
 
+from repik._validation import read_input_text
 from repik.constraints import parse_obstacles
 from repik.errors import InvalidArgumentError
 from repik.families import FAMILIES
@@ -416,11 +417,7 @@ def parse_study(
 def load_study(path: str | Path) -> Study:
     """Read, parse and validate a study file. Errors name the field, and the file at the end."""
     p = Path(path)
-    try:
-        text = p.read_text(encoding="utf-8")
-    except (OSError, UnicodeDecodeError) as exc:
-        why = exc.strerror if isinstance(exc, OSError) else "not UTF-8 text"
-        raise InvalidArgumentError("STUDY", f"cannot read {p}: {why}") from None
+    text = read_input_text(p, "STUDY", what="study file")
     try:
         return parse_study(text, base_dir=p.parent, name=p.stem, path=str(p))
     except InvalidArgumentError as exc:

@@ -20,6 +20,7 @@ from pathlib import Path
 from typing import Any
 
 from repik.errors import InvalidArgumentError
+from repik.limits import check_workers
 from repik.studies import dask_backend
 from repik.studies.compute import ChunkResult, compute_chunk
 from repik.studies.parse import load_study
@@ -146,6 +147,8 @@ def _check_options(dask: str | None, workers: Any, max_chunks: Any) -> None:
         raise InvalidArgumentError("workers", "is for dask='local' (a LocalCluster started here)")
     if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int) or workers < 1):
         raise InvalidArgumentError("workers", f"must be at least 1, got {workers!r}")
+    if workers is not None:
+        check_workers(workers)
     if max_chunks is not None and (isinstance(max_chunks, bool) or int(max_chunks) < 0):
         raise InvalidArgumentError("max_chunks", f"must be non-negative, got {max_chunks!r}")
     if dask is not None and (not isinstance(dask, str) or not dask.strip()):

@@ -9,11 +9,12 @@ from numpy.typing import ArrayLike, NDArray
 
 from repik._validation import positive_float, positive_int
 from repik.errors import InvalidArgumentError
+from repik.limits import check_gridpoints, check_timed_samples
 from repik.loops import Loop
 from repik.robots.base import Kinematics
 from repik.status import Status
 from repik.tracking.result import loop_length
-from repik.trajectory.limits import resolve_limits, tool_rows, tool_speed_unit
+from repik.trajectory.limits import RateLimits, resolve_limits, tool_rows, tool_speed_unit
 from repik.trajectory.path import PeriodicJointPath
 from repik.trajectory.result import Trajectory, joint_rates
 from repik.trajectory.timing import TimeLaw, constant_speed_law, periodic_time_optimal_law
@@ -54,10 +55,34 @@ def _tool_speed(robot: Kinematics, q: FloatArray, qd: FloatArray, rows: slice) -
     return np.linalg.norm(np.einsum("...mn,...n->...m", np.asarray(robot.jacobian(q))[..., rows, :], qd), axis=-1)
 
 
-def _samples(law: TimeLaw, rate: float) -> tuple[FloatArray, tuple[FloatArray, FloatArray, FloatArray]]:
+def _samples(law: TimeLaw, rate: float, n: int) -> tuple[FloatArray, tuple[FloatArray, FloatArray, FloatArray]]:
+    check_timed_samples("sample_rate", rate, duration_s=law.duration, rate=rate, n=n)
     count = max(int(np.ceil(law.duration * rate)), 8)
     t = np.arange(count) * (law.duration / count)
     return t, law(t)
+
+
+def _check_duration(
+    robot: Kinematics, jpath: PeriodicJointPath, limits: RateLimits, tool_speed: float | None, rate: float
+) -> None:
+    """Refuse, before the time law is computed, a cycle whose samples cannot fit: its duration is at least
+    each joint's travel over its velocity limit and the tool's (chord) length over a tool speed; the error
+    names the option that makes the cycle longest (``vmax``, ``tool_speed``, ``max_tool_speed``), else the rate."""
+    q = jpath.samples
+    travel = np.sum(np.abs(np.diff(q, axis=0)), axis=0)
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+        by_joint = np.where(travel > 0, travel / limits.velocity, 0.0)
+    bounds = {"vmax": float(np.max(by_joint)) if limits.velocity_source == "user" else 0.0}
+    speed = tool_speed if tool_speed is not None else limits.tool_speed
+    if speed is not None:
+        x = np.asarray(robot.fk(q), dtype=np.float64)[..., tool_rows(robot)]
+        with np.errstate(over="ignore"):
+            chord = float(np.sum(np.linalg.norm(np.diff(x, axis=0), axis=-1))) / speed
+        bounds["tool_speed" if tool_speed is not None else "max_tool_speed"] = chord
+    bounds["sample_rate"] = max(float(np.max(by_joint)), *bounds.values())
+    argument = max(bounds, key=lambda k: bounds[k])
+    values = {"vmax": limits.velocity.tolist(), "tool_speed": tool_speed, "max_tool_speed": limits.tool_speed}
+    check_timed_samples(argument, values.get(argument, rate), duration_s=bounds[argument], rate=rate, n=robot.n)
 
 
 def _infeasible_speed(
@@ -125,6 +150,8 @@ def time_parametrize(
         tool_speed = positive_float(tool_speed, "tool_speed")
         if max_tool_speed is not None:
             raise InvalidArgumentError("max_tool_speed", "give either tool_speed (constant) or max_tool_speed")
+    check_gridpoints("gridpoints", gridpoints, gridpoints=gridpoints, n=robot.n)
+    _check_duration(robot, jpath, limits, tool_speed, sample_rate)
     rows = tool_rows(robot)
     names = tuple(getattr(robot, "joint_names", None) or (f"joint{i + 1}" for i in range(robot.n)))
 
@@ -169,7 +196,7 @@ def time_parametrize(
     ctool = _tool_speed(robot, cq, cqd, rows) if bound_tool else None
     scale = 1.0
     for _ in range(_SCALE_ROUNDS):
-        t, (ss, sd, u) = _samples(law, sample_rate)
+        t, (ss, sd, u) = _samples(law, sample_rate, robot.n)
         q, qd, qdd = joint_rates(jpath, ss, sd, u)
         v, a = np.abs(qd) / limits.velocity, np.abs(qdd) / limits.acceleration
         v_all, a_all = np.concatenate([v, cv / scale]), np.concatenate([a, ca / scale**2])
@@ -238,6 +265,7 @@ def cycle_times(
     keep = np.ones(len(flat), dtype=bool) if mask is None else np.asarray(mask, dtype=bool).reshape(-1)
     limits = resolve_limits(robot, vmax=vmax, amax=amax, max_tool_speed=max_tool_speed)
     gridpoints = positive_int(gridpoints, "gridpoints", minimum=8)
+    check_gridpoints("gridpoints", gridpoints, gridpoints=gridpoints, n=robot.n)
     rows = tool_rows(robot)
     out = np.full(len(flat), np.nan)
     for b in np.flatnonzero(keep):
