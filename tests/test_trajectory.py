@@ -71,15 +71,16 @@ def test_panda_ships_franka_rate_limits() -> None:
 
 
 def test_urdf_rate_limits_are_read_per_joint() -> None:
-    """``<limit velocity>`` through Pinocchio, the ``acceleration`` attribute from the XML; a zero, a missing or
-    an unreadable value is no limit (inf), and a joint without any gets the default in time_parametrize."""
+    """``<limit velocity>`` through Pinocchio, the ``acceleration`` attribute from the XML; a zero velocity or a
+    missing acceleration is no limit (inf), and a joint without any gets the default in time_parametrize (an
+    acceleration that is not a positive number is an error: tests/test_fuzz_io.py)."""
     joint = (
         '<joint name="j{i}" type="{kind}"><parent link="l{i}"/><child link="l{j}"/>'
         '<origin xyz="{x} 0 0"/><axis xyz="0 0 1"/>{limit}</joint>'
     )
     limits = [
         '<limit lower="-3" upper="3" effort="1" velocity="1.5" acceleration="4"/>',
-        '<limit lower="-3" upper="3" effort="1" velocity="0" acceleration="fast"/>',
+        '<limit lower="-3" upper="3" effort="1" velocity="0"/>',
         "",
     ]
     kinds = ["revolute", "revolute", "continuous"]

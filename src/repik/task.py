@@ -11,7 +11,7 @@ from numpy.typing import ArrayLike, NDArray
 from repik._validation import as_float_array, check_kinematics
 from repik.errors import InvalidArgumentError
 from repik.limits import check_tracking
-from repik.loops import Loop, sample_loop
+from repik.loops import Loop, degenerate_reason, sample_loop
 from repik.robots.base import Kinematics
 
 FloatArray = NDArray[np.float64]
@@ -39,6 +39,9 @@ def prepare_loop(robot: Kinematics, loop: Loop | ArrayLike, points: int) -> Floa
         )
     if not np.all(np.isfinite(x)):
         raise InvalidArgumentError("loop", "evaluates to NaN or infinite values")
+    why = degenerate_reason(x)
+    if why is not None:
+        raise InvalidArgumentError("loop", why)
     in_ws = getattr(robot, "in_workspace", None)
     if in_ws is not None:
         inside = np.asarray(in_ws(x))

@@ -24,7 +24,7 @@ from rich.progress import (
 from rich.table import Table
 
 from repik.errors import InvalidArgumentError
-from repik.loops import Circle, Polyline
+from repik.loops import Circle, Polyline, degenerate_reason, sample_loop
 from repik.robots.planar import PlanarArm
 
 
@@ -99,7 +99,9 @@ def make_loop(circle: str | None, loop_csv: str | None, task: str, orientation: 
         raise InvalidArgumentError(
             "--orientation", "a pose task needs --orientation DEG (the constant tip orientation)"
         )
-    orient = None if orientation is None or task != "pose" else math.radians(orientation)
+    if orientation is not None and task != "pose":
+        raise InvalidArgumentError("--orientation", "only a pose task (--task pose) has an orientation")
+    orient = None if orientation is None else math.radians(orientation)
     if circle is not None:
         cx, cy, radius = parse_floats(circle, "--circle", count=3)  # type: ignore[misc]
         if radius <= 0:
@@ -119,6 +121,13 @@ def make_loop(circle: str | None, loop_csv: str | None, task: str, orientation: 
     elif poly.orientations is not None:
         poly = Polyline(poly.waypoints[:-1])
     return poly
+
+
+def check_loop_area(loop: Any, option: str) -> None:
+    """A loop that encloses no area (a collinear out-and-back) is refused, naming the option that gave it."""
+    why = degenerate_reason(sample_loop(loop, 256))
+    if why is not None:
+        raise InvalidArgumentError(option, f"the loop {why}")
 
 
 def q_from_deg(text: str | None, option: str, n: int) -> np.ndarray:

@@ -28,7 +28,7 @@ import typer
 
 from repik._validation import output_file
 from repik.cli import app
-from repik.cli._common import parse_floats, q_from_deg
+from repik.cli._common import check_loop_area, parse_floats, q_from_deg
 from repik.cli._process import OutputFailed
 from repik.cli._robot import make_robot_and_loop
 from repik.errors import InvalidArgumentError
@@ -148,7 +148,9 @@ class Problem:
         """``(robot, loop)``; errors name the option."""
         if self.orientation is not None and not math.isfinite(self.orientation):
             raise InvalidArgumentError("--orientation", f"must be finite, got {self.orientation}")
-        return make_robot_and_loop(**dataclasses.asdict(self))
+        robot, loop = make_robot_and_loop(**dataclasses.asdict(self))
+        check_loop_area(loop, self.loop_option)
+        return robot, loop
 
     @property
     def loop_option(self) -> str:

@@ -1,6 +1,6 @@
 """Closed task-space loops x(s), s in [0, 1] (the X-loop of eq. 2): planar and spatial."""
 
-from repik.loops.base import Loop, read_csv_table, sample_loop
+from repik.loops.base import Loop, degenerate_reason, read_csv_table, sample_loop
 from repik.loops.planar import Circle, Ellipse, Polyline
 from repik.loops.spatial import Circle3D, Spline3D, rpy_matrix
 
@@ -11,6 +11,7 @@ __all__ = [
     "Loop",
     "Polyline",
     "Spline3D",
+    "degenerate_reason",
     "read_csv_table",
     "rpy_matrix",
     "sample_loop",

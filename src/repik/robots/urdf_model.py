@@ -174,6 +174,8 @@ def check_joints(root: ET.Element, where: str) -> None:
             if math.hypot(*xyz) < 1e-12:
                 raise InvalidArgumentError("path", f"{where}: joint {name!r} has a zero axis (xyz={text!r})")
         limit = joint.find("limit")
+        if limit is not None and limit.get("acceleration") is not None:
+            _check_acceleration(limit.get("acceleration", ""), name, where)
         if limit is None or kind == "continuous":
             continue
         bounds = {}
@@ -194,6 +196,19 @@ def check_joints(root: ET.Element, where: str) -> None:
                 f"{where}: joint {name!r} has lower limit {bounds['lower']:g} above its upper limit "
                 f"{bounds['upper']:g}",
             )
+
+
+def _check_acceleration(text: str, name: str, where: str) -> None:
+    """A joint's ``acceleration`` attribute is a positive finite number (rad/s² or m/s²), else an error: it would
+    otherwise fall back to the default limit without a word."""
+    try:
+        value = float(text)
+    except ValueError:
+        value = math.nan
+    if not (math.isfinite(value) and value > 0):
+        raise InvalidArgumentError(
+            "path", f"{where}: joint {name!r} has acceleration={text!r}: expected a positive finite number"
+        )
 
 
 def build_model(xml: str, where: str) -> Any:
@@ -242,7 +257,7 @@ def frame_parent(frame: Any) -> int:
 
 def rate_limits(xml: str, model: Any, chain: tuple[int, ...] | list[int]) -> tuple[FloatArray, FloatArray]:
     """Velocity limits (Pinocchio's, from ``<limit velocity>``) and acceleration limits (the ``acceleration``
-    attribute of ``<limit>``) of the chain's joints, ``inf`` where absent, zero or unreadable."""
+    attribute of ``<limit>``, checked positive when present) of the chain's joints, ``inf`` where absent."""
     limit_of = {j.get("name"): j.find("limit") for j in ET.fromstring(xml).iter("joint")}
     vel, acc = [], []
     for j in chain:

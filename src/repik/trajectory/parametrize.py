@@ -85,6 +85,35 @@ def _check_duration(
     check_timed_samples(argument, values.get(argument, rate), duration_s=bounds[argument], rate=rate, n=robot.n)
 
 
+def _task_errors(robot: Kinematics, loop: Loop, s: FloatArray, q: FloatArray) -> FloatArray:
+    x = np.asarray(loop(s), dtype=np.float64)
+    return np.asarray(np.linalg.norm(robot.task_error(x, robot.fk(q)), axis=-1), dtype=np.float64)
+
+
+def _off_loop(robot: Kinematics, jpath: PeriodicJointPath, loop: Loop | None, task_tol: float) -> str | None:
+    """Why the path's own samples do not trace ``loop`` (their largest task error, above ``task_tol``), or None."""
+    if loop is None:
+        return None
+    err = _task_errors(robot, loop, jpath.knots, jpath.samples)
+    k = int(np.argmax(err))
+    if err[k] <= task_tol:
+        return None
+    return (
+        f"the path does not trace the loop: its task error is {err[k]:.3g} at s = {jpath.knots[k]:.4f}, "
+        f"above task_tol = {task_tol:g} (is it the loop's path?)"
+    )
+
+
+def _failed(reason: str, mode: str, details: dict[str, Any], common: dict[str, Any], n: int) -> Trajectory:
+    """A loop that was not timed: no samples, NaN figures, status ``timing_failed`` and ``reason``."""
+    empty, nan_n = np.zeros((0, n)), np.full(n, np.nan)
+    return Trajectory(
+        status=Status.TIMING_FAILED, reason=reason, mode=mode, t=np.zeros(0), s=np.zeros(0), q=empty, qd=empty,
+        qdd=empty, cycle_time_s=float("nan"), peak_velocity_ratio=nan_n, peak_acceleration_ratio=nan_n,
+        max_task_error=float("nan"), details=details, **common,
+    )  # fmt: skip
+
+
 def _infeasible_speed(
     speed: float, unit: str, s: FloatArray, v: FloatArray, a: FloatArray, names: tuple[str, ...]
 ) -> InvalidArgumentError:
@@ -117,13 +146,16 @@ def time_parametrize(
     gridpoints: int = 1000,
     sample_rate: float = 1000.0,
     closure_tol: float = 1e-6,
+    task_tol: float = 1e-3,
 ) -> Trajectory:
     """Time one cycle of a closed joint path so that it repeats with no stop and no jump at the seam.
 
     ``path``: the loop ``(S, n)`` radians, sampled at equal steps of ``s`` over ``[0, 1]`` (or at ``s``), its
     last sample the first one again (within ``closure_tol`` rad), or a successful
     :class:`~repik.SolveResult` / :class:`~repik.TrackResult`. It is interpolated by a periodic C2 spline.
-    ``loop``: the task-space loop ``x(s)`` it tracks, to measure the task error of the timed trajectory.
+    ``loop``: the task-space loop ``x(s)`` it tracks, to measure the task error of the timed trajectory; a
+    path whose own samples miss the loop by more than ``task_tol`` (task units) is not timed: the result has
+    status ``timing_failed`` and a reason giving the error and where.
 
     Limits: ``vmax`` (rad/s) and ``amax`` (rad/s²), one value or one per joint, else the robot's
     (``UrdfArm.velocity_limits`` / ``acceleration_limits``), else 1 per joint. ``max_tool_speed``: an upper
@@ -146,6 +178,7 @@ def time_parametrize(
     limits = resolve_limits(robot, vmax=vmax, amax=amax, max_tool_speed=max_tool_speed)
     gridpoints = positive_int(gridpoints, "gridpoints", minimum=8)
     sample_rate = positive_float(sample_rate, "sample_rate")
+    task_tol = positive_float(task_tol, "task_tol")
     if tool_speed is not None:
         tool_speed = positive_float(tool_speed, "tool_speed")
         if max_tool_speed is not None:
@@ -159,35 +192,22 @@ def time_parametrize(
         return np.linalg.norm(jpath.tool_derivative(robot, grid, rows), axis=-1)
 
     details: dict[str, Any] = {"gridpoints": gridpoints, "path_closure": jpath.closure}
+    mode = "time-optimal" if tool_speed is None else "constant-tool-speed"
+    common = dict(
+        vmax=limits.velocity, amax=limits.acceleration, velocity_limit_source=limits.velocity_source,
+        acceleration_limit_source=limits.acceleration_source, length=float(loop_length(jpath.samples)),
+        joint_names=names, tool_speed=tool_speed, max_tool_speed=limits.tool_speed,
+    )  # fmt: skip
+    off_loop = _off_loop(robot, jpath, loop, task_tol)
+    if off_loop is not None:
+        return _failed(off_loop, mode, details, common, robot.n)
     if tool_speed is None:
         law, info = periodic_time_optimal_law(jpath, limits, gridpoints=gridpoints, tool_speed=tool_rate)
         details.update(info)
-        mode = "time-optimal"
     else:
-        law, mode = (
-            constant_speed_law(jpath, speed=tool_speed, gridpoints=gridpoints, tool_speed=tool_rate),
-            ("constant-tool-speed"),
-        )
-    length = float(loop_length(jpath.samples))
-    empty = np.zeros((0, robot.n))
-    nan_n = np.full(robot.n, np.nan)
-    common = dict(
-        vmax=limits.velocity,
-        amax=limits.acceleration,
-        velocity_limit_source=limits.velocity_source,
-        acceleration_limit_source=limits.acceleration_source,
-        length=length,
-        joint_names=names,
-        tool_speed=tool_speed,
-        max_tool_speed=limits.tool_speed,
-    )
+        law = constant_speed_law(jpath, speed=tool_speed, gridpoints=gridpoints, tool_speed=tool_rate)
     if law is None:
-        reason = str(details.pop("reason", "toppra failed"))
-        return Trajectory(
-            status=Status.TIMING_FAILED, reason=reason, mode=mode, t=np.zeros(0), s=np.zeros(0), q=empty,
-            qd=empty, qdd=empty, cycle_time_s=float("nan"), peak_velocity_ratio=nan_n,
-            peak_acceleration_ratio=nan_n, max_task_error=float("nan"), details=details, **common,
-        )  # fmt: skip
+        return _failed(str(details.pop("reason", "toppra failed")), mode, details, common, robot.n)
 
     check = law.check_points()
     cq, cqd, cqdd = joint_rates(jpath, *check)
@@ -217,10 +237,7 @@ def time_parametrize(
     err = float("nan")
     if loop is not None:
         mid = 0.5 * (jpath.knots[:-1] + jpath.knots[1:])
-        s_err = np.concatenate([ss, mid])
-        q_err = np.concatenate([q, jpath(mid)])
-        x = np.asarray(loop(s_err), dtype=np.float64)
-        err = float(np.max(np.linalg.norm(robot.task_error(x, robot.fk(q_err)), axis=-1)))
+        err = float(np.max(_task_errors(robot, loop, np.concatenate([ss, mid]), np.concatenate([q, jpath(mid)]))))
     return Trajectory(
         status=Status.OK,
         reason="",
