@@ -22,6 +22,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from repik.errors import InvalidArgumentError
+from repik.robots.urdf_model import frame_index
 
 __all__ = ["SHAPES", "CollisionGeometry", "example_robot_data"]
 
@@ -169,7 +170,7 @@ class CollisionGeometry:
         if arm.base is None:
             self._world_base = pin.SE3.Identity()
         else:
-            self._world_base = pin.SE3(data.oMf[self.model.getFrameId(arm.base)])
+            self._world_base = pin.SE3(data.oMf[frame_index(self.model, arm.base)])
         #: the base frame's placement in the world ``(R, t)`` (obstacles are given in the base frame)
         self.world_base = (
             np.asarray(self._world_base.rotation).copy(),

@@ -26,6 +26,7 @@ __all__ = [
     "build_model",
     "chain_joints",
     "find_chain",
+    "frame_index",
     "packaged_urdf",
     "packaged_urdfs",
     "parse_axes",
@@ -275,6 +276,16 @@ def rate_limits(xml: str, model: Any, chain: tuple[int, ...] | list[int]) -> tup
     return out
 
 
+def frame_index(model: Any, name: str) -> int:
+    """The frame ``name`` of a Pinocchio model; where a link and a joint share the name (URDF allows it), the
+    link's (Pinocchio's ``getFrameId`` refuses the ambiguity)."""
+    matches = [i for i, f in enumerate(model.frames) if f.name == name]
+    bodies = [i for i in matches if str(model.frames[i].type) == "BODY"]
+    if not matches:
+        raise InvalidArgumentError("tip", f"no frame named {name!r}")
+    return (bodies or matches)[0]
+
+
 def find_chain(model: Any, xml: str, tip: str, base: str | None) -> tuple[list[int], Any, Any]:
     """The joints from the base's joint (excluded) to the tip's, the tip frame, and the base frame's placement
     (``None`` for the root); errors name ``tip`` or ``base``. Mimic joints on the chain are refused."""
@@ -289,7 +300,7 @@ def find_chain(model: Any, xml: str, tip: str, base: str | None) -> tuple[list[i
                 f"no frame named {name!r} in robot {model.name!r}; its links are: {shown} "
                 f"({len(frame_names)} frames in all, joints included)",
             )
-        return int(model.getFrameId(name))
+        return frame_index(model, name)
 
     tip_frame = model.frames[frame_id(tip, "tip")]
     if base is None:

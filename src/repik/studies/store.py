@@ -16,9 +16,11 @@ writing anything, so that a sweep can refuse a database before it starts.
 from __future__ import annotations
 
 import contextlib
+import errno
 import json
 import math
 import os
+import shutil
 import sqlite3
 from collections.abc import Iterator
 from datetime import UTC, datetime
@@ -124,6 +126,35 @@ def _version() -> str:
     return __version__
 
 
+#: SQLite's primary result codes of a file that is not a sound database (the others: the disk, the OS, locks)
+_SQLITE_DAMAGED = {11, 26}  # SQLITE_CORRUPT, SQLITE_NOTADB
+_SQLITE_FULL = 13
+#: SQLITE_IOERR, SQLITE_CANTOPEN: on a full disk, SQLite often says this (it cannot grow its WAL index)
+_SQLITE_IO = {10, 14}
+#: free bytes below which a disk counts as full (SQLite's WAL index needs 32 KiB)
+_FULL_BELOW = 2**20
+
+
+def _disk_full(p: Path) -> bool:
+    try:
+        return shutil.disk_usage(p.resolve().parent).free < _FULL_BELOW
+    except OSError:
+        return False
+
+
+
+def _sqlite_failure(p: Path, exc: sqlite3.DatabaseError) -> Exception:
+    """What a SQLite error on ``p`` means: a damaged file, a full disk (an ``OSError``, as a failed write is),
+    or another failure to use the file (I/O, permissions, locks), which says nothing about its contents."""
+    code = getattr(exc, "sqlite_errorcode", None)
+    primary = None if code is None else int(code) & 0xFF
+    if primary == _SQLITE_FULL or (primary in _SQLITE_IO and _disk_full(p)):
+        return OSError(errno.ENOSPC, "No space left on device", str(p))
+    if primary is None or primary in _SQLITE_DAMAGED:
+        return _damaged(p, f"SQLite: {exc}")
+    return InvalidArgumentError("db", f"cannot use {p} (SQLite: {exc}); the file itself was not found damaged")
+
+
 # -- checks on open ------------------------------------------------------------------------------------------
 def _damaged(p: Path, why: str) -> InvalidArgumentError:
     return InvalidArgumentError(
@@ -147,7 +178,7 @@ def _tables(conn: sqlite3.Connection, p: Path) -> set[str]:
         return {r[0] for r in conn.execute("SELECT name FROM sqlite_master WHERE type = 'table'")}
     except sqlite3.DatabaseError as exc:
         if _is_sqlite_file(p):
-            raise _damaged(p, f"SQLite: {exc}") from None
+            raise _sqlite_failure(p, exc) from None
         raise InvalidArgumentError("db", f"{p} is not a SQLite database ({exc})") from None
 
 
@@ -167,7 +198,7 @@ def check_integrity(conn: sqlite3.Connection, p: Path) -> None:
             if rows != recorded:
                 raise _damaged(p, f"{rows} result rows where the finished chunks record {recorded}")
     except sqlite3.DatabaseError as exc:
-        raise _damaged(p, f"SQLite: {exc}") from None
+        raise _sqlite_failure(p, exc) from None
 
 
 def _connect_existing(p: Path) -> sqlite3.Connection:
@@ -274,7 +305,7 @@ def open_database(path: str | Path, *, study: Study | None = None) -> StudyDatab
         except sqlite3.DatabaseError as exc:
             conn.close()
             if _is_sqlite_file(p) and existed:
-                raise _damaged(p, f"SQLite: {exc}") from None
+                raise _sqlite_failure(p, exc) from None
             raise InvalidArgumentError("db", f"{p} is not a usable SQLite database ({exc})") from None
         except BaseException:
             conn.close()
@@ -443,6 +474,6 @@ def reading(path: str | Path) -> Iterator[sqlite3.Connection]:
     try:
         yield conn
     except sqlite3.DatabaseError as exc:
-        raise _damaged(Path(path), f"SQLite: {exc}") from None
+        raise _sqlite_failure(Path(path), exc) from None
     finally:
         conn.close()

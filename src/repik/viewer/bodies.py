@@ -20,6 +20,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from repik.errors import InvalidArgumentError
+from repik.robots.urdf_model import frame_index
 
 __all__ = [
     "Body",
@@ -174,7 +175,7 @@ def _visual_bodies(robot: Any, q: FloatArray, gmodel: Any, parts: list[Part | No
     base = np.eye(4)
     if robot.base is not None:
         pin.framesForwardKinematics(model, data, pin.neutral(model))
-        base = np.linalg.inv(np.asarray(data.oMf[model.getFrameId(robot.base)].homogeneous))
+        base = np.linalg.inv(np.asarray(data.oMf[frame_index(model, robot.base)].homogeneous))
     qp = np.asarray(robot.to_pinocchio(q), dtype=np.float64)
     poses = np.empty((gmodel.ngeoms, len(qp), 4, 4))
     for f, qf in enumerate(qp):
