@@ -14,6 +14,7 @@ from pathlib import Path
 from typing import Annotated, Any
 
 import typer
+from rich.markup import escape
 
 from repik.constraints import Obstacles, SelfCollision, load_obstacles
 from repik.errors import InvalidArgumentError
@@ -35,7 +36,9 @@ class Checks:
     obstacles: Annotated[
         Path | None,
         typer.Option(
-            "--obstacles", help="TOML file of obstacles ([[sphere]], [[box]], [[capsule]]; [[circle]] planar)."
+            "--obstacles",
+            # escaped: typer renders help as rich markup, where [[sphere]] would be a tag and vanish
+            help=escape("TOML file of obstacles ([[sphere]], [[box]], [[capsule]]; [[circle]] planar)."),
         ),
     ] = None
     package_dir: Annotated[

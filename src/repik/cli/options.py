@@ -18,7 +18,7 @@ import functools
 import inspect
 import math
 import typing
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Annotated, Any
@@ -101,6 +101,8 @@ def command(name: str) -> Callable[[Callable[..., Any]], Callable[..., Any]]:
 #: seconds a pass and frames a second of the page (--html) and of the animation (--animate)
 PAGE_SECONDS, PAGE_FPS = 6.0, 30
 MOVIE_SECONDS, MOVIE_FPS = 4.0, 12
+#: longest cycle shown at its real time (a longer one is shown at the seconds a pass above)
+MAX_REAL_TIME_S = 60.0
 
 
 # -- shared groups ----------------------------------------------------------------------------------------
@@ -250,17 +252,19 @@ class Views:
     ] = None
     cycles: Annotated[int, typer.Option("--cycles", help="Passes of the loop shown by --html and --animate.")] = 3
 
-    def check(self, points: int) -> None:
+    def check(self, points: int, *, timed: bool = False) -> None:
         """Output paths (and what writing them needs) and the size of ``--cycles`` passes of ``points`` samples
-        are checked before any work."""
+        (``timed``: passes that may play at a real cycle time up to :data:`MAX_REAL_TIME_S`) are checked before
+        any work."""
         import importlib.util
         import shutil
 
         if self.cycles < 1:
             raise InvalidArgumentError("--cycles", f"must be at least 1, got {self.cycles}")
         if self.html is not None or self.animate is not None:
-            per_pass = (PAGE_SECONDS * PAGE_FPS if self.html is not None else 0) + (
-                MOVIE_SECONDS * MOVIE_FPS if self.animate is not None else 0
+            page_s, movie_s = (MAX_REAL_TIME_S, MAX_REAL_TIME_S) if timed else (PAGE_SECONDS, MOVIE_SECONDS)
+            per_pass = (page_s * PAGE_FPS if self.html is not None else 0) + (
+                movie_s * MOVIE_FPS if self.animate is not None else 0
             )
             check_view_frames("--cycles", self.cycles, cycles=self.cycles, points=points, frames_per_pass=per_pass)
         if self.html is not None:
@@ -286,20 +290,27 @@ class Views:
         *,
         title: str,
         payload: dict[str, Any],
+        timing: Sequence[Any] | None = None,
     ) -> None:
         """Write the page and/or the animation of ``shows``: ``(label, path (S, n), rerun)`` where ``rerun(q)``
         tracks one more pass from ``q`` (a loop that drifts) or is None (a closed loop, repeated as it is).
-        Paths without a finite sample are left out. Records the files in ``payload``."""
+        ``timing``: per show its timed cycle (a :class:`~repik.Trajectory`) or None; when the first is timed
+        (a cycle of at most :data:`MAX_REAL_TIME_S`), the views play at the real cycle time, every timed path
+        along its own time law. Paths without a finite sample are left out. Records the files in ``payload``."""
         if not self.wanted:
             return
         from repik.viewer import animate, chain_cycles, write_html
 
+        cycle = _real_time(timing)
         labels, paths = [], []
-        for label, path, rerun in shows:
+        for i, (label, path, rerun) in enumerate(shows):
             path = np.asarray(path, dtype=np.float64)
+            traj = None if timing is None or i >= len(timing) else timing[i]
             if not np.all(np.isfinite(path[:2])):
                 continue
-            if self.cycles > 1 and rerun is not None:
+            if cycle is not None and traj is not None and traj.ok:
+                path = traj.at(np.linspace(0.0, cycle * self.cycles, round(cycle * self.cycles * PAGE_FPS) + 1))[0]
+            elif self.cycles > 1 and rerun is not None:
                 path = chain_cycles(rerun, path[0], self.cycles)
             elif self.cycles > 1:
                 path = np.concatenate([path] + [path[1:]] * (self.cycles - 1), axis=0)
@@ -308,15 +319,26 @@ class Views:
         if not paths:
             return
         names = {"package_dirs": "--urdf", "loop": "--circle"}
+        if cycle is not None:
+            title = f"{title} (real time: a cycle of {cycle:.4g} s)"
         common = {"loop": x_loop, "path_labels": labels, "title": title}
         if self.html is not None:
-            html, seconds = self.html, PAGE_SECONDS * self.cycles
+            html, seconds = self.html, (cycle or PAGE_SECONDS) * self.cycles
             _named(lambda: write_html(robot, paths, out=html, duration=seconds, fps=PAGE_FPS, **common), names)
             payload["html"] = str(html)
         if self.animate is not None:
-            film, seconds = self.animate, MOVIE_SECONDS * self.cycles
+            film, seconds = self.animate, (cycle or MOVIE_SECONDS) * self.cycles
             _named(lambda: animate(robot, paths, out=film, duration=seconds, fps=MOVIE_FPS, **common), names)
             payload["animation"] = str(film)
+
+
+def _real_time(timing: Sequence[Any] | None) -> float | None:
+    """The cycle time the views play at: the first show's, when it was timed and is at most MAX_REAL_TIME_S."""
+    first = None if not timing else timing[0]
+    if first is None or not first.ok:
+        return None
+    cycle = float(first.cycle_time_s)
+    return cycle if math.isfinite(cycle) and 0.0 < cycle <= MAX_REAL_TIME_S else None
 
 
 def check_output_path(path: Path, option: str, *, suffixes: tuple[str, ...]) -> None:

@@ -126,15 +126,21 @@ def _check_options(
     return None if joint_limit is None else (-np.deg2rad(joint_limit), np.deg2rad(joint_limit))
 
 
-def _write_views(views: Views, robot: Any, loop: Any, points: int, result: SearchResult, payload: Any) -> None:
+def _write_views(
+    views: Views, robot: Any, loop: Any, points: int, result: SearchResult, payload: Any, limits: dict[str, Any]
+) -> None:
     """The 3-D page / animation of the best (and worst) loop."""
     from repik.task import prepare_loop
+    from repik.trajectory import time_parametrize
 
     names = ("shortest", "longest") if result.objective == "length" else ("fastest cycle", "slowest cycle")
     shows = [(f"{names[0]}: {result.best.length_deg:.1f} deg", result.best.path, None)]
     if result.worst is not None:
         shows.append((f"{names[1]}: {result.worst.length_deg:.1f} deg", result.worst.path, None))
-    views.write(robot, prepare_loop(robot, loop, points), shows, title="repik search", payload=payload)
+    # each loop timed as the search reports it, so that the views play at the real cycle time
+    timing = [time_parametrize(robot, res, **limits) for res in (result.best, result.worst) if res is not None]
+    x = prepare_loop(robot, loop, points)
+    views.write(robot, x, shows, title="repik search", payload=payload, timing=timing)
 
 
 @command("search")
@@ -176,7 +182,7 @@ def search_cmd(
     limits = _check_options(objective, polish, polish_family, algo.family, joint_limit)
     rate_limits = rates.limits()
     out.check()
-    views.check(tracker.points)
+    views.check(tracker.points, timed=True)
     robot, loop = problem.build()
     from repik.trajectory import resolve_limits
 
@@ -195,7 +201,7 @@ def search_cmd(
         _save_plot(out.plot, robot, loop, tracker.points, result)
         payload["plot"] = str(out.plot)
     if views.wanted and result.best is not None:
-        _write_views(views, robot, loop, tracker.points, result, payload)
+        _write_views(views, robot, loop, tracker.points, result, payload, rate_limits)
     if out.json_out:
         print_json(payload)
     else:

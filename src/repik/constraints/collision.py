@@ -211,6 +211,11 @@ class SelfCollision:
         names = [(f"link {i + 1}", f"link {j + 1}") for i, j in pairs]
         parts = list(first_contact(dist, names, self.status, "self-collision"))
         parts[-1] = parts[-1] + self.clearance  # report the distance itself
+        for b in np.flatnonzero(parts[2] >= 0):  # segments have no thickness: say that they cross, not how deep
+            (a, c), k = parts[4][b], int(parts[2][b])
+            gap = float(np.nanmin(dist[b, k])) + self.clearance
+            how = "cross" if gap <= 0.0 else f"come within {gap:.3g} of each other (clearance {self.clearance:g})"
+            parts[1][b] = f"self-collision: {a} and {c} {how} at s = {parts[3][b]:.4f} (sample {k})"
         return _violation(batch, B, tuple(parts))
 
 

@@ -44,6 +44,7 @@ LOOP_COLOR = (0.35, 0.35, 0.35)
 #: fraction of the triangles of each visual mesh removed when ``fast-simplification`` is installed
 DEFAULT_MESH_REDUCTION = 0.7
 _FOV_DEG = 75.0  # meshcat's default camera
+_MARGIN = 1.08  # the camera's distance over the one at which the scene's bounding sphere just fits
 
 
 def write_html(robot: Any, paths: Any, *, out: str | os.PathLike[str], **scene: Any) -> Path:
@@ -109,16 +110,7 @@ def scene_html(
     tips = [tip_positions(robot, q) for q in qs]
     offsets = _offsets(bodies, tips, x_loop, layout, planar)
 
-    # the bounding box of everything drawn: the camera looks at its centre
-    pts = [b.poses[:, :3, 3] + off for bs, off in zip(bodies, offsets, strict=True) for b in bs]
-    pts += [t + off for t, off in zip(tips, offsets, strict=True)]
-    if x_loop is not None:
-        pts += [x_loop + off for off in offsets]
-    pts += [p.local[None, :3, 3] + off for p in obstacle_list for off in offsets]
-    allp = np.concatenate(pts, axis=0)
-    pad = max((_part_radius(p) for bs in bodies for b in bs for p in b.parts), default=0.0)
-    lo, hi = allp.min(axis=0) - 0.5 * pad, allp.max(axis=0) + 0.5 * pad
-    lo[2] = min(lo[2] + 0.5 * pad, 0.0) if planar else lo[2]
+    lo, hi = _scene_box(bodies, offsets, tips, x_loop, obstacle_list, planar)
     center = 0.5 * (lo + hi)
     diag = float(np.linalg.norm(hi - lo)) or 1.0
 
@@ -133,7 +125,8 @@ def scene_html(
     floor_z = min(0.0, float(lo[2])) - (0.01 * diag if planar else 0.0)  # below a planar arm's plane
     _set_floor(root["floor"], lo, hi, floor_z, diag)
     view = np.array([0.0, -0.45, 1.0]) if planar else np.array([1.0, -0.3, 0.3])
-    eye = view / np.linalg.norm(view) * (0.45 * diag / math.tan(math.radians(_FOV_DEG) / 2.0))
+    # far enough that the sphere around the box fits the (vertical) field of view, with a margin
+    eye = view / np.linalg.norm(view) * (_MARGIN * 0.5 * diag / math.sin(math.radians(_FOV_DEG) / 2.0))
     # the camera sits in meshcat's y-up frame "rotated" (x, z, -y of the world)
     vis["/Cameras/default/rotated/<object>"].set_property("position", [float(eye[0]), float(eye[2]), float(-eye[1])])
 
@@ -172,6 +165,35 @@ def scene_html(
     return _page(
         rec.commands(), legend=legend, title=title or "repik: joint path", duration=duration, ghost=ghost, note=note
     )
+
+
+def _scene_box(
+    bodies: list[list[Body]],
+    offsets: list[FloatArray],
+    tips: list[FloatArray],
+    x_loop: FloatArray | None,
+    obstacle_list: list[Part],
+    planar: bool,
+) -> tuple[FloatArray, FloatArray]:
+    """The box around everything drawn, over every frame: each body's origin padded by how far its parts
+    reach (the whole arm, not only its joints), the tips, the loop and the obstacles."""
+    pts: list[FloatArray] = []
+    for bs, off in zip(bodies, offsets, strict=True):
+        for b in bs:
+            reach = max((_part_radius(p) for p in b.parts), default=0.0)
+            origins = b.poses[:, :3, 3] + off
+            pts += [origins - reach, origins + reach]
+    pts += [t + off for t, off in zip(tips, offsets, strict=True)]
+    if x_loop is not None:
+        pts += [x_loop + off for off in offsets]
+    for part in obstacle_list:
+        reach = _part_radius(part) - float(np.linalg.norm(part.local[:3, 3]))
+        pts += [part.local[None, :3, 3] + off + sign * reach for off in offsets for sign in (-1.0, 1.0)]
+    allp = np.concatenate(pts, axis=0)
+    lo, hi = allp.min(axis=0), allp.max(axis=0)
+    if planar:  # a planar arm lies in z = 0: little of the box below its plane
+        lo[2] = min(max(lo[2], -0.05 * float(np.max(hi - lo))), 0.0)
+    return lo, hi
 
 
 def _colors(k: int) -> list[tuple[float, float, float]]:
