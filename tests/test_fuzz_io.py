@@ -157,7 +157,7 @@ def test_failures_while_running_are_one_line(
 
     monkeypatch.setattr(solve_module, "solve", fail)
     monkeypatch.setattr("repik.cli.quiet_stdout", lambda: None)
-    code, out, err = run(capsys, ["solve", *A])
+    code, _, err = run(capsys, ["solve", *A])
     assert code == (2 if isinstance(error, MemoryError) else 1)
     assert len(err.strip().splitlines()) == 1 and words in err and "Traceback" not in err
 
@@ -174,7 +174,7 @@ def test_a_stop_signal_in_any_command_is_one_line(
         signal.raise_signal(getattr(signal, signum))
 
     monkeypatch.setattr(solve_module, "solve", stopped)
-    code, out, err = run(capsys, ["solve", *A])
+    code, _, err = run(capsys, ["solve", *A])
     assert code == 128 + getattr(signal, signum)
     assert err.strip() == ("repik: interrupted" if signum == "SIGINT" else "repik: stopped by SIGTERM")
     assert signal.getsignal(signal.SIGTERM) is signal.SIG_DFL  # restored after the command
