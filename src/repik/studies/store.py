@@ -152,7 +152,7 @@ def _sqlite_failure(p: Path, exc: sqlite3.DatabaseError) -> Exception:
         return OSError(errno.ENOSPC, "No space left on device", str(p))
     if primary is None or primary in _SQLITE_DAMAGED:
         return _damaged(p, f"SQLite: {exc}")
-    return InvalidArgumentError("db", f"cannot use {p} (SQLite: {exc}); the file itself was not found damaged")
+    return InvalidArgumentError("db", f"cannot use {p} (SQLite: {exc}), which says nothing of its contents")
 
 
 # -- checks on open ------------------------------------------------------------------------------------------
