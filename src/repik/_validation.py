@@ -116,18 +116,19 @@ def read_input(path: Any, name: str, *, what: str = "file", max_bytes: int = MAX
     try:
         fd = os.open(p, os.O_RDONLY | getattr(os, "O_NONBLOCK", 0))  # opening a FIFO must not wait for a writer
     except FileNotFoundError:
-        raise InvalidArgumentError(name, f"no {what} at {p}") from None
+        raise InvalidArgumentError(name, f"cannot read {p}: there is no {what} there") from None
     except IsADirectoryError:
         raise InvalidArgumentError(name, f"{p} is a directory, not a {what}") from None
     except OSError as exc:
         raise InvalidArgumentError(name, f"cannot read {p}: {exc.strerror}") from None
-    with os.fdopen(fd, "rb") as fh:
-        info = os.fstat(fd)
+    info = os.fstat(fd)
+    if not stat.S_ISREG(info.st_mode):
+        os.close(fd)
         if stat.S_ISDIR(info.st_mode):
             raise InvalidArgumentError(name, f"{p} is a directory, not a {what}")
-        if not stat.S_ISREG(info.st_mode):
-            kind = "a FIFO (named pipe)" if stat.S_ISFIFO(info.st_mode) else "a device or a socket"
-            raise InvalidArgumentError(name, f"{p} is {kind}, not a regular {what}: it is not read")
+        kind = "a FIFO (named pipe)" if stat.S_ISFIFO(info.st_mode) else "a device or a socket"
+        raise InvalidArgumentError(name, f"{p} is {kind}, not a regular {what}: it is not read")
+    with os.fdopen(fd, "rb") as fh:
         if info.st_size > max_bytes:
             raise InvalidArgumentError(name, f"{p} has {info.st_size} bytes; a {what} is at most {max_bytes} bytes")
         try:
