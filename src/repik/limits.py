@@ -159,15 +159,15 @@ def check_optimal(argument: str, value: object, *, samples: int, n: int, r: int)
 
 
 def check_timed_samples(
-    argument: str, value: object, *, duration_s: float, rate: float, n: int, cycles: int = 1
+    argument: str, value: object, *, duration_s: float, rate: float, n: int, cycles: int = 1, at_least: bool = False
 ) -> None:
     """The samples of a timed cycle: ``rate`` per second over ``cycles`` cycles of ``duration_s`` seconds
-    (a lower bound of the duration before the time law exists, the duration itself after), each its time,
+    (``at_least``: a lower bound of the duration, before the time law exists), each its time,
     ``q``, ``qd``, ``qdd`` and their checks; an infinite duration (a zero rate limit) is refused too."""
     count = float(rate) * float(duration_s) * float(cycles)
     nbytes = count * _F8 * (12 * n + 16) if math.isfinite(count) else math.inf
     what = (
-        f"samples ({cycles} cycle(s) of {duration_s:.4g} s at {rate:g} a second)"
+        f"samples ({cycles} cycle(s) of {'at least ' if at_least else ''}{duration_s:.4g} s at {rate:g} a second)"
         if math.isfinite(duration_s)
         else "samples (the cycle time is infinite: a rate limit is zero or too small)"
     )

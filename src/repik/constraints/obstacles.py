@@ -208,6 +208,11 @@ def load_obstacles(path: str | os.PathLike[str], *, argument: str = "obstacles")
     """Obstacles from a TOML file (the form in this module's docstring); errors name ``argument``."""
     p = Path(path)
     text = read_input_text(p, argument, what="obstacle file", max_bytes=MAX_OBSTACLE_BYTES)
+    headers = sum(1 for line in text.splitlines() if line.lstrip().startswith("[["))
+    if headers > MAX_OBSTACLES:  # before the TOML is parsed (an upper bound of the entries)
+        raise InvalidArgumentError(
+            argument, f"{p}: {headers} obstacles; at most {MAX_OBSTACLES} are checked (merge small ones into boxes)"
+        )
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:

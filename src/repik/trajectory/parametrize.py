@@ -82,7 +82,8 @@ def _check_duration(
     bounds["sample_rate"] = max(float(np.max(by_joint)), *bounds.values())
     argument = max(bounds, key=lambda k: bounds[k])
     values = {"vmax": limits.velocity.tolist(), "tool_speed": tool_speed, "max_tool_speed": limits.tool_speed}
-    check_timed_samples(argument, values.get(argument, rate), duration_s=bounds[argument], rate=rate, n=robot.n)
+    value = values.get(argument, rate)
+    check_timed_samples(argument, value, duration_s=bounds[argument], rate=rate, n=robot.n, at_least=True)
 
 
 def _task_errors(robot: Kinematics, loop: Loop, s: FloatArray, q: FloatArray) -> FloatArray:
