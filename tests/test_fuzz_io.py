@@ -389,6 +389,9 @@ def test_a_sparse_file_over_the_bound_is_not_read(capsys: pytest.CaptureFixture[
 def test_collinear_loops_are_degenerate(start: tuple[float, float], angle: float, offsets: list[float]) -> None:
     d = np.array([np.cos(angle), np.sin(angle)])
     pts = np.asarray(start) + np.asarray(offsets)[:, None] * d
+    if np.ptp(offsets) < 1e-6:  # one point: the arm holds still (allowed)
+        assert degenerate_reason(pts) is None
+        return
     assert degenerate_reason(pts) is not None
     try:
         poly = Polyline(pts)
@@ -408,7 +411,7 @@ def test_loops_with_area_are_not_degenerate(pts: list[tuple[float, float]]) -> N
         assert degenerate_reason(arr) is None
 
 
-@pytest.mark.parametrize("rows", ["0,1\n1,1\n2,1\n", "0,0\n1,1\n2,2\n1,1\n", "1,1\n1,1\n1,1\n"])
+@pytest.mark.parametrize("rows", ["0,1\n1,1\n2,1\n", "0,0\n1,1\n2,2\n1,1\n", "0.5,1\n1.5,1\n2.5,1\n1.5,1\n"])
 def test_cli_degenerate_loop_csv(capsys: pytest.CaptureFixture[str], tmp_path: Path, rows: str) -> None:
     csv = tmp_path / "line.csv"
     csv.write_text(rows)

@@ -111,14 +111,15 @@ DEGENERATE_RATIO = 1e-9
 
 
 def degenerate_reason(x: ArrayLike) -> str | None:
-    """Why the loop of samples ``x`` ``(S, d)`` encloses no area (all its points on one line, as a collinear
-    out-and-back is, or at one point), or ``None`` when it spans a plane (in its task coordinates)."""
+    """Why the loop of samples ``x`` ``(S, d)`` encloses no area: all its points on one line, as a collinear
+    out-and-back is; ``None`` when it spans a plane (in its task coordinates), and for a loop that stays at one
+    point (the arm holds still: a trivial path, not a wrong one)."""
     pts = np.asarray(x, dtype=np.float64)
     centred = pts - pts.mean(axis=0)
     sv = np.linalg.svd(centred, compute_uv=False)
     scale = max(1.0, float(np.max(np.abs(pts))))
     if sv.size == 0 or sv[0] <= 1e-12 * scale * np.sqrt(len(pts)):
-        return "is degenerate: all its points are the same point (it encloses no area)"
+        return None
     if sv.size < 2 or sv[1] <= DEGENERATE_RATIO * sv[0]:
         return "is degenerate: all its points lie on one line (it goes out and back, enclosing no area)"
     return None
