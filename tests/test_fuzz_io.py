@@ -418,3 +418,11 @@ def test_cli_degenerate_loop_csv(capsys: pytest.CaptureFixture[str], tmp_path: P
     code, _, err = run(capsys, ["solve", "--arm", "1,1,1,1", "--loop-csv", str(csv), "--q-init", "0,0,0,0"])
     assert code == 2
     one_line(err, "--loop-csv")
+
+
+@settings(FUZZ, max_examples=20)
+@given(c=st.floats(-3, 3), w=st.floats(0.01, 2))
+def test_a_task_space_of_one_coordinate_is_never_degenerate(c: float, w: float) -> None:
+    """With one task coordinate every loop goes out and back (the paper's first example): not refused."""
+    s = np.linspace(0.0, 1.0, 61)
+    assert degenerate_reason((c + w * np.cos(2 * np.pi * s))[:, None]) is None

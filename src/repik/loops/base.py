@@ -112,9 +112,12 @@ DEGENERATE_RATIO = 1e-9
 
 def degenerate_reason(x: ArrayLike) -> str | None:
     """Why the loop of samples ``x`` ``(S, d)`` encloses no area: all its points on one line, as a collinear
-    out-and-back is; ``None`` when it spans a plane (in its task coordinates), and for a loop that stays at one
-    point (the arm holds still: a trivial path, not a wrong one)."""
+    out-and-back is; ``None`` when it spans a plane (in its task coordinates), for a loop that stays at one
+    point (the arm holds still: a trivial path, not a wrong one), and in a task space of one coordinate, where
+    every loop goes out and back."""
     pts = np.asarray(x, dtype=np.float64)
+    if pts.ndim != 2 or pts.shape[-1] < 2:
+        return None
     centred = pts - pts.mean(axis=0)
     sv = np.linalg.svd(centred, compute_uv=False)
     scale = max(1.0, float(np.max(np.abs(pts))))
