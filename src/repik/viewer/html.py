@@ -124,11 +124,7 @@ def scene_html(
     root.set_transform(_translation(-center))
     floor_z = min(0.0, float(lo[2])) - (0.01 * diag if planar else 0.0)  # below a planar arm's plane
     _set_floor(root["floor"], lo, hi, floor_z, diag)
-    view = np.array([0.0, -0.45, 1.0]) if planar else np.array([1.0, -0.3, 0.3])
-    # far enough that the sphere around the box fits the (vertical) field of view, with a margin
-    eye = view / np.linalg.norm(view) * (_MARGIN * 0.5 * diag / math.sin(math.radians(_FOV_DEG) / 2.0))
-    # the camera sits in meshcat's y-up frame "rotated" (x, z, -y of the world)
-    vis["/Cameras/default/rotated/<object>"].set_property("position", [float(eye[0]), float(eye[2]), float(-eye[1])])
+    _set_camera(vis, planar, diag)
 
     anim = Animation(default_framerate=fps)
     for i, (bs, off, tip, color) in enumerate(zip(bodies, offsets, tips, colors, strict=True)):
@@ -148,14 +144,7 @@ def scene_html(
                         g.set_property("scale", [float(v) for v in b.scale[0]])
         _set_line(node["trace"], tip, color)
         if layout == "side" or i == 0:
-            if x_loop is not None:
-                _set_line(node["loop"], x_loop, LOOP_COLOR)
-            marks = loop_directions(robot, loop)
-            if marks is not None:  # the tool directions the loop asks for
-                a, d = marks
-                _set_segments(node["directions"], a, a + 0.04 * diag * d, TOOL_COLOR)
-            for k, part in enumerate(obstacle_list):
-                _set_part(node["obstacles"][f"o{k}"], part, opacity=part.opacity)
+            _set_still(node, x_loop, loop_directions(robot, loop), obstacle_list, diag)
         for f in range(frames):
             with anim.at_frame(vis, f) as frame:
                 for b in bs:
@@ -169,6 +158,28 @@ def scene_html(
     return _page(
         rec.commands(), legend=legend, title=title or "repik: joint path", duration=duration, ghost=ghost, note=note
     )
+
+
+def _set_camera(vis: Any, planar: bool, diag: float) -> None:
+    """The camera looking at the scene's centre from far enough that the sphere around its box fits the
+    (vertical) field of view, with a margin; it sits in meshcat's y-up frame "rotated" (x, z, -y of the world)."""
+    view = np.array([0.0, -0.45, 1.0]) if planar else np.array([1.0, -0.3, 0.3])
+    eye = view / np.linalg.norm(view) * (_MARGIN * 0.5 * diag / math.sin(math.radians(_FOV_DEG) / 2.0))
+    vis["/Cameras/default/rotated/<object>"].set_property("position", [float(eye[0]), float(eye[2]), float(-eye[1])])
+
+
+def _set_still(
+    node: Any, x_loop: FloatArray | None, marks: tuple[FloatArray, FloatArray] | None, obstacles: list[Part],
+    diag: float,
+) -> None:
+    """What does not move: the task loop, the tool directions a tool-axis loop asks for, the obstacles."""
+    if x_loop is not None:
+        _set_line(node["loop"], x_loop, LOOP_COLOR)
+    if marks is not None:
+        a, d = marks
+        _set_segments(node["directions"], a, a + 0.04 * diag * d, TOOL_COLOR)
+    for k, part in enumerate(obstacles):
+        _set_part(node["obstacles"][f"o{k}"], part, opacity=part.opacity)
 
 
 def _scene_box(
