@@ -26,6 +26,7 @@ from repik.cli._robot import complete_cli_loop
 from repik.cli.checks import Checks
 from repik.cli.options import Algorithm, Entry, Problem, Tracking, check_output_path, command, named_errors
 from repik.errors import InvalidArgumentError
+from repik.limits import check_gridpoints
 from repik.status import Status
 from repik.tracking.result import TrackResult
 from repik.tracking.trackers import track_pinv
@@ -191,6 +192,7 @@ def trajectory_cmd(
     out.check()
     robot, loop = problem.build()
     named_errors(lambda: resolve_limits(robot, **limits), OPTIONS)  # limits checked against n before work
+    check_gridpoints("--gridpoints", timing.gridpoints, gridpoints=timing.gridpoints, n=robot.n)
     constraints = checks.build(robot)
     q0 = entry.build(robot)
     loop = complete_cli_loop(robot, loop, q0, "--q-init")

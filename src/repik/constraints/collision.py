@@ -315,7 +315,13 @@ class SelfCollision(_Checked):
         level = max(self.clearance, self.margin)
         dist = np.where(finite[..., None], dist - level, np.nan)
         names = [(f"link {i + 1}", f"link {j + 1}") for i, j in pairs]
-        return first_contact(dist, names, self.status, self.what, level)
+        parts = list(first_contact(dist, names, self.status, self.what, level))
+        for b in np.flatnonzero(parts[2] >= 0):  # segments have no thickness: say that they cross, not how deep
+            (a, c), k = parts[4][b], int(parts[2][b])
+            gap = float(np.nanmin(dist[b, k])) + level
+            how = "cross" if gap <= 0.0 else f"come within {gap:.3g} of each other (clearance {level:g})"
+            parts[1][b] = f"self-collision: {a} and {c} {how} at s = {parts[3][b]:.4f} (sample {k})"
+        return tuple(parts)
 
 
 class Obstacles(_Checked):

@@ -156,4 +156,6 @@ def _reason(what: str, pair: Any, t: float, S: int, depth: float, margin: float,
         return f"{what} between {names} {where}: cannot be ruled out (the motion grazes them)"
     if margin > 0 and depth < margin:
         return f"{what} between {names} {where}: {1000 * (margin - depth):.1f} mm apart, inside the margin"
+    if depth <= 0.0:  # no depth measured (segments without thickness crossing): they touch
+        return f"{what} between {names} {where}: they touch"
     return f"{what} between {names} {where}, {1000 * max(depth - margin, 0.0):.1f} mm deep at most"
