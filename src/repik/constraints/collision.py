@@ -319,7 +319,8 @@ class SelfCollision(_Checked):
         for b in np.flatnonzero(parts[2] >= 0):  # segments have no thickness: say that they cross, not how deep
             (a, c), k = parts[4][b], int(parts[2][b])
             gap = float(np.nanmin(dist[b, k])) + level
-            how = "cross" if gap <= 0.0 else f"come within {gap:.3g} of each other (clearance {level:g})"
+            limit = f"margin {level:g}" if self.margin > self.clearance else f"clearance {level:g}"
+            how = "cross" if gap <= 0.0 else f"come within {gap:.3g} of each other ({limit})"
             parts[1][b] = f"self-collision: {a} and {c} {how} at s = {parts[3][b]:.4f} (sample {k})"
         return tuple(parts)
 
