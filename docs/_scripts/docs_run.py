@@ -1,0 +1,60 @@
+"""Helpers for the pages' executed blocks: a command with what it printed, figures inlined.
+
+Everything a page shows as output comes from running it while the site is built: :func:`shell` runs a command
+line and prints it with its output (and the pictures it wrote, inlined); :func:`figure` inlines a matplotlib
+figure as SVG.
+"""
+
+from __future__ import annotations
+
+import base64
+import io
+import os
+import shlex
+import subprocess
+import tempfile
+from pathlib import Path
+
+#: a folder for the files the pages' commands write (pictures, pages, CSV): outside the docs tree
+WORK = Path(tempfile.mkdtemp(prefix="repik-docs-"))
+
+
+def _img(path: Path, alt: str) -> str:
+    data = base64.b64encode(path.read_bytes()).decode()
+    return f'<img alt="{alt}" src="data:image/png;base64,{data}" style="max-width:100%">'
+
+
+def shell(command: str, *, images: tuple[str, ...] = (), check: int | None = 0, alt: str = "") -> None:
+    """Run ``command`` (a shell line, in the folder :data:`WORK` holds as ``$WORK``) and print it with its output.
+
+    ``images``: files (relative to ``$WORK``) the command writes, shown after the output. ``check``: the exit
+    code the command must return (``None``: any); another code stops the build with the output.
+    """
+    env = dict(os.environ, WORK=str(WORK))
+    cwd = Path.cwd()
+    proc = subprocess.run(
+        ["bash", "-c", command], capture_output=True, text=True, env=env, cwd=cwd, check=False
+    )
+    output = (proc.stdout + proc.stderr).rstrip().replace(str(WORK) + "/", "")
+    if check is not None and proc.returncode != check:
+        raise RuntimeError(f"{command!r} exited {proc.returncode} (expected {check}):\n{output}")
+    shown = command.replace("$WORK/", "")
+    print(f"```console\n$ {shown}\n{output}\n```\n")
+    for name in images:
+        print(_img(WORK / name, alt or name) + "\n")
+
+
+def figure(fig: object) -> None:
+    """Print a matplotlib figure as inline SVG and close it."""
+    import matplotlib.pyplot as plt
+
+    buf = io.StringIO()
+    fig.savefig(buf, format="svg", bbox_inches="tight")  # type: ignore[attr-defined]
+    plt.close(fig)  # type: ignore[arg-type]
+    svg = buf.getvalue()
+    print(svg[svg.index("<svg"):])
+
+
+def quote(path: str | Path) -> str:
+    """``path`` quoted for a shell line."""
+    return shlex.quote(str(path))
