@@ -19,6 +19,22 @@ from pathlib import Path
 WORK = Path(tempfile.mkdtemp(prefix="repik-docs-"))
 
 
+def img(path: Path, alt: str) -> str:
+    """An ``<img>`` element with the PNG at ``path`` inlined."""
+    return _img(path, alt)
+
+
+def browser_picture(page: Path, alt: str, *, virtual_time_ms: int = 4000) -> str:
+    """A screenshot of the web page ``page`` in headless Chromium, inlined; a note when Chromium is missing."""
+    from repik.viewer.browser import screenshot
+
+    try:
+        png = screenshot(page, page.with_suffix(".png"), virtual_time_ms=virtual_time_ms, size=(1200, 700))
+    except RuntimeError as err:
+        return f'!!! note "No picture"\n    The screenshot needs Chromium: {err}'
+    return _img(png, alt)
+
+
 def _img(path: Path, alt: str) -> str:
     data = base64.b64encode(path.read_bytes()).decode()
     return f'<img alt="{alt}" src="data:image/png;base64,{data}" style="max-width:100%">'

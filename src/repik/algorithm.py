@@ -39,7 +39,23 @@ FloatArray = NDArray[np.float64]
 
 @dataclass(frozen=True)
 class IterationRecord:
-    """One pass of Steps 3-6: the criterion of the fit on ``A_c`` and the loop it produced."""
+    """One pass of Steps 3-6: the criterion of the fit on ``A_c`` and the loop it produced.
+
+    Attributes
+    ----------
+    iteration : int
+        The pass, from 1.
+    region_size : int
+        Configurations in the fitting region ``A_c``.
+    criterion : float
+        The fit criterion (eq. 24) on the region.
+    length : float
+        Length of the loop tracked with that fit, radians (``length_deg`` in degrees).
+    status : str
+        Status of that loop.
+    reason : str
+        Where and why it failed, or ``""``.
+    """
 
     iteration: int
     region_size: int
@@ -55,9 +71,25 @@ class IterationRecord:
 class SolveResult:
     """The shortest loop found by the algorithm of section 4 for one entry configuration.
 
-    ``track`` is the loop (a :class:`TrackResult`), ``augmentation`` the fitted ``k_add`` that produced it,
-    ``history`` one record per iteration. ``status`` is ``"ok"`` when a closed loop was found, otherwise
-    the first iteration's failure; ``stop_reason`` says why the iterations ended.
+    ``status`` is ``"ok"`` when a closed loop was found, otherwise the first iteration's failure; ``path``,
+    ``length``, ``length_deg``, ``closure_deg`` and ``reason`` are those of ``track``.
+
+    Attributes
+    ----------
+    q_init : ndarray
+        The entry ``(n,)`` radians, after its projection onto ``x(0)``.
+    track : TrackResult
+        The loop of the last accepted pass.
+    augmentation : Augmentation
+        The fitted augmenting functions ``k_add`` that produced it.
+    history : list of IterationRecord
+        One record per pass: region size, fit criterion, loop length and status.
+    iterations : int
+        Number of passes run.
+    stop_reason : str
+        Why the passes ended (``delta``: the stop rule of eq. 39; ``max_iterations``; a failure).
+    family : str
+        Name of the family fitted.
     """
 
     q_init: FloatArray
@@ -104,7 +136,33 @@ class SolveResult:
 
 @dataclass(frozen=True)
 class BatchSolveResult:
-    """:func:`solve` over a batch of entries: arrays with the batch shape, and ``result[i]`` for one entry."""
+    """:func:`solve` over a batch of entries: arrays with the batch shape, and ``result[i]`` for one entry.
+
+    Attributes
+    ----------
+    q_init : ndarray
+        The entries ``(B, n)`` radians, projected onto ``x(0)``.
+    track : TrackResult
+        The loops of the batch (fields with the batch shape).
+    augmentation : Augmentation
+        The fitted functions, coefficients with the batch first.
+    iterations : ndarray
+        Passes run per entry ``(B,)``.
+    stop_reason : ndarray
+        Why each entry's passes ended ``(B,)``.
+    history_length : ndarray
+        Loop length per entry and pass ``(B, max_iterations)`` radians (NaN after the last pass).
+    history_criterion : ndarray
+        Fit criterion per entry and pass ``(B, max_iterations)``.
+    history_status : ndarray
+        Status per entry and pass.
+    history_reason : ndarray
+        Reason per entry and pass.
+    region_sizes : list of int
+        Size of the fitting region of each pass.
+    family : str
+        Name of the family fitted.
+    """
 
     q_init: FloatArray
     track: TrackResult
@@ -305,21 +363,58 @@ def solve(
     constraints: Any = None,
     **overrides: Any,
 ) -> SolveResult:
-    """Shortest repeatable loop from one entry configuration ``q_init`` ``(n,)`` by the algorithm of section 4.
+    """Shortest repeatable loop from one entry configuration by the algorithm of section 4.
 
-    One entry gives one :class:`SolveResult`; a batch ``(B, n)`` goes to :func:`solve_many`. A ``q_init`` that
-    misses ``x(0)`` by more than ``tol`` is first projected onto it by pseudo-inverse Newton (the projected
-    value is ``result.q_init``).
+    The fitting region starts as ``{q_init}``; each pass fits the family on the region, tracks the loop with the
+    fitted augmentation (eq. 5) and samples the new loop as the next region, until the length stops falling by
+    more than ``delta`` (eq. 39). A ``q_init`` that misses ``x(0)`` by more than ``tol`` is first projected onto
+    it by pseudo-inverse Newton (the projected value is ``result.q_init``).
 
-    Options: :class:`~repik.TrackerOptions` (``points=360`` equal steps in ``s``, Newton ``tol=1e-10``, ...)
-    and :class:`~repik.AlgorithmOptions` (region ``N = region_size = 100``, ``delta`` = 1e-3 degrees in
-    radians, at most ``max_iterations = 30`` passes, ``alignment``), as objects or as their fields by keyword:
-    ``solve(arm, loop, q, tol=1e-6, family="quadratic")``.
+    Parameters
+    ----------
+    robot : Kinematics
+        The arm: :class:`~repik.robots.PlanarArm`, :class:`~repik.robots.UrdfArm` or any object of the
+        :class:`~repik.robots.Kinematics` protocol, redundant (``n > m``).
+    loop : Loop or array_like
+        The closed task loop: a :mod:`repik.loops` object, or samples ``(points + 1, m)`` whose last row
+        equals the first.
+    q_init : array_like
+        One entry configuration ``(n,)``, radians; a batch ``(B, n)`` goes to :func:`solve_many`.
+    family : str or Family
+        The augmenting functions: ``"linear"`` (eq. 27), ``"diagonal-quadratic"`` (eq. 31), ``"quadratic"``,
+        ``"harmonic"``, or a :class:`~repik.Family`.
+    tracker : TrackerOptions, optional
+        Sampling and Newton settings (``points=360`` equal steps in ``s``, ``tol=1e-10``, ...).
+    algorithm : AlgorithmOptions, optional
+        Region ``region_size = 100``, stop threshold ``delta`` (1e-3 degrees, in radians), at most
+        ``max_iterations = 30`` passes, ``alignment``.
+    constraints : list, optional
+        :mod:`repik.constraints` objects checked along the returned loop; the robot's own joint limits are
+        always checked unless the list brings a :class:`~repik.constraints.JointLimits`.
+    **overrides
+        Fields of :class:`~repik.TrackerOptions` and :class:`~repik.AlgorithmOptions` by keyword, e.g.
+        ``solve(arm, loop, q, tol=1e-6, region_size=50)``.
 
-    ``constraints``: :mod:`repik.constraints` objects checked along the returned loop (the robot's own joint
-    limits always, unless the list brings a ``JointLimits``). An entry outside the joint limits is an
-    :class:`~repik.InvalidArgumentError` naming ``q_init`` and the joint; a loop that breaks a constraint has
-    the status ``joint_limit``, ``self_collision`` or ``collision`` with ``reason`` saying where.
+    Returns
+    -------
+    SolveResult
+        The loop (``path``, ``length``, ``closure``), the fitted augmentation, the history of the passes and a
+        :class:`~repik.Status`: a loop that breaks a constraint has ``joint_limit``, ``self_collision`` or
+        ``collision`` with ``reason`` saying where.
+
+    Raises
+    ------
+    InvalidArgumentError
+        For a bad argument, named: a ``q_init`` of the wrong shape or outside the joint limits (naming the
+        joint), an unknown option, a robot that is not redundant.
+
+    Examples
+    --------
+    >>> import numpy as np, repik
+    >>> arm = repik.PlanarArm([1, 1, 1])
+    >>> result = repik.solve(arm, repik.Circle((1.5, 0.5), 0.9), np.deg2rad([51, -34, -52]))
+    >>> print(result.status, round(result.length_deg, 1), result.closure_deg < 1e-9)
+    ok 238.6 True
     """
     check_kinematics(robot)
     q = as_float_array(q_init, "q_init")
@@ -351,11 +446,49 @@ def solve_many(
     constraints: Any = None,
     **overrides: Any,
 ) -> BatchSolveResult:
-    """The algorithm of section 4 for ``B`` entry configurations ``(B, n)`` at once, vectorised over ``B``.
+    """The algorithm of section 4 for ``B`` entry configurations at once, vectorised over ``B``.
 
-    Every entry runs exactly as :func:`solve` would run it alone (its own region, fit, stop rule and
-    status); arrays of the result carry the batch first, ``result[i]`` is one :class:`SolveResult`. Options and
-    ``constraints`` as for :func:`solve`; ``progress(iteration, active)`` is called after each pass.
+    Every entry runs exactly as :func:`solve` would run it alone (its own region, fit, stop rule and status).
+
+    Parameters
+    ----------
+    robot : Kinematics
+        The arm, redundant (``n > m``).
+    loop : Loop or array_like
+        The closed task loop, as for :func:`solve`.
+    q_inits : array_like
+        Entry configurations ``(B, n)``, radians, ``B >= 1``.
+    family : str or Family
+        The augmenting functions, as for :func:`solve`.
+    tracker : TrackerOptions, optional
+        Sampling and Newton settings.
+    algorithm : AlgorithmOptions, optional
+        Region, stop rule and alignment settings.
+    progress : callable, optional
+        ``progress(iteration, active)``, called after each pass with the number of entries still running.
+    constraints : list, optional
+        :mod:`repik.constraints` objects checked along every loop, as for :func:`solve`.
+    **overrides
+        Option fields by keyword, as for :func:`solve`.
+
+    Returns
+    -------
+    BatchSolveResult
+        Arrays with the batch first; ``result[i]`` is the :class:`SolveResult` of entry ``i``.
+
+    Raises
+    ------
+    InvalidArgumentError
+        For a bad argument, named (``q_inits`` not ``(B, n)`` or empty, an entry outside the joint limits, a
+        size that would not fit in memory, an unknown option).
+
+    Examples
+    --------
+    >>> import numpy as np, repik
+    >>> arm = repik.PlanarArm([1, 1, 1])
+    >>> batch = repik.solve_many(arm, repik.Circle((1.5, 0.5), 0.9), np.deg2rad([[51, -34, -52], [-33.8, 86.7, -37.9]]))
+    >>> [round(batch[i].length_deg) for i in range(2)]
+    [239, 339]
     """
     check_kinematics(robot)
     fam = get_family(family)

@@ -24,7 +24,18 @@ FloatArray = NDArray[np.float64]
 
 @dataclass(frozen=True)
 class Augmentation:
-    """Fitted augmenting functions ``k_add(q) = coefficients @ phi(q)``, ``(..., r, P)`` coefficients."""
+    """Fitted augmenting functions ``k_add(q) = coefficients @ phi(q)``.
+
+    Calling it evaluates ``k_add`` at configurations ``(..., n)``; ``describe(m=...)`` writes the functions out
+    (``k3(q) = 0.44 q1 - ...``).
+
+    Attributes
+    ----------
+    family : Family
+        The family of the features ``phi``.
+    coefficients : ndarray
+        Coefficients ``(..., r, P)``: ``r`` functions of ``P`` features, any leading batch shape.
+    """
 
     family: Family
     coefficients: FloatArray
@@ -106,8 +117,37 @@ def fit_augmentation(
     The null-space rows are first oriented: each configuration's basis aligned to ``reference``'s gradient
     there when given, otherwise each following its predecessor along the region. Then alignment and fit
     alternate until the criterion stops decreasing by more than ``tol`` or ``max_alignments`` passes
-    (``None``: at most 100; ``0``: fit once to the first orientation). Returns the augmentation
-    (coefficients ``(..., r, P)``) and the criterion value ``(...)``.
+    (``None``: at most 100; ``0``: fit once to the first orientation).
+
+    Parameters
+    ----------
+    robot : Kinematics
+        The arm whose null-space rows are fitted.
+    region : array_like
+        The fitting region ``(..., N, n)`` radians, any leading batch shape.
+    family : str or Family
+        The augmenting functions (see :func:`~repik.get_family`).
+    reference : Augmentation, optional
+        A previous fit whose gradients orient the null-space rows.
+    max_alignments : int, optional
+        Alternations of alignment and fit at most (``None``: 100; ``0``: fit once).
+    tol : float
+        Stop when the criterion decreases by less than this.
+
+    Returns
+    -------
+    augmentation : Augmentation
+        The fitted functions, coefficients ``(..., r, P)``.
+    criterion : ndarray
+        The value of eq. (24) on the region ``(...)``.
+
+    Examples
+    --------
+    >>> import numpy as np, repik
+    >>> arm = repik.PlanarArm([1, 1, 1])
+    >>> aug, criterion = repik.fit_augmentation(arm, np.deg2rad([[51.2, -34.1, -52.2]]))
+    >>> aug.coefficients.shape, float(criterion) < 1e-12
+    ((1, 3), True)
     """
     fam = get_family(family)
     region = np.asarray(region, dtype=np.float64)

@@ -79,6 +79,28 @@ class MethodRow:
 
 @dataclass(frozen=True)
 class Comparison:
+    """Every method side by side on one loop and entry (:func:`compare`).
+
+    Attributes
+    ----------
+    q_init : ndarray
+        The entry ``(n,)`` radians.
+    q_init_source : str
+        Where the entry came from (given, or the start search).
+    rows : list of MethodRow
+        One row per method: label, path, length, closure, time, status.
+    gains : list of float
+        Gains of the drift-compensated rows.
+    families : list of str
+        Families of the augmented rows.
+    search_entries : int
+        Random entries of the start search.
+    seed : int
+        Their seed.
+    points : int
+        Equal steps in ``s``.
+    """
+
     q_init: FloatArray
     q_init_source: str
     rows: list[MethodRow]
@@ -184,11 +206,44 @@ def compare(
     seed: int = 0,
     constraints: Any = None,
 ) -> Comparison:
-    """Run every method on ``loop`` from ``q_init`` (default: the entry of the shortest linear loop among
-    ``search_entries`` random entries). The free-entry optimum starts from every closed loop found, the loop
-    through the entry included, so it is never longer than the optimum through the entry. ``constraints`` (the
-    robot's joint limits always) go to every method and decide ``acceptable``; an entry outside the joint
-    limits is an error naming ``q_init``."""
+    """Every method on one loop from one entry: pseudo-inverse, drift compensation, each family, the optima.
+
+    The free-entry optimum starts from every closed loop found, the loop through the entry included, so it is
+    never longer than the optimum through the entry.
+
+    Parameters
+    ----------
+    robot : Kinematics
+        The arm.
+    loop : Loop or array_like
+        The closed task loop, or its samples.
+    q_init : array_like, optional
+        The entry ``(n,)`` radians; default: the entry of the shortest linear loop among ``search_entries``
+        random entries.
+    points : int
+        Equal steps in ``s``.
+    gains : sequence of float
+        Gains of the drift-compensated pseudo-inverse, one row each.
+    families : sequence of str
+        Families of the augmented rows.
+    search_entries : int
+        Random entries for the default entry and the free-entry optimum.
+    seed : int
+        Seed of those entries.
+    constraints : list, optional
+        :mod:`repik.constraints` objects (the robot's joint limits always) given to every method; they decide
+        each row's ``acceptable``.
+
+    Returns
+    -------
+    Comparison
+        One row per method (length, closure, time, status), the entry and where it came from.
+
+    Raises
+    ------
+    InvalidArgumentError
+        For a bad argument, named; an entry outside the joint limits names ``q_init``.
+    """
     check_kinematics(robot)
     points = positive_int(points, "points", minimum=4)
     seed = positive_int(seed, "seed", minimum=0)

@@ -16,7 +16,23 @@ class RepikError(Exception):
 class InvalidArgumentError(RepikError, ValueError):
     """An argument has the wrong shape, type or value.
 
-    ``argument`` names the offending argument; the message starts with it.
+    The message starts with the argument's name; the command line maps it to the option as typed.
+
+    Parameters
+    ----------
+    argument : str
+        The name of the offending argument (``q_init``, ``family``, ...).
+    message : str
+        What is wrong with it.
+
+    Examples
+    --------
+    >>> import repik
+    >>> try:
+    ...     repik.get_family("cubic")
+    ... except repik.InvalidArgumentError as err:
+    ...     print(err.argument)
+    family
     """
 
     def __init__(self, argument: str, message: str) -> None:

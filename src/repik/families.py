@@ -227,7 +227,30 @@ FAMILIES: dict[str, type[Family]] = {
 
 
 def get_family(family: str | Family) -> Family:
-    """A family instance from its name (``linear``, ``diagonal-quadratic``, ``quadratic``, ``harmonic``)."""
+    """A family instance from its name.
+
+    Parameters
+    ----------
+    family : str or Family
+        ``"linear"`` (eq. 27), ``"diagonal-quadratic"`` (eq. 31), ``"quadratic"``, ``"harmonic"``, or a
+        :class:`Family`, returned as it is.
+
+    Returns
+    -------
+    Family
+        The family.
+
+    Raises
+    ------
+    InvalidArgumentError
+        Naming ``family`` for an unknown name, listing the known ones.
+
+    Examples
+    --------
+    >>> import repik
+    >>> repik.get_family("linear").n_features(3)
+    3
+    """
     if isinstance(family, Family):
         return family
     try:

@@ -34,8 +34,37 @@ class TrackerOptions:
     iterations). A step between samples longer than ``jump_bound`` (radians, 2-norm) or a smallest singular
     value below ``singular_tol`` ends that entry's run with a status. ``hold_augmented``: the augmented tracker
     solves the full augmented system, holding ``k_add(q) = k_add(q_init)`` (eq. 5 exactly for the linear
-    family; closes the loop for non-linear ones); ``False`` is eq. (5) as printed. ``engine``: ``"auto"``
-    (compiled kernels where they apply), ``"numba"`` or ``"numpy"``; they agree to rounding.
+    family; closes the loop for non-linear ones); ``False`` is eq. (5) as printed.
+
+    Parameters
+    ----------
+    points : int
+        Equal steps in ``s`` (at least 3).
+    xi : float
+        Newton step size (eq. 4, 5).
+    tol : float
+        Task residual at which Newton stops at each sample.
+    max_newton : int
+        Newton iterations per sample at most.
+    jump_bound : float
+        Longest step between samples, radians (2-norm), before the run ends with ``joint_jump``.
+    singular_tol : float
+        Smallest singular value allowed before the run ends with a singular status.
+    hold_augmented : bool
+        Solve the full augmented system, holding ``k_add(q) = k_add(q_init)``.
+    engine : str
+        ``"auto"`` (compiled kernels where they apply), ``"numba"`` or ``"numpy"``; they agree to rounding.
+
+    Raises
+    ------
+    InvalidArgumentError
+        Naming the field for a value out of range.
+
+    Examples
+    --------
+    >>> import repik
+    >>> repik.TrackerOptions(points=720, tol=1e-12).points
+    720
     """
 
     points: int = 360
@@ -69,6 +98,22 @@ class AlgorithmOptions:
     each configuration's basis once to the previous iteration's fit; ``"settle"`` then alternates alignment and
     fit until the criterion settles (a lower criterion, not always a shorter loop: on the paper's 5-link arm,
     longest entry of its Table 1, 316.0 against 311.7 degrees).
+
+    Parameters
+    ----------
+    region_size : int
+        ``N``: configurations sampled from each loop as the next fitting region (Step 7).
+    delta : float
+        Stop threshold of eq. (39), radians (default 1e-3 degrees).
+    max_iterations : int
+        Passes at most.
+    alignment : str
+        ``"previous"`` or ``"settle"``, as above.
+
+    Raises
+    ------
+    InvalidArgumentError
+        Naming the field for a value out of range.
     """
 
     region_size: int = 100

@@ -54,8 +54,35 @@ def prepare_loop(robot: Kinematics, loop: Loop | ArrayLike, points: int) -> Floa
 def project_to_task(
     robot: Kinematics, q: ArrayLike, x: ArrayLike, *, tol: float = 1e-10, max_iterations: int = 200
 ) -> tuple[FloatArray, NDArray[np.bool_]]:
-    """Pseudo-inverse Newton (eq. 4, xi = 1) from ``q`` ``(..., n)`` onto ``k(q) = x``: the nearby configuration
-    reaching ``x``. Returns the projected configurations and a convergence mask."""
+    """The nearby configuration reaching ``x``: pseudo-inverse Newton (eq. 4, xi = 1) from ``q`` onto ``k(q) = x``.
+
+    Parameters
+    ----------
+    robot : Kinematics
+        The arm.
+    q : array_like
+        Start configurations ``(..., n)`` radians.
+    x : array_like
+        The task point ``(m,)``, or one per configuration ``(..., m)``.
+    tol : float
+        Stop when ``|x - k(q)| < tol``.
+    max_iterations : int
+        Newton iterations at most.
+
+    Returns
+    -------
+    q : ndarray
+        The projected configurations ``(..., n)``.
+    converged : ndarray
+        Boolean mask ``(...)``: which reached ``tol``.
+
+    Examples
+    --------
+    >>> import numpy as np, repik
+    >>> q, ok = repik.project_to_task(repik.PlanarArm([1, 1, 1]), np.deg2rad([51, -34, -52]), [2.4, 0.5])
+    >>> bool(ok), np.round(np.rad2deg(q), 2).tolist()
+    (True, [51.24, -34.09, -52.22])
+    """
     q = np.array(q, dtype=np.float64)
     x = np.asarray(x, dtype=np.float64)
     shape = q.shape[:-1]

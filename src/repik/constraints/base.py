@@ -40,6 +40,29 @@ class Violation:
     between the bodies the constraint watches over the whole path (NaN when it measures no distance or
     nothing was checked). ``checked`` is False when the constraint could not look at all (a robot without
     collision geometry); ``note`` then says why.
+
+    Attributes
+    ----------
+    status : str or ndarray
+        ``"ok"`` or the constraint's status.
+    reason : str or ndarray
+        The violation in words, ``""`` when ok.
+    sample : int or ndarray
+        First sample that leaves the constraint, ``-1`` when ok.
+    s : float or ndarray
+        Its loop parameter, NaN when ok.
+    joint : str or ndarray
+        The joint concerned, ``""``.
+    bodies : tuple or ndarray
+        The two bodies concerned, ``None``.
+    amount : float or ndarray
+        How far beyond the limit at its worst (radians or metres), or the penetration depth (metres).
+    min_clearance : float or ndarray
+        Smallest distance between the watched bodies over the path, metres (NaN: none measured).
+    checked : bool
+        False when the constraint could not look at all.
+    note : str
+        Why it could not.
     """
 
     status: Any
@@ -146,9 +169,23 @@ def s_of(sample: int, samples: int) -> float:
 
 
 def check_all(constraints: Iterable[Constraint] | Constraint | None, path: ArrayLike) -> Violation:
-    """The earliest violation along each path over a list of constraints (the first in the list wins a tie
-    at the same sample); ``min_clearance`` is the smallest over the constraints that measure one; the notes
-    of constraints that could not check are joined. With no constraint: every path is ok."""
+    """The earliest violation along each path over a list of constraints.
+
+    The first in the list wins a tie at the same sample; ``min_clearance`` is the smallest over the constraints
+    that measure one; the notes of constraints that could not check are joined.
+
+    Parameters
+    ----------
+    constraints : Constraint or iterable of Constraint, optional
+        What to check; ``None`` or empty: every path is ok.
+    path : array_like
+        Joint paths ``(..., S, n)`` radians.
+
+    Returns
+    -------
+    Violation
+        The earliest violation per path, with the batch shape of ``path``.
+    """
     if constraints is None:
         items: Sequence[Constraint] = ()
     elif is_constraint(constraints):

@@ -155,6 +155,25 @@ class SelfCollision:
     URDF arm: ``geometry`` (a :class:`~repik.robots.geometry.CollisionGeometry`, shared with an
     :class:`Obstacles`) or one built here from ``package_dirs`` and ``srdf``. Planar chain: links are
     segments, non-adjacent ones must not come closer than ``clearance`` (in the arm's length unit).
+
+    Parameters
+    ----------
+    robot : Kinematics
+        A URDF arm or a planar chain.
+    geometry : CollisionGeometry, optional
+        A URDF arm's collision model (:class:`~repik.robots.geometry.CollisionGeometry`), built once and shared
+        between constraints; default: built here from ``package_dirs`` and ``srdf``.
+    package_dirs : sequence of path-like
+        Folders holding the URDF's mesh packages (``package://NAME/...``).
+    srdf : path-like, optional
+        An SRDF file whose ``<disable_collisions>`` pairs are never checked.
+    clearance : float
+        Planar chains: the smallest distance allowed between non-adjacent links.
+
+    Raises
+    ------
+    InvalidArgumentError
+        Naming ``package_dirs`` or ``srdf`` for a missing file or mesh.
     """
 
     status = "self_collision"
@@ -221,7 +240,27 @@ class Obstacles:
 
     Bodies the chain does not move (a URDF's base link) keep the same distances along every loop: they are
     measured once (:attr:`static_clearance`, e.g. the base standing on a table), and a contact there makes
-    every loop collide at ``s = 0``."""
+    every loop collide at ``s = 0``.
+
+    Parameters
+    ----------
+    robot : Kinematics
+        A URDF arm with collision geometry, or a planar chain.
+    obstacles : sequence of Obstacle
+        The shapes (:mod:`repik.constraints`), e.g. from :func:`~repik.constraints.load_obstacles`.
+    geometry : CollisionGeometry, optional
+        A URDF arm's collision model (:class:`~repik.robots.geometry.CollisionGeometry`), built once and shared
+        between constraints; default: built here from ``package_dirs`` and ``srdf``.
+    package_dirs : sequence of path-like
+        Folders holding the URDF's mesh packages (``package://NAME/...``).
+    srdf : path-like, optional
+        An SRDF file whose ``<disable_collisions>`` pairs are never checked.
+
+    Raises
+    ------
+    InvalidArgumentError
+        Naming ``obstacles`` for something that is not a shape, or a shape the robot cannot be checked against.
+    """
 
     status = "collision"
 

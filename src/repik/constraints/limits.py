@@ -22,6 +22,32 @@ class JointLimits:
     messages (``amount`` in degrees or metres). Infinite bounds are unlimited joints.
 
     :meth:`of` takes them from a robot, with the user's ``lower``/``upper`` replacing the robot's.
+
+    Parameters
+    ----------
+    lower : array_like
+        Lower bounds ``(n,)``; ``-inf`` for none.
+    upper : array_like
+        Upper bounds ``(n,)``; ``inf`` for none.
+    names : sequence of str, optional
+        Joint names for messages (default ``joint1``, ...).
+    prismatic : array_like, optional
+        Booleans ``(n,)``: which joints are prismatic (their amounts in metres, not degrees).
+    margin : float or array_like
+        Shrinks every interval by this much at both ends, in the joints' own units.
+
+    Raises
+    ------
+    InvalidArgumentError
+        Naming ``lower``/``upper``/``margin`` for shapes that disagree or an empty interval.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from repik.constraints import JointLimits
+    >>> limits = JointLimits(np.deg2rad([-170, -120, -170]), np.deg2rad([170, 120, 170]))
+    >>> limits.status
+    'joint_limit'
     """
 
     status = "joint_limit"

@@ -57,7 +57,23 @@ def _positive(v: Any, what: str, argument: str) -> float:
 
 @dataclass(frozen=True)
 class Sphere:
-    """A ball of ``radius`` about ``center`` (base frame, metres)."""
+    """A ball of ``radius`` about ``center`` (base frame, metres).
+
+    Parameters
+    ----------
+    center : tuple of float
+        Centre ``(x, y, z)``.
+    radius : float
+        Radius, positive.
+    name : str
+        Its name in reports and statuses.
+
+    Examples
+    --------
+    >>> from repik.constraints import Sphere
+    >>> Sphere((0.4, 0.0, 0.3), 0.05, name="ball").radius
+    0.05
+    """
 
     center: tuple[float, float, float]
     radius: float
@@ -71,8 +87,19 @@ class Sphere:
 
 @dataclass(frozen=True)
 class Box:
-    """A box of full extents ``size`` about ``center``, turned by ``rpy_deg`` (roll, pitch, yaw about the base
-    frame's fixed x, y, z axes, as in a URDF ``origin``)."""
+    """A box of full extents ``size`` about ``center``, turned by ``rpy_deg``.
+
+    Parameters
+    ----------
+    center : tuple of float
+        Centre ``(x, y, z)``, base frame, metres.
+    size : tuple of float
+        Full extents along the box's own axes, metres, positive.
+    rpy_deg : tuple of float
+        Roll, pitch, yaw in degrees about the base frame's fixed x, y, z axes, as in a URDF ``origin``.
+    name : str
+        Its name in reports and statuses.
+    """
 
     center: tuple[float, float, float]
     size: tuple[float, float, float]
@@ -95,7 +122,19 @@ class Box:
 
 @dataclass(frozen=True)
 class Capsule:
-    """The points within ``radius`` of the segment ``a``-``b`` (base frame, metres)."""
+    """The points within ``radius`` of the segment ``a``-``b`` (base frame, metres).
+
+    Parameters
+    ----------
+    a : tuple of float
+        One end of the axis ``(x, y, z)``.
+    b : tuple of float
+        The other end.
+    radius : float
+        Radius, positive.
+    name : str
+        Its name in reports and statuses.
+    """
 
     a: tuple[float, float, float]
     b: tuple[float, float, float]
@@ -126,7 +165,17 @@ class Capsule:
 
 @dataclass(frozen=True)
 class Circle:
-    """A disc of ``radius`` about ``center`` in the plane of a planar arm (its two task coordinates)."""
+    """A disc of ``radius`` about ``center`` in the plane of a planar arm (its two task coordinates).
+
+    Parameters
+    ----------
+    center : tuple of float
+        Centre ``(x, y)``.
+    radius : float
+        Radius, positive.
+    name : str
+        Its name in reports and statuses.
+    """
 
     center: tuple[float, float]
     radius: float
@@ -139,6 +188,7 @@ class Circle:
 
 
 Obstacle = Sphere | Box | Capsule | Circle
+"""Any obstacle shape: :class:`Sphere`, :class:`Box`, :class:`Capsule` or :class:`Circle`."""
 
 _KINDS: dict[str, tuple[type, tuple[str, ...], tuple[str, ...]]] = {
     # kind: (class, required keys, optional keys)
@@ -150,7 +200,33 @@ _KINDS: dict[str, tuple[type, tuple[str, ...], tuple[str, ...]]] = {
 
 
 def parse_obstacles(data: Any, *, where: str = "the obstacles", argument: str = "obstacles") -> tuple[Obstacle, ...]:
-    """Obstacles from the parsed TOML mapping ``{"sphere": [{...}, ...], "box": [...], ...}``."""
+    """Obstacles from the parsed TOML mapping ``{"sphere": [{...}, ...], "box": [...], ...}``.
+
+    Parameters
+    ----------
+    data : dict
+        The mapping, one key per shape kind, each a table or a list of tables of that shape's fields.
+    where : str
+        What the mapping is, for messages (a file name, a study's table).
+    argument : str
+        The argument errors name.
+
+    Returns
+    -------
+    tuple of Obstacle
+        The shapes, in order.
+
+    Raises
+    ------
+    InvalidArgumentError
+        Naming ``argument`` for an unknown kind or field, or a bad value.
+
+    Examples
+    --------
+    >>> from repik.constraints import parse_obstacles
+    >>> parse_obstacles({"sphere": [{"center": [0.4, 0, 0.3], "radius": 0.05}]})[0].kind
+    'sphere'
+    """
     if not isinstance(data, dict):
         raise InvalidArgumentError(argument, f"{where}: expected tables [[sphere]], [[box]], [[capsule]], [[circle]]")
     out: list[Obstacle] = []
@@ -193,7 +269,25 @@ def parse_obstacles(data: Any, *, where: str = "the obstacles", argument: str = 
 
 
 def load_obstacles(path: str | os.PathLike[str], *, argument: str = "obstacles") -> tuple[Obstacle, ...]:
-    """Obstacles from a TOML file (the form in this module's docstring); errors name ``argument``."""
+    """Obstacles from a TOML file of ``[[sphere]]``, ``[[box]]``, ``[[capsule]]`` and ``[[circle]]`` tables.
+
+    Parameters
+    ----------
+    path : str or path-like
+        The TOML file.
+    argument : str
+        The argument errors name (the command line's ``--obstacles``).
+
+    Returns
+    -------
+    tuple of Obstacle
+        The shapes, in the file's order.
+
+    Raises
+    ------
+    InvalidArgumentError
+        Naming ``argument`` for a missing or unreadable file, invalid TOML or a bad shape.
+    """
     p = Path(path)
     if not p.is_file():
         raise InvalidArgumentError(argument, f"no obstacle file at {p}")

@@ -36,7 +36,25 @@ MAX_CSV_BYTES = 64 * 2**20
 def read_csv_table(path: Path) -> tuple[list[str] | None, FloatArray]:
     """Numeric CSV of waypoints: ``(header or None, data (K, columns))``; blank lines skipped, a first row that
     is not numeric taken as the header (lower-cased, a UTF-8 byte-order mark dropped); errors name ``loop_csv``
-    and say which row is wrong (rows counted in the file, from 1)."""
+    and say which row is wrong (rows counted in the file, from 1).
+
+    Parameters
+    ----------
+    path : Path
+        The CSV file.
+
+    Returns
+    -------
+    header : list of str or None
+        The column names, when the first row is not numeric.
+    data : ndarray
+        The rows ``(K, columns)``.
+
+    Raises
+    ------
+    InvalidArgumentError
+        Naming ``loop_csv`` for a missing, oversized or malformed file.
+    """
     try:
         size = path.stat().st_size
         if path.is_dir():
@@ -102,7 +120,26 @@ def csv_message(exc: InvalidArgumentError) -> str:
 
 
 def sample_loop(loop: Loop, points: int) -> FloatArray:
-    """``points + 1`` equally spaced samples ``(points + 1, d)``; the last is exactly the first."""
+    """``points + 1`` equally spaced samples of a loop; the last is exactly the first.
+
+    Parameters
+    ----------
+    loop : Loop
+        The loop.
+    points : int
+        Equal steps in ``s`` (at least 3).
+
+    Returns
+    -------
+    ndarray
+        Samples ``(points + 1, d)``.
+
+    Examples
+    --------
+    >>> import repik
+    >>> repik.sample_loop(repik.Circle((1.5, 0.5), 0.9), 4).round(2).tolist()
+    [[2.4, 0.5], [1.5, 1.4], [0.6, 0.5], [1.5, -0.4], [2.4, 0.5]]
+    """
     points = positive_int(points, "points", minimum=3)
     check_tracking("points", points, batch=1, samples=points + 1, n=0, d=int(getattr(loop, "dim", 3)))
     x = np.asarray(loop(np.linspace(0.0, 1.0, points + 1)), dtype=np.float64)

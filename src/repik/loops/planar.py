@@ -52,7 +52,20 @@ class _ConstantOrientation:
 class Circle(_ConstantOrientation):
     """Circle of eq. (41): ``x(s) = c + R (cos 2 pi s, sin 2 pi s)``, counter-clockwise from angle 0.
 
-    ``orientation`` (radians), when given, is appended as a constant third coordinate for a pose task.
+    Parameters
+    ----------
+    center : tuple of float
+        Centre ``c = (x, y)``.
+    radius : float
+        Radius ``R``, positive.
+    orientation : float, optional
+        A constant tip orientation, radians, appended as a third coordinate for a pose task.
+
+    Examples
+    --------
+    >>> import repik
+    >>> repik.Circle(center=(1.5, 0.5), radius=0.9)(0.25).round(3).tolist()
+    [1.5, 1.4]
     """
 
     center: tuple[float, float]
@@ -74,8 +87,20 @@ class Circle(_ConstantOrientation):
 
 @dataclass(frozen=True)
 class Ellipse(_ConstantOrientation):
-    """Ellipse with semi-axes ``(a, b)`` rotated by ``angle`` (radians) about its centre, starting on the
-    end of the ``a`` axis and running counter-clockwise."""
+    """Ellipse with semi-axes ``(a, b)`` rotated by ``angle`` about its centre, starting on the end of the ``a``
+    axis and running counter-clockwise.
+
+    Parameters
+    ----------
+    center : tuple of float
+        Centre ``(x, y)``.
+    semi_axes : tuple of float
+        ``(a, b)``, positive.
+    angle : float
+        Rotation of the ``a`` axis from the x axis, radians.
+    orientation : float, optional
+        A constant tip orientation, radians, appended as a third coordinate for a pose task.
+    """
 
     center: tuple[float, float]
     semi_axes: tuple[float, float]
@@ -108,6 +133,13 @@ class Polyline:
 
     ``orientations`` ``(K,)`` (radians), when given, are interpolated linearly along the loop (taking the
     shorter way round between waypoints) and appended as the last coordinate, for pose tasks.
+
+    Parameters
+    ----------
+    waypoints : array_like
+        ``(K, 2)`` or ``(K, 3)``, at least 3 distinct points; a last row equal to the first is dropped.
+    orientations : array_like, optional
+        Tip orientations ``(K,)`` radians, one per waypoint.
     """
 
     waypoints: FloatArray

@@ -77,11 +77,57 @@ def optimal_loop(
     most ``gtol`` or after ``max_iterations`` Newton iterations per start; every sample satisfies forward
     kinematics to ``tol``.
 
-    ``constraints`` (:mod:`repik.constraints`; the robot's joint limits always, unless the list brings a
-    ``JointLimits``): the joint limits are bounds of the optimisation (starts that leave them are dropped with
-    the status ``joint_limit``; a logarithmic barrier of weight
-    :data:`~repik.optimal.problem.BARRIER_WEIGHT` keeps every iterate strictly inside, see
-    :mod:`repik.optimal.problem`); the other constraints are checked on the returned loop.
+    The joint limits of ``constraints`` are bounds of the optimisation (starts that leave them are dropped with
+    the status ``joint_limit``; a logarithmic barrier of weight :data:`~repik.optimal.problem.BARRIER_WEIGHT`
+    keeps every iterate strictly inside, see :mod:`repik.optimal.problem`); the other constraints are checked
+    on the returned loop.
+
+    Parameters
+    ----------
+    robot : Kinematics
+        The arm.
+    loop : Loop or array_like
+        The closed task loop, or its samples.
+    points : int
+        Equal steps in ``s``.
+    starts : array_like or list, optional
+        Where the descents start, as listed above; default: random entries.
+    fix_entry : bool
+        Keep the first sample at the start's entry: the shortest closed loop through that entry.
+    family : str or Family
+        Family of the repeatable loop an entry start gives.
+    search_entries : int, optional
+        Random entries added to the starts (default 32 without ``starts``, 0 with them).
+    max_starts : int
+        How many of the shortest starts are optimised.
+    seed : int
+        Seed of the random entries.
+    gtol : float
+        Stop when the projected gradient's 2-norm is at most this.
+    max_iterations : int
+        Newton iterations per start at most.
+    tol : float
+        Forward-kinematics tolerance of every sample.
+    constraints : list, optional
+        :mod:`repik.constraints` objects; the robot's joint limits always, unless the list brings a
+        :class:`~repik.constraints.JointLimits`.
+
+    Returns
+    -------
+    OptimalResult
+        The shortest loop found (``path``, ``length``, ``closure``), its optimality measures and a status.
+
+    Raises
+    ------
+    InvalidArgumentError
+        For a bad argument, named (sizes checked against memory before any work).
+
+    Examples
+    --------
+    >>> import repik
+    >>> best = repik.optimal_loop(repik.PlanarArm([1, 1, 1]), repik.Circle((1.5, 0.5), 0.9))
+    >>> print(best.status, round(best.length_deg, 1))
+    ok 238.1
     """
     t0 = time.perf_counter()
     points = positive_int(points, "points", minimum=4)

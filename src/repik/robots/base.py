@@ -16,7 +16,25 @@ FloatArray = NDArray[np.float64]
 
 
 def wrap_angle(angle: ArrayLike) -> FloatArray:
-    """Map angles to ``[-pi, pi)``."""
+    """Map angles to ``[-pi, pi)``.
+
+    Parameters
+    ----------
+    angle : array_like
+        Angles, radians, any shape.
+
+    Returns
+    -------
+    ndarray
+        The same angles in ``[-pi, pi)``.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from repik.robots import wrap_angle
+    >>> float(wrap_angle(3 * np.pi / 2))
+    -1.5707963267948966
+    """
     a = np.asarray(angle, dtype=np.float64)
     return (a + np.pi) % (2.0 * np.pi) - np.pi
 

@@ -44,7 +44,19 @@ PRISMATIC = {"JointModelPX", "JointModelPY", "JointModelPZ", "JointModelPrismati
 
 # -- packaged robots -------------------------------------------------------------------------------------
 def packaged_urdfs() -> list[str]:
-    """Names of the URDFs shipped with repik (``panda``, ``pendulum3``, ``pendulum4``, ``pendulum5``)."""
+    """Names of the URDFs shipped with repik.
+
+    Returns
+    -------
+    list of str
+        The names :func:`packaged_urdf` takes.
+
+    Examples
+    --------
+    >>> from repik.robots import packaged_urdfs
+    >>> packaged_urdfs()
+    ['panda', 'pendulum3', 'pendulum4', 'pendulum5']
+    """
     root = resources.files("repik.robots").joinpath("data")
     return sorted(p.name[: -len(".urdf")] for p in root.iterdir() if p.name.endswith(".urdf"))
 
@@ -55,6 +67,21 @@ def packaged_urdf(name: str) -> Path:
     ``panda``: a 7-joint arm from the Franka Emika Panda's published modified DH table, with its joint limits
     (tips ``panda_link8``, the flange, and ``panda_hand_tcp``). ``pendulum3/4/5``: the planar pendula of the
     paper, unit links, unlimited joints (tip ``tip``).
+
+    Parameters
+    ----------
+    name : str
+        One of :func:`packaged_urdfs`.
+
+    Returns
+    -------
+    Path
+        The URDF file.
+
+    Raises
+    ------
+    InvalidArgumentError
+        Naming ``name`` for an unknown one, listing the known ones.
     """
     if not isinstance(name, str):
         raise InvalidArgumentError("name", f"expected the name of a packaged URDF, got {name!r}")

@@ -55,13 +55,36 @@ def track_drift_compensated(
 ) -> TrackResult:
     """Pseudo-inverse tracking with null-space drift compensation ``k (I - J^# J)(q_init - q)`` (module docstring).
 
-    ``q_init`` ``(..., n)`` radians (projected onto ``x(0)`` when slightly off); ``gain`` a scalar or an array
-    broadcast against the batch shape of ``q_init`` (one run per gain: a sweep is one call), each in
-    ``[0, points]``. Other options as in :func:`~repik.tracking.track_pinv`; a step between samples longer than
-    ``jump_bound`` or a smallest singular value below ``singular_tol`` ends that run with a status. Returns a
-    :class:`~repik.tracking.TrackResult` whose ``closure`` / ``closure_deg`` measure how far ``q(1)`` is from
-    ``q_init``. ``constraints`` as for :func:`~repik.tracking.track_pinv` (checked along every run, which need
-    not close).
+    A step between samples longer than ``jump_bound`` or a smallest singular value below ``singular_tol`` ends
+    that run with a status.
+
+    Parameters
+    ----------
+    robot : Kinematics
+        The arm.
+    loop : Loop or array_like
+        The closed task loop, or its samples.
+    q_init : array_like
+        Entries ``(..., n)`` radians (projected onto ``x(0)`` when slightly off).
+    gain : float or array_like
+        The gain ``k`` per traversal, in ``[0, points]``: a scalar, or an array broadcast against the batch
+        shape of ``q_init`` (one run per gain: a sweep is one call).
+    options : TrackerOptions, optional
+        Sampling and Newton settings, as for :func:`~repik.track_pinv`.
+    constraints : list, optional
+        Checked along every run (which need not close), as for :func:`~repik.track_pinv`.
+    **overrides
+        Fields of :class:`~repik.TrackerOptions` by keyword.
+
+    Returns
+    -------
+    TrackResult
+        The runs; ``closure`` / ``closure_deg`` measure how far ``q(1)`` is from ``q_init``.
+
+    Raises
+    ------
+    InvalidArgumentError
+        For a bad argument, named (a gain outside ``[0, points]``, an entry outside the joint limits).
     """
     opts, _ = split_options(overrides, tracker=options, accept_algorithm=False, where="track_drift_compensated")
     cons = resolve_constraints(robot, constraints)

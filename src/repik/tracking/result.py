@@ -19,7 +19,24 @@ IntValue = int | NDArray[np.int64]
 
 
 def loop_length(path: ArrayLike) -> FloatArray:
-    """Length of a Q-loop by eq. (38), the sum of joint-space chords: ``(..., S, n) -> (...)`` radians."""
+    """Length of a Q-loop by eq. (38), the sum of joint-space chords.
+
+    Parameters
+    ----------
+    path : array_like
+        Joint paths ``(..., S, n)`` radians.
+
+    Returns
+    -------
+    ndarray
+        Lengths ``(...)`` radians.
+
+    Examples
+    --------
+    >>> import repik
+    >>> float(repik.loop_length([[0.0, 0.0], [3.0, 4.0], [0.0, 0.0]]))
+    10.0
+    """
     path = np.asarray(path, dtype=np.float64)
     return np.sum(np.linalg.norm(np.diff(path, axis=-2), axis=-1), axis=-1)
 
@@ -40,6 +57,37 @@ class TrackResult:
     smallest distance in metres between the bodies the collision constraints watch along the loop (NaN when
     none measured one); ``unchecked`` says what a constraint could not check. Lengths and closures are in
     radians; the ``*_deg`` properties convert.
+
+    Attributes
+    ----------
+    path : ndarray
+        The joint path ``(..., points + 1, n)`` radians, NaN after a failure.
+    s : ndarray
+        The loop parameter of the samples ``(points + 1,)``.
+    status : Status or ndarray
+        ``"ok"`` or the failure, per entry.
+    reason : str or ndarray
+        Where and why a run failed, ``""`` when it did not.
+    failed_sample : int or ndarray
+        The sample where it failed or first broke a constraint (-1: none).
+    length : float or ndarray
+        Loop length, eq. (38), radians.
+    closure : float or ndarray
+        ``|q(1) - q(0)|``, radians: the drift of one cycle for a loop that does not close.
+    closure_max : float or ndarray
+        Largest ``|q_i(1) - q_i(0)|`` over the joints, radians.
+    max_tracking_error : float or ndarray
+        Largest task residual ``|x(s) - k(q(s))|`` along the path.
+    min_manipulability : float or ndarray
+        Smallest manipulability (eq. 8) along the path.
+    min_singular_value : float or ndarray
+        Smallest singular value of the (augmented) Jacobian along the path.
+    newton_iterations : int or ndarray
+        Newton iterations in all.
+    min_clearance_m : float or ndarray
+        Smallest distance in metres between the watched bodies (NaN: none measured).
+    unchecked : str
+        What a constraint could not check, ``""`` when all were checked.
     """
 
     path: FloatArray

@@ -182,14 +182,43 @@ def track_pinv(
 ) -> TrackResult:
     """Pseudo-inverse Newton, eq. (4), over ``points`` equal steps of the loop.
 
-    ``q_init`` ``(..., n)`` radians; one that misses ``x(0)`` slightly is projected first. At each sample
-    Newton iterates ``q <- q + xi J^#(q) (x(s) - k(q))`` until ``|x(s) - k(q)| < tol``. Options: a
-    :class:`~repik.TrackerOptions` or its fields as keywords (``points=360, tol=1e-10, ...``).
+    At each sample Newton iterates ``q <- q + xi J^#(q) (x(s) - k(q))`` until ``|x(s) - k(q)| < tol``; the
+    loop generally does not close (its ``closure`` is the drift of one cycle).
 
-    ``constraints``: a list of :mod:`repik.constraints` objects checked along each closed loop (the robot's own
-    joint limits always, unless the list brings a ``JointLimits``); an entry outside the joint limits is an
-    error naming ``q_init`` and the joint, a loop that breaks one gets its status (``joint_limit``,
-    ``self_collision``, ``collision``).
+    Parameters
+    ----------
+    robot : Kinematics
+        The arm.
+    loop : Loop or array_like
+        The closed task loop, or its samples ``(points + 1, m)``.
+    q_init : array_like
+        Entry configurations ``(..., n)`` radians, any leading batch shape; one that misses ``x(0)`` slightly
+        is projected onto it first.
+    options : TrackerOptions, optional
+        Sampling and Newton settings; its fields may also come by keyword.
+    constraints : list, optional
+        :mod:`repik.constraints` objects checked along each closed loop (the robot's own joint limits always,
+        unless the list brings a :class:`~repik.constraints.JointLimits`).
+    **overrides
+        Fields of :class:`~repik.TrackerOptions` by keyword (``points=360, tol=1e-10, ...``).
+
+    Returns
+    -------
+    TrackResult
+        The loops, with the batch shape of ``q_init``; a loop that breaks a constraint gets its status
+        (``joint_limit``, ``self_collision``, ``collision``) and keeps its path.
+
+    Raises
+    ------
+    InvalidArgumentError
+        For a bad argument, named: an entry outside the joint limits names ``q_init`` and the joint.
+
+    Examples
+    --------
+    >>> import numpy as np, repik
+    >>> run = repik.track_pinv(repik.PlanarArm([1, 1, 1]), repik.Circle((1.5, 0.5), 0.9), np.deg2rad([51, -34, -52]))
+    >>> print(run.status, round(run.closure_deg, 1))
+    ok 11.0
     """
     opts, _ = split_options(overrides, tracker=options, accept_algorithm=False, where="track_pinv")
     cons = resolve_constraints(robot, constraints)
@@ -216,10 +245,40 @@ def track_augmented(
     For the linear family the second block is identically zero and this is eq. (5) exactly; for non-linear
     families it removes the second-order drift of ``k_add`` that the literal eq. (5) accumulates, so the
     Q-loop closes (eq. 3). ``hold_augmented=False`` uses the first ``m`` columns of ``J_aug^-1`` only, as
-    eq. (5) reads. ``augmentation`` may carry a batch shape matching ``q_init``'s. With
-    ``hold_augmented=True`` each sample's Newton iteration starts from an extrapolation of the previous samples
-    (linear from the second sample, quadratic from the third): the augmented solution is locally unique, so
-    this saves steps without moving the loop. Options and ``constraints`` as for :func:`track_pinv`.
+    eq. (5) reads. With ``hold_augmented=True`` each sample's Newton iteration starts from an extrapolation of
+    the previous samples (linear from the second sample, quadratic from the third): the augmented solution is
+    locally unique, so this saves steps without moving the loop.
+
+    Parameters
+    ----------
+    robot : Kinematics
+        The arm.
+    loop : Loop or array_like
+        The closed task loop, or its samples ``(points + 1, m)``.
+    q_init : array_like
+        Entry configurations ``(..., n)`` radians, any leading batch shape; one that misses ``x(0)`` slightly
+        is projected onto it first.
+    augmentation : Augmentation
+        The augmenting functions (from :func:`~repik.fit_augmentation` or ``solve(...).augmentation``), ``r =
+        n - m`` rows; it may carry a batch shape matching ``q_init``'s.
+    options : TrackerOptions, optional
+        Sampling and Newton settings; its fields may also come by keyword.
+    constraints : list, optional
+        :mod:`repik.constraints` objects checked along each closed loop (the robot's own joint limits always,
+        unless the list brings a :class:`~repik.constraints.JointLimits`).
+    **overrides
+        Fields of :class:`~repik.TrackerOptions` by keyword (``points=360, tol=1e-10, ...``).
+
+    Returns
+    -------
+    TrackResult
+        The loops, with the batch shape of ``q_init``; a loop that breaks a constraint gets its status
+        (``joint_limit``, ``self_collision``, ``collision``) and keeps its path.
+
+    Raises
+    ------
+    InvalidArgumentError
+        For a bad argument, named: an entry outside the joint limits names ``q_init`` and the joint.
     """
     opts, _ = split_options(overrides, tracker=options, accept_algorithm=False, where="track_augmented")
     cons = resolve_constraints(robot, constraints)

@@ -29,8 +29,21 @@ DEFAULT_RATE = 1.0
 
 @dataclass(frozen=True)
 class RateLimits:
-    """Joint velocity ``(n,)`` and acceleration ``(n,)`` limits (symmetric), where each came from
-    (``"user"``, ``"robot"``, ``"default"`` or ``"robot+default"``), and the optional tool speed limit."""
+    """Symmetric joint rate limits, where each came from, and the optional tool speed limit.
+
+    Attributes
+    ----------
+    velocity : ndarray
+        Velocity limits ``(n,)``.
+    acceleration : ndarray
+        Acceleration limits ``(n,)``.
+    velocity_source : str
+        ``"user"``, ``"robot"``, ``"default"`` or ``"robot+default"``.
+    acceleration_source : str
+        Likewise.
+    tool_speed : float or None
+        The tool speed limit, task units per second.
+    """
 
     velocity: FloatArray
     acceleration: FloatArray
@@ -67,7 +80,29 @@ def resolve_limits(
     amax: ArrayLike | float | None = None,
     max_tool_speed: float | None = None,
 ) -> RateLimits:
-    """The limits to use: ``vmax``/``amax`` (one value for all joints or one per joint) override the robot's."""
+    """The limits to use: ``vmax``/``amax`` override the robot's.
+
+    Parameters
+    ----------
+    robot : Kinematics
+        The arm; its ``velocity_limits`` / ``acceleration_limits`` when it has them.
+    vmax : float or array_like, optional
+        Joint velocity limits, one value for all joints or one per joint.
+    amax : float or array_like, optional
+        Joint acceleration limits, likewise.
+    max_tool_speed : float, optional
+        An upper bound on the tool's speed.
+
+    Returns
+    -------
+    RateLimits
+        The limits and where each came from.
+
+    Raises
+    ------
+    InvalidArgumentError
+        Naming ``vmax``, ``amax`` or ``max_tool_speed`` for a value that is not positive or of the wrong size.
+    """
     n = int(robot.n)
     vel, vsrc = _joint_rates(vmax, getattr(robot, "velocity_limits", None), n, "vmax")
     acc, asrc = _joint_rates(amax, getattr(robot, "acceleration_limits", None), n, "amax")

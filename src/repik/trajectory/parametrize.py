@@ -113,6 +113,53 @@ def time_parametrize(
     The law is checked against the limits at ``sample_rate`` Hz samples and at the start, middle and end of
     every segment; where a check exceeds a limit (toppra enforces them at gridpoints only) the whole cycle is
     slowed uniformly until none does, by ``time_scale`` (reported, typically within 1e-3 of 1).
+
+    Parameters
+    ----------
+    robot : Kinematics
+        The arm.
+    path : array_like or SolveResult or TrackResult
+        The closed loop ``(S, n)`` radians, or a successful result carrying one.
+    loop : Loop, optional
+        The task loop the path tracks, to measure the task error of the timed trajectory.
+    vmax : float or array_like, optional
+        Joint velocity limits (rad/s, m/s for prismatic joints), one value or one per joint; default: the
+        robot's (``UrdfArm.velocity_limits``), else 1.
+    amax : float or array_like, optional
+        Joint acceleration limits (rad/s², m/s²), likewise.
+    max_tool_speed : float, optional
+        An upper bound on the tool's speed, task units per second.
+    tool_speed : float, optional
+        A constant tool speed (task units per second) instead of the time-optimal law.
+    s : array_like, optional
+        The loop parameter of the samples (default: equal steps over ``[0, 1]``).
+    gridpoints : int
+        Equal steps of ``s`` of the time-optimal problem.
+    sample_rate : float
+        Rate of the returned samples and of the dense check, Hz.
+    closure_tol : float
+        How far (radians) the last sample may be from the first.
+
+    Returns
+    -------
+    Trajectory
+        One cycle: times, positions, velocities, accelerations, the cycle time and the peak ratios to the
+        limits; ``status`` ``timing_failed`` with ``reason`` when toppra finds no law.
+
+    Raises
+    ------
+    InvalidArgumentError
+        For a bad argument, named: a path that does not close, limits of the wrong size, a constant tool speed
+        a joint cannot keep up with (naming the joint and ``s``).
+
+    Examples
+    --------
+    >>> import numpy as np, repik
+    >>> arm = repik.PlanarArm([1, 1, 1])
+    >>> loop = repik.Circle((1.5, 0.5), 0.9)
+    >>> cycle = repik.time_parametrize(arm, repik.solve(arm, loop, np.deg2rad([51, -34, -52])), loop=loop)
+    >>> print(cycle.status, cycle.mode)
+    ok time-optimal
     """
     if not hasattr(robot, "n") or not hasattr(robot, "jacobian"):
         raise InvalidArgumentError("robot", "does not implement the Kinematics protocol")
@@ -230,7 +277,38 @@ def cycle_times(
     """Time-optimal periodic cycle times ``(...)`` seconds of closed joint paths ``(..., S, n)``, as
     :func:`time_parametrize` computes them before its dense check (which changes them by ``time_scale``,
     typically below 1e-5): the objective of an entry search on cycle time. NaN where ``mask`` ``(...)`` is false,
-    where a path has NaN or is not closed, and where toppra fails."""
+    where a path has NaN or is not closed, and where toppra fails.
+
+    Parameters
+    ----------
+    robot : Kinematics
+        The arm.
+    paths : array_like
+        Closed joint paths ``(..., S, n)`` radians.
+    mask : array_like, optional
+        Booleans ``(...)``: which paths to time (default: all).
+    vmax : float or array_like, optional
+        Joint velocity limits (rad/s, m/s for prismatic joints), one value or one per joint; default: the
+        robot's (``UrdfArm.velocity_limits``), else 1.
+    amax : float or array_like, optional
+        Joint acceleration limits (rad/s², m/s²), likewise.
+    max_tool_speed : float, optional
+        An upper bound on the tool's speed, task units per second.
+    gridpoints : int
+        Equal steps of ``s`` of the time-optimal problem.
+    closure_tol : float
+        How far (radians) a path's last sample may be from its first.
+
+    Returns
+    -------
+    ndarray
+        Cycle times ``(...)`` seconds, NaN where not timed.
+
+    Raises
+    ------
+    InvalidArgumentError
+        Naming ``paths`` for a wrong shape, or a limit of the wrong size.
+    """
     q = np.asarray(paths, dtype=np.float64)
     if q.ndim < 2 or q.shape[-1] != robot.n:
         raise InvalidArgumentError("paths", f"expected joint paths (..., S, {robot.n}), got shape {q.shape}")

@@ -29,6 +29,21 @@ class PeriodicJointPath:
     return them), its last sample the first one again to within ``closure_tol`` (largest joint difference,
     radians); the spline passes through the first sample at both ``s = 0`` and ``s = 1`` (the reported
     :attr:`closure` is the gap that closes). ``s`` must increase strictly from 0 to 1.
+
+    Parameters
+    ----------
+    path : array_like
+        The closed joint path ``(S, n)`` radians, ``S >= 4``.
+    s : array_like, optional
+        Its loop parameter ``(S,)``, strictly increasing from 0 to 1.
+    closure_tol : float
+        Largest joint difference (radians) allowed between the last sample and the first.
+
+    Raises
+    ------
+    InvalidArgumentError
+        Naming ``path`` or ``s`` for a wrong shape, a path that does not close, or an ``s`` that does not
+        increase.
     """
 
     def __init__(self, path: ArrayLike, *, s: ArrayLike | None = None, closure_tol: float = 1e-6) -> None:

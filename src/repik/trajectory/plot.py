@@ -19,7 +19,24 @@ def plot_trajectory(
 ) -> Path:
     """Save a PNG of ``cycles`` repetitions of the cycle: joint positions, velocities (with ``±vmax``) and
     accelerations (with ``±amax``), each joint in its own colour, its limits dashed in the same colour; a
-    vertical line marks each seam. Angles in degrees."""
+    vertical line marks each seam. Angles in degrees.
+
+    Parameters
+    ----------
+    trajectory : Trajectory
+        The cycle, from :func:`~repik.time_parametrize`.
+    path : str or path-like
+        The PNG to write.
+    cycles : int
+        Repetitions drawn.
+    title : str, optional
+        The figure's title.
+
+    Returns
+    -------
+    Path
+        The file written.
+    """
     import matplotlib
 
     matplotlib.use("Agg")

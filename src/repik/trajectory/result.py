@@ -43,6 +43,55 @@ class Trajectory:
     law. ``max_task_error``: the largest ``|task_error(x(s), fk(q))|`` over the samples and between the path's
     knots (NaN without a loop). ``status``: ``Status.OK``, or ``Status.TIMING_FAILED`` with ``reason`` (no
     samples then).
+
+    Attributes
+    ----------
+    status : Status
+        ``ok`` or ``timing_failed``.
+    reason : str
+        Why the timing failed, ``""``.
+    mode : str
+        ``"time-optimal"`` or the constant tool speed mode.
+    t : ndarray
+        Sample times ``(K,)`` seconds over ``[0, T)``.
+    s : ndarray
+        Loop parameter at the samples ``(K,)``.
+    q : ndarray
+        Positions ``(K, n)``.
+    qd : ndarray
+        Velocities ``(K, n)``.
+    qdd : ndarray
+        Accelerations ``(K, n)``.
+    cycle_time_s : float
+        ``T``, seconds.
+    vmax : ndarray
+        Velocity limits used ``(n,)``.
+    amax : ndarray
+        Acceleration limits used ``(n,)``.
+    velocity_limit_source : str
+        Where ``vmax`` came from.
+    acceleration_limit_source : str
+        Where ``amax`` came from.
+    peak_velocity_ratio : ndarray
+        ``max |qd_i| / vmax_i`` ``(n,)``.
+    peak_acceleration_ratio : ndarray
+        ``max |qdd_i| / amax_i`` ``(n,)``.
+    max_task_error : float
+        Largest task error of the timed path (NaN without a loop).
+    length : float
+        Joint-space length of the path, radians.
+    joint_names : tuple of str
+        The joints' names.
+    tool_speed : float or None
+        The constant tool speed asked for.
+    max_tool_speed : float or None
+        The tool speed bound asked for.
+    tool_speed_range : tuple of float
+        Smallest and largest tool speed along the cycle.
+    time_scale : float
+        Uniform slow-down applied after the dense check (1: none).
+    details : dict
+        Solver details (gridpoints, seam velocity, ...).
     """
 
     status: Status
