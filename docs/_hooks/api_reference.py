@@ -12,7 +12,6 @@ hook
 
 from __future__ import annotations
 
-import dataclasses
 import enum
 import importlib
 import inspect
@@ -126,8 +125,8 @@ def _params(obj: Any) -> list[str]:
 
 
 def _problems(path: str, obj: Any) -> list[str]:
-    if not (inspect.isclass(obj) or callable(obj)):
-        return [] if path.rsplit(".", 1)[1].isupper() else [f"{path}: not a class or function"]
+    if not (inspect.isclass(obj) or inspect.isfunction(obj)):
+        return []  # a constant or a type alias: documented by the string under its assignment
     if not inspect.getdoc(obj):
         return [f"{path}: no docstring"]
     sections = _sections(obj)
@@ -136,8 +135,6 @@ def _problems(path: str, obj: Any) -> list[str]:
     if inspect.isfunction(obj) and DocstringSectionKind.returns not in sections:
         if inspect.signature(obj).return_annotation not in ("None", None):
             out.append(f"{path}: no Returns section")
-    if inspect.isclass(obj) and dataclasses.is_dataclass(obj) is False and not _params(obj):
-        pass
     return out
 
 

@@ -40,8 +40,10 @@ def _img(path: Path, alt: str) -> str:
     return f'<img alt="{alt}" src="data:image/png;base64,{data}" style="max-width:100%">'
 
 
-def shell(command: str, *, images: tuple[str, ...] = (), check: int | None = 0, alt: str = "") -> None:
-    """Run ``command`` (a shell line, in the folder :data:`WORK` holds as ``$WORK``) and print it with its output.
+def shell(command: str, *, images: tuple[str, ...] = (), check: int | None = 0, alt: str = "") -> str:
+    """Run ``command`` (a shell line; ``$WORK`` is the folder :data:`WORK`): Markdown of it with its output.
+
+    (The pages print what the helpers return: markdown-exec captures the ``print`` of the block itself.)
 
     ``images``: files (relative to ``$WORK``) the command writes, shown after the output. ``check``: the exit
     code the command must return (``None``: any); another code stops the build with the output.
@@ -55,20 +57,20 @@ def shell(command: str, *, images: tuple[str, ...] = (), check: int | None = 0, 
     if check is not None and proc.returncode != check:
         raise RuntimeError(f"{command!r} exited {proc.returncode} (expected {check}):\n{output}")
     shown = command.replace("$WORK/", "")
-    print(f"```console\n$ {shown}\n{output}\n```\n")
-    for name in images:
-        print(_img(WORK / name, alt or name) + "\n")
+    parts = [f"```console\n$ {shown}\n{output}\n```\n"]
+    parts += [_img(WORK / name, alt or name) + "\n" for name in images]
+    return "\n".join(parts)
 
 
-def figure(fig: object) -> None:
-    """Print a matplotlib figure as inline SVG and close it."""
+def figure(fig: object) -> str:
+    """A matplotlib figure as inline SVG; the figure is closed."""
     import matplotlib.pyplot as plt
 
     buf = io.StringIO()
     fig.savefig(buf, format="svg", bbox_inches="tight")  # type: ignore[attr-defined]
     plt.close(fig)  # type: ignore[arg-type]
     svg = buf.getvalue()
-    print(svg[svg.index("<svg"):])
+    return svg[svg.index("<svg"):]
 
 
 def quote(path: str | Path) -> str:

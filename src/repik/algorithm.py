@@ -391,7 +391,7 @@ def solve(
     constraints : list, optional
         :mod:`repik.constraints` objects checked along the returned loop; the robot's own joint limits are
         always checked unless the list brings a :class:`~repik.constraints.JointLimits`.
-    **overrides
+    **overrides : Any
         Fields of :class:`~repik.TrackerOptions` and :class:`~repik.AlgorithmOptions` by keyword, e.g.
         ``solve(arm, loop, q, tol=1e-6, region_size=50)``.
 
@@ -468,7 +468,7 @@ def solve_many(
         ``progress(iteration, active)``, called after each pass with the number of entries still running.
     constraints : list, optional
         :mod:`repik.constraints` objects checked along every loop, as for :func:`solve`.
-    **overrides
+    **overrides : Any
         Option fields by keyword, as for :func:`solve`.
 
     Returns

@@ -31,6 +31,49 @@ class SearchResult:
     pair of bodies met most often; ``message`` sums it up in a sentence; ``unchecked`` says what a constraint
     could not check. ``polish``: with ``search(polish=True)``, what the polish of the best loop's coefficients
     gave (:func:`~repik.entry.polish.polish_coefficients`), else ``None``.
+
+    Attributes
+    ----------
+    best : SolveResult or None
+        The best acceptable closed loop (after refinement).
+    worst : SolveResult or None
+        The worst one.
+    generated : int
+        Candidates drawn.
+    accepted : int
+        Candidates acceptable at the entry.
+    passed : int
+        Closed loops acceptable along the whole loop.
+    entries : ndarray
+        The accepted entries of the first evaluation ``(K, n)``.
+    lengths : ndarray
+        Their loop lengths ``(K,)`` radians.
+    status : ndarray
+        Their statuses.
+    reason : ndarray
+        Their reasons.
+    refinement : list of dict
+        The refinement's rounds.
+    evaluations : int
+        Runs of the algorithm in all.
+    seconds : float
+        Wall time.
+    batch : BatchSolveResult or None
+        The first evaluation's batch.
+    objective : str
+        ``"length"`` or ``"cycle-time"``.
+    values : ndarray or None
+        The objective per accepted entry.
+    shortest : SolveResult or None
+        The best loop of the length objective.
+    rejected : dict
+        Count per rejection reason.
+    most_often : dict
+        The joint or pair of bodies met most often, per constraint reason.
+    unchecked : str
+        What a constraint could not check.
+    polish : dict or None
+        What the polish gave.
     """
 
     best: SolveResult | None

@@ -93,6 +93,74 @@ def search(
     objective ``"length"`` only. ``progress(stage, done, total)``
     is called as work completes. Tracker and algorithm options as for
     :func:`~repik.solve` (objects or their fields by keyword); every candidate runs with the same ones.
+
+    Parameters
+    ----------
+    robot : Kinematics
+        The arm.
+    loop : Loop
+        The closed task loop.
+    family : str
+        The augmenting family, or ``"all"`` to choose it per entry.
+    entries : EntrySet or array_like, optional
+        Candidate entries ``(K, n)`` radians in place of sampled ones.
+    method : str
+        ``"random"`` or ``"grid"`` (planar arms).
+    samples : int
+        Random draws.
+    seed : int
+        Seed of the draws.
+    grid_step_deg : float
+        Grid step, degrees.
+    refine : int
+        Best distinct entries refined (0: none).
+    refine_rounds : int
+        Compass-search rounds at most.
+    refine_step_deg : float
+        First step of the compass search, degrees.
+    refine_min_step_deg : float
+        Smallest step, degrees.
+    joint_limits : tuple, optional
+        ``(lower, upper)`` radians in place of the robot's limits.
+    self_collision : bool
+        Check self-collision when ``constraints`` has no :class:`~repik.constraints.SelfCollision`.
+    constraints : list, optional
+        :mod:`repik.constraints` objects.
+    chunk : int
+        Entries per batch of the algorithm.
+    progress : callable, optional
+        ``progress(stage, done, total)``.
+    tracker : TrackerOptions, optional
+        Sampling and Newton settings.
+    algorithm : AlgorithmOptions, optional
+        Region, stop rule and alignment settings.
+    objective : str
+        ``"length"`` or ``"cycle-time"``.
+    timing : dict, optional
+        Options of the cycle-time objective (``vmax``, ``amax``, ``max_tool_speed``, ``gridpoints``).
+    polish : bool
+        Choose the best loop's coefficients for length afterwards.
+    polish_family : str, optional
+        The family of the polish (default: ``family``).
+    **overrides : Any
+        Option fields by keyword, as for :func:`~repik.solve`.
+
+    Returns
+    -------
+    SearchResult
+        The best and worst loops, the counts and the reasons candidates were rejected.
+
+    Raises
+    ------
+    InvalidArgumentError
+        For a bad argument, named (sizes checked against memory before any work).
+
+    Examples
+    --------
+    >>> import repik
+    >>> found = repik.search(repik.PlanarArm([1, 1, 1]), repik.Circle((1.5, 0.5), 0.9), samples=60, refine=0)
+    >>> found.passed > 0, found.best.closure_deg < 1e-9
+    (True, True)
     """
     t0 = time.perf_counter()
     topts, aopts = split_options(overrides, tracker=tracker, algorithm=algorithm, where="search")

@@ -19,7 +19,24 @@ FloatArray = NDArray[np.float64]
 
 # -- spatial loops (x, y, z), optionally with an orientation for pose tasks ------------------------------
 def rpy_matrix(roll: float, pitch: float, yaw: float, *, degrees: bool = False) -> FloatArray:
-    """Rotation matrix of URDF roll-pitch-yaw angles (fixed axes x, y, z): ``Rz(yaw) Ry(pitch) Rx(roll)``."""
+    """Rotation matrix of URDF roll-pitch-yaw angles (fixed axes x, y, z): ``Rz(yaw) Ry(pitch) Rx(roll)``.
+
+    Parameters
+    ----------
+    roll : float
+        About x.
+    pitch : float
+        About y.
+    yaw : float
+        About z.
+    degrees : bool
+        The angles are in degrees (default radians).
+
+    Returns
+    -------
+    ndarray
+        The rotation matrix ``(3, 3)``.
+    """
     return Rotation.from_euler("xyz", [roll, pitch, yaw], degrees=degrees).as_matrix()
 
 
@@ -58,6 +75,17 @@ class Circle3D:
 
     ``orientation`` (a ``scipy.spatial.transform.Rotation`` or a rotation matrix), when given, is held constant
     and appended row by row (9 numbers) for a pose task of :class:`~repik.urdf.UrdfArm`: ``dim`` is then 12.
+
+    Parameters
+    ----------
+    center : tuple of float
+        Centre ``c``, base frame.
+    normal : tuple of float
+        The plane's normal ``n`` (normalised here).
+    radius : float
+        Radius ``R``, positive.
+    orientation : Rotation or array_like, optional
+        A constant tool orientation for a pose task.
     """
 
     center: tuple[float, float, float]
@@ -130,6 +158,15 @@ class Spline3D:
     along the loop by spherical linear interpolation (``Slerp``, the shorter arc between waypoints). With an
     orientation each sample appends the rotation matrix row by row (``dim`` 12), the pose representation of
     :class:`~repik.urdf.UrdfArm`.
+
+    Parameters
+    ----------
+    waypoints : array_like
+        ``(K, 3)``, at least 3 distinct points.
+    orientations : Rotation or array_like, optional
+        One rotation, or one per waypoint.
+    interpolation : {"spline", "linear"}
+        Periodic cubic spline or closed polyline.
     """
 
     waypoints: FloatArray

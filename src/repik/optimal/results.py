@@ -56,6 +56,51 @@ class OptimalResult:
     leave them): ``within_joint_limits`` says whether the loop respects them (None when there are none).
     ``min_clearance_m`` and ``unchecked`` as on a :class:`~repik.TrackResult` (collision constraints are
     checked on the returned loop: status ``self_collision`` or ``collision`` when it breaks one).
+
+    Attributes
+    ----------
+    path : ndarray
+        The loop ``(points + 1, n)`` radians.
+    s : ndarray
+        Its loop parameter ``(points + 1,)``.
+    status : str
+        As above.
+    reason : str
+        Why it is not ok, ``""``.
+    length : float
+        Length, eq. (38), radians.
+    closure : float
+        2-norm of ``q(1) - q(0)`` (zero by construction).
+    closure_max : float
+        Its largest component.
+    max_tracking_error : float
+        Largest task residual over the samples.
+    max_joint_step : float
+        Largest change of one joint between consecutive samples, radians.
+    optimality : float
+        2-norm of the projected gradient (KKT residual).
+    optimality_max : float
+        Its largest per-sample value.
+    min_hessian_eigenvalue : float
+        Smallest eigenvalue of the reduced Hessian (positive at a strict local minimum).
+    min_singular_value : float
+        Smallest singular value of ``J`` along the loop.
+    iterations : int
+        Newton iterations of the winning start.
+    time : float
+        Wall time of the call, seconds.
+    fix_entry : bool
+        Whether the entry was held.
+    within_joint_limits : bool or None
+        Whether the loop respects the joint limits (None: there are none).
+    start : StartRecord or None
+        The winning start.
+    starts : tuple of StartRecord
+        Every start.
+    min_clearance_m : float
+        Smallest distance between watched bodies, metres (NaN: none measured).
+    unchecked : str
+        What a constraint could not check.
     """
 
     path: FloatArray

@@ -23,6 +23,22 @@ class PlanarArm:
     ``q_1 + ... + q_n`` as a third coordinate, ``m = 3``; orientation differences are wrapped to ``[-pi, pi)``.
     ``joint_limits``: optional ``(lower, upper)`` in radians, used by the acceptability checks of
     :mod:`repik.entry` (the trackers themselves do not clip).
+
+    Parameters
+    ----------
+    link_lengths : sequence of float
+        The links' lengths, at least 2, positive.
+    task : {"position", "pose"}
+        The task coordinates.
+    joint_limits : tuple, optional
+        ``(lower, upper)`` radians.
+
+    Examples
+    --------
+    >>> import numpy as np, repik
+    >>> arm = repik.PlanarArm([1, 1, 1])
+    >>> arm.n, arm.m, np.round(arm.fk(np.deg2rad([51, -34, -52])), 3).tolist()
+    (3, 2, [2.404, 0.496])
     """
 
     link_lengths: tuple[float, ...]

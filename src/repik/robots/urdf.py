@@ -86,6 +86,26 @@ class UrdfArm:
     ``engine="numba"`` (default) evaluates ``fk`` and ``jacobian`` with the compiled kernels of
     :mod:`repik.robots.chain`, which the compiled trackers also use; ``engine="numpy"`` keeps the vectorised
     numpy reference (the same numbers to rounding).
+
+    Parameters
+    ----------
+    path : str or path-like
+        The URDF file.
+    tip : str
+        The tip frame.
+    base : str, optional
+        The base frame (default: the root).
+    task : str
+        ``"position"`` or ``"pose"``.
+    axes : str, optional
+        The task coordinates kept, as above.
+    engine : str
+        ``"numba"`` or ``"numpy"``.
+
+    Raises
+    ------
+    InvalidArgumentError
+        Naming the argument: a missing file, an unknown frame, an unsupported joint on the chain.
     """
 
     def __init__(

@@ -78,7 +78,25 @@ def to_json(value: Any) -> str:
 @dataclass(frozen=True)
 class ChunkResult:
     """What a worker returns for a chunk: the ``results`` rows (tuples in :data:`RESULT_COLUMNS` order), the
-    wall and CPU time of the computation (CPU below wall: the worker did not get a whole core)."""
+    wall and CPU time of the computation (CPU below wall: the worker did not get a whole core).
+
+    Attributes
+    ----------
+    chunk_key : str
+        The chunk's key in the database.
+    cell_key : str
+        Its cell's key.
+    chunk_index : int
+        Its index within the cell.
+    rows : list of tuple
+        The ``results`` rows.
+    seconds : float
+        Wall time of the computation.
+    worker : str
+        Where it ran.
+    cpu_seconds : float
+        CPU time of the computation.
+    """
 
     chunk_key: str
     cell_key: str
@@ -197,7 +215,18 @@ def compute_chunk(chunk: Chunk) -> ChunkResult:
     """The rows of one chunk: for each entry configuration, acceptability at the entry (joint limits,
     self-collision), the algorithm of section 4 on the accepted ones (:func:`repik.solve_many`, batched),
     and acceptability along the whole loop; an accepted entry passes when its loop is closed and stays
-    acceptable ("a conflict may appear somewhere along the loop")."""
+    acceptable ("a conflict may appear somewhere along the loop").
+
+    Parameters
+    ----------
+    chunk : Chunk
+        The cell and its entry configurations.
+
+    Returns
+    -------
+    ChunkResult
+        The rows and timings.
+    """
     t0, c0 = time.perf_counter(), time.process_time()
     q = np.asarray(chunk.q, dtype=np.float64)
     out = _run(chunk.cell, q)

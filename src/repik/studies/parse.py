@@ -382,7 +382,29 @@ def parse_study(
 ) -> Study:
     """Parse and validate a study from TOML ``text`` (see the module docstring); ``base_dir`` resolves
     relative file names (polyline CSVs); ``name`` is the default study name. A study whose memory estimate
-    is too large is refused here, before anything is sampled."""
+    is too large is refused here, before anything is sampled.
+
+    Parameters
+    ----------
+    text : str
+        The TOML text.
+    base_dir : str or Path, optional
+        Folder that relative file names are resolved from.
+    name : str, optional
+        The study's name when the file's ``[study]`` table gives none.
+    path : str, optional
+        Where the text came from, recorded in the study.
+
+    Returns
+    -------
+    Study
+        The validated study, its cells expanded.
+
+    Raises
+    ------
+    InvalidArgumentError
+        Naming the field (``loops[0].circle.radius``, ...) for a bad value, or a study too large for memory.
+    """
     try:
         doc = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
@@ -414,7 +436,23 @@ def parse_study(
 
 
 def load_study(path: str | Path) -> Study:
-    """Read, parse and validate a study file. Errors name the field, and the file at the end."""
+    """Read, parse and validate a study file. Errors name the field, and the file at the end.
+
+    Parameters
+    ----------
+    path : str or Path
+        The TOML file.
+
+    Returns
+    -------
+    Study
+        The validated study.
+
+    Raises
+    ------
+    InvalidArgumentError
+        For a missing file or a bad field, named.
+    """
     p = Path(path)
     try:
         text = p.read_text(encoding="utf-8")

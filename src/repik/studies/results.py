@@ -51,7 +51,18 @@ DELTA_COLUMNS = ("families", "arm_links", "loop", "radius", "delta_min_deg", "de
 
 
 def read_rows(db: str | Path) -> list[dict[str, Any]]:
-    """Every row of ``results`` as a dict (JSON columns kept as text), ordered by cell and entry."""
+    """Every row of ``results`` as a dict (JSON columns kept as text), ordered by cell and entry.
+
+    Parameters
+    ----------
+    db : str or Path
+        The database written by :func:`run_sweep`.
+
+    Returns
+    -------
+    list of dict
+        One dict per row, keyed by :data:`RESULT_COLUMNS`.
+    """
     with reading(db) as conn:
         cur = conn.execute(f"SELECT {', '.join(RESULT_COLUMNS)} FROM results ORDER BY cell_index, entry_index")
         return [dict(zip(RESULT_COLUMNS, r, strict=True)) for r in cur]
@@ -168,7 +179,18 @@ def _deltas(conn: sqlite3.Connection, cells: list[dict[str, Any]], families: lis
 def read_summary(db: str | Path) -> dict[str, Any]:
     """Per cell: parameters, counts (generated, entries, rows, accepted, passed), the best and worst loops;
     per group of cells differing only in family: Delta = len(f) - len(first family) on the entries that passed
-    with both (Table 3: Delta_min, Delta_max and the counts); and the state of the sweep."""
+    with both (Table 3: Delta_min, Delta_max and the counts); and the state of the sweep.
+
+    Parameters
+    ----------
+    db : str or Path
+        The database written by :func:`run_sweep`.
+
+    Returns
+    -------
+    dict
+        ``cells``, ``deltas`` and the sweep's state.
+    """
     with reading(db) as conn:
         name, study_hash, families_json, version = conn.execute(
             "SELECT name, hash, families, repik_version FROM study WHERE id = 1"
@@ -247,7 +269,22 @@ def _delta_value(d: dict[str, Any], k: str) -> Any:
 
 def export_results(db: str | Path, out: str | Path, *, summary: dict[str, Any] | None = None) -> dict[str, Any]:
     """Write ``results.csv`` and ``results.parquet`` (every row), ``cells.csv`` (the summary per cell) and
-    ``deltas.csv`` (Table 3) into ``out``. Returns ``{"files": [...], "skipped": [...]}``."""
+    ``deltas.csv`` (Table 3) into ``out``.
+
+    Parameters
+    ----------
+    db : str or Path
+        The database.
+    out : str or Path
+        The folder to write into (created when missing).
+    summary : dict, optional
+        :func:`read_summary` of ``db``, when already read.
+
+    Returns
+    -------
+    dict
+        ``{"files": [...], "skipped": [...]}``: what was written, and what was not and why (no pyarrow).
+    """
     out = Path(out)
     summary = summary if summary is not None else read_summary(db)
     rows = read_rows(db)
@@ -343,7 +380,20 @@ def _plot_deltas(plt: Any, summary: dict[str, Any], path: Path) -> bool:
 
 def plot_results(summary: dict[str, Any], out: str | Path) -> list[str]:
     """``length_vs_radius.png`` (shortest passed loop of each circle cell against R, one line per arm,
-    centre and family; the relation of Fig. 2) and ``delta_histograms.png`` (Delta per group, Fig. 5)."""
+    centre and family; the relation of Fig. 2) and ``delta_histograms.png`` (Delta per group, Fig. 5).
+
+    Parameters
+    ----------
+    summary : dict
+        :func:`read_summary` of a database.
+    out : str or Path
+        The folder to write into.
+
+    Returns
+    -------
+    list of str
+        The files written.
+    """
     import matplotlib
 
     matplotlib.use("Agg")

@@ -33,7 +33,13 @@ STOP_SIGNALS = ("SIGINT", "SIGTERM")
 
 
 class SweepInterrupted(KeyboardInterrupt):
-    """A stop signal (``signal_name``: ``"SIGINT"`` or ``"SIGTERM"``) received by a running sweep."""
+    """A stop signal received by a running sweep before its first commit.
+
+    Parameters
+    ----------
+    signal_name : str
+        ``"SIGINT"`` or ``"SIGTERM"``.
+    """
 
     def __init__(self, signal_name: str) -> None:
         super().__init__(signal_name)
@@ -91,7 +97,39 @@ def stop_signals() -> Iterator[_Stopper]:
 @dataclass(frozen=True)
 class SweepReport:
     """Outcome of :func:`run_sweep`. ``entries_done``/``chunks_done`` count the whole database;
-    ``stopped_by`` names the signal that interrupted the run (not part of :meth:`as_dict`)."""
+    ``stopped_by`` names the signal that interrupted the run (not part of :meth:`as_dict`).
+
+    Attributes
+    ----------
+    db : str
+        The database.
+    study : str
+        The study's name.
+    backend : str
+        Where the chunks ran (``here``, ``dask local (2 workers)``, a scheduler).
+    workers : int
+        Workers used.
+    cells : int
+        Cells of the study.
+    chunks_total : int
+        Chunks of the study.
+    chunks_before : int
+        Chunks already in the database when the run started.
+    chunks_run : int
+        Chunks committed by this run.
+    entries_total : int
+        Entries of the study.
+    entries_done : int
+        Entries in the database now.
+    entries_run : int
+        Entries committed by this run.
+    seconds : float
+        Wall time of this run.
+    interrupted : bool
+        Whether a stop signal ended it.
+    stopped_by : str or None
+        The signal, when one did.
+    """
 
     db: str
     study: str
@@ -244,6 +282,37 @@ def run_sweep(
 
     Bad input (the study, the options, the database, the scheduler) raises :class:`InvalidArgumentError`
     before anything is written. A stop signal before the first chunk raises :class:`SweepInterrupted`.
+
+    Parameters
+    ----------
+    study : Study or str or Path
+        The study, or its TOML file.
+    db : str or Path
+        The SQLite database (created when missing; a database of another study is refused).
+    dask : str, optional
+        ``None``: here; ``"local"``: a ``LocalCluster``; else a scheduler address.
+    workers : int, optional
+        Workers of ``dask="local"`` (default: one a CPU).
+    client : distributed.Client, optional
+        An existing client, in place of ``dask``.
+    max_chunks : int, optional
+        Stop after that many chunks.
+    progress : callable, optional
+        ``progress(entries_done, entries_total)``.
+    connect_timeout : float
+        Seconds allowed for the connection to a scheduler.
+
+    Returns
+    -------
+    SweepReport
+        What ran and what the database holds now.
+
+    Raises
+    ------
+    InvalidArgumentError
+        For bad input, named, before anything is written.
+    SweepInterrupted
+        For a stop signal before the first chunk.
     """
     if not isinstance(study, Study):
         study = load_study(study)

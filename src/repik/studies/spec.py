@@ -165,6 +165,35 @@ class Cell:
     ``key`` identifies the cell (hash of its parameters and of the entry sampling), ``group_key`` the cells
     that differ only in ``family`` (their entries are paired for the differences of Table 3) and
     ``geometry_key`` the cells that share entry configurations (same arm, loop and sampling).
+
+    Attributes
+    ----------
+    index : int
+        The cell's position in the study.
+    arm_index : int
+        Which ``[[arms]]`` table.
+    loop_index : int
+        Which loop instance.
+    arm : ArmSpec
+        The arm: link lengths, task, joint limits.
+    loop : LoopSpec
+        The loop: kind and parameters.
+    family : str
+        The augmenting family.
+    points : int
+        Equal steps in ``s``.
+    region_size : int
+        ``N`` of the algorithm.
+    delta_deg : float
+        The stop threshold, degrees.
+    max_iterations : int
+        Passes at most.
+    self_collision : bool
+        Whether self-collision is checked.
+    entries : EntrySpec
+        How the entries are sampled.
+    obstacles : tuple
+        Circles in the plane of the arm.
     """
 
     index: int
@@ -233,7 +262,21 @@ class Cell:
 
 @dataclass(frozen=True)
 class Chunk:
-    """A slice of a cell's entries: ``q`` ``(K, n)`` radians, entry indices ``start .. start + K - 1``."""
+    """A slice of a cell's entries: ``q`` ``(K, n)`` radians, entry indices ``start .. start + K - 1``.
+
+    Attributes
+    ----------
+    key : str
+        The chunk's key in the database.
+    cell : Cell
+        Its cell.
+    index : int
+        Its index within the cell.
+    start : int
+        Index of its first entry.
+    q : ndarray
+        The entries ``(K, n)`` radians.
+    """
 
     key: str
     cell: Cell
@@ -265,7 +308,15 @@ class CellPlan:
 
 @dataclass(frozen=True)
 class Plan:
-    """Every cell of a study with its entries and chunks, in the study's order."""
+    """Every cell of a study with its entries and chunks, in the study's order.
+
+    Attributes
+    ----------
+    study : Study
+        The study.
+    cells : tuple of CellPlan
+        Each cell with its entries and chunks.
+    """
 
     study: Study
     cells: tuple[CellPlan, ...]
@@ -283,7 +334,27 @@ class Plan:
 @dataclass(frozen=True)
 class Study:
     """A parsed, validated study: its ``cells`` (cartesian product, in the file's order), the entry
-    sampling, and the canonical form whose ``hash`` identifies the study in a database."""
+    sampling, and the canonical form whose ``hash`` identifies the study in a database.
+
+    Attributes
+    ----------
+    name : str
+        The study's name.
+    description : str
+        Its description.
+    cells : tuple of Cell
+        The cells, in the file's order.
+    entries : EntrySpec
+        How the entries are sampled.
+    families : tuple of str
+        The families swept.
+    canonical : dict
+        The content without comments and layout.
+    source : str
+        The TOML text.
+    path : str or None
+        The file it came from.
+    """
 
     name: str
     description: str

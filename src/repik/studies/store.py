@@ -263,6 +263,23 @@ def open_database(path: str | Path, *, study: Study | None = None) -> StudyDatab
     Raises :class:`InvalidArgumentError` naming ``db`` when the path cannot be written, is not a SQLite
     database, is another application's database, is damaged, is locked by another sweep, or holds another
     study (``study`` given). A database created here and refused is removed again.
+
+    Parameters
+    ----------
+    path : str or Path
+        The database file.
+    study : Study, optional
+        The study it must hold (or is created for).
+
+    Returns
+    -------
+    StudyDatabase
+        The open database.
+
+    Raises
+    ------
+    InvalidArgumentError
+        Naming ``db``, for the cases above.
     """
     p = Path(path)
     existed = _check_path(p)
@@ -289,7 +306,17 @@ def open_database(path: str | Path, *, study: Study | None = None) -> StudyDatab
 
 
 class StudyDatabase:
-    """The single writer of a study database (holds the lock ``DB.lock`` while open)."""
+    """The single writer of a study database (holds the lock ``DB.lock`` while open); from :func:`open_database`.
+
+    Parameters
+    ----------
+    path : Path
+        The database file.
+    conn : sqlite3.Connection
+        Its open connection.
+    lock : WriterLock or None
+        The writer's lock, released by :meth:`close`.
+    """
 
     def __init__(self, path: Path, conn: sqlite3.Connection, lock: WriterLock | None) -> None:
         self.path = path

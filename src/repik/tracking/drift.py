@@ -73,7 +73,7 @@ def track_drift_compensated(
         Sampling and Newton settings, as for :func:`~repik.track_pinv`.
     constraints : list, optional
         Checked along every run (which need not close), as for :func:`~repik.track_pinv`.
-    **overrides
+    **overrides : Any
         Fields of :class:`~repik.TrackerOptions` by keyword.
 
     Returns

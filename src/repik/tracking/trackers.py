@@ -199,7 +199,7 @@ def track_pinv(
     constraints : list, optional
         :mod:`repik.constraints` objects checked along each closed loop (the robot's own joint limits always,
         unless the list brings a :class:`~repik.constraints.JointLimits`).
-    **overrides
+    **overrides : Any
         Fields of :class:`~repik.TrackerOptions` by keyword (``points=360, tol=1e-10, ...``).
 
     Returns
@@ -266,7 +266,7 @@ def track_augmented(
     constraints : list, optional
         :mod:`repik.constraints` objects checked along each closed loop (the robot's own joint limits always,
         unless the list brings a :class:`~repik.constraints.JointLimits`).
-    **overrides
+    **overrides : Any
         Fields of :class:`~repik.TrackerOptions` by keyword (``points=360, tol=1e-10, ...``).
 
     Returns

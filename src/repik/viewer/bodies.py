@@ -85,7 +85,23 @@ def urdf_package_dirs(urdf: str | os.PathLike[str], extra: list[str | os.PathLik
 def example_robot_urdf(name: str = "panda") -> Path:
     """The URDF of a robot of the ``example-robot-data`` package (installed, with its meshes, by
     ``pip install example-robot-data``): ``robots/NAME_description/urdf/NAME.urdf`` of its data folder. Its
-    ``package://example-robot-data/...`` URIs resolve from the folders above it (see :func:`urdf_package_dirs`)."""
+    ``package://example-robot-data/...`` URIs resolve from the folders above it (see :func:`urdf_package_dirs`).
+
+    Parameters
+    ----------
+    name : str
+        The robot's name in example-robot-data (``panda``, ``ur5``, ...).
+
+    Returns
+    -------
+    Path
+        The URDF file.
+
+    Raises
+    ------
+    InvalidArgumentError
+        Naming ``name`` when the package is not installed or has no such robot.
+    """
     from importlib import metadata
 
     try:

@@ -67,7 +67,31 @@ def chain_cycles(run: Callable[[FloatArray], Any], q_init: Any, cycles: int) -> 
     """``cycles`` passes of a loop, each from where the previous ended: ``run(q)`` tracks one pass from ``q``
     (e.g. ``lambda q: track_pinv(robot, loop, q)``) and returns a result with a ``path`` ``(S, n)``. The passes
     are joined into one path ``(cycles (S - 1) + 1, n)``; a failed pass ends the path where it failed (NaN
-    samples after it are cut by :func:`as_paths`)."""
+    samples after it are cut by :func:`as_paths`).
+
+    Parameters
+    ----------
+    run : callable
+        ``run(q)``: one pass from ``q``, returning an object with a ``path`` ``(S, n)``.
+    q_init : array_like
+        The entry of the first pass ``(n,)`` radians.
+    cycles : int
+        Passes, at least 1.
+
+    Returns
+    -------
+    ndarray
+        The joined path ``(cycles (S - 1) + 1, n)``.
+
+    Examples
+    --------
+    >>> import numpy as np, repik
+    >>> from repik.viewer import chain_cycles
+    >>> arm, loop = repik.PlanarArm([1, 1, 1]), repik.Circle((1.5, 0.5), 0.9)
+    >>> path = chain_cycles(lambda q: repik.track_pinv(arm, loop, q, points=90), np.deg2rad([51, -34, -52]), 3)
+    >>> path.shape
+    (271, 3)
+    """
     cycles = positive_int(cycles, "cycles")
     q = np.asarray(q_init, dtype=np.float64)
     pieces: list[FloatArray] = []

@@ -48,7 +48,29 @@ _FOV_DEG = 75.0  # meshcat's default camera
 def write_html(robot: Any, paths: Any, *, out: str | os.PathLike[str], **scene: Any) -> Path:
     """Write the animated scene of ``paths`` to ``out`` (one ``.html`` file, every asset inlined); ``scene``: the
     keyword options of :func:`scene_html` (loop, obstacles, labels, layout, duration, meshes, ...). The output
-    path is checked before the scene is built. Returns the path written."""
+    path is checked before the scene is built.
+
+    Parameters
+    ----------
+    robot : Kinematics
+        The arm.
+    paths : array_like or TrackResult or list
+        The joint paths to animate, as for :func:`scene_html`.
+    out : str or path-like
+        The ``.html`` file to write.
+    **scene : Any
+        Keyword options of :func:`scene_html`.
+
+    Returns
+    -------
+    Path
+        The file written.
+
+    Raises
+    ------
+    InvalidArgumentError
+        Naming ``out`` for a bad path, or an unknown option.
+    """
     known = [p for p in inspect.signature(scene_html).parameters if p not in ("robot", "paths")]
     unknown = sorted(set(scene) - set(known))
     if unknown:
@@ -85,6 +107,45 @@ def scene_html(
     fraction of each mesh's triangles removed (default 0.7 when the ``fast-simplification`` package is
     installed, else 0: the page is then larger). ``ghost``: draw the entry configuration translucent (where a
     closed loop comes back to and a drifting one does not).
+
+    Parameters
+    ----------
+    robot : Kinematics
+        The arm (a URDF arm is drawn with its visual meshes, others as stick figures).
+    paths : array_like or TrackResult or list
+        The joint paths to animate.
+    loop : Loop or array_like, optional
+        The task loop to draw.
+    obstacles : sequence, optional
+        Obstacle shapes to draw.
+    path_labels : sequence of str, optional
+        A label per path.
+    layout : {"side", "overlay"}
+        Paths side by side, or on top of each other.
+    duration : float
+        Seconds of one pass.
+    fps : int
+        Frames a second.
+    package_dirs : sequence of path-like, optional
+        Folders for ``package://`` URIs.
+    meshes : bool
+        Draw the URDF's meshes (``False``: a stick figure).
+    mesh_reduction : float, optional
+        Fraction of each mesh's triangles removed.
+    ghost : bool
+        Draw the entry configuration translucent.
+    title : str, optional
+        The page's title.
+
+    Returns
+    -------
+    str
+        The HTML page.
+
+    Raises
+    ------
+    InvalidArgumentError
+        For a bad argument, named (``layout``, ``paths`` of the wrong shape, ...).
     """
     import meshcat
     from meshcat.animation import Animation

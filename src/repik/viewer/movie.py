@@ -49,7 +49,41 @@ def animate(
     title: str | None = None,
 ) -> Path:
     """Write an animation of ``paths`` (as for :func:`~repik.viewer.write_html`) to ``out``, a ``.gif`` or an
-    ``.mp4`` file (``ffmpeg`` needed). ``duration`` seconds, ``fps`` frames a second. Returns the path."""
+    ``.mp4`` file (``ffmpeg`` needed).
+
+    Parameters
+    ----------
+    robot : Kinematics
+        The arm.
+    paths : array_like or TrackResult or list
+        The joint paths to animate.
+    out : str or path-like
+        A ``.gif`` or ``.mp4`` file.
+    loop : Loop or array_like, optional
+        The task loop to draw.
+    obstacles : sequence, optional
+        Obstacle shapes to draw.
+    path_labels : sequence of str, optional
+        A label per path.
+    duration : float
+        Seconds of one pass.
+    fps : int
+        Frames a second.
+    dpi : int
+        Resolution of the frames.
+    title : str, optional
+        The animation's title.
+
+    Returns
+    -------
+    Path
+        The file written.
+
+    Raises
+    ------
+    InvalidArgumentError
+        Naming ``out`` for a bad path or a missing ``ffmpeg``, or another argument for a bad value.
+    """
     target = check_out(out, (".gif", ".mp4"), "out")
     mp4 = target.suffix.lower() == ".mp4"
     if mp4 and shutil.which("ffmpeg") is None:
