@@ -22,6 +22,9 @@ theme:
       primary: indigo
       accent: indigo
 
+extra_css:
+  - stylesheets/extra.css
+
 hooks:
   - docs/_hooks/build_env.py
   - docs/_hooks/mathml.py
