@@ -18,7 +18,8 @@ def _public() -> dict[str, object]:
     for sub in SUBMODULES:
         mod = importlib.import_module(f"repik.{sub}")
         names.update({f"repik.{sub}.{n}": getattr(mod, n) for n in getattr(mod, "__all__", [])})
-    return {k: v for k, v in names.items() if (inspect.isclass(v) or inspect.isfunction(v)) and ">>>" in (v.__doc__ or "")}
+    documented = (inspect.isclass(v) or inspect.isfunction(v) for v in names.values())
+    return {k: v for (k, v), ok in zip(names.items(), documented, strict=True) if ok and ">>>" in (v.__doc__ or "")}
 
 
 EXAMPLES = _public()

@@ -40,15 +40,23 @@ def _img(path: Path, alt: str) -> str:
     return f'<img alt="{alt}" src="data:image/png;base64,{data}" style="max-width:100%">'
 
 
-def shell(command: str, *, images: tuple[str, ...] = (), check: int | None = 0, alt: str = "") -> str:
+def shell(
+    command: str,
+    *,
+    images: tuple[str, ...] = (),
+    check: int | None = 0,
+    alt: str = "",
+    env: dict[str, str] | None = None,
+) -> str:
     """Run ``command`` (a shell line; ``$WORK`` is the folder :data:`WORK`): Markdown of it with its output.
 
     (The pages print what the helpers return: markdown-exec captures the ``print`` of the block itself.)
 
     ``images``: files (relative to ``$WORK``) the command writes, shown after the output. ``check``: the exit
-    code the command must return (``None``: any); another code stops the build with the output.
+    code the command must return (``None``: any); another code stops the build with the output. ``env``:
+    variables the command line uses (shown by name, as the reader would have set them).
     """
-    env = dict(os.environ, WORK=str(WORK))
+    env = dict(os.environ, WORK=str(WORK), **(env or {}))
     cwd = Path.cwd()
     proc = subprocess.run(
         ["bash", "-c", command], capture_output=True, text=True, env=env, cwd=cwd, check=False
