@@ -214,9 +214,9 @@ def compare(
     Parameters
     ----------
     robot : Kinematics
-        The arm.
+        The arm the methods run on.
     loop : Loop or array_like
-        The closed task loop, or its samples.
+        The loop they all trace (or its samples).
     q_init : array_like, optional
         The entry ``(n,)`` radians; default: the entry of the shortest linear loop among ``search_entries``
         random entries.

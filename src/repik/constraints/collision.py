@@ -249,12 +249,11 @@ class Obstacles:
     obstacles : sequence of Obstacle
         The shapes (:mod:`repik.constraints`), e.g. from :func:`~repik.constraints.load_obstacles`.
     geometry : CollisionGeometry, optional
-        A URDF arm's collision model (:class:`~repik.robots.geometry.CollisionGeometry`), built once and shared
-        between constraints; default: built here from ``package_dirs`` and ``srdf``.
+        As for :class:`SelfCollision` (one model can serve both).
     package_dirs : sequence of path-like
-        Folders holding the URDF's mesh packages (``package://NAME/...``).
+        As for :class:`SelfCollision`.
     srdf : path-like, optional
-        An SRDF file whose ``<disable_collisions>`` pairs are never checked.
+        As for :class:`SelfCollision`.
 
     Raises
     ------

@@ -85,9 +85,9 @@ def optimal_loop(
     Parameters
     ----------
     robot : Kinematics
-        The arm.
+        The arm, redundant.
     loop : Loop or array_like
-        The closed task loop, or its samples.
+        The X-loop the optimum traces, or its samples ``(points + 1, m)``.
     points : int
         Equal steps in ``s``.
     starts : array_like or list, optional
@@ -120,7 +120,7 @@ def optimal_loop(
     Raises
     ------
     InvalidArgumentError
-        For a bad argument, named (sizes checked against memory before any work).
+        Naming the argument: a bad start, a size the transcription would not fit in memory (checked first).
 
     Examples
     --------

@@ -184,7 +184,7 @@ def read_summary(db: str | Path) -> dict[str, Any]:
     Parameters
     ----------
     db : str or Path
-        The database written by :func:`run_sweep`.
+        A study database (:func:`run_sweep` writes it); it may be incomplete.
 
     Returns
     -------

@@ -61,9 +61,9 @@ def track_drift_compensated(
     Parameters
     ----------
     robot : Kinematics
-        The arm.
+        The arm tracked.
     loop : Loop or array_like
-        The closed task loop, or its samples.
+        The X-loop, a :mod:`repik.loops` object or samples.
     q_init : array_like
         Entries ``(..., n)`` radians (projected onto ``x(0)`` when slightly off).
     gain : float or array_like

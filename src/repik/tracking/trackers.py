@@ -262,23 +262,21 @@ def track_augmented(
         The augmenting functions (from :func:`~repik.fit_augmentation` or ``solve(...).augmentation``), ``r =
         n - m`` rows; it may carry a batch shape matching ``q_init``'s.
     options : TrackerOptions, optional
-        Sampling and Newton settings; its fields may also come by keyword.
+        As for :func:`track_pinv`.
     constraints : list, optional
-        :mod:`repik.constraints` objects checked along each closed loop (the robot's own joint limits always,
-        unless the list brings a :class:`~repik.constraints.JointLimits`).
+        As for :func:`track_pinv`.
     **overrides : Any
-        Fields of :class:`~repik.TrackerOptions` by keyword (``points=360, tol=1e-10, ...``).
+        As for :func:`track_pinv`.
 
     Returns
     -------
     TrackResult
-        The loops, with the batch shape of ``q_init``; a loop that breaks a constraint gets its status
-        (``joint_limit``, ``self_collision``, ``collision``) and keeps its path.
+        The closed loops (``closure`` at rounding level), the batch shape of ``q_init``.
 
     Raises
     ------
     InvalidArgumentError
-        For a bad argument, named: an entry outside the joint limits names ``q_init`` and the joint.
+        As for :func:`track_pinv`, and naming ``augmentation`` when it does not match the robot's redundancy.
     """
     opts, _ = split_options(overrides, tracker=options, accept_algorithm=False, where="track_augmented")
     cons = resolve_constraints(robot, constraints)

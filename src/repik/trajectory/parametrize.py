@@ -288,12 +288,11 @@ def cycle_times(
     mask : array_like, optional
         Booleans ``(...)``: which paths to time (default: all).
     vmax : float or array_like, optional
-        Joint velocity limits (rad/s, m/s for prismatic joints), one value or one per joint; default: the
-        robot's (``UrdfArm.velocity_limits``), else 1.
+        As for :func:`time_parametrize`.
     amax : float or array_like, optional
-        Joint acceleration limits (rad/s², m/s²), likewise.
+        As for :func:`time_parametrize`.
     max_tool_speed : float, optional
-        An upper bound on the tool's speed, task units per second.
+        As for :func:`time_parametrize`.
     gridpoints : int
         Equal steps of ``s`` of the time-optimal problem.
     closure_tol : float

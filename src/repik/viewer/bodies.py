@@ -95,7 +95,7 @@ def example_robot_urdf(name: str = "panda") -> Path:
     Returns
     -------
     Path
-        The URDF file.
+        The URDF inside the installed example-robot-data.
 
     Raises
     ------

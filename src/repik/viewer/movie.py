@@ -77,7 +77,7 @@ def animate(
     Returns
     -------
     Path
-        The file written.
+        The GIF or MP4 written.
 
     Raises
     ------
