@@ -89,6 +89,7 @@ nav:
   - How-to:
       - Reproduce section 5 cell by cell: REPRODUCTION.md
       - Robots from URDF, limits and collisions: URDF.md
+      - Task spaces (position, pose, tool axis): TASKS.md
       - Time a loop (trajectories): TRAJECTORY.md
       - Look at a loop (viewer): VIEWER.md
       - Compare the methods: COMPARISON.md
@@ -100,6 +101,7 @@ nav:
           - repik: reference/api/index.md
           - repik.robots: reference/api/robots.md
           - repik.loops: reference/api/loops.md
+          - repik.tasks: reference/api/tasks.md
           - repik.constraints: reference/api/constraints.md
           - repik.trajectory: reference/api/trajectory.md
           - repik.viewer: reference/api/viewer.md

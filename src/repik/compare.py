@@ -99,6 +99,8 @@ class Comparison:
         Their seed.
     points : int
         Equal steps in ``s``.
+    cycles : int
+        Passes of each tracker for the drift.
     """
 
     q_init: FloatArray
@@ -241,7 +243,7 @@ def compare(
         The entry ``(n,)`` radians; default: the entry of the shortest linear loop among ``search_entries``
         random entries.
     points : int
-        Equal steps in ``s``.
+        Equal steps in ``s``; ``cycles`` passes (see below) multiply the memory.
     gains : sequence of float
         Gains of the drift-compensated pseudo-inverse, one row each.
     families : sequence of str

@@ -33,7 +33,17 @@ class Loop(Protocol):
 @dataclass(frozen=True)
 class Held:
     """``loop`` with a constant ``tail`` appended to every sample: the orientation or tool direction of an entry
-    configuration held along a loop that gives positions only (see :func:`repik.task.complete_loop`)."""
+    configuration held along a loop that gives positions only (see :func:`repik.task.complete_loop`).
+
+    Parameters
+    ----------
+    loop : Loop
+        The loop of positions.
+    tail : tuple of float
+        The constant coordinates appended.
+    what : str
+        What the tail is, for reports.
+    """
 
     loop: Loop
     tail: tuple[float, ...]

@@ -93,10 +93,13 @@ class UrdfArm:
         The tip frame.
     base : str, optional
         The base frame (default: the root).
-    task : str
-        ``"position"`` or ``"pose"``.
+    task : Task or str
+        A :mod:`repik.tasks` object, or ``"position"``, ``"pose"``, ``"tool-axis"``.
     axes : str, optional
-        The task coordinates kept, as above.
+        The task coordinates kept, for a task given by name.
+    tcp : array_like, optional
+        The tool centre point relative to the tip frame: ``(x, y, z, roll, pitch, yaw)`` (metres, radians) or
+        a 4 × 4 transform.
     engine : str
         ``"numba"`` or ``"numpy"``.
 

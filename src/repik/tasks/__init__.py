@@ -56,7 +56,33 @@ def as_task(task: Task | str, axes: str | None = None, *, planar: bool = False) 
     """A task object from a :class:`Task` or a shorthand: ``"position"`` (with ``axes``, default ``"xyz"``, or
     ``"xy"`` when ``planar``), ``"pose"`` (``axes`` like ``"xyz,rxryrz"`` for a full pose or ``"xy,rz"`` for a
     planar one; the default is a full pose, or the planar pose when ``planar``), ``"planar-pose"``,
-    ``"tool-axis"`` (the tool frame's z axis). Errors name ``task`` or ``axes``."""
+    ``"tool-axis"`` (the tool frame's z axis).
+
+    Parameters
+    ----------
+    task : Task or str
+        A task object (returned as it is) or one of :data:`TASK_NAMES`.
+    axes : str, optional
+        The coordinates kept, for a task given by name.
+    planar : bool
+        The robot is planar (changes the defaults).
+
+    Returns
+    -------
+    Task
+        The task.
+
+    Raises
+    ------
+    InvalidArgumentError
+        Naming ``task`` or ``axes``.
+
+    Examples
+    --------
+    >>> from repik.tasks import as_task
+    >>> as_task("tool-axis").name, as_task("position", planar=True).name
+    ('tool-axis', 'position')
+    """
     if isinstance(task, Task):
         if axes is not None:
             raise InvalidArgumentError("axes", "belongs to a task given by name; a Task object carries its own axes")

@@ -35,6 +35,29 @@ def parse_axes(axes: str) -> tuple[tuple[int, ...], tuple[int, ...]]:
 
     Tokens are ``x``, ``y``, ``z``, ``rx``, ``ry``, ``rz``, written together or separated by commas or spaces
     (``"xyz,rxryrz"``, ``"x y rz"``); each at most once.
+
+    Parameters
+    ----------
+    axes : str
+        The coordinates.
+
+    Returns
+    -------
+    position : tuple of int
+        Indices of the position coordinates (x = 0, y = 1, z = 2).
+    rotation : tuple of int
+        Indices of the rotation coordinates.
+
+    Raises
+    ------
+    InvalidArgumentError
+        Naming ``axes`` for an empty or unknown token, or one given twice.
+
+    Examples
+    --------
+    >>> from repik.tasks import parse_axes
+    >>> parse_axes("xy,rz")
+    ((0, 1), (2,))
     """
     if not isinstance(axes, str) or not axes.strip():
         raise InvalidArgumentError("axes", f"expected task coordinates such as 'xy', 'xy,rz' or 'xyz', got {axes!r}")
@@ -71,7 +94,19 @@ def position_axes_of(axes: Any, argument: str = "axes") -> tuple[int, ...]:
 @dataclass(frozen=True)
 class ChainGeometry:
     """What a task may need to know of its robot, at ``q = 0`` (base frame): whether each joint turns, the joint
-    axes ``(n, 3)`` and the tip frame's rotation ``(3, 3)``; the joint names (for messages)."""
+    axes ``(n, 3)`` and the tip frame's rotation ``(3, 3)``; the joint names (for messages).
+
+    Attributes
+    ----------
+    revolute : ndarray
+        Booleans ``(n,)``: which joints turn.
+    axes : ndarray
+        The joint axes ``(n, 3)``, base frame.
+    tip_rotation : ndarray
+        The tip frame's rotation ``(3, 3)``.
+    joint_names : tuple of str
+        The joints' names.
+    """
 
     revolute: NDArray[np.bool_]
     axes: FloatArray

@@ -31,7 +31,13 @@ FloatArray = NDArray[np.float64]
 # -- position --------------------------------------------------------------------------------------------
 @dataclass(frozen=True)
 class Position(Task):
-    """The tip's position coordinates ``axes`` (any subset of ``"xyz"``, e.g. ``"xy"`` for a planar arm)."""
+    """The tip's position coordinates ``axes`` (any subset of ``"xyz"``, e.g. ``"xy"`` for a planar arm).
+
+    Parameters
+    ----------
+    axes : str
+        The coordinates kept.
+    """
 
     axes_: str = "xyz"
     name: ClassVar[str] = "position"
@@ -71,7 +77,13 @@ class Position(Task):
 @dataclass(frozen=True)
 class Pose(Task):
     """Position (``axes``, default all three) and the full orientation of the tip; a sample holds the position
-    then the rotation matrix row by row (``d = m + 6``)."""
+    then the rotation matrix row by row (``d = m + 6``).
+
+    Parameters
+    ----------
+    axes : str
+        The position coordinates kept.
+    """
 
     axes_: str = "xyz"
     name: ClassVar[str] = "pose"
@@ -139,7 +151,19 @@ class PlanarPose(Task):
     """Position in a plane (``axes``, default ``"xy"``) and the absolute angle of the tip about ``about`` (default
     the plane's normal): the pose task of a planar pendulum (eq. 40, ``q_1 + ... + q_n``). Every revolute joint
     of the robot must turn about ``about``; the angle is ``angle0 + sum_i s_i q_i`` (unwrapped, ``s_i = +-1``
-    by the sense of joint i's axis), compared wrapped to ``[-pi, pi)``."""
+    by the sense of joint i's axis), compared wrapped to ``[-pi, pi)``.
+
+    Parameters
+    ----------
+    axes : str
+        The two position coordinates.
+    about : str, optional
+        The rotation axis, ``"x"``, ``"y"`` or ``"z"`` (default: the plane's normal).
+    angle0 : float
+        The angle at ``q = 0``, radians.
+    signs : tuple of float, optional
+        The sense ``+-1`` of each joint's axis (set when the task is bound to a robot).
+    """
 
     axes_: str = "xy"
     about: int = 2

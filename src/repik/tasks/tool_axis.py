@@ -19,8 +19,25 @@ _AXIS_WORDS = {"x": (1.0, 0.0, 0.0), "y": (0.0, 1.0, 0.0), "z": (0.0, 0.0, 1.0)}
 
 
 def unit_direction(value: Any, argument: str) -> FloatArray:
-    """A direction ``(3,)`` from ``"x"``, ``"-z"``... or three numbers, normalised; zero, NaN or infinite refused
-    naming ``argument``."""
+    """A direction ``(3,)`` from ``"x"``, ``"-z"``... or three numbers, normalised.
+
+    Parameters
+    ----------
+    value : str or array_like
+        The direction.
+    argument : str
+        The argument errors name.
+
+    Returns
+    -------
+    ndarray
+        The unit direction ``(3,)``.
+
+    Raises
+    ------
+    InvalidArgumentError
+        Naming ``argument`` for zero, NaN or infinite components, or an unknown word.
+    """
     if isinstance(value, str):
         word = value.strip().lower()
         sign = -1.0 if word.startswith("-") else 1.0
@@ -72,7 +89,20 @@ def axis_residual(t: FloatArray, z: FloatArray) -> FloatArray:
 
 def axis_angle_deg(t: ArrayLike, z: ArrayLike) -> FloatArray:
     """Angle in degrees between directions ``t`` and ``z`` ``(..., 3)`` (``atan2`` of the cross and the dot
-    product: accurate near 0)."""
+    product: accurate near 0).
+
+    Parameters
+    ----------
+    t : array_like
+        Directions ``(..., 3)``.
+    z : array_like
+        Directions ``(..., 3)``.
+
+    Returns
+    -------
+    ndarray
+        Angles ``(...)`` degrees.
+    """
     t = np.asarray(t, dtype=np.float64)
     z = np.asarray(z, dtype=np.float64)
     return np.rad2deg(np.arctan2(np.linalg.norm(np.cross(t, z), axis=-1), np.sum(t * z, axis=-1)))
@@ -82,7 +112,19 @@ def axis_angle_deg(t: ArrayLike, z: ArrayLike) -> FloatArray:
 class ToolAxis(Task):
     """Position of the tool centre point and the direction of the tool frame's ``axis`` (``"z"``, ``"x"``,
     ``"y"``, signed, or a vector in the tool frame): a rotationally symmetric tool whose spin is free, m = 5.
-    A sample holds ``x, y, z`` then the unit direction ``ax, ay, az`` (base frame)."""
+    A sample holds ``x, y, z`` then the unit direction ``ax, ay, az`` (base frame).
+
+    Parameters
+    ----------
+    axis : str or array_like
+        The tool axis in the tool frame: ``"z"``, ``"-x"``, ... or three numbers (normalised).
+
+    Examples
+    --------
+    >>> from repik.tasks import ToolAxis
+    >>> ToolAxis("-x").axis
+    (-1.0, 0.0, 0.0)
+    """
 
     axis: tuple[float, float, float] = (0.0, 0.0, 1.0)
     name: ClassVar[str] = "tool-axis"
