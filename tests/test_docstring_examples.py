@@ -10,7 +10,7 @@ import pytest
 
 import repik
 
-SUBMODULES = ("robots", "loops", "constraints", "trajectory", "viewer", "studies")
+SUBMODULES = ("robots", "loops", "tasks", "constraints", "trajectory", "viewer", "studies")
 
 
 def _public() -> dict[str, object]:
