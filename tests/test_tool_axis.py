@@ -248,3 +248,54 @@ def test_a_tool_axis_on_the_last_joint_says_nothing_drifts() -> None:
     p0 = straight.frame_pose(Q_UR5)[:3, 3]
     res = repik.solve(straight, repik.Circle3D(tuple(p0 - [RADIUS, 0, 0]), (0, 0, 1), RADIUS), Q_UR5, points=90)
     assert res.note == straight.redundancy_note
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize(
+    "command",
+    [
+        ["search", "--samples", "40", "--refine", "1", "--tool-direction", "0.7071068,0,-0.7071068"],
+        ["optimal", "--q-init", "0,-90,90,-90,-90,0"],
+        ["trajectory", "--q-init", "0,-90,90,-90,-90,0", "--vmax", "1", "--amax", "2"],
+    ],
+    ids=lambda c: c[0],
+)
+def test_every_command_runs_the_tool_axis_task(capsys: pytest.CaptureFixture[str], command: list[str]) -> None:
+    """search (entries on the curve of x(0) with the direction given), optimal and trajectory on the bent torch,
+    with the UR5's SRDF for self-collision."""
+    srdf = ur5_urdf().parents[1] / "srdf" / "ur5.srdf"
+    args = [a for a in _torch_args() if a not in ("--q-init", "0,-90,90,-90,-90,0")]
+    extra = [] if command[0] == "trajectory" else ["--srdf", str(srdf)]
+    code, payload, err = run(capsys, command[0], *args, *command[1:], *extra, "--json")
+    assert code == 0, err
+    assert payload["status"] == "ok" if "status" in payload else payload["best"] is not None
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", ["ur3", "ur10", "kinova", "ur5_rail", "panda"])
+def test_other_arms_close_a_tool_axis_loop(name: str) -> None:
+    """Arms of example-robot-data by name (the UR5 on a linear rail: 7 joints, a prismatic one, m = 5; the Panda:
+    r = 2), a tool tilted 0.5 rad and 0.1 m out, a horizontal circle through the TCP at the ready configuration:
+    closed, on the circle and the axis held, checked with Pinocchio from the arm's URDF text."""
+    from repik.robots import load
+
+    ur5_urdf()  # skips without example-robot-data
+    tcp = (0.0, 0.0, 0.1, 0.5, 0.0, 0.0)
+    arm = load(name, task=ToolAxis("z"), tcp=tcp)
+    q0 = np.asarray(arm.ready, dtype=float)
+    p0 = arm.frame_pose(q0)[:3, 3]
+    loop = repik.Circle3D(tuple(p0 - [0.05, 0.0, 0.0]), (0.0, 0.0, 1.0), 0.05)
+    res = repik.solve(arm, loop, q0)
+    assert res.status == "ok", res.reason
+    assert res.closure_deg < 1e-8
+    model = pin.buildModelFromXML(arm.urdf_xml)
+    data = model.createData()
+    fid = model.getFrameId(arm.tip)
+    M_tcp = pin.SE3(pin.rpy.rpyToMatrix(*tcp[3:]), np.array(tcp[:3]))
+    s = np.linspace(0.0, 1.0, res.path.shape[0])
+    target = arm.fk(q0)[3:]
+    for q, x in zip(res.path[::15], loop(s)[::15], strict=True):
+        pin.framesForwardKinematics(model, data, arm.to_pinocchio(q))
+        M = data.oMf[fid] * M_tcp
+        assert np.linalg.norm(M.translation - x) < 1e-9
+        assert axis_angle_deg(target, M.rotation[:, 2]) < 1e-6

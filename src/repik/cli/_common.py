@@ -111,11 +111,49 @@ def make_loop(circle: str | None, loop_csv: str | None, task: str, orientation: 
     return poly
 
 
-def q_from_deg(text: str | None, option: str, n: int) -> np.ndarray:
+# -- joint values at the command line: revolute joints in degrees, prismatic joints in metres ----------------
+def joint_units(robot: Any) -> list[str]:
+    """The unit of each joint at the command line: ``"deg"`` (revolute, continuous), ``"m"`` (prismatic)."""
+    kinds = getattr(robot, "joint_types", None) or ("revolute",) * int(robot.n)
+    return ["m" if kind == "prismatic" else "deg" for kind in kinds]
+
+
+def _metres(robot: Any) -> np.ndarray:
+    return np.array([u == "m" for u in joint_units(robot)], dtype=bool)
+
+
+def q_to_cli(robot: Any, q: Any) -> np.ndarray:
+    """Joint values ``(..., n)`` (radians, metres) as the command line shows them (degrees, metres)."""
+    q = np.asarray(q, dtype=np.float64)
+    return np.where(_metres(robot), q, np.rad2deg(q))
+
+
+def q_from_cli(text: str | None, option: str, robot: Any) -> np.ndarray:
+    """``--q-init``-style joint values (degrees; metres for a prismatic joint) in radians and metres;
+    ``ready`` gives the ready configuration of a robot chosen by name."""
+    n = int(robot.n)
+    units = joint_units(robot)
+    if text is not None and text.strip() == "ready":
+        ready = getattr(robot, "ready", None)
+        if ready is None:
+            raise InvalidArgumentError(option, "ready: only a robot chosen by --robot NAME has a ready configuration")
+        return np.array(ready, dtype=np.float64)
     if text is None:
-        raise InvalidArgumentError(option, f"is required ({n} joint angles in degrees)")
-    vals = parse_floats(text, option, count=n)
-    return np.deg2rad(np.asarray(vals))
+        what = f"{n} joint angles in degrees" if "m" not in units else f"{n} joint values ({q_units_text(robot)})"
+        raise InvalidArgumentError(option, f"is required ({what})")
+    vals = np.asarray(parse_floats(text, option, count=n))
+    return np.where(_metres(robot), vals, np.deg2rad(vals))
+
+
+def q_units_text(robot: Any) -> str:
+    """``"deg"``, or e.g. ``"deg; q1 in m"`` for a chain with prismatic joints (table labels)."""
+    return units_text(joint_units(robot))
+
+
+def units_text(units: list[str]) -> str:
+    """:func:`q_units_text` from a list of :func:`joint_units`."""
+    metres = [f"q{i + 1}" for i, u in enumerate(units) if u == "m"]
+    return "deg" if not metres else f"deg; {', '.join(metres)} in m"
 
 
 def to_jsonable(value: Any) -> Any:
@@ -144,6 +182,17 @@ def print_json(payload: dict[str, Any]) -> None:
 def fmt_deg(values: Any, digits: int = 2) -> str:
     arr = np.atleast_1d(np.asarray(values, dtype=float))
     return "(" + ", ".join(f"{v:.{digits}f}" for v in arr) + ")"
+
+
+def fmt_q(values: Any, units: list[str], digits: int = 2) -> str:
+    """Joint values as :func:`fmt_deg` shows them, a prismatic joint's metres (``units``) with 2 more digits."""
+    arr = np.atleast_1d(np.asarray(values, dtype=float))
+    return "(" + ", ".join(f"{v:.{digits + 2 if u == 'm' else digits}f}" for v, u in zip(arr, units, strict=True)) + ")"
+
+
+def q_row(label: str, values: Any, units: list[str]) -> tuple[str, str]:
+    """A table row of joint values: ``("q_init [deg; q1 in m]", "(0.2000, -90.00, ...)")``."""
+    return f"{label} [{units_text(units)}]", fmt_q(values, units)
 
 
 def kv_table(title: str, rows: list[tuple[str, str]]) -> Table:
