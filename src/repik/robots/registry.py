@@ -157,7 +157,13 @@ ROBOTS: dict[str, RobotSpec] = {
 
 
 def robot_names() -> list[str]:
-    """The names :func:`load` knows, in the table's order."""
+    """The names :func:`load` knows, in the table's order.
+
+    Returns
+    -------
+    list of str
+        The robots' names (``ur5``, ``panda``, ...).
+    """
     return list(ROBOTS)
 
 
@@ -207,6 +213,29 @@ def load(
     radians, metres for a prismatic joint; None for a ``tip`` whose chain has another number of joints). An
     unknown name, or example-robot-data not installed, raises :class:`~repik.InvalidArgumentError` naming
     ``robot``: the known names, or the install command.
+
+    Parameters
+    ----------
+    name : str
+        One of :func:`robot_names`.
+    tcp : array_like, optional
+        The tool centre point in the tip frame, as :class:`~repik.robots.UrdfArm` takes it.
+    task : Task or str
+        The task, as :class:`~repik.robots.UrdfArm` takes it.
+    tip : str, optional
+        The tip frame (default: the robot's flange).
+    engine : str
+        ``"numba"`` or ``"numpy"``.
+
+    Returns
+    -------
+    UrdfArm
+        The arm, with ``name``, ``srdf_path``, ``package_dirs`` and ``ready``.
+
+    Raises
+    ------
+    InvalidArgumentError
+        Naming ``robot``, as above.
     """
     spec = _spec(name)
     share = example_robot_data_share()

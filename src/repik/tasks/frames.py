@@ -44,7 +44,7 @@ class _PositionPart(Task):
         return parse_axes(self.axes_)[0]
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, init=False)  # the position part's __init__ (axes, checked), not a generated one
 class Position(_PositionPart):
     """The tip's position coordinates ``axes`` (any subset of ``"xyz"``, e.g. ``"xy"`` for a planar arm).
 
@@ -80,7 +80,7 @@ class Position(_PositionPart):
 
 
 # -- full pose -------------------------------------------------------------------------------------------
-@dataclass(frozen=True)
+@dataclass(frozen=True, init=False)  # the position part's __init__ (axes, checked), not a generated one
 class Pose(_PositionPart):
     """Position (``axes``, default all three) and the full orientation of the tip; a sample holds the position
     then the rotation matrix row by row (``d = m + 6``).
