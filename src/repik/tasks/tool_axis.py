@@ -122,8 +122,8 @@ class ToolAxis(Task):
     Examples
     --------
     >>> from repik.tasks import ToolAxis
-    >>> ToolAxis("-x").axis
-    (-1.0, 0.0, 0.0)
+    >>> ToolAxis("-x").axis == (-1.0, 0.0, 0.0)
+    True
     """
 
     axis: tuple[float, float, float] = (0.0, 0.0, 1.0)
