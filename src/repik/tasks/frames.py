@@ -44,7 +44,7 @@ class _PositionPart(Task):
         return parse_axes(self.axes_)[0]
 
 
-@dataclass(frozen=True, init=False)  # the position part's __init__ (axes, checked), not a generated one
+@dataclass(frozen=True, init=False)
 class Position(_PositionPart):
     """The tip's position coordinates ``axes`` (any subset of ``"xyz"``, e.g. ``"xy"`` for a planar arm).
 
@@ -56,6 +56,9 @@ class Position(_PositionPart):
 
     name: ClassVar[str] = "position"
     needs_rotation: ClassVar[bool] = False
+
+    def __init__(self, axes: str = "xyz") -> None:  # the position part's (checked axes), named for the reference
+        super().__init__(axes)
 
     @property
     def m(self) -> int:
@@ -80,7 +83,7 @@ class Position(_PositionPart):
 
 
 # -- full pose -------------------------------------------------------------------------------------------
-@dataclass(frozen=True, init=False)  # the position part's __init__ (axes, checked), not a generated one
+@dataclass(frozen=True, init=False)
 class Pose(_PositionPart):
     """Position (``axes``, default all three) and the full orientation of the tip; a sample holds the position
     then the rotation matrix row by row (``d = m + 6``).
@@ -96,6 +99,9 @@ class Pose(_PositionPart):
     @property
     def rotation_axes(self) -> tuple[int, ...]:
         return (0, 1, 2)
+
+    def __init__(self, axes: str = "xyz") -> None:  # the position part's (checked axes), named for the reference
+        super().__init__(axes)
 
     @property
     def axes(self) -> str:
