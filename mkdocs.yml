@@ -75,7 +75,11 @@ plugins:
             show_if_no_docstring: true
             show_submodules: false
             filters: ["!^_"]
-            summary: true
+            summary:
+              attributes: true
+              functions: true
+              classes: true
+              modules: false
 
 nav:
   - Home: index.md
