@@ -249,12 +249,11 @@ def track_augmented(
     Parameters
     ----------
     robot : Kinematics
-        The arm.
+        As for :func:`track_pinv`.
     loop : Loop or array_like
-        The closed task loop, or its samples ``(points + 1, m)``.
+        As for :func:`track_pinv`.
     q_init : array_like
-        Entry configurations ``(..., n)`` radians, any leading batch shape; one that misses ``x(0)`` slightly
-        is projected onto it first.
+        As for :func:`track_pinv`.
     augmentation : Augmentation
         The augmenting functions (from :func:`~repik.fit_augmentation` or ``solve(...).augmentation``), ``r =
         n - m`` rows; it may carry a batch shape matching ``q_init``'s.

@@ -60,11 +60,11 @@ def animate(
     out : str or path-like
         A ``.gif`` or ``.mp4`` file.
     loop : Loop or array_like, optional
-        The task loop to draw.
+        As for :func:`~repik.viewer.scene_html`.
     obstacles : sequence, optional
-        Obstacle shapes to draw.
+        As for :func:`~repik.viewer.scene_html`.
     path_labels : sequence of str, optional
-        A label per path.
+        As for :func:`~repik.viewer.scene_html`.
     duration : float
         Seconds of one pass.
     fps : int
