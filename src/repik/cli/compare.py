@@ -11,6 +11,7 @@ import typer
 from rich.markup import escape
 from rich.table import Table
 
+from repik._atomic import atomic_write
 from repik.cli._common import (
     console,
     fmt_q,
@@ -88,7 +89,7 @@ def optimal_payload(res: OptimalResult, robot: Any) -> dict[str, Any]:
 
 def _write_path_csv(path_csv: Path, robot: Any, path: np.ndarray, s: np.ndarray) -> None:
     try:
-        with path_csv.open("w", newline="") as fh:
+        with atomic_write(path_csv, newline="") as fh:
             w = csv.writer(fh)
             w.writerow(["s"] + [f"q{i + 1}_{unit}" for i, unit in enumerate(joint_units(robot))])
             for sk, q in zip(s, q_to_cli(robot, path), strict=True):
@@ -155,7 +156,7 @@ def optimal_cmd(
     """The shortest closed Q-loop tracing the X-loop (a local optimum from several starts; angles in degrees)."""
     tracker = tracking.tracker()
     out.check()
-    views.check()
+    views.check(tracker.points)
     if path_csv is not None:
         check_output_path(path_csv, "--path-csv", suffixes=(".csv",))
     robot, loop = problem.build()
@@ -260,7 +261,7 @@ def compare_cmd(
     tracker = tracking.tracker()
     if plot is not None:
         check_output_path(plot, "--plot", suffixes=(".png",))
-    views.check()
+    views.check(tracker.points)
     gains = parse_floats(gain, "--gain")
     fams = parse_names(families, "--families")
     robot, loop = problem.build()

@@ -13,7 +13,7 @@ from typing import Protocol, runtime_checkable
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from repik._validation import finite_float, positive_int
+from repik._validation import MAX_INPUT_BYTES, finite_float, positive_int, read_input_text
 from repik.errors import InvalidArgumentError
 from repik.limits import check_tracking
 
@@ -58,8 +58,8 @@ class Held:
         return np.concatenate([x, np.broadcast_to(np.asarray(self.tail), x.shape[:-1] + (len(self.tail),))], axis=-1)
 
 
-#: largest CSV file read as a loop (bytes); a longer one is rejected before it is read
-MAX_CSV_BYTES = 64 * 2**20
+#: largest CSV file read as a loop (bytes); a longer one, a FIFO or a device is rejected before it is read
+MAX_CSV_BYTES = MAX_INPUT_BYTES
 
 
 def read_csv_table(path: Path) -> tuple[list[str] | None, FloatArray]:
@@ -84,23 +84,7 @@ def read_csv_table(path: Path) -> tuple[list[str] | None, FloatArray]:
     InvalidArgumentError
         Naming ``loop_csv`` for a missing, oversized or malformed file.
     """
-    try:
-        size = path.stat().st_size
-        if path.is_dir():
-            raise InvalidArgumentError("loop_csv", f"{path} is a directory, not a CSV file")
-        if size > MAX_CSV_BYTES:
-            raise InvalidArgumentError(
-                "loop_csv", f"{path} has {size} bytes; a loop CSV is at most {MAX_CSV_BYTES} bytes"
-            )
-        raw = path.read_bytes()
-    except OSError as exc:
-        raise InvalidArgumentError("loop_csv", f"cannot read {path}: {exc.strerror}") from None
-    try:
-        text = raw.decode("utf-8-sig")
-    except UnicodeDecodeError as exc:
-        raise InvalidArgumentError(
-            "loop_csv", f"{path} is not a UTF-8 text file (byte {exc.start} cannot be decoded)"
-        ) from None
+    text = read_input_text(path, "loop_csv", what="loop CSV", max_bytes=MAX_CSV_BYTES)
     if "\x00" in text:
         raise InvalidArgumentError("loop_csv", f"{path} is not a text file (it contains NUL bytes)")
     try:
@@ -150,6 +134,39 @@ def csv_message(exc: InvalidArgumentError) -> str:
     return f"{exc.argument}: {exc.message}"
 
 
+#: a loop whose samples span a second direction below this fraction of the first is a line (no area)
+DEGENERATE_RATIO = 1e-9
+
+
+def degenerate_reason(x: ArrayLike) -> str | None:
+    """Why the loop of samples ``x`` ``(S, d)`` encloses no area: all its points on one line, as a collinear
+    out-and-back is; ``None`` when it spans a plane (in its task coordinates), for a loop that stays at one
+    point (the arm holds still: a trivial path, not a wrong one), and in a task space of one coordinate, where
+    every loop goes out and back.
+
+    Parameters
+    ----------
+    x : array_like
+        The loop's samples ``(S, d)``.
+
+    Returns
+    -------
+    str or None
+        The reason, or ``None`` when the loop is not degenerate.
+    """
+    pts = np.asarray(x, dtype=np.float64)
+    if pts.ndim != 2 or pts.shape[-1] < 2:
+        return None
+    centred = pts - pts.mean(axis=0)
+    sv = np.linalg.svd(centred, compute_uv=False)
+    scale = max(1.0, float(np.max(np.abs(pts))))
+    if sv.size == 0 or sv[0] <= 1e-12 * scale * np.sqrt(len(pts)):
+        return None
+    if sv.size < 2 or sv[1] <= DEGENERATE_RATIO * sv[0]:
+        return "is degenerate: all its points lie on one line (it goes out and back, enclosing no area)"
+    return None
+
+
 def sample_loop(loop: Loop, points: int) -> FloatArray:
     """``points + 1`` equally spaced samples of a loop; the last is exactly the first.
 
@@ -194,4 +211,3 @@ def closed_knots(w: FloatArray) -> FloatArray:
         raise InvalidArgumentError("waypoints", f"waypoints {k} and {(k + 1) % len(w)} coincide")
     knots = np.concatenate([[0.0], np.cumsum(seg)])
     return knots / knots[-1]
-
