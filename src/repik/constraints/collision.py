@@ -252,6 +252,27 @@ class SelfCollision(_Checked):
     :class:`Obstacles`) or one built here from ``package_dirs`` and ``srdf``. Planar chain: links are
     segments, non-adjacent ones must not come closer than ``clearance`` (in the arm's length unit), or
     ``margin`` when that is larger.
+
+    Parameters
+    ----------
+    robot : Kinematics
+        A URDF arm or a planar chain.
+    geometry : CollisionGeometry, optional
+        A URDF arm's collision model (:class:`~repik.robots.geometry.CollisionGeometry`), built once and shared
+        between constraints; default: built here from ``package_dirs`` and ``srdf``.
+    package_dirs : sequence of path-like
+        Folders holding the URDF's mesh packages (``package://NAME/...``).
+    srdf : path-like, optional
+        An SRDF file whose ``<disable_collisions>`` pairs are never checked.
+    clearance : float
+        Planar chains: the smallest distance allowed between non-adjacent links.
+    margin : float
+        Anything closer than this counts as a collision (``--clearance-margin``), metres or the arm's unit.
+
+    Raises
+    ------
+    InvalidArgumentError
+        Naming ``package_dirs`` or ``srdf`` for a missing file or mesh.
     """
 
     status = "self_collision"
@@ -335,7 +356,28 @@ class Obstacles(_Checked):
     Bodies the chain does not move (a URDF's base link) keep the same distances along every loop: they are
     measured once (:attr:`static_clearance`, e.g. the base standing on a table), and a contact there makes
     every loop collide at ``s = 0`` (a contact, not a margin: a base on its table touches it by design).
-    Half-spaces (a floor) are not measured against them at all."""
+    Half-spaces (a floor) are not measured against them at all.
+
+    Parameters
+    ----------
+    robot : Kinematics
+        A URDF arm with collision geometry, or a planar chain.
+    obstacles : sequence of Obstacle
+        The shapes (:mod:`repik.constraints`), e.g. from :func:`~repik.constraints.load_obstacles`.
+    geometry : CollisionGeometry, optional
+        As for :class:`SelfCollision` (one model can serve both).
+    package_dirs : sequence of path-like
+        As for :class:`SelfCollision`.
+    srdf : path-like, optional
+        As for :class:`SelfCollision`.
+    margin : float
+        Anything closer than this to an obstacle counts as a collision (``--clearance-margin``), metres.
+
+    Raises
+    ------
+    InvalidArgumentError
+        Naming ``obstacles`` for something that is not a shape, or a shape the robot cannot be checked against.
+    """
 
     status = "collision"
     what = "collision"

@@ -44,12 +44,21 @@ class _PositionPart(Task):
         return parse_axes(self.axes_)[0]
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, init=False)
 class Position(_PositionPart):
-    """The tip's position coordinates ``axes`` (any subset of ``"xyz"``, e.g. ``"xy"`` for a planar arm)."""
+    """The tip's position coordinates ``axes`` (any subset of ``"xyz"``, e.g. ``"xy"`` for a planar arm).
+
+    Parameters
+    ----------
+    axes : str
+        The coordinates kept.
+    """
 
     name: ClassVar[str] = "position"
     needs_rotation: ClassVar[bool] = False
+
+    def __init__(self, axes: str = "xyz") -> None:  # the position part's (checked axes), named for the reference
+        super().__init__(axes)
 
     @property
     def m(self) -> int:
@@ -74,16 +83,25 @@ class Position(_PositionPart):
 
 
 # -- full pose -------------------------------------------------------------------------------------------
-@dataclass(frozen=True)
+@dataclass(frozen=True, init=False)
 class Pose(_PositionPart):
     """Position (``axes``, default all three) and the full orientation of the tip; a sample holds the position
-    then the rotation matrix row by row (``d = m + 6``)."""
+    then the rotation matrix row by row (``d = m + 6``).
+
+    Parameters
+    ----------
+    axes : str
+        The position coordinates kept.
+    """
 
     name: ClassVar[str] = "pose"
 
     @property
     def rotation_axes(self) -> tuple[int, ...]:
         return (0, 1, 2)
+
+    def __init__(self, axes: str = "xyz") -> None:  # the position part's (checked axes), named for the reference
+        super().__init__(axes)
 
     @property
     def axes(self) -> str:
@@ -136,7 +154,19 @@ class PlanarPose(Task):
     """Position in a plane (``axes``, default ``"xy"``) and the absolute angle of the tip about ``about`` (default
     the plane's normal): the pose task of a planar pendulum (eq. 40, ``q_1 + ... + q_n``). Every revolute joint
     of the robot must turn about ``about``; the angle is ``angle0 + sum_i s_i q_i`` (unwrapped, ``s_i = +-1``
-    by the sense of joint i's axis), compared wrapped to ``[-pi, pi)``."""
+    by the sense of joint i's axis), compared wrapped to ``[-pi, pi)``.
+
+    Parameters
+    ----------
+    axes : str
+        The two position coordinates.
+    about : str, optional
+        The rotation axis, ``"x"``, ``"y"`` or ``"z"`` (default: the plane's normal).
+    angle0 : float
+        The angle at ``q = 0``, radians.
+    signs : tuple of float, optional
+        The sense ``+-1`` of each joint's axis (set when the task is bound to a robot).
+    """
 
     axes_: str = "xy"
     about: int = 2
