@@ -8,8 +8,9 @@ ratio; ``optimal_loop`` for n = 5; and the peak memory of a B = 10,000 run (in a
 
 Then the row of entries drawn uniformly in joint space and projected onto x(0) (n = 5, B = 2,000; the same
 entries as the table's, about half of which fail), with the time of the failing and the closing entries apart;
-and the "serial chains" table of benchmarks/serial_chains.py (example-robot-data's Panda, pink in the same run),
-when the ``bench`` extra is installed.
+the "serial chains" table of benchmarks/serial_chains.py (example-robot-data's Panda, pink in the same run) and
+the "tool axis" table of benchmarks/tool_axis.py (example-robot-data's UR5 with a bent tool: repik, pink and mink
+on the same points; the tool-axis cycle against the position task's), when the ``bench`` extra is installed.
 """
 
 from __future__ import annotations
@@ -107,6 +108,7 @@ def main() -> int:
     parser.add_argument("--json", type=Path, help="also write the numbers to this JSON file")
     parser.add_argument("--no-serial", action="store_true", help="skip the serial-chains (Panda, pink) table")
     parser.add_argument("--no-cold", action="store_true", help="skip the cold-compile process of that table")
+    parser.add_argument("--no-tool-axis", action="store_true", help="skip the tool-axis (UR5, pink, mink) table")
     args = parser.parse_args()
     sizes = [1, 100] if args.quick else [1, 100, 2000]
     ref_count = 3 if args.quick else 8
@@ -190,6 +192,15 @@ def main() -> int:
             chains = serial_chains.run(quick=args.quick, cold=not args.no_cold)
             serial_chains.print_table(chains, console)
             record["serial_chains"] = chains
+    if not args.no_tool_axis:
+        import tool_axis
+
+        if tool_axis.ur5_urdf() is None:
+            console.print("tool axis: example-robot-data is not installed (pip install 'repik[bench]'); skipped")
+        else:
+            axis_rec = tool_axis.run(quick=args.quick)
+            tool_axis.print_table(axis_rec, console)
+            record["tool_axis"] = axis_rec
     from collision import collision_benchmark
 
     record["collision_check"] = collision_benchmark(console, repeat=1 if args.quick else 100)

@@ -112,23 +112,18 @@ def pink_cycle(arm: UrdfArm, q0: np.ndarray, loop: Circle3D, repeat: int = 3) ->
         posture.set_target(q_start)
         tasks = [frame, posture]
         target = configuration.get_transform_frame_to_world("panda_link8").copy()
-        path = [configuration.q[cols].copy()]
-        steps = 0
-        worst = 0.0
-        for k in range(1, POINTS + 1):
+
+        def aim(k: int) -> None:
             target.translation = x[k]
             frame.set_target(target)
-            for _ in range(200):
-                err = float(
-                    np.linalg.norm(configuration.get_transform_frame_to_world("panda_link8").translation - x[k])
-                )
-                if err < POINT_TOL:
-                    break
-                v = pink.solve_ik(configuration, tasks, 1.0, solver="daqp")
-                configuration.integrate_inplace(v, 1.0)
-                steps += 1
-            worst = max(worst, err)
-            path.append(configuration.q[cols].copy())
+
+        def error(k: int) -> float:
+            return float(np.linalg.norm(configuration.get_transform_frame_to_world("panda_link8").translation - x[k]))
+
+        def step() -> None:
+            configuration.integrate_inplace(pink.solve_ik(configuration, tasks, 1.0, solver="daqp"), 1.0)
+
+        path, worst, steps = track_points(aim, error, step, lambda: configuration.q[cols].copy(), POINTS, POINT_TOL)
         qp = np.array(path)
         return {
             "length_deg": float(np.rad2deg(np.linalg.norm(np.diff(qp, axis=0), axis=-1).sum())),
@@ -143,9 +138,31 @@ def pink_cycle(arm: UrdfArm, q0: np.ndarray, loop: Circle3D, repeat: int = 3) ->
     return out
 
 
-def versions() -> dict[str, str]:
+def track_points(
+    aim: Any, error: Any, step: Any, state: Any, count: int, tol: float, max_steps: int = 200
+) -> tuple[list[Any], float, int]:
+    """A differential-IK peer on the points 1..``count``: at each, ``aim(k)`` sets the target, then ``step()``
+    until ``error(k) < tol`` (at most ``max_steps``). Returns the states (``state()`` at the start and after each
+    point), the largest final error and the steps taken."""
+    path = [state()]
+    worst = 0.0
+    steps = 0
+    for k in range(1, count + 1):
+        aim(k)
+        for _ in range(max_steps):
+            err = error(k)
+            if err < tol:
+                break
+            step()
+            steps += 1
+        worst = max(worst, err)
+        path.append(state())
+    return path, worst, steps
+
+
+def versions(extra: tuple[str, ...] = ()) -> dict[str, str]:
     out = {}
-    for dist in ("pin-pink", "daqp", "pin", "example-robot-data", "numba", "numpy"):
+    for dist in ("pin-pink", "daqp", "pin", "example-robot-data", "numba", "numpy", *extra):
         try:
             out[dist] = importlib.metadata.version(dist)
         except importlib.metadata.PackageNotFoundError:
