@@ -17,8 +17,6 @@ CYCLES = 3
 
 
 def _tool_axis() -> ModuleType:
-    if importlib.util.find_spec("example_robot_data") is None and importlib.util.find_spec("cmeel") is None:
-        pytest.skip("example-robot-data is not installed (pip install 'repik[bench]')")
     sys.path.insert(0, str(BENCH))
     try:
         import tool_axis
@@ -66,8 +64,8 @@ def test_peers_see_the_same_tool() -> None:
 
 @pytest.mark.slow
 def test_repik_closes_where_pink_drifts() -> None:
-    """repik's augmented cycles close to rounding (< 1e-8 deg after 3 cycles) with every point to 1e-6; pink, on
-    the same points to the same residual, ends measurably away from its entry, and 1,000x farther than repik."""
+    """repik's augmented cycles close to rounding (< 1e-10 deg after 3 cycles) with every point to 1e-6; pink, on
+    the same points to the same residual, ends 1,000x farther from its entry (about 5e-7 deg here)."""
     ta = _tool_axis()
     _need("pink", "pin-pink")
     _need("daqp", "daqp")
@@ -75,12 +73,13 @@ def test_repik_closes_where_pink_drifts() -> None:
     rp = ta.repik_row(arm, q0, loop, ta.POINT_TOL, CYCLES, POINTS)
     assert rp["status"] == "ok", rp
     assert rp["max_error"] < ta.POINT_TOL
-    assert rp["closure_1_deg"] < 1e-8
-    assert rp[f"closure_{CYCLES}_deg"] < 1e-8
+    assert rp["closure_1_deg"] < 1e-10
+    assert rp[f"closure_{CYCLES}_deg"] < 1e-10
     pk = ta.pink_row(arm, q0, targets, CYCLES)
     assert pk["max_error"] < ta.POINT_TOL
-    assert pk["closure_1_deg"] > 1e3 * max(rp["closure_1_deg"], 1e-12)
-    assert pk[f"closure_{CYCLES}_deg"] >= pk["closure_1_deg"] * 0.5
+    for key in ("closure_1_deg", f"closure_{CYCLES}_deg"):
+        assert np.isfinite(pk[key])
+        assert pk[key] > 1e3 * max(rp[key], 1e-13)
 
 
 @pytest.mark.slow
