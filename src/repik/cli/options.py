@@ -18,7 +18,7 @@ import functools
 import inspect
 import math
 import typing
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Annotated, Any
@@ -28,10 +28,12 @@ import typer
 
 from repik._validation import output_file
 from repik.cli import app
-from repik.cli._common import parse_floats, q_from_cli
+from repik.cli._common import check_loop_area, parse_floats, q_from_cli
+from repik.cli._process import OutputFailed
 from repik.cli._robot import make_robot_and_loop
 from repik.errors import InvalidArgumentError
 from repik.families import FAMILIES
+from repik.limits import check_view_frames
 from repik.options import AlgorithmOptions, TrackerOptions
 from repik.robots.base import Kinematics
 
@@ -75,7 +77,10 @@ def _expand(fn: Callable[..., Any]) -> Callable[..., Any]:
     def wrapper(**kwargs: Any) -> Any:
         for name, (cls, names) in groups.items():
             kwargs[name] = cls(**{n: kwargs.pop(n) for n in names})
-        return fn(**kwargs)
+        try:
+            return fn(**kwargs)
+        except OSError as exc:  # a full disk, a closed stdout: one line in main (click would hide a broken pipe)
+            raise OutputFailed(exc) from exc
 
     wrapper.__signature__ = inspect.Signature(params)  # type: ignore[attr-defined]
     wrapper.__annotations__ = {p.name: p.annotation for p in params}
@@ -91,6 +96,13 @@ def command(name: str) -> Callable[[Callable[..., Any]], Callable[..., Any]]:
         return fn
 
     return deco
+
+
+#: seconds a pass and frames a second of the page (--html) and of the animation (--animate)
+PAGE_SECONDS, PAGE_FPS = 6.0, 30
+MOVIE_SECONDS, MOVIE_FPS = 4.0, 12
+#: longest cycle shown at its real time (a longer one is shown at the seconds a pass above)
+MAX_REAL_TIME_S = 60.0
 
 
 # -- shared groups ----------------------------------------------------------------------------------------
@@ -163,7 +175,9 @@ class Problem:
         """``(robot, loop)``; errors name the option."""
         if self.orientation is not None and not math.isfinite(self.orientation):
             raise InvalidArgumentError("--orientation", f"must be finite, got {self.orientation}")
-        return make_robot_and_loop(**dataclasses.asdict(self))
+        robot, loop = make_robot_and_loop(**dataclasses.asdict(self))
+        check_loop_area(loop, self.loop_option)
+        return robot, loop
 
     @property
     def loop_option(self) -> str:
@@ -276,13 +290,21 @@ class Views:
         ),
     ] = 3
 
-    def check(self) -> None:
-        """Output paths (and what writing them needs) are checked before any work."""
+    def check(self, points: int, *, timed: bool = False) -> None:
+        """Output paths (and what writing them needs) and the size of ``--cycles`` passes of ``points`` samples
+        (``timed``: passes that may play at a real cycle time up to :data:`MAX_REAL_TIME_S`) are checked before
+        any work."""
         import importlib.util
         import shutil
 
         if self.cycles < 1:
             raise InvalidArgumentError("--cycles", f"must be at least 1, got {self.cycles}")
+        if self.html is not None or self.animate is not None:
+            page_s, movie_s = (MAX_REAL_TIME_S, MAX_REAL_TIME_S) if timed else (PAGE_SECONDS, MOVIE_SECONDS)
+            per_pass = (page_s * PAGE_FPS if self.html is not None else 0) + (
+                movie_s * MOVIE_FPS if self.animate is not None else 0
+            )
+            check_view_frames("--cycles", self.cycles, cycles=self.cycles, points=points, frames_per_pass=per_pass)
         if self.html is not None:
             check_output_path(self.html, "--html", suffixes=(".html", ".htm"))
             if importlib.util.find_spec("meshcat") is None:
@@ -306,20 +328,27 @@ class Views:
         *,
         title: str,
         payload: dict[str, Any],
+        timing: Sequence[Any] | None = None,
     ) -> None:
         """Write the page and/or the animation of ``shows``: ``(label, path (S, n), rerun)`` where ``rerun(q)``
         tracks one more pass from ``q`` (a loop that drifts) or is None (a closed loop, repeated as it is).
-        Paths without a finite sample are left out. Records the files in ``payload``."""
+        ``timing``: per show its timed cycle (a :class:`~repik.Trajectory`) or None; when the first is timed
+        (a cycle of at most :data:`MAX_REAL_TIME_S`), the views play at the real cycle time, every timed path
+        along its own time law. Paths without a finite sample are left out. Records the files in ``payload``."""
         if not self.wanted:
             return
         from repik.viewer import animate, chain_cycles, write_html
 
+        cycle = _real_time(timing)
         labels, paths = [], []
-        for label, path, rerun in shows:
+        for i, (label, path, rerun) in enumerate(shows):
             path = np.asarray(path, dtype=np.float64)
+            traj = None if timing is None or i >= len(timing) else timing[i]
             if not np.all(np.isfinite(path[:2])):
                 continue
-            if self.cycles > 1 and rerun is not None:
+            if cycle is not None and traj is not None and traj.ok:
+                path = traj.at(np.linspace(0.0, cycle * self.cycles, round(cycle * self.cycles * PAGE_FPS) + 1))[0]
+            elif self.cycles > 1 and rerun is not None:
                 path = chain_cycles(rerun, path[0], self.cycles)
             elif self.cycles > 1:
                 path = np.concatenate([path] + [path[1:]] * (self.cycles - 1), axis=0)
@@ -328,15 +357,26 @@ class Views:
         if not paths:
             return
         names = {"package_dirs": "--urdf", "loop": "--circle"}
+        if cycle is not None:
+            title = f"{title} (real time: a cycle of {cycle:.4g} s)"
         common = {"loop": x_loop, "path_labels": labels, "title": title}
-        if self.html is not None:  # 6 s a pass in the page, 4 s in the animation (12 frames a second)
-            html = self.html
-            _named(lambda: write_html(robot, paths, out=html, duration=6.0 * self.cycles, **common), names)
+        if self.html is not None:
+            html, seconds = self.html, (cycle or PAGE_SECONDS) * self.cycles
+            _named(lambda: write_html(robot, paths, out=html, duration=seconds, fps=PAGE_FPS, **common), names)
             payload["html"] = str(html)
         if self.animate is not None:
-            film = self.animate
-            _named(lambda: animate(robot, paths, out=film, duration=4.0 * self.cycles, fps=12, **common), names)
+            film, seconds = self.animate, (cycle or MOVIE_SECONDS) * self.cycles
+            _named(lambda: animate(robot, paths, out=film, duration=seconds, fps=MOVIE_FPS, **common), names)
             payload["animation"] = str(film)
+
+
+def _real_time(timing: Sequence[Any] | None) -> float | None:
+    """The cycle time the views play at: the first show's, when it was timed and is at most MAX_REAL_TIME_S."""
+    first = None if not timing else timing[0]
+    if first is None or not first.ok:
+        return None
+    cycle = float(first.cycle_time_s)
+    return cycle if math.isfinite(cycle) and 0.0 < cycle <= MAX_REAL_TIME_S else None
 
 
 def check_output_path(path: Path, option: str, *, suffixes: tuple[str, ...]) -> None:
