@@ -121,19 +121,28 @@ class PlanarArm:
     def geometric_jacobian(self, q: ArrayLike) -> FloatArray:
         """The 6 x n geometric Jacobian ``(..., 6, n)`` of the tip: linear x, y (column i sums the links from i to
         the tip), then the angular velocity about z (ones)."""
+        return self._rows(q, (0, 1, 2, 3, 4, 5))
+
+    def _rows(self, q: ArrayLike, rows: tuple[int, ...]) -> FloatArray:
+        """Rows ``rows`` of :meth:`geometric_jacobian`, built alone (a batch's Jacobian holds only them)."""
         theta = np.cumsum(self._q(q), axis=-1)
-        ac = self._a * np.cos(theta)
-        as_ = self._a * np.sin(theta)
-        J6 = np.zeros(theta.shape[:-1] + (6, self.n))
-        # reverse cumulative sums: column i collects links i..n-1
-        J6[..., 0, :] = -np.flip(np.cumsum(np.flip(as_, -1), -1), -1)
-        J6[..., 1, :] = np.flip(np.cumsum(np.flip(ac, -1), -1), -1)
-        J6[..., 5, :] = 1.0
-        return J6
+        J = np.zeros(theta.shape[:-1] + (len(rows), self.n))
+        for k, row in enumerate(rows):
+            if row == 0:  # reverse cumulative sums: column i collects links i..n-1
+                J[..., k, :] = -np.flip(np.cumsum(np.flip(self._a * np.sin(theta), -1), -1), -1)
+            elif row == 1:
+                J[..., k, :] = np.flip(np.cumsum(np.flip(self._a * np.cos(theta), -1), -1), -1)
+            elif row == 5:
+                J[..., k, :] = 1.0
+        return J
 
     def jacobian(self, q: ArrayLike) -> FloatArray:
-        """Analytic Jacobian ``(..., m, n)``: the task's rows of :meth:`geometric_jacobian`."""
-        return self.task.rows(self.geometric_jacobian(q), None)  # type: ignore[union-attr]
+        """Analytic Jacobian ``(..., m, n)``: the task's rows of :meth:`geometric_jacobian` (only those built)."""
+        task: Task = self.task  # type: ignore[assignment]  # a Task after __post_init__
+        rows = task.selected_rows
+        if rows is None:
+            return task.rows(self.geometric_jacobian(q), None)
+        return self._rows(q, rows)
 
     def task_error(self, x_target: ArrayLike, x: ArrayLike) -> FloatArray:
         """``x_target - x``, with the orientation difference wrapped for a pose task."""

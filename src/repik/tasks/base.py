@@ -198,6 +198,12 @@ class Task(ABC):
     def _rotation_residual(self, xt: FloatArray, xc: FloatArray) -> FloatArray | None:
         return None
 
+    @property
+    def selected_rows(self) -> tuple[int, ...] | None:
+        """The rows of the geometric Jacobian that :meth:`rows` keeps as they are (``None`` for a task whose rows
+        are computed from them, as the tool axis'): a robot may then build only those."""
+        return tuple(self.position_axes) + tuple(3 + i for i in self.rotation_axes)
+
     def rows(self, J6: FloatArray, R: FloatArray | None) -> FloatArray:
         """The task's rows ``(..., m, n)`` of the geometric Jacobian ``J6`` ``(..., 6, n)`` at tip rotations
         ``R``: the derivative of the samples in the coordinates of :meth:`residual`."""

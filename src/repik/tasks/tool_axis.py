@@ -179,6 +179,10 @@ class ToolAxis(Task):
     def _rotation_residual(self, xt: FloatArray, xc: FloatArray) -> FloatArray:
         return axis_residual(xt, xc)
 
+    @property
+    def selected_rows(self) -> tuple[int, ...] | None:
+        return None
+
     def rows(self, J6: FloatArray, R: FloatArray | None) -> FloatArray:
         assert R is not None
         z = self.direction(R)
