@@ -17,7 +17,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from repik._validation import check_kinematics, positive_int
 from repik.algorithm import solve, solve_many
-from repik.constraints import check_all
+from repik.constraints import Violation, check_all
 from repik.constraints.apply import resolve_constraints
 from repik.errors import InvalidArgumentError
 from repik.families import FAMILIES
@@ -40,7 +40,8 @@ FloatArray = NDArray[np.float64]
 class MethodRow:
     """One method's loop: lengths and closures in radians, ``acceptable`` by the constraints of the comparison
     (the joint limits, and the collision constraints given) along the loop (``None`` when there is no loop),
-    ``min_clearance_m`` the smallest distance they measured."""
+    ``min_clearance_m`` the smallest distance they measured, ``clearances`` the self and obstacle ones apart with
+    their bodies (:meth:`repik.constraints.Violation.clearances`)."""
 
     method: str
     label: str
@@ -55,6 +56,7 @@ class MethodRow:
     acceptability: str
     extra: dict[str, Any] = field(default_factory=dict)
     min_clearance_m: float = float("nan")
+    clearances: dict[str, Any] = field(default_factory=dict)
 
     def as_dict(self, shown: Callable[[FloatArray], Any] = np.rad2deg) -> dict[str, Any]:
         """JSON-able row: norms in degrees, ``q_init_deg``/``q_end_deg`` the path's ends through ``shown``
@@ -76,12 +78,36 @@ class MethodRow:
             **self.extra,
             "acceptable": self.acceptable,
             "acceptability": self.acceptability,
-            "min_clearance_m": self.min_clearance_m,
+            **{k: (list(v) if k.endswith("bodies") and v is not None else v) for k, v in self.clearances.items()},
         }
 
 
 @dataclass(frozen=True)
 class Comparison:
+    """Every method side by side on one loop and entry (:func:`compare`).
+
+    Attributes
+    ----------
+    q_init : ndarray
+        The entry ``(n,)`` radians.
+    q_init_source : str
+        Where the entry came from (given, or the start search).
+    rows : list of MethodRow
+        One row per method: label, path, length, closure, time, status.
+    gains : list of float
+        Gains of the drift-compensated rows.
+    families : list of str
+        Families of the augmented rows.
+    search_entries : int
+        Random entries of the start search.
+    seed : int
+        Their seed.
+    points : int
+        Equal steps in ``s``.
+    cycles : int
+        Passes of each tracker for the drift.
+    """
+
     q_init: FloatArray
     q_init_source: str
     rows: list[MethodRow]
@@ -117,26 +143,26 @@ class Comparison:
         }
 
 
-def _acceptability(cons: Sequence[Any], path: FloatArray) -> tuple[bool | None, str, float]:
+def _acceptability(cons: Sequence[Any], path: FloatArray) -> tuple[bool | None, str, float, dict[str, Any]]:
     if not np.all(np.isfinite(path)):
-        return None, "no loop", float("nan")
+        return None, "no loop", float("nan"), Violation.empty(()).clearances()
     v = check_all(cons, path)
     why = v.reason or ("" if v.checked else v.note)
-    return bool(v.status == "ok"), str(why), float(v.min_clearance)
+    return bool(v.status == "ok"), str(why), float(v.min_clearance), v.clearances()
 
 
 def _track_row(
     cons: Sequence[Any], method: str, label: str, tr: TrackResult, seconds: float, **extra: Any
 ) -> MethodRow:
-    acceptable, why, clearance = _acceptability(cons, tr.path)
+    acceptable, why, clearance, apart = _acceptability(cons, tr.path)
     return MethodRow(
         method, label, tr.path, str(tr.status), str(tr.reason), float(tr.length), float(tr.closure_max),
-        float(tr.max_tracking_error), seconds, acceptable, why, extra, clearance,
+        float(tr.max_tracking_error), seconds, acceptable, why, extra, clearance, apart,
     )  # fmt: skip
 
 
 def _optimal_row(cons: Sequence[Any], label: str, res: OptimalResult) -> MethodRow:
-    acceptable, why, clearance = _acceptability(cons, res.path)
+    acceptable, why, clearance, apart = _acceptability(cons, res.path)
     extra = {
         "fix_entry": res.fix_entry,
         "optimality": res.optimality,
@@ -144,7 +170,7 @@ def _optimal_row(cons: Sequence[Any], label: str, res: OptimalResult) -> MethodR
     }
     return MethodRow(
         "optimal", label, res.path, str(res.status), res.reason, res.length, res.closure_max, res.max_tracking_error,
-        res.time, acceptable, why, extra, clearance,
+        res.time, acceptable, why, extra, clearance, apart,
     )  # fmt: skip
 
 
@@ -208,13 +234,48 @@ def compare(
     constraints: Any = None,
     cycles: int = 1,
 ) -> Comparison:
-    """Run every method on ``loop`` from ``q_init`` (default: the entry of the shortest linear loop among
-    ``search_entries`` random entries). The free-entry optimum starts from every closed loop found, the loop
-    through the entry included, so it is never longer than the optimum through the entry. ``constraints`` (the
-    robot's joint limits always) go to every method and decide ``acceptable``; an entry outside the joint
-    limits is an error naming ``q_init``. ``cycles``: each tracker (pseudo-inverse, drift compensation, the
-    augmented loop with its fitted functions) also runs that many passes of the loop, each from where the last
-    ended, and its row's ``extra`` gives ``drift_deg``, the distance from the entry after them (degrees)."""
+    """Every method on one loop from one entry: pseudo-inverse, drift compensation, each family, the optima.
+
+    The free-entry optimum starts from every closed loop found, the loop through the entry included, so it is
+    never longer than the optimum through the entry.
+
+    Parameters
+    ----------
+    robot : Kinematics
+        The arm the methods run on.
+    loop : Loop or array_like
+        The loop they all trace (or its samples).
+    q_init : array_like, optional
+        The entry ``(n,)`` radians; default: the entry of the shortest linear loop among ``search_entries``
+        random entries.
+    points : int
+        Equal steps in ``s``; ``cycles`` passes (see below) multiply the memory.
+    gains : sequence of float
+        Gains of the drift-compensated pseudo-inverse, one row each.
+    families : sequence of str
+        Families of the augmented rows.
+    search_entries : int
+        Random entries for the default entry and the free-entry optimum.
+    seed : int
+        Seed of those entries.
+    constraints : list, optional
+        :mod:`repik.constraints` objects (the robot's joint limits always) given to every method; they decide
+        each row's ``acceptable``.
+    cycles : int
+        Each tracker (pseudo-inverse, drift compensation, the augmented loop with its fitted functions) also runs
+        that many passes of the loop, each from where the last ended; its row's ``extra`` gives ``drift_deg``,
+        the distance from the entry after them (degrees).
+
+    Returns
+    -------
+    Comparison
+        One row per method (length, closure, time, status), the entry and where it came from.
+
+    Raises
+    ------
+    InvalidArgumentError
+        For a bad argument, named; an entry outside the joint limits names ``q_init``.
+    """
     check_kinematics(robot)
     points = positive_int(points, "points", minimum=4)
     cycles = positive_int(cycles, "cycles")

@@ -11,7 +11,10 @@ import typer
 from rich.markup import escape
 from rich.table import Table
 
+from repik._atomic import atomic_write
 from repik.cli._common import (
+    clearance_payload,
+    clearance_rows,
     console,
     fmt_q,
     joint_units,
@@ -76,7 +79,7 @@ def optimal_payload(res: OptimalResult, robot: Any) -> dict[str, Any]:
         "min_hessian_eigenvalue": res.min_hessian_eigenvalue,
         "min_singular_value": res.min_singular_value,
         "within_joint_limits": res.within_joint_limits,
-        "min_clearance_m": res.min_clearance_m,
+        **clearance_payload(res),
         "unchecked": res.unchecked,
         "iterations": res.iterations,
         "time_s": res.time,
@@ -88,7 +91,7 @@ def optimal_payload(res: OptimalResult, robot: Any) -> dict[str, Any]:
 
 def _write_path_csv(path_csv: Path, robot: Any, path: np.ndarray, s: np.ndarray) -> None:
     try:
-        with path_csv.open("w", newline="") as fh:
+        with atomic_write(path_csv, newline="") as fh:
             w = csv.writer(fh)
             w.writerow(["s"] + [f"q{i + 1}_{unit}" for i, unit in enumerate(joint_units(robot))])
             for sk, q in zip(s, q_to_cli(robot, path), strict=True):
@@ -109,7 +112,7 @@ def print_optimal_table(res: OptimalResult, payload: dict[str, Any]) -> None:
         ("smallest Hessian eigenvalue", f"{res.min_hessian_eigenvalue:.3g}"),
         ("Newton iterations", str(res.iterations)),
         ("acceptable (limits, collisions)", str(payload["acceptable"]) + f" {payload['acceptability']}".rstrip()),
-        ("min clearance [m]", "-" if not np.isfinite(res.min_clearance_m) else f"{res.min_clearance_m:.4f}"),
+        *clearance_rows(payload),
         ("start", "-" if res.start is None else f"{res.start.label}: {res.start.initial_length_deg:.3f} deg"),
         ("time [s]", f"{res.time:.2f}"),
     ]
@@ -155,7 +158,7 @@ def optimal_cmd(
     """The shortest closed Q-loop tracing the X-loop (a local optimum from several starts; angles in degrees)."""
     tracker = tracking.tracker()
     out.check()
-    views.check()
+    views.check(tracker.points)
     if path_csv is not None:
         check_output_path(path_csv, "--path-csv", suffixes=(".csv",))
     robot, loop = problem.build()
@@ -260,7 +263,7 @@ def compare_cmd(
     tracker = tracking.tracker()
     if plot is not None:
         check_output_path(plot, "--plot", suffixes=(".png",))
-    views.check()
+    views.check(tracker.points)
     gains = parse_floats(gain, "--gain")
     fams = parse_names(families, "--families")
     robot, loop = problem.build()

@@ -10,6 +10,8 @@ import numpy as np
 import typer
 
 from repik.cli._common import (
+    clearance_payload,
+    clearance_rows,
     console,
     err_console,
     joint_units,
@@ -67,7 +69,7 @@ def search_payload(result: SearchResult, robot: Any, limits: dict[str, Any]) -> 
         "rejected": result.rejected,
         "most_often": result.most_often,
         "message": result.message,
-        "min_clearance_m": None if result.best is None else result.best.track.min_clearance_m,
+        **clearance_payload(None if result.best is None else result.best.track),
         "unchecked": result.unchecked,
         "evaluations": result.evaluations,
         "seconds": result.seconds,
@@ -83,9 +85,7 @@ def print_search_table(result: SearchResult, payload: dict[str, Any]) -> None:
         rows.append((f"rejected: {why}", f"{count}{often}"))
     if not result.passed:
         rows.append(("outcome", result.message))
-    clearance = payload.get("min_clearance_m")
-    if clearance is not None and np.isfinite(clearance):
-        rows.append(("best loop min clearance [m]", f"{clearance:.4f}"))
+    rows += clearance_rows(payload, "best loop ")
     if result.unchecked:
         rows.append(("not checked", result.unchecked))
     rows.append(("objective", result.objective))
@@ -147,9 +147,12 @@ def _revolute_limits(robot: Any, limits: tuple[float, float] | None) -> Any:
     return np.where(metres, travel[0], limits[0]), np.where(metres, travel[1], limits[1])
 
 
-def _write_views(views: Views, robot: Any, loop: Any, points: int, result: SearchResult, payload: Any) -> None:
+def _write_views(
+    views: Views, robot: Any, loop: Any, points: int, result: SearchResult, payload: Any, limits: dict[str, Any]
+) -> None:
     """The 3-D page / animation of the best (and worst) loop."""
     from repik.task import prepare_loop
+    from repik.trajectory import time_parametrize
 
     names = ("shortest", "longest") if result.objective == "length" else ("fastest cycle", "slowest cycle")
     if result.best is None:  # nothing passed: nothing to show
@@ -157,7 +160,10 @@ def _write_views(views: Views, robot: Any, loop: Any, points: int, result: Searc
     shows = [(f"{names[0]}: {result.best.length_deg:.1f} deg", result.best.path, None)]
     if result.worst is not None:
         shows.append((f"{names[1]}: {result.worst.length_deg:.1f} deg", result.worst.path, None))
-    views.write(robot, prepare_loop(robot, loop, points), shows, title="repik search", payload=payload)
+    # each loop timed as the search reports it, so that the views play at the real cycle time
+    timing = [time_parametrize(robot, res, **limits) for res in (result.best, result.worst) if res is not None]
+    x = prepare_loop(robot, loop, points)
+    views.write(robot, x, shows, title="repik search", payload=payload, timing=timing)
 
 
 @command("search")
@@ -199,7 +205,7 @@ def search_cmd(
     limits = _check_options(objective, polish, polish_family, algo.family, joint_limit)
     rate_limits = rates.limits()
     out.check()
-    views.check()
+    views.check(tracker.points, timed=True)
     robot, loop = problem.build()
     loop = complete_cli_loop(robot, loop, None, "")
     from repik.trajectory import resolve_limits
@@ -220,7 +226,7 @@ def search_cmd(
         _save_plot(out.plot, robot, loop, tracker.points, result)
         payload["plot"] = str(out.plot)
     if views.wanted and result.best is not None:
-        _write_views(views, robot, loop, tracker.points, result, payload)
+        _write_views(views, robot, loop, tracker.points, result, payload, rate_limits)
     if out.json_out:
         print_json(payload)
     else:

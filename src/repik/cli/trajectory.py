@@ -12,6 +12,8 @@ import typer
 
 from repik.algorithm import SolveResult, solve
 from repik.cli._common import (
+    clearance_payload,
+    clearance_rows,
     console,
     joint_units,
     kv_table,
@@ -21,8 +23,10 @@ from repik.cli._common import (
     q_to_cli,
 )
 from repik.cli._robot import complete_cli_loop
+from repik.cli.checks import Checks
 from repik.cli.options import Algorithm, Entry, Problem, Tracking, check_output_path, command, named_errors
 from repik.errors import InvalidArgumentError
+from repik.limits import check_gridpoints
 from repik.status import Status
 from repik.tracking.result import TrackResult
 from repik.tracking.trackers import track_pinv
@@ -129,6 +133,7 @@ def print_trajectory_table(traj: Trajectory, payload: dict[str, Any]) -> None:
         ("max task error (dense)", f"{traj.max_task_error:.3g}"),
         ("tool speed min / max", f"{traj.tool_speed_range[0]:.4g} / {traj.tool_speed_range[1]:.4g}"),
         ("samples", f"{len(traj.t)} (every {traj.cycle_time_s / len(traj.t) * 1e3:.4f} ms)"),
+        *clearance_rows(payload),
     ]
     for j, (name, unit) in enumerate(zip(traj.joint_names, payload["joint_units"], strict=True)):
         per = "m" if unit == "m" else "rad"
@@ -155,6 +160,16 @@ def _no_loop(result: SolveResult | TrackResult, solve_info: dict[str, Any], json
     return 1
 
 
+def _track(
+    method: str, robot: Any, loop: Any, q0: Any, family: str, tracker: Any, algorithm: Any, constraints: Any
+) -> SolveResult | TrackResult:
+    """The loop to time: the pseudo-inverse one (``pinv``) or the augmented one of section 4, checked by the
+    constraints (limits, collisions)."""
+    if method == "pinv":
+        return track_pinv(robot, loop, q0, options=tracker, constraints=constraints)
+    return solve(robot, loop, q0, family=family, tracker=tracker, algorithm=algorithm, constraints=constraints)
+
+
 @command("trajectory")
 def trajectory_cmd(
     problem: Problem,
@@ -163,6 +178,7 @@ def trajectory_cmd(
     algo: Algorithm,
     rates: Limits,
     timing: Timing,
+    checks: Checks,
     out: TrajectoryOutput,
     method: Annotated[str, typer.Option("--method", help="augmented (section 4) or pinv (eq. 4).")] = "augmented",
 ) -> int:
@@ -176,12 +192,11 @@ def trajectory_cmd(
     out.check()
     robot, loop = problem.build()
     named_errors(lambda: resolve_limits(robot, **limits), OPTIONS)  # limits checked against n before work
+    check_gridpoints("--gridpoints", timing.gridpoints, gridpoints=timing.gridpoints, n=robot.n)
+    constraints = checks.build(robot)
     q0 = entry.build(robot)
     loop = complete_cli_loop(robot, loop, q0, "--q-init")
-    if method == "pinv":
-        result: SolveResult | TrackResult = track_pinv(robot, loop, q0, options=tracker)
-    else:
-        result = solve(robot, loop, q0, family=algo.family, tracker=tracker, algorithm=algorithm)
+    result = _track(method, robot, loop, q0, algo.family, tracker, algorithm, constraints)
     solve_info = {
         "method": method,
         "family": algo.family if method == "augmented" else None,
@@ -200,7 +215,8 @@ def trajectory_cmd(
         ),
         OPTIONS,
     )  # fmt: skip
-    payload = {**traj.to_dict(), "joint_units": joint_units(robot), "solve": solve_info}
+    track = result.track if isinstance(result, SolveResult) else result
+    payload = {**traj.to_dict(), **clearance_payload(track), "joint_units": joint_units(robot), "solve": solve_info}
     if traj.ok and out.csv is not None:
         traj.write_csv(out.csv)
         payload["csv"] = str(out.csv)

@@ -109,6 +109,14 @@ def search(
     ------
     InvalidArgumentError
         A bad argument or option (named), before any work.
+
+    Examples
+    --------
+    >>> import repik
+    >>> found = repik.search(repik.robots.PlanarArm([1, 1, 1]), repik.loops.Circle((1.5, 0.5), 0.9), samples=60,
+    ...                    refine=0)
+    >>> found.passed > 0, found.best.closure_deg < 1e-9
+    (True, True)
     """
     t0 = time.perf_counter()
     o, topts, aopts = split_search_options(overrides, options=options, tracker=tracker, algorithm=algorithm)

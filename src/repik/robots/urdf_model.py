@@ -20,12 +20,14 @@ from numpy.typing import NDArray
 
 from repik._validation import MAX_MAGNITUDE
 from repik.errors import InvalidArgumentError
+from repik.limits import check_model_dofs
 from repik.tasks import parse_axes
 
 __all__ = [
     "build_model",
     "chain_joints",
     "find_chain",
+    "frame_index",
     "packaged_urdf",
     "packaged_urdfs",
     "parse_axes",
@@ -34,6 +36,11 @@ __all__ = [
 
 FloatArray = NDArray[np.float64]
 
+#: most joints (fixed ones included) a URDF may have; beyond it even parsing takes long (and urdfdom crashes at
+#: a few thousand)
+MAX_JOINTS = 2000
+#: degrees of freedom of the URDF joint types
+_DOFS = {"revolute": 1, "continuous": 1, "prismatic": 1, "planar": 3, "floating": 6}
 
 #: Pinocchio joint models on a chain this module handles: revolute (bounded), continuous and prismatic
 REVOLUTE = {"JointModelRX", "JointModelRY", "JointModelRZ", "JointModelRevoluteUnaligned"}
@@ -43,7 +50,19 @@ PRISMATIC = {"JointModelPX", "JointModelPY", "JointModelPZ", "JointModelPrismati
 
 # -- packaged robots -------------------------------------------------------------------------------------
 def packaged_urdfs() -> list[str]:
-    """Names of the URDFs shipped with repik (``panda``, ``pendulum3``, ``pendulum4``, ``pendulum5``)."""
+    """Names of the URDFs shipped with repik.
+
+    Returns
+    -------
+    list of str
+        The names :func:`packaged_urdf` takes.
+
+    Examples
+    --------
+    >>> from repik.robots import packaged_urdfs
+    >>> packaged_urdfs()
+    ['panda', 'pendulum3', 'pendulum4', 'pendulum5']
+    """
     root = resources.files("repik.robots").joinpath("data")
     return sorted(p.name[: -len(".urdf")] for p in root.iterdir() if p.name.endswith(".urdf"))
 
@@ -54,6 +73,21 @@ def packaged_urdf(name: str) -> Path:
     ``panda``: a 7-joint arm from the Franka Emika Panda's published modified DH table, with its joint limits
     (tips ``panda_link8``, the flange, and ``panda_hand_tcp``). ``pendulum3/4/5``: the planar pendula of the
     paper, unit links, unlimited joints (tip ``tip``).
+
+    Parameters
+    ----------
+    name : str
+        One of :func:`packaged_urdfs`.
+
+    Returns
+    -------
+    Path
+        The URDF file.
+
+    Raises
+    ------
+    InvalidArgumentError
+        Naming ``name`` for an unknown one, listing the known ones.
     """
     if not isinstance(name, str):
         raise InvalidArgumentError("name", f"expected the name of a packaged URDF, got {name!r}")
@@ -99,8 +133,14 @@ def urdfdom_reason(lines: list[str]) -> str:
 
 def check_joints(root: ET.Element, where: str) -> None:
     """What urdfdom accepts but kinematics cannot use: a moving joint's zero or non-finite axis, non-finite or
-    inverted limits (lower > upper). Errors name ``path`` and the joint."""
-    for joint in root.iter("joint"):
+    inverted limits (lower > upper). Errors name ``path`` and the joint. The joints are counted first: the
+    model Pinocchio builds grows with the cube of its degrees of freedom (see :func:`repik.limits.check_model_dofs`)."""
+    joints = list(root.iter("joint"))
+    if len(joints) > MAX_JOINTS:
+        raise InvalidArgumentError("path", f"{where} has {len(joints)} joints; at most {MAX_JOINTS} are read")
+    dofs = sum(_DOFS.get(j.get("type", ""), 0) for j in joints)
+    check_model_dofs("path", where, dofs=dofs)
+    for joint in joints:
         name, kind = joint.get("name", "?"), joint.get("type", "")
         origin = joint.find("origin")
         for key in ("xyz", "rpy"):
@@ -131,6 +171,8 @@ def check_joints(root: ET.Element, where: str) -> None:
             if math.hypot(*xyz) < 1e-12:
                 raise InvalidArgumentError("path", f"{where}: joint {name!r} has a zero axis (xyz={text!r})")
         limit = joint.find("limit")
+        if limit is not None and limit.get("acceleration") is not None:
+            _check_acceleration(limit.get("acceleration", ""), name, where)
         if limit is None or kind == "continuous":
             continue
         bounds = {}
@@ -151,6 +193,19 @@ def check_joints(root: ET.Element, where: str) -> None:
                 f"{where}: joint {name!r} has lower limit {bounds['lower']:g} above its upper limit "
                 f"{bounds['upper']:g}",
             )
+
+
+def _check_acceleration(text: str, name: str, where: str) -> None:
+    """A joint's ``acceleration`` attribute is a positive finite number (rad/s² or m/s²), else an error: it would
+    otherwise fall back to the default limit without a word."""
+    try:
+        value = float(text)
+    except ValueError:
+        value = math.nan
+    if not (math.isfinite(value) and value > 0):
+        raise InvalidArgumentError(
+            "path", f"{where}: joint {name!r} has acceleration={text!r}: expected a positive finite number"
+        )
 
 
 def build_model(xml: str, where: str) -> Any:
@@ -200,7 +255,7 @@ def frame_parent(frame: Any) -> int:
 
 def rate_limits(xml: str, model: Any, chain: tuple[int, ...] | list[int]) -> tuple[FloatArray, FloatArray]:
     """Velocity limits (Pinocchio's, from ``<limit velocity>``) and acceleration limits (the ``acceleration``
-    attribute of ``<limit>``) of the chain's joints, ``inf`` where absent, zero or unreadable."""
+    attribute of ``<limit>``, checked positive when present) of the chain's joints, ``inf`` where absent."""
     limit_of = {j.get("name"): j.find("limit") for j in ET.fromstring(xml).iter("joint")}
     vel, acc = [], []
     for j in chain:
@@ -218,6 +273,16 @@ def rate_limits(xml: str, model: Any, chain: tuple[int, ...] | list[int]) -> tup
     return out
 
 
+def frame_index(model: Any, name: str) -> int:
+    """The frame ``name`` of a Pinocchio model; where a link and a joint share the name (URDF allows it), the
+    link's (Pinocchio's ``getFrameId`` refuses the ambiguity)."""
+    matches = [i for i, f in enumerate(model.frames) if f.name == name]
+    bodies = [i for i in matches if str(model.frames[i].type) == "BODY"]
+    if not matches:
+        raise InvalidArgumentError("tip", f"no frame named {name!r}")
+    return (bodies or matches)[0]
+
+
 def find_chain(model: Any, xml: str, tip: str, base: str | None) -> tuple[list[int], Any, Any]:
     """The joints from the base's joint (excluded) to the tip's, the tip frame, and the base frame's placement
     (``None`` for the root); errors name ``tip`` or ``base``. Mimic joints on the chain are refused."""
@@ -232,7 +297,7 @@ def find_chain(model: Any, xml: str, tip: str, base: str | None) -> tuple[list[i
                 f"no frame named {name!r} in robot {model.name!r}; its links are: {shown} "
                 f"({len(frame_names)} frames in all, joints included)",
             )
-        return int(model.getFrameId(name))
+        return frame_index(model, name)
 
     tip_frame = model.frames[frame_id(tip, "tip")]
     if base is None:

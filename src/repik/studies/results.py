@@ -17,6 +17,7 @@ from typing import Any
 
 import numpy as np
 
+from repik._atomic import atomic_path, atomic_write
 from repik.studies.compute import RESULT_COLUMNS
 from repik.studies.store import reading
 
@@ -51,7 +52,18 @@ DELTA_COLUMNS = ("families", "arm_links", "loop", "radius", "delta_min_deg", "de
 
 
 def read_rows(db: str | Path) -> list[dict[str, Any]]:
-    """Every row of ``results`` as a dict (JSON columns kept as text), ordered by cell and entry."""
+    """Every row of ``results`` as a dict (JSON columns kept as text), ordered by cell and entry.
+
+    Parameters
+    ----------
+    db : str or Path
+        The database written by :func:`run_sweep`.
+
+    Returns
+    -------
+    list of dict
+        One dict per row, keyed by :data:`RESULT_COLUMNS`.
+    """
     with reading(db) as conn:
         cur = conn.execute(f"SELECT {', '.join(RESULT_COLUMNS)} FROM results ORDER BY cell_index, entry_index")
         return [dict(zip(RESULT_COLUMNS, r, strict=True)) for r in cur]
@@ -168,7 +180,18 @@ def _deltas(conn: sqlite3.Connection, cells: list[dict[str, Any]], families: lis
 def read_summary(db: str | Path) -> dict[str, Any]:
     """Per cell: parameters, counts (generated, entries, rows, accepted, passed), the best and worst loops;
     per group of cells differing only in family: Delta = len(f) - len(first family) on the entries that passed
-    with both (Table 3: Delta_min, Delta_max and the counts); and the state of the sweep."""
+    with both (Table 3: Delta_min, Delta_max and the counts); and the state of the sweep.
+
+    Parameters
+    ----------
+    db : str or Path
+        A study database (:func:`run_sweep` writes it); it may be incomplete.
+
+    Returns
+    -------
+    dict
+        ``cells``, ``deltas`` and the sweep's state.
+    """
     with reading(db) as conn:
         name, study_hash, families_json, version = conn.execute(
             "SELECT name, hash, families, repik_version FROM study WHERE id = 1"
@@ -196,7 +219,7 @@ def read_summary(db: str | Path) -> dict[str, Any]:
 
 # -- exports -------------------------------------------------------------------------------------------------
 def _write_csv(path: Path, header: list[str], rows: list[list[Any]]) -> None:
-    with path.open("w", newline="") as fh:
+    with atomic_write(path, newline="") as fh:
         w = csv.writer(fh)
         w.writerow(header)
         w.writerows(["" if v is None else v for v in row] for row in rows)
@@ -228,7 +251,8 @@ def _write_parquet(path: Path, rows: list[dict[str, Any]]) -> str | None:
     data = {c: [r[c] for r in rows] for c in RESULT_COLUMNS}
     for c in ("accepted", "passed"):
         data[c] = [bool(v) for v in data[c]]
-    pq.write_table(pa.Table.from_pydict(data, schema=schema), path)
+    with atomic_path(path) as tmp:
+        pq.write_table(pa.Table.from_pydict(data, schema=schema), tmp)
     return None
 
 
@@ -247,7 +271,22 @@ def _delta_value(d: dict[str, Any], k: str) -> Any:
 
 def export_results(db: str | Path, out: str | Path, *, summary: dict[str, Any] | None = None) -> dict[str, Any]:
     """Write ``results.csv`` and ``results.parquet`` (every row), ``cells.csv`` (the summary per cell) and
-    ``deltas.csv`` (Table 3) into ``out``. Returns ``{"files": [...], "skipped": [...]}``."""
+    ``deltas.csv`` (Table 3) into ``out``.
+
+    Parameters
+    ----------
+    db : str or Path
+        The database.
+    out : str or Path
+        The folder to write into (created when missing).
+    summary : dict, optional
+        :func:`read_summary` of ``db``, when already read.
+
+    Returns
+    -------
+    dict
+        ``{"files": [...], "skipped": [...]}``: what was written, and what was not and why (no pyarrow).
+    """
     out = Path(out)
     summary = summary if summary is not None else read_summary(db)
     rows = read_rows(db)
@@ -309,7 +348,8 @@ def _plot_lengths(plt: Any, summary: dict[str, Any], path: Path) -> bool:
     ax.grid(True, alpha=0.3)
     ax.legend(fontsize=7)
     fig.tight_layout()
-    fig.savefig(path, dpi=120)
+    with atomic_path(path) as tmp:
+        fig.savefig(tmp, dpi=120)
     plt.close(fig)
     return True
 
@@ -336,14 +376,28 @@ def _plot_deltas(plt: Any, summary: dict[str, Any], path: Path) -> bool:
     for ax in axes.ravel()[len(deltas) :]:
         ax.axis("off")
     fig.tight_layout()
-    fig.savefig(path, dpi=120)
+    with atomic_path(path) as tmp:
+        fig.savefig(tmp, dpi=120)
     plt.close(fig)
     return True
 
 
 def plot_results(summary: dict[str, Any], out: str | Path) -> list[str]:
     """``length_vs_radius.png`` (shortest passed loop of each circle cell against R, one line per arm,
-    centre and family; the relation of Fig. 2) and ``delta_histograms.png`` (Delta per group, Fig. 5)."""
+    centre and family; the relation of Fig. 2) and ``delta_histograms.png`` (Delta per group, Fig. 5).
+
+    Parameters
+    ----------
+    summary : dict
+        :func:`read_summary` of a database.
+    out : str or Path
+        The folder to write into.
+
+    Returns
+    -------
+    list of str
+        The files written.
+    """
     import matplotlib
 
     matplotlib.use("Agg")

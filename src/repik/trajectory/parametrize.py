@@ -9,11 +9,12 @@ from numpy.typing import ArrayLike, NDArray
 
 from repik._validation import positive_float, positive_int
 from repik.errors import InvalidArgumentError
+from repik.limits import check_gridpoints, check_timed_samples
 from repik.loops import Loop
 from repik.robots.base import Kinematics
 from repik.status import Status
 from repik.tracking.result import loop_length
-from repik.trajectory.limits import resolve_limits, tool_rows, tool_speed_unit
+from repik.trajectory.limits import RateLimits, resolve_limits, tool_rows, tool_speed_unit
 from repik.trajectory.path import PeriodicJointPath
 from repik.trajectory.result import Trajectory, joint_rates
 from repik.trajectory.timing import TimeLaw, constant_speed_law, periodic_time_optimal_law
@@ -54,10 +55,64 @@ def _tool_speed(robot: Kinematics, q: FloatArray, qd: FloatArray, rows: slice) -
     return np.linalg.norm(np.einsum("...mn,...n->...m", np.asarray(robot.jacobian(q))[..., rows, :], qd), axis=-1)
 
 
-def _samples(law: TimeLaw, rate: float) -> tuple[FloatArray, tuple[FloatArray, FloatArray, FloatArray]]:
+def _samples(law: TimeLaw, rate: float, n: int) -> tuple[FloatArray, tuple[FloatArray, FloatArray, FloatArray]]:
+    check_timed_samples("sample_rate", rate, duration_s=law.duration, rate=rate, n=n)
     count = max(int(np.ceil(law.duration * rate)), 8)
     t = np.asarray(np.arange(count) * (law.duration / count), dtype=np.float64)
     return t, law(t)
+
+
+def _check_duration(
+    robot: Kinematics, jpath: PeriodicJointPath, limits: RateLimits, tool_speed: float | None, rate: float
+) -> None:
+    """Refuse, before the time law is computed, a cycle whose samples cannot fit: its duration is at least
+    each joint's travel over its velocity limit and the tool's (chord) length over a tool speed; the error
+    names the option that makes the cycle longest (``vmax``, ``tool_speed``, ``max_tool_speed``), else the rate."""
+    q = jpath.samples
+    travel = np.sum(np.abs(np.diff(q, axis=0)), axis=0)
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+        by_joint = np.where(travel > 0, travel / limits.velocity, 0.0)
+    bounds = {"vmax": float(np.max(by_joint)) if limits.velocity_source == "user" else 0.0}
+    speed = tool_speed if tool_speed is not None else limits.tool_speed
+    if speed is not None:
+        x = np.asarray(robot.fk(q), dtype=np.float64)[..., tool_rows(robot)]
+        with np.errstate(over="ignore"):
+            chord = float(np.sum(np.linalg.norm(np.diff(x, axis=0), axis=-1))) / speed
+        bounds["tool_speed" if tool_speed is not None else "max_tool_speed"] = chord
+    bounds["sample_rate"] = max(float(np.max(by_joint)), *bounds.values())
+    argument = max(bounds, key=lambda k: bounds[k])
+    values = {"vmax": limits.velocity.tolist(), "tool_speed": tool_speed, "max_tool_speed": limits.tool_speed}
+    value = values.get(argument, rate)
+    check_timed_samples(argument, value, duration_s=bounds[argument], rate=rate, n=robot.n, at_least=True)
+
+
+def _task_errors(robot: Kinematics, loop: Loop, s: FloatArray, q: FloatArray) -> FloatArray:
+    x = np.asarray(loop(s), dtype=np.float64)
+    return np.asarray(np.linalg.norm(robot.task_error(x, robot.fk(q)), axis=-1), dtype=np.float64)
+
+
+def _off_loop(robot: Kinematics, jpath: PeriodicJointPath, loop: Loop | None, task_tol: float) -> str | None:
+    """Why the path's own samples do not trace ``loop`` (their largest task error, above ``task_tol``), or None."""
+    if loop is None:
+        return None
+    err = _task_errors(robot, loop, jpath.knots, jpath.samples)
+    k = int(np.argmax(err))
+    if err[k] <= task_tol:
+        return None
+    return (
+        f"the path does not trace the loop: its task error is {err[k]:.3g} at s = {jpath.knots[k]:.4f}, "
+        f"above task_tol = {task_tol:g} (is it the loop's path?)"
+    )
+
+
+def _failed(reason: str, mode: str, details: dict[str, Any], common: dict[str, Any], n: int) -> Trajectory:
+    """A loop that was not timed: no samples, NaN figures, status ``timing_failed`` and ``reason``."""
+    empty, nan_n = np.zeros((0, n)), np.full(n, np.nan)
+    return Trajectory(
+        status=Status.TIMING_FAILED, reason=reason, mode=mode, t=np.zeros(0), s=np.zeros(0), q=empty, qd=empty,
+        qdd=empty, cycle_time_s=float("nan"), peak_velocity_ratio=nan_n, peak_acceleration_ratio=nan_n,
+        max_task_error=float("nan"), details=details, **common,
+    )  # fmt: skip
 
 
 def _infeasible_speed(
@@ -92,13 +147,16 @@ def time_parametrize(
     gridpoints: int = 1000,
     sample_rate: float = 1000.0,
     closure_tol: float = 1e-6,
+    task_tol: float = 1e-3,
 ) -> Trajectory:
     """Time one cycle of a closed joint path so that it repeats with no stop and no jump at the seam.
 
     ``path``: the loop ``(S, n)`` radians, sampled at equal steps of ``s`` over ``[0, 1]`` (or at ``s``), its
     last sample the first one again (within ``closure_tol`` rad), or a successful
     :class:`~repik.SolveResult` / :class:`~repik.TrackResult`. It is interpolated by a periodic C2 spline.
-    ``loop``: the task-space loop ``x(s)`` it tracks, to measure the task error of the timed trajectory.
+    ``loop``: the task-space loop ``x(s)`` it tracks, to measure the task error of the timed trajectory; a
+    path whose own samples miss the loop by more than ``task_tol`` (task units) is not timed: the result has
+    status ``timing_failed`` and a reason giving the error and where.
 
     Limits: ``vmax`` (rad/s) and ``amax`` (rad/s²), one value or one per joint, else the robot's
     (``UrdfArm.velocity_limits`` / ``acceleration_limits``), else 1 per joint. ``max_tool_speed``: an upper
@@ -113,6 +171,55 @@ def time_parametrize(
     The law is checked against the limits at ``sample_rate`` Hz samples and at the start, middle and end of
     every segment; where a check exceeds a limit (toppra enforces them at gridpoints only) the whole cycle is
     slowed uniformly until none does, by ``time_scale`` (reported, typically within 1e-3 of 1).
+
+    Parameters
+    ----------
+    robot : Kinematics
+        The arm.
+    path : array_like or SolveResult or TrackResult
+        The closed loop ``(S, n)`` radians, or a successful result carrying one.
+    loop : Loop, optional
+        The task loop the path tracks, to measure the task error of the timed trajectory.
+    vmax : float or array_like, optional
+        Joint velocity limits (rad/s, m/s for prismatic joints), one value or one per joint; default: the
+        robot's (``UrdfArm.velocity_limits``), else 1.
+    amax : float or array_like, optional
+        Joint acceleration limits (rad/s², m/s²), likewise.
+    max_tool_speed : float, optional
+        An upper bound on the tool's speed, task units per second.
+    tool_speed : float, optional
+        A constant tool speed (task units per second) instead of the time-optimal law.
+    s : array_like, optional
+        The loop parameter of the samples (default: equal steps over ``[0, 1]``).
+    gridpoints : int
+        Equal steps of ``s`` of the time-optimal problem.
+    sample_rate : float
+        Rate of the returned samples and of the dense check, Hz.
+    closure_tol : float
+        How far (radians) the last sample may be from the first.
+    task_tol : float
+        The largest task error (task units) the path's own samples may have against ``loop``.
+
+    Returns
+    -------
+    Trajectory
+        One cycle: times, positions, velocities, accelerations, the cycle time and the peak ratios to the
+        limits; ``status`` ``timing_failed`` with ``reason`` when toppra finds no law.
+
+    Raises
+    ------
+    InvalidArgumentError
+        For a bad argument, named: a path that does not close, limits of the wrong size, a constant tool speed
+        a joint cannot keep up with (naming the joint and ``s``).
+
+    Examples
+    --------
+    >>> import numpy as np, repik
+    >>> arm = repik.PlanarArm([1, 1, 1])
+    >>> loop = repik.Circle((1.5, 0.5), 0.9)
+    >>> cycle = repik.time_parametrize(arm, repik.solve(arm, loop, np.deg2rad([51, -34, -52])), loop=loop)
+    >>> print(cycle.status, cycle.mode)
+    ok time-optimal
     """
     if not hasattr(robot, "n") or not hasattr(robot, "jacobian"):
         raise InvalidArgumentError("robot", "does not implement the Kinematics protocol")
@@ -121,10 +228,13 @@ def time_parametrize(
     limits = resolve_limits(robot, vmax=vmax, amax=amax, max_tool_speed=max_tool_speed)
     gridpoints = positive_int(gridpoints, "gridpoints", minimum=8)
     sample_rate = positive_float(sample_rate, "sample_rate")
+    task_tol = positive_float(task_tol, "task_tol")
     if tool_speed is not None:
         tool_speed = positive_float(tool_speed, "tool_speed")
         if max_tool_speed is not None:
             raise InvalidArgumentError("max_tool_speed", "give either tool_speed (constant) or max_tool_speed")
+    check_gridpoints("gridpoints", gridpoints, gridpoints=gridpoints, n=robot.n)
+    _check_duration(robot, jpath, limits, tool_speed, sample_rate)
     rows = tool_rows(robot)
     names = tuple(getattr(robot, "joint_names", None) or (f"joint{i + 1}" for i in range(robot.n)))
 
@@ -132,42 +242,31 @@ def time_parametrize(
         return np.linalg.norm(jpath.tool_derivative(robot, grid, rows), axis=-1)
 
     details: dict[str, Any] = {"gridpoints": gridpoints, "path_closure": jpath.closure}
+    mode = "time-optimal" if tool_speed is None else "constant-tool-speed"
+    common = dict(
+        vmax=limits.velocity, amax=limits.acceleration, velocity_limit_source=limits.velocity_source,
+        acceleration_limit_source=limits.acceleration_source, length=float(loop_length(jpath.samples)),
+        joint_names=names, tool_speed=tool_speed, max_tool_speed=limits.tool_speed,
+    )  # fmt: skip
+    off_loop = _off_loop(robot, jpath, loop, task_tol)
+    if off_loop is not None:
+        return _failed(off_loop, mode, details, common, robot.n)
     if tool_speed is None:
         law, info = periodic_time_optimal_law(jpath, limits, gridpoints=gridpoints, tool_speed=tool_rate)
         details.update(info)
-        mode = "time-optimal"
     else:
         law = constant_speed_law(jpath, speed=tool_speed, gridpoints=gridpoints, tool_speed=tool_rate)
-        mode = "constant-tool-speed"
-    length = float(loop_length(jpath.samples))
-    empty, nan_n = np.zeros((0, robot.n)), np.full(robot.n, np.nan)
-    common: dict[str, Any] = dict(
-        vmax=limits.velocity,
-        amax=limits.acceleration,
-        velocity_limit_source=limits.velocity_source,
-        acceleration_limit_source=limits.acceleration_source,
-        length=length,
-        joint_names=names,
-        tool_speed=tool_speed,
-        max_tool_speed=limits.tool_speed,
-    )
     if law is None:
-        reason = str(details.pop("reason", "toppra failed"))
-        return Trajectory(
-            status=Status.TIMING_FAILED, reason=reason, mode=mode, t=np.zeros(0), s=np.zeros(0), q=empty,
-            qd=empty, qdd=empty, cycle_time_s=float("nan"), peak_velocity_ratio=nan_n,
-            peak_acceleration_ratio=nan_n, max_task_error=float("nan"), details=details, **common,
-        )  # fmt: skip
+        return _failed(str(details.pop("reason", "toppra failed")), mode, details, common, robot.n)
 
     check = law.check_points()
     cq, cqd, cqdd = joint_rates(jpath, *check)
     cv, ca = np.abs(cqd) / limits.velocity, np.abs(cqdd) / limits.acceleration
-    tool_limit = limits.tool_speed
-    ctool = _tool_speed(robot, cq, cqd, rows) if tool_limit is not None else np.zeros(0)
-    scale, rounds = 1.0, 0
-    while True:  # at most _SCALE_ROUNDS rounds
-        rounds += 1
-        t, (ss, sd, u) = _samples(law, sample_rate)
+    bound_tool = limits.tool_speed is not None
+    ctool = _tool_speed(robot, cq, cqd, rows) if bound_tool else None
+    scale = 1.0
+    for _ in range(_SCALE_ROUNDS):
+        t, (ss, sd, u) = _samples(law, sample_rate, robot.n)
         q, qd, qdd = joint_rates(jpath, ss, sd, u)
         v, a = np.abs(qd) / limits.velocity, np.abs(qdd) / limits.acceleration
         v_all, a_all = np.concatenate([v, cv / scale]), np.concatenate([a, ca / scale**2])
@@ -177,23 +276,18 @@ def time_parametrize(
                 raise _infeasible_speed(tool_speed, tool_speed_unit(robot), s_all, v_all, a_all, names)
             break
         k = max(float(v_all.max()), float(np.sqrt(a_all.max())))
-        if tool_limit is not None:
+        if bound_tool:
             tool = _tool_speed(robot, q, qd, rows)
-            k = max(k, float(np.concatenate([tool, ctool / scale]).max()) / tool_limit)
+            k = max(k, float(np.concatenate([tool, ctool / scale]).max()) / limits.tool_speed)
         if k <= 1.0:
             break
         k *= 1.0 + 1e-12
         law, scale = law.scaled(k), scale * k
-        if rounds == _SCALE_ROUNDS:
-            break
     tool = _tool_speed(robot, q, qd, rows)
     err = float("nan")
     if loop is not None:
         mid = 0.5 * (jpath.knots[:-1] + jpath.knots[1:])
-        s_err = np.concatenate([ss, mid])
-        q_err = np.concatenate([q, jpath(mid)])
-        x = np.asarray(loop(s_err), dtype=np.float64)
-        err = float(np.max(np.linalg.norm(robot.task_error(x, robot.fk(q_err)), axis=-1)))
+        err = float(np.max(_task_errors(robot, loop, np.concatenate([ss, mid]), np.concatenate([q, jpath(mid)]))))
     return Trajectory(
         status=Status.OK,
         reason="",
@@ -230,7 +324,37 @@ def cycle_times(
     """Time-optimal periodic cycle times ``(...)`` seconds of closed joint paths ``(..., S, n)``, as
     :func:`time_parametrize` computes them before its dense check (which changes them by ``time_scale``,
     typically below 1e-5): the objective of an entry search on cycle time. NaN where ``mask`` ``(...)`` is false,
-    where a path has NaN or is not closed, and where toppra fails."""
+    where a path has NaN or is not closed, and where toppra fails.
+
+    Parameters
+    ----------
+    robot : Kinematics
+        The arm.
+    paths : array_like
+        Closed joint paths ``(..., S, n)`` radians.
+    mask : array_like, optional
+        Booleans ``(...)``: which paths to time (default: all).
+    vmax : float or array_like, optional
+        As for :func:`time_parametrize`.
+    amax : float or array_like, optional
+        As for :func:`time_parametrize`.
+    max_tool_speed : float, optional
+        As for :func:`time_parametrize`.
+    gridpoints : int
+        Equal steps of ``s`` of the time-optimal problem.
+    closure_tol : float
+        How far (radians) a path's last sample may be from its first.
+
+    Returns
+    -------
+    ndarray
+        Cycle times ``(...)`` seconds, NaN where not timed.
+
+    Raises
+    ------
+    InvalidArgumentError
+        Naming ``paths`` for a wrong shape, or a limit of the wrong size.
+    """
     q = np.asarray(paths, dtype=np.float64)
     if q.ndim < 2 or q.shape[-1] != robot.n:
         raise InvalidArgumentError("paths", f"expected joint paths (..., S, {robot.n}), got shape {q.shape}")
@@ -238,6 +362,7 @@ def cycle_times(
     keep = np.ones(len(flat), dtype=bool) if mask is None else np.asarray(mask, dtype=bool).reshape(-1)
     limits = resolve_limits(robot, vmax=vmax, amax=amax, max_tool_speed=max_tool_speed)
     gridpoints = positive_int(gridpoints, "gridpoints", minimum=8)
+    check_gridpoints("gridpoints", gridpoints, gridpoints=gridpoints, n=robot.n)
     rows = tool_rows(robot)
     out = np.full(len(flat), np.nan)
     for b in np.flatnonzero(keep):

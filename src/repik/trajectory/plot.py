@@ -9,6 +9,7 @@ from typing import Any
 
 import numpy as np
 
+from repik._atomic import atomic_path
 from repik.errors import RepikError
 from repik.trajectory.result import Trajectory
 
@@ -25,8 +26,26 @@ def plot_trajectory(
 ) -> Path:
     """Save a PNG of ``cycles`` repetitions of the cycle: joint positions, velocities (with ``±vmax``) and
     accelerations (with ``±amax``), each joint in its own colour, its limits dashed in the same colour; a
-    vertical line marks each seam. Angles in degrees; ``units`` one ``"deg"`` or ``"m"`` a joint (default all
-    degrees): a prismatic joint, ``"m"``, is drawn in metres."""
+    vertical line marks each seam. Angles in degrees; a prismatic joint is drawn in metres.
+
+    Parameters
+    ----------
+    trajectory : Trajectory
+        The cycle, from :func:`~repik.time_parametrize`.
+    path : str or path-like
+        The PNG to write.
+    cycles : int
+        Repetitions drawn.
+    title : str, optional
+        The figure's title.
+    units : sequence of str, optional
+        ``"deg"`` or ``"m"`` for each joint (default: all degrees).
+
+    Returns
+    -------
+    Path
+        The file written.
+    """
     import matplotlib
 
     matplotlib.use("Agg")
@@ -68,6 +87,7 @@ def plot_trajectory(
         f"peak |qd|/vmax = {peak_v:.3f}, |qdd|/amax = {peak_a:.3f}; dashed: limits"
     )
     out = Path(path)
-    fig.savefig(out, dpi=110)
+    with atomic_path(out) as tmp:
+        fig.savefig(tmp, dpi=110)
     plt.close(fig)
     return out

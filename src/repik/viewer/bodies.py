@@ -20,6 +20,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from repik.errors import InvalidArgumentError
+from repik.robots.urdf_model import frame_index
 
 __all__ = [
     "Body",
@@ -90,7 +91,23 @@ def urdf_package_dirs(
 def example_robot_urdf(name: str = "panda") -> Path:
     """The URDF of a robot of the ``example-robot-data`` package (installed, with its meshes, by
     ``pip install example-robot-data``): ``robots/NAME_description/urdf/NAME.urdf`` of its data folder. Its
-    ``package://example-robot-data/...`` URIs resolve from the folders above it (see :func:`urdf_package_dirs`)."""
+    ``package://example-robot-data/...`` URIs resolve from the folders above it (see :func:`urdf_package_dirs`).
+
+    Parameters
+    ----------
+    name : str
+        The robot's name in example-robot-data (``panda``, ``ur5``, ...).
+
+    Returns
+    -------
+    Path
+        The URDF inside the installed example-robot-data.
+
+    Raises
+    ------
+    InvalidArgumentError
+        Naming ``name`` when the package is not installed or has no such robot.
+    """
     from repik.robots.geometry import example_robot_data
 
     try:
@@ -215,7 +232,7 @@ def _visual_bodies(robot: Any, q: FloatArray, gmodel: Any, parts: list[Part | No
     base = np.eye(4)
     if robot.base is not None:
         pin.framesForwardKinematics(model, data, pin.neutral(model))
-        base = np.linalg.inv(np.asarray(data.oMf[model.getFrameId(robot.base)].homogeneous))
+        base = np.linalg.inv(np.asarray(data.oMf[frame_index(model, robot.base)].homogeneous))
     qp = np.asarray(robot.to_pinocchio(q), dtype=np.float64)
     poses = np.empty((gmodel.ngeoms, len(qp), 4, 4))
     for f, qf in enumerate(qp):

@@ -24,6 +24,7 @@ from matplotlib import animation as mpl_animation
 from matplotlib import patches
 from numpy.typing import NDArray
 
+from repik._atomic import atomic_path
 from repik._validation import positive_int
 from repik.errors import InvalidArgumentError
 from repik.viewer.frames import check_out, scene_frames
@@ -49,7 +50,41 @@ def animate(
     title: str | None = None,
 ) -> Path:
     """Write an animation of ``paths`` (as for :func:`~repik.viewer.write_html`) to ``out``, a ``.gif`` or an
-    ``.mp4`` file (``ffmpeg`` needed). ``duration`` seconds, ``fps`` frames a second. Returns the path."""
+    ``.mp4`` file (``ffmpeg`` needed).
+
+    Parameters
+    ----------
+    robot : Kinematics
+        The arm.
+    paths : array_like or TrackResult or list
+        The joint paths to animate.
+    out : str or path-like
+        A ``.gif`` or ``.mp4`` file.
+    loop : Loop or array_like, optional
+        As for :func:`~repik.viewer.scene_html`.
+    obstacles : sequence, optional
+        As for :func:`~repik.viewer.scene_html`.
+    path_labels : sequence of str, optional
+        As for :func:`~repik.viewer.scene_html`.
+    duration : float
+        Seconds of one pass.
+    fps : int
+        Frames a second.
+    dpi : int
+        Resolution of the frames.
+    title : str, optional
+        The animation's title.
+
+    Returns
+    -------
+    Path
+        The GIF or MP4 written.
+
+    Raises
+    ------
+    InvalidArgumentError
+        Naming ``out`` for a bad path or a missing ``ffmpeg``, or another argument for a bad value.
+    """
     target = check_out(out, (".gif", ".mp4"), "out")
     mp4 = target.suffix.lower() == ".mp4"
     if mp4 and shutil.which("ffmpeg") is None:
@@ -101,7 +136,8 @@ def animate(
     anim = mpl_animation.FuncAnimation(fig, draw, frames=frames, interval=1000.0 / fps, blit=False)
     writer: Any = mpl_animation.FFMpegWriter(fps=fps) if mp4 else mpl_animation.PillowWriter(fps=fps)
     try:
-        anim.save(str(target), writer=writer, dpi=dpi)
+        with atomic_path(target) as tmp:
+            anim.save(str(tmp), writer=writer, dpi=dpi)
     finally:
         plt.close(fig)
     return target
