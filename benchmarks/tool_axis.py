@@ -39,8 +39,10 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).parent))
 
-from repik import Circle3D, UrdfArm, fit_augmentation, track_augmented
-from repik.loops import sample_loop
+from repik import track_augmented
+from repik.augmentation import fit_augmentation
+from repik.loops import Circle3D, sample_loop
+from repik.robots import UrdfArm
 from repik.tasks import Position, Task, ToolAxis
 from serial_chains import LAST_CPU, best_time, track_points, versions
 

@@ -10,10 +10,12 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from repik import Circle, InvalidArgumentError, PlanarArm, UrdfArm, search, solve
+from repik import InvalidArgumentError, search, solve
 from repik.cli import main
 from repik.constraints import Box, Obstacles, SelfCollision, Sphere, check_all, check_segment
 from repik.constraints.obstacles import Circle as Disc
+from repik.loops import Circle
+from repik.robots import PlanarArm, UrdfArm
 from repik.robots.geometry import CollisionGeometry, example_robot_data
 from repik.robots.sweep import reach_coefficients
 

@@ -8,9 +8,10 @@ import json
 import numpy as np
 import pytest
 
-from repik import InvalidArgumentError, UrdfArm
+from repik import InvalidArgumentError
 from repik.cli import main
 from repik.constraints import Box, Obstacles, SelfCollision, Sphere, check_all
+from repik.robots import UrdfArm
 from repik.robots.geometry import CollisionGeometry, example_robot_data
 
 READY = np.array([0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785])

@@ -10,9 +10,11 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from repik import Circle3D, InvalidArgumentError, UrdfArm, search
+from repik import InvalidArgumentError, search
 from repik.cli import main
 from repik.constraints import HalfSpace, Obstacles, parse_obstacles
+from repik.loops import Circle3D
+from repik.robots import UrdfArm
 from repik.robots.geometry import CollisionGeometry, example_robot_data
 
 ELBOW_DOWN = np.deg2rad([0.0, 60.0, 0.0, -90.0, 0.0, 0.0])  # shoulder lifted down: elbow 0.28 m under the base

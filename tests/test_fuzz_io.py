@@ -14,7 +14,7 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from repik import Circle, InvalidArgumentError, PlanarArm, Polyline, solve
+from repik import InvalidArgumentError, solve
 from repik._atomic import atomic_path, atomic_write, check_target
 from repik._validation import read_input
 from repik.cli import main
@@ -27,7 +27,8 @@ from repik.limits import (
     check_view_frames,
     memory_limit,
 )
-from repik.loops import degenerate_reason
+from repik.loops import Circle, Polyline, degenerate_reason
+from repik.robots import PlanarArm
 from repik.robots.urdf_model import MAX_JOINTS, check_joints
 from repik.trajectory import time_parametrize
 

@@ -11,6 +11,7 @@ import numpy as np
 import pytest
 
 import repik
+import repik.robots
 from repik.cli import main
 from repik.robots.geometry import CollisionGeometry, MissingGeometryError
 
@@ -32,7 +33,7 @@ def run(capsys: pytest.CaptureFixture[str], args: list[str]) -> tuple[int, str, 
 
 
 def test_the_kinematics_and_limits_load_without_the_meshes() -> None:
-    arm = repik.UrdfArm(IIWA, "iiwa_link_ee")
+    arm = repik.robots.UrdfArm(IIWA, "iiwa_link_ee")
     assert arm.n == 7
     np.testing.assert_allclose(arm.fk(np.zeros(7)), [0.0, 0.0, 1.306], atol=1e-12)  # 0.36 + 0.42 + 0.40 + 0.126
     assert np.rad2deg(arm.joint_limits[1][0]) == pytest.approx(170.0, abs=1e-4)

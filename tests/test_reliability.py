@@ -21,9 +21,11 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from repik import Circle, InvalidArgumentError, PlanarArm, UrdfArm, solve
+from repik import InvalidArgumentError, solve
 from repik.cli import main
 from repik.constraints.collision import SelfCollision
+from repik.loops import Circle
+from repik.robots import PlanarArm, UrdfArm
 from repik.robots.urdf import packaged_urdf
 from repik.trajectory import time_parametrize
 

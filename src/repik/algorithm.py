@@ -392,7 +392,7 @@ def solve(
         One entry configuration ``(n,)``, radians; a batch ``(B, n)`` goes to :func:`solve_many`.
     family : str or Family
         The augmenting functions: ``"linear"`` (eq. 27), ``"diagonal-quadratic"`` (eq. 31), ``"quadratic"``,
-        ``"harmonic"``, or a :class:`~repik.Family`.
+        ``"harmonic"``, or a :class:`~repik.families.Family`.
     tracker : TrackerOptions, optional
         Sampling and Newton settings (``points=360`` equal steps in ``s``, ``tol=1e-10``, ...).
     algorithm : AlgorithmOptions, optional
@@ -421,8 +421,8 @@ def solve(
     Examples
     --------
     >>> import numpy as np, repik
-    >>> arm = repik.PlanarArm([1, 1, 1])
-    >>> result = repik.solve(arm, repik.Circle((1.5, 0.5), 0.9), np.deg2rad([51, -34, -52]))
+    >>> arm = repik.robots.PlanarArm([1, 1, 1])
+    >>> result = repik.solve(arm, repik.loops.Circle((1.5, 0.5), 0.9), np.deg2rad([51, -34, -52]))
     >>> print(result.status, round(result.length_deg, 1), result.closure_deg < 1e-9)
     ok 238.6 True
     """
@@ -495,8 +495,9 @@ def solve_many(
     Examples
     --------
     >>> import numpy as np, repik
-    >>> arm = repik.PlanarArm([1, 1, 1])
-    >>> batch = repik.solve_many(arm, repik.Circle((1.5, 0.5), 0.9), np.deg2rad([[51, -34, -52], [-33.8, 86.7, -37.9]]))
+    >>> arm = repik.robots.PlanarArm([1, 1, 1])
+    >>> entries = np.deg2rad([[51, -34, -52], [-33.8, 86.7, -37.9]])
+    >>> batch = repik.solve_many(arm, repik.loops.Circle((1.5, 0.5), 0.9), entries)
     >>> [round(batch[i].length_deg) for i in range(2)]
     [239, 339]
     """

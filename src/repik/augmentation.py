@@ -127,7 +127,7 @@ def fit_augmentation(
     region : array_like
         The fitting region ``(..., N, n)`` radians, any leading batch shape.
     family : str or Family
-        The augmenting functions (see :func:`~repik.get_family`).
+        The augmenting functions (see :func:`~repik.families.get_family`).
     reference : Augmentation, optional
         A previous fit whose gradients orient the null-space rows.
     max_alignments : int, optional
@@ -145,8 +145,8 @@ def fit_augmentation(
     Examples
     --------
     >>> import numpy as np, repik
-    >>> arm = repik.PlanarArm([1, 1, 1])
-    >>> aug, criterion = repik.fit_augmentation(arm, np.deg2rad([[51.2, -34.1, -52.2]]))
+    >>> arm = repik.robots.PlanarArm([1, 1, 1])
+    >>> aug, criterion = repik.augmentation.fit_augmentation(arm, np.deg2rad([[51.2, -34.1, -52.2]]))
     >>> aug.coefficients.shape, float(criterion) < 1e-12
     ((1, 3), True)
     """

@@ -29,7 +29,7 @@ class InvalidArgumentError(RepikError, ValueError):
     --------
     >>> import repik
     >>> try:
-    ...     repik.get_family("cubic")
+    ...     repik.families.get_family("cubic")
     ... except repik.InvalidArgumentError as err:
     ...     print(err.argument)
     family

@@ -248,7 +248,7 @@ def get_family(family: str | Family) -> Family:
     Examples
     --------
     >>> import repik
-    >>> repik.get_family("linear").n_features(3)
+    >>> repik.families.get_family("linear").n_features(3)
     3
     """
     if isinstance(family, Family):

@@ -114,7 +114,7 @@ def project_to_task(
     Examples
     --------
     >>> import numpy as np, repik
-    >>> q, ok = repik.project_to_task(repik.PlanarArm([1, 1, 1]), np.deg2rad([51, -34, -52]), [2.4, 0.5])
+    >>> q, ok = repik.task.project_to_task(repik.robots.PlanarArm([1, 1, 1]), np.deg2rad([51, -34, -52]), [2.4, 0.5])
     >>> bool(ok), np.round(np.rad2deg(q), 2).tolist()
     (True, [51.24, -34.09, -52.22])
     """

@@ -26,6 +26,11 @@ class Cone(CollisionGeometry):
     halfLength: float
     def __init__(self, radius: float, length: float) -> None: ...
 
+class Halfspace(CollisionGeometry):
+    n: Any
+    d: float
+    def __init__(self, n: Any, d: float) -> None: ...
+
 class Box(CollisionGeometry):
     halfSide: NDArray[np.float64]
     def __init__(self, x: float, y: float, z: float) -> None: ...

@@ -185,7 +185,7 @@ def sample_loop(loop: Loop, points: int) -> FloatArray:
     Examples
     --------
     >>> import repik
-    >>> repik.sample_loop(repik.Circle((1.5, 0.5), 0.9), 4).round(2).tolist()
+    >>> repik.loops.sample_loop(repik.loops.Circle((1.5, 0.5), 0.9), 4).round(2).tolist()
     [[2.4, 0.5], [1.5, 1.4], [0.6, 0.5], [1.5, -0.4], [2.4, 0.5]]
     """
     points = positive_int(points, "points", minimum=3)

@@ -64,7 +64,7 @@ class Circle(_ConstantOrientation):
     Examples
     --------
     >>> import repik
-    >>> repik.Circle(center=(1.5, 0.5), radius=0.9)(0.25).round(3).tolist()
+    >>> repik.loops.Circle(center=(1.5, 0.5), radius=0.9)(0.25).round(3).tolist()
     [1.5, 1.4]
     """
 

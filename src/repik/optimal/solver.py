@@ -125,7 +125,7 @@ def optimal_loop(
     Examples
     --------
     >>> import repik
-    >>> best = repik.optimal_loop(repik.PlanarArm([1, 1, 1]), repik.Circle((1.5, 0.5), 0.9))
+    >>> best = repik.optimal_loop(repik.robots.PlanarArm([1, 1, 1]), repik.loops.Circle((1.5, 0.5), 0.9))
     >>> print(best.status, round(best.length_deg, 1))
     ok 238.1
     """

@@ -38,7 +38,7 @@ class PlanarArm:
     Examples
     --------
     >>> import numpy as np, repik
-    >>> arm = repik.PlanarArm([1, 1, 1])
+    >>> arm = repik.robots.PlanarArm([1, 1, 1])
     >>> arm.n, arm.m, np.round(arm.fk(np.deg2rad([51, -34, -52])), 3).tolist()
     (3, 2, [2.405, 0.496])
     """

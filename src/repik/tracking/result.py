@@ -34,7 +34,7 @@ def loop_length(path: ArrayLike) -> FloatArray:
     Examples
     --------
     >>> import repik
-    >>> float(repik.loop_length([[0.0, 0.0], [3.0, 4.0], [0.0, 0.0]]))
+    >>> float(repik.tracking.loop_length([[0.0, 0.0], [3.0, 4.0], [0.0, 0.0]]))
     10.0
     """
     path = np.asarray(path, dtype=np.float64)

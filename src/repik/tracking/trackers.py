@@ -214,7 +214,8 @@ def track_pinv(
     Examples
     --------
     >>> import numpy as np, repik
-    >>> run = repik.track_pinv(repik.PlanarArm([1, 1, 1]), repik.Circle((1.5, 0.5), 0.9), np.deg2rad([51, -34, -52]))
+    >>> arm, loop = repik.robots.PlanarArm([1, 1, 1]), repik.loops.Circle((1.5, 0.5), 0.9)
+    >>> run = repik.track_pinv(arm, loop, np.deg2rad([51, -34, -52]))
     >>> print(run.status, round(run.closure_deg, 1))
     ok 11.0
     """
@@ -256,8 +257,8 @@ def track_augmented(
     q_init : array_like
         As for :func:`track_pinv`.
     augmentation : Augmentation
-        The augmenting functions (from :func:`~repik.fit_augmentation` or ``solve(...).augmentation``), ``r =
-        n - m`` rows; it may carry a batch shape matching ``q_init``'s.
+        The augmenting functions (from :func:`~repik.augmentation.fit_augmentation` or
+        ``solve(...).augmentation``), ``r = n - m`` rows; it may carry a batch shape matching ``q_init``'s.
     options : TrackerOptions, optional
         As for :func:`track_pinv`.
     constraints : list, optional

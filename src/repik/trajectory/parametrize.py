@@ -215,8 +215,8 @@ def time_parametrize(
     Examples
     --------
     >>> import numpy as np, repik
-    >>> arm = repik.PlanarArm([1, 1, 1])
-    >>> loop = repik.Circle((1.5, 0.5), 0.9)
+    >>> arm = repik.robots.PlanarArm([1, 1, 1])
+    >>> loop = repik.loops.Circle((1.5, 0.5), 0.9)
     >>> cycle = repik.time_parametrize(arm, repik.solve(arm, loop, np.deg2rad([51, -34, -52])), loop=loop)
     >>> print(cycle.status, cycle.mode)
     ok time-optimal
@@ -243,7 +243,7 @@ def time_parametrize(
 
     details: dict[str, Any] = {"gridpoints": gridpoints, "path_closure": jpath.closure}
     mode = "time-optimal" if tool_speed is None else "constant-tool-speed"
-    common = dict(
+    common: dict[str, Any] = dict(
         vmax=limits.velocity, amax=limits.acceleration, velocity_limit_source=limits.velocity_source,
         acceleration_limit_source=limits.acceleration_source, length=float(loop_length(jpath.samples)),
         joint_names=names, tool_speed=tool_speed, max_tool_speed=limits.tool_speed,
@@ -262,10 +262,11 @@ def time_parametrize(
     check = law.check_points()
     cq, cqd, cqdd = joint_rates(jpath, *check)
     cv, ca = np.abs(cqd) / limits.velocity, np.abs(cqdd) / limits.acceleration
-    bound_tool = limits.tool_speed is not None
-    ctool = _tool_speed(robot, cq, cqd, rows) if bound_tool else None
-    scale = 1.0
-    for _ in range(_SCALE_ROUNDS):
+    tool_limit = limits.tool_speed
+    ctool = _tool_speed(robot, cq, cqd, rows) if tool_limit is not None else np.zeros(0)
+    scale, rounds = 1.0, 0
+    while True:  # at most _SCALE_ROUNDS rounds
+        rounds += 1
         t, (ss, sd, u) = _samples(law, sample_rate, robot.n)
         q, qd, qdd = joint_rates(jpath, ss, sd, u)
         v, a = np.abs(qd) / limits.velocity, np.abs(qdd) / limits.acceleration
@@ -276,10 +277,10 @@ def time_parametrize(
                 raise _infeasible_speed(tool_speed, tool_speed_unit(robot), s_all, v_all, a_all, names)
             break
         k = max(float(v_all.max()), float(np.sqrt(a_all.max())))
-        if bound_tool:
+        if tool_limit is not None:
             tool = _tool_speed(robot, q, qd, rows)
-            k = max(k, float(np.concatenate([tool, ctool / scale]).max()) / limits.tool_speed)
-        if k <= 1.0:
+            k = max(k, float(np.concatenate([tool, ctool / scale]).max()) / tool_limit)
+        if k <= 1.0 or rounds == _SCALE_ROUNDS:
             break
         k *= 1.0 + 1e-12
         law, scale = law.scaled(k), scale * k

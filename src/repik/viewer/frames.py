@@ -87,7 +87,7 @@ def chain_cycles(run: Callable[[FloatArray], Any], q_init: Any, cycles: int) -> 
     --------
     >>> import numpy as np, repik
     >>> from repik.viewer import chain_cycles
-    >>> arm, loop = repik.PlanarArm([1, 1, 1]), repik.Circle((1.5, 0.5), 0.9)
+    >>> arm, loop = repik.robots.PlanarArm([1, 1, 1]), repik.loops.Circle((1.5, 0.5), 0.9)
     >>> path = chain_cycles(lambda q: repik.track_pinv(arm, loop, q, points=90), np.deg2rad([51, -34, -52]), 3)
     >>> path.shape
     (271, 3)
