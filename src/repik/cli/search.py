@@ -45,11 +45,14 @@ def timed_summary(res: Any, robot: Any, limits: dict[str, Any]) -> dict[str, Any
 def search_payload(result: SearchResult, robot: Any, limits: dict[str, Any]) -> dict[str, Any]:
     """The JSON of ``repik search``: the best loop of the objective and the shortest loop (the same for
     ``length``), each with its length and its cycle time under ``limits``; the worst loop."""
+    best = timed_summary(result.best, robot, limits)
+    same = result.shortest is result.best
     return {
         "objective": result.objective,
-        "best": timed_summary(result.best, robot, limits),
-        "shortest": timed_summary(result.shortest, robot, limits),
+        "best": best,
+        "shortest": dict(best) if same and best is not None else timed_summary(result.shortest, robot, limits),
         "worst": loop_summary(result.worst),
+        "sampling": result.sampling,
         "generated": result.generated,
         "accepted": result.accepted,
         "passed": result.passed,
@@ -65,8 +68,20 @@ def search_payload(result: SearchResult, robot: Any, limits: dict[str, Any]) -> 
     }
 
 
+def sampling_text(info: dict[str, Any]) -> str:
+    """How the candidates were drawn, in a few words."""
+    text = str(info.get("method", ""))
+    if "draws" in info:
+        text += f", {info['draws']} draws"
+    if "branches" in info:
+        text += f", {info['branches']} branches, {info['arc_length_deg']:.0f} deg of curve"
+    return text
+
+
 def print_search_table(result: SearchResult, payload: dict[str, Any]) -> None:
     rows = [("candidates generated / accepted / passed", f"{result.generated} / {result.accepted} / {result.passed}")]
+    if result.sampling:
+        rows.append(("entries drawn by", sampling_text(result.sampling)))
     for why, count in sorted(result.rejected.items(), key=lambda kv: -kv[1]):
         often = f" (most often {result.most_often[why]})" if why in result.most_often else ""
         rows.append((f"rejected: {why}", f"{count}{often}"))
@@ -148,7 +163,14 @@ def search_cmd(
     rates: Limits,
     samples: Annotated[int, typer.Option("--samples", help="Random entries drawn on the manifold.")] = 300,
     seed: Annotated[int, typer.Option("--seed", help="Seed of the random entries.")] = 0,
-    method: Annotated[str, typer.Option("--method", help="random (any robot) or grid (planar).")] = "random",
+    method: Annotated[
+        str,
+        typer.Option(
+            "--method",
+            help="random (drawn inside the joint limits; a curve traced where r = 1), projection (plain projected "
+            "draws) or grid (planar).",
+        ),
+    ] = "random",
     grid_step: Annotated[float, typer.Option("--grid-step", help="Grid step in degrees (--method grid).")] = 30.0,
     refine: Annotated[int, typer.Option("--refine", help="Best entries refined over the manifold (0: none).")] = 6,
     joint_limit: Annotated[float | None, typer.Option("--joint-limit", help="|q_i| <= DEG for every joint.")] = None,

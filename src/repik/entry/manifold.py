@@ -4,7 +4,7 @@ deduplicated modulo 2 pi on the periodic joints.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
@@ -23,11 +23,13 @@ FloatArray = NDArray[np.float64]
 @dataclass(frozen=True)
 class EntrySet:
     """Entry configurations ``q`` ``(K, n)`` reaching ``x(0)``; ``generated`` counts every candidate tried
-    (grid points times elbow branches, or random draws), before unreachable ones and duplicates were dropped."""
+    (grid points times elbow branches, or random draws), before unreachable ones and duplicates were dropped.
+    ``info``: how they were drawn (:func:`limited_entries`: the way, the draws it needed, the curve's branches)."""
 
     q: FloatArray
     generated: int
     method: str
+    info: dict[str, Any] = field(default_factory=dict)
 
     def __len__(self) -> int:
         return int(self.q.shape[0])
@@ -170,6 +172,60 @@ def random_entries(
     qp, ok = project_to_task(robot, q, np.asarray(x0, dtype=np.float64), tol=tol)
     qp = wrap_entries(robot, qp[ok])
     return EntrySet(dedupe(qp, tol=dedupe_tol, periodic=periodic_joints(robot)), samples, "random")
+
+
+#: the share of each joint's range kept free at both ends by :func:`limited_entries` (an entry at a limit leaves
+#: it along most loops)
+LIMIT_MARGIN = 0.1
+
+
+def limited_entries(
+    robot: Kinematics,
+    x0: ArrayLike,
+    *,
+    samples: int,
+    seed: int = 0,
+    joint_limits: Any = None,
+    margin: float = LIMIT_MARGIN,
+    curve_step_deg: float = 2.0,
+    dedupe_tol: float = 1e-6,
+) -> EntrySet:
+    """Candidates on the self-motion manifold of ``x(0)`` inside the joint limits from the start.
+
+    ``r >= 2``: ``samples`` draws uniform within the limits, projected onto ``x(0)`` by the bounded Newton step
+    of :mod:`repik.entry.bounded` inside the limits less ``margin`` of each joint's range at both ends
+    (``method = "bounded projection"``). ``r = 1`` (the manifold is a curve): the draws that reach ``x(0)`` are
+    seeds; every curve they meet is traced inside the limits (:mod:`repik.entry.curve`, steps of
+    ``curve_step_deg``) and ``samples`` entries are spread evenly by arc length along the arcs
+    (``method = "continuation"``). A robot without finite limits: :func:`random_entries`. ``info`` says the
+    way, the draws and, for a curve, its branches and arc length."""
+    from repik.entry.bounded import bounded_draws
+
+    samples = positive_int(samples, "samples")
+    seed = positive_int(seed, "seed", minimum=0)
+    step = np.deg2rad(positive_float(curve_step_deg, "curve_step_deg"))
+    check_samples("samples", samples, count=samples, n=robot.n, m=robot.m)
+    lo, hi = joint_limit_arrays(robot, joint_limits)
+    x0 = np.asarray(x0, dtype=np.float64)
+    periodic = periodic_joints(robot)
+    limited = bool(np.any(np.isfinite(lo) | np.isfinite(hi)))
+    if robot.n - robot.m == 1:
+        from repik.entry.curve import spread, trace_curves
+
+        seeds, draws = bounded_draws(robot, x0, lo, hi, samples=samples, seed=seed)
+        arcs = trace_curves(robot, x0, seeds, (lo, hi, periodic), step=step)
+        q = wrap_entries(robot, spread(robot, x0, arcs, samples), joint_limits=joint_limits)
+        info = {"method": "continuation", "draws": draws, "seeds": len(seeds), "branches": arcs.branches,
+                "arc_length_deg": float(np.rad2deg(arcs.length)), "curve_step_deg": float(curve_step_deg)}  # fmt: skip
+        return EntrySet(dedupe(q, tol=dedupe_tol, periodic=periodic), len(q), "continuation", info)
+    if not limited:
+        found = random_entries(robot, x0, samples=samples, seed=seed, dedupe_tol=dedupe_tol)
+        return EntrySet(found.q, found.generated, "random", {"method": "projection", "draws": samples})
+    span = np.where(np.isfinite(hi - lo), hi - lo, 0.0)
+    qp, draws = bounded_draws(robot, x0, lo + margin * span, hi - margin * span, samples=samples, seed=seed)
+    q = wrap_entries(robot, qp, joint_limits=joint_limits)
+    info = {"method": "bounded projection", "draws": draws, "reached": len(q), "limit_margin": margin}
+    return EntrySet(dedupe(q, tol=dedupe_tol, periodic=periodic), draws, "bounded projection", info)
 
 
 def given_entries(robot: Kinematics, x0: ArrayLike, q: ArrayLike, *, tol: float = 1e-10) -> EntrySet:

@@ -74,7 +74,7 @@ def refine_entries(
         results: dict[int, Any] = {}
         ids = np.flatnonzero(valid)
         if ids.size:
-            acc, _ = entry_filter(opts["constraints"], cand[ids])
+            acc, _ = entry_filter(cheap, cand[ids])  # the costly ones on the chosen loops, their entry included
             ids = ids[acc]
         if ids.size:
             res, Lv, _, _ = evaluate(robot, loop, cand[ids], **lazy_opts)

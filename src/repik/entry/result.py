@@ -30,7 +30,9 @@ class SearchResult:
     ``passed`` they add up to ``generated``. ``most_often`` names, for the constraint reasons, the joint or the
     pair of bodies met most often; ``message`` sums it up in a sentence; ``unchecked`` says what a constraint
     could not check. ``polish``: with ``search(polish=True)``, what the polish of the best loop's coefficients
-    gave (:func:`~repik.entry.polish.polish_coefficients`), else ``None``.
+    gave (:func:`~repik.entry.polish.polish_coefficients`), else ``None``. ``sampling``: how the candidates were
+    drawn (``method``: ``"bounded projection"``, ``"continuation"``, ``"random"``, ``"grid"`` or ``"given"``;
+    ``draws``, and for a curve its ``branches`` and ``arc_length_deg``).
     """
 
     best: SolveResult | None
@@ -53,6 +55,7 @@ class SearchResult:
     most_often: dict[str, str] = field(default_factory=dict)
     unchecked: str = ""
     polish: dict[str, Any] | None = None
+    sampling: dict[str, Any] = field(default_factory=dict)
 
     @property
     def best_length_deg(self) -> float:

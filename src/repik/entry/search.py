@@ -21,6 +21,7 @@ from repik.entry.manifold import (
     given_entries,
     grid_entries,
     joint_limit_arrays,
+    limited_entries,
     random_entries,
 )
 from repik.entry.polish import polish_coefficients
@@ -68,7 +69,11 @@ def search(
     """Free entry configuration: the outer loop of section 4.
 
     1. Candidates on the self-motion manifold at ``x(0)``: ``entries`` when given, else ``method="random"``
-       (``samples`` draws projected by Newton, any robot) or ``"grid"`` (planar arms, ``grid_step_deg``).
+       (inside the joint limits from the start, :func:`~repik.entry.manifold.limited_entries`: ``samples``
+       draws projected by a bounded Newton step, or where ``r = 1`` the curve traced by continuation and
+       ``samples`` entries spread along it), ``"projection"`` (``samples`` draws projected by plain Newton,
+       the limits checked afterwards) or ``"grid"`` (planar arms, ``grid_step_deg``). ``result.sampling``
+       says which way was used and how many draws it needed.
     2. Acceptability at the entry (joint limits, self-collision, obstacles); the full algorithm
        (:func:`solve_many`) on every accepted entry, in chunks of ``chunk``; a loop that breaks a constraint
        anywhere is not passed (its status says which: ``joint_limit``, ``self_collision``, ``collision``).
@@ -99,8 +104,8 @@ def search(
     samples = positive_int(samples, "samples")
     seed = positive_int(seed, "seed", minimum=0)
     grid_step_deg = positive_float(grid_step_deg, "grid_step_deg")
-    if method not in ("random", "grid"):
-        raise InvalidArgumentError("method", f"expected 'random' or 'grid', got {method!r}")
+    if method not in ("random", "projection", "grid"):
+        raise InvalidArgumentError("method", f"expected 'random', 'projection' or 'grid', got {method!r}")
     if method == "grid" and entries is None and not isinstance(robot, PlanarArm):
         raise InvalidArgumentError("method", "grid entries need a planar arm; use method='random' for other robots")
     if polish and objective != "length":
@@ -113,7 +118,9 @@ def search(
     score = objective_score(robot, objective, timing)
     x = prepare_loop(robot, loop, topts.points)
     x0 = x[0]
-    entry_set = _candidates(robot, x0, entries, method=method, samples=samples, seed=seed, step_deg=grid_step_deg)
+    entry_set = _candidates(
+        robot, x0, entries, method=method, samples=samples, seed=seed, step_deg=grid_step_deg, limits=joint_limits
+    )
     refine = positive_int(refine, "refine", minimum=0)
     chunk = _chunk_size(robot, x, family, aopts, positive_int(chunk, "chunk"))
     cons = search_constraints(robot, constraints, joint_limits, self_collision)
@@ -171,6 +178,7 @@ def search(
         values=values,
         shortest=shortest,
         polish=polished,
+        sampling={"method": entry_set.method, "candidates": entry_set.generated, **entry_set.info},
     )
 
 
@@ -191,10 +199,21 @@ def check_polish_family(polish: bool, polish_family: str | None, family: Any) ->
 
 
 def _candidates(
-    robot: Kinematics, x0: FloatArray, entries: Any, *, method: str, samples: int, seed: int, step_deg: float
+    robot: Kinematics,
+    x0: FloatArray,
+    entries: Any,
+    *,
+    method: str,
+    samples: int,
+    seed: int,
+    step_deg: float,
+    limits: Any,
 ) -> EntrySet:
-    """Step 1: the candidates on the self-motion manifold at ``x(0)`` (given, random or the paper's grid)."""
+    """Step 1: the candidates on the self-motion manifold at ``x(0)`` (given, drawn inside the limits, plain
+    projected draws or the paper's grid)."""
     if entries is None and method == "random":
+        entry_set = limited_entries(robot, x0, samples=samples, seed=seed, joint_limits=limits)
+    elif entries is None and method == "projection":
         entry_set = random_entries(robot, x0, samples=samples, seed=seed)
     elif entries is None:
         try:

@@ -80,8 +80,27 @@ class TimeLaw:
         return s, sd, np.tile(self.u, 3)
 
 
-def _toppra_problem(path: PeriodicJointPath, limits: RateLimits, gridpoints: int, tool_speed: Any) -> Any:
+def _import_toppra() -> Any:
+    """toppra, with ``matplotlib.pyplot`` (which toppra imports for its plots only, and which costs about as much
+    as the rest of the cycle-time computation) loaded lazily: on first use, by toppra or anyone else."""
+    import sys
+
+    if "toppra" not in sys.modules and "matplotlib.pyplot" not in sys.modules:
+        import importlib.util
+
+        spec = importlib.util.find_spec("matplotlib.pyplot")
+        if spec is not None and spec.loader is not None:
+            spec.loader = importlib.util.LazyLoader(spec.loader)
+            module = importlib.util.module_from_spec(spec)
+            sys.modules["matplotlib.pyplot"] = module
+            spec.loader.exec_module(module)
     import toppra
+
+    return toppra
+
+
+def _toppra_problem(path: PeriodicJointPath, limits: RateLimits, gridpoints: int, tool_speed: Any) -> Any:
+    toppra = _import_toppra()
     import toppra.algorithm as algo
     import toppra.constraint as constraint
 
