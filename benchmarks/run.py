@@ -6,8 +6,9 @@ on the self-motion manifold of x(0), circle (1.5, 0.5), R = 0.9, seed 0); the re
 benchmarks/reference.py on the same entries, with the check that both give the same lengths and the speed
 ratio; ``optimal_loop`` for n = 5; and the peak memory of a B = 10,000 run (in a subprocess).
 
-Then the row of entries drawn uniformly in joint space and projected onto x(0) (n = 5, B = 2,000; the same
-entries as the table's, about half of which fail), with the time of the failing and the closing entries apart;
+Then the row of entries drawn uniformly in [-pi, pi)^5 and projected onto x(0) by Newton, no other filter
+(n = 5, B = 2,000, the workload as users run it; about half of them fail), with the time of the failing and
+the closing entries apart;
 and the "serial chains" table of benchmarks/serial_chains.py (example-robot-data's Panda, pink in the same run),
 when the ``bench`` extra is installed.
 """
@@ -17,6 +18,7 @@ from __future__ import annotations
 import argparse
 import functools
 import json
+import os
 import platform
 import resource
 import subprocess
@@ -77,25 +79,40 @@ print(len(q), resource.getrusage(resource.RUSAGE_SELF).ru_maxrss, before, int(r.
     return int(out[0]), int(out[1]) / 1024.0, int(out[2]) / 1024.0, int(out[3])
 
 
+def uniform_projected(arm: PlanarArm, B: int, seed: int = 0) -> np.ndarray:
+    """The entries as users make them: ``B`` draws uniform in [-pi, pi)^n projected onto x(0) by Newton
+    (:func:`repik.task.project_to_task`), no other filter (not wrapped, not deduplicated)."""
+    from repik.task import project_to_task
+
+    q = np.random.default_rng(seed).uniform(-np.pi, np.pi, size=(B, arm.n))
+    qp, ok = project_to_task(arm, q, LOOP(0.0))
+    return qp[ok]
+
+
 def uniform_entries_row(console: Console, B: int) -> dict[str, float]:
     """n = 5: entries drawn uniformly in joint space, projected onto x(0); loops/s of all, of those that fail
     and of those that close (each subset run alone): a failing entry must cost no more than a closing one."""
     arm = PlanarArm((1.0,) * 5)
-    q = entries(5, B)
+    q = uniform_projected(arm, B)
+    c0 = time.process_time()
     t_all, res = timed(solve_many, arm, LOOP, q, repeat=3)
+    cpu = (time.process_time() - c0) / 3  # all threads: on a shared machine wall above cpu shows the load
     ok = np.asarray(res.ok)
     t_ok, _ = timed(solve_many, arm, LOOP, q[ok], repeat=3)
     t_bad, _ = timed(solve_many, arm, LOOP, q[~ok], repeat=3)
     row = {
         "B": len(q),
         "loops_per_s": len(q) / t_all,
+        "cpu_seconds": cpu,
+        "load_average": os.getloadavg()[0],
         "failed": int((~ok).sum()),
         "failed_ms_per_entry": 1e3 * t_bad / max(int((~ok).sum()), 1),
         "closed_ms_per_entry": 1e3 * t_ok / max(int(ok.sum()), 1),
     }
     console.print(
         f"uniform joint-space entries projected onto x(0), n = 5, B = {row['B']}: {row['loops_per_s']:.0f} loops/s "
-        f"(target 1,500); {row['failed']} fail, {row['failed_ms_per_entry']:.3f} ms per failing entry against "
+        f"(target 1,500; cpu {row['cpu_seconds']:.2f} s a run, load {row['load_average']:.1f}); "
+        f"{row['failed']} fail, {row['failed_ms_per_entry']:.3f} ms per failing entry against "
         f"{row['closed_ms_per_entry']:.3f} ms per closed one"
     )
     return row
