@@ -26,6 +26,7 @@ $(BENCH_STAMP): $(TEST_STAMP)
 	touch $(BENCH_STAMP)
 
 demo: $(STAMP)
+	$(BIN)/repik warm-up
 	$(BIN)/repik demo --plot demo.png
 
 lint: $(TEST_STAMP)

@@ -175,7 +175,7 @@ def test_optimal_loop_keeps_the_loop_inside_the_limits():
     assert res.ok and res.within_joint_limits
     assert res.path[:, 2].max() <= upper and res.path[:, 2].max() > upper - 1e-4  # on the bound, from inside
     assert res.length > free.length  # the bound costs length
-    assert any(r.status == Status.JOINT_LIMIT for r in res.starts)  # starts that left the limits were dropped
+    assert any("pushed inside the joint limits" in r.label for r in res.starts)  # starts that left them
     none = optimal_loop(arm, LOOP, points=60, starts=Q0)  # Q0 has q3 = 111.7 deg, above the bound
     assert none.status == Status.JOINT_LIMIT and "outside the joint limits" in none.reason
 

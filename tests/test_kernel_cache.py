@@ -18,6 +18,8 @@ from repik.errors import RepikError
 
 pytestmark = pytest.mark.slow  # each test starts Python processes
 
+COMPILING = "repik: compiling repik's kernels, once: ~"
+
 _SCRIPT = """
 import numpy as np
 import repik.robots.chain, repik.tracking.compiled  # every kernel module defines its kernels on import
@@ -63,7 +65,7 @@ def test_cache_falls_back_to_a_temporary_folder_without_home(tmp_path: Path) -> 
     cache = out.stdout.split("CACHE ")[1].split()[0]
     assert Path(cache).parent == tmpdir
     assert any(Path(cache).rglob("*.nbi")), "nothing was cached"
-    lines = [line for line in out.stderr.splitlines() if line.strip()]
+    lines = [line for line in out.stderr.splitlines() if line.strip() and COMPILING not in line]
     assert len(lines) == 1 and "REPIK_CACHE_DIR" in lines[0], out.stderr
     # HOME unset altogether: the same fallback
     out = _run(site, {"TMPDIR": str(tmpdir)}, drop=("REPIK_CACHE_DIR", "HOME"))
@@ -78,7 +80,11 @@ def test_cache_folder_from_the_environment(tmp_path: Path) -> None:
     assert out.returncode == 0, out.stderr
     assert out.stdout.split("CACHE ")[1].split()[0] == str(folder)
     assert any(folder.rglob("*.nbi"))
-    assert out.stderr.strip() == ""
+    # a cold cache: one line says that the kernels compile, and where they go; from the cache: nothing
+    lines = out.stderr.strip().splitlines()
+    assert len(lines) == 1 and COMPILING in lines[0] and str(folder) in lines[0], out.stderr
+    again = _run(site, {"REPIK_CACHE_DIR": str(folder)})
+    assert again.returncode == 0 and again.stderr.strip() == "", again.stderr
 
 
 def test_a_compile_failure_is_one_clear_error() -> None:

@@ -29,7 +29,7 @@ from repik.errors import RepikError
 # 2-core CI machine with another process running); passive waiting costs nothing measurable on large batches.
 os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
 
-__all__ = ["KernelCompileError", "cache_dir", "compiled_call"]
+__all__ = ["KernelCompileError", "announce_compile", "cache_dir", "compiled_call", "is_cached"]
 
 _T = TypeVar("_T")
 
@@ -90,10 +90,69 @@ def cache_dir() -> str | None:
     return _CACHE_DIR
 
 
+#: compile seconds of the kernels that take long (a cold cache, 2-core machine, the figures of ``repik warm-up``
+#: measured with ``NUMBA_CACHE_DIR`` pointing to an empty folder); any other kernel counts ``_OTHER_SECONDS``
+COMPILE_SECONDS = {
+    "track_chain": 30.0,
+    "_null_rows": 5.0,
+    "_polar_factors": 5.0,
+    "_path_errors": 3.0,
+    "batch": 3.0,
+}
+_OTHER_SECONDS = 1.0
+#: kernels a run needs as a rule (module, name): a cold one among them counts in the estimate first said
+_USUAL = (
+    ("repik.tracking.compiled", "track_chain"),
+    ("repik.tracking.compiled", "_path_errors"),
+    ("repik._linalg_kernels", "_null_rows"),
+    ("repik._linalg_kernels", "_polar_factors"),
+)
+_SEEN: set[int] = set()
+_SAID: list[bool] = [False]
+
+
+def is_cached(fn: Any) -> bool:
+    """Whether numba's on-disk cache holds ``fn``: its index file exists (one ``stat``; a kernel without a cache
+    counts as cached, there is nothing to say about it)."""
+    index = getattr(getattr(getattr(fn, "_cache", None), "_cache_file", None), "_index_path", None)
+    return index is None or os.path.exists(index)
+
+
+def compile_estimate(fn: Any) -> float:
+    """Seconds to compile ``fn`` and the usual kernels that are not cached yet."""
+    name = getattr(getattr(fn, "py_func", fn), "__name__", "")
+    cold = {name} if not is_cached(fn) else set()
+    for module, kernel in _USUAL:
+        mod = sys.modules.get(module)
+        other = getattr(mod, kernel, None) if mod is not None else None
+        if other is not None and not is_cached(other):
+            cold.add(kernel)
+    return sum(COMPILE_SECONDS.get(k, _OTHER_SECONDS) for k in cold)
+
+
+def announce_compile(fn: Any) -> None:
+    """On a kernel's first call in this process: one line on stderr when it is not cached (once a process)."""
+    key = id(fn)
+    if key in _SEEN:
+        return
+    _SEEN.add(key)
+    if _SAID[0] or is_cached(fn):
+        return
+    _SAID[0] = True
+    where = _CACHE_DIR or "numba's __pycache__ folders next to repik's sources"
+    sys.stderr.write(
+        f"repik: compiling repik's kernels, once: ~{compile_estimate(fn):.0f} s (then cached in {where}; "
+        "`repik warm-up` compiles them all)\n"
+    )
+    sys.stderr.flush()
+
+
 def compiled_call(fn: Callable[..., _T], *args: Any) -> _T:
-    """``fn(*args)`` for a numba kernel; a compile failure raises :class:`KernelCompileError` in one line."""
+    """``fn(*args)`` for a numba kernel; a compile failure raises :class:`KernelCompileError` in one line. The
+    first call of a kernel that is not in the cache says so on stderr (:func:`announce_compile`)."""
     from numba.core.errors import NumbaError
 
+    announce_compile(fn)
     try:
         return fn(*args)
     except NumbaError as exc:

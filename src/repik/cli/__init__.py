@@ -22,7 +22,7 @@ app = typer.Typer(
 )
 
 #: modules that register commands on ``app`` (one concept a module)
-COMMAND_MODULES = ["solve", "search", "reproduce", "compare", "study", "trajectory"]
+COMMAND_MODULES = ["solve", "search", "reproduce", "compare", "study", "trajectory", "warm_up"]
 
 for _name in COMMAND_MODULES:
     importlib.import_module(f"repik.cli.{_name}")

@@ -52,16 +52,19 @@ def project_within_limits(
     tol: float = 1e-10,
     max_iterations: int = 100,
 ) -> tuple[FloatArray, NDArray[np.bool_]]:
-    """Bounded Gauss-Newton from ``q`` ``(B, n)`` onto ``k(q) = x`` with every iterate inside ``[lo, hi]``.
+    """Bounded Gauss-Newton from ``q`` ``(B, n)`` onto ``k(q) = x`` (one target ``(d,)`` or one a row
+    ``(B, d)``) with every iterate inside ``[lo, hi]``.
 
     Returns the configurations and a mask of those that reached ``x`` within ``tol`` (task-error norm)."""
     qf = np.clip(np.array(q, dtype=np.float64), lo, hi)
+    x = np.asarray(x, dtype=np.float64)
+    xf = np.broadcast_to(x, (len(qf), x.shape[-1]))
     done = np.zeros(len(qf), dtype=bool)
     for _ in range(max_iterations):
         idx = np.flatnonzero(~done)
         if idx.size == 0:
             break
-        e = robot.task_error(x, robot.fk(qf[idx]))
+        e = robot.task_error(xf[idx], robot.fk(qf[idx]))
         conv = np.linalg.norm(e, axis=-1) < tol
         done[idx[conv]] = True
         idx, e = idx[~conv], e[~conv]

@@ -113,23 +113,25 @@ def trace_curves(
 
 
 def spread(robot: Kinematics, x0: FloatArray, arcs: Arcs, count: int) -> FloatArray:
-    """``count`` entries ``(count, n)`` evenly spaced by arc length over all ``arcs``, projected onto ``x(0)``
-    (an arc's single point where it has no length)."""
+    """``count`` entries ``(count, n)`` evenly spaced by arc length over all ``arcs`` (the arcs' single points
+    where they have no length), projected onto ``x(0)``; those whose projection fails are dropped."""
+    n = robot.n
+    if not arcs.pieces:
+        return np.zeros((0, n))
     seg = [np.linalg.norm(np.diff(p, axis=0), axis=-1) for p in arcs.pieces]
-    total = sum(float(s.sum()) for s in seg)
+    ends = np.cumsum([float(sg.sum()) for sg in seg])
+    total = float(ends[-1])
     if total <= 0.0:
         return np.array([p[0] for p in arcs.pieces])
-    spacing = total / count
-    out: list[FloatArray] = []
-    offset = 0.5 * spacing
-    for p, s in zip(arcs.pieces, seg, strict=True):
-        cum = np.concatenate([[0.0], np.cumsum(s)])
-        at = np.arange(offset, cum[-1], spacing)
-        offset = (at[-1] + spacing - cum[-1]) if at.size else offset - cum[-1]
-        if at.size:
-            out.append(np.stack([np.interp(at, cum, p[:, j]) for j in range(p.shape[1])], axis=-1))
-    if not out:
-        return np.array([p[len(p) // 2] for p in arcs.pieces])
-    q = np.concatenate(out)
-    qp, ok = project_to_task(robot, q, x0)
+    at = (np.arange(count) + 0.5) * (total / count)  # positions along the arcs laid end to end
+    which = np.minimum(np.searchsorted(ends, at, side="right"), len(ends) - 1)
+    out = np.empty((count, n))
+    for k, (p, sg) in enumerate(zip(arcs.pieces, seg, strict=True)):
+        mine = which == k
+        if not mine.any():
+            continue
+        cum = np.concatenate([[0.0], np.cumsum(sg)])
+        local = at[mine] - (ends[k] - cum[-1])
+        out[mine] = np.stack([np.interp(local, cum, p[:, j]) for j in range(n)], axis=-1)
+    qp, ok = project_to_task(robot, out, x0)
     return qp[ok]

@@ -214,7 +214,7 @@ def limited_entries(
 
         seeds, draws = bounded_draws(robot, x0, lo, hi, samples=samples, seed=seed)
         arcs = trace_curves(robot, x0, seeds, (lo, hi, periodic), step=step)
-        q = wrap_entries(robot, spread(robot, x0, arcs, samples), joint_limits=joint_limits)
+        q = wrap_entries(robot, spread(robot, x0, arcs, samples).reshape(-1, robot.n), joint_limits=joint_limits)
         info = {"method": "continuation", "draws": draws, "seeds": len(seeds), "branches": arcs.branches,
                 "arc_length_deg": float(np.rad2deg(arcs.length)), "curve_step_deg": float(curve_step_deg)}  # fmt: skip
         return EntrySet(dedupe(q, tol=dedupe_tol, periodic=periodic), len(q), "continuation", info)
@@ -223,7 +223,7 @@ def limited_entries(
         return EntrySet(found.q, found.generated, "random", {"method": "projection", "draws": samples})
     span = np.where(np.isfinite(hi - lo), hi - lo, 0.0)
     qp, draws = bounded_draws(robot, x0, lo + margin * span, hi - margin * span, samples=samples, seed=seed)
-    q = wrap_entries(robot, qp, joint_limits=joint_limits)
+    q = wrap_entries(robot, qp.reshape(-1, robot.n), joint_limits=joint_limits)
     info = {"method": "bounded projection", "draws": draws, "reached": len(q), "limit_margin": margin}
     return EntrySet(dedupe(q, tol=dedupe_tol, periodic=periodic), draws, "bounded projection", info)
 

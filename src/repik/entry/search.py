@@ -213,6 +213,10 @@ def _candidates(
     projected draws or the paper's grid)."""
     if entries is None and method == "random":
         entry_set = limited_entries(robot, x0, samples=samples, seed=seed, joint_limits=limits)
+        if len(entry_set) == 0:  # nothing inside the limits: plain draws, to say which joint keeps them out
+            plain = random_entries(robot, x0, samples=samples, seed=seed)
+            info = {**entry_set.info, "fallback": "projection: no draw reached x(0) inside the joint limits"}
+            entry_set = EntrySet(plain.q, plain.generated, "random", info)
     elif entries is None and method == "projection":
         entry_set = random_entries(robot, x0, samples=samples, seed=seed)
     elif entries is None:

@@ -70,7 +70,8 @@ def optimal_loop(
       X-loop point;
     - a list mixing these.
 
-    The ``max_starts`` shortest starts are optimised and the shortest result is returned, its periodic joints
+    Every start given is optimised, and the shortest of the search entries' up to ``max_starts`` starts in all;
+    the shortest result is returned, its periodic joints
     shifted by whole turns as :func:`~repik.entry.manifold.wrap_entries` places ``q(0)`` (into ``[-pi, pi)``,
     or into the joint limits). With ``fix_entry=True`` the first sample stays at the start's entry (the
     shortest closed loop *through* that entry). The descent stops when the projected gradient's 2-norm is at
@@ -78,8 +79,11 @@ def optimal_loop(
     kinematics to ``tol``.
 
     ``constraints`` (:mod:`repik.constraints`; the robot's joint limits always, unless the list brings a
-    ``JointLimits``): the joint limits are bounds of the optimisation (starts that leave them are dropped with
-    the status ``joint_limit``; a logarithmic barrier of weight
+    ``JointLimits``): the joint limits are bounds of the optimisation. A start loop that leaves them is pushed
+    inside (every sample projected onto its X-loop point within the limits,
+    :func:`~repik.optimal.starts.push_inside`) and descends from there; one that cannot be pushed inside is
+    recorded with the status ``joint_limit`` and how far outside it stayed, and when no start is left the
+    result has that status and says so. A logarithmic barrier of weight
     :data:`~repik.optimal.problem.BARRIER_WEIGHT` keeps every iterate strictly inside, see
     :mod:`repik.optimal.problem`); the other constraints are checked on the returned loop.
     """
@@ -150,13 +154,17 @@ def _rank(prob: Problem, candidates: list[tuple[str, FloatArray]], records: list
 def _descend_shortest(
     prob: Problem, ranked: Ranked, records: list[StartRecord], *, max_starts: int, gtol: float, max_iterations: int
 ) -> tuple[Descent, StartRecord] | None:
-    """Descend from the ``max_starts`` shortest starts (the others recorded as skipped); the shortest result."""
+    """Descend from every start given and from the shortest of the others up to ``max_starts`` starts in all
+    (the rest recorded as skipped); the shortest result."""
     best: tuple[Descent, StartRecord] | None = None
-    for j, (L0, label, q) in enumerate(ranked):
-        if j >= max_starts:
+    given = sum(1 for _, label, _ in ranked if "search entry" not in label)
+    room = max(max_starts - given, 0)
+    for L0, label, q in ranked:
+        if "search entry" in label and room == 0:
             reason = f"not among the {max_starts} shortest starts"
             records.append(StartRecord(label, "skipped", reason, L0, L0, float("nan"), 0, 0.0))
             continue
+        room -= "search entry" in label
         t1 = time.perf_counter()
         d = descend(prob, q, gtol=gtol, max_iterations=max_iterations)
         L = d.geo.length

@@ -109,23 +109,74 @@ def _starts_from_entries(
     good: list[tuple[str, FloatArray]] = []
     failed: list[StartRecord] = []
     sol = solve_many(robot, x, entries, family=family, constraints=limits)
+    status = np.asarray(sol.status).astype(str)
     for i in range(len(entries)):
         label = f"{family.name} from {labels[i]}"
         if bool(sol.ok[i]):
             good.append((label, sol.track.path[i]))
+        elif status[i] == Status.JOINT_LIMIT:  # a closed loop that leaves the limits: the closest there is
+            _push(robot, x, sol.track.path[i], label, limits, good, failed)
         else:
             failed.append(failed_start(label, str(np.asarray(sol.track.reason)[i]), str(sol.status[i])))
     pinv = track_pinv(robot, x, entries, constraints=limits)
     closed, ok = close_up(robot, x, pinv.path)
-    pinv_ok = np.asarray(pinv.status) == Status.OK
+    pinv_status = np.asarray(pinv.status).astype(str)
     for i in range(len(entries)):
         label = f"pinv closed up from {labels[i]}"
-        if pinv_ok[i] and ok[i]:
+        if pinv_status[i] == Status.OK and ok[i]:
             good.append((label, closed[i]))
+        elif pinv_status[i] == Status.JOINT_LIMIT and ok[i]:
+            _push(robot, x, closed[i], label, limits, good, failed)
         else:
-            why = str(np.asarray(pinv.reason)[i]) if not pinv_ok[i] else "closing projection did not converge"
-            failed.append(failed_start(label, why, str(np.asarray(pinv.status)[i]) if not pinv_ok[i] else "failed"))
+            bad = pinv_status[i] != Status.OK
+            why = str(np.asarray(pinv.reason)[i]) if bad else "closing projection did not converge"
+            failed.append(failed_start(label, why, pinv_status[i] if bad else "failed"))
     return good, failed
+
+
+#: how far inside its limits a pushed loop's samples are placed (radians): the barrier needs them strictly inside
+PUSH_MARGIN = 1e-4
+
+
+def push_inside(
+    robot: Kinematics, x: FloatArray, path: FloatArray, lower: FloatArray, upper: FloatArray
+) -> tuple[FloatArray, float]:
+    """A closed loop ``(S + 1, n)`` that leaves the joint limits pushed inside them: every sample projected onto
+    its X-loop point by the bounded Newton step of :mod:`repik.entry.bounded` within the limits less
+    :data:`PUSH_MARGIN`, from the sample clamped into them. Returns the loop and the largest task error left
+    (0 where every sample converged)."""
+    from repik.entry.bounded import project_within_limits
+
+    lo = np.where(np.isfinite(lower), lower + PUSH_MARGIN, lower)
+    hi = np.where(np.isfinite(upper), upper - PUSH_MARGIN, upper)
+    S = x.shape[0] - 1
+    q, ok = project_within_limits(robot, path[:S], x[:S], lo, hi, tol=1e-12, max_iterations=200)
+    miss = float(np.max(np.linalg.norm(robot.task_error(x[:S], robot.fk(q)), axis=-1)))
+    return np.concatenate([q, q[:1]]), 0.0 if ok.all() else miss
+
+
+def _push(
+    robot: Kinematics,
+    x: FloatArray,
+    path: FloatArray,
+    label: str,
+    limits: Sequence[Any],
+    good: list[tuple[str, FloatArray]],
+    failed: list[StartRecord],
+) -> None:
+    """The start ``label`` from ``path`` pushed inside the limits (:func:`push_inside`), or a record saying how
+    far outside it stays."""
+    lower, upper = limits[0].bounds
+    outside = float(np.rad2deg(np.nanmax(np.maximum(lower - path, path - upper))))
+    pushed, miss = push_inside(robot, x, path, lower, upper)
+    if miss == 0.0:
+        good.append((f"{label}, pushed inside the joint limits (it left them by {outside:.2f} deg)", pushed))
+    else:
+        why = (
+            f"leaves the joint limits by {outside:.2f} deg at most; pushed inside them it misses the X-loop by "
+            f"{miss:.3g}"
+        )
+        failed.append(failed_start(label, why, Status.JOINT_LIMIT))
 
 
 def start_entries(robot: Kinematics, x0: ArrayLike, *, count: int, seed: int) -> FloatArray:

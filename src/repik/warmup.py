@@ -1,0 +1,106 @@
+"""Compile (or load) every numba kernel of repik once, ahead of the first real run: ``repik warm-up``.
+
+numba compiles a kernel on its first call and keeps it in its on-disk cache (see :mod:`repik._kernel_cache`);
+a new user's first ``solve`` on a URDF arm would otherwise spend most of a minute in the compiler without a
+word. Each stage below runs the smallest problem that needs its kernels and says how long it took and whether
+they were compiled or loaded from the cache.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class Stage:
+    """One stage of the warm-up: its name, wall seconds, and the kernels numba compiled in it (name -> compile
+    seconds; empty when every kernel came from the cache)."""
+
+    name: str
+    seconds: float
+    compiled: dict[str, float]
+
+
+class _CompileTimes:
+    """numba's compile events (sent on a cache miss only): the outermost kernel compiled and its seconds."""
+
+    def __init__(self) -> None:
+        from numba.core import event
+
+        self.seconds: dict[str, float] = {}
+        self._open: list[float] = []
+        listener = self
+
+        class _Listener(event.Listener):
+            def on_start(self, ev: Any) -> None:
+                listener._open.append(time.perf_counter())
+
+            def on_end(self, ev: Any) -> None:
+                t0 = listener._open.pop()
+                if not listener._open:  # kernels compiled inside another count in the outer one
+                    name = ev.data["dispatcher"].py_func.__name__
+                    listener.seconds[name] = listener.seconds.get(name, 0.0) + time.perf_counter() - t0
+
+        self.listener = _Listener()
+
+
+def _planar() -> None:
+    from repik import Circle, PlanarArm, solve_many, track_pinv
+    from repik.entry import random_entries
+
+    arm, loop = PlanarArm((1.0, 1.0, 1.0)), Circle((1.5, 0.5), 0.9)
+    q = random_entries(arm, loop(0.0), samples=8, seed=0).q[:2]
+    solve_many(arm, loop, q, points=36)
+    track_pinv(arm, loop, q, points=36)
+
+
+def _panda(task: str) -> Any:
+    from repik import Circle3D, UrdfArm, solve
+    from repik.robots.urdf import packaged_urdf
+
+    arm = UrdfArm(packaged_urdf("panda"), "panda_link8", task=task)  # type: ignore[arg-type]
+    q0 = np.deg2rad([0.0, -45.0, 0.0, -135.0, 0.0, 90.0, 45.0])
+    T = arm.frame_pose(q0)
+    loop = Circle3D(
+        center=tuple(T[:3, 3] - np.array([0.1, 0.0, 0.0])),
+        normal=(0.0, 0.0, 1.0),
+        radius=0.1,
+        orientation=T[:3, :3] if task == "pose" else None,
+    )
+    return arm, solve(arm, loop, q0, points=36)
+
+
+def _collision() -> None:
+    from repik.constraints import SelfCollision
+
+    arm, res = _panda("position")
+    SelfCollision(arm).check(np.asarray(res.path)[None])
+
+
+STAGES: tuple[tuple[str, Callable[[], Any]], ...] = (
+    ("planar arms (solve, pseudo-inverse tracker)", _planar),
+    ("URDF arm, position task", lambda: _panda("position")),
+    ("URDF arm, pose task", lambda: _panda("pose")),
+    ("self-collision check", _collision),
+)
+
+
+def warm_up(progress: Callable[[str, int, int], None] | None = None) -> list[Stage]:
+    """Run every stage; returns what each took and which kernels it compiled."""
+    from numba.core import event
+
+    out = []
+    for i, (name, run) in enumerate(STAGES):
+        times = _CompileTimes()
+        t0 = time.perf_counter()
+        with event.install_listener("numba:compile", times.listener):
+            run()
+        out.append(Stage(name, time.perf_counter() - t0, times.seconds))
+        if progress is not None:
+            progress("warm-up", i + 1, len(STAGES))
+    return out
