@@ -341,6 +341,8 @@ def lower_bounds(
     ia, ib = np.asarray(ia, dtype=np.int64), np.asarray(ib, dtype=np.int64)
     if need is None:
         need, out = _every_cell(sweep, ia)
+    # one specialisation of the kernel: a read-only or strided mask (a broadcast view) would compile another
+    need = np.require(need, dtype=np.bool_, requirements=["C", "W"])
     return compiled_call(_volumes, A, B, sweep.capsule_radii, ia, ib, BOX_EXACT_BELOW, frames, need, out, ROUNDING)
 
 

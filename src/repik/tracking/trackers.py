@@ -127,7 +127,8 @@ def _run_compiled(
 
     P = N = Ppinv = None
     if coeffs is not None:
-        P = np.ascontiguousarray(coeffs, dtype=np.float64)
+        # always a writable C array: a read-only one (a broadcast fit) would compile the kernel a second time
+        P = np.array(coeffs, dtype=np.float64, order="C")
         N, Ppinv = restricted_null(P), np.linalg.pinv(P)
     return compiled.track(
         robot,
