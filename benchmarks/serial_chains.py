@@ -9,6 +9,8 @@ a circle of radius 0.1 m through the tip at q0 (centre 0.1 m along -x from it, n
   limits, QP solver daqp, dt = 1) iterated at each point until the tip is within 1e-6 m of it;
 * ``solve`` (the full algorithm of section 4, one entry, q0), ``solve_many`` on B = 256 random entries on the
   self-motion manifold of x(0), the ``repik search`` command with its defaults (warm: kernels in the cache);
+* the search's best loop against the shortest loops inside the joint limits (``repik search --compare-optimal``:
+  through the same entry and with a free entry), in percent;
 * the pose task (m = 6, the orientation of the tip at q0 held), the same figures;
 * a second process's first call (kernels loaded from the on-disk cache), and the cold compile time (a process
   with an empty cache folder).
@@ -165,8 +167,8 @@ def manifold_entries(arm: UrdfArm, loop: Circle3D, count: int) -> np.ndarray:
     return np.concatenate(kept)[:count]
 
 
-def search_seconds(task: str) -> tuple[float, str]:
-    """``repik search`` with its defaults on the workload, in a fresh process, kernels already cached."""
+def search_command(task: str) -> list[str]:
+    """``repik search`` with its defaults on the workload (a Python command line)."""
     arm, _, loop = workload(task)
     c = loop.center
     circle = f"{c[0]:.6f},{c[1]:.6f},{c[2]:.6f},0,0,1,{RADIUS}"
@@ -176,6 +178,36 @@ def search_seconds(task: str) -> tuple[float, str]:
     if task == "pose":
         rpy = np.rad2deg(_rpy(arm.frame_pose(np.deg2rad(Q0_DEG))[:3, :3]))
         cmd += ["--task", "pose", "--rpy", ",".join(f"{v:.9f}" for v in rpy)]
+    return cmd
+
+
+def yardstick(task: str) -> dict[str, Any]:
+    """The search's best loop against the shortest loops inside the limits (``repik search --compare-optimal``):
+    through the same entry and with a free entry, and how much longer the search's loop is, in percent."""
+    import json
+
+    proc = subprocess.run(
+        [*search_command(task), "--compare-optimal", "--json"], capture_output=True, text=True, env=os.environ.copy()
+    )
+    if proc.returncode != 0:
+        return {"error": proc.stderr.strip()[-200:]}
+    payload = json.loads(proc.stdout)
+    opt = payload["optimum"]
+    return {
+        "search_deg": opt["search_length_deg"],
+        "entry_fixed_deg": opt["entry_fixed"]["length_deg"],
+        "free_entry_deg": opt["free_entry"]["length_deg"],
+        "above_entry_fixed_percent": opt["entry_fixed"]["search_above_percent"],
+        "above_free_entry_percent": opt["free_entry"]["search_above_percent"],
+        "sampling": payload.get("sampling", {}),
+        "accepted": payload["accepted"],
+        "generated": payload["generated"],
+    }
+
+
+def search_seconds(task: str) -> tuple[float, str]:
+    """``repik search`` with its defaults on the workload, in a fresh process, kernels already cached."""
+    cmd = search_command(task)
     t0 = time.perf_counter()
     before = resource.getrusage(resource.RUSAGE_CHILDREN)
     proc = subprocess.run(cmd, capture_output=True, text=True, env=os.environ.copy())
@@ -252,6 +284,7 @@ def run(*, quick: bool = False, cold: bool = True) -> dict[str, Any]:
             search_seconds(task)  # warm: the first run may still load the CLI's kernels
             t, last = search_seconds(task)
             row["search"] = {"seconds": t, "cpu_seconds": LAST_CPU[0], "last_line": last}
+            row["yardstick"] = yardstick(task)
         rec[task] = row
     rec["second_process"] = dict(zip(("import_s", "first_solve_s"), first_call_seconds(None), strict=True))
     rec["load_average_after"] = os.getloadavg()[0]
@@ -313,6 +346,19 @@ def print_table(rec: dict[str, Any], console: Any) -> None:
             *(f"{r['search']['seconds']:.1f} s (cpu {r['search']['cpu_seconds']:.1f} s)" for r in (pos, pose)),
             "<= 10 s",
         )
+    if "yardstick" in pos:
+
+        def _yard(y: dict[str, Any]) -> str:
+            if "error" in y:
+                return y["error"]
+            return (
+                f"{y['search_deg']:.2f} deg: {y['above_entry_fixed_percent']:+.2f} % over {y['entry_fixed_deg']:.2f} "
+                f"(entry fixed), {y['above_free_entry_percent']:+.2f} % over {y['free_entry_deg']:.2f} (free); "
+                f"{y['accepted']}/{y['generated']} tracked ({y['sampling'].get('method', '')})"
+            )
+
+        table.add_row("search's best vs optimum inside the limits", _yard(pos["yardstick"]), _yard(pose["yardstick"]),
+                      "<= 1 %")  # fmt: skip
     sp = rec["second_process"]
     table.add_row(
         "second process: import + set-up, first solve",

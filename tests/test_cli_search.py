@@ -188,3 +188,19 @@ def test_search_on_cycle_time_reports_both_objectives(capsys: pytest.CaptureFixt
 def test_search_bad_objective_or_limits(capsys: pytest.CaptureFixture[str], extra: list[str], option: str) -> None:
     code, out, err = run(capsys, "search", "--arm", "1,1,1", "--circle", "1.5,0.5,0.9", *extra)
     assert code == 2 and out == "" and err.startswith(f"repik: error: {option}: ")
+
+
+def test_search_compare_optimal_and_sampling_in_the_json(capsys: pytest.CaptureFixture[str]) -> None:
+    """--compare-optimal: the best loop against the optima through its entry and with a free entry; the JSON
+    says how the entries were drawn."""
+    args = ["search", "--arm", "1,1,1,1", "--circle", "1.5,0.5,0.9", "--samples", "12", "--refine", "0"]
+    code, out, _ = run(capsys, *args, "--points", "90", "--compare-optimal", "--json")
+    assert code == 0
+    data = json.loads(out)
+    assert data["sampling"] == {"method": "projection", "candidates": 12, "draws": 12}  # no limits: plain draws
+    opt = data["optimum"]
+    assert opt["search_length_deg"] == pytest.approx(data["best"]["length_deg"])
+    for key in ("entry_fixed", "free_entry"):
+        assert opt[key]["length_deg"] <= data["best"]["length_deg"] + 1e-6
+        assert opt[key]["search_above_percent"] >= -1e-6
+    assert opt["free_entry"]["length_deg"] <= opt["entry_fixed"]["length_deg"] + 1e-6

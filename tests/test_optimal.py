@@ -449,15 +449,15 @@ def test_a_joint_that_moves_nothing_keeps_its_value(fix_entry: bool) -> None:
 
 
 def test_start_entries_and_the_optimum_respect_the_joint_limits() -> None:
-    """Random entries are drawn in the limits, projected, wrapped by whole turns into the limits where that
-    brings them inside, and dropped where it does not."""
+    """Random entries are drawn inside the limits and stay there; whole turns bring a joint value into its
+    limits where they can, and never take one out of them."""
     from repik.entry import wrap_entries
     from repik.optimal import start_entries
 
     robot = _Limited(3, np.deg2rad(80.0))
     x0 = prepare_loop(robot, LOOP, 40)[0]  # type: ignore[arg-type]
     entries = start_entries(robot, x0, count=64, seed=1)  # type: ignore[arg-type]
-    assert 0 < len(entries) < 64  # some projections end beyond 80 deg and no whole turn brings them back
+    assert 0 < len(entries) <= 64  # drawn inside the limits from the start (the curve traced there)
     assert np.all(np.abs(entries) <= np.deg2rad(80.0))
     np.testing.assert_allclose(robot.fk(entries), np.broadcast_to(x0, (len(entries), 2)), atol=1e-11)
     none = optimal_loop(_Limited(3, np.deg2rad(5.0)), LOOP, points=40, search_entries=8)  # type: ignore[arg-type]

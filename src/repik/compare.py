@@ -235,3 +235,37 @@ def compare(
     free = optimal_loop(robot, x, starts=free_starts, search_entries=search_entries, seed=seed, constraints=cons)
     rows.append(_optimal_row(cons, "optimal, free entry", free))
     return Comparison(q0, source, rows, gains, families, search_entries, seed, points)
+
+
+def against_optimum(
+    robot: Kinematics,
+    loop: Loop | ArrayLike,
+    best: Any,
+    *,
+    points: int = 360,
+    search_entries: int = DEFAULT_SEARCH_ENTRIES,
+    seed: int = 0,
+    constraints: Any = None,
+) -> dict[str, Any]:
+    """The yardstick beside a search's best loop ``best`` (a :class:`~repik.SolveResult`): the shortest closed
+    loop inside the joint limits through the same entry (``fix_entry``, from the best loop and the entry) and
+    with a free entry (from the best loop, the loop through its entry and ``search_entries`` random entries),
+    and how much longer the search's loop is than each, in percent of the optimum."""
+    x = prepare_loop(robot, loop, points)
+    cons = resolve_constraints(robot, constraints)
+    q0 = np.asarray(best.q_init, dtype=np.float64)
+    fixed = optimal_loop(robot, x, starts=[q0, best.path], fix_entry=True, search_entries=0, constraints=cons)
+    free_starts = [best.path] + ([fixed.path] if fixed.start is not None else [])
+    free = optimal_loop(robot, x, starts=free_starts, search_entries=search_entries, seed=seed, constraints=cons)
+    out: dict[str, Any] = {"search_length_deg": float(best.length_deg)}
+    for key, res in (("entry_fixed", fixed), ("free_entry", free)):
+        found = res.ok and bool(res.within_joint_limits is not False)
+        length = float(res.length_deg) if found else float("nan")
+        out[key] = {
+            "length_deg": length,
+            "status": str(res.status),
+            "reason": res.reason,
+            "search_above_percent": 100.0 * (best.length_deg - length) / length if found else float("nan"),
+            "seconds": res.time,
+        }
+    return out

@@ -106,6 +106,12 @@ def print_search_table(result: SearchResult, payload: dict[str, Any]) -> None:
         p = result.polish
         text = f"{p['fitted_length_deg']:.3f} -> {p['polished_length_deg']:.3f} deg ({p['family']})"
         rows.append(("polished coefficients", text if p["accepted"] else f"kept the fit: {p['why']}"))
+    for key, name in (("entry_fixed", "through the best entry"), ("free_entry", "free entry")):
+        opt = payload.get("optimum", {}).get(key)
+        if opt is not None:
+            text = (f"{opt['length_deg']:.3f} deg; the search's best is {opt['search_above_percent']:+.2f} %"
+                    if np.isfinite(opt["length_deg"]) else f"not found ({opt['status']}: {opt['reason']})")  # fmt: skip
+            rows.append((f"optimum inside the limits, {name}", text))
     rows.append(("evaluations of the algorithm", str(result.evaluations)))
     rows.append(("time [s]", f"{result.seconds:.1f}"))
     console.print(kv_table("repik search", rows))
@@ -139,6 +145,17 @@ def _check_options(
     if joint_limit is not None and not (math.isfinite(joint_limit) and joint_limit > 0):
         raise InvalidArgumentError("--joint-limit", f"must be a positive finite number of degrees, got {joint_limit:g}")
     return None if joint_limit is None else (-np.deg2rad(joint_limit), np.deg2rad(joint_limit))
+
+
+def _optimum(
+    robot: Any, loop: Any, points: int, result: SearchResult, constraints: Any, limits: Any, self_collision: bool
+) -> dict[str, Any]:
+    """``--compare-optimal``: the search's best against the limit-respecting optima (the same constraints)."""
+    from repik.compare import against_optimum
+    from repik.entry.evaluate import search_constraints
+
+    cons = search_constraints(robot, constraints, limits, self_collision)
+    return against_optimum(robot, loop, result.best, points=points, constraints=cons)
 
 
 def _write_views(views: Views, robot: Any, loop: Any, points: int, result: SearchResult, payload: Any) -> None:
@@ -191,6 +208,14 @@ def search_cmd(
             help="Polish in this family (from the linear search's loop), e.g. diagonal-quadratic; default: its own.",
         ),
     ] = None,
+    compare_optimal: Annotated[
+        bool,
+        typer.Option(
+            "--compare-optimal",
+            help="Then the shortest loop inside the limits through the best entry and with a free entry "
+            "(repik optimal): how much longer the search's best is, in percent.",
+        ),
+    ] = False,
 ) -> int:
     """Search the entry configuration: shortest and longest repeatable loops (or fastest and slowest cycles,
     --objective cycle-time) and the counts of Table 3; the best loop's length and cycle time."""
@@ -213,6 +238,8 @@ def search_cmd(
             polish_family=polish_family,
         )  # fmt: skip
     payload = search_payload(result, robot, rate_limits)
+    if compare_optimal and result.best is not None:
+        payload["optimum"] = _optimum(robot, loop, tracker.points, result, constraints, limits, checks.self_collision)
     if out.plot is not None and result.best is not None:
         _save_plot(out.plot, robot, loop, tracker.points, result)
         payload["plot"] = str(out.plot)

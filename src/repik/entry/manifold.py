@@ -220,7 +220,7 @@ def limited_entries(
         return EntrySet(dedupe(q, tol=dedupe_tol, periodic=periodic), len(q), "continuation", info)
     if not limited:
         found = random_entries(robot, x0, samples=samples, seed=seed, dedupe_tol=dedupe_tol)
-        return EntrySet(found.q, found.generated, "random", {"method": "projection", "draws": samples})
+        return EntrySet(found.q, found.generated, "projection", {"method": "projection", "draws": samples})
     span = np.where(np.isfinite(hi - lo), hi - lo, 0.0)
     qp, draws = bounded_draws(robot, x0, lo + margin * span, hi - margin * span, samples=samples, seed=seed)
     q = wrap_entries(robot, qp.reshape(-1, robot.n), joint_limits=joint_limits)

@@ -31,7 +31,7 @@ class SearchResult:
     pair of bodies met most often; ``message`` sums it up in a sentence; ``unchecked`` says what a constraint
     could not check. ``polish``: with ``search(polish=True)``, what the polish of the best loop's coefficients
     gave (:func:`~repik.entry.polish.polish_coefficients`), else ``None``. ``sampling``: how the candidates were
-    drawn (``method``: ``"bounded projection"``, ``"continuation"``, ``"random"``, ``"grid"`` or ``"given"``;
+    drawn (``method``: ``"bounded projection"``, ``"continuation"``, ``"projection"``, ``"grid"`` or ``"given"``;
     ``draws``, and for a curve its ``branches`` and ``arc_length_deg``).
     """
 

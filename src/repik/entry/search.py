@@ -215,8 +215,8 @@ def _candidates(
         entry_set = limited_entries(robot, x0, samples=samples, seed=seed, joint_limits=limits)
         if len(entry_set) == 0:  # nothing inside the limits: plain draws, to say which joint keeps them out
             plain = random_entries(robot, x0, samples=samples, seed=seed)
-            info = {**entry_set.info, "fallback": "projection: no draw reached x(0) inside the joint limits"}
-            entry_set = EntrySet(plain.q, plain.generated, "random", info)
+            info = {**entry_set.info, "method": "projection", "fallback": "no draw reached x(0) inside the limits"}
+            entry_set = EntrySet(plain.q, plain.generated, "projection", info)
     elif entries is None and method == "projection":
         entry_set = random_entries(robot, x0, samples=samples, seed=seed)
     elif entries is None:

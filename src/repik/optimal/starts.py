@@ -12,7 +12,7 @@ from numpy.typing import ArrayLike, NDArray
 from repik._validation import as_float_array
 from repik.algorithm import solve_many
 from repik.entry.acceptability import check_configurations
-from repik.entry.manifold import random_entries
+from repik.entry.manifold import limited_entries, random_entries
 from repik.errors import InvalidArgumentError
 from repik.families import Family
 from repik.optimal.results import StartRecord, failed_start
@@ -180,10 +180,16 @@ def _push(
 
 
 def start_entries(robot: Kinematics, x0: ArrayLike, *, count: int, seed: int) -> FloatArray:
-    """Random entry configurations for the optimum's starts: :func:`~repik.entry.manifold.random_entries`
-    (``count`` draws, fixed ``seed``, projected onto ``x(0)``, periodic joints wrapped, duplicates removed), of
-    which only those within the robot's joint limits are kept."""
-    found = random_entries(robot, x0, samples=count, seed=seed, tol=1e-12).q
+    """Random entry configurations for the optimum's starts: for a robot with joint limits drawn inside them
+    (:func:`~repik.entry.manifold.limited_entries`), else :func:`~repik.entry.manifold.random_entries`
+    (``count`` draws, fixed ``seed``, projected onto ``x(0)``, periodic joints wrapped, duplicates removed); only
+    those within the robot's joint limits are kept."""
+    if getattr(robot, "joint_limits", None) is not None:  # drawn inside the limits from the start
+        found = limited_entries(robot, x0, samples=count, seed=seed).q
+        if len(found):
+            found, _ = project_to_task(robot, found, x0, tol=1e-12, max_iterations=5)
+    else:
+        found = random_entries(robot, x0, samples=count, seed=seed, tol=1e-12).q
     if len(found) and getattr(robot, "joint_limits", None) is not None:
         found = found[check_configurations(robot, found, self_collision=False)[0]]
     return found
