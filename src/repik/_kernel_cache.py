@@ -103,7 +103,7 @@ _OTHER_SECONDS = 1.0
 #: kernels a run needs as a rule (module, name): a cold one among them counts in the estimate first said
 _USUAL = (
     ("repik.tracking.compiled", "track_chain"),
-    ("repik.tracking.compiled", "_path_errors"),
+    ("repik.tracking.task_kernels", "_path_errors"),
     ("repik._linalg_kernels", "_null_rows"),
     ("repik._linalg_kernels", "_polar_factors"),
 )
