@@ -167,8 +167,37 @@ def manifold_entries(arm: UrdfArm, loop: Circle3D, count: int) -> np.ndarray:
     return np.concatenate(kept)[:count]
 
 
+#: the UR5 with a bent torch (0.2 m beyond tool0, tilted 45 deg about its x axis), tool-axis task (m = 5, r = 1),
+#: a horizontal circle of radius 0.1 m through the torch tip at Q_UR5 (centre 0.1 m along -x)
+UR5_TCP = "0,0,0.2,45,0,0"
+Q_UR5_DEG = (0.0, -90.0, 90.0, -90.0, -90.0, 0.0)
+
+
+def ur5_urdf() -> Path | None:
+    path = panda_urdf()
+    if path is None:
+        return None
+    ur5 = path.parents[2] / "ur_description" / "urdf" / "ur5_robot.urdf"
+    return ur5 if ur5.is_file() else None
+
+
+def ur5_command() -> list[str]:
+    """``repik search`` with its defaults on the UR5 bent-torch tool-axis workload."""
+    from repik.tasks import ToolAxis
+
+    tcp = [float(v) for v in UR5_TCP.split(",")]
+    arm = UrdfArm(ur5_urdf(), "tool0", task=ToolAxis("z"), tcp=(*tcp[:3], *np.deg2rad(tcp[3:])))
+    c = arm.frame_pose(np.deg2rad(Q_UR5_DEG))[:3, 3] - np.array([RADIUS, 0.0, 0.0])
+    circle = f"{c[0]:.9f},{c[1]:.9f},{c[2]:.9f},0,0,1,{RADIUS}"
+    cli = "import sys; from repik.cli import main; sys.argv[0] = 'repik'; sys.exit(main())"
+    return [sys.executable, "-c", cli, "search", "--urdf", str(arm.path), "--tip", "tool0", "--task", "tool-axis",
+            "--tcp", UR5_TCP, "--circle3d", circle]  # fmt: skip
+
+
 def search_command(task: str) -> list[str]:
     """``repik search`` with its defaults on the workload (a Python command line)."""
+    if task == "ur5-tool-axis":
+        return ur5_command()
     arm, _, loop = workload(task)
     c = loop.center
     circle = f"{c[0]:.6f},{c[1]:.6f},{c[2]:.6f},0,0,1,{RADIUS}"
@@ -203,6 +232,16 @@ def yardstick(task: str) -> dict[str, Any]:
         "accepted": payload["accepted"],
         "generated": payload["generated"],
     }
+
+
+def ur5_row() -> dict[str, Any]:
+    """The UR5 bent-torch tool-axis search (warm, a fresh process) and its yardstick; empty without the UR5."""
+    if ur5_urdf() is None:
+        return {}
+    search_seconds("ur5-tool-axis")  # warm: the first run may still load the kernels
+    t, last = search_seconds("ur5-tool-axis")
+    return {"search": {"seconds": t, "cpu_seconds": LAST_CPU[0], "last_line": last},
+            "yardstick": yardstick("ur5-tool-axis")}  # fmt: skip
 
 
 def search_seconds(task: str) -> tuple[float, str]:
@@ -286,6 +325,8 @@ def run(*, quick: bool = False, cold: bool = True) -> dict[str, Any]:
             row["search"] = {"seconds": t, "cpu_seconds": LAST_CPU[0], "last_line": last}
             row["yardstick"] = yardstick(task)
         rec[task] = row
+    if not quick:
+        rec["ur5_tool_axis"] = ur5_row()
     rec["second_process"] = dict(zip(("import_s", "first_solve_s"), first_call_seconds(None), strict=True))
     rec["load_average_after"] = os.getloadavg()[0]
     if cold:
@@ -359,6 +400,12 @@ def print_table(rec: dict[str, Any], console: Any) -> None:
 
         table.add_row("search's best vs optimum inside the limits", _yard(pos["yardstick"]), _yard(pose["yardstick"]),
                       "<= 1 %")  # fmt: skip
+        ur5 = rec.get("ur5_tool_axis") or {}
+        if ur5:
+            s = ur5["search"]
+            table.add_row("UR5 bent torch, tool-axis task (r = 1): search, warm",
+                          f"{s['seconds']:.1f} s (cpu {s['cpu_seconds']:.1f} s)", "-", "<= 2 s")  # fmt: skip
+            table.add_row("UR5 bent torch: search's best vs optimum", _yard(ur5["yardstick"]), "-", "<= 1 %")
     sp = rec["second_process"]
     table.add_row(
         "second process: import + set-up, first solve",

@@ -28,6 +28,13 @@ def distinct(q_sorted: FloatArray, count: int, *, min_dist: float = np.deg2rad(5
     return np.array(chosen)
 
 
+#: after this many rounds a centre whose objective is more than PRUNE_BEHIND (relative) above the best centre's
+#: stops moving: a compass search is local, and one that far behind has not overtaken the best in the runs
+#: measured (the Panda and planar workloads of the benchmarks)
+PRUNE_AFTER = 4
+PRUNE_BEHIND = 0.01
+
+
 def refine_entries(
     robot: Kinematics,
     loop: Any,
@@ -60,6 +67,8 @@ def refine_entries(
     history: list[dict[str, Any]] = []
     evaluations = 0
     for rnd in range(rounds):
+        if rnd >= PRUNE_AFTER and np.isfinite(best_len).any():  # a centre far behind the best stops
+            steps[best_len > np.nanmin(best_len) * (1.0 + PRUNE_BEHIND)] = 0.0
         active = np.flatnonzero(steps >= min_step)
         if active.size == 0:
             break
