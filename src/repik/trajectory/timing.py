@@ -18,6 +18,10 @@ cycles agree at the seam, and its accelerations on both sides are within the lim
 
 from __future__ import annotations
 
+import importlib
+import importlib.util
+import sys
+import types
 from dataclasses import dataclass
 from typing import Any
 
@@ -80,20 +84,24 @@ class TimeLaw:
         return s, sd, np.tile(self.u, 3)
 
 
+class _DeferredPyplot(types.ModuleType):
+    """Stands for ``matplotlib.pyplot`` until an attribute of it is asked for: then the real module is imported
+    (and replaces this one in ``sys.modules``) and answers."""
+
+    def __getattr__(self, name: str) -> Any:
+        sys.modules.pop("matplotlib.pyplot", None)
+        real = importlib.import_module("matplotlib.pyplot")
+        return getattr(real, name)
+
+
 def _import_toppra() -> Any:
-    """toppra, with ``matplotlib.pyplot`` (which toppra imports for its plots only, and which costs about as much
-    as the rest of the cycle-time computation) loaded lazily: on first use, by toppra or anyone else."""
-    import sys
-
+    """toppra, with ``matplotlib.pyplot`` (which toppra imports for its plots only, and which costs more than the
+    cycle-time computation itself) imported on first use only, by toppra or anyone else."""
     if "toppra" not in sys.modules and "matplotlib.pyplot" not in sys.modules:
-        import importlib.util
-
-        spec = importlib.util.find_spec("matplotlib.pyplot")
-        if spec is not None and spec.loader is not None:
-            spec.loader = importlib.util.LazyLoader(spec.loader)
-            module = importlib.util.module_from_spec(spec)
-            sys.modules["matplotlib.pyplot"] = module
-            spec.loader.exec_module(module)
+        if importlib.util.find_spec("matplotlib") is not None:
+            stub = _DeferredPyplot("matplotlib.pyplot")
+            stub.__spec__ = None
+            sys.modules["matplotlib.pyplot"] = stub
     import toppra
 
     return toppra
