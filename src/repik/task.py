@@ -5,6 +5,7 @@ This is the robot/loop side of the data flow; trackers, the region algorithm and
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from typing import Any
 
 import numpy as np
@@ -84,10 +85,17 @@ def prepare_loop(robot: Kinematics, loop: Loop | ArrayLike, points: int) -> Floa
 
 
 def project_to_task(
-    robot: Kinematics, q: ArrayLike, x: ArrayLike, *, tol: float = 1e-10, max_iterations: int = 200
+    robot: Kinematics,
+    q: ArrayLike,
+    x: ArrayLike,
+    *,
+    tol: float = 1e-10,
+    max_iterations: int = 200,
+    step: Callable[[FloatArray, FloatArray, FloatArray], FloatArray] | None = None,
 ) -> tuple[FloatArray, NDArray[np.bool_]]:
     """Pseudo-inverse Newton (eq. 4, xi = 1) from ``q`` ``(..., n)`` onto ``k(q) = x``: the nearby configuration
-    reaching ``x``. Returns the projected configurations and a convergence mask."""
+    reaching ``x``. Returns the projected configurations and a convergence mask. ``step(J, e, q)``, when given,
+    replaces the update ``q + J^+ e`` by ``step``'s new ``q`` (a bounded projection keeps it inside limits)."""
     q = np.array(q, dtype=np.float64)
     x = np.asarray(x, dtype=np.float64)
     shape = q.shape[:-1]
@@ -105,6 +113,9 @@ def project_to_task(
         if idx.size == 0:
             break
         J = robot.jacobian(qf[idx])
+        if step is not None:
+            qf[idx] = step(J, e, qf[idx])
+            continue
         try:
             dq = np.einsum("bmn,bm->bn", J, np.linalg.solve(J @ np.swapaxes(J, -1, -2), e[..., None])[..., 0])
         except np.linalg.LinAlgError:

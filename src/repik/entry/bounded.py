@@ -13,6 +13,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from repik.robots.base import Kinematics
+from repik.task import project_to_task
 
 FloatArray = NDArray[np.float64]
 
@@ -56,23 +57,12 @@ def project_within_limits(
     ``(B, d)``) with every iterate inside ``[lo, hi]``.
 
     Returns the configurations and a mask of those that reached ``x`` within ``tol`` (task-error norm)."""
-    qf = np.clip(np.array(q, dtype=np.float64), lo, hi)
-    x = np.asarray(x, dtype=np.float64)
-    xf = np.broadcast_to(x, (len(qf), x.shape[-1]))
-    done = np.zeros(len(qf), dtype=bool)
-    for _ in range(max_iterations):
-        idx = np.flatnonzero(~done)
-        if idx.size == 0:
-            break
-        e = robot.task_error(xf[idx], robot.fk(qf[idx]))
-        conv = np.linalg.norm(e, axis=-1) < tol
-        done[idx[conv]] = True
-        idx, e = idx[~conv], e[~conv]
-        if idx.size == 0:
-            break
-        dq = _bounded_step(robot.jacobian(qf[idx]), e, qf[idx], lo, hi)
-        qf[idx] = np.clip(qf[idx] + dq, lo, hi)
-    return qf, done
+
+    def step(J: FloatArray, e: FloatArray, qk: FloatArray) -> FloatArray:
+        return np.clip(qk + _bounded_step(J, e, qk, lo, hi), lo, hi)
+
+    start = np.clip(np.array(q, dtype=np.float64), lo, hi)
+    return project_to_task(robot, start, x, tol=tol, max_iterations=max_iterations, step=step)
 
 
 def bounded_draws(
