@@ -187,11 +187,13 @@ def ur5_command() -> list[str]:
 
     tcp = [float(v) for v in UR5_TCP.split(",")]
     arm = UrdfArm(ur5_urdf(), "tool0", task=ToolAxis("z"), tcp=(*tcp[:3], *np.deg2rad(tcp[3:])))
-    c = arm.frame_pose(np.deg2rad(Q_UR5_DEG))[:3, 3] - np.array([RADIUS, 0.0, 0.0])
+    T = arm.frame_pose(np.deg2rad(Q_UR5_DEG))
+    c = T[:3, 3] - np.array([RADIUS, 0.0, 0.0])
     circle = f"{c[0]:.9f},{c[1]:.9f},{c[2]:.9f},0,0,1,{RADIUS}"
+    direction = ",".join(f"{v:.9f}" for v in T[:3, 2])  # the torch's axis at Q_UR5, held along the loop
     cli = "import sys; from repik.cli import main; sys.argv[0] = 'repik'; sys.exit(main())"
     return [sys.executable, "-c", cli, "search", "--urdf", str(arm.path), "--tip", "tool0", "--task", "tool-axis",
-            "--tcp", UR5_TCP, "--circle3d", circle]  # fmt: skip
+            "--tcp", UR5_TCP, "--circle3d", circle, "--tool-direction", direction]  # fmt: skip
 
 
 def search_command(task: str) -> list[str]:

@@ -90,22 +90,22 @@ def cache_dir() -> str | None:
     return _CACHE_DIR
 
 
-#: compile seconds of the kernels that take long (a cold cache, 2-core machine, the figures of ``repik warm-up``
-#: measured with ``NUMBA_CACHE_DIR`` pointing to an empty folder); any other kernel counts ``_OTHER_SECONDS``
+#: compile seconds of the kernels that take long, on the 2-core machine when idle: the shares measured with
+#: ``repik warm-up --json`` (numba's compile events) in an empty ``NUMBA_CACHE_DIR``, scaled to the 70 s that a
+#: first Panda ``solve`` took on the idle machine; any other kernel counts ``_OTHER_SECONDS``
 COMPILE_SECONDS = {
-    "track_chain": 30.0,
-    "_null_rows": 5.0,
-    "_polar_factors": 5.0,
-    "_path_errors": 3.0,
-    "batch": 3.0,
+    "track_chain": 50.0,
+    "_polar_factors": 24.0,
+    "_null_rows": 9.0,
+    "_path_errors": 4.0,
+    "batch": 4.0,
 }
-_OTHER_SECONDS = 1.0
-#: kernels a run needs as a rule (module, name): a cold one among them counts in the estimate first said
+_OTHER_SECONDS = 2.0
+#: kernels every run on a robot needs (module, name): the cold ones among them count in the estimate
 _USUAL = (
     ("repik.tracking.compiled", "track_chain"),
     ("repik.tracking.task_kernels", "_path_errors"),
     ("repik._linalg_kernels", "_null_rows"),
-    ("repik._linalg_kernels", "_polar_factors"),
 )
 _SEEN: set[int] = set()
 _SAID: list[bool] = [False]
@@ -122,9 +122,10 @@ def compile_estimate(fn: Any) -> float:
     """Seconds to compile ``fn`` and the usual kernels that are not cached yet."""
     name = getattr(getattr(fn, "py_func", fn), "__name__", "")
     cold = {name} if not is_cached(fn) else set()
-    for module, kernel in _USUAL:
-        mod = sys.modules.get(module)
-        other = getattr(mod, kernel, None) if mod is not None else None
+    import importlib
+
+    for module, kernel in _USUAL:  # defined on import, compiled on first call: importing them costs no compile
+        other = getattr(importlib.import_module(module), kernel, None)
         if other is not None and not is_cached(other):
             cold.add(kernel)
     return sum(COMPILE_SECONDS.get(k, _OTHER_SECONDS) for k in cold)
