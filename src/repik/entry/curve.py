@@ -24,6 +24,8 @@ FloatArray = NDArray[np.float64]
 MAX_STEPS = 2000
 #: most curves traced (each from a seed that no arc traced before passes near)
 MAX_BRANCHES = 16
+#: seeds walked in the same round are at least this many steps apart (joint-space distance)
+SEED_APART = 10.0
 
 
 @dataclass(frozen=True)
@@ -57,38 +59,57 @@ def _gap(a: FloatArray, b: FloatArray, periodic: NDArray[np.bool_]) -> FloatArra
 def _walk(
     robot: Kinematics,
     x0: FloatArray,
-    seed: FloatArray,
+    seeds: FloatArray,
     box: tuple[FloatArray, FloatArray, NDArray[np.bool_]],
     step: float,
-) -> FloatArray:
-    """Both directions from ``seed`` until each leaves ``[lo, hi]``, fails to converge or meets the other:
-    the points of the arc in order ``(k, n)``."""
+) -> list[FloatArray]:
+    """Both directions from each of the ``seeds`` ``(K, n)`` at once, until each walk leaves ``[lo, hi]``, fails
+    to converge or meets its partner: the points of each seed's arc in order, ``(k, n)`` each."""
     lo, hi, periodic = box
-    t0 = _tangent(robot, seed[None, :], None)[0]
-    q = np.stack([seed, seed])
-    t = np.stack([t0, -t0])
-    alive = np.ones(2, dtype=bool)
-    sides: list[list[FloatArray]] = [[], []]
+    K, n = seeds.shape
+    t0 = _tangent(robot, seeds, None)
+    q = np.repeat(seeds, 2, axis=0)  # fronts 2i and 2i + 1 leave seed i in opposite directions
+    t = np.empty_like(q)
+    t[0::2], t[1::2] = t0, -t0
+    alive = np.ones(2 * K, dtype=bool)
+    sides: list[list[FloatArray]] = [[] for _ in range(2 * K)]
     for k in range(MAX_STEPS):
         idx = np.flatnonzero(alive)
         if idx.size == 0:
             break
         t[idx] = _tangent(robot, q[idx], t[idx])
-        pred = q[idx] + step * t[idx]
-        new, conv = project_to_task(robot, pred, x0, max_iterations=20)
+        new, conv = project_to_task(robot, q[idx] + step * t[idx], x0, max_iterations=20)
         inside = np.all((new >= lo) & (new <= hi), axis=-1)
         moved = np.linalg.norm(new - q[idx], axis=-1) < 2.0 * step  # not jumped to another branch
         keep = conv & inside & moved
-        for j, i in enumerate(idx):
-            if keep[j]:
-                q[i] = new[j]
-                sides[i].append(new[j].copy())
-            else:
-                alive[i] = False
-        if alive.all() and k > 2 and _gap(q[0], q[1], periodic) < 1.5 * step:
-            break  # the two walks met: the curve closed inside the limits
-    return np.concatenate([np.array(sides[1][::-1]).reshape(-1, len(seed)), seed[None, :],
-                           np.array(sides[0]).reshape(-1, len(seed))])  # fmt: skip
+        q[idx[keep]] = new[keep]
+        for j in np.flatnonzero(keep):
+            sides[idx[j]].append(new[j].copy())
+        alive[idx[~keep]] = False
+        if k > 2:  # the two walks of a seed met: its curve closed inside the limits
+            met = alive[0::2] & alive[1::2] & (_gap(q[0::2], q[1::2], periodic) < 1.5 * step)
+            alive[0::2] &= ~met
+            alive[1::2] &= ~met
+    back = [np.array(sides[2 * i + 1][::-1]).reshape(-1, n) for i in range(K)]
+    ahead = [np.array(sides[2 * i]).reshape(-1, n) for i in range(K)]
+    return [np.concatenate([back[i], seeds[i : i + 1], ahead[i]]) for i in range(K)]
+
+
+def _apart(seeds: FloatArray, count: int, distance: float, periodic: NDArray[np.bool_]) -> FloatArray:
+    """Up to ``count`` of the ``seeds``, each at least ``distance`` from those chosen before it."""
+    chosen = [seeds[0]]
+    for s in seeds[1:]:
+        if len(chosen) == count:
+            break
+        if np.min(_gap(np.array(chosen), s, periodic)) >= distance:
+            chosen.append(s)
+    return np.array(chosen)
+
+
+def _covered(arc: FloatArray, traced: FloatArray, periodic: NDArray[np.bool_], distance: float) -> bool:
+    """Whether every tenth point of ``arc`` lies within ``distance`` of the points ``traced`` (it adds nothing)."""
+    probe = arc[:: max(1, len(arc) // 10)]
+    return bool(np.all(np.min(_gap(probe[:, None, :], traced[None, :, :], periodic), axis=-1) < distance))
 
 
 def trace_curves(
@@ -101,14 +122,19 @@ def trace_curves(
 ) -> Arcs:
     """Every arc inside the limits ``box = (lower, upper, periodic)`` of the curves through the ``seeds``
     ``(K, n)`` (on ``x(0)`` and inside the limits; on a periodic joint without limits a walk closes modulo a
-    full turn): a seed within ``2 step`` of an arc traced already starts no new walk."""
+    full turn): a seed within ``2 step`` of an arc traced already starts no new walk. The walks of seeds far
+    apart (``SEED_APART`` steps) run together, in rounds, until every seed lies on an arc."""
     pieces: list[FloatArray] = []
     remaining = np.asarray(seeds, dtype=np.float64)
     while len(remaining) and len(pieces) < MAX_BRANCHES:
-        arc = _walk(robot, x0, remaining[0], box, step)
-        pieces.append(arc)
-        near = np.array([np.min(_gap(arc, s, box[2])) for s in remaining])
-        remaining = remaining[near >= 2.0 * step]
+        batch = _apart(remaining, MAX_BRANCHES - len(pieces), SEED_APART * step, box[2])
+        for arc in _walk(robot, x0, batch, box, step):
+            if pieces and _covered(arc, np.concatenate(pieces), box[2], 2.0 * step):
+                continue  # two seeds of one round on the same arc: keep it once
+            pieces.append(arc)
+            near = np.min(_gap(arc[None, :, :], remaining[:, None, :], box[2]), axis=-1)
+            remaining = remaining[near >= 2.0 * step]
+        remaining = remaining[[not any(np.array_equal(r, b) for b in batch) for r in remaining]]
     return Arcs(pieces, step, len(pieces))
 
 
