@@ -8,7 +8,7 @@ Times are wall-clock seconds of each method after the compiled kernels are loade
 from __future__ import annotations
 
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -35,6 +35,7 @@ __all__ = ["Comparison", "MethodRow", "compare", "default_entry"]
 FloatArray = NDArray[np.float64]
 
 
+
 @dataclass(frozen=True)
 class MethodRow:
     """One method's loop: lengths and closures in radians, ``acceptable`` by the constraints of the comparison
@@ -55,7 +56,9 @@ class MethodRow:
     extra: dict[str, Any] = field(default_factory=dict)
     min_clearance_m: float = float("nan")
 
-    def as_dict(self) -> dict[str, Any]:
+    def as_dict(self, shown: Callable[[FloatArray], Any] = np.rad2deg) -> dict[str, Any]:
+        """JSON-able row: norms in degrees, ``q_init_deg``/``q_end_deg`` the path's ends through ``shown``
+        (degrees by default; the command line keeps a prismatic joint in metres)."""
         finite = bool(np.all(np.isfinite(self.path)))
         steps = np.abs(np.diff(self.path, axis=0)) if finite else np.full((1,), np.nan)
         return {
@@ -68,8 +71,8 @@ class MethodRow:
             "max_joint_step_deg": float(np.rad2deg(np.max(steps))),
             "max_tracking_error": float(self.max_tracking_error),
             "time_s": self.seconds,
-            "q_init_deg": np.rad2deg(self.path[0]),
-            "q_end_deg": np.rad2deg(self.path[-1]),
+            "q_init_deg": shown(self.path[0]),
+            "q_end_deg": shown(self.path[-1]),
             **self.extra,
             "acceptable": self.acceptable,
             "acceptability": self.acceptability,
@@ -97,11 +100,12 @@ class Comparison:
     def paths(self) -> dict[str, FloatArray]:
         return {r.label: r.path for r in self.rows}
 
-    def as_dict(self) -> dict[str, Any]:
+    def as_dict(self, shown: Callable[[FloatArray], Any] = np.rad2deg) -> dict[str, Any]:
+        """JSON-able comparison; joint values through ``shown`` (see :meth:`MethodRow.as_dict`)."""
         return {
             "inputs": {
                 "points": self.points,
-                "q_init_deg": np.rad2deg(self.q_init),
+                "q_init_deg": shown(self.q_init),
                 "q_init_source": self.q_init_source,
                 "gains": self.gains,
                 "families": self.families,
@@ -109,7 +113,7 @@ class Comparison:
                 "seed": self.seed,
                 "cycles": self.cycles,
             },
-            "methods": [r.as_dict() for r in self.rows],
+            "methods": [r.as_dict(shown) for r in self.rows],
         }
 
 

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import errno
 import json
 import math
 import sys
@@ -23,10 +24,19 @@ from rich.progress import (
 from rich.table import Table
 
 from repik.errors import InvalidArgumentError
-from repik.loops import Circle, Polyline
+from repik.loops import Circle, Polyline, degenerate_reason, sample_loop
 from repik.robots.planar import PlanarArm
 
-console = Console(width=None if sys.stdout.isatty() else 110)
+
+class _Console(Console):
+    """rich's console, whose closed pipe is the command's failed write (one line in ``main``), not a silent exit."""
+
+    def on_broken_pipe(self) -> None:
+        self.quiet = True
+        raise BrokenPipeError(errno.EPIPE, "Broken pipe")
+
+
+console = _Console(width=None if sys.stdout is not None and sys.stdout.isatty() else 110)
 err_console = Console(stderr=True)
 
 
@@ -89,7 +99,9 @@ def make_loop(circle: str | None, loop_csv: str | None, task: str, orientation: 
         raise InvalidArgumentError(
             "--orientation", "a pose task needs --orientation DEG (the constant tip orientation)"
         )
-    orient = None if orientation is None or task != "pose" else math.radians(orientation)
+    if orientation is not None and task != "pose":
+        raise InvalidArgumentError("--orientation", "only a pose task (--task pose) has an orientation")
+    orient = None if orientation is None else math.radians(orientation)
     if circle is not None:
         cx, cy, radius = parse_floats(circle, "--circle", count=3)  # type: ignore[misc]
         if radius <= 0:
@@ -111,11 +123,56 @@ def make_loop(circle: str | None, loop_csv: str | None, task: str, orientation: 
     return poly
 
 
-def q_from_deg(text: str | None, option: str, n: int) -> np.ndarray:
+def check_loop_area(loop: Any, option: str) -> None:
+    """A loop that encloses no area (a collinear out-and-back) is refused, naming the option that gave it."""
+    why = degenerate_reason(sample_loop(loop, 256))
+    if why is not None:
+        raise InvalidArgumentError(option, f"the loop {why}")
+
+
+# -- joint values at the command line: revolute joints in degrees, prismatic joints in metres ----------------
+def joint_units(robot: Any) -> list[str]:
+    """The unit of each joint at the command line: ``"deg"`` (revolute, continuous), ``"m"`` (prismatic)."""
+    kinds = getattr(robot, "joint_types", None) or ("revolute",) * int(robot.n)
+    return ["m" if kind == "prismatic" else "deg" for kind in kinds]
+
+
+def _metres(robot: Any) -> np.ndarray:
+    return np.array([u == "m" for u in joint_units(robot)], dtype=bool)
+
+
+def q_to_cli(robot: Any, q: Any) -> np.ndarray:
+    """Joint values ``(..., n)`` (radians, metres) as the command line shows them (degrees, metres)."""
+    q = np.asarray(q, dtype=np.float64)
+    return np.where(_metres(robot), q, np.rad2deg(q))
+
+
+def q_from_cli(text: str | None, option: str, robot: Any) -> np.ndarray:
+    """``--q-init``-style joint values (degrees; metres for a prismatic joint) in radians and metres;
+    ``ready`` gives the ready configuration of a robot chosen by name."""
+    n = int(robot.n)
+    units = joint_units(robot)
+    if text is not None and text.strip() == "ready":
+        ready = getattr(robot, "ready", None)
+        if ready is None:
+            raise InvalidArgumentError(option, "ready: only a robot chosen by --robot NAME has a ready configuration")
+        return np.array(ready, dtype=np.float64)
     if text is None:
-        raise InvalidArgumentError(option, f"is required ({n} joint angles in degrees)")
-    vals = parse_floats(text, option, count=n)
-    return np.deg2rad(np.asarray(vals))
+        what = f"{n} joint angles in degrees" if "m" not in units else f"{n} joint values ({q_units_text(robot)})"
+        raise InvalidArgumentError(option, f"is required ({what})")
+    vals = np.asarray(parse_floats(text, option, count=n))
+    return np.where(_metres(robot), vals, np.deg2rad(vals))
+
+
+def q_units_text(robot: Any) -> str:
+    """``"deg"``, or e.g. ``"deg; q1 in m"`` for a chain with prismatic joints (table labels)."""
+    return units_text(joint_units(robot))
+
+
+def units_text(units: list[str]) -> str:
+    """:func:`q_units_text` from a list of :func:`joint_units`."""
+    metres = [f"q{i + 1}" for i, u in enumerate(units) if u == "m"]
+    return "deg" if not metres else f"deg; {', '.join(metres)} in m"
 
 
 def to_jsonable(value: Any) -> Any:
@@ -144,6 +201,17 @@ def print_json(payload: dict[str, Any]) -> None:
 def fmt_deg(values: Any, digits: int = 2) -> str:
     arr = np.atleast_1d(np.asarray(values, dtype=float))
     return "(" + ", ".join(f"{v:.{digits}f}" for v in arr) + ")"
+
+
+def fmt_q(values: Any, units: list[str], digits: int = 2) -> str:
+    """Joint values as :func:`fmt_deg` shows them, a prismatic joint's metres (``units``) with 2 more digits."""
+    arr = np.atleast_1d(np.asarray(values, dtype=float))
+    return "(" + ", ".join(f"{v:.{digits + 2 if u == 'm' else digits}f}" for v, u in zip(arr, units, strict=True)) + ")"
+
+
+def q_row(label: str, values: Any, units: list[str]) -> tuple[str, str]:
+    """A table row of joint values: ``("q_init [deg; q1 in m]", "(0.2000, -90.00, ...)")``."""
+    return f"{label} [{units_text(units)}]", fmt_q(values, units)
 
 
 def kv_table(title: str, rows: list[tuple[str, str]]) -> Table:

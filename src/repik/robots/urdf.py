@@ -86,6 +86,13 @@ class UrdfArm:
     numpy reference (the same numbers to rounding).
     """
 
+    #: set by :func:`repik.robots.load` for a robot chosen by name: its name, SRDF (None: none shipped), the
+    #: folders its ``package://`` meshes resolve from and its ready configuration (radians, metres)
+    name: str | None = None
+    srdf_path: Path | None = None
+    package_dirs: tuple[Path, ...] = ()
+    ready: FloatArray | None = None
+
     def __init__(
         self,
         path: str | os.PathLike[str],
@@ -106,47 +113,34 @@ class UrdfArm:
             xml = p.read_text(encoding="utf-8")
         except (OSError, UnicodeDecodeError) as exc:
             raise InvalidArgumentError("path", f"cannot read {p}: {exc}") from None
-        self._init(xml, str(p), tip, base=base, task=task, axes=axes, tcp=tcp, path=p, engine=engine)
+        self._init(xml, str(p), tip, p, {"base": base, "task": task, "axes": axes, "tcp": tcp, "engine": engine})
 
     @classmethod
-    def from_xml(
-        cls,
-        xml: str,
-        tip: str,
-        *,
-        base: str | None = None,
-        task: Task | str = "position",
-        axes: str | None = None,
-        tcp: ArrayLike | None = None,
-        engine: Literal["numba", "numpy"] = "numba",
-    ) -> UrdfArm:
-        """The same robot from URDF text instead of a file."""
+    def from_xml(cls, xml: str, tip: str, **options: Any) -> UrdfArm:
+        """The same robot from URDF text instead of a file; ``options``: the keywords of :class:`UrdfArm`
+        (``base``, ``task``, ``axes``, ``tcp``, ``engine``)."""
         if not isinstance(xml, str):
             raise InvalidArgumentError("path", f"expected URDF text, got {type(xml).__name__}")
+        unknown = sorted(set(options) - {"base", "task", "axes", "tcp", "engine"})
+        if unknown:
+            raise InvalidArgumentError(unknown[0], "is not an option of UrdfArm (base, task, axes, tcp, engine)")
         self = cls.__new__(cls)
-        self._init(xml, "the URDF text", tip, base=base, task=task, axes=axes, tcp=tcp, path=None, engine=engine)
+        self._init(xml, "the URDF text", tip, None, options)
         return self
 
-    def __reduce__(self) -> tuple[Any, tuple[Any, ...]]:
-        # rebuilt from the URDF text (the Pinocchio model itself is not needed to pickle the robot)
-        return _rebuild, (self._xml, self.tip, self.base, self.task, self.path, self.engine, self.tcp)
+    def __reduce__(self) -> tuple[Any, ...]:
+        # rebuilt from the URDF text (the Pinocchio model itself is not needed to pickle the robot); the
+        # attributes of a robot chosen by name (``name``, ``srdf_path``...) travel as its state
+        named = {k: v for k, v in vars(self).items() if k in ("name", "srdf_path", "package_dirs", "ready")}
+        return _rebuild, (self._xml, self.tip, self.base, self.task, self.path, self.engine, self.tcp), named or None
 
     # -- construction ----------------------------------------------------------------------------------
-    def _init(
-        self,
-        xml: str,
-        where: str,
-        tip: str,
-        *,
-        base: str | None,
-        task: Task | str,
-        axes: str | None,
-        tcp: ArrayLike | None,
-        path: Path | None,
-        engine: str = "numba",
-    ) -> None:
-        task_obj = as_task(task, axes)
-        tcp_T = tcp_transform(tcp)
+    def _init(self, xml: str, where: str, tip: str, path: Path | None, options: dict[str, Any]) -> None:
+        """Build from URDF text; ``options`` the keywords of :class:`UrdfArm` (defaults where absent)."""
+        base = options.get("base")
+        engine = options.get("engine", "numba")
+        task_obj = as_task(options.get("task", "position"), options.get("axes"))
+        tcp_T = tcp_transform(options.get("tcp"))
         if engine not in ("numba", "numpy"):
             raise InvalidArgumentError("engine", f"expected 'numba' or 'numpy', got {engine!r}")
         self.engine = engine
