@@ -197,8 +197,9 @@ def limited_entries(
     (``method = "bounded projection"``). ``r = 1`` (the manifold is a curve): the draws that reach ``x(0)`` are
     seeds; every curve they meet is traced inside the limits (:mod:`repik.entry.curve`, steps of
     ``curve_step_deg``) and ``samples`` entries are spread evenly by arc length along the arcs
-    (``method = "continuation"``). A robot without finite limits: :func:`random_entries`. ``info`` says the
-    way, the draws and, for a curve, its branches and arc length."""
+    (``method = "continuation"``). A robot without finite limits (the paper's planar arms): the plain draws of
+    :func:`random_entries`, as before. ``info`` says the way, the draws and, for a curve, its branches and arc
+    length."""
     from repik.entry.bounded import bounded_draws
 
     samples = positive_int(samples, "samples")
@@ -209,7 +210,7 @@ def limited_entries(
     x0 = np.asarray(x0, dtype=np.float64)
     periodic = periodic_joints(robot)
     limited = bool(np.any(np.isfinite(lo) | np.isfinite(hi)))
-    if robot.n - robot.m == 1:
+    if robot.n - robot.m == 1 and limited:
         from repik.entry.curve import spread, trace_curves
 
         seeds, draws = bounded_draws(robot, x0, lo, hi, samples=samples, seed=seed)
