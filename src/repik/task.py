@@ -96,9 +96,38 @@ def project_to_task(
     max_iterations: int = 200,
     step: Callable[[FloatArray, FloatArray, FloatArray], FloatArray] | None = None,
 ) -> tuple[FloatArray, NDArray[np.bool_]]:
-    """Pseudo-inverse Newton (eq. 4, xi = 1) from ``q`` ``(..., n)`` onto ``k(q) = x``: the nearby configuration
-    reaching ``x``. Returns the projected configurations and a convergence mask. ``step(J, e, q)``, when given,
-    replaces the update ``q + J^+ e`` by ``step``'s new ``q`` (a bounded projection keeps it inside limits)."""
+    """The nearby configuration reaching ``x``: pseudo-inverse Newton (eq. 4, xi = 1) from ``q`` onto ``k(q) = x``.
+
+    Parameters
+    ----------
+    robot : Kinematics
+        The arm.
+    q : array_like
+        Start configurations ``(..., n)`` radians.
+    x : array_like
+        The task point ``(m,)``, or one per configuration ``(..., m)``.
+    tol : float
+        Stop when ``|x - k(q)| < tol``.
+    max_iterations : int
+        Newton iterations at most.
+    step : callable, optional
+        ``step(J, e, q)`` returns the next configurations in place of ``q + J^+ e`` (a bounded projection keeps
+        them inside limits).
+
+    Returns
+    -------
+    q : ndarray
+        The projected configurations ``(..., n)``.
+    converged : ndarray
+        Boolean mask ``(...)``: which reached ``tol``.
+
+    Examples
+    --------
+    >>> import numpy as np, repik
+    >>> q, ok = repik.project_to_task(repik.PlanarArm([1, 1, 1]), np.deg2rad([51, -34, -52]), [2.4, 0.5])
+    >>> bool(ok), np.round(np.rad2deg(q), 2).tolist()
+    (True, [51.24, -34.09, -52.22])
+    """
     q = np.array(q, dtype=np.float64)
     x = np.asarray(x, dtype=np.float64)
     shape = q.shape[:-1]

@@ -13,6 +13,8 @@ from rich.table import Table
 
 from repik._atomic import atomic_write
 from repik.cli._common import (
+    clearance_payload,
+    clearance_rows,
     console,
     fmt_q,
     joint_units,
@@ -77,7 +79,7 @@ def optimal_payload(res: OptimalResult, robot: Any) -> dict[str, Any]:
         "min_hessian_eigenvalue": res.min_hessian_eigenvalue,
         "min_singular_value": res.min_singular_value,
         "within_joint_limits": res.within_joint_limits,
-        "min_clearance_m": res.min_clearance_m,
+        **clearance_payload(res),
         "unchecked": res.unchecked,
         "iterations": res.iterations,
         "time_s": res.time,
@@ -110,7 +112,7 @@ def print_optimal_table(res: OptimalResult, payload: dict[str, Any]) -> None:
         ("smallest Hessian eigenvalue", f"{res.min_hessian_eigenvalue:.3g}"),
         ("Newton iterations", str(res.iterations)),
         ("acceptable (limits, collisions)", str(payload["acceptable"]) + f" {payload['acceptability']}".rstrip()),
-        ("min clearance [m]", "-" if not np.isfinite(res.min_clearance_m) else f"{res.min_clearance_m:.4f}"),
+        *clearance_rows(payload),
         ("start", "-" if res.start is None else f"{res.start.label}: {res.start.initial_length_deg:.3f} deg"),
         ("time [s]", f"{res.time:.2f}"),
     ]

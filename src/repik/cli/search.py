@@ -10,6 +10,8 @@ import numpy as np
 import typer
 
 from repik.cli._common import (
+    clearance_payload,
+    clearance_rows,
     console,
     err_console,
     joint_units,
@@ -70,7 +72,7 @@ def search_payload(result: SearchResult, robot: Any, limits: dict[str, Any]) -> 
         "rejected": result.rejected,
         "most_often": result.most_often,
         "message": result.message,
-        "min_clearance_m": None if result.best is None else result.best.track.min_clearance_m,
+        **clearance_payload(None if result.best is None else result.best.track),
         "unchecked": result.unchecked,
         "evaluations": result.evaluations,
         "seconds": result.seconds,
@@ -98,9 +100,7 @@ def print_search_table(result: SearchResult, payload: dict[str, Any]) -> None:
         rows.append((f"rejected: {why}", f"{count}{often}"))
     if not result.passed:
         rows.append(("outcome", result.message))
-    clearance = payload.get("min_clearance_m")
-    if clearance is not None and np.isfinite(clearance):
-        rows.append(("best loop min clearance [m]", f"{clearance:.4f}"))
+    rows += clearance_rows(payload, "best loop ")
     if result.unchecked:
         rows.append(("not checked", result.unchecked))
     rows.append(("objective", result.objective))

@@ -33,7 +33,17 @@ class Loop(Protocol):
 @dataclass(frozen=True)
 class Held:
     """``loop`` with a constant ``tail`` appended to every sample: the orientation or tool direction of an entry
-    configuration held along a loop that gives positions only (see :func:`repik.task.complete_loop`)."""
+    configuration held along a loop that gives positions only (see :func:`repik.task.complete_loop`).
+
+    Parameters
+    ----------
+    loop : Loop
+        The loop of positions.
+    tail : tuple of float
+        The constant coordinates appended.
+    what : str
+        What the tail is, for reports.
+    """
 
     loop: Loop
     tail: tuple[float, ...]
@@ -55,7 +65,25 @@ MAX_CSV_BYTES = MAX_INPUT_BYTES
 def read_csv_table(path: Path) -> tuple[list[str] | None, FloatArray]:
     """Numeric CSV of waypoints: ``(header or None, data (K, columns))``; blank lines skipped, a first row that
     is not numeric taken as the header (lower-cased, a UTF-8 byte-order mark dropped); errors name ``loop_csv``
-    and say which row is wrong (rows counted in the file, from 1)."""
+    and say which row is wrong (rows counted in the file, from 1).
+
+    Parameters
+    ----------
+    path : Path
+        The CSV file.
+
+    Returns
+    -------
+    header : list of str or None
+        The column names, when the first row is not numeric.
+    data : ndarray
+        The rows ``(K, columns)``.
+
+    Raises
+    ------
+    InvalidArgumentError
+        Naming ``loop_csv`` for a missing, oversized or malformed file.
+    """
     text = read_input_text(path, "loop_csv", what="loop CSV", max_bytes=MAX_CSV_BYTES)
     if "\x00" in text:
         raise InvalidArgumentError("loop_csv", f"{path} is not a text file (it contains NUL bytes)")
@@ -114,7 +142,18 @@ def degenerate_reason(x: ArrayLike) -> str | None:
     """Why the loop of samples ``x`` ``(S, d)`` encloses no area: all its points on one line, as a collinear
     out-and-back is; ``None`` when it spans a plane (in its task coordinates), for a loop that stays at one
     point (the arm holds still: a trivial path, not a wrong one), and in a task space of one coordinate, where
-    every loop goes out and back."""
+    every loop goes out and back.
+
+    Parameters
+    ----------
+    x : array_like
+        The loop's samples ``(S, d)``.
+
+    Returns
+    -------
+    str or None
+        The reason, or ``None`` when the loop is not degenerate.
+    """
     pts = np.asarray(x, dtype=np.float64)
     if pts.ndim != 2 or pts.shape[-1] < 2:
         return None
@@ -129,7 +168,26 @@ def degenerate_reason(x: ArrayLike) -> str | None:
 
 
 def sample_loop(loop: Loop, points: int) -> FloatArray:
-    """``points + 1`` equally spaced samples ``(points + 1, d)``; the last is exactly the first."""
+    """``points + 1`` equally spaced samples of a loop; the last is exactly the first.
+
+    Parameters
+    ----------
+    loop : Loop
+        The loop.
+    points : int
+        Equal steps in ``s`` (at least 3).
+
+    Returns
+    -------
+    ndarray
+        Samples ``(points + 1, d)``.
+
+    Examples
+    --------
+    >>> import repik
+    >>> repik.sample_loop(repik.Circle((1.5, 0.5), 0.9), 4).round(2).tolist()
+    [[2.4, 0.5], [1.5, 1.4], [0.6, 0.5], [1.5, -0.4], [2.4, 0.5]]
+    """
     points = positive_int(points, "points", minimum=3)
     check_tracking("points", points, batch=1, samples=points + 1, n=0, d=int(getattr(loop, "dim", 3)))
     x = np.asarray(loop(np.linspace(0.0, 1.0, points + 1)), dtype=np.float64)

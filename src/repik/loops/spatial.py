@@ -20,7 +20,24 @@ FloatArray = NDArray[np.float64]
 
 # -- spatial loops (x, y, z), optionally with an orientation for pose tasks ------------------------------
 def rpy_matrix(roll: float, pitch: float, yaw: float, *, degrees: bool = False) -> FloatArray:
-    """Rotation matrix of URDF roll-pitch-yaw angles (fixed axes x, y, z): ``Rz(yaw) Ry(pitch) Rx(roll)``."""
+    """Rotation matrix of URDF roll-pitch-yaw angles (fixed axes x, y, z): ``Rz(yaw) Ry(pitch) Rx(roll)``.
+
+    Parameters
+    ----------
+    roll : float
+        About x.
+    pitch : float
+        About y.
+    yaw : float
+        About z.
+    degrees : bool
+        The angles are in degrees (default radians).
+
+    Returns
+    -------
+    ndarray
+        The rotation matrix ``(3, 3)``.
+    """
     return Rotation.from_euler("xyz", [roll, pitch, yaw], degrees=degrees).as_matrix()
 
 
@@ -59,9 +76,23 @@ class Circle3D:
 
     ``orientation`` (a ``scipy.spatial.transform.Rotation`` or a rotation matrix), when given, is held constant
     and appended row by row (9 numbers) for a pose task of :class:`~repik.urdf.UrdfArm`: ``dim`` is then 12.
+
     ``tool_direction`` (three numbers, normalised), when given, is held constant and appended for a tool-axis
     task (:class:`repik.tasks.ToolAxis`): ``dim`` is then 6. Without it a tool-axis task holds the tool axis of
     the entry configuration.
+
+    Parameters
+    ----------
+    center : tuple of float
+        Centre ``c``, base frame.
+    normal : tuple of float
+        The plane's normal ``n`` (normalised here).
+    radius : float
+        Radius ``R``, positive.
+    orientation : Rotation or array_like, optional
+        A constant tool orientation for a pose task.
+    tool_direction : tuple of float, optional
+        A constant tool direction for a tool-axis task.
     """
 
     center: tuple[float, float, float]
@@ -149,6 +180,17 @@ class Spline3D:
     the shorter great circle between waypoints (a tool-axis task, :class:`repik.tasks.ToolAxis`: ``dim`` 6). Each
     is normalised; :attr:`normalised_directions` lists the waypoints (from 0) whose direction was not of unit
     length. Orientations and directions exclude each other.
+
+    Parameters
+    ----------
+    waypoints : array_like
+        ``(K, 3)``, at least 3 distinct points.
+    orientations : Rotation or array_like, optional
+        One rotation, or one per waypoint.
+    directions : array_like, optional
+        One tool direction ``(3,)``, or one per waypoint ``(K, 3)``.
+    interpolation : {"spline", "linear"}
+        Periodic cubic spline or closed polyline.
     """
 
     waypoints: FloatArray

@@ -35,6 +35,7 @@ __all__ = [
     "lower_bounds",
     "obstacle_frames",
     "obstacle_supports",
+    "reach_coefficients",
 ]
 
 FloatArray = NDArray[np.float64]
@@ -278,10 +279,11 @@ def _volumes(A, B, rc, ia, ib, exact_below, obstacles, need, out, shift):  # typ
     ``ib[k]``: module docstring) at sample ``s`` less ``shift``, the larger of that and what ``out`` holds.
     Capsules of world ends ``A``, ``B`` ``(S, G, 3)`` and radii ``rc``; ``obstacles`` as :func:`obstacle_frames`
     gives them: obstacle ``o`` of ``kind[o]`` (0 sphere: centre ``u[o]``; 1 box: half extents ``u[o]``; 2
-    capsule: segment ``u[o]``–``v[o]``) of radius ``radius[o]``, in whose frame a world point ``x`` is at
-    ``M[o] x + m0[o]``; against a box, a cheaper bound (the distance from the capsule's middle, less its half
-    length) where that is above ``exact_below``. (Serial and scalar, every cell's code in the loop: a check asks
-    for a few thousand cells, fewer than it takes to pay for waking threads or passing arrays to a helper.)"""
+    capsule: segment ``u[o]``-``v[o]``; 3 half-space ``u[o] . y <= v[o, 0]``, exact) of radius ``radius[o]``,
+    in whose frame a world point ``x`` is at ``M[o] x + m0[o]``; against a box, a cheaper bound (the distance
+    from the capsule's middle, less its half length) where that is above ``exact_below``. (Serial and scalar,
+    every cell's code in the loop: a check asks for a few thousand cells, fewer than it takes to pay for waking
+    threads or passing arrays to a helper.)"""
     S, P = need.shape
     kind, M, m0, u, v, radius = obstacles
     a, b, h = np.empty(3), np.empty(3), np.empty(3)
@@ -303,7 +305,11 @@ def _volumes(A, B, rc, ia, ib, exact_below, obstacles, need, out, shift):  # typ
             for i in range(3):
                 a[i] = m0[o, i] + M[o, i, 0] * A[s, g, 0] + M[o, i, 1] * A[s, g, 1] + M[o, i, 2] * A[s, g, 2]
                 b[i] = m0[o, i] + M[o, i, 0] * B[s, g, 0] + M[o, i, 1] * B[s, g, 1] + M[o, i, 2] * B[s, g, 2]
-            if kind[o] == 1:
+            if kind[o] == 3:  # the capsule's lower end point over the plane, less its radius
+                d = min(
+                    u[o, 0] * a[0] + u[o, 1] * a[1] + u[o, 2] * a[2], u[o, 0] * b[0] + u[o, 1] * b[1] + u[o, 2] * b[2]
+                ) - v[o, 0]
+            elif kind[o] == 1:
                 sq = half = 0.0
                 for i in range(3):
                     x = abs(0.5 * (a[i] + b[i])) - u[o, i]
@@ -332,18 +338,66 @@ NO_OBSTACLES = (
 
 
 def lower_bounds(
-    sweep: JointSweep, ia: Any, ib: Any, frames: tuple[Any, ...] = NO_OBSTACLES, need: Any = None, out: Any = None
+    sweep: JointSweep,
+    ia: Any,
+    ib: Any,
+    frames: tuple[Any, ...] = NO_OBSTACLES,
+    need: Any = None,
+    out: Any = None,
+    margin: float = 0.0,
 ) -> FloatArray:
     """Lower bounds ``(S, P)`` on the distances of the pairs ``(ia, ib)`` (module docstring; ``frames``: the
-    obstacles' :func:`obstacle_frames`) along ``sweep``, from their capsules, less :data:`ROUNDING`; only the
-    cells ``need`` ``(S, P)`` (all by default), into ``out`` (where the larger of the two is kept)."""
+    obstacles' :func:`obstacle_frames`) along ``sweep``, from their capsules, less :data:`ROUNDING` and
+    ``margin``; only the cells ``need`` ``(S, P)`` (all by default), into ``out`` (where the larger of the two is
+    kept)."""
     A, B = sweep.capsule_ends
     ia, ib = np.asarray(ia, dtype=np.int64), np.asarray(ib, dtype=np.int64)
     if need is None:
         need, out = _every_cell(sweep, ia)
+    shift = ROUNDING + margin
     # one specialisation of the kernel: a read-only or strided mask (a broadcast view) would compile another
     need = np.require(need, dtype=np.bool_, requirements=["C", "W"])
-    return compiled_call(_volumes, A, B, sweep.capsule_radii, ia, ib, BOX_EXACT_BELOW, frames, need, out, ROUNDING)
+    return compiled_call(_volumes, A, B, sweep.capsule_radii, ia, ib, BOX_EXACT_BELOW, frames, need, out, shift)
+
+
+def reach_coefficients(geometry: Any, ia: Any, ib: Any, q_max: Any = None) -> FloatArray:
+    """Coefficients ``C`` ``(n, P)`` of a bound on how far the pairs ``(ia, ib)`` (module docstring) can move
+    along any joint motion: between two configurations joined by a straight joint segment ``dq``, no distance
+    of pair ``k`` changes by more than ``sum_i |dq_i| C[i, k]``, and at a fraction ``t`` of the way by no more
+    than ``t`` times that (the bound holds all along the segment, not only at its ends).
+
+    A revolute joint ``i`` turning by ``dq_i`` moves a point by at most ``|dq_i|`` times its distance from the
+    joint's origin, which is at most the lengths of the joint placements from joint ``i`` to the object's joint
+    plus the object's reach from its joint (the capsule's farther end plus its radius), in any configuration; a
+    prismatic joint moves it by ``|dq_i|`` (and lengthens the reach of the joints before it by at most
+    ``q_max``, the largest ``|q|`` of each joint along the motion). Joints that carry both objects of a robot
+    pair move them together and leave their distance unchanged: only the joints that carry one of them count
+    (against an obstacle, every joint that carries the object)."""
+    parents, _, Mp, kind, _, col = geometry.tree
+    joint, _, (a, b, radius) = geometry.sweep_layout
+    n = geometry.arm.n
+    qm = np.zeros(n) if q_max is None else np.abs(np.asarray(q_max, dtype=np.float64))
+    length = np.linalg.norm(Mp, axis=1) + np.where((kind == PRISMATIC) & (col >= 0), qm[np.maximum(col, 0)], 0.0)
+    ext = np.maximum(np.linalg.norm(a, axis=1), np.linalg.norm(b, axis=1)) + radius
+
+    def carried(g: int) -> dict[int, float]:
+        """The chain columns that move object ``g``, each with its coefficient."""
+        out, j, reach = {}, int(joint[g]), float(ext[g])
+        while j > 0:
+            if col[j] >= 0:
+                out[int(col[j])] = 1.0 if kind[j] == PRISMATIC else reach
+            reach += float(length[j])
+            j = int(parents[j])
+        return out
+
+    ia, ib = np.asarray(ia, dtype=np.int64), np.asarray(ib, dtype=np.int64)
+    cache = {g: carried(int(g)) for g in set(ia.tolist()) | set(ib[ib >= 0].tolist())}
+    C = np.zeros((n, len(ia)))
+    for k, (g, h) in enumerate(zip(ia.tolist(), ib.tolist(), strict=True)):
+        cg, ch = cache[g], (cache[h] if h >= 0 else {})
+        for i in set(cg) ^ set(ch):
+            C[i, k] = cg.get(i, 0.0) + ch.get(i, 0.0)
+    return C
 
 
 def capsule_distances(sweep: JointSweep, ia: Any, ib: Any, frames: tuple[Any, ...] = NO_OBSTACLES) -> FloatArray:
@@ -378,6 +432,8 @@ def obstacle_frames(obstacles: Any, world: tuple[FloatArray, FloatArray]) -> tup
         elif ob.kind == "box":
             RO, cO = np.asarray(ob.rotation, dtype=np.float64), np.asarray(ob.center, dtype=np.float64)
             kind[o], u[o] = 1, 0.5 * np.asarray(ob.size, dtype=np.float64)
+        elif ob.kind == "halfspace":
+            kind[o], u[o], v[o, 0] = 3, ob.normal, ob.offset
         else:  # capsule
             kind[o], u[o], v[o], radius[o] = 2, ob.a, ob.b, ob.radius
         M[o] = RO.T @ Rw.T  # world -> base: Rw^T (x - tw); base -> obstacle: RO^T (y - cO)
@@ -388,7 +444,7 @@ def obstacle_frames(obstacles: Any, world: tuple[FloatArray, FloatArray]) -> tup
 def obstacle_supports(obstacles: Any, world: tuple[FloatArray, FloatArray]) -> tuple[FloatArray, list[int], FloatArray]:
     """The sphere, box and capsule ``obstacles`` (base frame, placed in the world at ``world = (R, t)``) as
     support sets in the world: points ``(V, 3)``, the number of points of each, radii (a sphere's centre, a box's
-    corners, a capsule's axis)."""
+    corners, a capsule's axis; a half-space, unbounded, has none: no separation bound)."""
     Rw, tw = (np.asarray(x, dtype=np.float64) for x in world)
     pts, counts, radii = [], [], []
     for ob in obstacles:
@@ -397,6 +453,8 @@ def obstacle_supports(obstacles: Any, world: tuple[FloatArray, FloatArray]) -> t
         elif ob.kind == "box":
             corners = box_corners(0.5 * np.asarray(ob.size, dtype=np.float64))
             v, r = corners @ np.asarray(ob.rotation, dtype=np.float64).T + np.asarray(ob.center), 0.0
+        elif ob.kind == "halfspace":
+            v, r = np.empty((0, 3)), 0.0
         else:  # capsule
             v, r = np.array([ob.a, ob.b], dtype=np.float64), ob.radius
         pts.append(v @ Rw.T + tw)
