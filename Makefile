@@ -31,6 +31,7 @@ $(DOCS_STAMP): $(BIN)/python pyproject.toml
 	touch $(STAMP) $(DOCS_STAMP)
 
 demo: $(STAMP)
+	$(BIN)/repik warm-up
 	$(BIN)/repik demo --plot demo.png
 
 lint: $(TEST_STAMP)

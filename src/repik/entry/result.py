@@ -74,6 +74,10 @@ class SearchResult:
         What a constraint could not check.
     polish : dict or None
         What the polish gave.
+    sampling : dict
+        How the candidates were drawn: ``method`` (``"bounded projection"``, ``"continuation"``,
+        ``"projection"``, ``"grid"`` or ``"given"``), ``draws``, and for a curve its ``branches`` and
+        ``arc_length_deg``.
     """
 
     best: SolveResult | None
@@ -96,6 +100,7 @@ class SearchResult:
     most_often: dict[str, str] = field(default_factory=dict)
     unchecked: str = ""
     polish: dict[str, Any] | None = None
+    sampling: dict[str, Any] = field(default_factory=dict)
 
     @property
     def best_length_deg(self) -> float:

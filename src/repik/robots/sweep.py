@@ -355,6 +355,8 @@ def lower_bounds(
     if need is None:
         need, out = _every_cell(sweep, ia)
     shift = ROUNDING + margin
+    # one specialisation of the kernel: a read-only or strided mask (a broadcast view) would compile another
+    need = np.require(need, dtype=np.bool_, requirements=["C", "W"])
     return compiled_call(_volumes, A, B, sweep.capsule_radii, ia, ib, BOX_EXACT_BELOW, frames, need, out, shift)
 
 
