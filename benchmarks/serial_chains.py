@@ -9,6 +9,8 @@ a circle of radius 0.1 m through the tip at q0 (centre 0.1 m along -x from it, n
   limits, QP solver daqp, dt = 1) iterated at each point until the tip is within 1e-6 m of it;
 * ``solve`` (the full algorithm of section 4, one entry, q0), ``solve_many`` on B = 256 random entries on the
   self-motion manifold of x(0), the ``repik search`` command with its defaults (warm: kernels in the cache);
+* the search's best loop against the shortest loops inside the joint limits (``repik search --compare-optimal``:
+  through the same entry and with a free entry), in percent;
 * the pose task (m = 6, the orientation of the tip at q0 held), the same figures;
 * a second process's first call (kernels loaded from the on-disk cache), and the cold compile time (a process
   with an empty cache folder).
@@ -185,8 +187,39 @@ def manifold_entries(arm: UrdfArm, loop: Circle3D, count: int) -> np.ndarray:
     return np.concatenate(kept)[:count]
 
 
-def search_seconds(task: str) -> tuple[float, str]:
-    """``repik search`` with its defaults on the workload, in a fresh process, kernels already cached."""
+#: the UR5 with a bent torch (0.2 m beyond tool0, tilted 45 deg about its x axis), tool-axis task (m = 5, r = 1),
+#: a horizontal circle of radius 0.1 m through the torch tip at Q_UR5 (centre 0.1 m along -x)
+UR5_TCP = "0,0,0.2,45,0,0"
+Q_UR5_DEG = (0.0, -90.0, 90.0, -90.0, -90.0, 0.0)
+
+
+def ur5_urdf() -> Path | None:
+    path = panda_urdf()
+    if path is None:
+        return None
+    ur5 = path.parents[2] / "ur_description" / "urdf" / "ur5_robot.urdf"
+    return ur5 if ur5.is_file() else None
+
+
+def ur5_command() -> list[str]:
+    """``repik search`` with its defaults on the UR5 bent-torch tool-axis workload."""
+    from repik.tasks import ToolAxis
+
+    tcp = [float(v) for v in UR5_TCP.split(",")]
+    arm = UrdfArm(ur5_urdf(), "tool0", task=ToolAxis("z"), tcp=(*tcp[:3], *np.deg2rad(tcp[3:])))
+    T = arm.frame_pose(np.deg2rad(Q_UR5_DEG))
+    c = T[:3, 3] - np.array([RADIUS, 0.0, 0.0])
+    circle = f"{c[0]:.9f},{c[1]:.9f},{c[2]:.9f},0,0,1,{RADIUS}"
+    direction = ",".join(f"{v:.9f}" for v in T[:3, 2])  # the torch's axis at Q_UR5, held along the loop
+    cli = "import sys; from repik.cli import main; sys.argv[0] = 'repik'; sys.exit(main())"
+    return [sys.executable, "-c", cli, "search", "--urdf", str(arm.path), "--tip", "tool0", "--task", "tool-axis",
+            "--tcp", UR5_TCP, "--circle3d", circle, "--tool-direction", direction]  # fmt: skip
+
+
+def search_command(task: str) -> list[str]:
+    """``repik search`` with its defaults on the workload (a Python command line)."""
+    if task == "ur5-tool-axis":
+        return ur5_command()
     arm, _, loop = workload(task)
     c = loop.center
     circle = f"{c[0]:.6f},{c[1]:.6f},{c[2]:.6f},0,0,1,{RADIUS}"
@@ -196,6 +229,46 @@ def search_seconds(task: str) -> tuple[float, str]:
     if task == "pose":
         rpy = np.rad2deg(_rpy(arm.frame_pose(np.deg2rad(Q0_DEG))[:3, :3]))
         cmd += ["--task", "pose", "--rpy", ",".join(f"{v:.9f}" for v in rpy)]
+    return cmd
+
+
+def yardstick(task: str) -> dict[str, Any]:
+    """The search's best loop against the shortest loops inside the limits (``repik search --compare-optimal``):
+    through the same entry and with a free entry, and how much longer the search's loop is, in percent."""
+    import json
+
+    proc = subprocess.run(
+        [*search_command(task), "--compare-optimal", "--json"], capture_output=True, text=True, env=os.environ.copy()
+    )
+    if proc.returncode != 0:
+        return {"error": proc.stderr.strip()[-200:]}
+    payload = json.loads(proc.stdout)
+    opt = payload["optimum"]
+    return {
+        "search_deg": opt["search_length_deg"],
+        "entry_fixed_deg": opt["entry_fixed"]["length_deg"],
+        "free_entry_deg": opt["free_entry"]["length_deg"],
+        "above_entry_fixed_percent": opt["entry_fixed"]["search_above_percent"],
+        "above_free_entry_percent": opt["free_entry"]["search_above_percent"],
+        "sampling": payload.get("sampling", {}),
+        "accepted": payload["accepted"],
+        "generated": payload["generated"],
+    }
+
+
+def ur5_row() -> dict[str, Any]:
+    """The UR5 bent-torch tool-axis search (warm, a fresh process) and its yardstick; empty without the UR5."""
+    if ur5_urdf() is None:
+        return {}
+    search_seconds("ur5-tool-axis")  # warm: the first run may still load the kernels
+    t, last = search_seconds("ur5-tool-axis")
+    return {"search": {"seconds": t, "cpu_seconds": LAST_CPU[0], "last_line": last},
+            "yardstick": yardstick("ur5-tool-axis")}  # fmt: skip
+
+
+def search_seconds(task: str) -> tuple[float, str]:
+    """``repik search`` with its defaults on the workload, in a fresh process, kernels already cached."""
+    cmd = search_command(task)
     t0 = time.perf_counter()
     before = resource.getrusage(resource.RUSAGE_CHILDREN)
     proc = subprocess.run(cmd, capture_output=True, text=True, env=os.environ.copy())
@@ -272,7 +345,10 @@ def run(*, quick: bool = False, cold: bool = True) -> dict[str, Any]:
             search_seconds(task)  # warm: the first run may still load the CLI's kernels
             t, last = search_seconds(task)
             row["search"] = {"seconds": t, "cpu_seconds": LAST_CPU[0], "last_line": last}
+            row["yardstick"] = yardstick(task)
         rec[task] = row
+    if not quick:
+        rec["ur5_tool_axis"] = ur5_row()
     rec["second_process"] = dict(zip(("import_s", "first_solve_s"), first_call_seconds(None), strict=True))
     rec["load_average_after"] = os.getloadavg()[0]
     if cold:
@@ -333,6 +409,25 @@ def print_table(rec: dict[str, Any], console: Any) -> None:
             *(f"{r['search']['seconds']:.1f} s (cpu {r['search']['cpu_seconds']:.1f} s)" for r in (pos, pose)),
             "<= 10 s",
         )
+    if "yardstick" in pos:
+
+        def _yard(y: dict[str, Any]) -> str:
+            if "error" in y:
+                return y["error"]
+            return (
+                f"{y['search_deg']:.2f} deg: {y['above_entry_fixed_percent']:+.2f} % over {y['entry_fixed_deg']:.2f} "
+                f"(entry fixed), {y['above_free_entry_percent']:+.2f} % over {y['free_entry_deg']:.2f} (free); "
+                f"{y['accepted']}/{y['generated']} tracked ({y['sampling'].get('method', '')})"
+            )
+
+        table.add_row("search's best vs optimum inside the limits", _yard(pos["yardstick"]), _yard(pose["yardstick"]),
+                      "<= 1 %")  # fmt: skip
+        ur5 = rec.get("ur5_tool_axis") or {}
+        if ur5:
+            s = ur5["search"]
+            table.add_row("UR5 bent torch, tool-axis task (r = 1): search, warm",
+                          f"{s['seconds']:.1f} s (cpu {s['cpu_seconds']:.1f} s)", "-", "<= 2 s")  # fmt: skip
+            table.add_row("UR5 bent torch: search's best vs optimum", _yard(ur5["yardstick"]), "-", "<= 1 %")
     sp = rec["second_process"]
     table.add_row(
         "second process: import + set-up, first solve",

@@ -36,7 +36,7 @@ DEFAULT_DELTA_DEG = 1e-3
 ENGINES = ("auto", "numba", "numpy")
 ALIGNMENTS = ("previous", "settle")
 #: how the entry search draws its candidates, and what it minimises
-SEARCH_METHODS = ("random", "grid")
+SEARCH_METHODS = ("random", "projection", "grid")
 OBJECTIVES = ("length", "cycle-time")
 #: the rate limits of the cycle-time objective (``SearchOptions.timing``)
 TIMING_KEYS = ("vmax", "amax", "max_tool_speed", "gridpoints")
@@ -191,7 +191,7 @@ class SearchOptions:
         set_(self, "self_collision", bool(self.self_collision))
         set_(self, "polish", bool(self.polish))
         if self.method not in SEARCH_METHODS:
-            raise InvalidArgumentError("method", f"expected 'random' or 'grid', got {self.method!r}")
+            raise InvalidArgumentError("method", f"expected 'random', 'projection' or 'grid', got {self.method!r}")
         if self.objective not in OBJECTIVES:
             raise InvalidArgumentError("objective", f"expected 'length' or 'cycle-time', got {self.objective!r}")
         if self.polish and self.objective != "length":

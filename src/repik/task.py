@@ -5,6 +5,7 @@ This is the robot/loop side of the data flow; trackers, the region algorithm and
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from typing import Any, cast
 
 import numpy as np
@@ -87,7 +88,13 @@ def prepare_loop(robot: Kinematics, loop: Loop | ArrayLike, points: int) -> Floa
 
 
 def project_to_task(
-    robot: Kinematics, q: ArrayLike, x: ArrayLike, *, tol: float = 1e-10, max_iterations: int = 200
+    robot: Kinematics,
+    q: ArrayLike,
+    x: ArrayLike,
+    *,
+    tol: float = 1e-10,
+    max_iterations: int = 200,
+    step: Callable[[FloatArray, FloatArray, FloatArray], FloatArray] | None = None,
 ) -> tuple[FloatArray, NDArray[np.bool_]]:
     """The nearby configuration reaching ``x``: pseudo-inverse Newton (eq. 4, xi = 1) from ``q`` onto ``k(q) = x``.
 
@@ -103,6 +110,9 @@ def project_to_task(
         Stop when ``|x - k(q)| < tol``.
     max_iterations : int
         Newton iterations at most.
+    step : callable, optional
+        ``step(J, e, q)`` returns the next configurations in place of ``q + J^+ e`` (a bounded projection keeps
+        them inside limits).
 
     Returns
     -------
@@ -135,6 +145,9 @@ def project_to_task(
         if idx.size == 0:
             break
         J = robot.jacobian(qf[idx])
+        if step is not None:
+            qf[idx] = step(J, e, qf[idx])
+            continue
         try:
             dq = np.einsum("bmn,bm->bn", J, np.linalg.solve(J @ np.swapaxes(J, -1, -2), e[..., None])[..., 0])
         except np.linalg.LinAlgError:

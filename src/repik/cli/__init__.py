@@ -43,7 +43,7 @@ def _options(
 
 
 #: modules that register commands on ``app`` (one concept a module)
-COMMAND_MODULES = ["solve", "search", "reproduce", "compare", "study", "trajectory", "robots"]
+COMMAND_MODULES = ["solve", "search", "reproduce", "compare", "study", "trajectory", "robots", "warm_up"]
 
 for _name in COMMAND_MODULES:
     importlib.import_module(f"repik.cli.{_name}")

@@ -57,12 +57,15 @@ def timed_summary(res: Any, robot: Any, limits: dict[str, Any]) -> dict[str, Any
 def search_payload(result: SearchResult, robot: Any, limits: dict[str, Any]) -> dict[str, Any]:
     """The JSON of ``repik search``: the best loop of the objective and the shortest loop (the same for
     ``length``), each with its length and its cycle time under ``limits``; the worst loop."""
+    best = timed_summary(result.best, robot, limits)
+    same = result.shortest is result.best
     return {
         "objective": result.objective,
-        "best": timed_summary(result.best, robot, limits),
-        "shortest": timed_summary(result.shortest, robot, limits),
+        "best": best,
+        "shortest": dict(best) if same and best is not None else timed_summary(result.shortest, robot, limits),
         "worst": loop_summary(result.worst, robot),
         "joint_units": joint_units(robot),
+        "sampling": result.sampling,
         "generated": result.generated,
         "accepted": result.accepted,
         "passed": result.passed,
@@ -78,8 +81,20 @@ def search_payload(result: SearchResult, robot: Any, limits: dict[str, Any]) -> 
     }
 
 
+def sampling_text(info: dict[str, Any]) -> str:
+    """How the candidates were drawn, in a few words."""
+    text = str(info.get("method", ""))
+    if "draws" in info:
+        text += f", {info['draws']} draws"
+    if "branches" in info:
+        text += f", {info['branches']} branches, {info['arc_length_deg']:.0f} deg of curve"
+    return text
+
+
 def print_search_table(result: SearchResult, payload: dict[str, Any]) -> None:
     rows = [("candidates generated / accepted / passed", f"{result.generated} / {result.accepted} / {result.passed}")]
+    if result.sampling:
+        rows.append(("entries drawn by", sampling_text(result.sampling)))
     for why, count in sorted(result.rejected.items(), key=lambda kv: -kv[1]):
         often = f" (most often {result.most_often[why]})" if why in result.most_often else ""
         rows.append((f"rejected: {why}", f"{count}{often}"))
@@ -102,6 +117,12 @@ def print_search_table(result: SearchResult, payload: dict[str, Any]) -> None:
         p = result.polish
         text = f"{p['fitted_length_deg']:.3f} -> {p['polished_length_deg']:.3f} deg ({p['family']})"
         rows.append(("polished coefficients", text if p["accepted"] else f"kept the fit: {p['why']}"))
+    for key, name in (("entry_fixed", "through the best entry"), ("free_entry", "free entry")):
+        opt = payload.get("optimum", {}).get(key)
+        if opt is not None:
+            text = (f"{opt['length_deg']:.3f} deg; the search's best is {opt['search_above_percent']:+.2f} %"
+                    if np.isfinite(opt["length_deg"]) else f"not found ({opt['status']}: {opt['reason']})")  # fmt: skip
+            rows.append((f"optimum inside the limits, {name}", text))
     rows.append(("evaluations of the algorithm", str(result.evaluations)))
     rows.append(("time [s]", f"{result.seconds:.1f}"))
     console.print(kv_table("repik search", rows))
@@ -135,6 +156,17 @@ def _check_options(
     if joint_limit is not None and not (math.isfinite(joint_limit) and joint_limit > 0):
         raise InvalidArgumentError("--joint-limit", f"must be a positive finite number of degrees, got {joint_limit:g}")
     return None if joint_limit is None else (-np.deg2rad(joint_limit), np.deg2rad(joint_limit))
+
+
+def _optimum(
+    robot: Any, loop: Any, points: int, result: SearchResult, constraints: Any, limits: Any, self_collision: bool
+) -> dict[str, Any]:
+    """``--compare-optimal``: the search's best against the limit-respecting optima (the same constraints)."""
+    from repik.compare import against_optimum
+    from repik.entry.evaluate import search_constraints
+
+    cons = search_constraints(robot, constraints, limits, self_collision)
+    return against_optimum(robot, loop, result.best, points=points, constraints=cons)
 
 
 def _revolute_limits(robot: Any, limits: tuple[float, float] | None) -> Any:
@@ -177,7 +209,14 @@ def search_cmd(
     rates: Limits,
     samples: Annotated[int, typer.Option("--samples", help="Random entries drawn on the manifold.")] = 300,
     seed: Annotated[int, typer.Option("--seed", help="Seed of the random entries.")] = 0,
-    method: Annotated[str, typer.Option("--method", help="random (any robot) or grid (planar).")] = "random",
+    method: Annotated[
+        str,
+        typer.Option(
+            "--method",
+            help="random (drawn inside the joint limits; a curve traced where r = 1), projection (plain projected "
+            "draws) or grid (planar).",
+        ),
+    ] = "random",
     grid_step: Annotated[float, typer.Option("--grid-step", help="Grid step in degrees (--method grid).")] = 30.0,
     refine: Annotated[int, typer.Option("--refine", help="Best entries refined over the manifold (0: none).")] = 6,
     joint_limit: Annotated[float | None, typer.Option("--joint-limit", help="|q_i| <= DEG, revolute joints.")] = None,
@@ -198,6 +237,14 @@ def search_cmd(
             help="Polish in this family (from the linear search's loop), e.g. diagonal-quadratic; default: its own.",
         ),
     ] = None,
+    compare_optimal: Annotated[
+        bool,
+        typer.Option(
+            "--compare-optimal",
+            help="Then the shortest loop inside the limits through the best entry and with a free entry "
+            "(repik optimal): how much longer the search's best is, in percent.",
+        ),
+    ] = False,
 ) -> int:
     """Search the entry configuration: shortest and longest repeatable loops (or fastest and slowest cycles,
     --objective cycle-time) and the counts of Table 3; the best loop's length and cycle time."""
@@ -222,6 +269,8 @@ def search_cmd(
             polish_family=polish_family,
         )  # fmt: skip
     payload = search_payload(result, robot, rate_limits)
+    if compare_optimal and result.best is not None:
+        payload["optimum"] = _optimum(robot, loop, tracker.points, result, constraints, limits, checks.self_collision)
     if out.plot is not None and result.best is not None:
         _save_plot(out.plot, robot, loop, tracker.points, result)
         payload["plot"] = str(out.plot)

@@ -20,6 +20,7 @@ from repik.entry.manifold import (
     given_entries,
     grid_entries,
     joint_limit_arrays,
+    limited_entries,
     random_entries,
 )
 from repik.entry.polish import polish_coefficients
@@ -53,7 +54,11 @@ def search(
     """Free entry configuration: the outer loop of section 4.
 
     1. Candidates on the self-motion manifold at ``x(0)``: ``entries`` when given, else ``method="random"``
-       (``samples`` draws projected by Newton, any robot) or ``"grid"`` (planar arms, ``grid_step_deg``).
+       (inside the joint limits from the start, :func:`~repik.entry.manifold.limited_entries`: ``samples``
+       draws projected by a bounded Newton step, or where ``r = 1`` the curve traced by continuation and
+       ``samples`` entries spread along it), ``"projection"`` (``samples`` draws projected by plain Newton,
+       the limits checked afterwards) or ``"grid"`` (planar arms, ``grid_step_deg``). ``result.sampling``
+       says which way was used and how many draws it needed.
     2. Acceptability at the entry (joint limits, self-collision, obstacles); the full algorithm
        (:func:`~repik.solve_many`) on every accepted entry, in chunks of ``chunk``; a loop that breaks a
        constraint anywhere is not passed (its status says which: ``joint_limit``, ``self_collision``,
@@ -129,7 +134,8 @@ def search(
     x = prepare_loop(robot, loop, topts.points)
     x0 = x[0]
     entry_set = _candidates(
-        robot, x0, entries, method=o.method, samples=o.samples, seed=o.seed, step_deg=o.grid_step_deg
+        robot, x0, entries, method=o.method, samples=o.samples, seed=o.seed, step_deg=o.grid_step_deg,
+        limits=joint_limits,
     )
     chunk = _chunk_size(robot, x, o.family, aopts, o.chunk)
     cons = search_constraints(robot, constraints, joint_limits, o.self_collision)
@@ -187,6 +193,7 @@ def search(
         values=values,
         shortest=shortest,
         polish=polished,
+        sampling={"method": entry_set.method, "candidates": entry_set.generated, **entry_set.info},
     )
 
 
@@ -207,10 +214,25 @@ def check_polish_family(polish: bool, polish_family: str | None, family: Any) ->
 
 
 def _candidates(
-    robot: Kinematics, x0: FloatArray, entries: Any, *, method: str, samples: int, seed: int, step_deg: float
+    robot: Kinematics,
+    x0: FloatArray,
+    entries: Any,
+    *,
+    method: str,
+    samples: int,
+    seed: int,
+    step_deg: float,
+    limits: Any,
 ) -> EntrySet:
-    """Step 1: the candidates on the self-motion manifold at ``x(0)`` (given, random or the paper's grid)."""
+    """Step 1: the candidates on the self-motion manifold at ``x(0)`` (given, drawn inside the limits, plain
+    projected draws or the paper's grid)."""
     if entries is None and method == "random":
+        entry_set = limited_entries(robot, x0, samples=samples, seed=seed, joint_limits=limits)
+        if len(entry_set) == 0:  # nothing inside the limits: plain draws, to say which joint keeps them out
+            plain = random_entries(robot, x0, samples=samples, seed=seed)
+            info = {**entry_set.info, "method": "projection", "fallback": "no draw reached x(0) inside the limits"}
+            entry_set = EntrySet(plain.q, plain.generated, "projection", info)
+    elif entries is None and method == "projection":
         entry_set = random_entries(robot, x0, samples=samples, seed=seed)
     elif entries is None:
         try:

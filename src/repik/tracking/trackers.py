@@ -126,7 +126,8 @@ def _run_compiled(
 
     P = N = Ppinv = None
     if coeffs is not None:
-        P = np.ascontiguousarray(coeffs, dtype=np.float64)
+        # always a writable C array: a read-only one (a broadcast fit) would compile the kernel a second time
+        P = np.array(coeffs, dtype=np.float64, order="C")
         N, Ppinv = restricted_null(P), np.asarray(np.linalg.pinv(P), dtype=np.float64)
     return compiled.track(
         robot,

@@ -18,6 +18,10 @@ cycles agree at the seam, and its accelerations on both sides are within the lim
 
 from __future__ import annotations
 
+import importlib
+import importlib.util
+import sys
+import types
 from dataclasses import dataclass
 from typing import Any
 
@@ -80,8 +84,31 @@ class TimeLaw:
         return s, sd, np.tile(self.u, 3)
 
 
-def _toppra_problem(path: PeriodicJointPath, limits: RateLimits, gridpoints: int, tool_speed: Any) -> Any:
+class _DeferredPyplot(types.ModuleType):
+    """Stands for ``matplotlib.pyplot`` until an attribute of it is asked for: then the real module is imported
+    (and replaces this one in ``sys.modules``) and answers."""
+
+    def __getattr__(self, name: str) -> Any:
+        sys.modules.pop("matplotlib.pyplot", None)
+        real = importlib.import_module("matplotlib.pyplot")
+        return getattr(real, name)
+
+
+def _import_toppra() -> Any:
+    """toppra, with ``matplotlib.pyplot`` (which toppra imports for its plots only, and which costs more than the
+    cycle-time computation itself) imported on first use only, by toppra or anyone else."""
+    if "toppra" not in sys.modules and "matplotlib.pyplot" not in sys.modules:
+        if importlib.util.find_spec("matplotlib") is not None:
+            stub = _DeferredPyplot("matplotlib.pyplot")
+            stub.__spec__ = None
+            sys.modules["matplotlib.pyplot"] = stub
     import toppra
+
+    return toppra
+
+
+def _toppra_problem(path: PeriodicJointPath, limits: RateLimits, gridpoints: int, tool_speed: Any) -> Any:
+    toppra = _import_toppra()
     import toppra.algorithm as algo
     import toppra.constraint as constraint
 
