@@ -1,9 +1,9 @@
 """``repik trajectory``: a closed loop timed for a controller (periodic, time-optimal or at a constant tool
-speed), with CSV, plot and JSON."""
+speed) inside the whole motion (home -> entry, up to speed, N cycles, down to rest, home), with CSV, plot,
+FollowJointTrajectory goal, rosbag2 and JSON."""
 
 from __future__ import annotations
 
-from dataclasses import dataclass
 from pathlib import Path
 from typing import Annotated, Any
 
@@ -11,122 +11,97 @@ import numpy as np
 import typer
 
 from repik.algorithm import SolveResult, solve
-from repik.cli._common import console, fmt_deg, kv_table, parse_floats, print_json
-from repik.cli.options import Algorithm, Entry, Problem, Tracking, check_output_path, command, named_errors
+from repik.cli._common import console, fmt_deg, kv_table, print_json
+from repik.cli._motion import Limits, Motion, MotionOutput, Timing
+from repik.cli._robot import _urdf_path
+from repik.cli.checks import Checks
+from repik.cli.options import Algorithm, Entry, Problem, Tracking, command, named_errors
+from repik.constraints.apply import resolve_constraints
 from repik.errors import InvalidArgumentError
+from repik.robots.rates import known_rates, ready_configuration
 from repik.status import Status
 from repik.tracking.result import TrackResult
 from repik.tracking.trackers import track_pinv
-from repik.trajectory import Trajectory, plot_trajectory, resolve_limits, time_parametrize
+from repik.trajectory import resolve_limits
+from repik.trajectory.dynamics import TorqueModel
+from repik.trajectory.motion import TimedMotion, check_home, plan_motion
 
-#: library arguments of the time parametrisation -> options of this command
+#: library arguments of the time parametrisation and the motion -> options of this command
 OPTIONS = {
     "vmax": "--vmax",
     "amax": "--amax",
     "tool_speed": "--tool-speed",
     "max_tool_speed": "--max-tool-speed",
     "gridpoints": "--gridpoints",
-    "sample_rate": "--rate",
+    "rate": "--rate",
+    "cycles": "--cycles",
+    "home": "--home",
+    "torque_limits": "--torque-limits",
 }
 #: a pseudo-inverse loop is timed when it closes to within this many radians (it usually drifts)
 CLOSURE_TOL = 1e-6
 
 
-@dataclass
-class Limits:
-    """Joint rate limits overriding the robot's (URDF) ones; 1 rad/s and 1 rad/s² where neither gives one."""
-
-    vmax: Annotated[
-        str | None, typer.Option("--vmax", help="Joint velocity limits, rad/s: one value or one per joint.")
-    ] = None
-    amax: Annotated[
-        str | None, typer.Option("--amax", help="Joint acceleration limits, rad/s²: one value or one per joint.")
-    ] = None
-
-    def limits(self) -> dict[str, Any]:
-        """``vmax``/``amax`` for the library (one number or a list; ``None`` when not given)."""
-        vmax = parse_floats(self.vmax, "--vmax")
-        amax = parse_floats(self.amax, "--amax")
-        return {
-            "vmax": None if vmax is None else (vmax[0] if len(vmax) == 1 else vmax),
-            "amax": None if amax is None else (amax[0] if len(amax) == 1 else amax),
-        }
+def robot_name(problem: Problem) -> str | None:
+    """The name of a robot loaded by name (``--robot NAME``, or ``--urdf NAME`` of a URDF shipped with repik)."""
+    name = getattr(problem, "robot", None)
+    if name:
+        return str(name)
+    if problem.urdf is None or Path(problem.urdf).exists():
+        return None
+    return Path(problem.urdf).stem if _urdf_path(problem.urdf).is_file() else None
 
 
-@dataclass
-class Timing:
-    """The time law."""
-
-    tool_speed: Annotated[
-        float | None,
-        typer.Option("--tool-speed", help="Constant tool speed V (m/s; planar arms: link lengths/s) instead."),
-    ] = None
-    max_tool_speed: Annotated[
-        float | None, typer.Option("--max-tool-speed", help="Upper bound on the tool speed (time-optimal law).")
-    ] = None
-    gridpoints: Annotated[int, typer.Option("--gridpoints", help="toppra's equal steps in s.")] = 1000
-    rate: Annotated[float, typer.Option("--rate", help="Samples per second of the output (at least).")] = 1000.0
-
-    def check(self) -> None:
-        if self.tool_speed is not None and self.max_tool_speed is not None:
-            raise InvalidArgumentError("--max-tool-speed", "give either --tool-speed (constant) or --max-tool-speed")
-        for value, option in ((self.tool_speed, "--tool-speed"), (self.max_tool_speed, "--max-tool-speed")):
-            if value is not None and not (np.isfinite(value) and value > 0):
-                raise InvalidArgumentError(option, f"must be a positive speed, got {value}")
-        if self.gridpoints < 8:
-            raise InvalidArgumentError("--gridpoints", f"must be at least 8, got {self.gridpoints}")
-        if not (np.isfinite(self.rate) and self.rate > 0):
-            raise InvalidArgumentError("--rate", f"must be a positive number of samples per second, got {self.rate}")
+def resolved_limits(robot: Any, problem: Problem, rates: Limits, timing: Timing) -> dict[str, Any]:
+    """``vmax``, ``amax`` (the table's for a robot known by name without them), ``max_tool_speed`` and
+    ``torque_limits`` for the library, checked against the robot before any work."""
+    limits = {**rates.limits(), "max_tool_speed": timing.max_tool_speed}
+    entry = known_rates(robot_name(problem), getattr(robot, "joint_names", None))
+    own = np.asarray(getattr(robot, "acceleration_limits", None) if hasattr(robot, "acceleration_limits") else [])
+    if limits["amax"] is None and entry is not None and not (own.size and np.all(np.isfinite(own))):
+        limits["amax"] = entry.acceleration_limits().tolist()
+    torques = named_errors(lambda: TorqueModel(robot), OPTIONS) if rates.torque_limits else None
+    named_errors(lambda: resolve_limits(robot, torques=torques, **limits), OPTIONS)
+    return {**limits, "torque_limits": rates.torque_limits}
 
 
-@dataclass
-class TrajectoryOutput:
-    """What ``repik trajectory`` prints and writes."""
-
-    json_out: Annotated[bool, typer.Option("--json", help="Print one JSON object.")] = False
-    csv: Annotated[
-        Path | None, typer.Option("--csv", help="Write one cycle: t, q1..qn, qd1..qdn, qdd1..qddn (s, rad).")
-    ] = None
-    plot: Annotated[
-        Path | None, typer.Option("--plot", help="Write a PNG of q, qd, qdd against t with the limits.")
-    ] = None
-
-    def check(self) -> None:
-        if self.csv is not None:
-            check_output_path(self.csv, "--csv", suffixes=(".csv",))
-        if self.plot is not None:
-            check_output_path(self.plot, "--plot", suffixes=(".png",))
-
-
-def failed_payload(result: SolveResult | TrackResult, status: str, reason: str) -> dict[str, Any]:
-    """The JSON of a loop that could not be timed (the run failed before the time parametrisation)."""
-    return {"status": status, "reason": reason, "cycle_time_s": None, "length_deg": float(result.length_deg)}
-
-
-def print_trajectory_table(traj: Trajectory, payload: dict[str, Any]) -> None:
+def print_motion_table(motion: TimedMotion, payload: dict[str, Any]) -> None:
+    traj = motion.cycle
     rows = [
         ("status", payload["status"] + (f" ({payload['reason']})" if payload["reason"] else "")),
         ("time law", traj.mode),
-        ("cycle time [s]", f"{traj.cycle_time_s:.4f}"),
+        ("cycle time [s]", f"{motion.cycle_time_s:.4f}"),
     ]
+    if motion.kinematic_cycle_time_s is not None:
+        rows.append(("cycle time without torque limits [s]", f"{motion.kinematic_cycle_time_s:.4f}"))
     if "stop_and_go_cycle_time_s" in payload:
         rows.append(("cycle time stopping at the seam [s]", f"{payload['stop_and_go_cycle_time_s']:.4f}"))
     rows += [
+        ("motion [s]", f"{motion.duration:.4f}: " + ", ".join(f"{s.name} {s.duration:.3f}" for s in motion.segments)),
+        (
+            "home [deg]",
+            "none (starts and ends at the entry)" if motion.home is None else fmt_deg(np.rad2deg(motion.home)),
+        ),
+        ("entry [deg]", fmt_deg(payload["solve"]["q_init_deg"])),
         ("loop length [deg]", f"{traj.length_deg:.3f}"),
-        ("q_init [deg]", fmt_deg(payload["solve"]["q_init_deg"])),
         ("max task error (dense)", f"{traj.max_task_error:.3g}"),
-        ("tool speed min / max", f"{traj.tool_speed_range[0]:.4g} / {traj.tool_speed_range[1]:.4g}"),
-        ("samples", f"{len(traj.t)} (every {traj.cycle_time_s / len(traj.t) * 1e3:.4f} ms)"),
     ]
-    for j, name in enumerate(traj.joint_names):
+    if np.isfinite(motion.approach_clearance_m):
+        rows.append(("approach clearance [m]", f"{motion.approach_clearance_m:.4f}"))
+    for j, name in enumerate(motion.joint_names):
+        torque = (
+            "" if not np.isfinite(motion.peak_torque_ratio[j]) else f", |tau|/effort {motion.peak_torque_ratio[j]:.3f}"
+        )
         rows.append(
             (
                 f"{name}: peak |qd|/vmax, |qdd|/amax",
-                f"{traj.peak_velocity_ratio[j]:.3f} of {traj.vmax[j]:g} rad/s, "
-                f"{traj.peak_acceleration_ratio[j]:.3f} of {traj.amax[j]:g} rad/s²",
+                f"{motion.peak_velocity_ratio[j]:.3f} of {traj.vmax[j]:g} rad/s, "
+                f"{motion.peak_acceleration_ratio[j]:.3f} of {traj.amax[j]:g} rad/s²{torque}",
             )
         )
-    rows += [(f"wrote {k}", payload[k]) for k in ("csv", "plot") if k in payload]
+    rows += [(f"wrote {k}", payload[k]) for k in ("csv", "plot", "ros2_goal", "bag") if k in payload]
+    if payload.get("ros2_goal_fits_one_argument") is False:
+        rows.append(("note", "the goal is over 128 KiB, too long for one shell argument: lower --rate or play the bag"))
     console.print(kv_table("repik trajectory", rows))
 
 
@@ -134,7 +109,10 @@ def _no_loop(result: SolveResult | TrackResult, solve_info: dict[str, Any], json
     """Say that no closed loop came to be timed; exit code 1."""
     status = str(result.status) if str(result.status) != Status.OK else str(Status.NOT_CLOSED)
     reason = str(result.reason) or f"the loop does not close (|q(1) - q(0)| = {result.closure_deg:.3g} deg)"
-    payload = {**failed_payload(result, status, reason), "solve": solve_info}
+    payload = {
+        "status": status, "reason": reason, "cycle_time_s": None, "length_deg": float(result.length_deg),
+        "solve": solve_info,
+    }  # fmt: skip
     if json_out:
         print_json(payload)
     else:
@@ -142,61 +120,63 @@ def _no_loop(result: SolveResult | TrackResult, solve_info: dict[str, Any], json
     return 1
 
 
-@command("trajectory")
-def trajectory_cmd(
-    problem: Problem,
-    entry: Entry,
-    tracking: Tracking,
-    algo: Algorithm,
-    rates: Limits,
-    timing: Timing,
-    out: TrajectoryOutput,
-    method: Annotated[str, typer.Option("--method", help="augmented (section 4) or pinv (eq. 4).")] = "augmented",
-) -> int:
-    """Time one repeatable loop for a controller: periodic, time-optimal under the joint limits (or at a
-    constant tool speed), with no stop at the seam; CSV, plot and JSON."""
-    if method not in ("augmented", "pinv"):
-        raise InvalidArgumentError("--method", f"expected augmented or pinv, got {method!r}")
-    tracker, algorithm = tracking.tracker(), algo.algorithm()
-    limits = {**rates.limits(), "max_tool_speed": timing.max_tool_speed}
-    timing.check()
-    out.check()
-    robot, loop = problem.build()
-    named_errors(lambda: resolve_limits(robot, **limits), OPTIONS)  # limits checked against n before work
-    q0 = entry.build(robot)
-    if method == "pinv":
-        result: SolveResult | TrackResult = track_pinv(robot, loop, q0, options=tracker)
-    else:
-        result = solve(robot, loop, q0, family=algo.family, tracker=tracker, algorithm=algorithm)
-    solve_info = {
+def _solve_info(result: SolveResult | TrackResult, method: str, family: str, points: int) -> dict[str, Any]:
+    return {
         "method": method,
-        "family": algo.family if method == "augmented" else None,
+        "family": family if method == "augmented" else None,
         "status": str(result.status),
         "reason": str(result.reason),
         "q_init_deg": np.rad2deg(result.path[0]),
         "closure_deg": float(result.closure_deg) if np.isfinite(result.closure_deg) else None,
-        "points": tracker.points,
+        "points": points,
     }
+
+
+@command("trajectory")
+def trajectory_cmd(
+    problem: Problem, entry: Entry, tracking: Tracking, algo: Algorithm, checks: Checks, rates: Limits,
+    timing: Timing, motion_opts: Motion, out: MotionOutput,
+    method: Annotated[str, typer.Option("--method", help="augmented (section 4) or pinv (eq. 4).")] = "augmented",
+) -> int:  # fmt: skip
+    """Time a repeatable loop for a controller (periodic, time-optimal under the joint limits, or at a constant
+    tool speed) inside the whole motion from home and back; CSV, plot, ROS 2 goal, rosbag2 and JSON."""
+    if method not in ("augmented", "pinv"):
+        raise InvalidArgumentError("--method", f"expected augmented or pinv, got {method!r}")
+    tracker, algorithm = tracking.tracker(), algo.algorithm()
+    timing.check()
+    motion_opts.check()
+    out.check()
+    robot, loop = problem.build()
+    constraints = checks.build(robot)
+    limits = resolved_limits(robot, problem, rates, timing)
+    names = tuple(getattr(robot, "joint_names", None) or ())
+    home = motion_opts.home_rad(robot, ready_configuration(names, srdf=checks.srdf, name=robot_name(problem)))
+    q0 = entry.build(robot)
+    named_errors(lambda: check_home(robot, home, resolve_constraints(robot, constraints)), OPTIONS)
+    if method == "pinv":
+        result: SolveResult | TrackResult = track_pinv(robot, loop, q0, options=tracker, constraints=constraints)
+    else:
+        result = solve(
+            robot, loop, q0, family=algo.family, tracker=tracker, algorithm=algorithm, constraints=constraints
+        )
+    solve_info = _solve_info(result, method, algo.family, tracker.points)
     if str(result.status) != Status.OK or not result.closure_deg <= np.rad2deg(CLOSURE_TOL):
         return _no_loop(result, solve_info, out.json_out)
-    traj = named_errors(
-        lambda: time_parametrize(
-            robot, result, loop=loop, tool_speed=timing.tool_speed, gridpoints=timing.gridpoints,
-            sample_rate=timing.rate, closure_tol=CLOSURE_TOL, **limits,
+    motion = named_errors(
+        lambda: plan_motion(
+            robot, result, loop=loop, cycles=motion_opts.cycles, home=home, constraints=constraints,
+            tool_speed=timing.tool_speed, gridpoints=timing.gridpoints, closure_tol=CLOSURE_TOL, **limits,
         ),
         OPTIONS,
     )  # fmt: skip
-    payload = {**traj.to_dict(), "solve": solve_info}
-    if traj.ok and out.csv is not None:
-        traj.write_csv(out.csv)
-        payload["csv"] = str(out.csv)
-    if traj.ok and out.plot is not None:
-        plot_trajectory(traj, out.plot)
-        payload["plot"] = str(out.plot)
+    payload = {**motion.cycle.to_dict(), "motion": motion.to_dict(), "solve": solve_info}
+    payload.update(status=str(motion.status), reason=motion.reason)
+    if motion.ok:
+        out.write(motion, payload)
     if out.json_out:
         print_json(payload)
-    elif traj.ok:
-        print_trajectory_table(traj, payload)
+    elif motion.ok:
+        print_motion_table(motion, payload)
     else:
-        console.print(kv_table("repik trajectory", [("status", f"{traj.status} ({traj.reason})")]))
-    return 0 if traj.ok else 1
+        console.print(kv_table("repik trajectory", [("status", f"{motion.status} ({motion.reason})")]))
+    return 0 if motion.ok else 1

@@ -1,10 +1,15 @@
 """The rate limits a timed trajectory respects: joint velocities and accelerations, optionally the tool's speed.
 
 Joint limits come from the user (``vmax``, ``amax``), else from the robot (``velocity_limits``,
-``acceleration_limits`` of :class:`~repik.UrdfArm`, read from the URDF), else 1 rad/s and 1 rad/s² per joint
-(the paper's planar pendula carry no rates). The tool is the position part of the task (m/s for a URDF arm,
-link lengths per second for a :class:`~repik.PlanarArm`; the whole task where it has no position, e.g. an
-angle in rad/s).
+``acceleration_limits`` of :class:`~repik.UrdfArm`, read from the URDF). There is no default: a joint that has
+no limit from either is an :class:`~repik.InvalidArgumentError` naming ``vmax`` or ``amax`` (a URDF has
+velocity limits but seldom acceleration limits; the paper's planar pendula have neither). The acceleration
+limits may be left out when joint torque limits bound the accelerations instead (``torques``: a
+:class:`~repik.trajectory.dynamics.TorqueModel`); they are then ``inf``. For robots known by name,
+:mod:`repik.robots.rates` has published acceleration limits.
+
+The tool is the position part of the task (m/s for a URDF arm, link lengths per second for a
+:class:`~repik.PlanarArm`; the whole task where it has no position, e.g. an angle in rad/s).
 """
 
 from __future__ import annotations
@@ -19,27 +24,30 @@ from repik._validation import positive_float
 from repik.errors import InvalidArgumentError
 from repik.robots.planar import PlanarArm
 
-__all__ = ["DEFAULT_RATE", "RateLimits", "resolve_limits", "tool_rows", "tool_speed_unit"]
+__all__ = ["RateLimits", "resolve_limits", "tool_rows", "tool_speed_unit"]
 
 FloatArray = NDArray[np.float64]
 
-#: per-joint velocity (rad/s) and acceleration (rad/s²) limit where neither the user nor the robot gives one
-DEFAULT_RATE = 1.0
+_WHAT = {"vmax": ("velocity", "rad/s"), "amax": ("acceleration", "rad/s²")}
 
 
 @dataclass(frozen=True)
 class RateLimits:
     """Joint velocity ``(n,)`` and acceleration ``(n,)`` limits (symmetric), where each came from
-    (``"user"``, ``"robot"``, ``"default"`` or ``"robot+default"``), and the optional tool speed limit."""
+    (``"user"``, ``"robot"``, ``"torques"``: none, the torque limits bound them), the optional tool speed limit
+    and the optional joint torque limits (a :class:`~repik.trajectory.dynamics.TorqueModel`)."""
 
     velocity: FloatArray
     acceleration: FloatArray
     velocity_source: str
     acceleration_source: str
     tool_speed: float | None = None
+    torques: Any = None
 
 
-def _joint_rates(value: ArrayLike | float | None, robot_value: Any, n: int, argument: str) -> tuple[FloatArray, str]:
+def _joint_rates(
+    value: ArrayLike | float | None, robot: Any, robot_value: Any, n: int, argument: str, optional: bool
+) -> tuple[FloatArray, str]:
     if value is not None:
         try:
             arr = np.asarray(value, dtype=np.float64)
@@ -52,12 +60,21 @@ def _joint_rates(value: ArrayLike | float | None, robot_value: Any, n: int, argu
         if not np.all(np.isfinite(arr)) or np.any(arr <= 0):
             raise InvalidArgumentError(argument, f"every limit must be positive and finite, got {arr.tolist()}")
         return arr, "user"
-    if robot_value is not None:
-        arr = np.asarray(robot_value, dtype=np.float64)
-        if arr.shape == (n,) and np.any(np.isfinite(arr) & (arr > 0)):
-            given = np.isfinite(arr) & (arr > 0)
-            return np.where(given, arr, DEFAULT_RATE), "robot" if np.all(given) else "robot+default"
-    return np.full(n, DEFAULT_RATE), "default"
+    arr = np.full(n, np.inf) if robot_value is None else np.asarray(robot_value, dtype=np.float64)
+    given = (np.isfinite(arr) & (arr > 0)) if arr.shape == (n,) else np.zeros(n, dtype=bool)
+    if np.all(given):
+        return arr.copy(), "robot"
+    if optional and not np.any(given):
+        return np.full(n, np.inf), "torques"
+    what, unit = _WHAT[argument]
+    names = getattr(robot, "joint_names", None) or [f"joint{i + 1}" for i in range(n)]
+    missing = [str(names[i]) for i in np.flatnonzero(~given)]
+    shown = ", ".join(missing) if len(missing) < n else "any joint"
+    raise InvalidArgumentError(
+        argument,
+        f"the robot gives no {what} limit for {shown}: give {argument} ({unit}, one value or one per joint)"
+        + (", or joint torque limits" if argument == "amax" else ""),
+    )
 
 
 def resolve_limits(
@@ -66,15 +83,18 @@ def resolve_limits(
     vmax: ArrayLike | float | None = None,
     amax: ArrayLike | float | None = None,
     max_tool_speed: float | None = None,
+    torques: Any = None,
 ) -> RateLimits:
-    """The limits to use: ``vmax``/``amax`` (one value for all joints or one per joint) override the robot's."""
+    """The limits to use: ``vmax``/``amax`` (one value for all joints or one per joint) override the robot's;
+    a joint without either is an error naming the argument (module docstring). ``torques``: joint torque
+    limits (a :class:`~repik.trajectory.dynamics.TorqueModel`), with which ``amax`` may be left out."""
     n = int(robot.n)
-    vel, vsrc = _joint_rates(vmax, getattr(robot, "velocity_limits", None), n, "vmax")
-    acc, asrc = _joint_rates(amax, getattr(robot, "acceleration_limits", None), n, "amax")
+    vel, vsrc = _joint_rates(vmax, robot, getattr(robot, "velocity_limits", None), n, "vmax", False)
+    acc, asrc = _joint_rates(amax, robot, getattr(robot, "acceleration_limits", None), n, "amax", torques is not None)
     tool = None if max_tool_speed is None else positive_float(max_tool_speed, "max_tool_speed")
     for arr in (vel, acc):
         arr.setflags(write=False)
-    return RateLimits(vel, acc, vsrc, asrc, tool)
+    return RateLimits(vel, acc, vsrc, asrc, tool, torques)
 
 
 def tool_rows(robot: Any) -> slice:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from dataclasses import replace
 from typing import Any
 
 import numpy as np
@@ -13,7 +14,8 @@ from repik.loops import Loop
 from repik.robots.base import Kinematics
 from repik.status import Status
 from repik.tracking.result import loop_length
-from repik.trajectory.limits import resolve_limits, tool_rows, tool_speed_unit
+from repik.trajectory.dynamics import TorqueModel
+from repik.trajectory.limits import RateLimits, resolve_limits, tool_rows, tool_speed_unit
 from repik.trajectory.path import PeriodicJointPath
 from repik.trajectory.result import Trajectory, joint_rates
 from repik.trajectory.timing import TimeLaw, constant_speed_law, periodic_time_optimal_law
@@ -79,6 +81,16 @@ def _infeasible_speed(
     )
 
 
+def _kinematic_cycle_time(path: PeriodicJointPath, limits: RateLimits, gridpoints: int, tool_rate: Any) -> float | None:
+    """The periodic cycle time without the torque limits (None without acceleration limits)."""
+    if not np.all(np.isfinite(limits.acceleration)):
+        return None
+    law, _ = periodic_time_optimal_law(
+        path, replace(limits, torques=None), gridpoints=gridpoints, tool_speed=tool_rate, stop_and_go=False
+    )
+    return None if law is None else law.duration
+
+
 def time_parametrize(
     robot: Kinematics,
     path: Any,
@@ -92,6 +104,7 @@ def time_parametrize(
     gridpoints: int = 1000,
     sample_rate: float = 1000.0,
     closure_tol: float = 1e-6,
+    torque_limits: bool = False,
 ) -> Trajectory:
     """Time one cycle of a closed joint path so that it repeats with no stop and no jump at the seam.
 
@@ -101,7 +114,9 @@ def time_parametrize(
     ``loop``: the task-space loop ``x(s)`` it tracks, to measure the task error of the timed trajectory.
 
     Limits: ``vmax`` (rad/s) and ``amax`` (rad/s²), one value or one per joint, else the robot's
-    (``UrdfArm.velocity_limits`` / ``acceleration_limits``), else 1 per joint. ``max_tool_speed``: an upper
+    (``UrdfArm.velocity_limits`` / ``acceleration_limits``); a joint with neither is an
+    :class:`~repik.InvalidArgumentError` naming ``vmax`` or ``amax`` (:mod:`repik.robots.rates` has published
+    acceleration limits of robots known by name). ``max_tool_speed``: an upper
     bound on the tool's speed (task units/s, see :mod:`repik.trajectory.limits`).
 
     Without ``tool_speed`` the cycle is time-optimal under the limits (toppra on ``gridpoints`` equal steps of
@@ -113,12 +128,19 @@ def time_parametrize(
     The law is checked against the limits at ``sample_rate`` Hz samples and at the start, middle and end of
     every segment; where a check exceeds a limit (toppra enforces them at gridpoints only) the whole cycle is
     slowed uniformly until none does, by ``time_scale`` (reported, typically within 1e-3 of 1).
+
+    ``torque_limits``: the joint torques (Pinocchio's inverse dynamics, the URDF's efforts,
+    :class:`~repik.trajectory.dynamics.TorqueModel`) are limited too, by toppra's joint-torque constraint and
+    at every sample; ``amax`` may then be left out. ``details["kinematic_cycle_time_s"]`` is the cycle time
+    without them (where acceleration limits exist) and ``details["peak_torque_ratio"]`` the largest
+    ``|tau_i| / effort_i``.
     """
     if not hasattr(robot, "n") or not hasattr(robot, "jacobian"):
         raise InvalidArgumentError("robot", "does not implement the Kinematics protocol")
     jpath = _joint_path(robot, path, s, closure_tol)
     loop = _check_loop(robot, loop)
-    limits = resolve_limits(robot, vmax=vmax, amax=amax, max_tool_speed=max_tool_speed)
+    torques = TorqueModel(robot) if torque_limits else None
+    limits = resolve_limits(robot, vmax=vmax, amax=amax, max_tool_speed=max_tool_speed, torques=torques)
     gridpoints = positive_int(gridpoints, "gridpoints", minimum=8)
     sample_rate = positive_float(sample_rate, "sample_rate")
     if tool_speed is not None:
@@ -136,24 +158,19 @@ def time_parametrize(
         law, info = periodic_time_optimal_law(jpath, limits, gridpoints=gridpoints, tool_speed=tool_rate)
         details.update(info)
         mode = "time-optimal"
+        if torques is not None:
+            details["kinematic_cycle_time_s"] = _kinematic_cycle_time(jpath, limits, gridpoints, tool_rate)
     else:
-        law, mode = (
-            constant_speed_law(jpath, speed=tool_speed, gridpoints=gridpoints, tool_speed=tool_rate),
-            ("constant-tool-speed"),
-        )
+        law = constant_speed_law(jpath, speed=tool_speed, gridpoints=gridpoints, tool_speed=tool_rate)
+        mode = "constant-tool-speed"
     length = float(loop_length(jpath.samples))
     empty = np.zeros((0, robot.n))
     nan_n = np.full(robot.n, np.nan)
     common = dict(
-        vmax=limits.velocity,
-        amax=limits.acceleration,
-        velocity_limit_source=limits.velocity_source,
-        acceleration_limit_source=limits.acceleration_source,
-        length=length,
-        joint_names=names,
-        tool_speed=tool_speed,
-        max_tool_speed=limits.tool_speed,
-    )
+        vmax=limits.velocity, amax=limits.acceleration, velocity_limit_source=limits.velocity_source,
+        acceleration_limit_source=limits.acceleration_source, length=length, joint_names=names,
+        tool_speed=tool_speed, max_tool_speed=limits.tool_speed,
+    )  # fmt: skip
     if law is None:
         reason = str(details.pop("reason", "toppra failed"))
         return Trajectory(
@@ -162,6 +179,42 @@ def time_parametrize(
             peak_acceleration_ratio=nan_n, max_task_error=float("nan"), details=details, **common,
         )  # fmt: skip
 
+    law, scale, (t, ss, q, qd, qdd), (v_all, a_all) = _within_limits(
+        robot, jpath, law, limits, sample_rate, rows, names, tool_speed
+    )
+    tool = _tool_speed(robot, q, qd, rows)
+    if torques is not None:
+        details["peak_torque_ratio"] = np.max(torques.ratio(q, qd, qdd), axis=0).tolist()
+    return Trajectory(
+        status=Status.OK, reason="", mode=mode, t=t, s=ss, q=q, qd=qd, qdd=qdd, cycle_time_s=law.duration,
+        peak_velocity_ratio=np.max(v_all, axis=0), peak_acceleration_ratio=np.max(a_all, axis=0),
+        max_task_error=_task_error(robot, loop, jpath, ss, q), tool_speed_range=(float(tool.min()), float(tool.max())),
+        time_scale=scale, details=details, _path=jpath, _law=law, **common,
+    )  # fmt: skip
+
+
+def _task_error(robot: Kinematics, loop: Loop | None, jpath: PeriodicJointPath, s: FloatArray, q: FloatArray) -> float:
+    """The largest task error at the samples and between the path's knots (NaN without a loop)."""
+    if loop is None:
+        return float("nan")
+    mid = 0.5 * (jpath.knots[:-1] + jpath.knots[1:])
+    x = np.asarray(loop(np.concatenate([s, mid])), dtype=np.float64)
+    return float(np.max(np.linalg.norm(robot.task_error(x, robot.fk(np.concatenate([q, jpath(mid)]))), axis=-1)))
+
+
+def _within_limits(
+    robot: Kinematics,
+    jpath: PeriodicJointPath,
+    law: TimeLaw,
+    limits: RateLimits,
+    sample_rate: float,
+    rows: slice,
+    names: tuple[str, ...],
+    tool_speed: float | None,
+) -> tuple[TimeLaw, float, tuple[FloatArray, ...], tuple[FloatArray, FloatArray]]:
+    """The law slowed uniformly until every sample and check point is within the limits (a constant tool speed
+    that a joint cannot keep raises), its slow-down, the samples ``(t, s, q, qd, qdd)`` and the velocity and
+    acceleration ratios at the samples and check points."""
     check = law.check_points()
     cq, cqd, cqdd = joint_rates(jpath, *check)
     cv, ca = np.abs(cqd) / limits.velocity, np.abs(cqdd) / limits.acceleration
@@ -179,6 +232,8 @@ def time_parametrize(
                 raise _infeasible_speed(tool_speed, tool_speed_unit(robot), s_all, v_all, a_all, names)
             break
         k = max(float(v_all.max()), float(np.sqrt(a_all.max())))
+        if limits.torques is not None:
+            k = max(k, limits.torques.slowdown(q, qd, qdd))
         if bound_tool:
             tool = _tool_speed(robot, q, qd, rows)
             k = max(k, float(np.concatenate([tool, ctool / scale]).max()) / limits.tool_speed)
@@ -186,34 +241,7 @@ def time_parametrize(
             break
         k *= 1.0 + 1e-12
         law, scale = law.scaled(k), scale * k
-    tool = _tool_speed(robot, q, qd, rows)
-    err = float("nan")
-    if loop is not None:
-        mid = 0.5 * (jpath.knots[:-1] + jpath.knots[1:])
-        s_err = np.concatenate([ss, mid])
-        q_err = np.concatenate([q, jpath(mid)])
-        x = np.asarray(loop(s_err), dtype=np.float64)
-        err = float(np.max(np.linalg.norm(robot.task_error(x, robot.fk(q_err)), axis=-1)))
-    return Trajectory(
-        status=Status.OK,
-        reason="",
-        mode=mode,
-        t=t,
-        s=ss,
-        q=q,
-        qd=qd,
-        qdd=qdd,
-        cycle_time_s=law.duration,
-        peak_velocity_ratio=np.max(v_all, axis=0),
-        peak_acceleration_ratio=np.max(a_all, axis=0),
-        max_task_error=err,
-        tool_speed_range=(float(tool.min()), float(tool.max())),
-        time_scale=scale,
-        details=details,
-        _path=jpath,
-        _law=law,
-        **common,
-    )
+    return law, scale, (t, ss, q, qd, qdd), (v_all, a_all)
 
 
 def cycle_times(

@@ -11,7 +11,7 @@ import numpy as np
 from repik.errors import RepikError
 from repik.trajectory.result import Trajectory
 
-__all__ = ["plot_trajectory"]
+__all__ = ["plot_motion", "plot_trajectory"]
 
 
 def plot_trajectory(
@@ -59,5 +59,58 @@ def plot_trajectory(
     )
     out = Path(path)
     fig.savefig(out, dpi=110)
+    plt.close(fig)
+    return out
+
+
+def plot_motion(motion: Any, path: str | os.PathLike[str], *, rate: float = 200.0, title: str | None = None) -> Path:
+    """Save a PNG of the whole motion (a :class:`~repik.trajectory.TimedMotion`): joint positions, velocities
+    (with ``±vmax``) and accelerations (with ``±amax``) against time, each joint in its own colour, its limits
+    dashed; the segments (approach, ramps, cycles, return) shaded in turn and named on top. Degrees."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    if not motion.ok:
+        raise RepikError(f"the motion failed ({motion.status}): nothing to plot")
+    t = np.union1d(motion.sample_times(rate), [s.start for s in motion.segments])
+    q, qd, qdd = (np.rad2deg(a) for a in motion.at(t))
+    fig, axes = plt.subplots(3, 1, figsize=(12, 9), sharex=True, constrained_layout=True)
+    colors = plt.rcParams["axes.prop_cycle"].by_key()["color"]
+    limits = motion.limits
+    rows: list[tuple[Any, Any, Any, str]] = [
+        (axes[0], q, None, "q [deg]"),
+        (axes[1], qd, np.rad2deg(limits.velocity), "qd [deg/s]"),
+        (axes[2], qdd, np.rad2deg(limits.acceleration), "qdd [deg/s²]"),
+    ]
+    for ax, values, limit, label in rows:
+        for i, seg in enumerate(motion.segments):
+            if i % 2 == 0:
+                ax.axvspan(seg.start, seg.end, color="0.92", lw=0)
+        for j in range(motion.n):
+            color = colors[j % len(colors)]
+            ax.plot(t, values[:, j], color=color, lw=1.1, label=motion.joint_names[j])
+            if limit is not None and np.isfinite(limit[j]):
+                for sign in (-1.0, 1.0):
+                    ax.axhline(sign * limit[j], color=color, lw=0.7, ls="--", alpha=0.6)
+        ax.set_ylabel(label)
+        ax.grid(alpha=0.3)
+    top = axes[0].get_ylim()[1]
+    for seg in motion.segments:
+        axes[0].text(0.5 * (seg.start + seg.end), top, seg.name, ha="center", va="bottom", fontsize=8)
+    axes[0].legend(ncol=min(motion.n, 7), fontsize=8, loc="upper center", bbox_to_anchor=(0.5, 1.32))
+    axes[2].set_xlabel("t [s]")
+    fig.suptitle(
+        title
+        or f"{motion.cycles} cycles of T = {motion.cycle_time_s:.4f} s in {motion.duration:.3f} s; peak |qd|/vmax = "
+        f"{np.nanmax(motion.peak_velocity_ratio):.3f}, |qdd|/amax = {np.nanmax(motion.peak_acceleration_ratio):.3f}; "
+        "dashed: limits"
+    )
+    out = Path(path)
+    from repik._atomic import atomic_write
+
+    with atomic_write(out, "wb") as fh:
+        fig.savefig(fh, dpi=110, format="png")
     plt.close(fig)
     return out

@@ -28,7 +28,7 @@ from repik.errors import InvalidArgumentError
 from repik.trajectory.limits import RateLimits
 from repik.trajectory.path import PeriodicJointPath
 
-__all__ = ["TimeLaw", "constant_speed_law", "periodic_time_optimal_law"]
+__all__ = ["TimeLaw", "constant_speed_law", "periodic_time_optimal_law", "time_optimal_law"]
 
 FloatArray = NDArray[np.float64]
 
@@ -80,7 +80,7 @@ class TimeLaw:
         return s, sd, np.tile(self.u, 3)
 
 
-def _toppra_problem(path: PeriodicJointPath, limits: RateLimits, gridpoints: int, tool_speed: Any) -> Any:
+def _toppra_problem(path: Any, limits: RateLimits, gridpoints: int, tool_speed: Any) -> Any:
     import toppra
     import toppra.algorithm as algo
     import toppra.constraint as constraint
@@ -110,11 +110,15 @@ def _toppra_problem(path: PeriodicJointPath, limits: RateLimits, gridpoints: int
             xbound = np.column_stack([np.zeros(len(grid)), np.minimum((limits.tool_speed / speed) ** 2, 1e12)])
             return None, None, None, None, None, None, xbound
 
-    constraints = [
-        constraint.JointVelocityConstraint(np.asarray(limits.velocity)),
-        constraint.JointAccelerationConstraint(np.asarray(limits.acceleration)),
-    ]
-    if limits.tool_speed is not None:
+    constraints = [constraint.JointVelocityConstraint(np.asarray(limits.velocity))]
+    if np.any(np.isfinite(limits.acceleration)):
+        constraints.append(constraint.JointAccelerationConstraint(np.minimum(limits.acceleration, 1e12)))
+    if limits.torques is not None:
+        effort = np.asarray(limits.torques.effort)
+        constraints.append(
+            constraint.JointTorqueConstraint(limits.torques, np.column_stack([-effort, effort]), np.zeros(path.n))
+        )
+    if limits.tool_speed is not None and tool_speed is not None:
         constraints.append(_ToolSpeed())
     grid = np.linspace(0.0, 1.0, gridpoints + 1)
     return algo.TOPPRA(constraints, _Path(), gridpoints=grid, solver_wrapper="seidel")
@@ -195,6 +199,24 @@ def periodic_time_optimal_law(
         v *= 1.0 - 1e-6 * 10**attempt  # toppra's forward pass lowered the start: retry a hair lower
     details["reason"] = f"toppra found no parametrisation with seam path velocity {v:.6g} 1/s"
     return None, details
+
+
+def time_optimal_law(
+    path: Any, limits: RateLimits, *, gridpoints: int, sd_start: float, sd_end: float, tool_speed: Any = None
+) -> tuple[TimeLaw | None, str]:
+    """The fastest law from path velocity ``sd_start`` at ``s = 0`` to ``sd_end`` at ``s = 1`` (toppra) on any
+    path ``q(s)`` (``path(s, order)``, ``path.n``), or ``None`` with the reason. The end velocities come out
+    exactly as asked (toppra's own may differ from them by rounding)."""
+    problem = _toppra_problem(path, limits, gridpoints, tool_speed)
+    out = problem.compute_parameterization(sd_start, sd_end)
+    sd = None if out[1] is None else np.asarray(out[1], dtype=np.float64).copy()
+    if sd is None or not np.all(np.isfinite(sd)):
+        return None, f"toppra found no law from path velocity {sd_start:.6g} to {sd_end:.6g} 1/s"
+    for k, want in ((0, sd_start), (-1, sd_end)):
+        if abs(sd[k] - want) > 1e-6 * max(1.0, want):
+            return None, f"toppra could not reach path velocity {want:.6g} 1/s (got {sd[k]:.6g})"
+        sd[k] = want
+    return TimeLaw.from_velocities(np.asarray(problem.gridpoints, dtype=np.float64), np.maximum(sd, 0.0)), ""
 
 
 def constant_speed_law(path: PeriodicJointPath, *, speed: float, gridpoints: int, tool_speed: Any) -> TimeLaw:

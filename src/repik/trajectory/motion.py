@@ -1,0 +1,410 @@
+"""The whole timed motion a robot runs: from home to the loop's entry, up to speed, N cycles, down to rest, home.
+
+:func:`plan_motion` returns a :class:`TimedMotion`, a sequence of :class:`Segment` s, each a path ``q(s)`` and a
+time law ``s(t)`` (:class:`~repik.trajectory.timing.TimeLaw`):
+
+1. ``approach``: home to the entry along the straight line in joint space, at rest at both ends, time-optimal
+   under the limits (toppra); the line is checked, like the loop, with the constraint objects of
+   :mod:`repik.constraints` (joint limits, self-collision, obstacles), between its samples too.
+2. ``ramp-up``: one lap of the loop from rest at the entry to the cycle's path velocity at the seam, the fastest
+   law that ends there (toppra with ``sd(0) = 0``, ``sd(1) = v*``).
+3. ``cycle 1`` ... ``cycle N``: the periodic cycle of :func:`~repik.time_parametrize`.
+4. ``ramp-down``: one lap from the seam velocity to rest at the entry.
+5. ``return``: the approach's line back home, rest to rest.
+
+Positions and velocities are continuous everywhere (the ramps meet the cycle at the seam with its path
+velocity; every other junction is at rest); accelerations are continuous within the cycles and across their
+seams, and jump where a segment starts or stops at rest and where a ramp meets the cycle. The limits hold at
+every sample and at the start, middle and end of every toppra segment: where toppra (which enforces them at its
+gridpoints) exceeds one between them, the loop's three laws are slowed by one common factor (the seam velocities
+stay equal) and the approach and return each by their own.
+"""
+
+from __future__ import annotations
+
+import os
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from repik._atomic import atomic_write
+from repik._validation import positive_float, positive_int
+from repik.constraints.apply import check_entries, resolve_constraints
+from repik.constraints.base import check_all
+from repik.errors import InvalidArgumentError, RepikError
+from repik.status import Status
+from repik.trajectory.limits import RateLimits, tool_rows
+from repik.trajectory.parametrize import time_parametrize
+from repik.trajectory.result import Trajectory, joint_rates
+from repik.trajectory.timing import TimeLaw, time_optimal_law
+
+__all__ = ["LinePath", "Segment", "TimedMotion", "check_home", "plan_motion"]
+
+FloatArray = NDArray[np.float64]
+
+#: the approach line is checked for collision at samples at most this far apart (largest joint step, rad)
+APPROACH_STEP = np.deg2rad(0.5)
+_ROUNDS = 4
+
+
+class LinePath:
+    """The straight joint-space line ``q(s) = a + s (b - a)``, ``s`` in ``[0, 1]``, as a path for toppra."""
+
+    def __init__(self, a: ArrayLike, b: ArrayLike) -> None:
+        self.a = np.asarray(a, dtype=np.float64)
+        self.b = np.asarray(b, dtype=np.float64)
+        self.d = self.b - self.a
+
+    @property
+    def n(self) -> int:
+        return int(self.a.shape[0])
+
+    def __call__(self, s: ArrayLike, order: int = 0) -> FloatArray:
+        s = np.clip(np.asarray(s, dtype=np.float64), 0.0, 1.0)
+        if order == 0:
+            return self.a + s[..., None] * self.d
+        return np.broadcast_to(self.d if order == 1 else np.zeros(self.n), s.shape + (self.n,)).copy()
+
+    def samples(self, step: float = APPROACH_STEP) -> FloatArray:
+        """Configurations along the line, at most ``step`` apart in every joint (both ends included)."""
+        count = max(int(np.ceil(float(np.max(np.abs(self.d))) / step)), 1) + 1
+        return self(np.linspace(0.0, 1.0, count))
+
+
+@dataclass(frozen=True)
+class Segment:
+    """One part of a :class:`TimedMotion`: ``name`` (``approach``, ``ramp-up``, ``cycle 3``, ``ramp-down``,
+    ``return``), ``kind`` (the same without the cycle's number), its times ``start`` .. ``end`` (s) in the
+    motion, the path ``q(s)`` and the time law ``s(t - start)``."""
+
+    name: str
+    kind: str
+    start: float
+    end: float
+    path: Any = field(repr=False)
+    law: TimeLaw = field(repr=False)
+
+    @property
+    def duration(self) -> float:
+        return self.end - self.start
+
+    def at(self, t: ArrayLike) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
+        """``(s, q, qd, qdd)`` at motion times ``t`` (clipped to the segment)."""
+        tau = np.clip(np.asarray(t, dtype=np.float64) - self.start, 0.0, self.law.duration)
+        s, sd, u = self.law(tau)
+        return (s, *joint_rates(self.path, s, sd, u))
+
+
+@dataclass(frozen=True)
+class TimedMotion:
+    """The whole motion (module docstring). ``segments`` in time order from ``t = 0`` to ``duration``;
+    ``cycle``: the periodic cycle on its own (:class:`~repik.Trajectory`), ``cycle_time_s`` its period in the
+    motion (``cycle.cycle_time_s`` times ``time_scale``, the common slow-down of the loop's laws, typically
+    within 1e-4 of 1); ``kinematic_cycle_time_s``: without torque limits (``None`` when they are off).
+    ``peak_velocity_ratio`` ``(n,)``, ``peak_acceleration_ratio`` and ``peak_torque_ratio`` (NaN without torque
+    limits): the largest ``|qd|/vmax`` etc. over every segment. ``approach_clearance_m``: the smallest distance
+    of the approach line to a collision (NaN where nothing measures one). ``status``: ``Status.OK``, or why
+    the motion could not be planned (``reason``; no segments then)."""
+
+    status: Status
+    reason: str
+    segments: tuple[Segment, ...]
+    joint_names: tuple[str, ...]
+    cycles: int
+    home: FloatArray | None
+    entry: FloatArray
+    cycle: Trajectory
+    limits: RateLimits
+    cycle_time_s: float = float("nan")
+    kinematic_cycle_time_s: float | None = None
+    time_scale: float = 1.0
+    peak_velocity_ratio: FloatArray = field(default_factory=lambda: np.zeros(0))
+    peak_acceleration_ratio: FloatArray = field(default_factory=lambda: np.zeros(0))
+    peak_torque_ratio: FloatArray = field(default_factory=lambda: np.zeros(0))
+    approach_clearance_m: float = float("nan")
+
+    @property
+    def ok(self) -> bool:
+        return self.status is Status.OK
+
+    @property
+    def n(self) -> int:
+        return len(self.joint_names)
+
+    @property
+    def duration(self) -> float:
+        return self.segments[-1].end if self.segments else float("nan")
+
+    def _require(self) -> None:
+        if not self.ok:
+            raise RepikError(f"the motion failed ({self.status}: {self.reason}): nothing to sample")
+
+    def segment_index(self, t: ArrayLike) -> NDArray[np.intp]:
+        """The segment each time ``t`` falls in (a junction belongs to the segment it starts)."""
+        self._require()
+        starts = np.array([seg.start for seg in self.segments])
+        return np.clip(np.searchsorted(starts, np.asarray(t, dtype=np.float64), side="right") - 1, 0, len(starts) - 1)
+
+    def at(self, t: ArrayLike) -> tuple[FloatArray, FloatArray, FloatArray]:
+        """``(q, qd, qdd)``, each ``(..., n)``, at times ``t`` ``(...)`` in ``[0, duration]``."""
+        t = np.asarray(t, dtype=np.float64)
+        index = self.segment_index(t)
+        out = [np.empty(t.shape + (self.n,)) for _ in range(3)]
+        for i in np.unique(index):
+            sel = index == i
+            _, *rates = self.segments[i].at(t[sel])
+            for o, r in zip(out, rates, strict=True):
+                o[sel] = r
+        return out[0], out[1], out[2]
+
+    def sample_times(self, rate: float | str = 100.0) -> FloatArray:
+        """Times from 0 to ``duration`` (both included, strictly increasing): every ``1 / rate`` s, or at every
+        gridpoint of every segment's time law (``rate="knots"``)."""
+        self._require()
+        if isinstance(rate, str):
+            if rate != "knots":
+                raise InvalidArgumentError("rate", f"expected a number of samples per second or 'knots', got {rate!r}")
+            t = np.concatenate([seg.start + seg.law.t for seg in self.segments])
+        else:
+            rate = positive_float(rate, "rate")
+            t = np.arange(int(np.floor(self.duration * rate)) + 1) / rate
+            t = np.append(t, self.duration)
+        end = self.duration
+        t = np.unique(np.clip(t, 0.0, end))
+        t = np.append(t[t < end - 1e-6], end)
+        return t[np.concatenate([[True], np.diff(t) > 1e-6])]  # junction times that differ by rounding: once
+
+    def write_csv(self, path: str | os.PathLike[str], *, rate: float | str = 100.0) -> Path:
+        """The whole motion as CSV (written under a temporary name, then renamed): a header ``t, segment,
+        q_<joint>..., qd_<joint>..., qdd_<joint>...`` with the URDF's joint names, one row per sample (s, the
+        segment's name, rad, rad/s, rad/s²; full double precision)."""
+        t = self.sample_times(rate)
+        q, qd, qdd = self.at(t)
+        names = [self.segments[i].name for i in self.segment_index(t)]
+        header = ["t", "segment"] + [f"{p}_{j}" for p in ("q", "qd", "qdd") for j in self.joint_names]
+        out = Path(path)
+        with atomic_write(out, "w") as fh:
+            fh.write(",".join(header) + "\n")
+            for k in range(t.shape[0]):
+                row = [repr(float(t[k])), names[k], *(repr(float(v)) for v in (*q[k], *qd[k], *qdd[k]))]
+                fh.write(",".join(row) + "\n")
+        return out
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-able summary (seconds, radians)."""
+
+        def num(v: Any) -> Any:
+            return None if v is None or not np.isfinite(v) else float(v)
+
+        return {
+            "status": self.status,
+            "reason": self.reason,
+            "cycles": self.cycles,
+            "duration_s": num(self.duration),
+            "cycle_time_s": num(self.cycle_time_s),
+            "kinematic_cycle_time_s": num(self.kinematic_cycle_time_s),
+            "time_scale": num(self.time_scale),
+            "home": None if self.home is None else self.home.tolist(),
+            "entry": self.entry.tolist(),
+            "segments": [{"name": s.name, "start_s": s.start, "end_s": s.end} for s in self.segments],
+            "peak_velocity_ratio": [num(v) for v in self.peak_velocity_ratio],
+            "peak_acceleration_ratio": [num(v) for v in self.peak_acceleration_ratio],
+            "peak_torque_ratio": [num(v) for v in self.peak_torque_ratio],
+            "approach_clearance_m": num(self.approach_clearance_m),
+        }
+
+
+def _ratios(path: Any, law: TimeLaw, limits: RateLimits, rate: float) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """``|qd|/vmax``, ``|qdd|/amax`` and ``|tau|/effort`` (zeros without torque limits), each ``(K, n)``, at
+    ``rate`` Hz samples of the law and at its check points."""
+    count = max(int(np.ceil(law.duration * rate)), 8)
+    t = np.linspace(0.0, law.duration, count + 1)
+    s, sd, u = (np.concatenate(pair) for pair in zip(law(t), law.check_points(), strict=True))
+    q, qd, qdd = joint_rates(path, s, sd, u)
+    v, a = np.abs(qd) / limits.velocity, np.abs(qdd) / limits.acceleration
+    torque = (
+        np.zeros_like(v)
+        if limits.torques is None
+        else limits.torques.ratio(q[: count + 1], qd[: count + 1], qdd[: count + 1])
+    )
+    return v, a, torque
+
+
+def _slowdown(path: Any, law: TimeLaw, limits: RateLimits, rate: float) -> float:
+    """The factor ``k >= 1`` that brings every sample and check point of the law within the limits."""
+    v, a, _ = _ratios(path, law, limits, rate)
+    k = max(1.0, float(v.max()), float(np.sqrt(a.max())))
+    if limits.torques is not None:
+        count = max(int(np.ceil(law.duration * rate)), 8)
+        s, sd, u = law(np.linspace(0.0, law.duration, count + 1))
+        k = max(k, limits.torques.slowdown(*joint_rates(path, s, sd, u)))
+    return k * (1.0 + 1e-12) if k > 1.0 else 1.0
+
+
+def _failed(status: Status, reason: str, base: dict[str, Any]) -> TimedMotion:
+    return TimedMotion(status=status, reason=reason, segments=(), **base)
+
+
+def check_home(robot: Any, home: ArrayLike | None, constraints: tuple[Any, ...]) -> FloatArray | None:
+    """``home`` as an array, within the joint limits and free of collision (else an error naming ``home``)."""
+    if home is None:
+        return None
+    h = np.asarray(home, dtype=np.float64)
+    if h.shape != (robot.n,) or not np.all(np.isfinite(h)):
+        raise InvalidArgumentError("home", f"expected {robot.n} finite joint values, got shape {h.shape}")
+    check_entries(constraints, h, argument="home")
+    v = check_all(constraints, np.stack([h, h]))
+    if str(v.status) != "ok":
+        raise InvalidArgumentError("home", f"is not a valid configuration: {v.reason}")
+    return h
+
+
+def _approach(
+    robot: Any,
+    home: FloatArray,
+    entry: FloatArray,
+    constraints: tuple[Any, ...],
+    limits: RateLimits,
+    grid: int,
+    rate: float,
+) -> tuple[TimeLaw | None, TimeLaw | None, str, Status, float]:
+    """The laws home -> entry and entry -> home on the line, after its collision check."""
+    line = LinePath(home, entry)
+    v = check_all(constraints, line.samples())
+    clearance = float(v.min_clearance)
+    if str(v.status) != "ok":
+        return None, None, f"the approach from home to the entry: {v.reason}", Status(v.status), clearance
+    laws = []
+    for path in (line, LinePath(entry, home)):
+        law, why = time_optimal_law(path, limits, gridpoints=grid, sd_start=0.0, sd_end=0.0)
+        if law is None:
+            return None, None, f"the approach: {why}", Status.TIMING_FAILED, clearance
+        for _ in range(_ROUNDS):
+            k = _slowdown(path, law, limits, rate)
+            if k <= 1.0:
+                break
+            law = law.scaled(k)
+        laws.append(law)
+    return laws[0], laws[1], "", Status.OK, clearance
+
+
+def _loop_laws(
+    path: Any, cycle: Trajectory, limits: RateLimits, grid: int, rate: float, tool_rate: Any, *, fixed: bool
+) -> tuple[TimeLaw, TimeLaw, TimeLaw, float] | str:
+    """The ramp-up, cycle and ramp-down laws with the same seam velocity, within the limits at every check, and
+    the cycle's slow-down in the motion; or why not. A time-optimal cycle and its ramps are slowed together by
+    one factor; a cycle at constant tool speed (``fixed``) keeps its law, and its ramps are timed again under
+    tighter limits until they pass."""
+    assert cycle._law is not None
+    raw = cycle._law.scaled(1.0 / cycle.time_scale)
+    v_seam = float(raw.sd[0])
+    tight, scale = limits, cycle.time_scale
+    for _ in range(_ROUNDS):
+        ramps = []
+        for name, a, b in (("ramp-up", 0.0, v_seam), ("ramp-down", v_seam, 0.0)):
+            law, why = time_optimal_law(path, tight, gridpoints=grid, sd_start=a, sd_end=b, tool_speed=tool_rate)
+            if law is None:
+                return f"the {name}: {why}"
+            ramps.append(law)
+        checked = ramps if fixed else [*ramps, raw]  # a constant-speed cycle passed its own check
+        k = max(_slowdown(path, law.scaled(scale), limits, rate) for law in checked)
+        if k <= 1.0:
+            return ramps[0].scaled(scale), raw.scaled(scale), ramps[1].scaled(scale), scale
+        if fixed:
+            tight = replace(tight, velocity=tight.velocity / k, acceleration=tight.acceleration / k**2)
+        else:
+            scale *= k
+    return "the ramps into and out of the cycle could not be brought within the limits"
+
+
+def plan_motion(
+    robot: Any,
+    path: Any,
+    *,
+    loop: Any = None,
+    cycles: int = 1,
+    home: ArrayLike | None = None,
+    constraints: Any = None,
+    vmax: ArrayLike | float | None = None,
+    amax: ArrayLike | float | None = None,
+    max_tool_speed: float | None = None,
+    tool_speed: float | None = None,
+    torque_limits: bool = False,
+    gridpoints: int = 1000,
+    sample_rate: float = 1000.0,
+    closure_tol: float = 1e-6,
+) -> TimedMotion:
+    """Plan the whole motion (module docstring) of ``cycles`` repetitions of the closed loop ``path`` (what
+    :func:`~repik.time_parametrize` takes: a :class:`~repik.SolveResult` or ``(S, n)`` radians), from and
+    back to ``home`` ``(n,)`` radians (``None``: start and end at rest at the entry, no approach).
+
+    ``constraints``: as for the trackers (the robot's joint limits are added); the approach is checked with
+    them. Limits (``vmax``, ``amax``, ``max_tool_speed``, ``torque_limits``), ``gridpoints``, ``sample_rate``
+    and ``closure_tol``: as for :func:`~repik.time_parametrize`; the approach and return lines ignore the tool
+    speed. Bad arguments (``cycles < 1``, a home outside the limits or in collision) raise
+    :class:`~repik.InvalidArgumentError` before any planning; an approach that collides gives the motion
+    that status with the reason."""
+    cycles = positive_int(cycles, "cycles", minimum=1)
+    items = resolve_constraints(robot, constraints)
+    h = check_home(robot, home, items)
+    cycle = time_parametrize(
+        robot, path, loop=loop, vmax=vmax, amax=amax, max_tool_speed=max_tool_speed, tool_speed=tool_speed,
+        gridpoints=gridpoints,
+        sample_rate=sample_rate, closure_tol=closure_tol, torque_limits=torque_limits,
+    )  # fmt: skip
+    jpath = cycle.path
+    entry = np.asarray(jpath.samples[0] if jpath is not None else np.full(robot.n, np.nan))
+    from repik.trajectory.dynamics import TorqueModel
+    from repik.trajectory.limits import resolve_limits
+
+    limits = resolve_limits(
+        robot, vmax=vmax, amax=amax, max_tool_speed=max_tool_speed,
+        torques=TorqueModel(robot) if torque_limits else None,
+    )  # fmt: skip
+    base: dict[str, Any] = dict(
+        joint_names=cycle.joint_names, cycles=cycles, home=h, entry=entry, cycle=cycle, limits=limits
+    )
+    if not cycle.ok or cycle._law is None or jpath is None:
+        return _failed(cycle.status, cycle.reason, base)
+    rows = tool_rows(robot)
+
+    def tool_rate(grid: FloatArray) -> FloatArray:
+        return np.linalg.norm(jpath.tool_derivative(robot, grid, rows), axis=-1)
+
+    laws = _loop_laws(jpath, cycle, limits, gridpoints, sample_rate, tool_rate, fixed=tool_speed is not None)
+    if isinstance(laws, str):
+        return _failed(Status.TIMING_FAILED, laws, base)
+    up, loop_law, down, scale = laws
+    approach = back = None
+    clearance = float("nan")
+    if h is not None and np.max(np.abs(h - entry)) > 1e-12:
+        approach, back, why, status, clearance = _approach(
+            robot, h, entry, items, replace(limits, tool_speed=None), gridpoints, sample_rate
+        )
+        if approach is None:
+            return _failed(status, why, {**base, "approach_clearance_m": clearance})
+    parts: list[tuple[str, str, Any, TimeLaw]] = []
+    if approach is not None:
+        parts.append(("approach", "approach", LinePath(h, entry), approach))
+    parts.append(("ramp-up", "ramp-up", jpath, up))
+    parts += [(f"cycle {c + 1}", "cycle", jpath, loop_law) for c in range(cycles)]
+    parts.append(("ramp-down", "ramp-down", jpath, down))
+    if back is not None:
+        parts.append(("return", "return", LinePath(entry, h), back))
+    segments, t0 = [], 0.0
+    for name, kind, p, law in parts:
+        segments.append(Segment(name, kind, t0, t0 + law.duration, p, law))
+        t0 += law.duration
+    distinct = [seg for seg in segments if seg.kind != "cycle" or seg.name == "cycle 1"]
+    peaks = [_ratios(seg.path, seg.law, limits, sample_rate) for seg in distinct]
+    peak = [np.max(np.concatenate([p[i] for p in peaks]), axis=0) for i in range(3)]
+    return TimedMotion(
+        status=Status.OK, reason="", segments=tuple(segments), cycle_time_s=loop_law.duration,
+        kinematic_cycle_time_s=cycle.details.get("kinematic_cycle_time_s"), time_scale=scale,
+        peak_velocity_ratio=peak[0], peak_acceleration_ratio=peak[1],
+        peak_torque_ratio=peak[2] if torque_limits else np.full(robot.n, np.nan), approach_clearance_m=clearance,
+        **base,
+    )  # fmt: skip
