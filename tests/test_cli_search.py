@@ -172,14 +172,19 @@ def test_reproduce_rejects_unknown_target_and_zero_samples(capsys: pytest.Captur
 @pytest.mark.slow
 def test_search_on_cycle_time_reports_both_objectives(capsys: pytest.CaptureFixture[str]) -> None:
     args = ["search", "--arm", "1,1,1", "--circle", "1.5,0.5,0.9", "--samples", "60", "--refine", "2"]
-    code, out, _ = run(capsys, *args, "--points", "180", "--objective", "cycle-time", "--vmax", "1", "--json")
+    unit = ["--vmax", "1", "--amax", "1"]  # a planar arm has no rate limits of its own
+    code, out, _ = run(capsys, *args, "--points", "180", "--objective", "cycle-time", *unit, "--json")
     assert code == 0
     data = json.loads(out)
     assert data["objective"] == "cycle-time"
     best, shortest = data["best"], data["shortest"]
     assert best["cycle_time_s"] < shortest["cycle_time_s"] and shortest["length_deg"] < best["length_deg"]
-    code, out, _ = run(capsys, *args, "--points", "180")
+    code, out, _ = run(capsys, *args, "--points", "180", *unit)
     assert code == 0 and "best loop: cycle time [s]" in out and "objective" in out
+    code, out, _ = run(capsys, *args, "--points", "180", "--json")  # no limits: the loops are not timed
+    assert code == 0 and json.loads(out)["best"]["cycle_time_s"] is None
+    code, _, err = run(capsys, *args, "--objective", "cycle-time")
+    assert code == 2 and err.startswith("repik: error: --vmax: ")
 
 
 @pytest.mark.parametrize(

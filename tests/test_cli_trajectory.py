@@ -1,4 +1,5 @@
-"""``repik trajectory``: JSON contract, CSV and plot, exit codes 0 / 1 / 2, options checked before any work."""
+"""``repik trajectory``: JSON contract, CSV and plot of the whole motion, exit codes 0 / 1 / 2, options checked
+before any work (and no file written then)."""
 
 from __future__ import annotations
 
@@ -11,7 +12,8 @@ import pytest
 from repik import Circle, PlanarArm, solve, time_parametrize
 from repik.cli import main
 
-BASE = ["trajectory", "--arm", "1,1,1", "--circle", "1.5,0.5,0.9", "--q-init", "51,-34,-52", "--points", "120"]
+UNIT = ["--vmax", "1", "--amax", "1"]  # a planar arm has no rate limits of its own
+BASE = ["trajectory", "--arm", "1,1,1", "--circle", "1.5,0.5,0.9", "--q-init", "51,-34,-52", "--points", "120", *UNIT]
 REQUIRED = {"status", "cycle_time_s", "peak_velocity_ratio", "peak_acceleration_ratio", "max_task_error", "length_deg"}
 
 
@@ -31,18 +33,25 @@ def test_json_csv_and_plot(capsys: pytest.CaptureFixture[str], tmp_path: Path) -
     assert len(payload["peak_velocity_ratio"]) == len(payload["peak_acceleration_ratio"]) == 3
     assert max(payload["peak_velocity_ratio"] + payload["peak_acceleration_ratio"]) == pytest.approx(1.0, abs=1e-3)
     assert payload["max_task_error"] < 1e-6
-    assert payload["velocity_limit_source"] == "default"  # unit limits for a planar arm
+    assert payload["velocity_limit_source"] == "user"
     # the Python API gives the same cycle
     arm, loop = PlanarArm((1.0, 1.0, 1.0)), Circle((1.5, 0.5), 0.9)
     res = solve(arm, loop, np.deg2rad([51.0, -34.0, -52.0]), points=120)
-    traj = time_parametrize(arm, res, loop=loop)
+    traj = time_parametrize(arm, res, loop=loop, vmax=1.0, amax=1.0)
     assert payload["cycle_time_s"] == pytest.approx(traj.cycle_time_s, rel=1e-12)
     assert payload["length_deg"] == pytest.approx(res.length_deg, rel=1e-12)
-    header = csv.read_text().splitlines()[0]
-    assert header == "t,q1,q2,q3,qd1,qd2,qd3,qdd1,qdd2,qdd3"
-    table = np.loadtxt(csv, delimiter=",", skiprows=1)
-    assert table.shape == (payload["samples"], 10)
-    np.testing.assert_allclose(table[:, 1:4], traj.q, atol=1e-12)
+    motion = payload["motion"]  # no home for a planar arm: from rest at the entry, one cycle, to rest there
+    assert [s["name"] for s in motion["segments"]] == ["ramp-up", "cycle 1", "ramp-down"]
+    assert motion["cycle_time_s"] >= traj.cycle_time_s * (1 - 1e-12)
+    lines = csv.read_text().splitlines()
+    assert lines[0] == "t,segment," + ",".join(f"{p}_joint{j}" for p in ("q", "qd", "qdd") for j in (1, 2, 3))
+    rows = [line.split(",") for line in lines[1:]]
+    assert {r[1] for r in rows} == {"ramp-up", "cycle 1", "ramp-down"}
+    table = np.array([[float(r[0])] + [float(v) for v in r[2:]] for r in rows])
+    assert table[0, 0] == 0.0 and table[-1, 0] == pytest.approx(motion["duration_s"], rel=1e-12)
+    assert np.all(np.diff(table[:, 0]) > 0)
+    np.testing.assert_allclose(table[[0, -1], 1:4], [res.path[0], res.path[0]], atol=1e-12)  # at the entry
+    np.testing.assert_allclose(table[[0, -1], 4:7], 0.0, atol=1e-12)  # at rest
     assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
 
@@ -78,16 +87,40 @@ def test_constant_tool_speed(capsys: pytest.CaptureFixture[str]) -> None:
         (["--tool-speed", "1", "--max-tool-speed", "2"], "--max-tool-speed"),
         (["--gridpoints", "3"], "--gridpoints"),
         (["--rate", "0"], "--rate"),
+        (["--rate", "-5"], "--rate"),
+        (["--rate", "fast"], "--rate"),
+        (["--cycles", "0"], "--cycles"),
+        (["--home", "0,0"], "--home"),
+        (["--home", "0,170,170"], "--home"),  # in self-collision (links 1 and 3 cross)
+        (["--ros2-goal", "goal.json"], "--ros2-goal"),
+        (["--ros2-goal", "/nonexistent-dir/goal.yaml"], "--ros2-goal"),
+        (["--bag", "/nonexistent-dir/bag"], "--bag"),
+        (["--bag-storage", "sqlite3"], "--bag"),
+        (["--bag", "bagdir", "--bag-storage", "rosbag1"], "--bag-storage"),
+        (["--bag", "bagdir", "--topic", "no-slash"], "--topic"),
+        (["--bag", "bagdir", "--start-time", "-1"], "--start-time"),
+        (["--torque-limits"], "--torque-limits"),
         (["--method", "newton"], "--method"),
         (["--csv", "/nonexistent-dir/cycle.csv"], "--csv"),
         (["--csv", "cycle.txt"], "--csv"),
         (["--plot", "cycle.pdf"], "--plot"),
     ],
 )
-def test_bad_input_is_one_line_exit_2(capsys: pytest.CaptureFixture[str], extra: list[str], option: str) -> None:
+def test_bad_input_is_one_line_exit_2(
+    capsys: pytest.CaptureFixture[str], tmp_path: Path, monkeypatch: pytest.MonkeyPatch, extra: list[str], option: str
+) -> None:
+    monkeypatch.chdir(tmp_path)
     code, out, err = run(capsys, [*BASE, *extra])
     assert code == 2 and out == ""
     assert err.startswith(f"repik: error: {option}: ") and err.count("\n") == 1
+    assert list(tmp_path.iterdir()) == []  # no file, not even a temporary one
+
+
+def test_a_robot_without_rate_limits_needs_them(capsys: pytest.CaptureFixture[str]) -> None:
+    """No silent default: the planar arm has no rate limits, and the error names the option to give."""
+    base = BASE[:-2]
+    code, _, err = run(capsys, base)  # --vmax given, --amax not
+    assert code == 2 and err.startswith("repik: error: --amax: ") and "any joint" in err
 
 
 def test_output_paths_are_checked_before_work(
@@ -101,6 +134,9 @@ def test_output_paths_are_checked_before_work(
     monkeypatch.setattr(command, "solve", refuse)
     code, _, err = run(capsys, [*BASE, "--csv", str(tmp_path), "--json"])
     assert code == 2 and "--csv" in err and "directory" in err
+    (tmp_path / "bag").mkdir()
+    code, _, err = run(capsys, [*BASE, "--bag", str(tmp_path / "bag")])
+    assert code == 2 and err.startswith("repik: error: --bag: ") and "exists" in err
     code, _, err = run(capsys, [*BASE, "--vmax", "1,1,1,1"])
     assert code == 2 and err.startswith("repik: error: --vmax: ")
 

@@ -179,14 +179,16 @@ def test_search_on_cycle_time() -> None:
     from repik.trajectory import cycle_times
 
     arm = PlanarArm((1.0, 1.0, 1.0))
-    res = search(arm, CIRCLE, samples=60, seed=0, refine=2, refine_rounds=10, points=180, objective="cycle-time")
+    unit = {"vmax": 1.0, "amax": 1.0}
+    res = search(arm, CIRCLE, samples=60, seed=0, refine=2, refine_rounds=10, points=180, objective="cycle-time",
+                 timing=unit)  # fmt: skip
     assert res.objective == "cycle-time" and res.best is not None and res.shortest is not None
     ok = np.isfinite(res.values)
     assert ok.sum() == res.passed > 0
     np.testing.assert_array_equal(np.isfinite(res.lengths), ok)
     k = int(np.flatnonzero(ok)[0])
-    assert res.values[k] == pytest.approx(float(cycle_times(arm, res.batch.track.path[k])), rel=1e-12)
-    best_t, shortest_t = cycle_times(arm, np.stack([res.best.path, res.shortest.path]))
+    assert res.values[k] == pytest.approx(float(cycle_times(arm, res.batch.track.path[k], **unit)), rel=1e-12)
+    best_t, shortest_t = cycle_times(arm, np.stack([res.best.path, res.shortest.path]), **unit)
     assert best_t <= np.nanmin(res.values) + 1e-12
     assert best_t < shortest_t and res.shortest.length < res.best.length
     assert "best_cycle_time_s" in res.refinement[-1]

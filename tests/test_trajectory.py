@@ -30,13 +30,14 @@ LOOP3 = Circle((1.5, 0.5), 0.9)
 ENTRY3 = np.deg2rad([51.0, -34.0, -52.0])
 PANDA_READY_DEG = (0.0, -45.0, 0.0, -135.0, 0.0, 90.0, 45.0)
 REL = 1e-6  # limits hold within this relative margin at every sample
+UNIT = {"vmax": 1.0, "amax": 1.0}  # the paper's planar arms carry no rate limits: unit ones, given
 
 
 @pytest.fixture(scope="module")
 def planar() -> tuple[object, object]:
     res = solve(ARM3, LOOP3, ENTRY3, points=180)
     assert res.ok
-    return res, time_parametrize(ARM3, res, loop=LOOP3, gridpoints=600)
+    return res, time_parametrize(ARM3, res, loop=LOOP3, gridpoints=600, **UNIT)
 
 
 @pytest.fixture(scope="module")
@@ -72,7 +73,8 @@ def test_panda_ships_franka_rate_limits() -> None:
 
 def test_urdf_rate_limits_are_read_per_joint() -> None:
     """``<limit velocity>`` through Pinocchio, the ``acceleration`` attribute from the XML; a zero, a missing or
-    an unreadable value is no limit (inf), and a joint without any gets the default in time_parametrize."""
+    an unreadable value is no limit (inf), and a joint without any is an error naming the joint and the
+    argument (no silent default)."""
     joint = (
         '<joint name="j{i}" type="{kind}"><parent link="l{i}"/><child link="l{j}"/>'
         '<origin xyz="{x} 0 0"/><axis xyz="0 0 1"/>{limit}</joint>'
@@ -93,14 +95,26 @@ def test_urdf_rate_limits_are_read_per_joint() -> None:
     np.testing.assert_array_equal(arm.acceleration_limits, [4.0, np.inf, np.inf])
     from repik.trajectory import resolve_limits
 
-    resolved = resolve_limits(arm)
-    np.testing.assert_array_equal(resolved.velocity, [1.5, 1.0, 1.0])
-    assert resolved.velocity_source == resolved.acceleration_source == "robot+default"
+    with pytest.raises(InvalidArgumentError) as err:
+        resolve_limits(arm)
+    assert err.value.argument == "vmax" and "j1, j2" in err.value.message and "j0" not in err.value.message
+    with pytest.raises(InvalidArgumentError) as err:
+        resolve_limits(arm, vmax=1.0)
+    assert err.value.argument == "amax" and "j1, j2" in err.value.message
+    resolved = resolve_limits(arm, vmax=2.0, amax=3.0)
+    assert resolved.velocity_source == resolved.acceleration_source == "user"
 
 
-def test_planar_arm_gets_unit_limits(planar: tuple[object, Trajectory]) -> None:
+def test_a_robot_without_rate_limits_needs_them_given(planar: tuple[object, Trajectory]) -> None:
+    """No silent default: a planar arm has no rate limits; without vmax/amax the error names the argument."""
+    with pytest.raises(InvalidArgumentError) as err:
+        time_parametrize(ARM3, planar[0])
+    assert err.value.argument == "vmax" and "any joint" in err.value.message
+    with pytest.raises(InvalidArgumentError) as err:
+        time_parametrize(ARM3, planar[0], vmax=1.0)
+    assert err.value.argument == "amax"
     traj = planar[1]
-    assert traj.velocity_limit_source == traj.acceleration_limit_source == "default"
+    assert traj.velocity_limit_source == traj.acceleration_limit_source == "user"
     np.testing.assert_array_equal(traj.vmax, 1.0)
     np.testing.assert_array_equal(traj.amax, 1.0)
 
@@ -230,7 +244,7 @@ def test_periodic_cycle_where_the_seam_velocity_binds() -> None:
     phi = 2 * np.pi * (s - 0.5 * np.sin(2 * np.pi * s) / (2 * np.pi))
     path = np.stack([0.6 * np.cos(phi), 0.4 * np.sin(phi), 0.3 * np.sin(2 * phi)], -1)
     path[-1] = path[0]
-    traj = time_parametrize(ARM3, path, gridpoints=600)
+    traj = time_parametrize(ARM3, path, gridpoints=600, **UNIT)
     assert traj.details["seam_passes"] > 1
     middle, seam = _middle_of_three(traj.path, traj.vmax, traj.amax, 600)
     assert traj.cycle_time_s == pytest.approx(middle, rel=1e-4)
@@ -324,24 +338,24 @@ def test_csv_dict_and_plot(planar: tuple[object, Trajectory], tmp_path: object) 
 )
 def test_bad_arguments_name_themselves(planar: tuple[object, Trajectory], kwargs: dict, argument: str) -> None:
     with pytest.raises(InvalidArgumentError) as err:
-        time_parametrize(ARM3, planar[0], **kwargs)
+        time_parametrize(ARM3, planar[0], **{**UNIT, **kwargs})
     assert err.value.argument == argument
 
 
 def test_bad_paths() -> None:
     with pytest.raises(InvalidArgumentError) as err:
-        time_parametrize(ARM3, np.zeros((10, 4)))
+        time_parametrize(ARM3, np.zeros((10, 4)), **UNIT)
     assert err.value.argument == "path"
     open_path = np.linspace([0.0, 0.0, 0.0], [1.0, 0.0, 0.0], 20)
     with pytest.raises(InvalidArgumentError) as err:
-        time_parametrize(ARM3, open_path)
+        time_parametrize(ARM3, open_path, **UNIT)
     assert "not closed" in err.value.message
 
 
 def test_cycle_times_of_a_batch(planar: tuple[object, Trajectory]) -> None:
     res, traj = planar
     paths = np.stack([res.path, res.path, np.full_like(res.path, np.nan)])
-    times = cycle_times(ARM3, paths, mask=[True, False, True], gridpoints=600)
+    times = cycle_times(ARM3, paths, mask=[True, False, True], gridpoints=600, **UNIT)
     assert times.shape == (3,)
     assert times[0] == pytest.approx(traj.cycle_time_s / traj.time_scale, rel=1e-12)
     assert np.isnan(times[1]) and np.isnan(times[2])
@@ -351,7 +365,7 @@ def test_a_failed_timing_is_a_status(planar: tuple[object, Trajectory], monkeypa
     import repik.trajectory.parametrize as module
 
     monkeypatch.setattr(module, "periodic_time_optimal_law", lambda *a, **k: (None, {"reason": "toppra gave up"}))
-    traj = time_parametrize(ARM3, planar[0])
+    traj = time_parametrize(ARM3, planar[0], **UNIT)
     assert traj.status == Status.TIMING_FAILED and not traj.ok and traj.reason == "toppra gave up"
     assert traj.q.shape == (0, 3) and np.isnan(traj.cycle_time_s)
     d = json.loads(json.dumps(traj.to_dict()))

@@ -17,12 +17,12 @@ from repik.cli.options import check_output_path
 from repik.errors import InvalidArgumentError
 from repik.export.bag import BAG_STORAGES, DEFAULT_TOPIC, check_bag_options
 
-__all__ = ["Limits", "Motion", "MotionOutput", "Timing"]
+__all__ = ["Limits", "Motion", "MotionOutput", "Rates", "Timing"]
 
 
 @dataclass
-class Limits:
-    """Joint rate limits overriding the robot's (URDF) ones, and the joint torque limits."""
+class Rates:
+    """Joint rate limits overriding the robot's (URDF) ones."""
 
     vmax: Annotated[
         str | None, typer.Option("--vmax", help="Joint velocity limits, rad/s: one value or one per joint.")
@@ -35,12 +35,6 @@ class Limits:
             "nor the table of robots known by name gives them, unless --torque-limits).",
         ),
     ] = None
-    torque_limits: Annotated[
-        bool,
-        typer.Option(
-            "--torque-limits", help="Limit the joint torques too (the URDF's efforts, Pinocchio's inverse dynamics)."
-        ),
-    ] = False
 
     def limits(self) -> dict[str, Any]:
         """``vmax``/``amax`` for the library (one number or a list; ``None`` when not given)."""
@@ -50,6 +44,18 @@ class Limits:
             "vmax": None if vmax is None else (vmax[0] if len(vmax) == 1 else vmax),
             "amax": None if amax is None else (amax[0] if len(amax) == 1 else amax),
         }
+
+
+@dataclass
+class Limits(Rates):
+    """Joint rate limits overriding the robot's (URDF) ones, and the joint torque limits."""
+
+    torque_limits: Annotated[
+        bool,
+        typer.Option(
+            "--torque-limits", help="Limit the joint torques too (the URDF's efforts, Pinocchio's inverse dynamics)."
+        ),
+    ] = False
 
 
 @dataclass

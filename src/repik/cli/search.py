@@ -10,10 +10,11 @@ import numpy as np
 import typer
 
 from repik.cli._common import console, err_console, fmt_deg, kv_table, print_json, progress_bar
+from repik.cli._motion import Rates as Limits
 from repik.cli.checks import Checks
 from repik.cli.options import Algorithm, Output, Problem, Tracking, Views, command, named_errors
 from repik.cli.solve import check_planar_plot
-from repik.cli.trajectory import OPTIONS, Limits
+from repik.cli.trajectory import OPTIONS
 from repik.entry import SearchResult, search
 from repik.errors import InvalidArgumentError
 
@@ -32,17 +33,34 @@ def loop_summary(res: Any) -> dict[str, Any] | None:
     }
 
 
-def timed_summary(res: Any, robot: Any, limits: dict[str, Any]) -> dict[str, Any] | None:
-    """The loop summary with the loop's time-optimal periodic cycle time under ``limits`` (seconds)."""
+def timed_summary(res: Any, robot: Any, limits: dict[str, Any] | None) -> dict[str, Any] | None:
+    """The loop summary with the loop's time-optimal periodic cycle time under ``limits`` (seconds; ``None``
+    where the robot has no rate limits and none were given)."""
     summary = loop_summary(res)
-    if summary is not None:
+    if summary is not None and limits is None:
+        summary["cycle_time_s"] = None
+    elif summary is not None:
         from repik.trajectory import time_parametrize
 
         summary["cycle_time_s"] = time_parametrize(robot, res, **limits).cycle_time_s
     return summary
 
 
-def search_payload(result: SearchResult, robot: Any, limits: dict[str, Any]) -> dict[str, Any]:
+def timing_limits(robot: Any, rate_limits: dict[str, Any], objective: str) -> dict[str, Any] | None:
+    """The rate limits to time the loops with (checked before any work), or ``None`` where the robot has none
+    and none were given (an error for the objective ``cycle-time``)."""
+    from repik.trajectory import resolve_limits
+
+    try:
+        named_errors(lambda: resolve_limits(robot, **rate_limits), OPTIONS)
+    except InvalidArgumentError:
+        if objective == "cycle-time":
+            raise
+        return None
+    return rate_limits
+
+
+def search_payload(result: SearchResult, robot: Any, limits: dict[str, Any] | None) -> dict[str, Any]:
     """The JSON of ``repik search``: the best loop of the objective and the shortest loop (the same for
     ``length``), each with its length and its cycle time under ``limits``; the worst loop."""
     return {
@@ -83,7 +101,7 @@ def print_search_table(result: SearchResult, payload: dict[str, Any]) -> None:
         s = payload[name]
         if s is not None:
             rows.append((f"{name} loop length [deg]", f"{s['length_deg']:.3f}"))
-            if "cycle_time_s" in s:
+            if s.get("cycle_time_s") is not None:
                 rows.append((f"{name} loop: cycle time [s]", f"{s['cycle_time_s']:.4f}"))
             rows.append((f"{name} q_init [deg]", fmt_deg(s["q_init_deg"])))
             rows.append((f"{name} closure [deg]", f"{s['closure_deg']:.3g}"))
@@ -178,9 +196,7 @@ def search_cmd(
     out.check()
     views.check()
     robot, loop = problem.build()
-    from repik.trajectory import resolve_limits
-
-    named_errors(lambda: resolve_limits(robot, **rate_limits), OPTIONS)
+    timed = timing_limits(robot, rate_limits, objective)
     check_planar_plot(robot, out)
     constraints = checks.build(robot)
     with progress_bar(err_console.is_terminal) as update:
@@ -190,7 +206,7 @@ def search_cmd(
             algorithm=algorithm, objective=objective, timing=rate_limits, constraints=constraints, polish=polish,
             polish_family=polish_family,
         )  # fmt: skip
-    payload = search_payload(result, robot, rate_limits)
+    payload = search_payload(result, robot, timed)
     if out.plot is not None and result.best is not None:
         _save_plot(out.plot, robot, loop, tracker.points, result)
         payload["plot"] = str(out.plot)
