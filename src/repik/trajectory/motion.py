@@ -167,7 +167,7 @@ class TimedMotion:
         if isinstance(rate, str):
             if rate != "knots":
                 raise InvalidArgumentError("rate", f"expected a number of samples per second or 'knots', got {rate!r}")
-            t = np.concatenate([seg.start + seg.law.t for seg in self.segments])
+            t = np.concatenate([seg.start + seg.law.t[:-1] for seg in self.segments])  # each junction once
         else:
             rate = positive_float(rate, "rate")
             t = np.arange(int(np.floor(self.duration * rate)) + 1) / rate

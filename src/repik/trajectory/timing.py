@@ -64,8 +64,10 @@ class TimeLaw:
         return TimeLaw(s=self.s, sd=self.sd / k, u=self.u / k**2, t=self.t * k)
 
     def __call__(self, tau: NDArray[np.float64]) -> tuple[FloatArray, FloatArray, FloatArray]:
-        """``(s, sd, u)`` at times ``tau`` in ``[0, duration]`` (any shape)."""
-        i = np.clip(np.searchsorted(self.t, tau, side="right") - 1, 0, len(self.u) - 1)
+        """``(s, sd, u)`` at times ``tau`` in ``[0, duration]`` (any shape); at a gridpoint (to within rounding,
+        1e-12 of the duration) the segment that starts there."""
+        snap = 1e-12 * self.duration
+        i = np.clip(np.searchsorted(self.t, np.asarray(tau) + snap, side="right") - 1, 0, len(self.u) - 1)
         dt = tau - self.t[i]
         sd = np.maximum(self.sd[i] + self.u[i] * dt, 0.0)
         s = np.clip(self.s[i] + self.sd[i] * dt + 0.5 * self.u[i] * dt**2, self.s[i], self.s[i + 1])
