@@ -9,7 +9,8 @@ ratio; ``optimal_loop`` for n = 5; and the peak memory of a B = 10,000 run (in a
 Then the row of entries drawn uniformly in joint space and projected onto x(0) (n = 5, B = 2,000; the same
 entries as the table's, about half of which fail), with the time of the failing and the closing entries apart;
 and the "serial chains" table of benchmarks/serial_chains.py (example-robot-data's Panda, pink in the same run),
-when the ``bench`` extra is installed.
+when the ``bench`` extra is installed; the collision check's table (benchmarks/collision.py); the whole timed
+motion of the Panda planned and exported (benchmarks/motion.py, target at most 3 s warm).
 """
 
 from __future__ import annotations
@@ -193,6 +194,9 @@ def main() -> int:
     from collision import collision_benchmark
 
     record["collision_check"] = collision_benchmark(console, repeat=1 if args.quick else 100)
+    from motion import motion_benchmark
+
+    record["motion"] = motion_benchmark(console, repeat=1 if args.quick else 5)
     if not args.quick:
         count, peak, before, ok = peak_memory_subprocess(10_000)
         console.print(
