@@ -62,7 +62,7 @@ def joint_trajectory(motion: Any, *, rate: float | str = 100.0) -> JointTrajecto
 def _number(v: float) -> str:
     """A float as YAML 1.1 reads it back as a float (PyYAML, which ``ros2`` uses, wants a dot before an
     exponent): 12 significant digits."""
-    text = f"{v:.12g}"
+    text = f"{v + 0.0:.12g}"  # (+ 0.0: no "-0")
     if "e" in text and "." not in text.split("e")[0]:
         mantissa, exponent = text.split("e")
         text = f"{mantissa}.0e{exponent}"
