@@ -51,6 +51,8 @@ def timing_limits(robot: Any, rate_limits: dict[str, Any], objective: str) -> di
     and none were given (an error for the objective ``cycle-time``)."""
     from repik.trajectory import resolve_limits
 
+    given = {k: (1.0 if rate_limits.get(k) is None else rate_limits[k]) for k in ("vmax", "amax")}
+    named_errors(lambda: resolve_limits(robot, **{**rate_limits, **given}), OPTIONS)  # the values given
     try:
         named_errors(lambda: resolve_limits(robot, **rate_limits), OPTIONS)
     except InvalidArgumentError:

@@ -13,12 +13,12 @@ import typer
 from repik.algorithm import SolveResult, solve
 from repik.cli._common import console, fmt_deg, kv_table, print_json
 from repik.cli._motion import Limits, Motion, MotionOutput, Timing
-from repik.cli._robot import _urdf_path
 from repik.cli.checks import Checks
 from repik.cli.options import Algorithm, Entry, Problem, Tracking, command, named_errors
 from repik.constraints.apply import resolve_constraints
 from repik.errors import InvalidArgumentError
 from repik.robots.rates import known_rates, ready_configuration
+from repik.robots.urdf import packaged_urdfs
 from repik.status import Status
 from repik.tracking.result import TrackResult
 from repik.tracking.trackers import track_pinv
@@ -47,9 +47,10 @@ def robot_name(problem: Problem) -> str | None:
     name = getattr(problem, "robot", None)
     if name:
         return str(name)
-    if problem.urdf is None or Path(problem.urdf).exists():
+    if problem.urdf is None or Path(problem.urdf).exists() or Path(problem.urdf).parent != Path("."):
         return None
-    return Path(problem.urdf).stem if _urdf_path(problem.urdf).is_file() else None
+    stem = Path(problem.urdf).stem
+    return stem if stem in packaged_urdfs() else None
 
 
 def resolved_limits(robot: Any, problem: Problem, rates: Limits, timing: Timing) -> dict[str, Any]:

@@ -298,8 +298,8 @@ def _loop_laws(
     the cycle's slow-down in the motion; or why not. A time-optimal cycle and its ramps are slowed together by
     one factor; a cycle at constant tool speed (``fixed``) keeps its law, and its ramps are timed again under
     tighter limits until they pass."""
-    assert cycle._law is not None
-    raw = cycle._law.scaled(1.0 / cycle.time_scale)
+    assert cycle.law is not None
+    raw = cycle.law.scaled(1.0 / cycle.time_scale)
     v_seam = float(raw.sd[0])
     tight, scale = limits, cycle.time_scale
     for _ in range(_ROUNDS):
@@ -367,7 +367,7 @@ def plan_motion(
     base: dict[str, Any] = dict(
         joint_names=cycle.joint_names, cycles=cycles, home=h, entry=entry, cycle=cycle, limits=limits
     )
-    if not cycle.ok or cycle._law is None or jpath is None:
+    if not cycle.ok or cycle.law is None or jpath is None:
         return _failed(cycle.status, cycle.reason, base)
     rows = tool_rows(robot)
 

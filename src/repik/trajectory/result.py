@@ -86,6 +86,11 @@ class Trajectory:
         """The periodic spline ``q(s)`` the trajectory follows."""
         return self._path
 
+    @property
+    def law(self) -> TimeLaw | None:
+        """The time law ``s(t)`` of the cycle (``None`` when the timing failed)."""
+        return self._law
+
     def at(self, t: ArrayLike) -> tuple[FloatArray, FloatArray, FloatArray]:
         """``(q, qd, qdd)``, each ``(..., n)``, at times ``t`` ``(...)`` seconds, taken modulo the cycle time."""
         if self._path is None or self._law is None:
