@@ -27,7 +27,7 @@ from repik.loops import Loop
 from repik.options import AlgorithmOptions, TrackerOptions, split_options
 from repik.robots.base import Kinematics
 from repik.status import Status
-from repik.task import prepare_loop, prepare_q_init
+from repik.task import complete_loop, prepare_loop, prepare_q_init
 from repik.tracking.result import TrackResult
 from repik.tracking.trackers import run_tracker, with_measured_error
 from repik.units import Degrees
@@ -57,7 +57,8 @@ class SolveResult:
 
     ``track`` is the loop (a :class:`TrackResult`), ``augmentation`` the fitted ``k_add`` that produced it,
     ``history`` one record per iteration. ``status`` is ``"ok"`` when a closed loop was found, otherwise
-    the first iteration's failure; ``stop_reason`` says why the iterations ended.
+    the first iteration's failure; ``stop_reason`` says why the iterations ended. ``note``: what the robot's task
+    says of the result (e.g. that its only self-motion is a spin of the last joint, so nothing drifts anyway).
     """
 
     q_init: FloatArray
@@ -67,6 +68,7 @@ class SolveResult:
     iterations: int
     stop_reason: str
     family: str
+    note: str = ""
 
     @property
     def status(self) -> str:
@@ -117,6 +119,7 @@ class BatchSolveResult:
     history_reason: NDArray[Any]
     region_sizes: list[int]
     family: str
+    note: str = ""
 
     @property
     def status(self) -> NDArray[Any]:
@@ -163,6 +166,7 @@ class BatchSolveResult:
             iterations=c,
             stop_reason=str(self.stop_reason[index]),
             family=self.family,
+            note=self.note,
         )
 
 
@@ -291,6 +295,7 @@ def _solve_batch(
         history_reason=h_reason,
         region_sizes=region_sizes,
         family=fam.name,
+        note=str(getattr(robot, "redundancy_note", "") or ""),
     )
 
 
@@ -368,7 +373,7 @@ def solve_many(
         raise InvalidArgumentError("q_inits", f"expected shape (B, n), got {q_arr.shape}")
     if q_arr.shape[0] == 0:
         raise InvalidArgumentError("q_inits", "is empty (shape (0, n)): give at least one entry configuration")
-    x = prepare_loop(robot, loop, topts.points)
+    x = prepare_loop(robot, complete_loop(robot, loop, q_arr), topts.points)
     B, S, n = q_arr.shape[0], x.shape[0], robot.n
     check_tracking("q_inits", f"a batch of {B} entries", batch=B, samples=S, n=n, d=x.shape[-1])
     check_history("max_iterations", aopts.max_iterations, batch=B, iterations=aopts.max_iterations)

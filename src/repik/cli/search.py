@@ -11,6 +11,7 @@ import typer
 
 from repik.cli._common import console, err_console, fmt_deg, kv_table, print_json, progress_bar
 from repik.cli._motion import Rates as Limits
+from repik.cli._robot import complete_cli_loop
 from repik.cli.checks import Checks
 from repik.cli.options import Algorithm, Output, Problem, Tracking, Views, command, named_errors
 from repik.cli.solve import check_planar_plot
@@ -198,6 +199,7 @@ def search_cmd(
     out.check()
     views.check()
     robot, loop = problem.build()
+    loop = complete_cli_loop(robot, loop, None, "")
     timed = timing_limits(robot, rate_limits, objective)
     check_planar_plot(robot, out)
     constraints = checks.build(robot)

@@ -13,6 +13,7 @@ import typer
 from repik.algorithm import SolveResult, solve
 from repik.cli._common import console, fmt_deg, kv_table, print_json
 from repik.cli._motion import Limits, Motion, MotionOutput, Timing
+from repik.cli._robot import complete_cli_loop
 from repik.cli.checks import Checks
 from repik.cli.options import Algorithm, Entry, Problem, Tracking, command, named_errors
 from repik.constraints.apply import resolve_constraints
@@ -153,6 +154,7 @@ def trajectory_cmd(
     names = tuple(getattr(robot, "joint_names", None) or ())
     home = motion_opts.home_rad(robot, ready_configuration(names, srdf=checks.srdf, name=robot_name(problem)))
     q0 = entry.build(robot)
+    loop = complete_cli_loop(robot, loop, q0, "--q-init")
     named_errors(lambda: check_home(robot, home, resolve_constraints(robot, constraints)), OPTIONS)
     if method == "pinv":
         result: SolveResult | TrackResult = track_pinv(robot, loop, q0, options=tracker, constraints=constraints)
