@@ -236,7 +236,6 @@ def test_panda_under_torque_limits(panda) -> None:
     """With acceleration limits ten times Franka's (at Franka's the URDF's efforts, 87 and 12 N m, do not bind on
     this loop) the torques bind: the cycle is slower than the kinematic one, and Pinocchio's inverse dynamics
     along the written samples stay within the efforts."""
-    import pinocchio as pin
 
     from repik.export import joint_trajectory
 
@@ -248,10 +247,17 @@ def test_panda_under_torque_limits(panda) -> None:
     assert motion.kinematic_cycle_time_s is not None
     assert motion.cycle_time_s >= motion.kinematic_cycle_time_s
     assert motion.cycle_time_s > 1.01 * motion.kinematic_cycle_time_s  # the torques bind
-    samples = joint_trajectory(motion, rate=200.0)
+    worst = rnea_worst(xml, arm.joint_names, joint_trajectory(motion, rate=200.0))
+    assert 0.9 < worst <= 1.01
+
+
+def rnea_worst(xml: str, joint_names: tuple[str, ...], samples) -> float:
+    """The largest ``|tau| / effort`` along the samples, from Pinocchio's RNEA on the URDF alone."""
+    import pinocchio as pin
+
     model = pin.buildModelFromXML(xml)
     data = model.createData()
-    ids = [model.getJointId(name) for name in arm.joint_names]
+    ids = [model.getJointId(name) for name in joint_names]
     cols = [model.joints[j].idx_v for j in ids]
     effort = np.asarray(model.effortLimit)[cols]
     worst = 0.0
@@ -260,4 +266,77 @@ def test_panda_under_torque_limits(panda) -> None:
         full_q[[model.joints[j].idx_q for j in ids]], v[cols], a[cols] = q, qd, qdd
         tau = pin.rnea(model, data, full_q, v, a)[cols]
         worst = max(worst, float(np.max(np.abs(tau) / effort)))
-    assert 0.9 < worst <= 1.01
+    return worst
+
+
+# -- the UR5 with a bent torch (tool-axis task), torque limits only ----------------------------------------
+@pytest.mark.slow
+def test_ur5_tool_axis_motion_under_torque_limits(tmp_path: Path) -> None:
+    """Universal Robots publish no joint acceleration limits (the table leaves the UR5 out): the URDF's efforts
+    bound the accelerations instead. Home -> entry -> 5 cycles -> home, the goal and the bag read back."""
+    from rosbags.highlevel import AnyReader
+
+    from repik.constraints.apply import resolve_constraints
+    from repik.export import write_bag, write_ros2_goal
+    from repik.robots.geometry import CollisionGeometry, example_robot_data
+    from repik.tasks import ToolAxis
+
+    try:
+        _, _, share = example_robot_data("panda")
+    except InvalidArgumentError as exc:
+        pytest.skip(f"example-robot-data not available: {exc.message}")
+    desc = share / "example-robot-data" / "robots" / "ur_description"
+    urdf, srdf = desc / "urdf" / "ur5_robot.urdf", desc / "srdf" / "ur5.srdf"
+    torch = (0.0, 0.0, 0.2, np.deg2rad(45.0), 0.0, 0.0)  # 0.2 m beyond tool0, tilted 45 deg
+    arm = UrdfArm(urdf, "tool0", task=ToolAxis("z"), tcp=torch)
+    entry = np.deg2rad([0.0, -90.0, 90.0, -90.0, -90.0, 0.0])
+    home = np.deg2rad([-30.0, -100.0, 110.0, -100.0, -90.0, 0.0])
+    loop = Circle3D(tuple(arm.frame_pose(entry)[:3, 3] - [0.1, 0.0, 0.0]), (0.0, 0.0, 1.0), 0.1)
+    constraints = [SelfCollision(arm, geometry=CollisionGeometry(arm, srdf=srdf))]
+    with pytest.raises(InvalidArgumentError) as err:  # no acceleration limits, no default
+        plan_motion(arm, np.zeros((10, 6)), loop=loop)
+    assert err.value.argument == "amax"
+    res = solve(arm, loop, entry, points=360, constraints=constraints)
+    assert res.ok, res.reason
+    motion = plan_motion(arm, res, loop=loop, cycles=5, home=home, constraints=constraints, torque_limits=True)
+    assert motion.ok, motion.reason
+    assert motion.limits.acceleration_source == "torques" and motion.kinematic_cycle_time_s is None
+    assert motion.cycle.max_task_error < 1e-6  # the torch's tip and axis stay on the loop
+    names, t, q, qd, qdd = read_goal(write_ros2_goal(motion, tmp_path / "goal.yaml", rate="knots"))
+    assert names == list(arm.joint_names) == [
+        "shoulder_pan_joint", "shoulder_lift_joint", "elbow_joint", "wrist_1_joint", "wrist_2_joint", "wrist_3_joint"
+    ]  # fmt: skip
+    assert t[0] == 0.0 and np.all(np.diff(t) > 0)
+    np.testing.assert_allclose(q[[0, -1]], [home, home], atol=1e-11)
+    np.testing.assert_allclose(qd[[0, -1]], 0.0, atol=1e-11)
+    assert np.all(np.abs(qd) <= arm.velocity_limits * (1 + REL))
+    exact = motion.sample_times("knots")
+    index = motion.segment_index(exact)
+    spline = PeriodicJointPath(res.path)
+    for i, seg in enumerate(motion.segments):
+        if seg.kind in ("ramp-up", "cycle", "ramp-down"):
+            np.testing.assert_allclose(q[index == i], spline(seg.at(exact[index == i])[0]), atol=1e-9)
+    dt = np.diff(t)[:, None]
+    # torques alone let the light URDF links accelerate hard (up to about 280 rad/s², no rotor inertia in the
+    # URDF): a jerk bound of 20000 rad/s³ (this motion shows about 9400)
+    jerk = 20000.0
+    assert np.all(np.abs(np.diff(q, axis=0) - 0.5 * (qd[1:] + qd[:-1]) * dt) <= jerk * dt**3 / 12 + 1e-10)
+    assert np.all(np.abs(np.diff(qd, axis=0) / dt - qdd[:-1]) <= jerk * dt / 2 + 1e-4)
+    seams = [seg.start for seg in motion.segments[1:]]
+    before, after = motion.at(np.array(seams) - 1e-9), motion.at(np.array(seams) + 1e-9)
+    np.testing.assert_allclose(before[0], after[0], atol=1e-7)
+    np.testing.assert_allclose(before[1], after[1], atol=1e-6)
+    approach = q[index == 0]
+    assert str(check_all(resolve_constraints(arm, constraints), approach).status) == "ok"
+    worst = rnea_worst(urdf.read_text(), arm.joint_names, joint_trajectory_of(motion))
+    assert worst <= 1.01
+    bag = write_bag(motion, tmp_path / "bag")
+    with AnyReader([bag]) as reader:
+        counts = {c.topic: c.msgcount for c in reader.connections}
+    assert counts["/joint_states"] == len(joint_trajectory_of(motion).t)
+
+
+def joint_trajectory_of(motion):
+    from repik.export import joint_trajectory
+
+    return joint_trajectory(motion, rate=100.0)

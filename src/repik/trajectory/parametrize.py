@@ -13,6 +13,7 @@ from repik.errors import InvalidArgumentError
 from repik.loops import Loop
 from repik.robots.base import Kinematics
 from repik.status import Status
+from repik.task import complete_loop
 from repik.tracking.result import loop_length
 from repik.trajectory.dynamics import TorqueModel
 from repik.trajectory.limits import RateLimits, resolve_limits, tool_rows, tool_speed_unit
@@ -138,7 +139,7 @@ def time_parametrize(
     if not hasattr(robot, "n") or not hasattr(robot, "jacobian"):
         raise InvalidArgumentError("robot", "does not implement the Kinematics protocol")
     jpath = _joint_path(robot, path, s, closure_tol)
-    loop = _check_loop(robot, loop)
+    loop = _check_loop(robot, complete_loop(robot, loop, jpath.samples[0]))  # a position loop: fk(entry)'s rest
     torques = TorqueModel(robot) if torque_limits else None
     limits = resolve_limits(robot, vmax=vmax, amax=amax, max_tool_speed=max_tool_speed, torques=torques)
     gridpoints = positive_int(gridpoints, "gridpoints", minimum=8)
