@@ -97,8 +97,12 @@ def print_motion_table(motion: TimedMotion, payload: dict[str, Any]) -> None:
         rows.append(
             (
                 f"{name}: peak |qd|/vmax, |qdd|/amax",
-                f"{motion.peak_velocity_ratio[j]:.3f} of {traj.vmax[j]:g} rad/s, "
-                f"{motion.peak_acceleration_ratio[j]:.3f} of {traj.amax[j]:g} rad/s²{torque}",
+                f"{motion.peak_velocity_ratio[j]:.3f} of {traj.vmax[j]:g} rad/s, "(
+                    f"{motion.peak_acceleration_ratio[j]:.3f} of {traj.amax[j]:g} rad/s²"
+                    if np.isfinite(traj.amax[j])
+                    else "no acceleration limit"
+                )
+                + torque,
             )
         )
     rows += [(f"wrote {k}", payload[k]) for k in ("csv", "plot", "ros2_goal", "bag") if k in payload]
