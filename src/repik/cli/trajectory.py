@@ -97,7 +97,8 @@ def print_motion_table(motion: TimedMotion, payload: dict[str, Any]) -> None:
         rows.append(
             (
                 f"{name}: peak |qd|/vmax, |qdd|/amax",
-                f"{motion.peak_velocity_ratio[j]:.3f} of {traj.vmax[j]:g} rad/s, "(
+                f"{motion.peak_velocity_ratio[j]:.3f} of {traj.vmax[j]:g} rad/s, "
+                + (
                     f"{motion.peak_acceleration_ratio[j]:.3f} of {traj.amax[j]:g} rad/s²"
                     if np.isfinite(traj.amax[j])
                     else "no acceleration limit"
