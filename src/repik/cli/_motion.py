@@ -12,7 +12,7 @@ from typing import Annotated, Any
 import numpy as np
 import typer
 
-from repik.cli._common import parse_floats
+from repik.cli._common import parse_floats, q_from_cli
 from repik.cli.options import check_output_path
 from repik.errors import InvalidArgumentError
 from repik.export.bag import BAG_STORAGES, DEFAULT_TOPIC, check_bag_options
@@ -25,13 +25,15 @@ class Rates:
     """Joint rate limits overriding the robot's (URDF) ones."""
 
     vmax: Annotated[
-        str | None, typer.Option("--vmax", help="Joint velocity limits, rad/s: one value or one per joint.")
+        str | None,
+        typer.Option("--vmax", help="Joint velocity limits, rad/s (m/s prismatic): one value or one per joint."),
     ] = None
     amax: Annotated[
         str | None,
         typer.Option(
             "--amax",
-            help="Joint acceleration limits, rad/s²: one value or one per joint (needed where neither the URDF "
+            help="Joint acceleration limits, rad/s² (m/s² prismatic): one value or one per joint (needed where "
+            "neither the URDF "
             "nor the table of robots known by name gives them, unless --torque-limits).",
         ),
     ] = None
@@ -90,8 +92,9 @@ class Motion:
         str | None,
         typer.Option(
             "--home",
-            help="Home configuration (deg) the motion starts and ends at (default: the SRDF's ready/home state "
-            "or the ready pose of a robot known by name; none: start and end at the entry); 'entry' for none.",
+            help="Home configuration (deg; m for a prismatic joint; or ready) the motion starts and ends at "
+            "(default: a robot by name's ready configuration, else the SRDF's ready/home state); 'entry': none, "
+            "the motion starts and ends at the entry.",
         ),
     ] = None
 
@@ -100,12 +103,12 @@ class Motion:
             raise InvalidArgumentError("--cycles", f"must be at least 1, got {self.cycles}")
 
     def home_rad(self, robot: Any, default: np.ndarray | None) -> np.ndarray | None:
+        """The home in radians (metres for a prismatic joint), ``default`` where none is given."""
         if self.home is None:
             return default
         if self.home.strip().lower() == "entry":
             return None
-        values = parse_floats(self.home, "--home", count=robot.n)
-        return np.deg2rad(np.asarray(values, dtype=np.float64))
+        return q_from_cli(self.home, "--home", robot)
 
 
 @dataclass
@@ -116,7 +119,8 @@ class MotionOutput:
     csv: Annotated[
         Path | None,
         typer.Option(
-            "--csv", help="Write the motion: t, segment, q_<joint>..., qd_<joint>..., qdd_<joint>... (s, rad)."
+            "--csv",
+            help="Write the motion: t, segment, q_<joint>..., qd_<joint>..., qdd_<joint>... (s, rad; m prismatic).",
         ),
     ] = None
     plot: Annotated[
@@ -169,7 +173,7 @@ class MotionOutput:
             raise InvalidArgumentError("--rate", f"must be a positive number of samples per second, got {self.rate}")
         return rate
 
-    def write(self, motion: Any, payload: dict[str, Any]) -> None:
+    def write(self, motion: Any, payload: dict[str, Any], *, units: list[str] | None = None) -> None:
         """Write the files asked for; record them (and whether the goal fits in one command-line argument)."""
         from repik.export import write_bag, write_ros2_goal
         from repik.export.ros2 import ARGUMENT_LIMIT
@@ -181,7 +185,7 @@ class MotionOutput:
         if self.plot is not None:
             from repik.trajectory.plot import plot_motion
 
-            plot_motion(motion, self.plot)
+            plot_motion(motion, self.plot, units=units)
             payload["plot"] = str(self.plot)
         if self.ros2_goal is not None:
             write_ros2_goal(motion, self.ros2_goal, rate=rate)

@@ -11,7 +11,7 @@ import numpy as np
 import typer
 
 from repik.algorithm import SolveResult, solve
-from repik.cli._common import console, fmt_deg, kv_table, print_json
+from repik.cli._common import console, joint_units, kv_table, print_json, q_row, q_to_cli
 from repik.cli._motion import Limits, Motion, MotionOutput, Timing
 from repik.cli._robot import complete_cli_loop
 from repik.cli.checks import Checks
@@ -67,8 +67,19 @@ def resolved_limits(robot: Any, problem: Problem, rates: Limits, timing: Timing)
     return {**limits, "torque_limits": rates.torque_limits}
 
 
-def print_motion_table(motion: TimedMotion, payload: dict[str, Any]) -> None:
-    traj = motion.cycle
+def default_home(robot: Any, problem: Problem, checks: Checks) -> np.ndarray | None:
+    """The home where ``--home`` is not given: a robot by name's ready configuration, else the SRDF's ready state
+    (``--srdf``, or the named robot's), else the ready pose of the table of robots known by name; else none."""
+    ready = getattr(robot, "ready", None)
+    if ready is not None:
+        return np.asarray(ready, dtype=np.float64)
+    names = tuple(getattr(robot, "joint_names", None) or ())
+    srdf = checks.srdf if checks.srdf is not None else getattr(robot, "srdf_path", None)
+    return ready_configuration(names, srdf=srdf, name=robot_name(problem))
+
+
+def print_motion_table(motion: TimedMotion, payload: dict[str, Any], robot: Any) -> None:
+    traj, units = motion.cycle, payload["joint_units"]
     rows = [
         ("status", payload["status"] + (f" ({payload['reason']})" if payload["reason"] else "")),
         ("time law", traj.mode),
@@ -80,26 +91,26 @@ def print_motion_table(motion: TimedMotion, payload: dict[str, Any]) -> None:
         rows.append(("cycle time stopping at the seam [s]", f"{payload['stop_and_go_cycle_time_s']:.4f}"))
     rows += [
         ("motion [s]", f"{motion.duration:.4f}: " + ", ".join(f"{s.name} {s.duration:.3f}" for s in motion.segments)),
-        (
-            "home [deg]",
-            "none (starts and ends at the entry)" if motion.home is None else fmt_deg(np.rad2deg(motion.home)),
-        ),
-        ("entry [deg]", fmt_deg(payload["solve"]["q_init_deg"])),
+        ("home", "none (starts and ends at the entry)")
+        if motion.home is None
+        else q_row("home", q_to_cli(robot, motion.home), units),
+        q_row("entry", payload["solve"]["q_init_deg"], units),
         ("loop length [deg]", f"{traj.length_deg:.3f}"),
         ("max task error (dense)", f"{traj.max_task_error:.3g}"),
     ]
     if np.isfinite(motion.approach_clearance_m):
         rows.append(("approach clearance [m]", f"{motion.approach_clearance_m:.4f}"))
-    for j, name in enumerate(motion.joint_names):
+    for j, (name, unit) in enumerate(zip(motion.joint_names, units, strict=True)):
+        per = "m" if unit == "m" else "rad"
         torque = (
             "" if not np.isfinite(motion.peak_torque_ratio[j]) else f", |tau|/effort {motion.peak_torque_ratio[j]:.3f}"
         )
         rows.append(
             (
                 f"{name}: peak |qd|/vmax, |qdd|/amax",
-                f"{motion.peak_velocity_ratio[j]:.3f} of {traj.vmax[j]:g} rad/s, "
+                f"{motion.peak_velocity_ratio[j]:.3f} of {traj.vmax[j]:g} {per}/s, "
                 + (
-                    f"{motion.peak_acceleration_ratio[j]:.3f} of {traj.amax[j]:g} rad/s²"
+                    f"{motion.peak_acceleration_ratio[j]:.3f} of {traj.amax[j]:g} {per}/s²"
                     if np.isfinite(traj.amax[j])
                     else "no acceleration limit"
                 )
@@ -127,13 +138,13 @@ def _no_loop(result: SolveResult | TrackResult, solve_info: dict[str, Any], json
     return 1
 
 
-def _solve_info(result: SolveResult | TrackResult, method: str, family: str, points: int) -> dict[str, Any]:
+def _solve_info(robot: Any, result: SolveResult | TrackResult, method: str, family: str, points: int) -> dict[str, Any]:
     return {
         "method": method,
         "family": family if method == "augmented" else None,
         "status": str(result.status),
         "reason": str(result.reason),
-        "q_init_deg": np.rad2deg(result.path[0]),
+        "q_init_deg": q_to_cli(robot, result.path[0]),
         "closure_deg": float(result.closure_deg) if np.isfinite(result.closure_deg) else None,
         "points": points,
     }
@@ -156,8 +167,7 @@ def trajectory_cmd(
     robot, loop = problem.build()
     constraints = checks.build(robot)
     limits = resolved_limits(robot, problem, rates, timing)
-    names = tuple(getattr(robot, "joint_names", None) or ())
-    home = motion_opts.home_rad(robot, ready_configuration(names, srdf=checks.srdf, name=robot_name(problem)))
+    home = motion_opts.home_rad(robot, default_home(robot, problem, checks))
     q0 = entry.build(robot)
     loop = complete_cli_loop(robot, loop, q0, "--q-init")
     named_errors(lambda: check_home(robot, home, resolve_constraints(robot, constraints)), OPTIONS)
@@ -167,7 +177,7 @@ def trajectory_cmd(
         result = solve(
             robot, loop, q0, family=algo.family, tracker=tracker, algorithm=algorithm, constraints=constraints
         )
-    solve_info = _solve_info(result, method, algo.family, tracker.points)
+    solve_info = _solve_info(robot, result, method, algo.family, tracker.points)
     if str(result.status) != Status.OK or not result.closure_deg <= np.rad2deg(CLOSURE_TOL):
         return _no_loop(result, solve_info, out.json_out)
     motion = named_errors(
@@ -177,14 +187,19 @@ def trajectory_cmd(
         ),
         OPTIONS,
     )  # fmt: skip
-    payload = {**motion.cycle.to_dict(), "motion": motion.to_dict(), "solve": solve_info}
+    payload = {
+        **motion.cycle.to_dict(),
+        "motion": motion.to_dict(),
+        "joint_units": joint_units(robot),
+        "solve": solve_info,
+    }
     payload.update(status=str(motion.status), reason=motion.reason)
     if motion.ok:
-        out.write(motion, payload)
+        out.write(motion, payload, units=payload["joint_units"])
     if out.json_out:
         print_json(payload)
     elif motion.ok:
-        print_motion_table(motion, payload)
+        print_motion_table(motion, payload, robot)
     else:
         console.print(kv_table("repik trajectory", [("status", f"{motion.status} ({motion.reason})")]))
     return 0 if motion.ok else 1

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
@@ -14,12 +15,25 @@ from repik.trajectory.result import Trajectory
 __all__ = ["plot_motion", "plot_trajectory"]
 
 
+def _units(units: Sequence[str] | None, n: int) -> tuple[Any, str]:
+    """Per joint the factor from radians (metres) to what the axes show, and the axes' unit."""
+    units = list(units) if units is not None else ["deg"] * n
+    scale = np.array([1.0 if u == "m" else 180.0 / np.pi for u in units])
+    return scale, "deg" if "m" not in units else ("m" if "deg" not in units else "deg or m")
+
+
 def plot_trajectory(
-    trajectory: Trajectory, path: str | os.PathLike[str], *, cycles: int = 2, title: str | None = None
+    trajectory: Trajectory,
+    path: str | os.PathLike[str],
+    *,
+    cycles: int = 2,
+    title: str | None = None,
+    units: Sequence[str] | None = None,
 ) -> Path:
     """Save a PNG of ``cycles`` repetitions of the cycle: joint positions, velocities (with ``±vmax``) and
     accelerations (with ``±amax``), each joint in its own colour, its limits dashed in the same colour; a
-    vertical line marks each seam. Angles in degrees."""
+    vertical line marks each seam. Angles in degrees; ``units`` one ``"deg"`` or ``"m"`` a joint (default all
+    degrees): a prismatic joint, ``"m"``, is drawn in metres."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -29,13 +43,14 @@ def plot_trajectory(
         raise RepikError(f"the trajectory failed ({trajectory.status}): nothing to plot")
     T = trajectory.cycle_time_s
     t = np.concatenate([trajectory.t + c * T for c in range(cycles)] + [[cycles * T]])
-    q, qd, qdd = (np.rad2deg(a) for a in trajectory.at(t))
+    scale, unit = _units(units, trajectory.n)
+    q, qd, qdd = (a * scale for a in trajectory.at(t))
     fig, axes = plt.subplots(3, 1, figsize=(10, 9), sharex=True, constrained_layout=True)
     colors = plt.rcParams["axes.prop_cycle"].by_key()["color"]
     rows: list[tuple[Any, Any, Any, str]] = [
-        (axes[0], q, None, "q [deg]"),
-        (axes[1], qd, np.rad2deg(trajectory.vmax), "qd [deg/s]"),
-        (axes[2], qdd, np.rad2deg(trajectory.amax), "qdd [deg/s²]"),
+        (axes[0], q, None, f"q [{unit}]"),
+        (axes[1], qd, trajectory.vmax * scale, f"qd [{unit}/s]"),
+        (axes[2], qdd, trajectory.amax * scale, f"qdd [{unit}/s²]"),
     ]
     for ax, values, limit, label in rows:
         for j in range(trajectory.n):
@@ -63,10 +78,18 @@ def plot_trajectory(
     return out
 
 
-def plot_motion(motion: Any, path: str | os.PathLike[str], *, rate: float = 200.0, title: str | None = None) -> Path:
+def plot_motion(
+    motion: Any,
+    path: str | os.PathLike[str],
+    *,
+    rate: float = 200.0,
+    title: str | None = None,
+    units: Sequence[str] | None = None,
+) -> Path:
     """Save a PNG of the whole motion (a :class:`~repik.trajectory.TimedMotion`): joint positions, velocities
     (with ``±vmax``) and accelerations (with ``±amax``) against time, each joint in its own colour, its limits
-    dashed; the segments (approach, ramps, cycles, return) shaded in turn and named on top. Degrees."""
+    dashed; the segments (approach, ramps, cycles, return) shaded in turn and named on top. Degrees; ``units``
+    as for :func:`plot_trajectory`."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -75,14 +98,15 @@ def plot_motion(motion: Any, path: str | os.PathLike[str], *, rate: float = 200.
     if not motion.ok:
         raise RepikError(f"the motion failed ({motion.status}): nothing to plot")
     t = np.union1d(motion.sample_times(rate), [s.start for s in motion.segments])
-    q, qd, qdd = (np.rad2deg(a) for a in motion.at(t))
+    scale, unit = _units(units, motion.n)
+    q, qd, qdd = (a * scale for a in motion.at(t))
     fig, axes = plt.subplots(3, 1, figsize=(12, 9), sharex=True, constrained_layout=True)
     colors = plt.rcParams["axes.prop_cycle"].by_key()["color"]
     limits = motion.limits
     rows: list[tuple[Any, Any, Any, str]] = [
-        (axes[0], q, None, "q [deg]"),
-        (axes[1], qd, np.rad2deg(limits.velocity), "qd [deg/s]"),
-        (axes[2], qdd, np.rad2deg(limits.acceleration), "qdd [deg/s²]"),
+        (axes[0], q, None, f"q [{unit}]"),
+        (axes[1], qd, limits.velocity * scale, f"qd [{unit}/s]"),
+        (axes[2], qdd, limits.acceleration * scale, f"qdd [{unit}/s²]"),
     ]
     for ax, values, limit, label in rows:
         for i, seg in enumerate(motion.segments):
