@@ -109,7 +109,7 @@ def test_a_robot_loaded_by_name_takes_the_table(tmp_path: Path) -> None:
     assert err.value.argument == "--amax"
     problem.robot = "panda"  # type: ignore[attr-defined]
     limits = resolved_limits(arm, problem, Limits(), Timing())
-    assert limits["amax"] == list(KNOWN_RATES["panda"].acceleration)
+    assert limits["amax"] == list(KNOWN_RATES["panda"].acceleration) and "Franka" in limits["table"]
     assert resolved_limits(arm, problem, Limits(torque_limits=True), Timing())["torque_limits"]
 
 

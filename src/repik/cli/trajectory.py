@@ -56,15 +56,17 @@ def robot_name(problem: Problem) -> str | None:
 
 def resolved_limits(robot: Any, problem: Problem, rates: Limits, timing: Timing) -> dict[str, Any]:
     """``vmax``, ``amax`` (the table's for a robot known by name without them), ``max_tool_speed`` and
-    ``torque_limits`` for the library, checked against the robot before any work."""
+    ``torque_limits`` for the library, checked against the robot before any work; ``table``: the table's source
+    where its accelerations were taken (not for the library)."""
     limits = {**rates.limits(), "max_tool_speed": timing.max_tool_speed}
     entry = known_rates(robot_name(problem), getattr(robot, "joint_names", None))
     own = np.asarray(getattr(robot, "acceleration_limits", None) if hasattr(robot, "acceleration_limits") else [])
+    table = None
     if limits["amax"] is None and entry is not None and not (own.size and np.all(np.isfinite(own))):
-        limits["amax"] = entry.acceleration_limits().tolist()
+        limits["amax"], table = entry.acceleration_limits().tolist(), f"table: {entry.source}"
     torques = named_errors(lambda: TorqueModel(robot), OPTIONS) if rates.torque_limits else None
     named_errors(lambda: resolve_limits(robot, torques=torques, **limits), OPTIONS)
-    return {**limits, "torque_limits": rates.torque_limits}
+    return {**limits, "torque_limits": rates.torque_limits, "table": table}
 
 
 def default_home(robot: Any, problem: Problem, checks: Checks) -> np.ndarray | None:
@@ -167,6 +169,7 @@ def trajectory_cmd(
     robot, loop = problem.build()
     constraints = checks.build(robot)
     limits = resolved_limits(robot, problem, rates, timing)
+    table = limits.pop("table")
     home = motion_opts.home_rad(robot, default_home(robot, problem, checks))
     q0 = entry.build(robot)
     loop = complete_cli_loop(robot, loop, q0, "--q-init")
@@ -194,6 +197,8 @@ def trajectory_cmd(
         "solve": solve_info,
     }
     payload.update(status=str(motion.status), reason=motion.reason)
+    if table is not None:  # the accelerations came from the table of robots known by name
+        payload["acceleration_limit_source"] = table
     if motion.ok:
         out.write(motion, payload, units=payload["joint_units"])
     if out.json_out:
