@@ -255,6 +255,9 @@ def test_rail_robot_trajectory_times_the_prismatic_joint_in_metres(
     centre = f"{x0[0] - 0.1:.12f},{x0[1]:.12f},{x0[2]:.12f}"
     plot = tmp_path / "t.png"
     args = ["trajectory", "--robot", "ur5_rail", "--circle3d", f"{centre},0,0,1,0.1", "--q-init", "ready"]
+    code, _, err = _cli(capsys, *args)  # no acceleration limits (none published for the UR5): no default
+    assert code == 2 and err.startswith("repik: error: --amax: ")
+    args += ["--amax", "4"]
     code, payload, err = _cli(capsys, *args, "--json", "--plot", str(plot))
     assert code == 0, err
     assert payload["status"] == "ok" and payload["vmax"][0] == 1.0 and payload["joint_units"][0] == "m"
