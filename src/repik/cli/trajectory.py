@@ -18,6 +18,7 @@ from repik.cli.checks import Checks
 from repik.cli.options import Algorithm, Entry, Problem, Tracking, command, named_errors
 from repik.constraints.apply import resolve_constraints
 from repik.errors import InvalidArgumentError
+from repik.limits import check_gridpoints
 from repik.robots.rates import known_rates, ready_configuration
 from repik.robots.urdf import packaged_urdfs
 from repik.status import Status
@@ -169,6 +170,7 @@ def trajectory_cmd(
     robot, loop = problem.build()
     constraints = checks.build(robot)
     limits = resolved_limits(robot, problem, rates, timing)
+    check_gridpoints("--gridpoints", timing.gridpoints, gridpoints=timing.gridpoints, n=robot.n)
     table = limits.pop("table")
     home = motion_opts.home_rad(robot, default_home(robot, problem, checks))
     q0 = entry.build(robot)

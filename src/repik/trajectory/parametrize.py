@@ -10,6 +10,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from repik._validation import positive_float, positive_int
 from repik.errors import InvalidArgumentError
+from repik.limits import check_gridpoints, check_timed_samples
 from repik.loops import Loop
 from repik.robots.base import Kinematics
 from repik.status import Status
@@ -57,10 +58,64 @@ def _tool_speed(robot: Kinematics, q: FloatArray, qd: FloatArray, rows: slice) -
     return np.linalg.norm(np.einsum("...mn,...n->...m", np.asarray(robot.jacobian(q))[..., rows, :], qd), axis=-1)
 
 
-def _samples(law: TimeLaw, rate: float) -> tuple[FloatArray, tuple[FloatArray, FloatArray, FloatArray]]:
+def _samples(law: TimeLaw, rate: float, n: int) -> tuple[FloatArray, tuple[FloatArray, FloatArray, FloatArray]]:
+    check_timed_samples("sample_rate", rate, duration_s=law.duration, rate=rate, n=n)
     count = max(int(np.ceil(law.duration * rate)), 8)
     t = np.arange(count) * (law.duration / count)
     return t, law(t)
+
+
+def _check_duration(
+    robot: Kinematics, jpath: PeriodicJointPath, limits: RateLimits, tool_speed: float | None, rate: float
+) -> None:
+    """Refuse, before the time law is computed, a cycle whose samples cannot fit: its duration is at least
+    each joint's travel over its velocity limit and the tool's (chord) length over a tool speed; the error
+    names the option that makes the cycle longest (``vmax``, ``tool_speed``, ``max_tool_speed``), else the rate."""
+    q = jpath.samples
+    travel = np.sum(np.abs(np.diff(q, axis=0)), axis=0)
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+        by_joint = np.where(travel > 0, travel / limits.velocity, 0.0)
+    bounds = {"vmax": float(np.max(by_joint)) if limits.velocity_source == "user" else 0.0}
+    speed = tool_speed if tool_speed is not None else limits.tool_speed
+    if speed is not None:
+        x = np.asarray(robot.fk(q), dtype=np.float64)[..., tool_rows(robot)]
+        with np.errstate(over="ignore"):
+            chord = float(np.sum(np.linalg.norm(np.diff(x, axis=0), axis=-1))) / speed
+        bounds["tool_speed" if tool_speed is not None else "max_tool_speed"] = chord
+    bounds["sample_rate"] = max(float(np.max(by_joint)), *bounds.values())
+    argument = max(bounds, key=lambda k: bounds[k])
+    values = {"vmax": limits.velocity.tolist(), "tool_speed": tool_speed, "max_tool_speed": limits.tool_speed}
+    value = values.get(argument, rate)
+    check_timed_samples(argument, value, duration_s=bounds[argument], rate=rate, n=robot.n, at_least=True)
+
+
+def _task_errors(robot: Kinematics, loop: Loop, s: FloatArray, q: FloatArray) -> FloatArray:
+    x = np.asarray(loop(s), dtype=np.float64)
+    return np.asarray(np.linalg.norm(robot.task_error(x, robot.fk(q)), axis=-1), dtype=np.float64)
+
+
+def _off_loop(robot: Kinematics, jpath: PeriodicJointPath, loop: Loop | None, task_tol: float) -> str | None:
+    """Why the path's own samples do not trace ``loop`` (their largest task error, above ``task_tol``), or None."""
+    if loop is None:
+        return None
+    err = _task_errors(robot, loop, jpath.knots, jpath.samples)
+    k = int(np.argmax(err))
+    if err[k] <= task_tol:
+        return None
+    return (
+        f"the path does not trace the loop: its task error is {err[k]:.3g} at s = {jpath.knots[k]:.4f}, "
+        f"above task_tol = {task_tol:g} (is it the loop's path?)"
+    )
+
+
+def _failed(reason: str, mode: str, details: dict[str, Any], common: dict[str, Any], n: int) -> Trajectory:
+    """A loop that was not timed: no samples, NaN figures, status ``timing_failed`` and ``reason``."""
+    empty, nan_n = np.zeros((0, n)), np.full(n, np.nan)
+    return Trajectory(
+        status=Status.TIMING_FAILED, reason=reason, mode=mode, t=np.zeros(0), s=np.zeros(0), q=empty, qd=empty,
+        qdd=empty, cycle_time_s=float("nan"), peak_velocity_ratio=nan_n, peak_acceleration_ratio=nan_n,
+        max_task_error=float("nan"), details=details, **common,
+    )  # fmt: skip
 
 
 def _infeasible_speed(
@@ -82,16 +137,6 @@ def _infeasible_speed(
     )
 
 
-def _kinematic_cycle_time(path: PeriodicJointPath, limits: RateLimits, gridpoints: int, tool_rate: Any) -> float | None:
-    """The periodic cycle time without the torque limits (None without acceleration limits)."""
-    if not np.all(np.isfinite(limits.acceleration)):
-        return None
-    law, _ = periodic_time_optimal_law(
-        path, replace(limits, torques=None), gridpoints=gridpoints, tool_speed=tool_rate, stop_and_go=False
-    )
-    return None if law is None else law.duration
-
-
 def time_parametrize(
     robot: Kinematics,
     path: Any,
@@ -105,6 +150,7 @@ def time_parametrize(
     gridpoints: int = 1000,
     sample_rate: float = 1000.0,
     closure_tol: float = 1e-6,
+    task_tol: float = 1e-3,
     torque_limits: bool = False,
 ) -> Trajectory:
     """Time one cycle of a closed joint path so that it repeats with no stop and no jump at the seam.
@@ -112,7 +158,9 @@ def time_parametrize(
     ``path``: the loop ``(S, n)`` radians, sampled at equal steps of ``s`` over ``[0, 1]`` (or at ``s``), its
     last sample the first one again (within ``closure_tol`` rad), or a successful
     :class:`~repik.SolveResult` / :class:`~repik.TrackResult`. It is interpolated by a periodic C2 spline.
-    ``loop``: the task-space loop ``x(s)`` it tracks, to measure the task error of the timed trajectory.
+    ``loop``: the task-space loop ``x(s)`` it tracks, to measure the task error of the timed trajectory; a
+    path whose own samples miss the loop by more than ``task_tol`` (task units) is not timed: the result has
+    status ``timing_failed`` and a reason giving the error and where.
 
     Limits: ``vmax`` (rad/s) and ``amax`` (rad/s²), one value or one per joint, else the robot's
     (``UrdfArm.velocity_limits`` / ``acceleration_limits``); a joint with neither is an
@@ -144,10 +192,13 @@ def time_parametrize(
     limits = resolve_limits(robot, vmax=vmax, amax=amax, max_tool_speed=max_tool_speed, torques=torques)
     gridpoints = positive_int(gridpoints, "gridpoints", minimum=8)
     sample_rate = positive_float(sample_rate, "sample_rate")
+    task_tol = positive_float(task_tol, "task_tol")
     if tool_speed is not None:
         tool_speed = positive_float(tool_speed, "tool_speed")
         if max_tool_speed is not None:
             raise InvalidArgumentError("max_tool_speed", "give either tool_speed (constant) or max_tool_speed")
+    check_gridpoints("gridpoints", gridpoints, gridpoints=gridpoints, n=robot.n)
+    _check_duration(robot, jpath, limits, tool_speed, sample_rate)
     rows = tool_rows(robot)
     names = tuple(getattr(robot, "joint_names", None) or (f"joint{i + 1}" for i in range(robot.n)))
 
@@ -155,30 +206,24 @@ def time_parametrize(
         return np.linalg.norm(jpath.tool_derivative(robot, grid, rows), axis=-1)
 
     details: dict[str, Any] = {"gridpoints": gridpoints, "path_closure": jpath.closure}
+    mode = "time-optimal" if tool_speed is None else "constant-tool-speed"
+    common = dict(
+        vmax=limits.velocity, amax=limits.acceleration, velocity_limit_source=limits.velocity_source,
+        acceleration_limit_source=limits.acceleration_source, length=float(loop_length(jpath.samples)),
+        joint_names=names, tool_speed=tool_speed, max_tool_speed=limits.tool_speed,
+    )  # fmt: skip
+    off_loop = _off_loop(robot, jpath, loop, task_tol)
+    if off_loop is not None:
+        return _failed(off_loop, mode, details, common, robot.n)
     if tool_speed is None:
         law, info = periodic_time_optimal_law(jpath, limits, gridpoints=gridpoints, tool_speed=tool_rate)
         details.update(info)
-        mode = "time-optimal"
         if torques is not None:
             details["kinematic_cycle_time_s"] = _kinematic_cycle_time(jpath, limits, gridpoints, tool_rate)
     else:
         law = constant_speed_law(jpath, speed=tool_speed, gridpoints=gridpoints, tool_speed=tool_rate)
-        mode = "constant-tool-speed"
-    length = float(loop_length(jpath.samples))
-    empty = np.zeros((0, robot.n))
-    nan_n = np.full(robot.n, np.nan)
-    common = dict(
-        vmax=limits.velocity, amax=limits.acceleration, velocity_limit_source=limits.velocity_source,
-        acceleration_limit_source=limits.acceleration_source, length=length, joint_names=names,
-        tool_speed=tool_speed, max_tool_speed=limits.tool_speed,
-    )  # fmt: skip
     if law is None:
-        reason = str(details.pop("reason", "toppra failed"))
-        return Trajectory(
-            status=Status.TIMING_FAILED, reason=reason, mode=mode, t=np.zeros(0), s=np.zeros(0), q=empty,
-            qd=empty, qdd=empty, cycle_time_s=float("nan"), peak_velocity_ratio=nan_n,
-            peak_acceleration_ratio=nan_n, max_task_error=float("nan"), details=details, **common,
-        )  # fmt: skip
+        return _failed(str(details.pop("reason", "toppra failed")), mode, details, common, robot.n)
 
     law, scale, (t, ss, q, qd, qdd), (v_all, a_all) = _within_limits(
         robot, jpath, law, limits, sample_rate, rows, names, tool_speed
@@ -186,21 +231,26 @@ def time_parametrize(
     tool = _tool_speed(robot, q, qd, rows)
     if torques is not None:
         details["peak_torque_ratio"] = np.max(torques.ratio(q, qd, qdd), axis=0).tolist()
+    err = float("nan")
+    if loop is not None:
+        mid = 0.5 * (jpath.knots[:-1] + jpath.knots[1:])
+        err = float(np.max(_task_errors(robot, loop, np.concatenate([ss, mid]), np.concatenate([q, jpath(mid)]))))
     return Trajectory(
         status=Status.OK, reason="", mode=mode, t=t, s=ss, q=q, qd=qd, qdd=qdd, cycle_time_s=law.duration,
         peak_velocity_ratio=np.max(v_all, axis=0), peak_acceleration_ratio=np.max(a_all, axis=0),
-        max_task_error=_task_error(robot, loop, jpath, ss, q), tool_speed_range=(float(tool.min()), float(tool.max())),
-        time_scale=scale, details=details, _path=jpath, _law=law, **common,
+        max_task_error=err, tool_speed_range=(float(tool.min()), float(tool.max())), time_scale=scale,
+        details=details, _path=jpath, _law=law, **common,
     )  # fmt: skip
 
 
-def _task_error(robot: Kinematics, loop: Loop | None, jpath: PeriodicJointPath, s: FloatArray, q: FloatArray) -> float:
-    """The largest task error at the samples and between the path's knots (NaN without a loop)."""
-    if loop is None:
-        return float("nan")
-    mid = 0.5 * (jpath.knots[:-1] + jpath.knots[1:])
-    x = np.asarray(loop(np.concatenate([s, mid])), dtype=np.float64)
-    return float(np.max(np.linalg.norm(robot.task_error(x, robot.fk(np.concatenate([q, jpath(mid)]))), axis=-1)))
+def _kinematic_cycle_time(path: PeriodicJointPath, limits: RateLimits, gridpoints: int, tool_rate: Any) -> float | None:
+    """The periodic cycle time without the torque limits (None without acceleration limits)."""
+    if not np.all(np.isfinite(limits.acceleration)):
+        return None
+    law, _ = periodic_time_optimal_law(
+        path, replace(limits, torques=None), gridpoints=gridpoints, tool_speed=tool_rate, stop_and_go=False
+    )
+    return None if law is None else law.duration
 
 
 def _within_limits(
@@ -223,7 +273,7 @@ def _within_limits(
     ctool = _tool_speed(robot, cq, cqd, rows) if bound_tool else None
     scale = 1.0
     for _ in range(_SCALE_ROUNDS):
-        t, (ss, sd, u) = _samples(law, sample_rate)
+        t, (ss, sd, u) = _samples(law, sample_rate, robot.n)
         q, qd, qdd = joint_rates(jpath, ss, sd, u)
         v, a = np.abs(qd) / limits.velocity, np.abs(qdd) / limits.acceleration
         v_all, a_all = np.concatenate([v, cv / scale]), np.concatenate([a, ca / scale**2])
@@ -267,6 +317,7 @@ def cycle_times(
     keep = np.ones(len(flat), dtype=bool) if mask is None else np.asarray(mask, dtype=bool).reshape(-1)
     limits = resolve_limits(robot, vmax=vmax, amax=amax, max_tool_speed=max_tool_speed)
     gridpoints = positive_int(gridpoints, "gridpoints", minimum=8)
+    check_gridpoints("gridpoints", gridpoints, gridpoints=gridpoints, n=robot.n)
     rows = tool_rows(robot)
     out = np.full(len(flat), np.nan)
     for b in np.flatnonzero(keep):

@@ -28,6 +28,7 @@ from typing import Any, Literal
 import numpy as np
 from numpy.typing import NDArray
 
+from repik._atomic import atomic_write
 from repik.errors import InvalidArgumentError
 from repik.viewer.bodies import TOOL_COLOR, Body, Part, robot_bodies, tip_positions
 from repik.viewer.frames import check_out, loop_directions, scene_frames
@@ -43,6 +44,7 @@ LOOP_COLOR = (0.35, 0.35, 0.35)
 #: fraction of the triangles of each visual mesh removed when ``fast-simplification`` is installed
 DEFAULT_MESH_REDUCTION = 0.7
 _FOV_DEG = 75.0  # meshcat's default camera
+_MARGIN = 1.08  # the camera's distance over the one at which the scene's bounding sphere just fits
 
 
 def write_html(robot: Any, paths: Any, *, out: str | os.PathLike[str], **scene: Any) -> Path:
@@ -54,7 +56,9 @@ def write_html(robot: Any, paths: Any, *, out: str | os.PathLike[str], **scene: 
     if unknown:
         raise InvalidArgumentError(unknown[0], f"is not an option of write_html; options are {', '.join(known)}")
     target = check_out(out, (".html", ".htm"), "out")
-    target.write_text(scene_html(robot, paths, **scene), encoding="utf-8")
+    page = scene_html(robot, paths, **scene)
+    with atomic_write(target, encoding="utf-8") as fh:
+        fh.write(page)
     return target
 
 
@@ -106,16 +110,7 @@ def scene_html(
     tips = [tip_positions(robot, q) for q in qs]
     offsets = _offsets(bodies, tips, x_loop, layout, planar)
 
-    # the bounding box of everything drawn: the camera looks at its centre
-    pts = [b.poses[:, :3, 3] + off for bs, off in zip(bodies, offsets, strict=True) for b in bs]
-    pts += [t + off for t, off in zip(tips, offsets, strict=True)]
-    if x_loop is not None:
-        pts += [x_loop + off for off in offsets]
-    pts += [p.local[None, :3, 3] + off for p in obstacle_list for off in offsets]
-    allp = np.concatenate(pts, axis=0)
-    pad = max((_part_radius(p) for bs in bodies for b in bs for p in b.parts), default=0.0)
-    lo, hi = allp.min(axis=0) - 0.5 * pad, allp.max(axis=0) + 0.5 * pad
-    lo[2] = min(lo[2] + 0.5 * pad, 0.0) if planar else lo[2]
+    lo, hi = _scene_box(bodies, offsets, tips, x_loop, obstacle_list, planar)
     center = 0.5 * (lo + hi)
     diag = float(np.linalg.norm(hi - lo)) or 1.0
 
@@ -129,10 +124,7 @@ def scene_html(
     root.set_transform(_translation(-center))
     floor_z = min(0.0, float(lo[2])) - (0.01 * diag if planar else 0.0)  # below a planar arm's plane
     _set_floor(root["floor"], lo, hi, floor_z, diag)
-    view = np.array([0.0, -0.45, 1.0]) if planar else np.array([1.0, -0.3, 0.3])
-    eye = view / np.linalg.norm(view) * (0.45 * diag / math.tan(math.radians(_FOV_DEG) / 2.0))
-    # the camera sits in meshcat's y-up frame "rotated" (x, z, -y of the world)
-    vis["/Cameras/default/rotated/<object>"].set_property("position", [float(eye[0]), float(eye[2]), float(-eye[1])])
+    _set_camera(vis, planar, diag)
 
     anim = Animation(default_framerate=fps)
     for i, (bs, off, tip, color) in enumerate(zip(bodies, offsets, tips, colors, strict=True)):
@@ -152,14 +144,7 @@ def scene_html(
                         g.set_property("scale", [float(v) for v in b.scale[0]])
         _set_line(node["trace"], tip, color)
         if layout == "side" or i == 0:
-            if x_loop is not None:
-                _set_line(node["loop"], x_loop, LOOP_COLOR)
-            marks = loop_directions(robot, loop)
-            if marks is not None:  # the tool directions the loop asks for
-                a, d = marks
-                _set_segments(node["directions"], a, a + 0.04 * diag * d, TOOL_COLOR)
-            for k, part in enumerate(obstacle_list):
-                _set_part(node["obstacles"][f"o{k}"], part, opacity=part.opacity)
+            _set_still(node, x_loop, loop_directions(robot, loop), obstacle_list, diag)
         for f in range(frames):
             with anim.at_frame(vis, f) as frame:
                 for b in bs:
@@ -173,6 +158,57 @@ def scene_html(
     return _page(
         rec.commands(), legend=legend, title=title or "repik: joint path", duration=duration, ghost=ghost, note=note
     )
+
+
+def _set_camera(vis: Any, planar: bool, diag: float) -> None:
+    """The camera looking at the scene's centre from far enough that the sphere around its box fits the
+    (vertical) field of view, with a margin; it sits in meshcat's y-up frame "rotated" (x, z, -y of the world)."""
+    view = np.array([0.0, -0.45, 1.0]) if planar else np.array([1.0, -0.3, 0.3])
+    eye = view / np.linalg.norm(view) * (_MARGIN * 0.5 * diag / math.sin(math.radians(_FOV_DEG) / 2.0))
+    vis["/Cameras/default/rotated/<object>"].set_property("position", [float(eye[0]), float(eye[2]), float(-eye[1])])
+
+
+def _set_still(
+    node: Any, x_loop: FloatArray | None, marks: tuple[FloatArray, FloatArray] | None, obstacles: list[Part],
+    diag: float,
+) -> None:
+    """What does not move: the task loop, the tool directions a tool-axis loop asks for, the obstacles."""
+    if x_loop is not None:
+        _set_line(node["loop"], x_loop, LOOP_COLOR)
+    if marks is not None:
+        a, d = marks
+        _set_segments(node["directions"], a, a + 0.04 * diag * d, TOOL_COLOR)
+    for k, part in enumerate(obstacles):
+        _set_part(node["obstacles"][f"o{k}"], part, opacity=part.opacity)
+
+
+def _scene_box(
+    bodies: list[list[Body]],
+    offsets: list[FloatArray],
+    tips: list[FloatArray],
+    x_loop: FloatArray | None,
+    obstacle_list: list[Part],
+    planar: bool,
+) -> tuple[FloatArray, FloatArray]:
+    """The box around everything drawn, over every frame: each body's origin padded by how far its parts
+    reach (the whole arm, not only its joints), the tips, the loop and the obstacles."""
+    pts: list[FloatArray] = []
+    for bs, off in zip(bodies, offsets, strict=True):
+        for b in bs:
+            reach = max((_part_radius(p) for p in b.parts), default=0.0)
+            origins = b.poses[:, :3, 3] + off
+            pts += [origins - reach, origins + reach]
+    pts += [t + off for t, off in zip(tips, offsets, strict=True)]
+    if x_loop is not None:
+        pts += [x_loop + off for off in offsets]
+    for part in obstacle_list:
+        reach = _part_radius(part) - float(np.linalg.norm(part.local[:3, 3]))
+        pts += [part.local[None, :3, 3] + off + sign * reach for off in offsets for sign in (-1.0, 1.0)]
+    allp = np.concatenate(pts, axis=0)
+    lo, hi = allp.min(axis=0), allp.max(axis=0)
+    if planar:  # a planar arm lies in z = 0: little of the box below its plane
+        lo[2] = min(max(lo[2], -0.05 * float(np.max(hi - lo))), 0.0)
+    return lo, hi
 
 
 def _colors(k: int) -> list[tuple[float, float, float]]:
