@@ -215,7 +215,7 @@ def test_implied_sizes_of_a_timed_cycle_refused_before_toppra(closed_path: np.nd
     naming the argument that makes it large, before the time law is computed."""
     argument, value = case
     with pytest.raises(InvalidArgumentError) as info:
-        time_parametrize(ARM, closed_path, **{argument: value})
+        time_parametrize(ARM, closed_path, **{"vmax": 1.0, "amax": 1.0, argument: value})  # a planar arm: unit limits
     assert info.value.argument == argument and "memory" in info.value.message
 
 

@@ -31,7 +31,8 @@ ARM = PlanarArm((1.0, 1.0, 1.0, 1.0))
 LOOP = Circle((2.5, 0.5), 1.25)
 A = ["--arm", "1,1,1,1", "--circle", "2.5,0.5,1.25", "--q-init", "28.3,-6.7,-21.6,-20"]
 #: a trajectory whose CSV is about 25 MB (20,000 samples a second over a cycle of about 4.8 s)
-BIG = ["trajectory", *A, "--rate", "20000"]
+UNIT = ["--vmax", "1", "--amax", "1"]  # the planar arm has no rate limits of its own
+BIG = ["trajectory", *A, *UNIT, "--rate", "20000"]
 SRC = str(Path(__file__).parents[1] / "src")
 
 
@@ -65,7 +66,7 @@ def wait_for_temporary(folder: Path, name: str, proc: subprocess.Popen[str], tim
 def old_csv(tmp_path_factory: pytest.TempPathFactory) -> bytes:
     """A complete CSV of the same command at a lower rate: what must survive a stopped rewrite."""
     folder = tmp_path_factory.mktemp("old")
-    proc = repik(["trajectory", *A, "--rate", "200", "--csv", str(folder / "t.csv")],
+    proc = repik(["trajectory", *A, *UNIT, "--rate", "200", "--csv", str(folder / "t.csv")],
                  stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)  # fmt: skip
     _, err = proc.communicate(timeout=600)
     assert proc.returncode == 0, err
@@ -165,7 +166,7 @@ def test_writes_on_a_full_disk_are_one_line_and_leave_nothing(
     with small_disk(tmp_path / "disk") as disk:
         (disk / "t.csv").write_bytes(b"old")
         fill(disk)
-        code, _, err = run(capsys, ["trajectory", *A, "--rate", "200", "--csv", str(disk / "t.csv")])
+        code, _, err = run(capsys, ["trajectory", *A, *UNIT, "--rate", "200", "--csv", str(disk / "t.csv")])
         assert (
             code == 1 and err.strip() == f"repik: error: {disk / 't.csv'}: the disk is full (No space left on device)"
         )
@@ -262,9 +263,9 @@ def solved() -> object:
 @given(shift=st.tuples(st.floats(-1, 1), st.floats(-1, 1)).filter(lambda t: np.hypot(*t) > 0.01))
 def test_time_parametrize_refuses_a_loop_its_path_does_not_trace(solved: object, shift: tuple[float, float]) -> None:
     other = Circle((2.5 + shift[0], 0.5 + shift[1]), 1.25)
-    traj = time_parametrize(ARM, solved, loop=other)
+    traj = time_parametrize(ARM, solved, loop=other, vmax=1.0, amax=1.0)
     assert traj.status == "timing_failed" and "does not trace the loop" in traj.reason
-    assert time_parametrize(ARM, solved, loop=LOOP).ok
+    assert time_parametrize(ARM, solved, loop=LOOP, vmax=1.0, amax=1.0).ok
 
 
 @pytest.mark.parametrize(
@@ -333,7 +334,7 @@ def test_the_page_frames_every_body_whole() -> None:
 def test_views_play_at_the_real_cycle_time(monkeypatch: pytest.MonkeyPatch, tmp_path: Path, solved: object) -> None:
     from repik.cli.options import Views
 
-    traj = time_parametrize(ARM, solved)
+    traj = time_parametrize(ARM, solved, vmax=1.0, amax=1.0)
     seen: dict[str, object] = {}
 
     def fake_html(robot: object, paths: list[np.ndarray], **kwargs: object) -> None:

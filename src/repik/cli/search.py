@@ -168,7 +168,7 @@ def _revolute_limits(robot: Any, limits: tuple[float, float] | None) -> Any:
 
 
 def _write_views(
-    views: Views, robot: Any, loop: Any, points: int, result: SearchResult, payload: Any, limits: dict[str, Any]
+    views: Views, robot: Any, loop: Any, points: int, result: SearchResult, payload: Any, limits: dict[str, Any] | None
 ) -> None:
     """The 3-D page / animation of the best (and worst) loop."""
     from repik.task import prepare_loop
@@ -178,8 +178,10 @@ def _write_views(
     shows = [(f"{names[0]}: {result.best.length_deg:.1f} deg", result.best.path, None)]
     if result.worst is not None:
         shows.append((f"{names[1]}: {result.worst.length_deg:.1f} deg", result.worst.path, None))
-    # each loop timed as the search reports it, so that the views play at the real cycle time
-    timing = [time_parametrize(robot, res, **limits) for res in (result.best, result.worst) if res is not None]
+    # each loop timed as the search reports it, so that the views play at the real cycle time (where the robot
+    # has rate limits: without them the loops are not timed)
+    runs = (result.best, result.worst)
+    timing = None if limits is None else [time_parametrize(robot, res, **limits) for res in runs if res is not None]
     x = prepare_loop(robot, loop, points)
     views.write(robot, x, shows, title="repik search", payload=payload, timing=timing)
 
@@ -242,7 +244,7 @@ def search_cmd(
         _save_plot(out.plot, robot, loop, tracker.points, result)
         payload["plot"] = str(out.plot)
     if views.wanted and result.best is not None:
-        _write_views(views, robot, loop, tracker.points, result, payload, rate_limits)
+        _write_views(views, robot, loop, tracker.points, result, payload, timed)
     if out.json_out:
         print_json(payload)
     else:
