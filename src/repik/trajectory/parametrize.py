@@ -28,6 +28,8 @@ FloatArray = NDArray[np.float64]
 
 #: the time law is slowed by at most this many rounds until every sample respects the limits
 _SCALE_ROUNDS = 12
+#: a cycle at least this long (s) is blamed on the limit or speed that makes it so, not on the sample rate
+_LONG_CYCLE_S = 3600.0
 
 
 def _joint_path(robot: Kinematics, path: Any, s: ArrayLike | None, closure_tol: float) -> PeriodicJointPath:
@@ -82,11 +84,13 @@ def _check_duration(
         with np.errstate(over="ignore"):
             chord = float(np.sum(np.linalg.norm(np.diff(x, axis=0), axis=-1))) / speed
         bounds["tool_speed" if tool_speed is not None else "max_tool_speed"] = chord
-    bounds["sample_rate"] = max(float(np.max(by_joint)), *bounds.values())
-    argument = max(bounds, key=lambda k: bounds[k])
+    duration = max(float(np.max(by_joint)), *bounds.values())
+    # a cycle longer than an hour is what a limit or speed given makes too long; else the rate is too high
+    culprits = {k: v for k, v in bounds.items() if v > _LONG_CYCLE_S}
+    argument = max(culprits, key=lambda k: culprits[k]) if culprits else "sample_rate"
     values = {"vmax": limits.velocity.tolist(), "tool_speed": tool_speed, "max_tool_speed": limits.tool_speed}
     value = values.get(argument, rate)
-    check_timed_samples(argument, value, duration_s=bounds[argument], rate=rate, n=robot.n, at_least=True)
+    check_timed_samples(argument, value, duration_s=duration, rate=rate, n=robot.n, at_least=True)
 
 
 def _task_errors(robot: Kinematics, loop: Loop, s: FloatArray, q: FloatArray) -> FloatArray:
