@@ -30,7 +30,7 @@ from repik.trajectory import time_parametrize
 ARM = PlanarArm((1.0, 1.0, 1.0, 1.0))
 LOOP = Circle((2.5, 0.5), 1.25)
 A = ["--arm", "1,1,1,1", "--circle", "2.5,0.5,1.25", "--q-init", "28.3,-6.7,-21.6,-20"]
-#: a trajectory whose CSV is about 25 MB (20,000 samples a second over a cycle of about 4.8 s)
+#: a trajectory whose CSV is about 80 MB (20,000 samples a second over the motion: ramps and a cycle of about 4.8 s)
 UNIT = ["--vmax", "1", "--amax", "1"]  # the planar arm has no rate limits of its own
 BIG = ["trajectory", *A, *UNIT, "--rate", "20000"]
 SRC = str(Path(__file__).parents[1] / "src")
@@ -101,8 +101,8 @@ def test_a_complete_rewrite_replaces_the_file(tmp_path: Path, old_csv: bytes) ->
     proc = repik([*BIG, "--csv", str(target)], stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
     _, err = proc.communicate(timeout=900)
     assert proc.returncode == 0, err
-    data = np.loadtxt(target, delimiter=",", skiprows=1)
-    assert data.shape[1] == 13 and len(data) > 20000 * 4  # one cycle of about 4.8 s at 20 kHz, complete
+    data = np.loadtxt(target, delimiter=",", skiprows=1, usecols=[0, *range(2, 14)])  # column 1: the segment
+    assert data.shape[1] == 13 and len(data) > 20000 * 4 * 3  # ramp-up, a cycle of about 4.8 s, ramp-down at 20 kHz
     assert sorted(p.name for p in tmp_path.iterdir()) == ["t.csv"]
 
 
