@@ -9,7 +9,17 @@ import numpy as np
 import typer
 
 from repik.algorithm import SolveResult, solve
-from repik.cli._common import console, fmt_deg, joint_units, kv_table, print_json, q_row, q_to_cli
+from repik.cli._common import (
+    clearance_payload,
+    clearance_rows,
+    console,
+    fmt_deg,
+    joint_units,
+    kv_table,
+    print_json,
+    q_row,
+    q_to_cli,
+)
 from repik.cli._robot import complete_cli_loop
 from repik.cli.checks import Checks
 from repik.cli.options import Algorithm, Entry, Output, Problem, Tracking, Views, check_output_path, command
@@ -70,7 +80,7 @@ def result_payload(
             "max_tracking_error": tr.max_tracking_error,
             "min_manipulability": tr.min_manipulability,
             "min_singular_value": tr.min_singular_value,
-            "min_clearance_m": tr.min_clearance_m,
+            **clearance_payload(tr),
             "unchecked": tr.unchecked,
             "points": int(tr.path.shape[-2] - 1),
         }
@@ -103,8 +113,7 @@ def print_solve_table(payload: dict[str, Any], title: str) -> None:
                        ("max_tool_axis_error_deg", "max tool-axis error [deg]")):  # fmt: skip
         if key in payload:
             rows.append((label, f"{payload[key]:.3g}"))
-    if np.isfinite(payload.get("min_clearance_m", np.nan)):
-        rows.append(("min clearance [m]", f"{payload['min_clearance_m']:.4f}"))
+    rows += clearance_rows(payload)
     if payload.get("unchecked"):
         rows.append(("not checked", payload["unchecked"]))
     if payload.get("note"):

@@ -11,7 +11,16 @@ import numpy as np
 import typer
 
 from repik.algorithm import SolveResult, solve
-from repik.cli._common import console, joint_units, kv_table, print_json, q_row, q_to_cli
+from repik.cli._common import (
+    clearance_payload,
+    clearance_rows,
+    console,
+    joint_units,
+    kv_table,
+    print_json,
+    q_row,
+    q_to_cli,
+)
 from repik.cli._motion import Limits, Motion, MotionOutput, Timing
 from repik.cli._robot import complete_cli_loop
 from repik.cli.checks import Checks
@@ -100,6 +109,7 @@ def print_motion_table(motion: TimedMotion, payload: dict[str, Any], robot: Any)
         q_row("entry", payload["solve"]["q_init_deg"], units),
         ("loop length [deg]", f"{traj.length_deg:.3f}"),
         ("max task error (dense)", f"{traj.max_task_error:.3g}"),
+        *clearance_rows(payload),
     ]
     if np.isfinite(motion.approach_clearance_m):
         rows.append(("approach clearance [m]", f"{motion.approach_clearance_m:.4f}"))
@@ -192,12 +202,9 @@ def trajectory_cmd(
         ),
         OPTIONS,
     )  # fmt: skip
-    payload = {
-        **motion.cycle.to_dict(),
-        "motion": motion.to_dict(),
-        "joint_units": joint_units(robot),
-        "solve": solve_info,
-    }
+    track = result.track if isinstance(result, SolveResult) else result
+    payload = {**motion.cycle.to_dict(), **clearance_payload(track), "motion": motion.to_dict()}
+    payload.update(joint_units=joint_units(robot), solve=solve_info)
     payload.update(status=str(motion.status), reason=motion.reason)
     if table is not None:  # the accelerations came from the table of robots known by name
         payload["acceleration_limit_source"] = table

@@ -68,8 +68,12 @@ SEPARATION_ROUNDING = 1e-7
 STRIDES = (16, 4, 1)
 
 
-def first_contact(dist: FloatArray, names: list[tuple[str, str]], status: str, what: str) -> tuple[NDArray[Any], ...]:
-    """From distances ``(B, S, P)`` (NaN cells skipped): the first sample where a pair touches (``<= 0``)."""
+def first_contact(
+    dist: FloatArray, names: list[tuple[str, str]], status: str, what: str, margin: float = 0.0
+) -> tuple[NDArray[Any], ...]:
+    """From distances ``(B, S, P)`` (NaN cells skipped) less the clearance ``margin``: the first sample where a
+    pair touches (``<= 0``: closer than the margin); status, reason, sample, s, bodies, depth (into the margin),
+    the smallest distance (the margin added back) and the pair that has it (``None``: none)."""
     B, S, P = dist.shape
     st = np.full(B, "ok", dtype=object)
     reason = np.full(B, "", dtype=object)
@@ -80,22 +84,35 @@ def first_contact(dist: FloatArray, names: list[tuple[str, str]], status: str, w
     with np.errstate(invalid="ignore"):
         clearance = np.min(np.where(np.isnan(dist), np.inf, dist), axis=(1, 2)) if P else np.full(B, np.inf)
     clearance = np.where(np.isinf(clearance), np.nan, clearance)
+    closest = np.full(B, None, dtype=object)
+    if P:
+        with np.errstate(invalid="ignore"):
+            least = np.min(np.where(np.isnan(dist), np.inf, dist), axis=1).argmin(axis=1)  # each path's pair
+        for b in np.flatnonzero(np.isfinite(clearance)):
+            closest[b] = names[int(least[b])]
     hit = np.nan_to_num(dist, nan=1.0) <= 0.0
     for b in np.flatnonzero(hit.any(axis=(1, 2))):
         k = int(np.argmax(hit[b].any(axis=-1)))
         j = int(np.argmin(np.where(hit[b, k], dist[b, k], np.inf)))
         depth = float(-np.nanmin(dist[b, :, j]))
-        st[b], reason[b], sample[b], s[b], bodies[b], amount[b] = _contact(k, S, names[j], depth, status, what)
-    return st, reason, sample, s, bodies, amount, clearance
+        st[b], reason[b], sample[b], s[b], bodies[b], amount[b] = _contact(k, S, names[j], depth, status, what, margin)
+    return st, reason, sample, s, bodies, amount, clearance + margin, closest
 
 
-def _contact(k: int, S: int, pair: tuple[str, str], depth: float, status: str, what: str) -> tuple[Any, ...]:
-    """Status, reason, sample, s, bodies and depth of a contact of ``pair`` first at sample ``k`` of ``S``."""
+def _contact(
+    k: int, S: int, pair: tuple[str, str], depth: float, status: str, what: str, margin: float = 0.0
+) -> tuple[Any, ...]:
+    """Status, reason, sample, s, bodies and depth (into the clearance ``margin``) of a contact of ``pair`` first
+    at sample ``k`` of ``S``."""
     from repik.constraints.base import s_of
 
     s = s_of(k, S)
     depth = max(depth, 0.0)
-    reason = f"{what} between {pair[0]} and {pair[1]} at s = {s:.4f} (sample {k}), {1000 * depth:.1f} mm deep at most"
+    where = f"{what} between {pair[0]} and {pair[1]} at s = {s:.4f} (sample {k})"
+    if depth < margin:
+        reason = f"{where}, {1000 * (margin - depth):.1f} mm apart, inside the {1000 * margin:g} mm margin"
+    else:
+        reason = f"{where}, {1000 * (depth - margin):.1f} mm deep at most"
     return status, reason, k, s, pair, depth
 
 
@@ -155,14 +172,17 @@ class VolumeBounds:
     that matters, the bounds that follow from how far the objects can move in the world (a distance changes by
     no more than the two bodies move), and the capsule bound itself wherever that is not enough. ``exists``
     ``(S,)``: the samples of the path (the others get ``inf``: until :meth:`settle`, the coarse samples hold
-    the bounds of the configurations put in their place)."""
+    the bounds of the configurations put in their place). ``margin``: subtracted from every bound (the bounds are
+    then of the distances beyond a clearance margin)."""
 
-    def __init__(self, sweep: Any, ia: Any, ib: Any, frames: tuple[Any, ...], exists: NDArray[np.bool_]) -> None:
+    def __init__(
+        self, sweep: Any, ia: Any, ib: Any, frames: tuple[Any, ...], exists: NDArray[np.bool_], margin: float = 0.0
+    ) -> None:
         S = exists.shape[0]
         self._sweep, self._ia, self._ib, self.exists = sweep, ia, ib, exists
         self.lb = np.full((S, len(ia)), -np.inf)
         coarse = (np.arange(S) % COARSE == 0) | (np.arange(S) == S - 1)
-        self._fill = partial(lower_bounds, sweep, ia, ib, frames)
+        self._fill = partial(lower_bounds, sweep, ia, ib, frames, margin=margin)
         self._fill(np.broadcast_to(coarse[:, None], self.lb.shape), self.lb)
         #: the coarse samples that exist
         self.rows = np.flatnonzero(coarse & exists).astype(np.intp)
@@ -179,7 +199,8 @@ class ExactDistances:
     """Signed distances (metres, negative inside) of the pairs of a Pinocchio ``geometry_model`` at the
     configurations ``q`` ``(S, model.nq)`` of one path of the Pinocchio ``model``, computed on demand by coal
     and kept in :attr:`values` ``(S, P)`` (NaN: not computed). Pair ``j`` is ``geometry_model.collisionPairs[j]``.
-    ``workspace``: the ``(data, geometry_data)`` of an earlier instance on the same models, reused."""
+    ``workspace``: the ``(data, geometry_data)`` of an earlier instance on the same models, reused. ``margin``:
+    subtracted from every distance kept (the distances beyond a clearance margin)."""
 
     def __init__(
         self,
@@ -189,7 +210,9 @@ class ExactDistances:
         workspace: tuple[Any, Any] | None = None,
         *,
         normals: bool = False,
+        margin: float = 0.0,
     ) -> None:
+        self.margin = float(margin)
         self.model = model
         self.geometry_model = geometry_model
         self.workspace = workspace or (model.createData(), geometry_model.createData())
@@ -211,7 +234,7 @@ class ExactDistances:
             return np.inf
         update, distance = pin.updateGeometryPlacements, pin.computeDistance
         model, data, gm, gd, q = self.model, self.data, self.geometry_model, self.geometry_data, self.q
-        values, normals = self.values, self.normals
+        values, normals, margin = self.values, self.normals, self.margin
         current = -1
         least = np.inf
         for k, j in zip(ks.tolist(), js.tolist(), strict=True):
@@ -220,7 +243,7 @@ class ExactDistances:
                 current = k
             # (the result is Pinocchio's, overwritten by the next query of the same pair: read it now)
             result = distance(gm, gd, j)
-            d = values[k, j] = result.min_distance
+            d = values[k, j] = result.min_distance - margin
             if normals is not None:
                 normals[k, j] = result.normal
             least = min(least, d)
@@ -303,6 +326,8 @@ def _separation(k, j, kn, normals, fixed, at, R, p, bj, pts, off, rad, pb):  # t
     if not norm > 0.5:  # no direction (NaN), or none coal could give (bodies touching at a point)
         return -np.inf
     b1, b2 = pb[j, 0], pb[j, 1]
+    if off[b1 + 1] == off[b1] or off[b2 + 1] == off[b2]:  # an unbounded body (a half-space): no support set
+        return -np.inf
     # the fixed body F and the other one O, the direction pointing away from F (sep = O's low - F's high)
     sign = 1.0 / norm
     F, O = b1, b2
@@ -446,7 +471,8 @@ def bounded_contact(
     what: str,
     separation: tuple[Any, ...] | None = None,
 ) -> tuple[Any, ...]:
-    """The result of :func:`first_contact` for one path (status, reason, sample, s, bodies, depth, clearance)
+    """The result of :func:`first_contact` for one path (status, reason, sample, s, bodies, depth, clearance, the
+    pair of the clearance)
     from the volume bounds ``volume`` (a :class:`VolumeBounds`, ``inf`` for samples that do
     not exist, at least one sample that does), the motion bounds ``motion(pairs)`` ``(S - 1, len(pairs))`` of
     the pairs asked for and the exact distances on demand (module docstring). ``separation``: the bodies as
@@ -454,7 +480,7 @@ def bounded_contact(
     radii, pair_bodies)`` as :func:`_separation` takes them; ``None``: no separation bounds."""
     lb = volume.lb
     S, P = lb.shape
-    ok = ("ok", "", -1, float("nan"), None, float("nan"), float("nan"))
+    ok = ("ok", "", -1, float("nan"), None, float("nan"), float("nan"), None)
     if P == 0:
         return ok
     values = exact.values
@@ -485,8 +511,9 @@ def bounded_contact(
     search = (lb, values, np.full((S, cols.size), np.nan), travel, at, sep)
     if closer.size:
         best = _least(search, closer, best, exact)
+    margin = exact.margin
     if best > 0.0:
-        return (*ok[:6], best)
+        return (*ok[:6], best + margin, _closest(values, names))
     while True:  # the first contact: the samples in order, each one's cells that may touch computed
         k, touch, js = compiled_call(_first_touch, *search[:5], touching, *sep)
         if touch:
@@ -498,4 +525,9 @@ def bounded_contact(
     depth = float(np.nanmin(values[:, j]))
     if depth > best:  # another pair holds the smallest distance: this one's smallest, searched for
         depth = _least(search, np.array([j]), depth, exact)
-    return (*_contact(k, S, names[j], -depth, status, what), best)
+    return (*_contact(k, S, names[j], -depth, status, what, margin), best + margin, _closest(values, names))
+
+
+def _closest(values: FloatArray, names: list[tuple[str, str]]) -> tuple[str, str]:
+    """The pair of the smallest known distance (the check's clearance is always one it computed)."""
+    return names[int(np.nanargmin(values) % values.shape[1])]

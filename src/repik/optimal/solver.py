@@ -226,6 +226,7 @@ def _result(
         starts=tuple(records),
         min_clearance_m=float(v.min_clearance),
         unchecked=v.note,
+        **v.clearances(),
     )
 
 

@@ -24,7 +24,7 @@ from numpy.typing import ArrayLike, NDArray
 from repik.errors import InvalidArgumentError
 from repik.robots.urdf_model import frame_index
 
-__all__ = ["SHAPES", "CollisionGeometry", "example_robot_data"]
+__all__ = ["SHAPES", "CollisionGeometry", "MissingGeometryError", "example_robot_data"]
 
 #: what a collision check measures (:class:`CollisionGeometry`)
 SHAPES = ("hulls", "meshes", "capsules")
@@ -57,6 +57,28 @@ def _default_dirs(urdf_path: Path | None) -> list[str]:
         return []
     p = urdf_path.resolve().parent
     return [str(p), *(str(a) for a in p.parents)]
+
+
+class MissingGeometryError(InvalidArgumentError):
+    """The collision geometry of a URDF cannot be built (argument ``package_dir``): :attr:`mesh` is the mesh that
+    was not found (``None`` when Pinocchio failed otherwise). The ways out are a folder that holds the mesh
+    packages (``package_dirs``) or no collision check."""
+
+    def __init__(self, robot: str, error: str) -> None:
+        import re
+
+        found = re.search(r"[Mm]esh (\S+) could not be found", error)
+        self.mesh = found.group(1) if found else None
+        self.robot = robot
+        what = f"the mesh {self.mesh} of {robot!r} is not found" if self.mesh else (
+            f"cannot load the collision geometry of {robot!r}: {error.rstrip('. ')}"
+        )  # fmt: skip
+        self.what = what
+        super().__init__(
+            "package_dir",
+            f"{what}: give the folder that holds its package in package_dirs (the folder with the package's name "
+            "as a sub-folder), or check no collisions",
+        )
 
 
 def _own_dirs(arm: Any) -> list[str]:
@@ -109,11 +131,7 @@ class CollisionGeometry:
                 self.model, arm.urdf_xml, pin.GeometryType.COLLISION, package_dirs=dirs + _own_dirs(arm)
             )
         except (ValueError, RuntimeError, OSError) as exc:
-            raise InvalidArgumentError(
-                "package_dir",
-                f"cannot load the collision geometry of {arm.model.name!r}: {exc}. Give the folder that holds the "
-                "mesh packages (the one with the package's name as a sub-folder)",
-            ) from None
+            raise MissingGeometryError(arm.model.name, str(exc)) from None
         if shapes != "meshes":  # hulls (also the capsules' source: a hull's vertices)
             for obj in geom.geometryObjects:
                 g = obj.geometry
@@ -222,6 +240,28 @@ class CollisionGeometry:
 
         return sweep_layout(self)
 
+    def base_bottom(self) -> float | None:
+        """The lowest point (``z`` of the base frame, metres) of the bodies fixed to the base (the surface the
+        robot stands on goes through it); ``None`` when no body is fixed to it. From the hulls' vertices (or
+        the bounding capsules where the bodies are meshes: a little lower than the bodies)."""
+        fixed = [g for g in range(self.robot_objects) if not self.moving[g]]
+        if not fixed:
+            return None
+        sw = self.sweep(np.zeros((1, self.arm.n)))
+        joint = self.sweep_layout[0]
+        Rw, tw = self.world_base
+        low = np.inf
+        for g in fixed:
+            if self.supports is not None:
+                pts, off, rad = self.supports
+                local, r = pts[off[g] : off[g + 1]], rad[g]
+            else:
+                a, b, radii = self.capsules
+                local, r = np.stack([a[g], b[g]]), radii[g]
+            world = local @ sw.R[0, joint[g]].T + sw.p[0, joint[g]]
+            low = min(low, float(np.min(((world - tw) @ Rw)[:, 2])) - float(r))
+        return low
+
     def sweep(self, q: FloatArray) -> Any:
         """The :class:`~repik.robots.sweep.JointSweep` of the configurations ``q`` ``(S, n)`` (finite rows),
         kept for the next call with the same ``q`` (the self-collision and obstacle checks of one path share it)."""
@@ -246,7 +286,8 @@ class CollisionGeometry:
     def with_obstacles(self, obstacles: Sequence[Any], *, moving: bool = True) -> tuple[Any, list[str]]:
         """A copy of the geometry model with ``obstacles`` (base frame) fixed to the world, paired with every
         robot body the chain moves (``moving=False``: with every body fixed to the base instead, whose
-        distances do not change along a loop); returns the model and the obstacles' names."""
+        distances do not change along a loop; those ignore half-spaces, the surface the robot stands on);
+        returns the model and the obstacles' names."""
         import coal
         import pinocchio as pin
 
@@ -261,6 +302,8 @@ class CollisionGeometry:
             elif ob.kind == "capsule":
                 shape, R = coal.Capsule(ob.radius, ob.length), ob.rotation
                 t = 0.5 * (np.asarray(ob.a) + np.asarray(ob.b))
+            elif ob.kind == "halfspace":
+                shape, R, t = coal.Halfspace(np.asarray(ob.normal), ob.offset), np.eye(3), np.zeros(3)
             else:
                 raise InvalidArgumentError("obstacles", f"{ob.name}: a {ob.kind} belongs to a planar arm")
             placement = self._world_base * pin.SE3(R, t)
@@ -270,7 +313,8 @@ class CollisionGeometry:
             if self.moving[g] != moving:
                 continue
             for o in range(first, gm.ngeoms):
-                gm.addCollisionPair(pin.CollisionPair(g, o))
+                if moving or obstacles[o - first].kind != "halfspace":
+                    gm.addCollisionPair(pin.CollisionPair(g, o))
         return gm, names
 
     def self_model(self) -> Any:
