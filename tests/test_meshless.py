@@ -21,7 +21,8 @@ Q = ["--q-init", "0,30,0,-60,0,60,0"]
 COMMANDS = {
     "solve": ["solve", *ROBOT, *Q],
     "search": ["search", *ROBOT, "--samples", "12", "--refine", "0"],
-    "trajectory": ["trajectory", *ROBOT, *Q, "--gridpoints", "200", "--rate", "50"],
+    # the URDF has no acceleration limits, and none are published for it in repik's table: --amax given
+    "trajectory": ["trajectory", *ROBOT, *Q, "--gridpoints", "200", "--rate", "50", "--amax", "10"],
 }
 
 
