@@ -84,6 +84,29 @@ class UrdfArm:
     ``engine="numba"`` (default) evaluates ``fk`` and ``jacobian`` with the compiled kernels of
     :mod:`repik.robots.chain`, which the compiled trackers also use; ``engine="numpy"`` keeps the vectorised
     numpy reference (the same numbers to rounding).
+
+    Parameters
+    ----------
+    path : str or path-like
+        The URDF file.
+    tip : str
+        The tip frame.
+    base : str, optional
+        The base frame (default: the root).
+    task : Task or str
+        A :mod:`repik.tasks` object, or ``"position"``, ``"pose"``, ``"tool-axis"``.
+    axes : str, optional
+        The task coordinates kept, for a task given by name.
+    tcp : array_like, optional
+        The tool centre point relative to the tip frame: ``(x, y, z, roll, pitch, yaw)`` (metres, radians) or
+        a 4 × 4 transform.
+    engine : str
+        ``"numba"`` or ``"numpy"``.
+
+    Raises
+    ------
+    InvalidArgumentError
+        Naming the argument: a missing file, an unknown frame, an unsupported joint on the chain.
     """
 
     #: set by :func:`repik.robots.load` for a robot chosen by name: its name, SRDF (None: none shipped), the

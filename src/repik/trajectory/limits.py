@@ -33,9 +33,23 @@ _WHAT = {"vmax": ("velocity", "rad/s"), "amax": ("acceleration", "rad/s²")}
 
 @dataclass(frozen=True)
 class RateLimits:
-    """Joint velocity ``(n,)`` and acceleration ``(n,)`` limits (symmetric), where each came from
-    (``"user"``, ``"robot"``, ``"torques"``: none, the torque limits bound them), the optional tool speed limit
-    and the optional joint torque limits (a :class:`~repik.trajectory.dynamics.TorqueModel`)."""
+    """Symmetric joint rate limits, where each came from, and the optional tool speed limit.
+
+    Attributes
+    ----------
+    velocity : ndarray
+        Velocity limits ``(n,)``.
+    acceleration : ndarray
+        Acceleration limits ``(n,)``.
+    velocity_source : str
+        ``"user"`` or ``"robot"``.
+    acceleration_source : str
+        ``"user"``, ``"robot"`` or ``"torques"`` (none: the torque limits bound the accelerations).
+    tool_speed : float or None
+        The tool speed limit, task units per second.
+    torques : TorqueModel or None
+        The joint torque limits (:class:`~repik.trajectory.dynamics.TorqueModel`).
+    """
 
     velocity: FloatArray
     acceleration: FloatArray
@@ -85,9 +99,32 @@ def resolve_limits(
     max_tool_speed: float | None = None,
     torques: Any = None,
 ) -> RateLimits:
-    """The limits to use: ``vmax``/``amax`` (one value for all joints or one per joint) override the robot's;
-    a joint without either is an error naming the argument (module docstring). ``torques``: joint torque
-    limits (a :class:`~repik.trajectory.dynamics.TorqueModel`), with which ``amax`` may be left out."""
+    """The limits to use: ``vmax``/``amax`` override the robot's.
+
+    Parameters
+    ----------
+    robot : Kinematics
+        The arm; its ``velocity_limits`` / ``acceleration_limits`` when it has them.
+    vmax : float or array_like, optional
+        Joint velocity limits, one value for all joints or one per joint.
+    amax : float or array_like, optional
+        Joint acceleration limits, likewise.
+    max_tool_speed : float, optional
+        An upper bound on the tool's speed.
+    torques : TorqueModel, optional
+        Joint torque limits, with which ``amax`` may be left out.
+
+    Returns
+    -------
+    RateLimits
+        The limits and where each came from.
+
+    Raises
+    ------
+    InvalidArgumentError
+        Naming ``vmax``, ``amax`` or ``max_tool_speed`` for a value that is not positive or of the wrong size,
+        and ``vmax`` or ``amax`` for a joint without a limit from either (no default).
+    """
     n = int(robot.n)
     vel, vsrc = _joint_rates(vmax, robot, getattr(robot, "velocity_limits", None), n, "vmax", False)
     acc, asrc = _joint_rates(amax, robot, getattr(robot, "acceleration_limits", None), n, "amax", torques is not None)

@@ -182,11 +182,58 @@ def time_parametrize(
     every segment; where a check exceeds a limit (toppra enforces them at gridpoints only) the whole cycle is
     slowed uniformly until none does, by ``time_scale`` (reported, typically within 1e-3 of 1).
 
-    ``torque_limits``: the joint torques (Pinocchio's inverse dynamics, the URDF's efforts,
-    :class:`~repik.trajectory.dynamics.TorqueModel`) are limited too, by toppra's joint-torque constraint and
-    at every sample; ``amax`` may then be left out. ``details["kinematic_cycle_time_s"]`` is the cycle time
-    without them (where acceleration limits exist) and ``details["peak_torque_ratio"]`` the largest
-    ``|tau_i| / effort_i``.
+    Parameters
+    ----------
+    robot : Kinematics
+        The arm.
+    path : array_like or SolveResult or TrackResult
+        The closed loop ``(S, n)`` radians, or a successful result carrying one.
+    loop : Loop, optional
+        The task loop the path tracks, to measure the task error of the timed trajectory.
+    vmax : float or array_like, optional
+        Joint velocity limits (rad/s, m/s for prismatic joints), one value or one per joint; default: the
+        robot's (``UrdfArm.velocity_limits``); no default beyond it (an error naming ``vmax``).
+    amax : float or array_like, optional
+        Joint acceleration limits (rad/s², m/s²), likewise.
+    max_tool_speed : float, optional
+        An upper bound on the tool's speed, task units per second.
+    tool_speed : float, optional
+        A constant tool speed (task units per second) instead of the time-optimal law.
+    s : array_like, optional
+        The loop parameter of the samples (default: equal steps over ``[0, 1]``).
+    gridpoints : int
+        Equal steps of ``s`` of the time-optimal problem.
+    sample_rate : float
+        Rate of the returned samples and of the dense check, Hz.
+    closure_tol : float
+        How far (radians) the last sample may be from the first.
+    task_tol : float
+        The largest task error (task units) the path's own samples may have against ``loop``.
+    torque_limits : bool
+        Limit the joint torques too (Pinocchio's inverse dynamics, the URDF's efforts); ``amax`` may then be
+        left out. ``details["kinematic_cycle_time_s"]``: the cycle without them; ``details["peak_torque_ratio"]``.
+
+    Returns
+    -------
+    Trajectory
+        One cycle: times, positions, velocities, accelerations, the cycle time and the peak ratios to the
+        limits; ``status`` ``timing_failed`` with ``reason`` when toppra finds no law.
+
+    Raises
+    ------
+    InvalidArgumentError
+        For a bad argument, named: a path that does not close, limits of the wrong size, a constant tool speed
+        a joint cannot keep up with (naming the joint and ``s``).
+
+    Examples
+    --------
+    >>> import numpy as np, repik
+    >>> arm = repik.PlanarArm([1, 1, 1])
+    >>> loop = repik.Circle((1.5, 0.5), 0.9)
+    >>> cycle = repik.time_parametrize(arm, repik.solve(arm, loop, np.deg2rad([51, -34, -52])), loop=loop,
+    ...                               vmax=1.0, amax=1.0)  # a planar arm has no rate limits of its own
+    >>> print(cycle.status, cycle.mode)
+    ok time-optimal
     """
     if not hasattr(robot, "n") or not hasattr(robot, "jacobian"):
         raise InvalidArgumentError("robot", "does not implement the Kinematics protocol")
@@ -313,7 +360,37 @@ def cycle_times(
     """Time-optimal periodic cycle times ``(...)`` seconds of closed joint paths ``(..., S, n)``, as
     :func:`time_parametrize` computes them before its dense check (which changes them by ``time_scale``,
     typically below 1e-5): the objective of an entry search on cycle time. NaN where ``mask`` ``(...)`` is false,
-    where a path has NaN or is not closed, and where toppra fails."""
+    where a path has NaN or is not closed, and where toppra fails.
+
+    Parameters
+    ----------
+    robot : Kinematics
+        The arm.
+    paths : array_like
+        Closed joint paths ``(..., S, n)`` radians.
+    mask : array_like, optional
+        Booleans ``(...)``: which paths to time (default: all).
+    vmax : float or array_like, optional
+        As for :func:`time_parametrize`.
+    amax : float or array_like, optional
+        As for :func:`time_parametrize`.
+    max_tool_speed : float, optional
+        As for :func:`time_parametrize`.
+    gridpoints : int
+        Equal steps of ``s`` of the time-optimal problem.
+    closure_tol : float
+        How far (radians) a path's last sample may be from its first.
+
+    Returns
+    -------
+    ndarray
+        Cycle times ``(...)`` seconds, NaN where not timed.
+
+    Raises
+    ------
+    InvalidArgumentError
+        Naming ``paths`` for a wrong shape, or a limit of the wrong size.
+    """
     q = np.asarray(paths, dtype=np.float64)
     if q.ndim < 2 or q.shape[-1] != robot.n:
         raise InvalidArgumentError("paths", f"expected joint paths (..., S, {robot.n}), got shape {q.shape}")

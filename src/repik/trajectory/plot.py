@@ -33,8 +33,26 @@ def plot_trajectory(
 ) -> Path:
     """Save a PNG of ``cycles`` repetitions of the cycle: joint positions, velocities (with ``±vmax``) and
     accelerations (with ``±amax``), each joint in its own colour, its limits dashed in the same colour; a
-    vertical line marks each seam. Angles in degrees; ``units`` one ``"deg"`` or ``"m"`` a joint (default all
-    degrees): a prismatic joint, ``"m"``, is drawn in metres."""
+    vertical line marks each seam. Angles in degrees; a prismatic joint is drawn in metres.
+
+    Parameters
+    ----------
+    trajectory : Trajectory
+        The cycle, from :func:`~repik.time_parametrize`.
+    path : str or path-like
+        The PNG to write.
+    cycles : int
+        Repetitions drawn.
+    title : str, optional
+        The figure's title.
+    units : sequence of str, optional
+        ``"deg"`` or ``"m"`` for each joint (default: all degrees).
+
+    Returns
+    -------
+    Path
+        The file written.
+    """
     import matplotlib
 
     matplotlib.use("Agg")
