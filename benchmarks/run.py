@@ -11,7 +11,9 @@ Then the row of entries drawn uniformly in [-pi, pi)^5 and projected onto x(0) b
 the closing entries apart;
 the "serial chains" table of benchmarks/serial_chains.py (example-robot-data's Panda, pink in the same run) and
 the "tool axis" table of benchmarks/tool_axis.py (example-robot-data's UR5 with a bent tool: repik, pink and mink
-on the same points; the tool-axis cycle against the position task's), when the ``bench`` extra is installed.
+on the same points; the tool-axis cycle against the position task's), when the ``bench`` extra is installed;
+the collision check's table (benchmarks/collision.py);
+the whole timed motion of the Panda planned and exported (benchmarks/motion.py, target at most 3 s warm).
 """
 
 from __future__ import annotations
@@ -221,6 +223,9 @@ def main() -> int:
     from collision import collision_benchmark
 
     record["collision_check"] = collision_benchmark(console, repeat=1 if args.quick else 100)
+    from motion import motion_benchmark
+
+    record["motion"] = motion_benchmark(console, repeat=1 if args.quick else 5)
     if not args.quick:
         count, peak, before, ok = peak_memory_subprocess(10_000)
         console.print(

@@ -32,7 +32,7 @@ from repik.errors import InvalidArgumentError
 from repik.trajectory.limits import RateLimits
 from repik.trajectory.path import PeriodicJointPath
 
-__all__ = ["TimeLaw", "constant_speed_law", "periodic_time_optimal_law"]
+__all__ = ["TimeLaw", "constant_speed_law", "periodic_time_optimal_law", "time_optimal_law"]
 
 FloatArray = NDArray[np.float64]
 
@@ -68,8 +68,10 @@ class TimeLaw:
         return TimeLaw(s=self.s, sd=self.sd / k, u=self.u / k**2, t=self.t * k)
 
     def __call__(self, tau: NDArray[np.float64]) -> tuple[FloatArray, FloatArray, FloatArray]:
-        """``(s, sd, u)`` at times ``tau`` in ``[0, duration]`` (any shape)."""
-        i = np.clip(np.searchsorted(self.t, tau, side="right") - 1, 0, len(self.u) - 1)
+        """``(s, sd, u)`` at times ``tau`` in ``[0, duration]`` (any shape); at a gridpoint (to within rounding,
+        1e-12 of the duration) the segment that starts there."""
+        snap = 1e-12 * self.duration
+        i = np.clip(np.searchsorted(self.t, np.asarray(tau) + snap, side="right") - 1, 0, len(self.u) - 1)
         dt = tau - self.t[i]
         sd = np.maximum(self.sd[i] + self.u[i] * dt, 0.0)
         s = np.clip(self.s[i] + self.sd[i] * dt + 0.5 * self.u[i] * dt**2, self.s[i], self.s[i + 1])
@@ -137,11 +139,15 @@ def _toppra_problem(path: PeriodicJointPath, limits: RateLimits, gridpoints: int
             xbound = np.column_stack([np.zeros(len(grid)), np.minimum((limits.tool_speed / speed) ** 2, 1e12)])
             return None, None, None, None, None, None, xbound
 
-    constraints = [
-        constraint.JointVelocityConstraint(np.asarray(limits.velocity)),
-        constraint.JointAccelerationConstraint(np.asarray(limits.acceleration)),
-    ]
-    if limits.tool_speed is not None:
+    constraints = [constraint.JointVelocityConstraint(np.asarray(limits.velocity))]
+    if np.any(np.isfinite(limits.acceleration)):
+        constraints.append(constraint.JointAccelerationConstraint(np.minimum(limits.acceleration, 1e12)))
+    if limits.torques is not None:
+        effort = np.asarray(limits.torques.effort)
+        constraints.append(
+            constraint.JointTorqueConstraint(limits.torques, np.column_stack([-effort, effort]), np.zeros(path.n))
+        )
+    if limits.tool_speed is not None and tool_speed is not None:
         constraints.append(_ToolSpeed())
     grid = np.linspace(0.0, 1.0, gridpoints + 1)
     return algo.TOPPRA(constraints, _Path(), gridpoints=grid, solver_wrapper="seidel")
@@ -222,6 +228,24 @@ def periodic_time_optimal_law(
         v *= 1.0 - 1e-6 * 10**attempt  # toppra's forward pass lowered the start: retry a hair lower
     details["reason"] = f"toppra found no parametrisation with seam path velocity {v:.6g} 1/s"
     return None, details
+
+
+def time_optimal_law(
+    path: Any, limits: RateLimits, *, gridpoints: int, sd_start: float, sd_end: float, tool_speed: Any = None
+) -> tuple[TimeLaw | None, str]:
+    """The fastest law from path velocity ``sd_start`` at ``s = 0`` to ``sd_end`` at ``s = 1`` (toppra) on any
+    path ``q(s)`` (``path(s, order)``, ``path.n``), or ``None`` with the reason. The end velocities come out
+    exactly as asked (toppra's own may differ from them by rounding)."""
+    problem = _toppra_problem(path, limits, gridpoints, tool_speed)
+    out = problem.compute_parameterization(sd_start, sd_end)
+    sd = None if out[1] is None else np.asarray(out[1], dtype=np.float64).copy()
+    if sd is None or not np.all(np.isfinite(sd)):
+        return None, f"toppra found no law from path velocity {sd_start:.6g} to {sd_end:.6g} 1/s"
+    for k, want in ((0, sd_start), (-1, sd_end)):
+        if abs(sd[k] - want) > 1e-6 * max(1.0, want):
+            return None, f"toppra could not reach path velocity {want:.6g} 1/s (got {sd[k]:.6g})"
+        sd[k] = want
+    return TimeLaw.from_velocities(np.asarray(problem.gridpoints, dtype=np.float64), np.maximum(sd, 0.0)), ""
 
 
 def constant_speed_law(path: PeriodicJointPath, *, speed: float, gridpoints: int, tool_speed: Any) -> TimeLaw:
