@@ -22,7 +22,7 @@ from typing import IO, Any
 
 from repik.errors import InvalidArgumentError
 
-__all__ = ["atomic_path", "atomic_write", "check_target", "resolve_target"]
+__all__ = ["atomic_directory", "atomic_path", "atomic_write", "check_target", "resolve_target"]
 
 
 def resolve_target(path: str | os.PathLike[str]) -> Path:
@@ -105,3 +105,21 @@ def atomic_write(
         encoding = "utf-8"
     with atomic_path(path) as tmp, open(tmp, mode, encoding=encoding, newline=newline) as fh:
         yield fh
+
+
+@contextlib.contextmanager
+def atomic_directory(path: str | os.PathLike[str]) -> Iterator[Path]:
+    """``with atomic_directory("bag") as d: ...``: ``d`` is a folder of the same name (``d.name == "bag"``) that
+    does not exist yet, inside a temporary folder beside ``path``; it is renamed onto ``path`` when the block ends
+    without an exception, and the temporary folder is removed either way. ``path`` must not exist (a rosbag2,
+    whose writer creates its own folder)."""
+    import shutil
+
+    target = Path(path)
+    folder = target.parent if str(target.parent) else Path(".")
+    holder = Path(tempfile.mkdtemp(prefix=f".{target.name}.", suffix=".tmp", dir=folder))
+    try:
+        yield holder / target.name
+        os.rename(holder / target.name, target)
+    finally:
+        shutil.rmtree(holder, ignore_errors=True)

@@ -21,11 +21,12 @@ from repik.cli._common import (
     q_row,
     q_to_cli,
 )
+from repik.cli._motion import Rates as Limits
 from repik.cli._robot import complete_cli_loop
 from repik.cli.checks import Checks
 from repik.cli.options import Algorithm, Output, Problem, Tracking, Views, command, named_errors
 from repik.cli.solve import check_planar_plot
-from repik.cli.trajectory import OPTIONS, Limits
+from repik.cli.trajectory import OPTIONS
 from repik.entry import SearchResult, search
 from repik.errors import InvalidArgumentError
 
@@ -44,17 +45,34 @@ def loop_summary(res: Any, robot: Any) -> dict[str, Any] | None:
     }
 
 
-def timed_summary(res: Any, robot: Any, limits: dict[str, Any]) -> dict[str, Any] | None:
-    """The loop summary with the loop's time-optimal periodic cycle time under ``limits`` (seconds)."""
+def timed_summary(res: Any, robot: Any, limits: dict[str, Any] | None) -> dict[str, Any] | None:
+    """The loop summary with the loop's time-optimal periodic cycle time under ``limits`` (seconds; ``None``
+    where the robot has no rate limits and none were given)."""
     summary = loop_summary(res, robot)
     if summary is not None:
         from repik.trajectory import time_parametrize
 
-        summary["cycle_time_s"] = time_parametrize(robot, res, **limits).cycle_time_s
+        summary["cycle_time_s"] = None if limits is None else time_parametrize(robot, res, **limits).cycle_time_s
     return summary
 
 
-def search_payload(result: SearchResult, robot: Any, limits: dict[str, Any]) -> dict[str, Any]:
+def timing_limits(robot: Any, rate_limits: dict[str, Any], objective: str) -> dict[str, Any] | None:
+    """The rate limits to time the loops with (checked before any work), or ``None`` where the robot has none
+    and none were given (an error for the objective ``cycle-time``)."""
+    from repik.trajectory import resolve_limits
+
+    given = {k: (1.0 if rate_limits.get(k) is None else rate_limits[k]) for k in ("vmax", "amax")}
+    named_errors(lambda: resolve_limits(robot, **{**rate_limits, **given}), OPTIONS)  # the values given
+    try:
+        named_errors(lambda: resolve_limits(robot, **rate_limits), OPTIONS)
+    except InvalidArgumentError:
+        if objective == "cycle-time":
+            raise
+        return None
+    return rate_limits
+
+
+def search_payload(result: SearchResult, robot: Any, limits: dict[str, Any] | None) -> dict[str, Any]:
     """The JSON of ``repik search``: the best loop of the objective and the shortest loop (the same for
     ``length``), each with its length and its cycle time under ``limits``; the worst loop."""
     best = timed_summary(result.best, robot, limits)
@@ -109,7 +127,7 @@ def print_search_table(result: SearchResult, payload: dict[str, Any]) -> None:
         s = payload[name]
         if s is not None:
             rows.append((f"{name} loop length [deg]", f"{s['length_deg']:.3f}"))
-            if "cycle_time_s" in s:
+            if s.get("cycle_time_s") is not None:
                 rows.append((f"{name} loop: cycle time [s]", f"{s['cycle_time_s']:.4f}"))
             rows.append(q_row(f"{name} q_init", s["q_init_deg"], payload["joint_units"]))
             rows.append((f"{name} closure [deg]", f"{s['closure_deg']:.3g}"))
@@ -180,7 +198,7 @@ def _revolute_limits(robot: Any, limits: tuple[float, float] | None) -> Any:
 
 
 def _write_views(
-    views: Views, robot: Any, loop: Any, points: int, result: SearchResult, payload: Any, limits: dict[str, Any]
+    views: Views, robot: Any, loop: Any, points: int, result: SearchResult, payload: Any, limits: dict[str, Any] | None
 ) -> None:
     """The 3-D page / animation of the best (and worst) loop."""
     from repik.task import prepare_loop
@@ -192,8 +210,10 @@ def _write_views(
     shows = [(f"{names[0]}: {result.best.length_deg:.1f} deg", result.best.path, None)]
     if result.worst is not None:
         shows.append((f"{names[1]}: {result.worst.length_deg:.1f} deg", result.worst.path, None))
-    # each loop timed as the search reports it, so that the views play at the real cycle time
-    timing = [time_parametrize(robot, res, **limits) for res in (result.best, result.worst) if res is not None]
+    # each loop timed as the search reports it, so that the views play at the real cycle time (where the robot
+    # has rate limits: without them the loops are not timed)
+    runs = (result.best, result.worst)
+    timing = None if limits is None else [time_parametrize(robot, res, **limits) for res in runs if res is not None]
     x = prepare_loop(robot, loop, points)
     views.write(robot, x, shows, title="repik search", payload=payload, timing=timing)
 
@@ -255,10 +275,8 @@ def search_cmd(
     views.check(tracker.points, timed=True)
     robot, loop = problem.build()
     loop = complete_cli_loop(robot, loop, None, "")
-    from repik.trajectory import resolve_limits
-
     limits = _revolute_limits(robot, limits)
-    named_errors(lambda: resolve_limits(robot, **rate_limits), OPTIONS)
+    timed = timing_limits(robot, rate_limits, objective)
     check_planar_plot(robot, out)
     constraints = checks.build(robot)
     with progress_bar(err_console.is_terminal) as update:
@@ -268,14 +286,14 @@ def search_cmd(
             algorithm=algorithm, objective=objective, timing=rate_limits, constraints=constraints, polish=polish,
             polish_family=polish_family,
         )  # fmt: skip
-    payload = search_payload(result, robot, rate_limits)
+    payload = search_payload(result, robot, timed)
     if compare_optimal and result.best is not None:
         payload["optimum"] = _optimum(robot, loop, tracker.points, result, constraints, limits, checks.self_collision)
     if out.plot is not None and result.best is not None:
         _save_plot(out.plot, robot, loop, tracker.points, result)
         payload["plot"] = str(out.plot)
     if views.wanted and result.best is not None:
-        _write_views(views, robot, loop, tracker.points, result, payload, rate_limits)
+        _write_views(views, robot, loop, tracker.points, result, payload, timed)
     if out.json_out:
         print_json(payload)
     else:

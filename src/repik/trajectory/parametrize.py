@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from dataclasses import replace
 from typing import Any
 
 import numpy as np
@@ -13,7 +14,9 @@ from repik.limits import check_gridpoints, check_timed_samples
 from repik.loops import Loop
 from repik.robots.base import Kinematics
 from repik.status import Status
+from repik.task import complete_loop
 from repik.tracking.result import loop_length
+from repik.trajectory.dynamics import TorqueModel
 from repik.trajectory.limits import RateLimits, resolve_limits, tool_rows, tool_speed_unit
 from repik.trajectory.path import PeriodicJointPath
 from repik.trajectory.result import Trajectory, joint_rates
@@ -25,6 +28,8 @@ FloatArray = NDArray[np.float64]
 
 #: the time law is slowed by at most this many rounds until every sample respects the limits
 _SCALE_ROUNDS = 12
+#: a cycle at least this long (s) is blamed on the limit or speed that makes it so, not on the sample rate
+_LONG_CYCLE_S = 3600.0
 
 
 def _joint_path(robot: Kinematics, path: Any, s: ArrayLike | None, closure_tol: float) -> PeriodicJointPath:
@@ -79,11 +84,13 @@ def _check_duration(
         with np.errstate(over="ignore"):
             chord = float(np.sum(np.linalg.norm(np.diff(x, axis=0), axis=-1))) / speed
         bounds["tool_speed" if tool_speed is not None else "max_tool_speed"] = chord
-    bounds["sample_rate"] = max(float(np.max(by_joint)), *bounds.values())
-    argument = max(bounds, key=lambda k: bounds[k])
+    duration = max(float(np.max(by_joint)), *bounds.values())
+    # a cycle longer than an hour is what a limit or speed given makes too long; else the rate is too high
+    culprits = {k: v for k, v in bounds.items() if v > _LONG_CYCLE_S}
+    argument = max(culprits, key=lambda k: culprits[k]) if culprits else "sample_rate"
     values = {"vmax": limits.velocity.tolist(), "tool_speed": tool_speed, "max_tool_speed": limits.tool_speed}
     value = values.get(argument, rate)
-    check_timed_samples(argument, value, duration_s=bounds[argument], rate=rate, n=robot.n, at_least=True)
+    check_timed_samples(argument, value, duration_s=duration, rate=rate, n=robot.n, at_least=True)
 
 
 def _task_errors(robot: Kinematics, loop: Loop, s: FloatArray, q: FloatArray) -> FloatArray:
@@ -148,6 +155,7 @@ def time_parametrize(
     sample_rate: float = 1000.0,
     closure_tol: float = 1e-6,
     task_tol: float = 1e-3,
+    torque_limits: bool = False,
 ) -> Trajectory:
     """Time one cycle of a closed joint path so that it repeats with no stop and no jump at the seam.
 
@@ -159,7 +167,9 @@ def time_parametrize(
     status ``timing_failed`` and a reason giving the error and where.
 
     Limits: ``vmax`` (rad/s) and ``amax`` (rad/s²), one value or one per joint, else the robot's
-    (``UrdfArm.velocity_limits`` / ``acceleration_limits``), else 1 per joint. ``max_tool_speed``: an upper
+    (``UrdfArm.velocity_limits`` / ``acceleration_limits``); a joint with neither is an
+    :class:`~repik.InvalidArgumentError` naming ``vmax`` or ``amax`` (:mod:`repik.robots.rates` has published
+    acceleration limits of robots known by name). ``max_tool_speed``: an upper
     bound on the tool's speed (task units/s, see :mod:`repik.trajectory.limits`).
 
     Without ``tool_speed`` the cycle is time-optimal under the limits (toppra on ``gridpoints`` equal steps of
@@ -182,7 +192,7 @@ def time_parametrize(
         The task loop the path tracks, to measure the task error of the timed trajectory.
     vmax : float or array_like, optional
         Joint velocity limits (rad/s, m/s for prismatic joints), one value or one per joint; default: the
-        robot's (``UrdfArm.velocity_limits``), else 1.
+        robot's (``UrdfArm.velocity_limits``); no default beyond it (an error naming ``vmax``).
     amax : float or array_like, optional
         Joint acceleration limits (rad/s², m/s²), likewise.
     max_tool_speed : float, optional
@@ -199,6 +209,9 @@ def time_parametrize(
         How far (radians) the last sample may be from the first.
     task_tol : float
         The largest task error (task units) the path's own samples may have against ``loop``.
+    torque_limits : bool
+        Limit the joint torques too (Pinocchio's inverse dynamics, the URDF's efforts); ``amax`` may then be
+        left out. ``details["kinematic_cycle_time_s"]``: the cycle without them; ``details["peak_torque_ratio"]``.
 
     Returns
     -------
@@ -217,15 +230,17 @@ def time_parametrize(
     >>> import numpy as np, repik
     >>> arm = repik.robots.PlanarArm([1, 1, 1])
     >>> loop = repik.loops.Circle((1.5, 0.5), 0.9)
-    >>> cycle = repik.time_parametrize(arm, repik.solve(arm, loop, np.deg2rad([51, -34, -52])), loop=loop)
+    >>> cycle = repik.time_parametrize(arm, repik.solve(arm, loop, np.deg2rad([51, -34, -52])), loop=loop,
+    ...                               vmax=1.0, amax=1.0)  # a planar arm has no rate limits of its own
     >>> print(cycle.status, cycle.mode)
     ok time-optimal
     """
     if not hasattr(robot, "n") or not hasattr(robot, "jacobian"):
         raise InvalidArgumentError("robot", "does not implement the Kinematics protocol")
     jpath = _joint_path(robot, path, s, closure_tol)
-    loop = _check_loop(robot, loop)
-    limits = resolve_limits(robot, vmax=vmax, amax=amax, max_tool_speed=max_tool_speed)
+    loop = _check_loop(robot, complete_loop(robot, loop, jpath.samples[0]))  # a position loop: fk(entry)'s rest
+    torques = TorqueModel(robot) if torque_limits else None
+    limits = resolve_limits(robot, vmax=vmax, amax=amax, max_tool_speed=max_tool_speed, torques=torques)
     gridpoints = positive_int(gridpoints, "gridpoints", minimum=8)
     sample_rate = positive_float(sample_rate, "sample_rate")
     task_tol = positive_float(task_tol, "task_tol")
@@ -254,11 +269,54 @@ def time_parametrize(
     if tool_speed is None:
         law, info = periodic_time_optimal_law(jpath, limits, gridpoints=gridpoints, tool_speed=tool_rate)
         details.update(info)
+        if torques is not None:
+            details["kinematic_cycle_time_s"] = _kinematic_cycle_time(jpath, limits, gridpoints, tool_rate)
     else:
         law = constant_speed_law(jpath, speed=tool_speed, gridpoints=gridpoints, tool_speed=tool_rate)
     if law is None:
         return _failed(str(details.pop("reason", "toppra failed")), mode, details, common, robot.n)
 
+    law, scale, (t, ss, q, qd, qdd), (v_all, a_all) = _within_limits(
+        robot, jpath, law, limits, sample_rate, rows, names, tool_speed
+    )
+    tool = _tool_speed(robot, q, qd, rows)
+    if torques is not None:
+        details["peak_torque_ratio"] = np.max(torques.ratio(q, qd, qdd), axis=0).tolist()
+    err = float("nan")
+    if loop is not None:
+        mid = 0.5 * (jpath.knots[:-1] + jpath.knots[1:])
+        err = float(np.max(_task_errors(robot, loop, np.concatenate([ss, mid]), np.concatenate([q, jpath(mid)]))))
+    return Trajectory(
+        status=Status.OK, reason="", mode=mode, t=t, s=ss, q=q, qd=qd, qdd=qdd, cycle_time_s=law.duration,
+        peak_velocity_ratio=np.max(v_all, axis=0), peak_acceleration_ratio=np.max(a_all, axis=0),
+        max_task_error=err, tool_speed_range=(float(tool.min()), float(tool.max())), time_scale=scale,
+        details=details, _path=jpath, _law=law, **common,
+    )  # fmt: skip
+
+
+def _kinematic_cycle_time(path: PeriodicJointPath, limits: RateLimits, gridpoints: int, tool_rate: Any) -> float | None:
+    """The periodic cycle time without the torque limits (None without acceleration limits)."""
+    if not np.all(np.isfinite(limits.acceleration)):
+        return None
+    law, _ = periodic_time_optimal_law(
+        path, replace(limits, torques=None), gridpoints=gridpoints, tool_speed=tool_rate, stop_and_go=False
+    )
+    return None if law is None else law.duration
+
+
+def _within_limits(
+    robot: Kinematics,
+    jpath: PeriodicJointPath,
+    law: TimeLaw,
+    limits: RateLimits,
+    sample_rate: float,
+    rows: slice,
+    names: tuple[str, ...],
+    tool_speed: float | None,
+) -> tuple[TimeLaw, float, tuple[FloatArray, ...], tuple[FloatArray, FloatArray]]:
+    """The law slowed uniformly until every sample and check point is within the limits (a constant tool speed
+    that a joint cannot keep raises), its slow-down, the samples ``(t, s, q, qd, qdd)`` and the velocity and
+    acceleration ratios at the samples and check points."""
     check = law.check_points()
     cq, cqd, cqdd = joint_rates(jpath, *check)
     cv, ca = np.abs(cqd) / limits.velocity, np.abs(cqdd) / limits.acceleration
@@ -277,6 +335,8 @@ def time_parametrize(
                 raise _infeasible_speed(tool_speed, tool_speed_unit(robot), s_all, v_all, a_all, names)
             break
         k = max(float(v_all.max()), float(np.sqrt(a_all.max())))
+        if limits.torques is not None:
+            k = max(k, limits.torques.slowdown(q, qd, qdd))
         if tool_limit is not None:
             tool = _tool_speed(robot, q, qd, rows)
             k = max(k, float(np.concatenate([tool, ctool / scale]).max()) / tool_limit)
@@ -284,31 +344,7 @@ def time_parametrize(
             break
         k *= 1.0 + 1e-12
         law, scale = law.scaled(k), scale * k
-    tool = _tool_speed(robot, q, qd, rows)
-    err = float("nan")
-    if loop is not None:
-        mid = 0.5 * (jpath.knots[:-1] + jpath.knots[1:])
-        err = float(np.max(_task_errors(robot, loop, np.concatenate([ss, mid]), np.concatenate([q, jpath(mid)]))))
-    return Trajectory(
-        status=Status.OK,
-        reason="",
-        mode=mode,
-        t=t,
-        s=ss,
-        q=q,
-        qd=qd,
-        qdd=qdd,
-        cycle_time_s=law.duration,
-        peak_velocity_ratio=np.max(v_all, axis=0),
-        peak_acceleration_ratio=np.max(a_all, axis=0),
-        max_task_error=err,
-        tool_speed_range=(float(tool.min()), float(tool.max())),
-        time_scale=scale,
-        details=details,
-        _path=jpath,
-        _law=law,
-        **common,
-    )
+    return law, scale, (t, ss, q, qd, qdd), (v_all, a_all)
 
 
 def cycle_times(

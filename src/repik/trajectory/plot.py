@@ -13,7 +13,14 @@ from repik._atomic import atomic_path
 from repik.errors import RepikError
 from repik.trajectory.result import Trajectory
 
-__all__ = ["plot_trajectory"]
+__all__ = ["plot_motion", "plot_trajectory"]
+
+
+def _units(units: Sequence[str] | None, n: int) -> tuple[Any, str]:
+    """Per joint the factor from radians (metres) to what the axes show, and the axes' unit."""
+    units = list(units) if units is not None else ["deg"] * n
+    scale = np.array([1.0 if u == "m" else 180.0 / np.pi for u in units])
+    return scale, "deg" if "m" not in units else ("m" if "deg" not in units else "deg or m")
 
 
 def plot_trajectory(
@@ -55,10 +62,8 @@ def plot_trajectory(
         raise RepikError(f"the trajectory failed ({trajectory.status}): nothing to plot")
     T = trajectory.cycle_time_s
     t = np.concatenate([trajectory.t + c * T for c in range(cycles)] + [[cycles * T]])
-    units = list(units) if units is not None else ["deg"] * trajectory.n
-    scale = np.array([1.0 if u == "m" else 180.0 / np.pi for u in units])
+    scale, unit = _units(units, trajectory.n)
     q, qd, qdd = (a * scale for a in trajectory.at(t))
-    unit = "deg" if "m" not in units else ("m" if "deg" not in units else "deg or m")
     fig, axes = plt.subplots(3, 1, figsize=(10, 9), sharex=True, constrained_layout=True)
     colors = plt.rcParams["axes.prop_cycle"].by_key()["color"]
     rows: list[tuple[Any, Any, Any, str]] = [
@@ -89,5 +94,67 @@ def plot_trajectory(
     out = Path(path)
     with atomic_path(out) as tmp:
         fig.savefig(tmp, dpi=110)
+    plt.close(fig)
+    return out
+
+
+def plot_motion(
+    motion: Any,
+    path: str | os.PathLike[str],
+    *,
+    rate: float = 200.0,
+    title: str | None = None,
+    units: Sequence[str] | None = None,
+) -> Path:
+    """Save a PNG of the whole motion (a :class:`~repik.trajectory.TimedMotion`): joint positions, velocities
+    (with ``±vmax``) and accelerations (with ``±amax``) against time, each joint in its own colour, its limits
+    dashed; the segments (approach, ramps, cycles, return) shaded in turn and named on top. Degrees; ``units``
+    as for :func:`plot_trajectory`."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    if not motion.ok:
+        raise RepikError(f"the motion failed ({motion.status}): nothing to plot")
+    t = np.union1d(motion.sample_times(rate), [s.start for s in motion.segments])
+    scale, unit = _units(units, motion.n)
+    q, qd, qdd = (a * scale for a in motion.at(t))
+    fig, axes = plt.subplots(3, 1, figsize=(12, 9), sharex=True, constrained_layout=True)
+    colors = plt.rcParams["axes.prop_cycle"].by_key()["color"]
+    limits = motion.limits
+    rows: list[tuple[Any, Any, Any, str]] = [
+        (axes[0], q, None, f"q [{unit}]"),
+        (axes[1], qd, limits.velocity * scale, f"qd [{unit}/s]"),
+        (axes[2], qdd, limits.acceleration * scale, f"qdd [{unit}/s²]"),
+    ]
+    for ax, values, limit, label in rows:
+        for i, seg in enumerate(motion.segments):
+            if i % 2 == 0:
+                ax.axvspan(seg.start, seg.end, color="0.92", lw=0)
+        for j in range(motion.n):
+            color = colors[j % len(colors)]
+            ax.plot(t, values[:, j], color=color, lw=1.1, label=motion.joint_names[j])
+            if limit is not None and np.isfinite(limit[j]):
+                for sign in (-1.0, 1.0):
+                    ax.axhline(sign * limit[j], color=color, lw=0.7, ls="--", alpha=0.6)
+        ax.set_ylabel(label)
+        ax.grid(alpha=0.3)
+    top = axes[0].get_ylim()[1]
+    for seg in motion.segments:
+        axes[0].text(0.5 * (seg.start + seg.end), top, seg.name, ha="center", va="bottom", fontsize=8)
+    axes[0].legend(ncol=min(motion.n, 7), fontsize=8, loc="upper center", bbox_to_anchor=(0.5, 1.32))
+    axes[2].set_xlabel("t [s]")
+    fig.suptitle(
+        title
+        or f"{motion.cycles} cycles of T = {motion.cycle_time_s:.4f} s in {motion.duration:.3f} s; peak |qd|/vmax = "
+        f"{np.nanmax(motion.peak_velocity_ratio):.3f}, |qdd|/amax = {np.nanmax(motion.peak_acceleration_ratio):.3f}; "
+        "dashed: limits"
+    )
+    out = Path(path)
+    from repik._atomic import atomic_write
+
+    with atomic_write(out, "wb") as fh:
+        fig.savefig(fh, dpi=110, format="png")
     plt.close(fig)
     return out
