@@ -58,7 +58,9 @@ def test_optimal_json_contract(capsys: pytest.CaptureFixture[str], tmp_path: Pat
 def test_optimal_default_search_and_table(capsys: pytest.CaptureFixture[str], tmp_path: Path) -> None:
     png = tmp_path / "opt.png"
     code, out, _ = run(capsys, "optimal", *ARM3, "--points", "40", "--search-entries", "6", "--plot", str(png))
-    assert code == 0
+    # the shortest loop of this circle brings links 1 and 3 into contact between two samples (the optimum is not
+    # optimised against self-collision, only checked): the motion between samples is checked since this round
+    assert code == 1 and "self_collision" in out and "between samples" in out
     assert "loop length [deg]" in out and "optimality" in out
     assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 

@@ -127,7 +127,9 @@ def test_urdf_engines_agree(task: str, axes: str | None) -> None:
     """Panda: position (m = 3), pose (m = 6, SO(3) log error) and an axes subset (m = 2): the compiled and the
     numpy trackers give the same loops, pseudo-inverse and augmented (the full algorithm)."""
     arm = _panda(task, axes)
-    q0, loop = _panda_circle(arm)
+    # in the x-z plane a horizontal circle would be a line out and back (a degenerate loop, refused): take it
+    # about y there
+    q0, loop = _panda_circle(arm, normal=(0.0, 1.0, 0.0) if axes == "xz" else (0.0, 0.0, 1.0))
     if axes == "xz":
         loop = np.asarray(loop(np.linspace(0.0, 1.0, 121)))[:, [0, 2]]
     rng = np.random.default_rng(7)

@@ -87,14 +87,16 @@ def test_table1_api(table1_row: tuple[int, tuple[float, ...], float]) -> None:
 
 
 def test_table1_cli(capsys: pytest.CaptureFixture[str], table1_row: tuple[int, tuple[float, ...], float]) -> None:
-    """The paper's Table 1 applies no self-collision test: its longest loops for n = 4, 5 cross themselves as a
-    chain of segments, which the CLI reports by default; without the check they reproduce the printed lengths."""
+    """The paper's Table 1 applies no self-collision test: its longest loops cross themselves as a chain of
+    segments (for n = 4, 5 at a sample, for n = 3 between two samples), which the CLI reports by default; without
+    the check they reproduce the printed lengths."""
     n, q_deg, printed = table1_row
     args = ["solve", "--arm", csv([1] * n), "--circle", "1.5,0.5,0.9", "--q-init", csv(q_deg)]
     code, checked = cli_json(capsys, [*args, "--method", "augmented", "--family", "linear"])
     if checked["status"] != "ok":
         assert code == 1 and checked["status"] == "self_collision", checked["reason"]
-        assert "self-collision between link" in checked["reason"] and "at s = " in checked["reason"]
+        why = checked["reason"]
+        assert "self-collision" in why and "link" in why and ("cross at s = " in why or "between samples" in why)
     code, payload = cli_json(capsys, [*args, "--method", "augmented", "--family", "linear", "--no-collision-check"])
     assert code == 0
     assert payload["status"] == "ok", payload["reason"]

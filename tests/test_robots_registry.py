@@ -173,6 +173,9 @@ def test_without_example_robot_data_the_error_gives_the_install_command(
 def test_robot_refuses_options_of_other_robots(
     capsys: pytest.CaptureFixture[str], extra: list[str], option: str
 ) -> None:
+    if option == "--task" and not _erd_installed():
+        pytest.skip("a full pose on the UR5 is refused for its lack of redundancy: that needs the UR5 loaded "
+                    "(example-robot-data is not installed)")
     code, _, err = _cli(capsys, "solve", "--robot", "ur5", *extra, "--circle3d", "0.4,0.1,0.4,0,0,1,0.1")
     assert code == 2 and err.startswith(f"repik: error: {option}: ")
 
@@ -305,3 +308,11 @@ def test_checks_take_the_robots_srdf_unless_srdf_is_given() -> None:
     other = arm.srdf_path.parent / "ur5_joint_limited_robot.srdf"
     given = Checks(srdf=other).build(arm)[0]
     assert len(given.pairs) == len(CollisionGeometry(arm, srdf=other).self_pairs) < len(default.pairs)
+
+
+def _erd_installed() -> bool:
+    try:
+        importlib.metadata.distribution("example-robot-data")
+    except importlib.metadata.PackageNotFoundError:
+        return False
+    return True
