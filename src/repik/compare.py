@@ -221,6 +221,26 @@ def _check(points: int, gains: Sequence[float], families: Sequence[str], search_
         raise InvalidArgumentError("q_init", "is required when search_entries is 0")
 
 
+def _arguments(
+    robot: Kinematics, points: Any, cycles: Any, seed: Any, gains: Any, families: Any, search_entries: Any, q_init: Any
+) -> tuple[int, int, int, list[float], list[str]]:
+    """:func:`compare`'s arguments checked (before any work), errors naming them."""
+    check_kinematics(robot)
+    points = positive_int(points, "points", minimum=4)
+    cycles = positive_int(cycles, "cycles")
+    check_samples("cycles", cycles * (points + 1), count=cycles, n=robot.n, m=robot.m)
+    seed = positive_int(seed, "seed", minimum=0)
+    try:
+        gains, families = [float(g) for g in gains], list(families)
+    except (TypeError, ValueError):
+        raise InvalidArgumentError("gain", f"expected a list of numbers, got {gains!r}") from None
+    _check(points, gains, families, search_entries, q_init)
+    check_optimal("points", points, samples=points + 1, n=robot.n, r=max(robot.n - robot.m, 1))
+    if search_entries:
+        check_samples("search_entries", search_entries, count=search_entries, n=robot.n, m=robot.m)
+    return points, cycles, seed, gains, families
+
+
 def compare(
     robot: Kinematics,
     loop: Loop | ArrayLike,
@@ -276,19 +296,8 @@ def compare(
     InvalidArgumentError
         For a bad argument, named; an entry outside the joint limits names ``q_init``.
     """
-    check_kinematics(robot)
-    points = positive_int(points, "points", minimum=4)
-    cycles = positive_int(cycles, "cycles")
-    check_samples("cycles", cycles * (points + 1), count=cycles, n=robot.n, m=robot.m)
-    seed = positive_int(seed, "seed", minimum=0)
-    try:
-        gains, families = [float(g) for g in gains], list(families)
-    except (TypeError, ValueError):
-        raise InvalidArgumentError("gain", f"expected a list of numbers, got {gains!r}") from None
-    _check(points, gains, families, search_entries, q_init)
-    check_optimal("points", points, samples=points + 1, n=robot.n, r=max(robot.n - robot.m, 1))
-    if search_entries:
-        check_samples("search_entries", search_entries, count=search_entries, n=robot.n, m=robot.m)
+    points, cycles, seed, gains, families = _arguments(robot, points, cycles, seed, gains, families, search_entries,
+                                                       q_init)  # fmt: skip
     cons = resolve_constraints(robot, constraints)
     x = prepare_loop(robot, complete_loop(robot, loop, q_init), points)
     if q_init is None:

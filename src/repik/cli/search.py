@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Annotated, Any
 
@@ -218,6 +219,50 @@ def _write_views(
     views.write(robot, x, shows, title="repik search", payload=payload, timing=timing)
 
 
+@dataclass
+class SearchChoices:
+    """The search's own options (``repik search``)."""
+
+    samples: Annotated[int, typer.Option("--samples", help="Random entries drawn on the manifold.")] = 300
+    seed: Annotated[int, typer.Option("--seed", help="Seed of the random entries.")] = 0
+    method: Annotated[
+        str,
+        typer.Option(
+            "--method",
+            help="random (drawn inside the joint limits; a curve traced where r = 1), projection (plain projected "
+            "draws) or grid (planar).",
+        ),
+    ] = "random"
+    grid_step: Annotated[float, typer.Option("--grid-step", help="Grid step in degrees (--method grid).")] = 30.0
+    refine: Annotated[int, typer.Option("--refine", help="Best entries refined over the manifold (0: none).")] = 6
+    joint_limit: Annotated[float | None, typer.Option("--joint-limit", help="|q_i| <= DEG, revolute joints.")] = None
+    objective: Annotated[
+        str, typer.Option("--objective", help="length (eq. 38) or cycle-time (time-optimal periodic cycle).")
+    ] = "length"
+    polish: Annotated[
+        bool,
+        typer.Option(
+            "--polish",
+            help="Then choose the best loop's augmenting coefficients to minimise its length (BFGS from the fit).",
+        ),
+    ] = False
+    polish_family: Annotated[
+        str | None,
+        typer.Option(
+            "--polish-family",
+            help="Polish in this family (from the linear search's loop), e.g. diagonal-quadratic; default: its own.",
+        ),
+    ] = None
+    compare_optimal: Annotated[
+        bool,
+        typer.Option(
+            "--compare-optimal",
+            help="Then the shortest loop inside the limits through the best entry and with a free entry "
+            "(repik optimal): how much longer the search's best is, in percent.",
+        ),
+    ] = False
+
+
 @command("search")
 def search_cmd(
     problem: Problem,
@@ -227,77 +272,38 @@ def search_cmd(
     out: Output,
     views: Views,
     rates: Limits,
-    samples: Annotated[int, typer.Option("--samples", help="Random entries drawn on the manifold.")] = 300,
-    seed: Annotated[int, typer.Option("--seed", help="Seed of the random entries.")] = 0,
-    method: Annotated[
-        str,
-        typer.Option(
-            "--method",
-            help="random (drawn inside the joint limits; a curve traced where r = 1), projection (plain projected "
-            "draws) or grid (planar).",
-        ),
-    ] = "random",
-    grid_step: Annotated[float, typer.Option("--grid-step", help="Grid step in degrees (--method grid).")] = 30.0,
-    refine: Annotated[int, typer.Option("--refine", help="Best entries refined over the manifold (0: none).")] = 6,
-    joint_limit: Annotated[float | None, typer.Option("--joint-limit", help="|q_i| <= DEG, revolute joints.")] = None,
-    objective: Annotated[
-        str, typer.Option("--objective", help="length (eq. 38) or cycle-time (time-optimal periodic cycle).")
-    ] = "length",
-    polish: Annotated[
-        bool,
-        typer.Option(
-            "--polish",
-            help="Then choose the best loop's augmenting coefficients to minimise its length (BFGS from the fit).",
-        ),
-    ] = False,
-    polish_family: Annotated[
-        str | None,
-        typer.Option(
-            "--polish-family",
-            help="Polish in this family (from the linear search's loop), e.g. diagonal-quadratic; default: its own.",
-        ),
-    ] = None,
-    compare_optimal: Annotated[
-        bool,
-        typer.Option(
-            "--compare-optimal",
-            help="Then the shortest loop inside the limits through the best entry and with a free entry "
-            "(repik optimal): how much longer the search's best is, in percent.",
-        ),
-    ] = False,
+    choices: SearchChoices,
 ) -> int:
     """Search the entry configuration: shortest and longest repeatable loops (or fastest and slowest cycles,
     --objective cycle-time) and the counts of Table 3; the best loop's length and cycle time."""
+    c = choices
     tracker, algorithm = tracking.tracker(), algo.algorithm(allow_all=True)
-    limits = _check_options(objective, polish, polish_family, algo.family, joint_limit)
+    limits = _check_options(c.objective, c.polish, c.polish_family, algo.family, c.joint_limit)
     rate_limits = rates.limits()
     out.check()
     views.check(tracker.points, timed=True)
     robot, loop = problem.build()
     loop = complete_cli_loop(robot, loop, None, "")
     limits = _revolute_limits(robot, limits)
-    timed = timing_limits(robot, rate_limits, objective)
+    timed = timing_limits(robot, rate_limits, c.objective)
     check_planar_plot(robot, out)
     constraints = checks.build(robot)
     with progress_bar(err_console.is_terminal) as update:
         result = search(
-            robot, loop, family=algo.family, method=method, samples=samples, seed=seed, grid_step_deg=grid_step,
-            refine=refine, joint_limits=limits, self_collision=checks.self_collision, progress=update, tracker=tracker,
-            algorithm=algorithm, objective=objective, timing=rate_limits, constraints=constraints, polish=polish,
-            polish_family=polish_family,
+            robot, loop, family=algo.family, method=c.method, samples=c.samples, seed=c.seed,
+            grid_step_deg=c.grid_step, refine=c.refine, joint_limits=limits, self_collision=checks.self_collision,
+            progress=update, tracker=tracker, algorithm=algorithm, objective=c.objective, timing=rate_limits,
+            constraints=constraints, polish=c.polish, polish_family=c.polish_family,
         )  # fmt: skip
     payload = search_payload(result, robot, timed)
-    if compare_optimal and result.best is not None:
+    if c.compare_optimal and result.best is not None:
         payload["optimum"] = _optimum(robot, loop, tracker.points, result, constraints, limits, checks.self_collision)
     if out.plot is not None and result.best is not None:
         _save_plot(out.plot, robot, loop, tracker.points, result)
         payload["plot"] = str(out.plot)
     if views.wanted and result.best is not None:
         _write_views(views, robot, loop, tracker.points, result, payload, timed)
-    if out.json_out:
-        print_json(payload)
-    else:
-        print_search_table(result, payload)
+    print_json(payload) if out.json_out else print_search_table(result, payload)
     if result.best is None:
         err_console.print(f"repik search: {result.message}")
     return 0 if result.best is not None else 1

@@ -332,14 +332,9 @@ def run_sweep(
             database = open_database(db, study=study)
             try:
                 run, before, seconds, stopped_by = _sweep_into(
-                    database,
-                    plan,
-                    client=client,
-                    n_workers=n_workers,
-                    max_chunks=max_chunks,
-                    progress=progress,
+                    database, plan, client=client, n_workers=n_workers, max_chunks=max_chunks, progress=progress,
                     stopper=stopper,
-                )
+                )  # fmt: skip
             finally:
                 database.close()
         finally:

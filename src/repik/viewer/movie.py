@@ -108,17 +108,7 @@ def animate(
         fig = plt.figure(figsize=(6.4, 5.6))
         ax = fig.add_subplot(projection="3d")
         artists = _setup_3d(ax, pts, x_loop, parts)
-    colors = [PATH_COLORS[i % len(PATH_COLORS)] for i in range(len(qs))]
-    arms, traces = [], []
-    for c, lab in zip(colors, labels, strict=True):
-        if planar:
-            (arm,) = ax.plot([], [], "-o", color=c, lw=2.5, ms=4, label=lab)
-            (trace,) = ax.plot([], [], "-", color=c, lw=1.0, alpha=0.8)
-        else:
-            (arm,) = ax.plot([], [], [], "-o", color=c, lw=2.5, ms=3, label=lab)
-            (trace,) = ax.plot([], [], [], "-", color=c, lw=1.0, alpha=0.8)
-        arms.append(arm)
-        traces.append(trace)
+    arms, traces = _lines(ax, labels, planar)
     ax.legend(loc="upper right", fontsize=8)
     ax.set_title(title or "repik: joint path", fontsize=10)
     fig.tight_layout()
@@ -141,6 +131,19 @@ def animate(
     finally:
         plt.close(fig)
     return target
+
+
+def _lines(ax: Any, labels: list[str], planar: bool) -> tuple[list[Any], list[Any]]:
+    """One arm line and one tip trace per path, in the path colours (empty until drawn)."""
+    arms, traces = [], []
+    empty = ([], []) if planar else ([], [], [])
+    for i, lab in enumerate(labels):
+        c = PATH_COLORS[i % len(PATH_COLORS)]
+        (arm,) = ax.plot(*empty, "-o", color=c, lw=2.5, ms=4 if planar else 3, label=lab)
+        (trace,) = ax.plot(*empty, "-", color=c, lw=1.0, alpha=0.8)
+        arms.append(arm)
+        traces.append(trace)
+    return arms, traces
 
 
 def _planar_points(robot: Any, q: FloatArray) -> FloatArray:
