@@ -182,17 +182,23 @@ def test_pose_min_singular_value_is_the_minimum_along_the_path(tracker: str) -> 
 
 
 @pytest.mark.parametrize(("robot", "task"), [("panda", "pose"), ("panda", "position"), ("planar", "pose")])
-def test_compiled_path_errors_match_the_robot(robot: str, task: str) -> None:
-    """The measured tracking error of the compiled kernels (fk and task error per sample, the largest norm of each
-    path) is the robot's own ``task_error`` of its ``fk``; entries not asked for are NaN."""
-    from repik.tracking import task_kernels
+def test_measured_tracking_error_is_the_robots_own(robot: str, task: str) -> None:
+    """The tracking error reported with a batch of loops is measured on the returned paths: the robot's own
+    ``task_error`` of its ``fk`` along each path, the largest norm; NaN for the entries that failed."""
+    from repik.tracking.result import TrackResult
+    from repik.tracking.trackers import with_measured_error
 
     arm = _panda(task) if robot == "panda" else PlanarArm((1.0,) * 5, task=task)  # type: ignore[arg-type]
     rng = np.random.default_rng(3)
     paths = rng.uniform(-2.0, 2.0, (5, 40, arm.n))
     x = arm.fk(rng.uniform(-2.0, 2.0, (40, arm.n)))
     ok = np.array([True, True, False, True, True])
-    got = task_kernels.path_errors(arm, x, paths, ok)
+    result = TrackResult.from_arrays(
+        paths, (5,), status=np.where(ok, "ok", "no_convergence").astype(object), reason=np.full(5, "", object),
+        failed=np.full(5, -1), length=np.ones(5), max_err=np.zeros(5), min_manip=np.ones(5), min_sv=np.ones(5),
+        iters=np.zeros(5, dtype=np.int64),
+    )  # fmt: skip
+    got = np.asarray(with_measured_error(arm, x, result).max_tracking_error)
     ref = np.linalg.norm(arm.task_error(x, arm.fk(paths)), axis=-1).max(axis=-1)
     np.testing.assert_allclose(got[ok], ref[ok], rtol=1e-12)
     assert np.isnan(got[2])

@@ -94,28 +94,52 @@ def cache_dir() -> str | None:
 #: ``repik warm-up --json`` (numba's compile events) in an empty ``NUMBA_CACHE_DIR``, scaled to the 70 s that a
 #: first Panda ``solve`` took on the idle machine; any other kernel counts ``_OTHER_SECONDS``
 COMPILE_SECONDS = {
-    "track_chain": 50.0,
+    "track_range": 8.0,
     "_polar_factors": 24.0,
-    "_null_rows": 9.0,
-    "_path_errors": 4.0,
-    "batch": 4.0,
+    "_null_rows": 3.0,
+    "batch": 2.0,
 }
 _OTHER_SECONDS = 2.0
 #: kernels every run on a robot needs (module, name): the cold ones among them count in the estimate
 _USUAL = (
-    ("repik.tracking.compiled", "track_chain"),
-    ("repik.tracking.task_kernels", "_path_errors"),
     ("repik._linalg_kernels", "_null_rows"),
 )
 _SEEN: set[int] = set()
 _SAID: list[bool] = [False]
 
 
+def _index(fn: Any) -> str | None:
+    """The path of numba's cache index of ``fn`` (``None``: a kernel without a cache)."""
+    return getattr(getattr(getattr(fn, "_cache", None), "_cache_file", None), "_index_path", None)
+
+
+def _variant_mark(fn: Any, index: str) -> str | None:
+    """For a kernel built by a factory (one numba index for all its variants; repik names the variant in the
+    attribute ``repik_variant``): the file that says this variant is in the cache, next to the index."""
+    variant = getattr(fn, "repik_variant", None)
+    return None if variant is None else f"{index}.{variant}"
+
+
 def is_cached(fn: Any) -> bool:
-    """Whether numba's on-disk cache holds ``fn``: its index file exists (one ``stat``; a kernel without a cache
-    counts as cached, there is nothing to say about it)."""
-    index = getattr(getattr(getattr(fn, "_cache", None), "_cache_file", None), "_index_path", None)
-    return index is None or os.path.exists(index)
+    """Whether numba's on-disk cache holds ``fn``: its index file exists, and for a factory's variant the mark
+    that :func:`compiled_call` leaves after its first call (one or two ``stat``; a kernel without a cache counts
+    as cached, there is nothing to say about it)."""
+    index = _index(fn)
+    if index is None:
+        return True
+    mark = _variant_mark(fn, index)
+    return os.path.exists(index) and (mark is None or os.path.exists(mark))
+
+
+def _mark_cached(fn: Any) -> None:
+    """After a factory variant's first call in this process: its mark next to numba's index (once)."""
+    index = _index(fn)
+    mark = None if index is None else _variant_mark(fn, index)
+    if mark is not None and os.path.exists(index or "") and not os.path.exists(mark):
+        try:
+            Path(mark).touch()
+        except OSError:  # a read-only cache: the notice may come again, nothing else changes
+            pass
 
 
 def compile_estimate(fn: Any) -> float:
@@ -153,10 +177,14 @@ def compiled_call(fn: Callable[..., _T], *args: Any) -> _T:
     first call of a kernel that is not in the cache says so on stderr (:func:`announce_compile`)."""
     from numba.core.errors import NumbaError
 
+    first_call = id(fn) not in _SEEN
     announce_compile(fn)
     try:
-        return fn(*args)
+        result = fn(*args)
     except NumbaError as exc:
         first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
         name = getattr(fn, "__name__", "kernel")
         raise KernelCompileError(f"numba could not compile repik's kernel {name}: {first}") from None
+    if first_call:
+        _mark_cached(fn)
+    return result

@@ -32,7 +32,6 @@ __all__ = [
     "eval_work",
     "kernel_model",
     "model",
-    "path_errors",
     "task_error",
     "task_error_one",
     "task_eval",
@@ -139,29 +138,68 @@ def _axis_rows(revolute, zs, R, axis, npos, xk, J):  # pragma: no cover - compil
 
 
 @nb.njit(cache=True, inline="always")
-def task_eval(chain, task, q, xk, J, origins, zs, p, R, T, E):  # pragma: no cover - compiled
-    """Task coordinates ``xk`` (d,) and Jacobian ``J`` (m, n) at ``q``."""
+def planar_eval(chain, task, q, w):  # pragma: no cover - compiled
+    """The planar chain's task coordinates ``w[0]`` and Jacobian ``w[1]`` at ``q``, in closed form."""
+    _planar_eval(chain[3], chain[8], task[1] == ROT_ANGLE, q, w[0], w[1])
+
+
+@nb.njit(cache=True)
+def chain_eval(chain, task, q, w):  # pragma: no cover - compiled
+    """A chain's joint frames and tip at ``q``, the kept rows of its geometric Jacobian into ``w[1]`` and the
+    position coordinates into ``w[0]`` (the part every spatial task shares)."""
     planar, revolute, rot, trans, axis, base_R, base_t, tip_R, tip_t = chain
-    pos, mode, angle0, sign, rows, tool = task
-    if planar:
-        _planar_eval(trans, tip_t, mode == ROT_ANGLE, q, xk, J)
-        return
+    xk, J, origins, zs, p, R, T, E = w
     chain_state(planar, revolute, rot, trans, axis, base_R, base_t, tip_R, tip_t, q, origins, zs, p, R, T, E)
-    jacobian_rows(revolute, origins, zs, p, rows, J)
-    npos = pos.shape[0]
-    for i in range(npos):
+    jacobian_rows(revolute, origins, zs, p, task[4], J)
+    pos = task[0]
+    for i in range(pos.shape[0]):
         xk[i] = p[pos[i]]
-    if mode == ROT_FULL:
-        for a in range(3):
-            for b in range(3):
-                xk[npos + 3 * a + b] = R[a, b]
+
+
+@nb.njit(cache=True)
+def eval_full(chain, task, q, w):  # pragma: no cover - compiled
+    """:func:`chain_eval` and the tip rotation, row by row, after the position coordinates."""
+    chain_eval(chain, task, q, w)
+    xk, R = w[0], w[5]
+    npos = task[0].shape[0]
+    for a in range(3):
+        for b in range(3):
+            xk[npos + 3 * a + b] = R[a, b]
+
+
+@nb.njit(cache=True)
+def eval_angle(chain, task, q, w):  # pragma: no cover - compiled
+    """:func:`chain_eval` and the planar angle ``angle0 + sum(sign_i q_i)`` after the position coordinates."""
+    chain_eval(chain, task, q, w)
+    s = task[2]
+    sign = task[3]
+    for c in range(q.shape[0]):
+        s += sign[c] * q[c]
+    w[0][task[0].shape[0]] = s
+
+
+@nb.njit(cache=True)
+def eval_axis(chain, task, q, w):  # pragma: no cover - compiled
+    """:func:`chain_eval` and the tool axis with its two Jacobian rows after the position coordinates."""
+    chain_eval(chain, task, q, w)
+    _axis_rows(chain[1], w[3], w[5], task[5], task[0].shape[0], w[0], w[1])
+
+
+@nb.njit(cache=True)
+def task_eval(chain, task, q, w):  # pragma: no cover - compiled
+    """Task coordinates ``w[0]`` (d,) and Jacobian ``w[1]`` (m, n) at ``q`` for any task (the mode read at run
+    time; the trackers choose their evaluation when they are compiled instead)."""
+    mode = task[1]
+    if chain[0]:
+        planar_eval(chain, task, q, w)
+    elif mode == ROT_FULL:
+        eval_full(chain, task, q, w)
     elif mode == ROT_ANGLE:
-        s = angle0
-        for c in range(q.shape[0]):
-            s += sign[c] * q[c]
-        xk[npos] = s
+        eval_angle(chain, task, q, w)
     elif mode == ROT_AXIS:
-        _axis_rows(revolute, zs, R, tool, npos, xk, J)
+        eval_axis(chain, task, q, w)
+    else:
+        chain_eval(chain, task, q, w)
 
 
 @nb.njit(cache=True)
@@ -225,70 +263,76 @@ def _axis_error(xt, xc, off, e):  # pragma: no cover - compiled
 
 
 @nb.njit(cache=True, inline="always")
-def task_error(task, xt, xc, e, M):  # pragma: no cover - compiled
-    """Newton residual ``e`` (m,) of the target ``xt`` (d,) at ``xc`` (d,); returns its 2-norm (``M`` a (3, 3)
-    work array)."""
-    pos = task[0]
-    mode = task[1]
-    npos = pos.shape[0]
-    for i in range(npos):
+def position_error(task, xt, xc, e):  # pragma: no cover - compiled
+    """The position part of the residual, ``e[i] = xt[i] - xc[i]``."""
+    for i in range(task[0].shape[0]):
         e[i] = xt[i] - xc[i]
-    if mode == ROT_ANGLE:
-        d = xt[npos] - xc[npos]
-        e[npos] = (d + math.pi) % (2.0 * math.pi) - math.pi
-    elif mode == ROT_FULL:
-        _log3_error(xt, xc, npos, e, npos, M)
-    elif mode == ROT_AXIS:
-        _axis_error(xt, xc, npos, e)
+
+
+@nb.njit(cache=True, inline="always")
+def norm(e):  # pragma: no cover - compiled
     nrm = 0.0
     for i in range(e.shape[0]):
         nrm += e[i] * e[i]
     return math.sqrt(nrm)
 
 
+@nb.njit(cache=True, inline="always")
+def error_position(task, xt, xc, e, M):  # pragma: no cover - compiled
+    """Residual of a position task; returns its norm."""
+    position_error(task, xt, xc, e)
+    return norm(e)
+
+
+@nb.njit(cache=True, inline="always")
+def error_angle(task, xt, xc, e, M):  # pragma: no cover - compiled
+    """Residual of a planar pose: the angle difference wrapped to [-pi, pi); returns its norm."""
+    position_error(task, xt, xc, e)
+    npos = task[0].shape[0]
+    d = xt[npos] - xc[npos]
+    e[npos] = (d + math.pi) % (2.0 * math.pi) - math.pi
+    return norm(e)
+
+
 @nb.njit(cache=True)
-def _path_errors(chain, task, x, paths, ok):  # pragma: no cover - compiled
-    """Largest Newton-residual norm ``max_k |e(x[k], k(paths[b, k]))|`` of each path ``paths`` (B, S, n) where
-    ``ok``, NaN elsewhere (serial: about 0.6 us a sample, and a parallel kernel would compile 2 s longer)."""
-    B, S, n = paths.shape
-    m = task[4].shape[0]
-    out = np.full(B, np.nan)
-    for b in range(B):
-        if not ok[b]:
-            continue
-        xk, J, origins, zs, p, R, T, E = eval_work(n, m, x.shape[1])
-        e = np.empty(m)
-        worst = 0.0
-        for k in range(S):
-            task_eval(chain, task, paths[b, k], xk, J, origins, zs, p, R, T, E)
-            err = task_error(task, x[k], xk, e, T)
-            if not err <= worst:  # a larger one or a NaN
-                worst = err
-                if err != err:
-                    break
-        out[b] = worst
-    return out
+def error_full(task, xt, xc, e, M):  # pragma: no cover - compiled
+    """Residual of a full pose (the rotation's base-frame log); returns its norm."""
+    position_error(task, xt, xc, e)
+    npos = task[0].shape[0]
+    _log3_error(xt, xc, npos, e, npos, M)
+    return norm(e)
 
 
-def path_errors(robot: Any, x: FloatArray, paths: FloatArray, ok: NDArray[np.bool_]) -> FloatArray:
-    """The largest task error ``max_s |x(s) - k(q(s))|`` of each path ``paths`` (B, S, n) of ``robot`` (a PlanarArm
-    or a UrdfArm) on the samples ``x`` (S, d), for the entries ``ok`` (B,) (NaN for the others)."""
-    chain, task = model(robot)
-    return compiled_call(
-        _path_errors,
-        chain.arrays,
-        task,
-        *contiguous(x, paths),
-        np.ascontiguousarray(ok, dtype=np.bool_),
-    )
+@nb.njit(cache=True)
+def error_axis(task, xt, xc, e, M):  # pragma: no cover - compiled
+    """Residual of a tool-axis task; returns its norm."""
+    position_error(task, xt, xc, e)
+    _axis_error(xt, xc, task[0].shape[0], e)
+    return norm(e)
+
+
+@nb.njit(cache=True)
+def task_error(task, xt, xc, e, M):  # pragma: no cover - compiled
+    """Newton residual ``e`` (m,) of the target ``xt`` (d,) at ``xc`` (d,) for any task (the mode read at run
+    time); returns its 2-norm (``M`` a (3, 3) work array)."""
+    mode = task[1]
+    if mode == ROT_ANGLE:
+        return error_angle(task, xt, xc, e, M)
+    if mode == ROT_FULL:
+        return error_full(task, xt, xc, e, M)
+    if mode == ROT_AXIS:
+        return error_axis(task, xt, xc, e, M)
+    return error_position(task, xt, xc, e, M)
 
 
 def contiguous(*arrays: Any) -> tuple[FloatArray, ...]:
+    """C-contiguous float64 copies (or the arrays themselves when they are already)."""
     return tuple(np.ascontiguousarray(a, dtype=np.float64) for a in arrays)
 
 
 @nb.njit(cache=True)
 def _task_error_kernel(task, xt, xc):  # pragma: no cover - compiled
+    """:func:`task_error` of one target and one value (tests)."""
     e = np.empty(task[4].shape[0])
     task_error(task, xt, xc, e, np.empty((3, 3)))
     return e

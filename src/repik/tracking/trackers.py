@@ -9,7 +9,7 @@ convergence, a singular Jacobian, a joint jump) stops that entry only and is rep
 from __future__ import annotations
 
 import dataclasses
-from typing import Any, cast
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -148,25 +148,18 @@ def with_measured_error(robot: Kinematics, x: FloatArray, result: TrackResult) -
     """``result`` with ``max_tracking_error`` measured on the returned path, ``max_s |x(s) - k(q(s))|``.
 
     The compiled augmented engine polishes each converged sample with one more Newton step and reports the
-    residual before it (a bound below ``tol``); this evaluates the loop actually returned. (The pseudo-inverse
-    tracker does not polish: its reported residual is the final one.)"""
+    residual before it (a bound below ``tol``); this evaluates the loop actually returned, with the robot's own
+    batched ``fk`` and ``task_error``. (The pseudo-inverse tracker does not polish: its reported residual is the
+    final one.)"""
     path = np.asarray(result.path)
     flat = path.reshape(-1, *path.shape[-2:])
     ok = np.asarray(result.ok).reshape(-1)
-    # a chain's fk and task error in the compiled kernel (no temporaries); the planar arm's closed-form fk is
-    # vectorised in numpy, faster there (B = 2,000 loops of 361 samples: 0.059 s against 0.072 s)
-    # compiled_engine_applies: the robot has a compiled_model (not part of Kinematics)
-    if compiled_engine_applies(robot, None, False) and not cast(Any, robot).compiled_model()[0].planar:
-        from repik.tracking import task_kernels
-
-        measured = task_kernels.path_errors(robot, x, flat, ok)
-    else:
-        measured = np.full(len(flat), np.nan)
-        for start in range(0, len(flat), 512):  # in pieces: a batch of 10,000 loops would need ~0.5 GB at once
-            ids = start + np.flatnonzero(ok[start : start + 512])
-            if ids.size:
-                e = robot.task_error(x, robot.fk(flat[ids]))
-                measured[ids] = np.linalg.norm(e, axis=-1).max(axis=-1)
+    measured = np.full(len(flat), np.nan)
+    for start in range(0, len(flat), 512):  # in pieces: a batch of 10,000 loops would need ~0.5 GB at once
+        ids = start + np.flatnonzero(ok[start : start + 512])
+        if ids.size:
+            e = robot.task_error(x, robot.fk(flat[ids]))
+            measured[ids] = np.linalg.norm(e, axis=-1).max(axis=-1)
     return dataclasses.replace(result, max_tracking_error=unwrap_scalar(measured.reshape(path.shape[:-2])))
 
 
