@@ -95,7 +95,7 @@ def cache_dir() -> str | None:
 #: first Panda ``solve`` took on the idle machine; any other kernel counts ``_OTHER_SECONDS``
 COMPILE_SECONDS = {
     "track_range": 8.0,
-    "_polar_factors": 24.0,
+    "_polar_newton": 3.0,
     "_null_rows": 3.0,
     "batch": 2.0,
 }

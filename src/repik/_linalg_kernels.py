@@ -11,28 +11,68 @@ import math
 
 import numba as nb
 import numpy as np
+from numpy.typing import NDArray
 
 import repik._kernel_cache  # noqa: F401  (chooses numba's cache folder before any kernel is defined)
-from repik._kernel_cache import compiled_call
+from repik._threads import run_chunks
+
+FloatArray = NDArray[np.float64]
 
 
-def null_rows(J):
+def null_rows(J: FloatArray) -> FloatArray:
     """Orthonormal rows spanning null(J) for a stack ``J`` (K, m, n), by Householder QR of ``J^T``."""
-    return compiled_call(_null_rows, J)
-
-
-def polar_factors(M):
-    """Orthogonal polar factors ``U V^T`` of a stack of small square matrices ``M`` (K, r, r)."""
-    return compiled_call(_polar_factors, M)
-
-
-@nb.njit(cache=True, parallel=True)
-def _null_rows(J):  # pragma: no cover - compiled
-    """Orthonormal rows spanning null(J) for a stack ``J`` (K, m, n), by Householder QR of ``J^T``."""
+    J = np.ascontiguousarray(J, dtype=np.float64)
     K, m, n = J.shape
+    out = np.empty((K, n - m, n))
+    run_chunks(_null_rows, (J, out), K, serial=K * n < _THREADED_WORK)
+    return out
+
+
+def polar_factors(M: FloatArray) -> FloatArray:
+    """Orthogonal polar factors ``U V^T`` of a stack of small square matrices ``M`` (K, r, r).
+
+    1 x 1: the sign; 2 x 2: closed form (a rotation or a reflection), in numpy; 3 x 3 and larger: Higham's scaled
+    Newton iteration ``X <- (g X + X^-T / g) / 2`` compiled, and numpy's SVD for a matrix too ill-conditioned for
+    it (or one that does not converge in 40 steps)."""
+    M = np.ascontiguousarray(M, dtype=np.float64)
+    K, r, _ = M.shape
+    if r == 1:
+        return np.where(M >= 0.0, 1.0, -1.0)
+    if r == 2:
+        return _polar2(M)
+    out = np.empty((K, r, r))
+    done = np.zeros(K, dtype=np.bool_)
+    run_chunks(_polar_newton, (M, out, done), K, serial=K * r * r < _THREADED_WORK)
+    if not done.all():
+        u, _, vh = np.linalg.svd(M[~done])
+        out[~done] = u @ vh
+    return out
+
+
+def _polar2(M: FloatArray) -> FloatArray:
+    """Polar factors of 2 x 2 matrices in closed form: the rotation (det >= 0) or the reflection nearest each."""
+    a, b, c, d = M[:, 0, 0], M[:, 0, 1], M[:, 1, 0], M[:, 1, 1]
+    turn = a * d - b * c >= 0.0
+    t = np.where(turn, np.arctan2(c - b, a + d), np.arctan2(c + b, a - d))
+    ct, st = np.cos(t), np.sin(t)
+    out = np.empty_like(M)
+    out[:, 0, 0] = ct
+    out[:, 0, 1] = np.where(turn, -st, st)
+    out[:, 1, 0] = st
+    out[:, 1, 1] = np.where(turn, ct, -ct)
+    return out
+
+
+#: below this many scalars of work a stack is done in the calling thread (starting threads costs more)
+_THREADED_WORK = 4096
+
+
+@nb.njit(cache=True, nogil=True)
+def _null_rows(J, out, k0, k1):  # pragma: no cover - compiled
+    """:func:`null_rows` of ``J[k0:k1]`` into ``out[k0:k1]``."""
+    _, m, n = J.shape
     r = n - m
-    out = np.empty((K, r, n))
-    for k in nb.prange(K):
+    for k in range(k0, k1):
         A = np.empty((n, m))
         for i in range(n):
             for j in range(m):
@@ -141,63 +181,45 @@ def _inv_small(X, Y, W):  # pragma: no cover - compiled
     return det
 
 
-@nb.njit(cache=True, parallel=True)
-def _polar_factors(M):  # pragma: no cover - compiled
-    """Orthogonal polar factors ``U V^T`` of a stack of small square matrices ``M`` (K, r, r).
-
-    2 x 2: closed form (a rotation or a reflection); 3 x 3 and larger: Higham's scaled Newton iteration
-    ``X <- (g X + X^-T / g) / 2``; an ill-conditioned matrix falls back to the SVD.
-    """
-    K, r, _ = M.shape
-    out = np.empty((K, r, r))
-    for k in nb.prange(K):
-        if r == 2:
-            a, b, c, d = M[k, 0, 0], M[k, 0, 1], M[k, 1, 0], M[k, 1, 1]
-            if a * d - b * c >= 0.0:
-                t = math.atan2(c - b, a + d)
-                ct, st = math.cos(t), math.sin(t)
-                out[k, 0, 0], out[k, 0, 1], out[k, 1, 0], out[k, 1, 1] = ct, -st, st, ct
-            else:
-                t = math.atan2(c + b, a - d)
-                ct, st = math.cos(t), math.sin(t)
-                out[k, 0, 0], out[k, 0, 1], out[k, 1, 0], out[k, 1, 1] = ct, st, st, -ct
+@nb.njit(cache=True, nogil=True)
+def _polar_newton(M, out, done, k0, k1):  # pragma: no cover - compiled
+    """Polar factors of ``M[k0:k1]`` (r >= 3) by Higham's scaled Newton iteration into ``out``; ``done[k]`` False
+    where it stops short (an ill-conditioned matrix: the caller takes the SVD)."""
+    r = M.shape[1]
+    X = np.empty((r, r))
+    Y = np.empty((r, r))
+    W = np.empty((r, r))
+    for k in range(k0, k1):
+        scale = 0.0
+        for i in range(r):
+            for j in range(r):
+                X[i, j] = M[k, i, j]
+                scale += X[i, j] * X[i, j]
+        if scale == 0.0:
             continue
-        done = False
-        if r >= 3:
-            X = M[k].copy()
-            Y = np.empty((r, r))
-            W = np.empty((r, r))
-            scale = 0.0
+        for _it in range(40):
+            det = _inv3(X, Y) if r == 3 else _inv_small(X, Y, W)
+            nx = 0.0
+            ny = 0.0
             for i in range(r):
                 for j in range(r):
-                    scale += X[i, j] * X[i, j]
-            if scale > 0.0:
-                for _it in range(40):
-                    det = _inv3(X, Y) if r == 3 else _inv_small(X, Y, W)
-                    nx = 0.0
-                    ny = 0.0
-                    for i in range(r):
-                        for j in range(r):
-                            nx += X[i, j] * X[i, j]
-                            ny += Y[i, j] * Y[i, j]
-                    if abs(det) < 1e-10 * nx ** (0.5 * r) or ny == 0.0:
-                        break
-                    g = math.sqrt(math.sqrt(ny / nx))
-                    diff = 0.0
-                    for i in range(r):
-                        for j in range(r):
-                            v = 0.5 * (g * X[i, j] + Y[j, i] / g)
-                            diff += (v - X[i, j]) ** 2
-                            X[i, j] = v
-                    if diff < 1e-28 * r:
-                        done = True
-                        break
-            if done:
-                out[k] = X
-        if not done:
-            u, _, vh = np.linalg.svd(M[k])
-            out[k] = u @ vh
-    return out
+                    nx += X[i, j] * X[i, j]
+                    ny += Y[i, j] * Y[i, j]
+            if abs(det) < 1e-10 * nx ** (0.5 * r) or ny == 0.0:
+                break
+            g = math.sqrt(math.sqrt(ny / nx))
+            diff = 0.0
+            for i in range(r):
+                for j in range(r):
+                    v = 0.5 * (g * X[i, j] + Y[j, i] / g)
+                    diff += (v - X[i, j]) ** 2
+                    X[i, j] = v
+            if diff < 1e-28 * r:
+                done[k] = True
+                for i in range(r):
+                    for j in range(r):
+                        out[k, i, j] = X[i, j]
+                break
 
 
 # -- small dense operations, inlined into the tracker kernel -------------------------------------------------

@@ -203,31 +203,20 @@ def jacobian_rows(revolute, origins, zs, p, rows, J):  # pragma: no cover - comp
                 J[k, c] = zs[c, 0] * dy - zs[c, 1] * dx
 
 
-def _make_batch(parallel: bool):  # returns a numba dispatcher (its type comes from numba)
-    @nb.njit(cache=True, parallel=parallel)
-    def batch(planar, revolute, rot, trans, axis, base_R, base_t, tip_R, tip_t, Q, rows, want_jac):  # pragma: no cover
-        B, n = Q.shape
-        origins = np.empty((B, n, 3))
-        zs = np.empty((B, n, 3))
-        p = np.empty((B, 3))
-        R = np.empty((B, 3, 3))
-        J = np.empty((B, rows.shape[0], n) if want_jac else (0, rows.shape[0], n))
-        for b in nb.prange(B):
-            T = np.empty((3, 3))
-            E = np.empty((3, 3))
-            chain_state(
-                planar, revolute, rot, trans, axis, base_R, base_t, tip_R, tip_t, Q[b], origins[b], zs[b], p[b],
-                R[b], T, E,
-            )  # fmt: skip
-            if want_jac:
-                jacobian_rows(revolute, origins[b], zs[b], p[b], rows, J[b])
-        return origins, zs, p, R, J
-
-    return batch
-
-
-_batch_serial = _make_batch(False)
-_batch_parallel = _make_batch(True)
+@nb.njit(cache=True, nogil=True)
+def _batch(
+    planar, revolute, rot, trans, axis, base_R, base_t, tip_R, tip_t, Q, rows, origins, zs, p, R, J, b0, b1
+):  # pragma: no cover - compiled
+    """:func:`chain_state` (and, when ``J`` has rows, :func:`jacobian_rows`) of ``Q[b0:b1]`` into the stacks."""
+    T = np.empty((3, 3))
+    E = np.empty((3, 3))
+    for b in range(b0, b1):
+        chain_state(
+            planar, revolute, rot, trans, axis, base_R, base_t, tip_R, tip_t, Q[b], origins[b], zs[b], p[b], R[b],
+            T, E,
+        )  # fmt: skip
+        if J.shape[0]:
+            jacobian_rows(revolute, origins[b], zs[b], p[b], rows, J[b])
 
 
 def chain_states(
@@ -236,15 +225,17 @@ def chain_states(
     """Joint origins ``(..., n, 3)``, joint axes ``(..., n, 3)``, tip position ``(..., 3)`` and rotation
     ``(..., 3, 3)`` of configurations ``q`` ``(..., n)``, base frame; with ``rows`` also those Jacobian rows
     ``(..., len(rows), n)`` (0-2 linear, 3-5 angular)."""
-    from repik._kernel_cache import compiled_call
+    from repik._threads import run_chunks
 
     batch = q.shape[:-1]
     n = chain.n
     Q = np.ascontiguousarray(q.reshape(-1, n), dtype=np.float64)
     want = rows is not None
     r = np.asarray(rows if want else (), dtype=np.int64)
-    kernel = _batch_parallel if Q.shape[0] * n >= _PARALLEL_WORK else _batch_serial
-    origins, zs, p, R, J = compiled_call(kernel, *chain.arrays, Q, r, want)
+    B = Q.shape[0]
+    origins, zs, p, R = np.empty((B, n, 3)), np.empty((B, n, 3)), np.empty((B, 3)), np.empty((B, 3, 3))
+    J = np.empty((B if want else 0, len(r), n))
+    run_chunks(_batch, (*chain.arrays, Q, r, origins, zs, p, R, J), B, serial=B * n < _PARALLEL_WORK)
     out_J = J.reshape(batch + (len(r), n)) if want else None
     return (origins.reshape(batch + (n, 3)), zs.reshape(batch + (n, 3)), p.reshape(batch + (3,)),
             R.reshape(batch + (3, 3)), out_J)  # fmt: skip

@@ -24,8 +24,6 @@ where it fails, and a thread whose entries die early takes more.
 from __future__ import annotations
 
 import math
-import threading
-from concurrent.futures import ThreadPoolExecutor
 from typing import Any
 
 import numba as nb
@@ -33,9 +31,9 @@ import numpy as np
 from numpy.typing import NDArray
 
 import repik._kernel_cache  # noqa: F401  (chooses numba's cache folder before any kernel is defined)
-from repik._kernel_cache import compiled_call
 from repik._linalg_kernels import cholesky_det
-from repik.tracking.small_linalg import det_sym, lambda_min_sym, solve_small, symmetric_measures
+from repik._threads import run_chunks
+from repik.tracking.small_linalg import det_small, lambda_min_jacobi, lambda_min_small, solve_small, symmetric_measures
 from repik.tracking.task_kernels import (
     ROT_ANGLE,
     ROT_AXIS,
@@ -195,12 +193,9 @@ def _accept(k, code, nrm, q, path_b, jump_bound, o):  # pragma: no cover - compi
     return True
 
 
-@nb.njit(cache=True)
-def _measure(J, Nb, aug, have_jn, singular_tol, singular, lin, o, path_b, k):  # pragma: no cover - compiled
-    """Manipulability ``sqrt(det(J J^T))`` (eq. 8) and the smallest eigenvalue of the Gram matrix of ``J`` (or of
-    ``J N`` when augmented; skipped when the Cholesky test proves it above the smallest so far) into the record;
-    below ``singular_tol`` (as a singular value) the entry stops at ``k`` with the status ``singular`` (False)."""
-    M, G, W = lin[2], lin[3], lin[4]
+@nb.njit(cache=True, inline="always")
+def _gram_rows(J, G):  # pragma: no cover - compiled
+    """``G = J J^T``."""
     m, n = J.shape
     for i in range(m):
         for j in range(m):
@@ -208,19 +203,24 @@ def _measure(J, Nb, aug, have_jn, singular_tol, singular, lin, o, path_b, k):  #
             for c in range(n):
                 s += J[i, c] * J[j, c]
             G[i, j] = s
-    o[_MIN_MANIP] = min(o[_MIN_MANIP], math.sqrt(max(det_sym(G, W), 0.0)))
-    if aug:
-        if not have_jn:
-            _jn(J, Nb, M)
-        for i in range(m):
-            for j in range(m):
-                s = 0.0
-                for c in range(m):
-                    s += M[c, i] * M[c, j]
-                G[i, j] = s
-    if m > 3 and cholesky_det(G, o[_MIN_LAM], W) != 0.0:
-        return True
-    lam = lambda_min_sym(G, W)
+
+
+@nb.njit(cache=True, inline="always")
+def _gram_cols(M, G):  # pragma: no cover - compiled
+    """``G = M^T M``."""
+    m = M.shape[0]
+    for i in range(m):
+        for j in range(m):
+            s = 0.0
+            for c in range(m):
+                s += M[c, i] * M[c, j]
+            G[i, j] = s
+
+
+@nb.njit(cache=True, inline="always")
+def _singular_check(lam, singular_tol, singular, o, path_b, k):  # pragma: no cover - compiled
+    """The Gram eigenvalue ``lam`` into the record; below ``singular_tol`` (as a singular value) the entry stops
+    at ``k`` with the status ``singular`` (False)."""
     o[_MIN_LAM] = min(o[_MIN_LAM], lam)
     sv = math.sqrt(max(lam, 0.0))
     o[_MIN_SV] = min(o[_MIN_SV], sv)
@@ -228,21 +228,54 @@ def _measure(J, Nb, aug, have_jn, singular_tol, singular, lin, o, path_b, k):  #
         o[_STATUS] = singular
         o[_FAILED] = k
         o[_DETAIL] = sv
-        for c in range(n):
+        for c in range(path_b.shape[1]):
             path_b[k, c] = np.nan
         return False
     return True
 
 
-def _make_tracker(planar: bool, mode: int, aug: bool) -> Any:
+@nb.njit(cache=True)
+def _measure_small(J, Nb, aug, have_jn, singular_tol, singular, lin, o, path_b, k):  # pragma: no cover - compiled
+    """Manipulability ``sqrt(det(J J^T))`` (eq. 8) and the smallest eigenvalue of the Gram matrix of ``J`` (or of
+    ``J N`` when augmented) of a task of at most three rows (closed forms) into the record; below
+    ``singular_tol`` (as a singular value) the entry stops at ``k`` with the status ``singular`` (False)."""
+    M, G = lin[2], lin[3]
+    _gram_rows(J, G)
+    o[_MIN_MANIP] = min(o[_MIN_MANIP], math.sqrt(max(det_small(G), 0.0)))
+    if aug:
+        if not have_jn:
+            _jn(J, Nb, M)
+        _gram_cols(M, G)
+    return _singular_check(lambda_min_small(G), singular_tol, singular, o, path_b, k)
+
+
+@nb.njit(cache=True)
+def _measure_large(J, Nb, aug, have_jn, singular_tol, singular, lin, o, path_b, k):  # pragma: no cover - compiled
+    """:func:`_measure_small` for a task of more than three rows: determinant from the Cholesky pivots, and the
+    eigenvalue (cyclic Jacobi rotations) only where the Cholesky test of ``G - min I`` does not prove it larger
+    than the smallest so far."""
+    M, G, W = lin[2], lin[3], lin[4]
+    _gram_rows(J, G)
+    o[_MIN_MANIP] = min(o[_MIN_MANIP], math.sqrt(max(cholesky_det(G, 0.0, W), 0.0)))
+    if aug:
+        if not have_jn:
+            _jn(J, Nb, M)
+        _gram_cols(M, G)
+    if cholesky_det(G, o[_MIN_LAM], W) != 0.0:
+        return True
+    return _singular_check(lambda_min_jacobi(G, W), singular_tol, singular, o, path_b, k)
+
+
+def _make_tracker(planar: bool, mode: int, aug: bool, small: bool) -> Any:
     """The tracker kernel of one (engine, task kind, step): ``planar`` the closed-form planar chain (else a
-    spatial chain), ``mode`` the task's rotation mode, ``aug`` the augmented step (else the pseudo-inverse one).
-    The three are constants of the kernel (numba removes the other branches before typing it)."""
+    spatial chain), ``mode`` the task's rotation mode, ``aug`` the augmented step (else the pseudo-inverse one),
+    ``small`` a task of at most three rows (closed-form singularity measures). They are constants of the kernel
+    (numba removes the other branches before typing it)."""
     singular = SINGULAR_AUG if aug else SINGULAR_J
 
     @nb.njit(cache=True, nogil=True)
     def track_range(
-        chain, task, x, q0, N, P, Ppinv, xi, tol, max_newton, jump_bound, singular_tol, b0, b1, path, out
+        chain, task, x, q0, N, P, Ppinv, xi, tol, max_newton, jump_bound, singular_tol, path, out, b0, b1
     ):  # pragma: no cover - compiled
         """Entries ``b0 <= b < b1`` of ``q0`` tracked along ``x`` into ``path[b]``, their records into ``out[b]``."""
         ev, lin = _work(x.shape[1], task[4].shape[0], q0.shape[1], P.shape[1])
@@ -294,62 +327,30 @@ def _make_tracker(planar: bool, mode: int, aug: bool) -> Any:
                         break
                 if not _accept(k, code, nrm, q, path[b], jump_bound, o):
                     break
-                if not _measure(J, N[b], aug, have_jn, singular_tol, singular, lin, o, path[b], k):
+                if small:
+                    going = _measure_small(J, N[b], aug, have_jn, singular_tol, singular, lin, o, path[b], k)
+                else:
+                    going = _measure_large(J, N[b], aug, have_jn, singular_tol, singular, lin, o, path[b], k)
+                if not going:
                     break
 
     return track_range
 
 
-_KERNELS: dict[tuple[bool, int, bool], Any] = {}
+_KERNELS: dict[tuple[bool, int, bool, bool], Any] = {}
 
 
-def tracker_kernel(planar: bool, mode: int, aug: bool) -> Any:
-    """The (cached) tracker kernel of a planar or spatial chain, a rotation mode and a step (:func:`_make_tracker`),
-    built on first use: a process compiles only the kinds it runs."""
-    key = (bool(planar), int(mode), bool(aug))
+def tracker_kernel(planar: bool, mode: int, aug: bool, m: int) -> Any:
+    """The (cached) tracker kernel of a planar or spatial chain, a rotation mode, a step and a task of ``m`` rows
+    (:func:`_make_tracker`), built on first use: a process compiles only the kinds it runs."""
+    key = (bool(planar), int(mode), bool(aug), m <= 3)
     kernel = _KERNELS.get(key)
     if kernel is None:
         kernel = _KERNELS[key] = _make_tracker(*key)
-        kernel.repik_variant = f"{'planar' if key[0] else 'chain'}-mode{key[1]}-{'aug' if key[2] else 'pinv'}"
+        kernel.repik_variant = (
+            f"{'planar' if key[0] else 'chain'}-mode{key[1]}-{'aug' if key[2] else 'pinv'}-{'small' if key[3] else 'm'}"
+        )
     return kernel
-
-
-_POOL: list[ThreadPoolExecutor] = []
-_POOL_LOCK = threading.Lock()
-
-
-def _pool() -> ThreadPoolExecutor:
-    """The threads of the batches (numba's thread count, ``NUMBA_NUM_THREADS``), started on first use."""
-    with _POOL_LOCK:
-        if not _POOL:
-            _POOL.append(ThreadPoolExecutor(max_workers=nb.config.NUMBA_NUM_THREADS, thread_name_prefix="repik"))
-        return _POOL[0]
-
-
-def _run_chunks(kernel: Any, args: tuple[Any, ...], B: int, path: FloatArray, out: FloatArray) -> None:
-    """``kernel`` over the entries ``0 <= b < B`` in chunks handed out to the threads as they become free (the
-    first chunk in this thread: it compiles the kernel when it is not cached)."""
-    threads = min(nb.get_num_threads(), B)
-    chunk = max(1, min(64, B // (8 * threads)))
-    compiled_call(kernel, *args, 0, min(chunk, B), path, out)
-    if B <= chunk:
-        return
-    starts = iter(range(chunk, B, chunk))
-    lock = threading.Lock()
-
-    def work() -> None:
-        while True:
-            with lock:
-                b0 = next(starts, None)
-            if b0 is None:
-                return
-            kernel(*args, b0, min(b0 + chunk, B), path, out)
-
-    if threads <= 1:
-        work()
-        return
-    for future in [_pool().submit(work) for _ in range(threads)]:
-        future.result()
 
 
 def track(
@@ -381,13 +382,13 @@ def track(
         N = np.zeros((B, n, robot.m))
         P = np.zeros((B, 1, n))
         Ppinv = np.zeros((B, n, 1))
-    kernel = tracker_kernel(chain.planar, task[1], aug)
-    args = (chain.arrays, task, *contiguous(x, q0, N, P, Ppinv), float(xi), float(tol), int(max_newton),
-            float(jump_bound), float(singular_tol))  # fmt: skip
+    kernel = tracker_kernel(chain.planar, task[1], aug, robot.m)
     path = np.full((B, S, n), np.nan)
     out = np.empty((B, 9))
-    if B:
-        _run_chunks(kernel, args, B, path, out)
+    args = (chain.arrays, task, *contiguous(x, q0, N, P, Ppinv), float(xi), float(tol), int(max_newton),
+            float(jump_bound), float(singular_tol), path, out)  # fmt: skip
+    # small chunks: an entry that fails early frees its thread for the next ones
+    run_chunks(kernel, args, B, chunk=max(1, min(64, B // (8 * nb.get_num_threads()))))
     as_int = out[:, [_STATUS, _FAILED, _ITERS]].astype(np.int64)
     return (path, as_int[:, 0], as_int[:, 1], out[:, _DETAIL].copy(), out[:, _MAX_ERR].copy(),
             out[:, _MIN_SV].copy(), out[:, _MIN_MANIP].copy(), as_int[:, 2], out[:, _LENGTH].copy())  # fmt: skip

@@ -18,7 +18,15 @@ import repik._kernel_cache  # noqa: F401  (chooses numba's cache folder before a
 from repik._kernel_cache import compiled_call
 from repik._linalg_kernels import cholesky_det
 
-__all__ = ["det_sym", "lambda_min_sym", "solve_small", "symmetric_measures"]
+__all__ = [
+    "det_small",
+    "det_sym",
+    "lambda_min_jacobi",
+    "lambda_min_small",
+    "lambda_min_sym",
+    "solve_small",
+    "symmetric_measures",
+]
 
 FloatArray = NDArray[np.float64]
 
@@ -62,9 +70,9 @@ def solve_small(A, b, y, M, r):  # pragma: no cover - compiled
     return True
 
 
-@nb.njit(cache=True)
-def lambda_min_sym(G, W):  # pragma: no cover - compiled
-    """Smallest eigenvalue of a small symmetric matrix (``W`` a work array of its size)."""
+@nb.njit(cache=True, inline="always")
+def lambda_min_small(G):  # pragma: no cover - compiled
+    """Smallest eigenvalue of a symmetric matrix of size 1, 2 or 3 (closed forms)."""
     m = G.shape[0]
     if m == 1:
         return G[0, 0]
@@ -94,7 +102,14 @@ def lambda_min_sym(G, W):  # pragma: no cover - compiled
         r = min(max(r, -1.0), 1.0)
         phi = math.acos(r) / 3.0
         return q + 2.0 * pp * math.cos(phi + 2.0 * math.pi / 3.0)
-    # cyclic Jacobi rotations (m > 3): converges quadratically, no LAPACK call and no allocation per sample
+    return np.nan
+
+
+@nb.njit(cache=True)
+def lambda_min_jacobi(G, W):  # pragma: no cover - compiled
+    """Smallest eigenvalue of a small symmetric matrix by cyclic Jacobi rotations (``W`` a work array of its size):
+    converges quadratically, no LAPACK call and no allocation per sample."""
+    m = G.shape[0]
     scale = 0.0
     for i in range(m):
         for j in range(m):
@@ -140,20 +155,36 @@ def lambda_min_sym(G, W):  # pragma: no cover - compiled
 
 
 @nb.njit(cache=True)
-def det_sym(G, M):  # pragma: no cover - compiled
-    """Determinant of a small symmetric positive semi-definite matrix (work array ``M``)."""
+def lambda_min_sym(G, W):  # pragma: no cover - compiled
+    """Smallest eigenvalue of a small symmetric matrix (``W`` a work array of its size): closed forms up to 3 x 3,
+    Jacobi rotations above."""
+    if G.shape[0] <= 3:
+        return lambda_min_small(G)
+    return lambda_min_jacobi(G, W)
+
+
+@nb.njit(cache=True, inline="always")
+def det_small(G):  # pragma: no cover - compiled
+    """Determinant of a matrix of size 1, 2 or 3."""
     m = G.shape[0]
     if m == 1:
         return G[0, 0]
     if m == 2:
         return G[0, 0] * G[1, 1] - G[0, 1] * G[1, 0]
-    if m == 3:
-        return (
-            G[0, 0] * (G[1, 1] * G[2, 2] - G[1, 2] * G[2, 1])
-            - G[0, 1] * (G[1, 0] * G[2, 2] - G[1, 2] * G[2, 0])
-            + G[0, 2] * (G[1, 0] * G[2, 1] - G[1, 1] * G[2, 0])
-        )
-    return cholesky_det(G, 0.0, M)  # the product of the Cholesky pivots; 0.0 unless positive definite
+    return (
+        G[0, 0] * (G[1, 1] * G[2, 2] - G[1, 2] * G[2, 1])
+        - G[0, 1] * (G[1, 0] * G[2, 2] - G[1, 2] * G[2, 0])
+        + G[0, 2] * (G[1, 0] * G[2, 1] - G[1, 1] * G[2, 0])
+    )
+
+
+@nb.njit(cache=True)
+def det_sym(G, M):  # pragma: no cover - compiled
+    """Determinant of a small symmetric positive semi-definite matrix (work array ``M``): closed forms up to
+    3 x 3, the product of the Cholesky pivots above (0.0 unless positive definite)."""
+    if G.shape[0] <= 3:
+        return det_small(G)
+    return cholesky_det(G, 0.0, M)
 
 
 @nb.njit(cache=True)
