@@ -90,19 +90,22 @@ def cache_dir() -> str | None:
     return _CACHE_DIR
 
 
-#: compile seconds of the kernels that take long, on the 2-core machine when idle: the shares measured with
-#: ``repik warm-up --json`` (numba's compile events) in an empty ``NUMBA_CACHE_DIR``, scaled to the 70 s that a
-#: first Panda ``solve`` took on the idle machine; any other kernel counts ``_OTHER_SECONDS``
+#: compile seconds of the kernels that take long: measured with numba's compile events (process CPU time) in an
+#: empty ``NUMBA_CACHE_DIR``, a first Panda ``solve`` on the 2-core machine (11 s of CPU in all); any other kernel
+#: counts ``_OTHER_SECONDS``
 COMPILE_SECONDS = {
-    "track_range": 8.0,
-    "_polar_newton": 3.0,
-    "_null_rows": 3.0,
-    "batch": 2.0,
+    "track_range": 7.0,
+    "_polar_newton": 1.5,
+    "_null_rows": 1.3,
+    "_batch": 2.0,
 }
-_OTHER_SECONDS = 2.0
-#: kernels every run on a robot needs (module, name): the cold ones among them count in the estimate
-_USUAL = (
+_OTHER_SECONDS = 1.0
+#: kernels every run on a robot needs (module, name[, arguments of a factory that gives it]): the cold ones among
+#: them count in the estimate (the tracker: a spatial chain's position task, augmented)
+_USUAL: tuple[tuple[Any, ...], ...] = (
     ("repik._linalg_kernels", "_null_rows"),
+    ("repik.robots.chain", "_batch"),
+    ("repik.tracking.compiled", "tracker_kernel", (False, 0, True, 3)),
 )
 _SEEN: set[int] = set()
 _SAID: list[bool] = [False]
@@ -148,10 +151,13 @@ def compile_estimate(fn: Any) -> float:
     cold = {name} if not is_cached(fn) else set()
     import importlib
 
-    for module, kernel in _USUAL:  # defined on import, compiled on first call: importing them costs no compile
+    for module, kernel, *factory in _USUAL:  # defined on import, compiled on first call: no compile here
         other = getattr(importlib.import_module(module), kernel, None)
+        if other is not None and factory:
+            other = other(*factory[0])
+        name_of = getattr(getattr(other, "py_func", other), "__name__", kernel)
         if other is not None and not is_cached(other):
-            cold.add(kernel)
+            cold.add(name_of)
     return sum(COMPILE_SECONDS.get(k, _OTHER_SECONDS) for k in cold)
 
 
