@@ -245,3 +245,25 @@ def test_search_options_are_checked_and_named() -> None:
     with pytest.raises(InvalidArgumentError) as err:
         search(arm, CIRCLE, options={"samples": 5})  # type: ignore[arg-type]  # a dict in place of the object
     assert err.value.argument == "options"
+
+
+def test_search_checks_the_motion_between_samples_on_the_loops_it_returns() -> None:
+    """The candidates are ranked with their samples checked; the loops returned are checked between samples
+    too, best first: a candidate that fails there is dropped with its status and reason (the 3-link arm on
+    this circle has such candidates), and every loop returned passes the full self-collision check."""
+    from repik.constraints import SelfCollision, check_all
+
+    arm = PlanarArm((1.0, 1.0, 1.0))
+    res = search(arm, CIRCLE, samples=60, seed=0, refine=0, points=180)
+    info = res.between_samples
+    assert info["deferred"] and info["checked"] >= 2 and res.best is not None and res.worst is not None
+    full = SelfCollision(arm)
+    for loop in (res.best, res.worst):
+        assert str(check_all([full], loop.path).arrays()["status"][()]) == "ok"
+    # the candidates that failed between their samples: not counted as passed, their reason says where
+    dropped = [r for s, r in zip(res.status, res.reason, strict=True) if s == "self_collision" and "between" in str(r)]
+    assert len(dropped) == info["failed"] > 0
+    assert res.passed == int(np.sum(np.isfinite(res.values)))
+    # the best loop is the shortest of the candidates that pass the full check
+    ok = np.isfinite(res.lengths)
+    assert res.best.length == pytest.approx(float(np.min(res.lengths[ok])), rel=1e-12)

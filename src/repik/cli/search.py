@@ -85,6 +85,7 @@ def search_payload(result: SearchResult, robot: Any, limits: dict[str, Any] | No
         "worst": loop_summary(result.worst, robot),
         "joint_units": joint_units(robot),
         "sampling": result.sampling,
+        "between_samples": result.between_samples,
         "generated": result.generated,
         "accepted": result.accepted,
         "passed": result.passed,
@@ -114,6 +115,10 @@ def print_search_table(result: SearchResult, payload: dict[str, Any]) -> None:
     rows = [("candidates generated / accepted / passed", f"{result.generated} / {result.accepted} / {result.passed}")]
     if result.sampling:
         rows.append(("entries drawn by", sampling_text(result.sampling)))
+    if result.between_samples.get("deferred"):
+        b = result.between_samples
+        rows.append(("motion between samples", f"checked on the loops returned: {b['checked']} checked, "
+                     f"{b['failed']} failed there and gave way to the next"))  # fmt: skip
     for why, count in sorted(result.rejected.items(), key=lambda kv: -kv[1]):
         often = f" (most often {result.most_often[why]})" if why in result.most_often else ""
         rows.append((f"rejected: {why}", f"{count}{often}"))

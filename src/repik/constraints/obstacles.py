@@ -36,7 +36,6 @@ from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy.spatial.transform import Rotation
 
 from repik._validation import read_input_text
 from repik.errors import InvalidArgumentError
@@ -131,6 +130,7 @@ class Box:
 
     @property
     def rotation(self) -> FloatArray:
+        from scipy.spatial.transform import Rotation  # lazy: scipy.spatial costs 0.6 s to import
         return Rotation.from_euler("xyz", self.rpy_deg, degrees=True).as_matrix()
 
 
@@ -168,6 +168,7 @@ class Capsule:
     @property
     def rotation(self) -> FloatArray:
         """A rotation whose z axis runs from ``a`` to ``b`` (identity for a zero-length capsule)."""
+        from scipy.spatial.transform import Rotation  # lazy: scipy.spatial costs 0.6 s to import
         d = np.subtract(self.b, self.a)
         norm = np.linalg.norm(d)
         if norm == 0:

@@ -20,8 +20,10 @@ class SearchResult:
     ``best``/``worst``: the acceptable closed loops (SolveResult) with the lowest and highest ``objective``
     among the evaluated entries (``best`` after refinement): the shortest and longest loops, or the fastest and
     slowest time-optimal cycles. Counts as in Table 3: ``generated`` candidates, ``accepted`` at the entry,
-    ``passed`` (a closed loop that stays acceptable along the whole loop). ``entries``/``lengths``/``values``
-    (the objective: lengths in radians or cycle times in seconds)/``status``/``reason`` describe every accepted
+    ``passed`` (a closed loop that stays acceptable along the whole loop: at its samples for the collision
+    constraints, whose check of the motion between samples is made on the loops returned, ``between_samples``).
+    ``entries``/``lengths``/``values`` (the objective: lengths in radians or cycle times in seconds)/``status``/
+    ``reason`` describe every accepted
     entry of the first evaluation. ``shortest``: the best loop of the length objective, refined the same way
     (``best`` itself for ``"length"``), to compare with the fastest cycle.
     ``rejected`` maps each reason a candidate was dropped for to its count (``unreachable_or_duplicate``: the
@@ -43,7 +45,7 @@ class SearchResult:
     accepted : int
         Candidates acceptable at the entry.
     passed : int
-        Closed loops acceptable along the whole loop.
+        Closed loops acceptable along the whole loop (collisions: at the samples; ``between_samples``).
     entries : ndarray
         The accepted entries of the first evaluation ``(K, n)``.
     lengths : ndarray
@@ -78,6 +80,10 @@ class SearchResult:
         How the candidates were drawn: ``method`` (``"bounded projection"``, ``"continuation"``,
         ``"projection"``, ``"grid"`` or ``"given"``), ``draws``, and for a curve its ``branches`` and
         ``arc_length_deg``.
+    between_samples : dict
+        The motion between samples, checked on the loops returned (:mod:`repik.entry.verify`): ``deferred``
+        (the candidates were ranked with their samples checked), ``checked`` (loops checked between samples),
+        ``failed`` (of those, how many failed there and gave way to the next) and ``failed_status``.
     """
 
     best: SolveResult | None
@@ -101,6 +107,7 @@ class SearchResult:
     unchecked: str = ""
     polish: dict[str, Any] | None = None
     sampling: dict[str, Any] = field(default_factory=dict)
+    between_samples: dict[str, Any] = field(default_factory=dict)
 
     @property
     def best_length_deg(self) -> float:

@@ -1,5 +1,38 @@
 """The free entry configuration (section 4, outer loop): sampled entries evaluated with the full algorithm
 (batched), the best ones refined continuously over the self-motion manifold.
+
+:func:`search` runs three steps:
+
+1. Candidates on the self-motion manifold at ``x(0)``: the ``entries`` given, else ``method="random"`` (inside
+   the joint limits from the start, :func:`~repik.entry.manifold.limited_entries`: ``samples`` draws projected
+   by a bounded Newton step, or where ``r = 1`` the curve traced by continuation and ``samples`` entries spread
+   along it), ``"projection"`` (``samples`` draws projected by plain Newton, the limits checked afterwards) or
+   ``"grid"`` (planar arms, ``grid_step_deg``). ``result.sampling`` says which way was used and how many draws
+   it needed.
+2. Acceptability at the entry (joint limits, self-collision, obstacles); the full algorithm
+   (:func:`~repik.solve_many`) on every accepted entry, in chunks of ``chunk``; a loop that breaks a constraint
+   is not passed (its status says which: ``joint_limit``, ``self_collision``, ``collision``). The candidates
+   are ranked with the collision constraints checked at their samples; the motion between the samples is
+   checked on the loops the search returns, best first, and a loop that fails there gives way to the next
+   (:mod:`repik.entry.verify`; ``result.between_samples`` counts them).
+3. Refinement of the ``refine`` best distinct entries by a batched compass search over the manifold: each
+   round moves every centre by +-``step`` along an orthonormal basis of its tangent space (the null space of
+   ``J``), projects the moves back onto ``x(0)``, evaluates them all with the full algorithm and keeps an
+   improvement; otherwise the step halves, down to ``refine_min_step_deg``.
+
+Constraints: ``constraints`` (a list of :mod:`repik.constraints` objects), the robot's joint limits (or
+``joint_limits = (lower, upper)`` in their place) and, with ``self_collision``, a
+:class:`~repik.constraints.SelfCollision` of the robot when the list has none (the segment test of a planar
+chain; a URDF arm's collision geometry, or a note in ``unchecked`` when it has none).
+
+Objectives: ``"length"`` (eq. 38) or ``"cycle-time"``, the time-optimal periodic cycle of the loop under the rate
+limits (:func:`~repik.trajectory.cycle_times` with the ``timing`` options ``vmax``, ``amax``, ``max_tool_speed``,
+``gridpoints``; about 0.1-0.3 s per passed entry on top of the algorithm). ``family="all"``: every candidate (and
+every move of the refinement) runs with each of the four families and keeps its shortest acceptable loop, so the
+search also chooses the family per entry (four times the work). ``polish``: the best loop's augmenting function
+then gets the coefficients that minimise its length (:func:`~repik.entry.polish_coefficients`: BFGS from the fit
+of eq. (24), the entry and the family kept, or the family ``polish_family`` started from a linear loop;
+``result.polish`` says what it gave); objective ``"length"`` only.
 """
 
 from __future__ import annotations
@@ -26,6 +59,7 @@ from repik.entry.manifold import (
 from repik.entry.polish import polish_coefficients
 from repik.entry.refine import distinct, refine_entries
 from repik.entry.result import SearchResult
+from repik.entry.verify import Verifier, samples_only
 from repik.errors import InvalidArgumentError
 from repik.families import FAMILIES, get_family
 from repik.limits import tracking_batch_limit
@@ -51,41 +85,12 @@ def search(
     algorithm: AlgorithmOptions | None = None,
     **overrides: Any,
 ) -> SearchResult:
-    """Free entry configuration: the outer loop of section 4.
-
-    1. Candidates on the self-motion manifold at ``x(0)``: ``entries`` when given, else ``method="random"``
-       (inside the joint limits from the start, :func:`~repik.entry.manifold.limited_entries`: ``samples``
-       draws projected by a bounded Newton step, or where ``r = 1`` the curve traced by continuation and
-       ``samples`` entries spread along it), ``"projection"`` (``samples`` draws projected by plain Newton,
-       the limits checked afterwards) or ``"grid"`` (planar arms, ``grid_step_deg``). ``result.sampling``
-       says which way was used and how many draws it needed.
-    2. Acceptability at the entry (joint limits, self-collision, obstacles); the full algorithm
-       (:func:`~repik.solve_many`) on every accepted entry, in chunks of ``chunk``; a loop that breaks a
-       constraint anywhere is not passed (its status says which: ``joint_limit``, ``self_collision``,
-       ``collision``).
-    3. Refinement of the ``refine`` best distinct entries by a batched compass search over the manifold:
-       each round moves every centre by +-``step`` along an orthonormal basis of its tangent space (the null
-       space of ``J``), projects the moves back onto ``x(0)``, evaluates them all with the full algorithm and
-       keeps an improvement; otherwise the step halves, down to ``refine_min_step_deg``.
-
-    Constraints: ``constraints`` (a list of :mod:`repik.constraints` objects), the robot's joint limits (or
-    ``joint_limits = (lower, upper)`` in their place) and, with ``self_collision``, a
-    :class:`~repik.constraints.SelfCollision` of the robot when the list has none (the segment test of a
-    planar chain; a URDF arm's collision geometry, or a note in ``unchecked`` when it has none).
+    """Free entry configuration: the outer loop of section 4 (its three steps, the constraints, objectives,
+    families and polish: see :mod:`repik.entry.search`).
 
     The search's own options are the fields of one :class:`~repik.SearchOptions` (``options=``) or the same
-    names as keywords (``samples=50``), which override it. ``objective``: ``"length"`` (eq. 38) or
-    ``"cycle-time"``, the time-optimal periodic cycle of the loop under the rate limits
-    (:func:`~repik.trajectory.cycle_times` with the ``timing`` options ``vmax``, ``amax``, ``max_tool_speed``,
-    ``gridpoints``; about 0.1-0.3 s per passed entry on top of the algorithm). ``family="all"``: every
-    candidate (and every move of the refinement) runs with each of the four families and keeps its shortest
-    acceptable loop, so the search also chooses the family per entry (four times the work). ``polish``: the
-    best loop's augmenting function then gets the coefficients that minimise its length
-    (:func:`~repik.entry.polish_coefficients`: BFGS from the fit of eq. (24), the entry and the family kept,
-    or the family ``polish_family`` started from a linear loop; ``result.polish`` says what it gave);
-    objective ``"length"`` only. ``progress(stage, done, total)`` is called as work completes. Tracker and
-    algorithm options as for :func:`~repik.solve` (objects or their fields by keyword); every candidate runs
-    with the same ones.
+    names as keywords (``samples=50``), which override it. Tracker and algorithm options as for
+    :func:`~repik.solve` (objects or their fields by keyword); every candidate runs with the same ones.
 
     Parameters
     ----------
@@ -125,76 +130,86 @@ def search(
     """
     t0 = time.perf_counter()
     o, topts, aopts = split_search_options(overrides, options=options, tracker=tracker, algorithm=algorithm)
-    if o.method == "grid" and entries is None and not isinstance(robot, PlanarArm):
-        raise InvalidArgumentError("method", "grid entries need a planar arm; use method='random' for other robots")
-    check_polish_family(o.polish, o.polish_family, o.family)
-    solve_options: dict[str, Any] = {"tracker": topts, "algorithm": aopts}
-    joint_limit_arrays(robot, joint_limits)  # checked before any work
+    _check_options(robot, entries, joint_limits, o)
     score = objective_score(robot, o.objective, o.timing)
     x = prepare_loop(robot, loop, topts.points)
-    x0 = x[0]
     entry_set = _candidates(
-        robot, x0, entries, method=o.method, samples=o.samples, seed=o.seed, step_deg=o.grid_step_deg,
+        robot, x[0], entries, method=o.method, samples=o.samples, seed=o.seed, step_deg=o.grid_step_deg,
         limits=joint_limits,
-    )
-    chunk = _chunk_size(robot, x, o.family, aopts, o.chunk)
+    )  # fmt: skip
     cons = search_constraints(robot, constraints, joint_limits, o.self_collision)
-    accepted_mask, entry_why = entry_filter(cons, entry_set.q)
+    quick, deferred = samples_only(cons)
+    accepted_mask, entry_why = entry_filter(quick, entry_set.q)
     q_acc = entry_set.q[accepted_mask]
-    opts = {"family": o.family, "constraints": cons, "solve_options": solve_options, "score": score}
+    opts = {"family": o.family, "constraints": quick, "solve_options": {"tracker": topts, "algorithm": aopts},
+            "score": score}  # fmt: skip
+    chunk = _chunk_size(robot, x, o.family, aopts, o.chunk)
     lengths, status, reason, batches = _evaluate_all(robot, loop, q_acc, chunk, opts, progress)
-    evaluations = len(q_acc)
     values = lengths
     if score is not None:  # the objective is the cycle time: the loop lengths of the same entries
         lengths = np.where(np.isfinite(values), np.concatenate([r.length for _, r in batches]), np.nan)
-    passed = int(np.sum(np.isfinite(values)))
     refiner = _Refiner(
-        robot, loop, x0, q_acc, batches, passed, o.refine, np.deg2rad(o.refine_step_deg),
+        robot, loop, x[0], q_acc, batches, int(np.sum(np.isfinite(values))), o.refine, np.deg2rad(o.refine_step_deg),
         np.deg2rad(o.refine_min_step_deg), o.refine_rounds, progress, opts,
     )  # fmt: skip
-    best = worst = shortest = None
-    refinement: list[dict[str, Any]] = []
-    if passed:
-        worst = _pick(batches, int(np.nanargmax(values)))
-        best, refinement, n_eval = refiner.best(
-            values, score, "best_length_deg" if score is None else "best_cycle_time_s"
-        )
-        evaluations += n_eval
-        shortest = best
-        if score is not None:  # the best entry of the other objective too, for comparison
-            shortest, _, n_eval = refiner.best(lengths, None, "best_length_deg")
-            evaluations += n_eval
-    polished = None
+    verify = Verifier(cons, deferred, (values, lengths), status, reason, lambda i: _pick(batches, i))
+    chosen = _choose(refiner, verify, values, lengths, score)
+    best, polished = chosen.best, None
     if o.polish and best is not None:
         best, polished = polish_coefficients(
             robot, x, best, tracker=topts, family=o.polish_family, constraints=cons, region_size=aopts.region_size
         )
-        shortest = best
-    rejected = _rejected(entry_set, accepted_mask, entry_why, status, values)
-    most = {} if passed else _most_often_all(cons, batches, status, entry_set.q, entry_why)
+    passed = int(np.sum(np.isfinite(values)))
     return SearchResult(
-        rejected=rejected,
-        most_often=most,
+        rejected=_rejected(entry_set, accepted_mask, entry_why, status, values),
+        most_often={} if passed else _most_often_all(quick, batches, status, entry_set.q, entry_why),
         unchecked="; ".join(getattr(c, "note", "") for c in cons if getattr(c, "note", "")),
-        best=best,
-        worst=worst,
-        generated=entry_set.generated,
-        accepted=int(accepted_mask.sum()),
-        passed=passed,
-        entries=q_acc,
-        lengths=lengths,
-        status=status,
-        reason=reason,
-        refinement=refinement,
-        evaluations=evaluations,
-        seconds=time.perf_counter() - t0,
+        best=best, worst=chosen.worst, generated=entry_set.generated, accepted=int(accepted_mask.sum()),
+        passed=passed, entries=q_acc, lengths=lengths, status=status, reason=reason, refinement=chosen.refinement,
+        evaluations=len(q_acc) + chosen.evaluations, seconds=time.perf_counter() - t0,
         batch=batches[0][1] if len(batches) == 1 and isinstance(batches[0][1], BatchSolveResult) else None,
-        objective=o.objective,
-        values=values,
-        shortest=shortest,
-        polish=polished,
+        objective=o.objective, values=values, shortest=best if o.polish else chosen.shortest, polish=polished,
         sampling={"method": entry_set.method, "candidates": entry_set.generated, **entry_set.info},
-    )
+        between_samples=verify.summary(),
+    )  # fmt: skip
+
+
+@dataclass(frozen=True)
+class _Chosen:
+    """The loops a search returns, checked between their samples, and what their refinement cost."""
+
+    best: SolveResult | None
+    worst: SolveResult | None
+    shortest: SolveResult | None
+    refinement: list[dict[str, Any]]
+    evaluations: int
+
+
+def _choose(refiner: _Refiner, verify: Verifier, values: FloatArray, lengths: FloatArray, score: Any) -> _Chosen:
+    """The worst passed candidate, the best after refinement and, for the cycle-time objective, the shortest
+    loop refined the same way; each checked between its samples (the next in the ranking where it fails)."""
+    worst = verify.ranked(values, largest=True)
+    if worst is None:
+        return _Chosen(None, None, None, [], 0)
+    refiner.passed = int(np.sum(np.isfinite(values)))
+    refined, refinement, evaluations = refiner.best(values, score, "best_length_deg" if score is None else
+                                                    "best_cycle_time_s")  # fmt: skip
+    best = verify.loop(refined) or verify.ranked(values)
+    shortest = best
+    if score is not None:  # the best entry of the other objective too, for comparison
+        refined, _, more = refiner.best(lengths, None, "best_length_deg")
+        evaluations += more
+        shortest = verify.loop(refined) or verify.ranked(lengths)
+    return _Chosen(best, worst, shortest, refinement, evaluations)
+
+
+def _check_options(robot: Kinematics, entries: Any, joint_limits: Any, o: SearchOptions) -> None:
+    """What the options need of the robot, checked before any work: a planar arm for the grid, the polish
+    family, the joint limits given."""
+    if o.method == "grid" and entries is None and not isinstance(robot, PlanarArm):
+        raise InvalidArgumentError("method", "grid entries need a planar arm; use method='random' for other robots")
+    check_polish_family(o.polish, o.polish_family, o.family)
+    joint_limit_arrays(robot, joint_limits)
 
 
 def check_polish_family(polish: bool, polish_family: str | None, family: Any) -> None:

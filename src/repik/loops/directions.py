@@ -5,7 +5,6 @@ from __future__ import annotations
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from scipy.spatial import geometric_slerp
 
 from repik._validation import as_float_array
 from repik.errors import InvalidArgumentError
@@ -42,6 +41,7 @@ def great_circle(directions: FloatArray, knots: FloatArray, s: FloatArray, name:
     """Directions at ``s`` ``(S,)`` in ``[0, 1]`` on the closed loop through unit ``directions`` ``(K, 3)`` reached at
     ``knots[:K]`` (``knots[K] = 1`` closes back to the first): the shorter great-circle arc between consecutive
     directions, at constant angular rate in ``s`` within each arc."""
+    from scipy.spatial import geometric_slerp  # lazy: scipy.spatial costs 0.6 s to import
     closed = np.vstack([directions, directions[:1]])
     seg = np.clip(np.searchsorted(knots, s, side="right") - 1, 0, len(knots) - 2)
     out = np.empty((s.size, 3))

@@ -4,16 +4,19 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from scipy.interpolate import CubicSpline
-from scipy.spatial.transform import Rotation, Slerp
 
 from repik._validation import MAX_MAGNITUDE, as_float_array, positive_float
 from repik.errors import InvalidArgumentError
 from repik.loops.base import closed_knots, csv_message, read_csv_table
 from repik.loops.directions import check_arcs, great_circle, unit_directions
+
+if TYPE_CHECKING:
+    from scipy.interpolate import CubicSpline
+    from scipy.spatial.transform import Slerp
 
 FloatArray = NDArray[np.float64]
 
@@ -38,12 +41,14 @@ def rpy_matrix(roll: float, pitch: float, yaw: float, *, degrees: bool = False) 
     ndarray
         The rotation matrix ``(3, 3)``.
     """
+    from scipy.spatial.transform import Rotation  # lazy: scipy.spatial costs 0.6 s to import
     return Rotation.from_euler("xyz", [roll, pitch, yaw], degrees=degrees).as_matrix()
 
 
 def _rotation_matrices(value: object, name: str) -> FloatArray:
     """A rotation (``scipy.spatial.transform.Rotation`` or a ``(3, 3)`` matrix) or several ``(K, 3, 3)``, checked
     to be proper rotations and returned as read-only matrices."""
+    from scipy.spatial.transform import Rotation  # lazy: scipy.spatial costs 0.6 s to import
     if isinstance(value, Rotation):
         mats = value.as_matrix()
     else:
@@ -203,6 +208,7 @@ class Spline3D:
     _slerp: Slerp | None = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
+        from scipy.spatial.transform import Rotation, Slerp  # lazy: scipy.spatial costs 0.6 s to import
         w = as_float_array(self.waypoints, "waypoints", min_ndim=2, max_abs=MAX_MAGNITUDE)
         if w.ndim != 2 or w.shape[1] != 3:
             raise InvalidArgumentError("waypoints", f"expected shape (K, 3), got {w.shape}")
@@ -240,6 +246,8 @@ class Spline3D:
         object.__setattr__(self, "waypoints", closed)
         object.__setattr__(self, "orientations", orient)
         object.__setattr__(self, "_knots", knots)
+        from scipy.interpolate import CubicSpline  # lazy: scipy.interpolate costs 0.4 s to import
+
         spline = CubicSpline(knots, closed, bc_type="periodic", axis=0) if self.interpolation == "spline" else None
         object.__setattr__(self, "_spline", spline)
         object.__setattr__(self, "_slerp", slerp)
@@ -300,6 +308,7 @@ class Spline3D:
         header row naming them is optional; without one the columns are read in this order, 3 or 6 of them, the
         last three taken as directions when ``directions`` is true (a tool-axis task) and as roll-pitch-yaw
         otherwise. The first row is ``x(0)``."""
+        from scipy.spatial.transform import Rotation  # lazy: scipy.spatial costs 0.6 s to import
         path = Path(path)
         header, data = read_csv_table(path)
         rpy_names = ("roll_deg", "pitch_deg", "yaw_deg")

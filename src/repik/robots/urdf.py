@@ -26,7 +26,6 @@ from typing import Any, Literal
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from scipy.spatial.transform import Rotation
 
 from repik._validation import as_float_array
 from repik.errors import InvalidArgumentError
@@ -511,6 +510,7 @@ def tcp_transform(tcp: ArrayLike | None) -> FloatArray:
     """The tool centre point relative to the tip frame as a 4 x 4 transform: ``None`` (the tip frame itself),
     ``(x, y, z, roll, pitch, yaw)`` (metres, radians, URDF roll-pitch-yaw: ``Rz(yaw) Ry(pitch) Rx(roll)``) or a
     4 x 4 homogeneous transform (its rotation checked). Errors name ``tcp``."""
+    from scipy.spatial.transform import Rotation  # lazy: scipy.spatial costs 0.6 s to import
     if tcp is None:
         return np.eye(4)
     v = as_float_array(tcp, "tcp")

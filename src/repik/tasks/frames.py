@@ -7,7 +7,6 @@ from typing import Any, ClassVar
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from scipy.spatial.transform import Rotation
 
 from repik.errors import InvalidArgumentError
 from repik.tasks.base import (
@@ -128,6 +127,7 @@ class Pose(_PositionPart):
         return np.concatenate([p[..., list(self.position_axes)], R.reshape(R.shape[:-2] + (9,))], axis=-1)
 
     def _rotation_residual(self, xt: FloatArray, xc: FloatArray) -> FloatArray:
+        from scipy.spatial.transform import Rotation  # lazy: scipy.spatial costs 0.6 s to import
         Rt = xt.reshape(xt.shape[:-1] + (3, 3))
         Rc = xc.reshape(xc.shape[:-1] + (3, 3))
         M = Rt @ np.swapaxes(Rc, -1, -2)
