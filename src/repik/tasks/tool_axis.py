@@ -59,6 +59,14 @@ def unit_direction(value: Any, argument: str) -> FloatArray:
     return v / norm
 
 
+def cross(a: FloatArray, b: FloatArray) -> FloatArray:
+    """``a x b`` over the last axis of ``(..., 3)`` arrays (broadcast), written out: ``np.cross`` spends most of
+    its time moving axes on the small stacks a continuation or a Newton step passes."""
+    a0, a1, a2 = a[..., 0], a[..., 1], a[..., 2]
+    b0, b1, b2 = b[..., 0], b[..., 1], b[..., 2]
+    return np.stack([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0], axis=-1)
+
+
 def tangent_basis(z: FloatArray) -> tuple[FloatArray, FloatArray]:
     """An orthonormal basis ``(b1, b2)`` of the plane normal to unit vectors ``z`` ``(..., 3)``: ``b1`` from the
     coordinate axis least aligned with ``z`` (the first of equals), ``b2 = z x b1``. The compiled kernels make
@@ -69,7 +77,7 @@ def tangent_basis(z: FloatArray) -> tuple[FloatArray, FloatArray]:
     zk = np.take_along_axis(z, k[..., None], axis=-1)
     b1 = e - zk * z
     b1 = b1 / np.linalg.norm(b1, axis=-1, keepdims=True)
-    return b1, np.asarray(np.cross(z, b1), dtype=np.float64)
+    return b1, cross(z, b1)
 
 
 def axis_residual(t: FloatArray, z: FloatArray) -> FloatArray:
@@ -105,7 +113,7 @@ def axis_angle_deg(t: ArrayLike, z: ArrayLike) -> FloatArray:
     """
     t = np.asarray(t, dtype=np.float64)
     z = np.asarray(z, dtype=np.float64)
-    return np.rad2deg(np.arctan2(np.linalg.norm(np.cross(t, z), axis=-1), np.sum(t * z, axis=-1)))
+    return np.rad2deg(np.arctan2(np.linalg.norm(cross(t, z), axis=-1), np.sum(t * z, axis=-1)))
 
 
 @dataclass(frozen=True)
@@ -187,7 +195,7 @@ class ToolAxis(Task):
         assert R is not None
         z = self.direction(R)
         omega = np.swapaxes(J6[..., 3:, :], -1, -2)  # (..., n, 3)
-        zdot = np.cross(omega, z[..., None, :])  # the axis' velocity per joint, omega_i x z
+        zdot = cross(omega, z[..., None, :])  # the axis' velocity per joint, omega_i x z
         b1, b2 = tangent_basis(z)
         dir_rows = np.stack([np.einsum("...nk,...k->...n", zdot, b1), np.einsum("...nk,...k->...n", zdot, b2)], -2)
         return np.concatenate([J6[..., :3, :], dir_rows], axis=-2)
