@@ -20,6 +20,16 @@ settings.register_profile(
 )
 settings.load_profile("repik")
 
+
+@pytest.fixture(autouse=True, scope="session")
+def _no_compile_notice() -> None:
+    """The one-line notice of a first compile (stderr, once a process) is for users; in the test processes a
+    kernel compiled by whichever test calls it first would add it to that test's output. Its own tests run
+    repik in fresh processes (tests/test_kernel_cache.py), which this does not reach."""
+    from repik import _kernel_cache
+
+    _kernel_cache._SAID[0] = True
+
 #: Table 1 (third simulation; centre (1.5, 0.5), R = 0.9, the radius that reproduces the tables: the paper's
 #: printed one is a misprint): (n, q_init in degrees, printed length)
 TABLE1_ROWS: list[tuple[int, tuple[float, ...], float]] = [

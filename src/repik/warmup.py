@@ -43,7 +43,10 @@ class _CompileTimes:
             def on_end(self, ev: Any) -> None:  # pyright: ignore[reportIncompatibleMethodOverride]  # numba's untyped base
                 t0 = listener._open.pop()
                 if not listener._open:  # kernels compiled inside another count in the outer one
-                    name = ev.data["dispatcher"].py_func.__name__
+                    dispatcher = ev.data["dispatcher"]
+                    name = dispatcher.py_func.__name__
+                    variant = getattr(dispatcher, "repik_variant", None)  # the tracker's kinds: one kernel each
+                    name = f"{name}[{variant}]" if variant else name
                     listener.seconds[name] = listener.seconds.get(name, 0.0) + time.perf_counter() - t0
 
         self.listener = _Listener()
@@ -62,7 +65,7 @@ def _planar() -> None:
 
 
 def _panda(task: str) -> Any:
-    from repik import solve
+    from repik import solve, track_pinv
     from repik.loops import Circle3D
     from repik.robots import UrdfArm
     from repik.robots.urdf import packaged_urdf
@@ -76,6 +79,7 @@ def _panda(task: str) -> Any:
         radius=0.1,
         orientation=T[:3, :3] if task == "pose" else None,
     )
+    track_pinv(arm, loop, q0, points=36)  # the pseudo-inverse kernel of the same task (compare, drift)
     return arm, solve(arm, loop, q0, points=36)
 
 
@@ -90,6 +94,7 @@ STAGES: tuple[tuple[str, Callable[[], Any]], ...] = (
     ("planar arms (solve, pseudo-inverse tracker)", _planar),
     ("URDF arm, position task", lambda: _panda("position")),
     ("URDF arm, pose task", lambda: _panda("pose")),
+    ("URDF arm, tool-axis task", lambda: _panda("tool-axis")),
     ("self-collision check", _collision),
 )
 
