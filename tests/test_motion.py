@@ -320,8 +320,9 @@ def test_ur5_tool_axis_motion_under_torque_limits(tmp_path: Path) -> None:
             np.testing.assert_allclose(q[index == i], spline(seg.at(exact[index == i])[0]), atol=1e-9)
     dt = np.diff(t)[:, None]
     # torques alone let the light URDF links accelerate hard (up to about 280 rad/s², no rotor inertia in the
-    # URDF): a jerk bound of 20000 rad/s³ (this motion shows about 9400)
-    jerk = 20000.0
+    # URDF), and the smoothed law turns them over 1 % of the loop: a jerk bound of 40000 rad/s³ (this motion shows
+    # about 21000)
+    jerk = 40000.0
     assert np.all(np.abs(np.diff(q, axis=0) - 0.5 * (qd[1:] + qd[:-1]) * dt) <= jerk * dt**3 / 12 + 1e-10)
     assert np.all(np.abs(np.diff(qd, axis=0) / dt - qdd[:-1]) <= jerk * dt / 2 + 1e-4)
     seams = [seg.start for seg in motion.segments[1:]]

@@ -133,7 +133,10 @@ def test_limits_hold_at_every_sample(case: tuple[object, object, Trajectory]) ->
     # time-optimal: some joint is at a limit (it is not merely slow)
     top = max(traj.peak_velocity_ratio.max(), traj.peak_acceleration_ratio.max())
     assert 0.999 <= top <= 1.0 + REL
-    assert traj.time_scale < 1.001
+    # the smoothed law (continuous accelerations) costs a few per cent against toppra's time-optimal one
+    optimum = traj.details["time_optimal_cycle_time_s"]
+    assert traj.cycle_time_s >= optimum and traj.details["smoothness_cost"] < 0.05
+    assert traj.cycle_time_s == pytest.approx(optimum * (1 + traj.details["smoothness_cost"]), rel=1e-12)
     dt = np.diff(traj.t)
     assert traj.t[0] == 0.0 and np.all(dt <= 1e-3 + 1e-15)  # at least 1 kHz
     np.testing.assert_allclose(dt, traj.cycle_time_s / len(traj.t), rtol=1e-9)
@@ -222,8 +225,9 @@ def test_periodic_cycle_is_the_middle_of_three(panda: tuple[object, ...]) -> Non
     consecutive cycles run from rest to rest; stopping at the seam is slower."""
     traj = panda[3]
     middle, seam = _middle_of_three(traj.path, traj.vmax, traj.amax, 1000)
-    assert traj.cycle_time_s == pytest.approx(middle, rel=1e-4)
-    assert seam == pytest.approx(traj.details["seam_path_velocity"] * traj.time_scale, rel=1e-4)
+    assert traj.details["time_optimal_cycle_time_s"] == pytest.approx(middle, rel=1e-4)
+    assert middle < traj.cycle_time_s < 1.05 * middle  # the price of continuous accelerations
+    assert seam == pytest.approx(traj.details["seam_path_velocity"], rel=1e-4)
     assert traj.details["stop_and_go_cycle_time_s"] > 1.05 * traj.cycle_time_s
 
 
@@ -238,8 +242,9 @@ def test_periodic_cycle_where_the_seam_velocity_binds() -> None:
     traj = time_parametrize(ARM3, path, gridpoints=600, **UNIT)
     assert traj.details["seam_passes"] > 1
     middle, seam = _middle_of_three(traj.path, traj.vmax, traj.amax, 600)
-    assert traj.cycle_time_s == pytest.approx(middle, rel=1e-4)
-    assert seam == pytest.approx(traj.details["seam_path_velocity"] * traj.time_scale, rel=1e-4)
+    assert traj.details["time_optimal_cycle_time_s"] == pytest.approx(middle, rel=1e-4)
+    assert middle < traj.cycle_time_s < 1.06 * middle  # the price of continuous accelerations
+    assert seam == pytest.approx(traj.details["seam_path_velocity"], rel=1e-4)
     start, end = traj.at(0.0), traj.at(traj.cycle_time_s * (1 - 1e-14))
     assert np.max(np.abs(end[1] - start[1])) <= 1e-6
 
@@ -348,7 +353,7 @@ def test_cycle_times_of_a_batch(planar: tuple[object, Trajectory]) -> None:
     paths = np.stack([res.path, res.path, np.full_like(res.path, np.nan)])
     times = cycle_times(ARM3, paths, mask=[True, False, True], gridpoints=600, **UNIT)
     assert times.shape == (3,)
-    assert times[0] == pytest.approx(traj.cycle_time_s / traj.time_scale, rel=1e-12)
+    assert times[0] == pytest.approx(traj.details["time_optimal_cycle_time_s"], rel=1e-12)
     assert np.isnan(times[1]) and np.isnan(times[2])
 
 

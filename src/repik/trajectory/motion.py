@@ -36,9 +36,10 @@ from repik.constraints.apply import check_entries, resolve_constraints
 from repik.constraints.base import check_all
 from repik.errors import InvalidArgumentError, RepikError
 from repik.status import Status
-from repik.trajectory.limits import RateLimits, tool_rows
+from repik.trajectory.limits import RateLimits
 from repik.trajectory.parametrize import time_parametrize
 from repik.trajectory.result import Trajectory, joint_rates
+from repik.trajectory.smooth import SmoothLaw, ramp_law
 from repik.trajectory.timing import TimeLaw, time_optimal_law
 
 __all__ = ["LinePath", "Segment", "TimedMotion", "check_home", "plan_motion"]
@@ -48,6 +49,9 @@ FloatArray = NDArray[np.float64]
 #: the approach line is checked for collision at samples at most this far apart (largest joint step, rad)
 APPROACH_STEP = np.deg2rad(0.5)
 _ROUNDS = 4
+#: the ramps into and out of the cycle take this many laps, the fewest within the limits
+_RAMP_LAPS = (1, 2, 3, 4, 6, 8)
+Law = TimeLaw | SmoothLaw
 
 
 class LinePath:
@@ -85,7 +89,7 @@ class Segment:
     start: float
     end: float
     path: Any = field(repr=False)
-    law: TimeLaw = field(repr=False)
+    law: Law = field(repr=False)
 
     @property
     def duration(self) -> float:
@@ -217,7 +221,7 @@ class TimedMotion:
         }
 
 
-def _ratios(path: Any, law: TimeLaw, limits: RateLimits, rate: float) -> tuple[FloatArray, FloatArray, FloatArray]:
+def _ratios(path: Any, law: Law, limits: RateLimits, rate: float) -> tuple[FloatArray, FloatArray, FloatArray]:
     """``|qd|/vmax``, ``|qdd|/amax`` and ``|tau|/effort`` (zeros without torque limits), each ``(K, n)``, at
     ``rate`` Hz samples of the law and at its check points."""
     count = max(int(np.ceil(law.duration * rate)), 8)
@@ -233,7 +237,7 @@ def _ratios(path: Any, law: TimeLaw, limits: RateLimits, rate: float) -> tuple[F
     return v, a, torque
 
 
-def _slowdown(path: Any, law: TimeLaw, limits: RateLimits, rate: float) -> float:
+def _slowdown(path: Any, law: Law, limits: RateLimits, rate: float) -> float:
     """The factor ``k >= 1`` that brings every sample and check point of the law within the limits."""
     v, a, _ = _ratios(path, law, limits, rate)
     k = max(1.0, float(v.max()), float(np.sqrt(a.max())))
@@ -291,32 +295,43 @@ def _approach(
     return laws[0], laws[1], "", Status.OK, clearance
 
 
+def _excess(path: Any, law: Law, limits: RateLimits, rate: float, names: tuple[str, ...], name: str) -> str:
+    """Where ``law`` exceeds a limit most and by how much, in words."""
+    count = max(int(np.ceil(law.duration * rate)), 8)
+    s = np.concatenate([law(np.linspace(0.0, law.duration, count + 1))[0], law.check_points()[0]])
+    v, a, _ = _ratios(path, law, limits, rate)
+    what, ratio = ("velocity", v) if v.max() >= np.sqrt(a.max()) else ("acceleration", a)
+    k, j = np.unravel_index(int(np.argmax(ratio)), ratio.shape)
+    return (
+        f"the {name} exceeds the {what} limit of {names[j]} {ratio[k, j]:.6g} times at s = {s[k]:.4f} "
+        f"(lap {int(s[k]) + 1})"
+    )
+
+
 def _loop_laws(
-    path: Any, cycle: Trajectory, limits: RateLimits, grid: int, rate: float, tool_rate: Any, *, fixed: bool
-) -> tuple[TimeLaw, TimeLaw, TimeLaw, float] | str:
-    """The ramp-up, cycle and ramp-down laws with the same seam velocity, within the limits at every check, and
-    the cycle's slow-down in the motion; or why not. A time-optimal cycle and its ramps are slowed together by
-    one factor; a cycle at constant tool speed (``fixed``) keeps its law, and its ramps are timed again under
-    tighter limits until they pass."""
+    path: Any, cycle: Trajectory, limits: RateLimits, rate: float, *, fixed: bool
+) -> tuple[SmoothLaw, SmoothLaw, SmoothLaw, float] | str:
+    """The ramp-up, cycle and ramp-down laws (:func:`~repik.trajectory.smooth.ramp_law`: they meet the cycle
+    with its path velocity and acceleration), within the limits at every check, and the cycle's slow-down in
+    the motion; or why not. The ramps take as many laps as the limits need (up to the last of ``_RAMP_LAPS``);
+    beyond that a time-optimal cycle is slowed with its ramps by one factor, while a cycle at constant tool
+    speed (``fixed``) keeps its law and the motion fails with where a ramp exceeds a limit and by how much."""
     assert cycle.law is not None
-    raw = cycle.law.scaled(1.0 / cycle.time_scale)
-    v_seam = float(raw.sd[0])
-    tight, scale = limits, cycle.time_scale
+    law, scale = cycle.law, cycle.time_scale
     for _ in range(_ROUNDS):
-        ramps = []
-        for name, a, b in (("ramp-up", 0.0, v_seam), ("ramp-down", v_seam, 0.0)):
-            law, why = time_optimal_law(path, tight, gridpoints=grid, sd_start=a, sd_end=b, tool_speed=tool_rate)
-            if law is None:
-                return f"the {name}: {why}"
-            ramps.append(law)
-        checked = ramps if fixed else [*ramps, raw]  # a constant-speed cycle passed its own check
-        k = max(_slowdown(path, law.scaled(scale), limits, rate) for law in checked)
-        if k <= 1.0:
-            return ramps[0].scaled(scale), raw.scaled(scale), ramps[1].scaled(scale), scale
+        for laps in _RAMP_LAPS if fixed else _RAMP_LAPS[:2]:
+            ramps = [ramp_law(law, laps=laps, up=up) for up in (True, False)]
+            k = max(_slowdown(path, ramp, limits, rate) for ramp in ramps)
+            if k <= 1.0:
+                return ramps[0], law, ramps[1], scale
         if fixed:
-            tight = replace(tight, velocity=tight.velocity / k, acceleration=tight.acceleration / k**2)
-        else:
-            scale *= k
+            worst = max(((r, n) for r, n in zip(ramps, ("ramp-up", "ramp-down"), strict=True)),
+                        key=lambda rn: _slowdown(path, rn[0], limits, rate))  # fmt: skip
+            return _excess(path, worst[0], limits, rate, cycle.joint_names, worst[1]) + (
+                f" with {_RAMP_LAPS[-1]} laps to come up to speed and down; the cycle at constant tool speed "
+                "cannot be slowed (a lower tool speed can)"
+            )
+        law, scale = law.scaled(k), scale * k
     return "the ramps into and out of the cycle could not be brought within the limits"
 
 
@@ -369,12 +384,7 @@ def plan_motion(
     )
     if not cycle.ok or cycle.law is None or jpath is None:
         return _failed(cycle.status, cycle.reason, base)
-    rows = tool_rows(robot)
-
-    def tool_rate(grid: FloatArray) -> FloatArray:
-        return np.linalg.norm(jpath.tool_derivative(robot, grid, rows), axis=-1)
-
-    laws = _loop_laws(jpath, cycle, limits, gridpoints, sample_rate, tool_rate, fixed=tool_speed is not None)
+    laws = _loop_laws(jpath, cycle, limits, sample_rate, fixed=tool_speed is not None)
     if isinstance(laws, str):
         return _failed(Status.TIMING_FAILED, laws, base)
     up, loop_law, down, scale = laws
@@ -386,7 +396,7 @@ def plan_motion(
         )
         if approach is None:
             return _failed(status, why, {**base, "approach_clearance_m": clearance})
-    parts: list[tuple[str, str, Any, TimeLaw]] = []
+    parts: list[tuple[str, str, Any, Law]] = []
     if approach is not None:
         parts.append(("approach", "approach", LinePath(h, entry), approach))  # pyright: ignore[reportArgumentType]  # h set with the approach
     parts.append(("ramp-up", "ramp-up", jpath, up))

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from dataclasses import replace
+from dataclasses import dataclass, replace
 from typing import Any
 
 import numpy as np
@@ -20,7 +20,8 @@ from repik.trajectory.dynamics import TorqueModel
 from repik.trajectory.limits import RateLimits, resolve_limits, tool_rows, tool_speed_unit
 from repik.trajectory.path import PeriodicJointPath
 from repik.trajectory.result import Trajectory, joint_rates
-from repik.trajectory.timing import TimeLaw, constant_speed_law, periodic_time_optimal_law
+from repik.trajectory.smooth import SmoothLaw, smooth_periodic_law
+from repik.trajectory.timing import constant_speed_law, periodic_time_optimal_law
 
 __all__ = ["cycle_times", "time_parametrize"]
 
@@ -60,7 +61,7 @@ def _tool_speed(robot: Kinematics, q: FloatArray, qd: FloatArray, rows: slice) -
     return np.linalg.norm(np.einsum("...mn,...n->...m", np.asarray(robot.jacobian(q))[..., rows, :], qd), axis=-1)
 
 
-def _samples(law: TimeLaw, rate: float, n: int) -> tuple[FloatArray, tuple[FloatArray, FloatArray, FloatArray]]:
+def _samples(law: SmoothLaw, rate: float, n: int) -> tuple[FloatArray, tuple[FloatArray, FloatArray, FloatArray]]:
     check_timed_samples("sample_rate", rate, duration_s=law.duration, rate=rate, n=n)
     count = max(int(np.ceil(law.duration * rate)), 8)
     t = np.asarray(np.arange(count) * (law.duration / count), dtype=np.float64)
@@ -112,16 +113,6 @@ def _off_loop(robot: Kinematics, jpath: PeriodicJointPath, loop: Loop | None, ta
     )
 
 
-def _failed(reason: str, mode: str, details: dict[str, Any], common: dict[str, Any], n: int) -> Trajectory:
-    """A loop that was not timed: no samples, NaN figures, status ``timing_failed`` and ``reason``."""
-    empty, nan_n = np.zeros((0, n)), np.full(n, np.nan)
-    return Trajectory(
-        status=Status.TIMING_FAILED, reason=reason, mode=mode, t=np.zeros(0), s=np.zeros(0), q=empty, qd=empty,
-        qdd=empty, cycle_time_s=float("nan"), peak_velocity_ratio=nan_n, peak_acceleration_ratio=nan_n,
-        max_task_error=float("nan"), details=details, **common,
-    )  # fmt: skip
-
-
 def _infeasible_speed(
     speed: float, unit: str, s: FloatArray, v: FloatArray, a: FloatArray, names: tuple[str, ...]
 ) -> InvalidArgumentError:
@@ -139,6 +130,56 @@ def _infeasible_speed(
         f"joint {names[j]!r} cannot keep up at {speed:g} {unit}: at s = {s[k]:.4f} it needs {ratio[k]:.4g} times "
         f"its {what} limit; the highest feasible constant tool speed is {feasible:.4g} {unit}",
     )
+
+
+@dataclass(frozen=True)
+class _Setup:
+    """The checked arguments of :func:`time_parametrize` and what follows from them."""
+
+    jpath: PeriodicJointPath
+    loop: Loop | None
+    limits: RateLimits
+    rows: slice
+    names: tuple[str, ...]
+    gridpoints: int
+    sample_rate: float
+    tool_speed: float | None
+    mode: str
+    common: dict[str, Any]
+
+    def tool_rate(self, robot: Kinematics) -> Any:
+        def rate(grid: FloatArray) -> FloatArray:
+            return np.linalg.norm(self.jpath.tool_derivative(robot, grid, self.rows), axis=-1)
+
+        return rate
+
+
+def _setup(robot: Kinematics, path: Any, opts: dict[str, Any]) -> _Setup:
+    """Check every argument of :func:`time_parametrize` (``opts``: its keywords) before any work."""
+    if not hasattr(robot, "n") or not hasattr(robot, "jacobian"):
+        raise InvalidArgumentError("robot", "does not implement the Kinematics protocol")
+    jpath = _joint_path(robot, path, opts["s"], opts["closure_tol"])
+    loop = _check_loop(robot, complete_loop(robot, opts["loop"], jpath.samples[0]))  # a position loop: fk(entry)'s rest
+    torques = TorqueModel(robot) if opts["torque_limits"] else None
+    max_tool_speed, tool_speed = opts["max_tool_speed"], opts["tool_speed"]
+    limits = resolve_limits(robot, vmax=opts["vmax"], amax=opts["amax"], max_tool_speed=max_tool_speed, torques=torques)
+    gridpoints = positive_int(opts["gridpoints"], "gridpoints", minimum=8)
+    sample_rate = positive_float(opts["sample_rate"], "sample_rate")
+    positive_float(opts["task_tol"], "task_tol")
+    if tool_speed is not None:
+        tool_speed = positive_float(tool_speed, "tool_speed")
+        if max_tool_speed is not None:
+            raise InvalidArgumentError("max_tool_speed", "give either tool_speed (constant) or max_tool_speed")
+    check_gridpoints("gridpoints", gridpoints, gridpoints=gridpoints, n=robot.n)
+    _check_duration(robot, jpath, limits, tool_speed, sample_rate)
+    names = tuple(getattr(robot, "joint_names", None) or (f"joint{i + 1}" for i in range(robot.n)))
+    common: dict[str, Any] = dict(
+        vmax=limits.velocity, amax=limits.acceleration, velocity_limit_source=limits.velocity_source,
+        acceleration_limit_source=limits.acceleration_source, length=float(loop_length(jpath.samples)),
+        joint_names=names, tool_speed=tool_speed, max_tool_speed=limits.tool_speed,
+    )  # fmt: skip
+    mode = "time-optimal" if tool_speed is None else "constant-tool-speed"
+    return _Setup(jpath, loop, limits, tool_rows(robot), names, gridpoints, sample_rate, tool_speed, mode, common)
 
 
 def time_parametrize(
@@ -159,50 +200,37 @@ def time_parametrize(
 ) -> Trajectory:
     """Time one cycle of a closed joint path so that it repeats with no stop and no jump at the seam.
 
-    ``path``: the loop ``(S, n)`` radians, sampled at equal steps of ``s`` over ``[0, 1]`` (or at ``s``), its
-    last sample the first one again (within ``closure_tol`` rad), or a successful
-    :class:`~repik.SolveResult` / :class:`~repik.TrackResult`. It is interpolated by a periodic C2 spline.
-    ``loop``: the task-space loop ``x(s)`` it tracks, to measure the task error of the timed trajectory; a
-    path whose own samples miss the loop by more than ``task_tol`` (task units) is not timed: the result has
-    status ``timing_failed`` and a reason giving the error and where.
-
-    Limits: ``vmax`` (rad/s) and ``amax`` (rad/s²), one value or one per joint, else the robot's
-    (``UrdfArm.velocity_limits`` / ``acceleration_limits``); a joint with neither is an
-    :class:`~repik.InvalidArgumentError` naming ``vmax`` or ``amax`` (:mod:`repik.robots.rates` has published
-    acceleration limits of robots known by name). ``max_tool_speed``: an upper
-    bound on the tool's speed (task units/s, see :mod:`repik.trajectory.limits`).
-
-    Without ``tool_speed`` the cycle is time-optimal under the limits (toppra on ``gridpoints`` equal steps of
-    ``s``) and periodic: the path velocity at the seam is the largest one consecutive cycles can share
-    (:mod:`repik.trajectory.timing`). With ``tool_speed`` the tool moves at that constant speed instead; a joint
-    that cannot keep up raises :class:`~repik.InvalidArgumentError` naming the joint, ``s`` and the highest
-    feasible speed.
-
-    The law is checked against the limits at ``sample_rate`` Hz samples and at the start, middle and end of
-    every segment; where a check exceeds a limit (toppra enforces them at gridpoints only) the whole cycle is
-    slowed uniformly until none does, by ``time_scale`` (reported, typically within 1e-3 of 1).
+    The path is interpolated by a periodic C2 spline ``q(s)``. Without ``tool_speed`` the cycle follows
+    toppra's time-optimal periodic law (on ``gridpoints`` equal steps of ``s``; the seam velocity is the
+    largest that consecutive cycles can share, :mod:`repik.trajectory.timing`), smoothed so that the joint
+    accelerations are continuous (:mod:`repik.trajectory.smooth`; ``details["time_optimal_cycle_time_s"]`` is
+    toppra's cycle, ``details["smoothness_cost"]`` the relative price). With ``tool_speed`` the tool moves at
+    that constant speed. The law is checked at ``sample_rate`` Hz and at and between its gridpoints, and slowed
+    uniformly (``time_scale``) until every limit holds.
 
     Parameters
     ----------
     robot : Kinematics
         The arm.
     path : array_like or SolveResult or TrackResult
-        The closed loop ``(S, n)`` radians, or a successful result carrying one.
+        The closed loop ``(S, n)`` radians, sampled at equal steps of ``s`` over ``[0, 1]`` (or at ``s``), its
+        last sample the first one again (within ``closure_tol``), or a successful result carrying one.
     loop : Loop, optional
-        The task loop the path tracks, to measure the task error of the timed trajectory.
+        The task loop the path tracks, to measure the task error of the timed trajectory; a path whose own
+        samples miss it by more than ``task_tol`` is not timed (status ``timing_failed``, the error and where).
     vmax : float or array_like, optional
         Joint velocity limits (rad/s, m/s for prismatic joints), one value or one per joint; default: the
         robot's (``UrdfArm.velocity_limits``); no default beyond it (an error naming ``vmax``).
     amax : float or array_like, optional
-        Joint acceleration limits (rad/s², m/s²), likewise.
-    max_tool_speed : float, optional
-        An upper bound on the tool's speed, task units per second.
+        Joint acceleration limits (rad/s², m/s²), likewise (:mod:`repik.robots.rates` has published ones).
     tool_speed : float, optional
         A constant tool speed (task units per second) instead of the time-optimal law.
+    max_tool_speed : float, optional
+        An upper bound on the tool's speed, task units per second (:mod:`repik.trajectory.limits`).
     s : array_like, optional
         The loop parameter of the samples (default: equal steps over ``[0, 1]``).
     gridpoints : int
-        Equal steps of ``s`` of the time-optimal problem.
+        Equal steps of ``s`` of the time-optimal problem, and the gridpoints of the law.
     sample_rate : float
         Rate of the returned samples and of the dense check, Hz.
     closure_tol : float
@@ -223,7 +251,7 @@ def time_parametrize(
     ------
     InvalidArgumentError
         For a bad argument, named: a path that does not close, limits of the wrong size, a constant tool speed
-        a joint cannot keep up with (naming the joint and ``s``).
+        a joint cannot keep up with (naming the joint, ``s`` and the highest feasible speed).
 
     Examples
     --------
@@ -235,88 +263,92 @@ def time_parametrize(
     >>> print(cycle.status, cycle.mode)
     ok time-optimal
     """
-    if not hasattr(robot, "n") or not hasattr(robot, "jacobian"):
-        raise InvalidArgumentError("robot", "does not implement the Kinematics protocol")
-    jpath = _joint_path(robot, path, s, closure_tol)
-    loop = _check_loop(robot, complete_loop(robot, loop, jpath.samples[0]))  # a position loop: fk(entry)'s rest
-    torques = TorqueModel(robot) if torque_limits else None
-    limits = resolve_limits(robot, vmax=vmax, amax=amax, max_tool_speed=max_tool_speed, torques=torques)
-    gridpoints = positive_int(gridpoints, "gridpoints", minimum=8)
-    sample_rate = positive_float(sample_rate, "sample_rate")
-    task_tol = positive_float(task_tol, "task_tol")
-    if tool_speed is not None:
-        tool_speed = positive_float(tool_speed, "tool_speed")
-        if max_tool_speed is not None:
-            raise InvalidArgumentError("max_tool_speed", "give either tool_speed (constant) or max_tool_speed")
-    check_gridpoints("gridpoints", gridpoints, gridpoints=gridpoints, n=robot.n)
-    _check_duration(robot, jpath, limits, tool_speed, sample_rate)
-    rows = tool_rows(robot)
-    names = tuple(getattr(robot, "joint_names", None) or (f"joint{i + 1}" for i in range(robot.n)))
-
-    def tool_rate(grid: FloatArray) -> FloatArray:
-        return np.linalg.norm(jpath.tool_derivative(robot, grid, rows), axis=-1)
-
-    details: dict[str, Any] = {"gridpoints": gridpoints, "path_closure": jpath.closure}
-    mode = "time-optimal" if tool_speed is None else "constant-tool-speed"
-    common: dict[str, Any] = dict(
-        vmax=limits.velocity, amax=limits.acceleration, velocity_limit_source=limits.velocity_source,
-        acceleration_limit_source=limits.acceleration_source, length=float(loop_length(jpath.samples)),
-        joint_names=names, tool_speed=tool_speed, max_tool_speed=limits.tool_speed,
+    opts = dict(
+        loop=loop, vmax=vmax, amax=amax, tool_speed=tool_speed, max_tool_speed=max_tool_speed, s=s,
+        gridpoints=gridpoints, sample_rate=sample_rate, closure_tol=closure_tol, task_tol=task_tol,
+        torque_limits=torque_limits,
     )  # fmt: skip
-    off_loop = _off_loop(robot, jpath, loop, task_tol)
+    setup = _setup(robot, path, opts)
+    details: dict[str, Any] = {"gridpoints": setup.gridpoints, "path_closure": setup.jpath.closure}
+    off_loop = _off_loop(robot, setup.jpath, setup.loop, task_tol)
     if off_loop is not None:
-        return _failed(off_loop, mode, details, common, robot.n)
-    if tool_speed is None:
-        law, info = periodic_time_optimal_law(jpath, limits, gridpoints=gridpoints, tool_speed=tool_rate)
-        details.update(info)
-        if torques is not None:
-            details["kinematic_cycle_time_s"] = _kinematic_cycle_time(jpath, limits, gridpoints, tool_rate)
-    else:
-        law = constant_speed_law(jpath, speed=tool_speed, gridpoints=gridpoints, tool_speed=tool_rate)
+        return _failed(off_loop, setup, details, robot.n)
+    law = _cycle_law(robot, setup, setup.limits, details)
     if law is None:
-        return _failed(str(details.pop("reason", "toppra failed")), mode, details, common, robot.n)
+        return _failed(str(details.pop("reason", "toppra failed")), setup, details, robot.n)
+    if setup.limits.torques is not None:
+        details["kinematic_cycle_time_s"] = _kinematic_cycle_time(robot, setup)
+    return _timed(robot, setup, law, details)
 
-    law, scale, (t, ss, q, qd, qdd), (v_all, a_all) = _within_limits(
-        robot, jpath, law, limits, sample_rate, rows, names, tool_speed
-    )
-    tool = _tool_speed(robot, q, qd, rows)
-    if torques is not None:
-        details["peak_torque_ratio"] = np.max(torques.ratio(q, qd, qdd), axis=0).tolist()
+
+def _cycle_law(
+    robot: Kinematics, setup: _Setup, limits: RateLimits, details: dict[str, Any], *, stop_and_go: bool = True
+) -> SmoothLaw | None:
+    """The cycle's C2 law before the dense check: toppra's periodic law smoothed, or the constant tool speed's
+    profile interpolated; ``None`` (the reason in ``details``) when toppra fails or its law stops."""
+    rate = setup.tool_rate(robot)
+    jpath, grid = setup.jpath, setup.gridpoints
+    if setup.tool_speed is not None:
+        exact = constant_speed_law(jpath, speed=setup.tool_speed, gridpoints=grid, tool_speed=rate)
+        return smooth_periodic_law(exact.s, exact.sd**2, window=0.0)
+    law, info = periodic_time_optimal_law(jpath, limits, gridpoints=grid, tool_speed=rate, stop_and_go=stop_and_go)
+    details.update(info)
+    if law is None:
+        return None
+    details["time_optimal_cycle_time_s"] = law.duration
+    if not np.all(law.sd > 0):
+        details["reason"] = f"the time-optimal law stops on the path at s = {law.s[int(np.argmin(law.sd))]:.4f}"
+        return None
+    return smooth_periodic_law(law.s, law.sd**2)
+
+
+def _kinematic_cycle_time(robot: Kinematics, setup: _Setup) -> float | None:
+    """The cycle time without the torque limits (None without acceleration limits)."""
+    limits = replace(setup.limits, torques=None)
+    if not np.all(np.isfinite(limits.acceleration)):
+        return None
+    law = _cycle_law(robot, setup, limits, {}, stop_and_go=False)
+    return None if law is None else _within_limits(robot, setup, law, limits)[0].duration
+
+
+def _failed(reason: str, setup: _Setup, details: dict[str, Any], n: int) -> Trajectory:
+    """A loop that was not timed: no samples, NaN figures, status ``timing_failed`` and ``reason``."""
+    empty, nan_n = np.zeros((0, n)), np.full(n, np.nan)
+    return Trajectory(
+        status=Status.TIMING_FAILED, reason=reason, mode=setup.mode, t=np.zeros(0), s=np.zeros(0), q=empty,
+        qd=empty, qdd=empty, cycle_time_s=float("nan"), peak_velocity_ratio=nan_n, peak_acceleration_ratio=nan_n,
+        max_task_error=float("nan"), details=details, **setup.common,
+    )  # fmt: skip
+
+
+def _timed(robot: Kinematics, setup: _Setup, law: SmoothLaw, details: dict[str, Any]) -> Trajectory:
+    """The cycle within the limits, with its samples, peak ratios, task error and tool speeds."""
+    law, scale, (t, ss, q, qd, qdd), (v_all, a_all) = _within_limits(robot, setup, law, setup.limits)
+    jpath, loop = setup.jpath, setup.loop
+    if "time_optimal_cycle_time_s" in details:
+        details["smoothness_cost"] = law.duration / details["time_optimal_cycle_time_s"] - 1.0
+    tool = _tool_speed(robot, q, qd, setup.rows)
+    if setup.limits.torques is not None:
+        details["peak_torque_ratio"] = np.max(setup.limits.torques.ratio(q, qd, qdd), axis=0).tolist()
     err = float("nan")
     if loop is not None:
         mid = 0.5 * (jpath.knots[:-1] + jpath.knots[1:])
         err = float(np.max(_task_errors(robot, loop, np.concatenate([ss, mid]), np.concatenate([q, jpath(mid)]))))
     return Trajectory(
-        status=Status.OK, reason="", mode=mode, t=t, s=ss, q=q, qd=qd, qdd=qdd, cycle_time_s=law.duration,
+        status=Status.OK, reason="", mode=setup.mode, t=t, s=ss, q=q, qd=qd, qdd=qdd, cycle_time_s=law.duration,
         peak_velocity_ratio=np.max(v_all, axis=0), peak_acceleration_ratio=np.max(a_all, axis=0),
         max_task_error=err, tool_speed_range=(float(tool.min()), float(tool.max())), time_scale=scale,
-        details=details, _path=jpath, _law=law, **common,
+        details=details, _path=jpath, _law=law, **setup.common,
     )  # fmt: skip
 
 
-def _kinematic_cycle_time(path: PeriodicJointPath, limits: RateLimits, gridpoints: int, tool_rate: Any) -> float | None:
-    """The periodic cycle time without the torque limits (None without acceleration limits)."""
-    if not np.all(np.isfinite(limits.acceleration)):
-        return None
-    law, _ = periodic_time_optimal_law(
-        path, replace(limits, torques=None), gridpoints=gridpoints, tool_speed=tool_rate, stop_and_go=False
-    )
-    return None if law is None else law.duration
-
-
 def _within_limits(
-    robot: Kinematics,
-    jpath: PeriodicJointPath,
-    law: TimeLaw,
-    limits: RateLimits,
-    sample_rate: float,
-    rows: slice,
-    names: tuple[str, ...],
-    tool_speed: float | None,
-) -> tuple[TimeLaw, float, tuple[FloatArray, ...], tuple[FloatArray, FloatArray]]:
+    robot: Kinematics, setup: _Setup, law: SmoothLaw, limits: RateLimits
+) -> tuple[SmoothLaw, float, tuple[FloatArray, ...], tuple[FloatArray, FloatArray]]:
     """The law slowed uniformly until every sample and check point is within the limits (a constant tool speed
     that a joint cannot keep raises), its slow-down, the samples ``(t, s, q, qd, qdd)`` and the velocity and
     acceleration ratios at the samples and check points."""
+    jpath, rows, tool_speed = setup.jpath, setup.rows, setup.tool_speed
     check = law.check_points()
     cq, cqd, cqdd = joint_rates(jpath, *check)
     cv, ca = np.abs(cqd) / limits.velocity, np.abs(cqdd) / limits.acceleration
@@ -325,14 +357,14 @@ def _within_limits(
     scale, rounds = 1.0, 0
     while True:  # at most _SCALE_ROUNDS rounds
         rounds += 1
-        t, (ss, sd, u) = _samples(law, sample_rate, robot.n)
+        t, (ss, sd, u) = _samples(law, setup.sample_rate, robot.n)
         q, qd, qdd = joint_rates(jpath, ss, sd, u)
         v, a = np.abs(qd) / limits.velocity, np.abs(qdd) / limits.acceleration
         v_all, a_all = np.concatenate([v, cv / scale]), np.concatenate([a, ca / scale**2])
         if tool_speed is not None:
             if v_all.max() > 1.0 + 1e-9 or a_all.max() > 1.0 + 1e-9:
                 s_all = np.concatenate([ss, check[0]])
-                raise _infeasible_speed(tool_speed, tool_speed_unit(robot), s_all, v_all, a_all, names)
+                raise _infeasible_speed(tool_speed, tool_speed_unit(robot), s_all, v_all, a_all, setup.names)
             break
         k = max(float(v_all.max()), float(np.sqrt(a_all.max())))
         if limits.torques is not None:

@@ -14,7 +14,7 @@ from repik._atomic import atomic_path
 from repik.errors import RepikError
 from repik.status import Status
 from repik.trajectory.path import PeriodicJointPath
-from repik.trajectory.timing import TimeLaw
+from repik.trajectory.smooth import SmoothLaw
 from repik.units import Degrees
 
 __all__ = ["Trajectory", "joint_rates"]
@@ -119,7 +119,7 @@ class Trajectory:
     time_scale: float = 1.0
     details: dict[str, Any] = field(default_factory=dict)
     _path: PeriodicJointPath | None = field(default=None, repr=False, compare=False)
-    _law: TimeLaw | None = field(default=None, repr=False, compare=False)
+    _law: SmoothLaw | None = field(default=None, repr=False, compare=False)
 
     @property
     def ok(self) -> bool:
@@ -137,7 +137,7 @@ class Trajectory:
         return self._path
 
     @property
-    def law(self) -> TimeLaw | None:
+    def law(self) -> SmoothLaw | None:
         """The time law ``s(t)`` of the cycle (``None`` when the timing failed)."""
         return self._law
 
