@@ -151,3 +151,22 @@ def test_a_loop_that_does_not_close_is_a_failed_run(capsys: pytest.CaptureFixtur
     assert payload["status"] == "not_closed" and "does not close" in payload["reason"]
     assert payload["cycle_time_s"] is None and payload["solve"]["method"] == "pinv"
     assert not csv.exists()
+
+
+def test_packaged_panda_at_a_constant_tool_speed_with_ramps(capsys: pytest.CaptureFixture[str]) -> None:
+    """0.4 m/s on a 0.1 m circle keeps joint 2 at 0.999 of its acceleration limit. The ramps into and out of
+    that cycle used to be timed by toppra under ever tighter limits, which never got below toppra's own
+    tolerance (the velocity 1 + 3e-9 times its limit between two gridpoints): exit 1. Now they scale the cycle's
+    path velocity profile and meet it with continuous accelerations, within every limit."""
+    args = ["trajectory", "--urdf", "panda", "--tip", "panda_link8", "--circle3d",
+            "0.206890567,0,0.590282052,0,0,1,0.1", "--q-init", "0,-45,0,-135,0,90,45", "--tool-speed", "0.4",
+            "--json"]  # fmt: skip
+    code, out, err = run(capsys, args)
+    assert code == 0, err
+    payload = json.loads(out)
+    assert payload["status"] == "ok" and payload["mode"] == "constant-tool-speed"
+    motion = payload["motion"]
+    assert [s["name"] for s in motion["segments"]][1:3] == ["ramp-up", "cycle 1"]
+    assert max(max(motion["peak_velocity_ratio"]), max(motion["peak_acceleration_ratio"])) <= 1.0 + 1e-6
+    assert payload["tool_speed_range"] == pytest.approx([0.4, 0.4], rel=1e-6)
+    assert payload["cycle_time_s"] == pytest.approx(2 * np.pi * 0.1 / 0.4, rel=1e-6)

@@ -63,17 +63,16 @@ def test_planar_motion_segments_and_seams(planar) -> None:
     assert max(motion.peak_velocity_ratio.max(), motion.peak_acceleration_ratio.max()) <= 1 + REL
 
 
-def test_the_seam_between_cycles_is_like_any_gridpoint(planar) -> None:
-    """toppra's law has a constant path acceleration between gridpoints: the joint accelerations jump a little
-    at each (and by up to twice the limit where a time-optimal law switches from accelerating to braking); the
-    seam between two cycles is one more gridpoint, its jump no larger than the others'."""
+def test_accelerations_are_continuous_from_the_ramp_up_to_the_ramp_down(planar) -> None:
+    """The loop's law is C2 in time: at every gridpoint of the ramps and cycles, the seams between cycles and the
+    junctions of the ramps with the cycle included, the joint acceleration is the same 1e-9 s before and after
+    (to 1e-6 rad/s²: the jerk times 2e-9 s, and rounding); it jumps only where the ramps start and end at rest."""
     _, motion = planar
-    c1, c2 = motion.segments[1], motion.segments[2]
-    seam = np.abs(c1.at(c1.end - 1e-9)[3] - c2.at(c2.start + 1e-9)[3]).max()
-    inner = c1.start + c1.law.t[1:-1]
-    jumps = np.abs(c1.at(inner + 1e-9)[3] - c1.at(inner - 1e-9)[3]).max(axis=-1)
-    assert seam <= np.max(jumps)
-    assert seam <= 3 * np.median(jumps) + 1e-6
+    loop = [seg for seg in motion.segments if seg.kind in ("ramp-up", "cycle", "ramp-down")]
+    knots = np.concatenate([seg.start + seg.law.t for seg in loop])[1:-1]  # the junctions too; not the rests
+    before, after = motion.at(knots - 1e-9)[2], motion.at(knots + 1e-9)[2]
+    assert np.max(np.abs(after - before)) <= 1e-6
+    assert np.max(np.abs(motion.at(np.array([1e-9]))[2])) > 1e-2  # the ramp starts from rest with a jump
 
 
 def test_bad_arguments_are_refused_before_planning(planar) -> None:
@@ -198,6 +197,35 @@ def _check_knots(motion, res, t, q, qd, qdd, index) -> None:
     assert np.all(np.abs(np.diff(q, axis=0) - trapezoid) <= jerk * dt**3 / 12 + 1e-10)
     forward = np.diff(qd, axis=0) / dt
     assert np.all(np.abs(forward - qdd[:-1]) <= jerk * dt / 2 + 1e-5)
+
+
+def _csv_accelerations(motion, path: Path, rate: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The written CSV read back: times, segment names, and the accelerations from its velocities by forward
+    differences (the mean acceleration over each step), with the steps' segments."""
+    motion.write_csv(path, rate=rate)
+    n = motion.n
+    table = np.loadtxt(path, delimiter=",", skiprows=1, usecols=[0, *range(2 + n, 2 + 2 * n)])
+    names = np.loadtxt(path, delimiter=",", skiprows=1, usecols=[1], dtype=str)
+    t, qd = table[:, 0], table[:, 1:]
+    return t[:-1], names[:-1], np.diff(qd, axis=0) / np.diff(t)[:, None]
+
+
+def test_panda_accelerations_from_the_written_samples_have_no_jumps(panda, tmp_path: Path) -> None:
+    """Forward differences of the CSV's velocities: between consecutive steps of a law with continuous
+    acceleration they change by at most jerk x dt (this motion's jerk is about 1200 rad/s³, bound 2000) and so
+    halve when the rate doubles; a jump (toppra's law on the approach, the rest at the ramps' ends) stays."""
+    motion = panda[6]
+    steps = {}
+    for rate in (500.0, 1000.0):
+        t, names, a = _csv_accelerations(motion, tmp_path / f"m{rate:g}.csv", rate)
+        change = np.abs(np.diff(a, axis=0)).max(axis=1)
+        inside = np.array([n.startswith(("ramp", "cycle")) for n in names])
+        loop = inside[1:] & inside[:-1]
+        loop[np.flatnonzero(loop)[[0, -1]]] = False  # the ramps' first and last steps: from and to rest
+        steps[rate] = (change[loop].max(), change[(names[1:] == "approach") & (names[:-1] == "approach")].max())
+        assert steps[rate][0] <= 2000.0 / rate
+    assert steps[500.0][0] > 1.8 * steps[1000.0][0]  # O(dt): continuous
+    assert steps[1000.0][1] > 0.8 * steps[500.0][1] > 1.0  # O(1): toppra's jumps on the approach
 
 
 def test_panda_bag_read_back(panda, tmp_path: Path) -> None:
