@@ -217,7 +217,7 @@ def test_panda_accelerations_from_the_written_samples_have_no_jumps(panda, tmp_p
     motion = panda[6]
     steps = {}
     for rate in (500.0, 1000.0):
-        t, names, a = _csv_accelerations(motion, tmp_path / f"m{rate:g}.csv", rate)
+        _, names, a = _csv_accelerations(motion, tmp_path / f"m{rate:g}.csv", rate)
         change = np.abs(np.diff(a, axis=0)).max(axis=1)
         inside = np.array([n.startswith(("ramp", "cycle")) for n in names])
         loop = inside[1:] & inside[:-1]

@@ -1,23 +1,23 @@
 """The whole timed motion a robot runs: from home to the loop's entry, up to speed, N cycles, down to rest, home.
 
 :func:`plan_motion` returns a :class:`TimedMotion`, a sequence of :class:`Segment` s, each a path ``q(s)`` and a
-time law ``s(t)`` (:class:`~repik.trajectory.timing.TimeLaw`):
+time law ``s(t)``: :class:`~repik.trajectory.timing.TimeLaw` (toppra's) for the approach and return,
+:class:`~repik.trajectory.smooth.SmoothLaw` (C2) for the ramps and cycles:
 
 1. ``approach``: home to the entry along the straight line in joint space, at rest at both ends, time-optimal
    under the limits (toppra); the line is checked, like the loop, with the constraint objects of
    :mod:`repik.constraints` (joint limits, self-collision, obstacles), between its samples too.
-2. ``ramp-up``: one lap of the loop from rest at the entry to the cycle's path velocity at the seam, the fastest
-   law that ends there (toppra with ``sd(0) = 0``, ``sd(1) = v*``).
+2. ``ramp-up``: one lap of the loop (more where the limits need them) from rest at the entry into the cycle:
+   the cycle's path velocity profile scaled by ``1 - (1 - s)^3`` (:func:`~repik.trajectory.smooth.ramp_law`).
 3. ``cycle 1`` ... ``cycle N``: the periodic cycle of :func:`~repik.time_parametrize`.
-4. ``ramp-down``: one lap from the seam velocity to rest at the entry.
+4. ``ramp-down``: the mirror image, from the cycle to rest at the entry.
 5. ``return``: the approach's line back home, rest to rest.
 
-Positions and velocities are continuous everywhere (the ramps meet the cycle at the seam with its path
-velocity; every other junction is at rest); accelerations are continuous within the cycles and across their
-seams, and jump where a segment starts or stops at rest and where a ramp meets the cycle. The limits hold at
-every sample and at the start, middle and end of every toppra segment: where toppra (which enforces them at its
-gridpoints) exceeds one between them, the loop's three laws are slowed by one common factor (the seam velocities
-stay equal) and the approach and return each by their own.
+Positions and velocities are continuous everywhere. Accelerations are continuous from the start of the
+ramp-up to the end of the ramp-down (the cycle's law is C2, its seams and the ramps' junctions too); they jump
+where a segment starts or stops at rest and inside the approach and return (toppra's laws, bang-bang). The
+limits hold at every sample and check point: where a ramp exceeds one it takes more laps, then (a time-optimal
+cycle) the loop's three laws are slowed by one common factor; the approach and return each by their own.
 """
 
 from __future__ import annotations
