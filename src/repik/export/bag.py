@@ -29,8 +29,24 @@ BAG_STORAGES = ("mcap", "sqlite3")
 
 
 def check_bag_options(path: str | os.PathLike[str], storage: str, topic: str, start_time: float) -> None:
-    """The bag's options before any work: a folder that does not exist yet in a writable one, a known
-    storage, a ROS topic name, a finite start time."""
+    """Check the bag's options before any work.
+
+    Parameters
+    ----------
+    path : str or path-like
+        The bag: a folder that does not exist yet, in a writable one.
+    storage : str
+        ``"mcap"`` or ``"sqlite3"``.
+    topic : str
+        An absolute ROS topic name.
+    start_time : float
+        Seconds since the epoch, finite and not negative.
+
+    Raises
+    ------
+    InvalidArgumentError
+        Naming ``bag_storage``, ``topic``, ``start_time`` or ``bag`` for the option that is wrong.
+    """
     if storage not in BAG_STORAGES:
         raise InvalidArgumentError("bag_storage", f"expected one of {', '.join(BAG_STORAGES)}, got {storage!r}")
     if not isinstance(topic, str) or not topic.startswith("/") or any(c.isspace() for c in topic) or topic == "/":
@@ -60,9 +76,34 @@ def write_bag(
     topic: str = DEFAULT_TOPIC,
     start_time: float = 0.0,
 ) -> Path:
-    """Write the bag of ``motion`` (module docstring) as the new folder ``path``, complete or not at all
-    (filled under a temporary name, then renamed). ``start_time``: seconds since the epoch of the first
-    message (0 by default). ``rate``: as for :func:`~repik.export.joint_trajectory`."""
+    """Write the bag of a motion (module docstring) as a new folder, complete or not at all (filled under a
+    temporary name, then renamed).
+
+    Parameters
+    ----------
+    motion : TimedMotion or JointTrajectory
+        A successful motion, or its samples already taken.
+    path : str or path-like
+        The bag's folder, which must not exist yet.
+    rate : float or "knots"
+        As for :func:`~repik.export.joint_trajectory`: the JointState samples and the trajectory's points.
+    storage : str
+        ``"mcap"`` (default) or ``"sqlite3"``.
+    topic : str
+        The JointTrajectory's topic (default: the joint trajectory controller's command topic).
+    start_time : float
+        Seconds since the epoch of the first message.
+
+    Returns
+    -------
+    Path
+        The bag's folder.
+
+    Raises
+    ------
+    InvalidArgumentError
+        As for :func:`check_bag_options`, before anything is written.
+    """
     check_bag_options(path, storage, topic, start_time)
     from rosbags.rosbag2 import StoragePlugin, Writer
     from rosbags.typesys import Stores, get_typestore

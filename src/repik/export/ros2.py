@@ -31,9 +31,23 @@ ARGUMENT_LIMIT = 131072
 
 @dataclass(frozen=True)
 class JointTrajectory:
-    """Samples of a motion as a JointTrajectory carries them: ``joint_names``, times ``t`` ``(K,)`` (s, from
-    0, strictly increasing), ``positions``, ``velocities``, ``accelerations`` ``(K, n)``, and the name of the
-    motion's segment each sample falls in (``segments``, ``(K,)``)."""
+    """Samples of a motion as a ``trajectory_msgs/JointTrajectory`` carries them.
+
+    Attributes
+    ----------
+    joint_names : tuple of str
+        The joints' names (the URDF's, in chain order).
+    t : ndarray
+        Times ``(K,)`` seconds, from 0, strictly increasing.
+    positions : ndarray
+        ``(K, n)`` radians (metres for prismatic joints).
+    velocities : ndarray
+        ``(K, n)`` rad/s.
+    accelerations : ndarray
+        ``(K, n)`` rad/s².
+    segments : tuple of str
+        The name of the motion's segment each sample falls in ``(K,)``.
+    """
 
     joint_names: tuple[str, ...]
     t: FloatArray
@@ -43,14 +57,37 @@ class JointTrajectory:
     segments: tuple[str, ...]
 
     def time_from_start(self) -> tuple[NDArray[np.int64], NDArray[np.int64]]:
-        """``(sec, nanosec)`` of each sample (``builtin_interfaces/Duration``), rounded to the nanosecond."""
+        """Each sample's ``time_from_start`` as ``builtin_interfaces/Duration`` fields.
+
+        Returns
+        -------
+        tuple of ndarray
+            ``(sec, nanosec)``, each ``(K,)`` integers, rounded to the nanosecond.
+        """
         ns = np.round(self.t * 1e9).astype(np.int64)
         return ns // 1_000_000_000, ns % 1_000_000_000
 
 
 def joint_trajectory(motion: Any, *, rate: float | str = 100.0) -> JointTrajectory:
-    """The samples of ``motion`` (a successful :class:`~repik.trajectory.TimedMotion`) every ``1 / rate`` s
-    from 0 to its end (included), or at every gridpoint of its time laws (``rate="knots"``)."""
+    """The samples of a planned motion, from 0 to its end (included).
+
+    Parameters
+    ----------
+    motion : TimedMotion
+        A successful motion (:func:`~repik.trajectory.plan_motion`).
+    rate : float or "knots"
+        Samples per second, or ``"knots"``: every gridpoint of every segment's time law.
+
+    Returns
+    -------
+    JointTrajectory
+        The samples.
+
+    Raises
+    ------
+    InvalidArgumentError
+        Naming ``motion`` for anything but a successful motion, ``rate`` for a bad rate.
+    """
     if not getattr(motion, "ok", False) or not hasattr(motion, "sample_times"):
         raise InvalidArgumentError("motion", "expected a planned TimedMotion (repik.trajectory.plan_motion) that is ok")
     t = motion.sample_times(rate)
@@ -76,7 +113,19 @@ def _row(values: FloatArray) -> str:
 
 
 def goal_yaml(trajectory: JointTrajectory) -> str:
-    """The FollowJointTrajectory goal (module docstring) as YAML text."""
+    """The FollowJointTrajectory goal (module docstring) as YAML text.
+
+    Parameters
+    ----------
+    trajectory : JointTrajectory
+        The samples (:func:`joint_trajectory`).
+
+    Returns
+    -------
+    str
+        The goal: ``trajectory.joint_names`` and ``trajectory.points`` (positions, velocities, accelerations,
+        ``time_from_start``), numbers with 12 significant digits that YAML reads back as floats.
+    """
     sec, nsec = trajectory.time_from_start()
     lines = ["trajectory:", "  joint_names: [" + ", ".join(trajectory.joint_names) + "]", "  points:"]
     for k in range(trajectory.t.shape[0]):
@@ -90,9 +139,30 @@ def goal_yaml(trajectory: JointTrajectory) -> str:
 
 
 def write_ros2_goal(motion: Any, path: str | os.PathLike[str], *, rate: float | str = 100.0) -> Path:
-    """Write the goal of ``motion`` (samples of :func:`joint_trajectory`) to ``path`` (complete or not at
-    all: a temporary file renamed). A file longer than 128 KiB does not fit in one command-line argument on
-    Linux (``"$(cat FILE.yaml)"``): a lower ``rate`` or the bag replay serve then."""
+    """Write the FollowJointTrajectory goal of a motion, complete or not at all (a temporary file renamed).
+
+    A file longer than 128 KiB does not fit in one command-line argument on Linux (``"$(cat FILE.yaml)"``): a
+    lower ``rate`` or the bag replay serve then.
+
+    Parameters
+    ----------
+    motion : TimedMotion or JointTrajectory
+        A successful motion, or its samples already taken.
+    path : str or path-like
+        The YAML file to write.
+    rate : float or "knots"
+        As for :func:`joint_trajectory` (ignored for samples already taken).
+
+    Returns
+    -------
+    Path
+        The file written.
+
+    Raises
+    ------
+    InvalidArgumentError
+        As for :func:`joint_trajectory`.
+    """
     trajectory = motion if isinstance(motion, JointTrajectory) else joint_trajectory(motion, rate=rate)
     text = goal_yaml(trajectory)
     out = Path(path)

@@ -22,8 +22,27 @@ FloatArray = NDArray[np.float64]
 
 
 class TorqueModel:
-    """Inverse dynamics and torque limits of ``robot`` (a :class:`~repik.robots.UrdfArm`); raises
-    :class:`~repik.InvalidArgumentError` naming ``torque_limits`` for a robot without a URDF or without efforts."""
+    """Inverse dynamics and torque limits of a URDF arm (module docstring).
+
+    Parameters
+    ----------
+    robot : UrdfArm
+        The arm (:class:`~repik.robots.UrdfArm`): its Pinocchio model, inertias and ``<limit effort>``.
+
+    Attributes
+    ----------
+    robot : UrdfArm
+        The arm.
+    model : pinocchio.Model
+        Its Pinocchio model (the whole URDF).
+    effort : ndarray
+        The torque limits ``(n,)`` of the chain's joints, N m (N for prismatic joints).
+
+    Raises
+    ------
+    InvalidArgumentError
+        Naming ``torque_limits`` for a robot without a URDF or a joint of the chain without an effort limit.
+    """
 
     def __init__(self, robot: Any) -> None:
         import pinocchio as pin
@@ -44,10 +63,26 @@ class TorqueModel:
 
     @property
     def n(self) -> int:
+        """The number of joints of the chain."""
         return int(self._v.shape[0])
 
     def __call__(self, q: ArrayLike, qd: ArrayLike, qdd: ArrayLike) -> FloatArray:
-        """Joint torques ``(..., n)`` (N m) at ``q``, ``qd``, ``qdd`` ``(..., n)``."""
+        """Joint torques ``(..., n)`` (N m) at ``q``, ``qd``, ``qdd`` ``(..., n)``.
+
+        Parameters
+        ----------
+        q : array_like
+            Positions ``(..., n)``, radians.
+        qd : array_like
+            Velocities ``(..., n)``, rad/s.
+        qdd : array_like
+            Accelerations ``(..., n)``, rad/s².
+
+        Returns
+        -------
+        ndarray
+            ``tau = M(q) qdd + C(q, qd) qd + g(q)`` ``(..., n)``, by Pinocchio's ``rnea``.
+        """
         q = np.asarray(q, dtype=np.float64)
         shape = q.shape
         qp = np.asarray(self.robot.to_pinocchio(q.reshape(-1, shape[-1])), dtype=np.float64)
@@ -61,18 +96,59 @@ class TorqueModel:
         return out.reshape(shape)
 
     def gravity(self, q: ArrayLike) -> FloatArray:
-        """The torques holding the arm still at ``q``: ``tau(q, 0, 0)``."""
+        """The torques holding the arm still at ``q``: ``tau(q, 0, 0)``.
+
+        Parameters
+        ----------
+        q : array_like
+            Positions ``(..., n)``, radians.
+
+        Returns
+        -------
+        ndarray
+            The gravity torques ``(..., n)``, N m.
+        """
         q = np.asarray(q, dtype=np.float64)
         return self(q, np.zeros_like(q), np.zeros_like(q))
 
     def ratio(self, q: ArrayLike, qd: ArrayLike, qdd: ArrayLike) -> FloatArray:
-        """``|tau_i| / effort_i`` ``(..., n)``."""
+        """``|tau_i| / effort_i`` ``(..., n)``.
+
+        Parameters
+        ----------
+        q : array_like
+            Positions ``(..., n)``, radians.
+        qd : array_like
+            Velocities ``(..., n)``, rad/s.
+        qdd : array_like
+            Accelerations ``(..., n)``, rad/s².
+
+        Returns
+        -------
+        ndarray
+            Each joint's torque over its limit ``(..., n)``.
+        """
         return np.abs(self(q, qd, qdd)) / self.effort
 
     def slowdown(self, q: FloatArray, qd: FloatArray, qdd: FloatArray) -> float:
         """A factor ``k >= 1`` such that the same motion ``k`` times slower (velocities / k, accelerations /
         k²) keeps every torque within its limit: the part of ``tau`` that is not gravity scales as ``1 / k²``,
-        so ``k² >= max |tau - g| / (effort - |g|)``; ``inf`` where gravity alone exceeds a limit."""
+        so ``k² >= max |tau - g| / (effort - |g|)``.
+
+        Parameters
+        ----------
+        q : ndarray
+            Positions ``(K, n)`` along the motion, radians.
+        qd : ndarray
+            Velocities ``(K, n)``, rad/s.
+        qdd : ndarray
+            Accelerations ``(K, n)``, rad/s².
+
+        Returns
+        -------
+        float
+            ``k`` (1 where every torque is within its limit; ``inf`` where gravity alone exceeds one).
+        """
         tau, g = self(q, qd, qdd), self.gravity(q)
         if np.all(np.abs(tau) <= self.effort):
             return 1.0

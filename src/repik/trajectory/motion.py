@@ -55,7 +55,24 @@ Law = TimeLaw | SmoothLaw
 
 
 class LinePath:
-    """The straight joint-space line ``q(s) = a + s (b - a)``, ``s`` in ``[0, 1]``, as a path for toppra."""
+    """The straight joint-space line ``q(s) = a + s (b - a)``, ``s`` in ``[0, 1]``, as a path for toppra.
+
+    Parameters
+    ----------
+    a : array_like
+        The start ``(n,)``, radians.
+    b : array_like
+        The end ``(n,)``, radians.
+
+    Attributes
+    ----------
+    a : ndarray
+        The start ``(n,)``.
+    b : ndarray
+        The end ``(n,)``.
+    d : ndarray
+        ``b - a``, the line's derivative ``q'(s)``.
+    """
 
     def __init__(self, a: ArrayLike, b: ArrayLike) -> None:
         self.a = np.asarray(a, dtype=np.float64)
@@ -64,25 +81,54 @@ class LinePath:
 
     @property
     def n(self) -> int:
+        """The number of joints."""
         return int(self.a.shape[0])
 
     def __call__(self, s: ArrayLike, order: int = 0) -> FloatArray:
+        """``q(s)`` (order 0), ``q'(s)`` (1) or ``q''(s)`` (2, zero), ``(...) -> (..., n)``; ``s`` clipped to
+        ``[0, 1]``."""
         s = np.clip(np.asarray(s, dtype=np.float64), 0.0, 1.0)
         if order == 0:
             return self.a + s[..., None] * self.d
         return np.broadcast_to(self.d if order == 1 else np.zeros(self.n), s.shape + (self.n,)).copy()
 
     def samples(self, step: float = APPROACH_STEP) -> FloatArray:
-        """Configurations along the line, at most ``step`` apart in every joint (both ends included)."""
+        """Configurations along the line, at most ``step`` apart in every joint (both ends included).
+
+        Parameters
+        ----------
+        step : float
+            The largest joint step between two configurations, radians.
+
+        Returns
+        -------
+        ndarray
+            The configurations ``(K, n)``, from ``a`` to ``b``.
+        """
         count = max(int(np.ceil(float(np.max(np.abs(self.d))) / step)), 1) + 1
         return self(np.linspace(0.0, 1.0, count))
 
 
 @dataclass(frozen=True)
 class Segment:
-    """One part of a :class:`TimedMotion`: ``name`` (``approach``, ``ramp-up``, ``cycle 3``, ``ramp-down``,
-    ``return``), ``kind`` (the same without the cycle's number), its times ``start`` .. ``end`` (s) in the
-    motion, the path ``q(s)`` and the time law ``s(t - start)``."""
+    """One part of a :class:`TimedMotion`: a path ``q(s)`` run by a time law ``s(t - start)``.
+
+    Attributes
+    ----------
+    name : str
+        ``approach``, ``ramp-up``, ``cycle 1`` .. ``cycle N``, ``ramp-down`` or ``return``.
+    kind : str
+        The name without the cycle's number (``cycle``).
+    start : float
+        When the segment starts in the motion, seconds.
+    end : float
+        When it ends, seconds.
+    path : PeriodicJointPath or LinePath
+        Its path ``q(s)``: the loop's spline (``s`` over one or more laps), or the line to or from home.
+    law : SmoothLaw or TimeLaw
+        Its time law: C2 (:class:`~repik.trajectory.smooth.SmoothLaw`) on the loop, toppra's
+        (:class:`~repik.trajectory.timing.TimeLaw`) on the lines.
+    """
 
     name: str
     kind: str
@@ -93,10 +139,23 @@ class Segment:
 
     @property
     def duration(self) -> float:
+        """``end - start``, seconds."""
         return self.end - self.start
 
     def at(self, t: ArrayLike) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
-        """``(s, q, qd, qdd)`` at motion times ``t`` (clipped to the segment)."""
+        """The segment at motion times ``t`` (clipped to the segment).
+
+        Parameters
+        ----------
+        t : array_like
+            Times in the motion, seconds (any shape).
+
+        Returns
+        -------
+        tuple of ndarray
+            ``(s, q, qd, qdd)``: the path parameter ``t.shape``, and positions, velocities, accelerations
+            ``t.shape + (n,)``.
+        """
         tau = np.clip(np.asarray(t, dtype=np.float64) - self.start, 0.0, self.law.duration)
         s, sd, u = self.law(tau)
         return (s, *joint_rates(self.path, s, sd, u))
@@ -104,14 +163,43 @@ class Segment:
 
 @dataclass(frozen=True)
 class TimedMotion:
-    """The whole motion (module docstring). ``segments`` in time order from ``t = 0`` to ``duration``;
-    ``cycle``: the periodic cycle on its own (:class:`~repik.Trajectory`), ``cycle_time_s`` its period in the
-    motion (``cycle.cycle_time_s`` times ``time_scale``, the common slow-down of the loop's laws, typically
-    within 1e-4 of 1); ``kinematic_cycle_time_s``: without torque limits (``None`` when they are off).
-    ``peak_velocity_ratio`` ``(n,)``, ``peak_acceleration_ratio`` and ``peak_torque_ratio`` (NaN without torque
-    limits): the largest ``|qd|/vmax`` etc. over every segment. ``approach_clearance_m``: the smallest distance
-    of the approach line to a collision (NaN where nothing measures one). ``status``: ``Status.OK``, or why
-    the motion could not be planned (``reason``; no segments then)."""
+    """The whole motion (module docstring): segments in time order from ``t = 0`` to :attr:`duration`.
+
+    Attributes
+    ----------
+    status : Status
+        ``Status.OK``, or why the motion could not be planned (no segments then).
+    reason : str
+        Why not, in words (``""`` when ok).
+    segments : tuple of Segment
+        The segments in time order, each starting where the one before ends.
+    joint_names : tuple of str
+        The joints' names (the URDF's).
+    cycles : int
+        The number of cycles.
+    home : ndarray or None
+        Home ``(n,)`` radians (``None``: the motion starts and ends at the entry).
+    entry : ndarray
+        The loop's entry ``(n,)`` radians.
+    cycle : Trajectory
+        The periodic cycle on its own (:func:`~repik.time_parametrize`).
+    limits : RateLimits
+        The limits the motion respects.
+    cycle_time_s : float
+        The cycle's period in the motion: ``cycle.cycle_time_s`` times any common slow-down of the loop's laws.
+    kinematic_cycle_time_s : float or None
+        The cycle time without the torque limits (``None`` when they are off).
+    time_scale : float
+        The cycle's slow-down in the motion (``cycle.time_scale``, times the common factor of the ramps).
+    peak_velocity_ratio : ndarray
+        The largest ``|qd_i| / vmax_i`` over every segment ``(n,)``.
+    peak_acceleration_ratio : ndarray
+        The largest ``|qdd_i| / amax_i`` over every segment ``(n,)``.
+    peak_torque_ratio : ndarray
+        The largest ``|tau_i| / effort_i`` ``(n,)`` (NaN without torque limits).
+    approach_clearance_m : float
+        The approach line's smallest distance to a collision, metres (NaN where nothing measures one).
+    """
 
     status: Status
     reason: str
@@ -132,14 +220,17 @@ class TimedMotion:
 
     @property
     def ok(self) -> bool:
+        """Whether the motion was planned."""
         return self.status is Status.OK
 
     @property
     def n(self) -> int:
+        """The number of joints."""
         return len(self.joint_names)
 
     @property
     def duration(self) -> float:
+        """The whole motion's duration, seconds (NaN when it failed)."""
         return self.segments[-1].end if self.segments else float("nan")
 
     def _require(self) -> None:
@@ -147,13 +238,45 @@ class TimedMotion:
             raise RepikError(f"the motion failed ({self.status}: {self.reason}): nothing to sample")
 
     def segment_index(self, t: ArrayLike) -> NDArray[np.intp]:
-        """The segment each time ``t`` falls in (a junction belongs to the segment it starts)."""
+        """The segment each time falls in (a junction belongs to the segment it starts).
+
+        Parameters
+        ----------
+        t : array_like
+            Times in the motion, seconds (any shape).
+
+        Returns
+        -------
+        ndarray
+            Indices into :attr:`segments`, ``t.shape``.
+
+        Raises
+        ------
+        RepikError
+            For a motion that failed.
+        """
         self._require()
         starts = np.array([seg.start for seg in self.segments])
         return np.clip(np.searchsorted(starts, np.asarray(t, dtype=np.float64), side="right") - 1, 0, len(starts) - 1)
 
     def at(self, t: ArrayLike) -> tuple[FloatArray, FloatArray, FloatArray]:
-        """``(q, qd, qdd)``, each ``(..., n)``, at times ``t`` ``(...)`` in ``[0, duration]``."""
+        """The motion at times ``t``.
+
+        Parameters
+        ----------
+        t : array_like
+            Times ``(...)`` in ``[0, duration]``, seconds.
+
+        Returns
+        -------
+        tuple of ndarray
+            ``(q, qd, qdd)``, each ``(..., n)``: radians, rad/s, rad/s².
+
+        Raises
+        ------
+        RepikError
+            For a motion that failed.
+        """
         t = np.asarray(t, dtype=np.float64)
         index = self.segment_index(t)
         out = [np.empty(t.shape + (self.n,)) for _ in range(3)]
@@ -165,8 +288,25 @@ class TimedMotion:
         return out[0], out[1], out[2]
 
     def sample_times(self, rate: float | str = 100.0) -> FloatArray:
-        """Times from 0 to ``duration`` (both included, strictly increasing): every ``1 / rate`` s, or at every
-        gridpoint of every segment's time law (``rate="knots"``)."""
+        """Sample times from 0 to ``duration``, both included, strictly increasing.
+
+        Parameters
+        ----------
+        rate : float or "knots"
+            Samples per second (every ``1 / rate`` s), or ``"knots"``: every gridpoint of every segment's law.
+
+        Returns
+        -------
+        ndarray
+            The times, seconds.
+
+        Raises
+        ------
+        InvalidArgumentError
+            Naming ``rate`` for a rate that is not positive or a string other than ``"knots"``.
+        RepikError
+            For a motion that failed.
+        """
         self._require()
         if isinstance(rate, str):
             if rate != "knots":
@@ -184,7 +324,20 @@ class TimedMotion:
     def write_csv(self, path: str | os.PathLike[str], *, rate: float | str = 100.0) -> Path:
         """The whole motion as CSV (written under a temporary name, then renamed): a header ``t, segment,
         q_<joint>..., qd_<joint>..., qdd_<joint>...`` with the URDF's joint names, one row per sample (s, the
-        segment's name, rad, rad/s, rad/s²; full double precision)."""
+        segment's name, rad, rad/s, rad/s²; full double precision).
+
+        Parameters
+        ----------
+        path : str or path-like
+            The CSV to write.
+        rate : float or "knots"
+            As for :meth:`sample_times`.
+
+        Returns
+        -------
+        Path
+            The file written.
+        """
         t = self.sample_times(rate)
         q, qd, qdd = self.at(t)
         names = [self.segments[i].name for i in self.segment_index(t)]
@@ -198,7 +351,13 @@ class TimedMotion:
         return out
 
     def to_dict(self) -> dict[str, Any]:
-        """JSON-able summary (seconds, radians)."""
+        """A JSON-able summary (seconds, radians).
+
+        Returns
+        -------
+        dict
+            The status, the segments with their times, the cycle and motion times, the peak ratios, home and entry.
+        """
 
         def num(v: Any) -> Any:
             return None if v is None or not np.isfinite(v) else float(v)
@@ -253,7 +412,27 @@ def _failed(status: Status, reason: str, base: dict[str, Any]) -> TimedMotion:
 
 
 def check_home(robot: Any, home: ArrayLike | None, constraints: tuple[Any, ...]) -> FloatArray | None:
-    """``home`` as an array, within the joint limits and free of collision (else an error naming ``home``)."""
+    """``home`` as an array, checked to be within the joint limits and free of collision.
+
+    Parameters
+    ----------
+    robot : Kinematics
+        The arm.
+    home : array_like or None
+        Home ``(n,)`` radians, or ``None`` (no approach).
+    constraints : tuple
+        The resolved constraint objects (:func:`~repik.constraints.apply.resolve_constraints`).
+
+    Returns
+    -------
+    ndarray or None
+        Home ``(n,)``, or ``None``.
+
+    Raises
+    ------
+    InvalidArgumentError
+        Naming ``home`` for a wrong length, a value outside the joint limits or a configuration in collision.
+    """
     if home is None:
         return None
     h = np.asarray(home, dtype=np.float64)
@@ -352,16 +531,52 @@ def plan_motion(
     sample_rate: float = 1000.0,
     closure_tol: float = 1e-6,
 ) -> TimedMotion:
-    """Plan the whole motion (module docstring) of ``cycles`` repetitions of the closed loop ``path`` (what
-    :func:`~repik.time_parametrize` takes: a :class:`~repik.SolveResult` or ``(S, n)`` radians), from and
-    back to ``home`` ``(n,)`` radians (``None``: start and end at rest at the entry, no approach).
+    """Plan the whole motion (module docstring): home, the loop's entry, ``cycles`` cycles, home.
 
-    ``constraints``: as for the trackers (the robot's joint limits are added); the approach is checked with
-    them. Limits (``vmax``, ``amax``, ``max_tool_speed``, ``torque_limits``), ``gridpoints``, ``sample_rate``
-    and ``closure_tol``: as for :func:`~repik.time_parametrize`; the approach and return lines ignore the tool
-    speed. Bad arguments (``cycles < 1``, a home outside the limits or in collision) raise
-    :class:`~repik.InvalidArgumentError` before any planning; an approach that collides gives the motion
-    that status with the reason."""
+    Parameters
+    ----------
+    robot : Kinematics
+        The arm.
+    path : array_like or SolveResult or TrackResult
+        The closed loop, as :func:`~repik.time_parametrize` takes it: ``(S, n)`` radians or a successful result.
+    loop : Loop, optional
+        The task loop the path tracks (for the task error, as in :func:`~repik.time_parametrize`).
+    cycles : int
+        Repetitions of the cycle, at least 1.
+    home : array_like, optional
+        Home ``(n,)`` radians; ``None``: start and end at rest at the entry, no approach.
+    constraints : sequence, optional
+        As for the trackers (the robot's joint limits are added); the approach line is checked with them.
+    vmax : float or array_like, optional
+        Joint velocity limits, as for :func:`~repik.time_parametrize`.
+    amax : float or array_like, optional
+        Joint acceleration limits, likewise.
+    max_tool_speed : float, optional
+        An upper bound on the tool's speed on the loop (the approach and return lines ignore it).
+    tool_speed : float, optional
+        A constant tool speed on the cycles instead of the time-optimal law.
+    torque_limits : bool
+        Limit the joint torques too (Pinocchio's inverse dynamics, the URDF's efforts).
+    gridpoints : int
+        toppra's steps, on the loop and on each line.
+    sample_rate : float
+        Rate of the dense check of the limits, Hz.
+    closure_tol : float
+        How far (radians) the loop's last sample may be from its first.
+
+    Returns
+    -------
+    TimedMotion
+        The motion; a failed one (no segments) has the status and reason: ``timing_failed`` where no law is
+        found or a ramp at constant tool speed cannot be kept within the limits (which joint, where, how much),
+        ``collision`` or ``self_collision`` for an approach line that collides.
+
+    Raises
+    ------
+    InvalidArgumentError
+        Before any planning, for a bad argument, named (``cycles < 1``, a home outside the limits or in
+        collision, limits of the wrong size, a constant tool speed a joint cannot keep on the cycle).
+    """
     cycles = positive_int(cycles, "cycles", minimum=1)
     items = resolve_constraints(robot, constraints)
     h = check_home(robot, home, items)

@@ -108,8 +108,31 @@ def plot_motion(
 ) -> Path:
     """Save a PNG of the whole motion (a :class:`~repik.trajectory.TimedMotion`): joint positions, velocities
     (with ``±vmax``) and accelerations (with ``±amax``) against time, each joint in its own colour, its limits
-    dashed; the segments (approach, ramps, cycles, return) shaded in turn and named on top. Degrees; ``units``
-    as for :func:`plot_trajectory`."""
+    dashed; the segments (approach, ramps, cycles, return) shaded in turn and named on top.
+
+    Parameters
+    ----------
+    motion : TimedMotion
+        A planned motion, from :func:`~repik.trajectory.plan_motion`.
+    path : str or path-like
+        The PNG to write (under a temporary name, then renamed).
+    rate : float
+        Samples per second drawn (every segment's start is drawn too).
+    title : str, optional
+        The figure's title (default: the cycle time, the duration and the peak ratios).
+    units : sequence of str, optional
+        ``"deg"`` or ``"m"`` for each joint (default: all degrees), as for :func:`plot_trajectory`.
+
+    Returns
+    -------
+    Path
+        The file written.
+
+    Raises
+    ------
+    RepikError
+        For a motion that failed (nothing to plot).
+    """
     import matplotlib
 
     matplotlib.use("Agg")
