@@ -135,7 +135,18 @@ def resolve_limits(
 
 
 def tool_rows(robot: Any) -> slice:
-    """The rows of the robot's Jacobian that give the tool's velocity (the position part of the task)."""
+    """The rows of the robot's Jacobian that give the tool's velocity (the position part of the task).
+
+    Parameters
+    ----------
+    robot : Kinematics
+        The arm.
+
+    Returns
+    -------
+    slice
+        The rows (the whole task where it has no position part).
+    """
     position_axes = getattr(robot, "position_axes", None)
     if position_axes is not None:
         k = len(position_axes) or int(robot.m)
@@ -147,8 +158,19 @@ def tool_rows(robot: Any) -> slice:
 
 
 def tool_speed_unit(robot: Any) -> str:
-    """Unit of the tool speed: ``m/s`` (a URDF arm's position), ``length units/s`` (a planar arm), ``rad/s``
-    (a task that is only an angle) or ``task units/s``."""
+    """The unit of the tool speed.
+
+    Parameters
+    ----------
+    robot : Kinematics
+        The arm.
+
+    Returns
+    -------
+    str
+        ``m/s`` (a URDF arm's position), ``length units/s`` (a planar arm), ``rad/s`` (a task that is only an
+        angle) or ``task units/s``.
+    """
     position_axes = getattr(robot, "position_axes", None)
     if position_axes is not None:
         return "m/s" if position_axes else "rad/s"

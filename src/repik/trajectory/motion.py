@@ -85,8 +85,20 @@ class LinePath:
         return int(self.a.shape[0])
 
     def __call__(self, s: ArrayLike, order: int = 0) -> FloatArray:
-        """``q(s)`` (order 0), ``q'(s)`` (1) or ``q''(s)`` (2, zero), ``(...) -> (..., n)``; ``s`` clipped to
-        ``[0, 1]``."""
+        """The line or one of its derivatives.
+
+        Parameters
+        ----------
+        s : array_like
+            Path parameters (any shape), clipped to ``[0, 1]``.
+        order : int
+            0: ``q(s)``; 1: ``q'(s) = b - a``; 2: ``q''(s) = 0``.
+
+        Returns
+        -------
+        ndarray
+            ``s.shape + (n,)``.
+        """
         s = np.clip(np.asarray(s, dtype=np.float64), 0.0, 1.0)
         if order == 0:
             return self.a + s[..., None] * self.d

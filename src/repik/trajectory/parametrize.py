@@ -390,9 +390,10 @@ def cycle_times(
     gridpoints: int = 1000,
     closure_tol: float = 1e-6,
 ) -> FloatArray:
-    """Time-optimal periodic cycle times ``(...)`` seconds of closed joint paths ``(..., S, n)``, as
-    :func:`time_parametrize` computes them before its dense check (which changes them by ``time_scale``,
-    typically below 1e-5): the objective of an entry search on cycle time. NaN where ``mask`` ``(...)`` is false,
+    """Time-optimal periodic cycle times ``(...)`` seconds of closed joint paths ``(..., S, n)``: toppra's
+    optimum, ``details["time_optimal_cycle_time_s"]`` of :func:`time_parametrize` (whose smoothed cycle, with
+    continuous accelerations, is slower by ``details["smoothness_cost"]``, about 1 to 4 %): the objective of an
+    entry search on cycle time. NaN where ``mask`` ``(...)`` is false,
     where a path has NaN or is not closed, and where toppra fails.
 
     Parameters

@@ -79,15 +79,44 @@ class PeriodicJointPath:
 
     @property
     def n(self) -> int:
+        """The number of joints."""
         return int(self.samples.shape[1])
 
     def __call__(self, s: ArrayLike, order: int = 0) -> FloatArray:
-        """``q(s)`` (order 0), ``q'(s)`` (1) or ``q''(s)`` (2), ``(...) -> (..., n)``; ``s`` wraps modulo 1."""
+        """The spline or one of its derivatives.
+
+        Parameters
+        ----------
+        s : array_like
+            Path parameters (any shape), wrapped modulo 1.
+        order : int
+            0: ``q(s)``; 1: ``q'(s)``; 2: ``q''(s)``.
+
+        Returns
+        -------
+        ndarray
+            ``s.shape + (n,)``, radians (per unit ``s`` for the derivatives).
+        """
         s = np.asarray(s, dtype=np.float64)
         spline = (self._spline, self._d1, self._d2)[order]
         return np.asarray(spline(np.mod(s, 1.0)), dtype=np.float64)
 
     def tool_derivative(self, robot: Any, s: ArrayLike, rows: slice) -> FloatArray:
-        """``d p / d s = J(q(s)) q'(s)`` restricted to the tool rows of the task, ``(..., len(rows))``."""
+        """The tool's derivative along the path, ``dp/ds = J(q(s)) q'(s)``.
+
+        Parameters
+        ----------
+        robot : Kinematics
+            The arm.
+        s : array_like
+            Path parameters (any shape).
+        rows : slice
+            The rows of the Jacobian that give the tool's velocity (:func:`~repik.trajectory.limits.tool_rows`).
+
+        Returns
+        -------
+        ndarray
+            ``s.shape + (len(rows),)``, task units per unit ``s``.
+        """
         J = np.asarray(robot.jacobian(self(s)), dtype=np.float64)[..., rows, :]
         return np.einsum("...mn,...n->...m", J, self(s, 1))

@@ -25,7 +25,24 @@ FloatArray = NDArray[np.float64]
 def joint_rates(
     path: PeriodicJointPath, s: FloatArray, sd: FloatArray, u: FloatArray
 ) -> tuple[FloatArray, FloatArray, FloatArray]:
-    """``q = q(s)``, ``qd = q'(s) sd``, ``qdd = q''(s) sd^2 + q'(s) u``, each ``(..., n)``."""
+    """Joint rates along a path run by a time law.
+
+    Parameters
+    ----------
+    path : PeriodicJointPath or LinePath
+        The path ``q(s)``.
+    s : ndarray
+        Path parameters (any shape).
+    sd : ndarray
+        Path velocities, ``s.shape``.
+    u : ndarray
+        Path accelerations, ``s.shape``.
+
+    Returns
+    -------
+    tuple of ndarray
+        ``q = q(s)``, ``qd = q'(s) sd``, ``qdd = q''(s) sd^2 + q'(s) u``, each ``s.shape + (n,)``.
+    """
     d1 = path(s, 1)
     return path(s), d1 * sd[..., None], path(s, 2) * (sd**2)[..., None] + d1 * u[..., None]
 
@@ -123,10 +140,12 @@ class Trajectory:
 
     @property
     def ok(self) -> bool:
+        """Whether the cycle was timed."""
         return self.status is Status.OK
 
     @property
     def n(self) -> int:
+        """The number of joints."""
         return int(self.vmax.shape[0])
 
     length_deg = Degrees("length", "Joint-space length of the loop (eq. 38), degrees.")
@@ -142,14 +161,36 @@ class Trajectory:
         return self._law
 
     def at(self, t: ArrayLike) -> tuple[FloatArray, FloatArray, FloatArray]:
-        """``(q, qd, qdd)``, each ``(..., n)``, at times ``t`` ``(...)`` seconds, taken modulo the cycle time."""
+        """The cycle at any times, taken modulo the cycle time.
+
+        Parameters
+        ----------
+        t : array_like
+            Times ``(...)``, seconds.
+
+        Returns
+        -------
+        tuple of ndarray
+            ``(q, qd, qdd)``, each ``(..., n)``.
+
+        Raises
+        ------
+        RepikError
+            For a cycle that was not timed.
+        """
         if self._path is None or self._law is None:
             raise RepikError(f"the trajectory failed ({self.status}): nothing to sample")
         tau = np.mod(np.asarray(t, dtype=np.float64), self._law.duration)
         return joint_rates(self._path, *self._law(tau))
 
     def to_dict(self) -> dict[str, Any]:
-        """JSON-able summary (radians and seconds; ``length_deg`` in degrees)."""
+        """A JSON-able summary (radians and seconds; ``length_deg`` in degrees).
+
+        Returns
+        -------
+        dict
+            The status, the cycle time, the limits and their sources, the peak ratios, the details.
+        """
 
         def num(v: float | None) -> float | None:
             return None if v is None or not np.isfinite(v) else float(v)
@@ -178,6 +219,13 @@ class Trajectory:
         }
 
     def csv_header(self) -> list[str]:
+        """The CSV's column names.
+
+        Returns
+        -------
+        list of str
+            ``t, q1..qn, qd1..qdn, qdd1..qddn``.
+        """
         n = self.n
         return (
             ["t"]
@@ -188,7 +236,18 @@ class Trajectory:
 
     def write_csv(self, path: str | os.PathLike[str]) -> Path:
         """One cycle as CSV: a header row ``t, q1..qn, qd1..qdn, qdd1..qddn``, then one row per sample
-        (seconds, radians, rad/s, rad/s², full double precision)."""
+        (seconds, radians, rad/s, rad/s², full double precision), under a temporary name, then renamed.
+
+        Parameters
+        ----------
+        path : str or path-like
+            The CSV to write.
+
+        Returns
+        -------
+        Path
+            The file written.
+        """
         out = Path(path)
         table = np.column_stack([self.t, self.q, self.qd, self.qdd])
         with atomic_path(out) as tmp:

@@ -81,15 +81,48 @@ class SmoothLaw:
         return self.sdd
 
     def scaled(self, k: float) -> SmoothLaw:
-        """The same law ``k`` times slower: times times ``k``, ``sd / k``, ``sdd / k^2``."""
+        """The same law ``k`` times slower.
+
+        Parameters
+        ----------
+        k : float
+            The slow-down (> 0).
+
+        Returns
+        -------
+        SmoothLaw
+            Times times ``k``, ``sd / k``, ``sdd / k^2``.
+        """
         return replace(self, t=self.t * k, sd=self.sd / k, sdd=self.sdd / k**2, _k=self._k * k)
 
     def x(self, s: FloatArray) -> FloatArray:
-        """``sd^2`` at path parameters ``s`` (between gridpoints too)."""
+        """``sd^2`` at path parameters ``s`` (between gridpoints too).
+
+        Parameters
+        ----------
+        s : ndarray
+            Path parameters (any shape).
+
+        Returns
+        -------
+        ndarray
+            ``sd(s)^2``, ``s.shape``, 1/s².
+        """
         return np.asarray(self.profile(np.asarray(s, dtype=np.float64)), dtype=np.float64) / self._k**2
 
     def __call__(self, tau: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
-        """``(s, sd, sdd)`` at times ``tau`` in ``[0, duration]`` (any shape)."""
+        """The law at times ``tau``.
+
+        Parameters
+        ----------
+        tau : ndarray
+            Times in ``[0, duration]`` (any shape), seconds.
+
+        Returns
+        -------
+        tuple of ndarray
+            ``(s, sd, sdd)``, each ``tau.shape``.
+        """
         w = np.clip(np.asarray(tau, dtype=np.float64) / self._k, 0.0, self.t[-1] / self._k)
         s = np.clip(self._poly(w), self.s[0], self.s[-1])
         sd = np.maximum(self._poly(w, 1), 0.0) / self._k
@@ -97,7 +130,13 @@ class SmoothLaw:
 
     def check_points(self) -> tuple[FloatArray, FloatArray, FloatArray]:
         """``(s, sd, sdd)`` at every gridpoint and half-way (in time) between: where the joint rates are checked
-        besides the samples."""
+        besides the samples.
+
+        Returns
+        -------
+        tuple of ndarray
+            ``(s, sd, sdd)``, each ``(2 M + 1,)``.
+        """
         return self(np.concatenate([self.t, 0.5 * (self.t[:-1] + self.t[1:])]))
 
 
@@ -122,8 +161,31 @@ def _step_times(s: FloatArray, profile: Profile, rest: tuple[bool, bool]) -> Flo
 def law_from_profile(
     s: FloatArray, x: FloatArray, dx: FloatArray, profile: Profile, *, rest: tuple[bool, bool] = (False, False)
 ) -> SmoothLaw:
-    """The law with ``sd^2 = x`` and ``2 sdd = dx`` at gridpoints ``s`` ``(M + 1,)`` and ``sd^2 = profile(s)``
-    between them; ``rest``: whether it starts / ends at rest (``x = 0`` there)."""
+    """The C2 law through a path velocity profile (module docstring, steps 2 and 3).
+
+    Parameters
+    ----------
+    s : ndarray
+        The gridpoints ``(M + 1,)``, increasing.
+    x : ndarray
+        ``sd^2`` at each ``(M + 1,)``, 1/s².
+    dx : ndarray
+        ``d(sd^2)/ds = 2 sdd`` at each ``(M + 1,)``.
+    profile : callable
+        ``sd^2`` at any path parameter between them, positive inside the law.
+    rest : tuple of bool
+        Whether the law starts / ends at rest (``x = 0`` there).
+
+    Returns
+    -------
+    SmoothLaw
+        The law.
+
+    Raises
+    ------
+    ValueError
+        Where the profile is not positive inside the law.
+    """
     t = np.concatenate([[0.0], np.cumsum(_step_times(s, profile, rest))])
     sd = np.sqrt(np.maximum(x, 0.0))
     poly = BPoly.from_derivatives(t, np.column_stack([s, sd, 0.5 * dx]))
@@ -145,8 +207,22 @@ def _periodic(s: FloatArray, x: FloatArray) -> SmoothLaw:
 
 
 def smooth_periodic_law(s: FloatArray, x: FloatArray, *, window: float = SMOOTHING_WINDOW) -> SmoothLaw:
-    """The periodic C2 law under the profile ``x = sd^2`` ``(M + 1,)`` at equal steps ``s`` over ``[0, 1]``
-    (``x[-1]`` is ``x[0]`` again): opened over ``window`` (a fraction of ``s``; 0: ``x`` itself, interpolated)."""
+    """The periodic C2 law under a path velocity profile (module docstring).
+
+    Parameters
+    ----------
+    s : ndarray
+        Equal steps ``(M + 1,)`` over ``[0, 1]``.
+    x : ndarray
+        ``sd^2`` at each ``(M + 1,)`` (``x[-1]`` is ``x[0]`` again), positive: toppra's periodic law.
+    window : float
+        The opening's half-width as a fraction of ``s`` (0: ``x`` itself, interpolated).
+
+    Returns
+    -------
+    SmoothLaw
+        The law, nowhere above ``x`` at the gridpoints.
+    """
     r = 2 * int(np.ceil(0.5 * window * (len(s) - 1)))  # even, so that the running means are centred
     values = np.asarray(x[:-1], dtype=np.float64)
     if r > 0:
@@ -157,9 +233,25 @@ def smooth_periodic_law(s: FloatArray, x: FloatArray, *, window: float = SMOOTHI
 
 
 def ramp_law(cycle: SmoothLaw, *, laps: int, up: bool) -> SmoothLaw:
-    """From rest at ``s = 0`` into ``cycle`` at ``s = laps`` (``up``), or from it down to rest at ``s = laps``:
-    ``sd^2 = beta x_cycle`` with ``beta = 1 - (1 - s / laps)^3`` (``1 - (s / laps)^3`` down), so that the path
-    velocity and acceleration (and ``beta``'s first two derivatives, 0) meet the cycle's at the seam."""
+    """A ramp from rest into a cycle, or from it down to rest.
+
+    ``sd^2 = beta x_cycle`` with ``beta = 1 - (1 - s / laps)^3`` (up; ``1 - (s / laps)^3`` down): at the seam
+    ``beta = 1`` and its first two derivatives are 0, so the path velocity and acceleration meet the cycle's.
+
+    Parameters
+    ----------
+    cycle : SmoothLaw
+        The periodic cycle's law over ``[0, 1]``.
+    laps : int
+        The laps of the loop the ramp takes (``s`` over ``[0, laps]``).
+    up : bool
+        From rest at ``s = 0`` into the cycle at ``s = laps``; else from the cycle to rest at ``s = laps``.
+
+    Returns
+    -------
+    SmoothLaw
+        The ramp's law.
+    """
     base, x0, dx0 = cycle.s[:-1], cycle.sd[:-1] ** 2, 2.0 * cycle.sdd[:-1]
     s = np.append(np.concatenate([base + j for j in range(laps)]), float(laps))
     xc = np.append(np.tile(x0, laps), x0[0])

@@ -43,8 +43,19 @@ _SEAM_MAX_ITERATIONS = 80
 
 @dataclass(frozen=True)
 class TimeLaw:
-    """Path velocities ``sd`` ``(N + 1,)`` (1/s) at gridpoints ``s`` ``(N + 1,)``; constant path acceleration
-    ``u`` ``(N,)`` between them; ``t`` ``(N + 1,)`` the time at each gridpoint (``t[-1]`` is the duration)."""
+    """toppra's time law: path velocities at gridpoints, a constant path acceleration between them.
+
+    Attributes
+    ----------
+    s : ndarray
+        The gridpoints ``(N + 1,)``, increasing.
+    sd : ndarray
+        The path velocity at each ``(N + 1,)``, 1/s.
+    u : ndarray
+        The constant path acceleration between consecutive gridpoints ``(N,)``, 1/s².
+    t : ndarray
+        The time at each gridpoint ``(N + 1,)``, seconds; ``t[-1]`` is the duration.
+    """
 
     s: FloatArray
     sd: FloatArray
@@ -53,6 +64,20 @@ class TimeLaw:
 
     @classmethod
     def from_velocities(cls, s: FloatArray, sd: FloatArray) -> TimeLaw:
+        """The law with path velocities ``sd`` at gridpoints ``s`` (toppra's output).
+
+        Parameters
+        ----------
+        s : ndarray
+            The gridpoints ``(N + 1,)``.
+        sd : ndarray
+            The path velocities ``(N + 1,)``, 1/s.
+
+        Returns
+        -------
+        TimeLaw
+            The law, its accelerations and times computed from them.
+        """
         ds = np.diff(s)
         x = sd**2
         u = (x[1:] - x[:-1]) / (2.0 * ds)
@@ -61,15 +86,38 @@ class TimeLaw:
 
     @property
     def duration(self) -> float:
+        """The duration, seconds."""
         return float(self.t[-1])
 
     def scaled(self, k: float) -> TimeLaw:
-        """The same law ``k`` times slower: durations times ``k``, ``sd / k``, ``u / k^2``."""
+        """The same law ``k`` times slower.
+
+        Parameters
+        ----------
+        k : float
+            The slow-down (> 0).
+
+        Returns
+        -------
+        TimeLaw
+            Durations times ``k``, ``sd / k``, ``u / k^2``.
+        """
         return TimeLaw(s=self.s, sd=self.sd / k, u=self.u / k**2, t=self.t * k)
 
     def __call__(self, tau: NDArray[np.float64]) -> tuple[FloatArray, FloatArray, FloatArray]:
-        """``(s, sd, u)`` at times ``tau`` in ``[0, duration]`` (any shape); at a gridpoint (to within rounding,
-        1e-12 of the duration) the segment that starts there."""
+        """The law at times ``tau``; at a gridpoint (to within 1e-12 of the duration) the segment that starts
+        there.
+
+        Parameters
+        ----------
+        tau : ndarray
+            Times in ``[0, duration]`` (any shape), seconds.
+
+        Returns
+        -------
+        tuple of ndarray
+            ``(s, sd, u)``, each ``tau.shape``.
+        """
         snap = 1e-12 * self.duration
         i = np.clip(np.searchsorted(self.t, np.asarray(tau) + snap, side="right") - 1, 0, len(self.u) - 1)
         dt = tau - self.t[i]
@@ -79,7 +127,13 @@ class TimeLaw:
 
     def check_points(self) -> tuple[FloatArray, FloatArray, FloatArray]:
         """``(s, sd, u)`` at the start, the middle (in ``s``) and the end of every segment, each with the
-        segment's own ``u``: where the joint rates of the law are to be checked besides the samples."""
+        segment's own ``u``: where the joint rates of the law are to be checked besides the samples.
+
+        Returns
+        -------
+        tuple of ndarray
+            ``(s, sd, u)``, each ``(3 N,)``.
+        """
         x = self.sd**2
         s = np.concatenate([self.s[:-1], 0.5 * (self.s[:-1] + self.s[1:]), self.s[1:]])
         sd = np.sqrt(np.concatenate([x[:-1], 0.5 * (x[:-1] + x[1:]), x[1:]]))
@@ -208,9 +262,27 @@ def _seam_velocity(problem: Any, top_velocity: float) -> tuple[float, int]:
 def periodic_time_optimal_law(
     path: PeriodicJointPath, limits: RateLimits, *, gridpoints: int, tool_speed: Any, stop_and_go: bool = True
 ) -> tuple[TimeLaw | None, dict[str, Any]]:
-    """The fastest law with ``sd(0) = sd(1)`` under the limits (module docstring), or ``None`` with the
-    reason in the returned details when toppra fails. ``tool_speed(s)`` gives ``|dp/ds|``. ``stop_and_go``:
-    also report the cycle time of the law that stops at the seam (``sd(0) = sd(1) = 0``)."""
+    """The fastest law with ``sd(0) = sd(1)`` under the limits (module docstring).
+
+    Parameters
+    ----------
+    path : PeriodicJointPath
+        The closed path ``q(s)``.
+    limits : RateLimits
+        The limits (torques included when given).
+    gridpoints : int
+        toppra's equal steps of ``s``.
+    tool_speed : callable
+        ``|dp/ds|`` at path parameters ``s``, for a tool speed limit (``limits.tool_speed``).
+    stop_and_go : bool
+        Also report the cycle time of the law that stops at the seam (``sd(0) = sd(1) = 0``).
+
+    Returns
+    -------
+    tuple
+        ``(law, details)``: the :class:`TimeLaw` (``None`` when toppra fails) and a dict with the seam's path
+        velocity, the controllable-set passes it took, the stop-and-go cycle time, or the ``reason``.
+    """
     problem = _toppra_problem(path, limits, gridpoints, tool_speed)
     # the feasible sets on a problem of their own: toppra's controllable sets fail on one that computed them
     X = _toppra_problem(path, limits, gridpoints, tool_speed).compute_feasible_sets()
@@ -233,9 +305,29 @@ def periodic_time_optimal_law(
 def time_optimal_law(
     path: Any, limits: RateLimits, *, gridpoints: int, sd_start: float, sd_end: float, tool_speed: Any = None
 ) -> tuple[TimeLaw | None, str]:
-    """The fastest law from path velocity ``sd_start`` at ``s = 0`` to ``sd_end`` at ``s = 1`` (toppra) on any
-    path ``q(s)`` (``path(s, order)``, ``path.n``), or ``None`` with the reason. The end velocities come out
-    exactly as asked (toppra's own may differ from them by rounding)."""
+    """The fastest law from path velocity ``sd_start`` at ``s = 0`` to ``sd_end`` at ``s = 1`` (toppra).
+
+    Parameters
+    ----------
+    path : PeriodicJointPath or LinePath
+        Any path ``q(s)`` (``path(s, order)``, ``path.n``) over ``[0, 1]``.
+    limits : RateLimits
+        The limits.
+    gridpoints : int
+        toppra's equal steps of ``s``.
+    sd_start : float
+        The path velocity at ``s = 0``, 1/s.
+    sd_end : float
+        The path velocity at ``s = 1``, 1/s.
+    tool_speed : callable, optional
+        ``|dp/ds|`` at path parameters ``s``, for a tool speed limit.
+
+    Returns
+    -------
+    tuple
+        ``(law, reason)``: the :class:`TimeLaw`, its end velocities exactly as asked (toppra's may differ by
+        rounding), and ``""``; or ``None`` and why toppra found none.
+    """
     problem = _toppra_problem(path, limits, gridpoints, tool_speed)
     out = problem.compute_parameterization(sd_start, sd_end)
     sd = None if out[1] is None else np.asarray(out[1], dtype=np.float64).copy()
@@ -249,7 +341,29 @@ def time_optimal_law(
 
 
 def constant_speed_law(path: PeriodicJointPath, *, speed: float, gridpoints: int, tool_speed: Any) -> TimeLaw:
-    """The law that keeps ``|dp/dt| = speed`` at every gridpoint: ``sd(s) = speed / |dp/ds|``."""
+    """The law that keeps ``|dp/dt| = speed`` at every gridpoint: ``sd(s) = speed / |dp/ds|``.
+
+    Parameters
+    ----------
+    path : PeriodicJointPath
+        The closed path ``q(s)``.
+    speed : float
+        The tool speed, task units per second.
+    gridpoints : int
+        Equal steps of ``s``.
+    tool_speed : callable
+        ``|dp/ds|`` at path parameters ``s``.
+
+    Returns
+    -------
+    TimeLaw
+        The law at the gridpoints.
+
+    Raises
+    ------
+    InvalidArgumentError
+        Naming ``tool_speed`` where the tool stops on the path (no constant speed passes there).
+    """
     grid = np.linspace(0.0, 1.0, gridpoints + 1)
     rate = np.asarray(tool_speed(grid), dtype=np.float64)
     top = float(np.max(rate))
