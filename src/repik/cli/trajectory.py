@@ -97,6 +97,9 @@ def print_motion_table(motion: TimedMotion, payload: dict[str, Any], robot: Any)
         ("time law", traj.mode),
         ("cycle time [s]", f"{motion.cycle_time_s:.4f}"),
     ]
+    if payload.get("time_optimal_cycle_time_s") is not None:
+        optimum, cost = payload["time_optimal_cycle_time_s"], payload["smoothness_cost"]
+        rows.append(("toppra's time-optimal cycle [s]", f"{optimum:.4f} (continuous accelerations: +{cost:.1%})"))
     if motion.kinematic_cycle_time_s is not None:
         rows.append(("cycle time without torque limits [s]", f"{motion.kinematic_cycle_time_s:.4f}"))
     if "stop_and_go_cycle_time_s" in payload:

@@ -32,11 +32,13 @@ from numpy.typing import ArrayLike, NDArray
 
 from repik._atomic import atomic_write
 from repik._validation import positive_float, positive_int
-from repik.constraints.apply import check_entries, resolve_constraints
+from repik.constraints.apply import resolve_constraints
 from repik.constraints.base import check_all
 from repik.errors import InvalidArgumentError, RepikError
 from repik.status import Status
-from repik.trajectory.limits import RateLimits
+from repik.trajectory.dynamics import TorqueModel
+from repik.trajectory.limits import RateLimits, resolve_limits
+from repik.trajectory.line import LinePath, check_home
 from repik.trajectory.parametrize import time_parametrize
 from repik.trajectory.result import Trajectory, joint_rates
 from repik.trajectory.smooth import SmoothLaw, ramp_law
@@ -46,79 +48,10 @@ __all__ = ["LinePath", "Segment", "TimedMotion", "check_home", "plan_motion"]
 
 FloatArray = NDArray[np.float64]
 
-#: the approach line is checked for collision at samples at most this far apart (largest joint step, rad)
-APPROACH_STEP = np.deg2rad(0.5)
 _ROUNDS = 4
 #: the ramps into and out of the cycle take this many laps, the fewest within the limits
 _RAMP_LAPS = (1, 2, 3, 4, 6, 8)
 Law = TimeLaw | SmoothLaw
-
-
-class LinePath:
-    """The straight joint-space line ``q(s) = a + s (b - a)``, ``s`` in ``[0, 1]``, as a path for toppra.
-
-    Parameters
-    ----------
-    a : array_like
-        The start ``(n,)``, radians.
-    b : array_like
-        The end ``(n,)``, radians.
-
-    Attributes
-    ----------
-    a : ndarray
-        The start ``(n,)``.
-    b : ndarray
-        The end ``(n,)``.
-    d : ndarray
-        ``b - a``, the line's derivative ``q'(s)``.
-    """
-
-    def __init__(self, a: ArrayLike, b: ArrayLike) -> None:
-        self.a = np.asarray(a, dtype=np.float64)
-        self.b = np.asarray(b, dtype=np.float64)
-        self.d = self.b - self.a
-
-    @property
-    def n(self) -> int:
-        """The number of joints."""
-        return int(self.a.shape[0])
-
-    def __call__(self, s: ArrayLike, order: int = 0) -> FloatArray:
-        """The line or one of its derivatives.
-
-        Parameters
-        ----------
-        s : array_like
-            Path parameters (any shape), clipped to ``[0, 1]``.
-        order : int
-            0: ``q(s)``; 1: ``q'(s) = b - a``; 2: ``q''(s) = 0``.
-
-        Returns
-        -------
-        ndarray
-            ``s.shape + (n,)``.
-        """
-        s = np.clip(np.asarray(s, dtype=np.float64), 0.0, 1.0)
-        if order == 0:
-            return self.a + s[..., None] * self.d
-        return np.broadcast_to(self.d if order == 1 else np.zeros(self.n), s.shape + (self.n,)).copy()
-
-    def samples(self, step: float = APPROACH_STEP) -> FloatArray:
-        """Configurations along the line, at most ``step`` apart in every joint (both ends included).
-
-        Parameters
-        ----------
-        step : float
-            The largest joint step between two configurations, radians.
-
-        Returns
-        -------
-        ndarray
-            The configurations ``(K, n)``, from ``a`` to ``b``.
-        """
-        count = max(int(np.ceil(float(np.max(np.abs(self.d))) / step)), 1) + 1
-        return self(np.linspace(0.0, 1.0, count))
 
 
 @dataclass(frozen=True)
@@ -423,40 +356,6 @@ def _failed(status: Status, reason: str, base: dict[str, Any]) -> TimedMotion:
     return TimedMotion(status=status, reason=reason, segments=(), **base)
 
 
-def check_home(robot: Any, home: ArrayLike | None, constraints: tuple[Any, ...]) -> FloatArray | None:
-    """``home`` as an array, checked to be within the joint limits and free of collision.
-
-    Parameters
-    ----------
-    robot : Kinematics
-        The arm.
-    home : array_like or None
-        Home ``(n,)`` radians, or ``None`` (no approach).
-    constraints : tuple
-        The resolved constraint objects (:func:`~repik.constraints.apply.resolve_constraints`).
-
-    Returns
-    -------
-    ndarray or None
-        Home ``(n,)``, or ``None``.
-
-    Raises
-    ------
-    InvalidArgumentError
-        Naming ``home`` for a wrong length, a value outside the joint limits or a configuration in collision.
-    """
-    if home is None:
-        return None
-    h = np.asarray(home, dtype=np.float64)
-    if h.shape != (robot.n,) or not np.all(np.isfinite(h)):
-        raise InvalidArgumentError("home", f"expected {robot.n} finite joint values, got shape {h.shape}")
-    check_entries(constraints, h, argument="home")
-    v = check_all(constraints, np.stack([h, h]))
-    if str(v.status) != "ok":
-        raise InvalidArgumentError("home", f"is not a valid configuration: {v.reason}")
-    return h
-
-
 def _approach(
     robot: Any,
     home: FloatArray,
@@ -526,6 +425,34 @@ def _loop_laws(
     return "the ramps into and out of the cycle could not be brought within the limits"
 
 
+def _segments(
+    jpath: Any, home: FloatArray | None, entry: FloatArray, laws: tuple[Any, ...], cycles: int
+) -> tuple[Segment, ...]:
+    """The segments in time order from the laws ``(approach, ramp-up, cycle, ramp-down, return)`` (the
+    approach and return ``None`` without a home)."""
+    approach, up, loop_law, down, back = laws
+    parts: list[tuple[str, str, Any, Law]] = []
+    if approach is not None and home is not None:
+        parts.append(("approach", "approach", LinePath(home, entry), approach))
+    parts.append(("ramp-up", "ramp-up", jpath, up))
+    parts += [(f"cycle {c + 1}", "cycle", jpath, loop_law) for c in range(cycles)]
+    parts.append(("ramp-down", "ramp-down", jpath, down))
+    if back is not None and home is not None:
+        parts.append(("return", "return", LinePath(entry, home), back))
+    segments, t0 = [], 0.0
+    for name, kind, p, law in parts:
+        segments.append(Segment(name, kind, t0, t0 + law.duration, p, law))
+        t0 += law.duration
+    return tuple(segments)
+
+
+def _peaks(segments: tuple[Segment, ...], limits: RateLimits, rate: float) -> list[FloatArray]:
+    """The largest velocity, acceleration and torque ratios ``(n,)`` over the segments (one cycle for all)."""
+    distinct = [seg for seg in segments if seg.kind != "cycle" or seg.name == "cycle 1"]
+    peaks = [_ratios(seg.path, seg.law, limits, rate) for seg in distinct]
+    return [np.max(np.concatenate([p[i] for p in peaks]), axis=0) for i in range(3)]
+
+
 def plan_motion(
     robot: Any,
     path: Any,
@@ -579,9 +506,8 @@ def plan_motion(
     Returns
     -------
     TimedMotion
-        The motion; a failed one (no segments) has the status and reason: ``timing_failed`` where no law is
-        found or a ramp at constant tool speed cannot be kept within the limits (which joint, where, how much),
-        ``collision`` or ``self_collision`` for an approach line that collides.
+        The motion; a failed one (no segments) says why: ``timing_failed`` (no law, or a ramp at constant tool
+        speed beyond a limit: which, where, how much), ``collision`` or ``self_collision`` (the approach).
 
     Raises
     ------
@@ -594,52 +520,33 @@ def plan_motion(
     h = check_home(robot, home, items)
     cycle = time_parametrize(
         robot, path, loop=loop, vmax=vmax, amax=amax, max_tool_speed=max_tool_speed, tool_speed=tool_speed,
-        gridpoints=gridpoints,
-        sample_rate=sample_rate, closure_tol=closure_tol, torque_limits=torque_limits,
+        gridpoints=gridpoints, sample_rate=sample_rate, closure_tol=closure_tol, torque_limits=torque_limits,
     )  # fmt: skip
     jpath = cycle.path
     entry = np.asarray(jpath.samples[0] if jpath is not None else np.full(robot.n, np.nan))
-    from repik.trajectory.dynamics import TorqueModel
-    from repik.trajectory.limits import resolve_limits
-
     limits = resolve_limits(
         robot, vmax=vmax, amax=amax, max_tool_speed=max_tool_speed,
         torques=TorqueModel(robot) if torque_limits else None,
     )  # fmt: skip
-    base: dict[str, Any] = dict(
-        joint_names=cycle.joint_names, cycles=cycles, home=h, entry=entry, cycle=cycle, limits=limits
-    )
+    base: dict[str, Any] = dict(joint_names=cycle.joint_names, cycles=cycles, home=h, entry=entry, cycle=cycle)
+    base["limits"] = limits
     if not cycle.ok or cycle.law is None or jpath is None:
         return _failed(cycle.status, cycle.reason, base)
     laws = _loop_laws(jpath, cycle, limits, sample_rate, fixed=tool_speed is not None)
     if isinstance(laws, str):
         return _failed(Status.TIMING_FAILED, laws, base)
     up, loop_law, down, scale = laws
-    approach = back = None
-    clearance = float("nan")
+    approach, back, clearance = None, None, float("nan")
     if h is not None and np.max(np.abs(h - entry)) > 1e-12:
         approach, back, why, status, clearance = _approach(
             robot, h, entry, items, replace(limits, tool_speed=None), gridpoints, sample_rate
         )
         if approach is None:
             return _failed(status, why, {**base, "approach_clearance_m": clearance})
-    parts: list[tuple[str, str, Any, Law]] = []
-    if approach is not None:
-        parts.append(("approach", "approach", LinePath(h, entry), approach))  # pyright: ignore[reportArgumentType]  # h set with the approach
-    parts.append(("ramp-up", "ramp-up", jpath, up))
-    parts += [(f"cycle {c + 1}", "cycle", jpath, loop_law) for c in range(cycles)]
-    parts.append(("ramp-down", "ramp-down", jpath, down))
-    if back is not None:
-        parts.append(("return", "return", LinePath(entry, h), back))  # pyright: ignore[reportArgumentType]  # h set with the return
-    segments, t0 = [], 0.0
-    for name, kind, p, law in parts:
-        segments.append(Segment(name, kind, t0, t0 + law.duration, p, law))
-        t0 += law.duration
-    distinct = [seg for seg in segments if seg.kind != "cycle" or seg.name == "cycle 1"]
-    peaks = [_ratios(seg.path, seg.law, limits, sample_rate) for seg in distinct]
-    peak = [np.max(np.concatenate([p[i] for p in peaks]), axis=0) for i in range(3)]
+    segments = _segments(jpath, h, entry, (approach, up, loop_law, down, back), cycles)
+    peak = _peaks(segments, limits, sample_rate)
     return TimedMotion(
-        status=Status.OK, reason="", segments=tuple(segments), cycle_time_s=loop_law.duration,
+        status=Status.OK, reason="", segments=segments, cycle_time_s=loop_law.duration,
         kinematic_cycle_time_s=cycle.details.get("kinematic_cycle_time_s"), time_scale=scale,
         peak_velocity_ratio=peak[0], peak_acceleration_ratio=peak[1],
         peak_torque_ratio=peak[2] if torque_limits else np.full(robot.n, np.nan), approach_clearance_m=clearance,
