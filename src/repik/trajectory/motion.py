@@ -409,15 +409,16 @@ def _loop_laws(
     assert cycle.law is not None
     law, scale = cycle.law, cycle.time_scale
     for _ in range(_ROUNDS):
+        k, ramps = 1.0, (law, law)
         for laps in _RAMP_LAPS if fixed else _RAMP_LAPS[:2]:
-            ramps = [ramp_law(law, laps=laps, up=up) for up in (True, False)]
+            ramps = (ramp_law(law, laps=laps, up=True), ramp_law(law, laps=laps, up=False))
             k = max(_slowdown(path, ramp, limits, rate) for ramp in ramps)
             if k <= 1.0:
                 return ramps[0], law, ramps[1], scale
         if fixed:
-            worst = max(((r, n) for r, n in zip(ramps, ("ramp-up", "ramp-down"), strict=True)),
-                        key=lambda rn: _slowdown(path, rn[0], limits, rate))  # fmt: skip
-            return _excess(path, worst[0], limits, rate, cycle.joint_names, worst[1]) + (
+            k_up, k_down = (_slowdown(path, ramp, limits, rate) for ramp in ramps)
+            worst, name = (ramps[0], "ramp-up") if k_up >= k_down else (ramps[1], "ramp-down")
+            return _excess(path, worst, limits, rate, cycle.joint_names, name) + (
                 f" with {_RAMP_LAPS[-1]} laps to come up to speed and down; the cycle at constant tool speed "
                 "cannot be slowed (a lower tool speed can)"
             )
