@@ -20,7 +20,7 @@ from repik.trajectory.dynamics import TorqueModel
 from repik.trajectory.limits import RateLimits, resolve_limits, tool_rows, tool_speed_unit
 from repik.trajectory.path import PeriodicJointPath
 from repik.trajectory.result import Trajectory, joint_rates
-from repik.trajectory.smooth import SmoothLaw, smooth_periodic_law
+from repik.trajectory.smooth import SmoothLaw, lowered_profile, smooth_periodic_law
 from repik.trajectory.timing import constant_speed_law, periodic_time_optimal_law
 
 __all__ = ["cycle_times", "time_parametrize"]
@@ -29,6 +29,8 @@ FloatArray = NDArray[np.float64]
 
 #: the time law is slowed by at most this many rounds until every sample respects the limits
 _SCALE_ROUNDS = 12
+#: rounds of lowering toppra's profile where the law opened from it breaks a limit (then the whole cycle is slowed)
+_LOWER_ROUNDS = 2
 #: a cycle at least this long (s) is blamed on the limit or speed that makes it so, not on the sample rate
 _LONG_CYCLE_S = 3600.0
 
@@ -299,7 +301,17 @@ def _cycle_law(
     if not np.all(law.sd > 0):
         details["reason"] = f"the time-optimal law stops on the path at s = {law.s[int(np.argmin(law.sd))]:.4f}"
         return None
-    return smooth_periodic_law(law.s, law.sd**2)
+    target = law.sd**2
+    smooth = smooth_periodic_law(law.s, target)
+    for _ in range(_LOWER_ROUNDS):  # lower the target where the opened law breaks a limit, not the whole cycle
+        s, sd, sdd = smooth.check_points()
+        _, qd, qdd = joint_rates(jpath, s, sd, sdd)
+        ratio = np.maximum((np.abs(qd) / limits.velocity) ** 2, np.abs(qdd) / limits.acceleration).max(axis=1)
+        if ratio.max() <= 1.0:
+            break
+        target = lowered_profile(target, s, ratio)
+        smooth = smooth_periodic_law(law.s, target)
+    return smooth
 
 
 def _kinematic_cycle_time(robot: Kinematics, setup: _Setup) -> float | None:

@@ -32,9 +32,9 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 from numpy.typing import NDArray
 from scipy.interpolate import BPoly, CubicSpline
-from scipy.ndimage import minimum_filter1d, uniform_filter1d
+from scipy.ndimage import maximum_filter1d, minimum_filter1d, uniform_filter1d
 
-__all__ = ["SMOOTHING_WINDOW", "SmoothLaw", "law_from_profile", "ramp_law", "smooth_periodic_law"]
+__all__ = ["SMOOTHING_WINDOW", "SmoothLaw", "law_from_profile", "lowered_profile", "ramp_law", "smooth_periodic_law"]
 
 FloatArray = NDArray[np.float64]
 Profile = Callable[[FloatArray], FloatArray]
@@ -223,13 +223,47 @@ def smooth_periodic_law(s: FloatArray, x: FloatArray, *, window: float = SMOOTHI
     SmoothLaw
         The law, nowhere above ``x`` at the gridpoints.
     """
-    r = 2 * int(np.ceil(0.5 * window * (len(s) - 1)))  # even, so that the running means are centred
+    r = _half_width(window, len(s) - 1)
     values = np.asarray(x[:-1], dtype=np.float64)
     if r > 0:
         values = minimum_filter1d(values, 2 * r + 1, mode="wrap")
         for _ in range(2):
             values = uniform_filter1d(values, r + 1, mode="wrap")
     return _periodic(s, np.append(values, values[0]))
+
+
+def _half_width(window: float, steps: int) -> int:
+    return 2 * int(np.ceil(0.5 * window * steps))  # even, so that the running means are centred
+
+
+def lowered_profile(
+    x: FloatArray, s: FloatArray, ratio: FloatArray, *, window: float = SMOOTHING_WINDOW
+) -> FloatArray:
+    """The profile ``x`` ``(M + 1,)`` at equal steps over ``[0, 1]`` divided, around every place where a law
+    opened from it needs ``ratio > 1`` times less ``sd^2`` (``ratio`` ``(K,)`` at path parameters ``s``), by
+    that ratio, spread over the opening's window (a running maximum, wrapping round the loop).
+
+    Parameters
+    ----------
+    x : ndarray
+        The target profile ``sd^2`` ``(M + 1,)``, ``x[-1]`` equal to ``x[0]``.
+    s : ndarray
+        Path parameters ``(K,)`` in ``[0, 1]`` where the law was checked.
+    ratio : ndarray
+        How many times too large ``sd^2`` is there ``(K,)`` (at most 1 where it is within the limits).
+    window : float
+        The opening's half-width, a fraction of ``s``.
+
+    Returns
+    -------
+    ndarray
+        The lowered target ``(M + 1,)``, nowhere above ``x``.
+    """
+    steps = len(x) - 1
+    factor = np.ones(steps)
+    np.maximum.at(factor, np.round(np.asarray(s) * steps).astype(np.intp) % steps, np.asarray(ratio))
+    factor = maximum_filter1d(factor, 2 * _half_width(window, steps) + 1, mode="wrap")
+    return np.asarray(x, dtype=np.float64) / np.append(factor, factor[0])
 
 
 def ramp_law(cycle: SmoothLaw, *, laps: int, up: bool) -> SmoothLaw:
