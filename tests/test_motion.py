@@ -66,13 +66,16 @@ def test_planar_motion_segments_and_seams(planar) -> None:
 def test_accelerations_are_continuous_from_the_ramp_up_to_the_ramp_down(planar) -> None:
     """The loop's law is C2 in time: at every gridpoint of the ramps and cycles, the seams between cycles and the
     junctions of the ramps with the cycle included, the joint acceleration is the same 1e-9 s before and after
-    (to 1e-6 rad/s²: the jerk times 2e-9 s, and rounding); it jumps only where the ramps start and end at rest."""
+    (to 1e-6 rad/s²: the jerk times 2e-9 s, and rounding). Without a home the ramps start and end at rest with
+    no acceleration: the whole motion is C2."""
     _, motion = planar
     loop = [seg for seg in motion.segments if seg.kind in ("ramp-up", "cycle", "ramp-down")]
-    knots = np.concatenate([seg.start + seg.law.t for seg in loop])[1:-1]  # the junctions too; not the rests
-    before, after = motion.at(knots - 1e-9)[2], motion.at(knots + 1e-9)[2]
+    assert loop == list(motion.segments)
+    knots = np.concatenate([seg.start + seg.law.t for seg in loop])
+    before, after = motion.at(np.maximum(knots - 1e-9, 0.0))[2], motion.at(np.minimum(knots + 1e-9, motion.duration))[2]
     assert np.max(np.abs(after - before)) <= 1e-6
-    assert np.max(np.abs(motion.at(np.array([1e-9]))[2])) > 1e-2  # the ramp starts from rest with a jump
+    np.testing.assert_allclose(motion.at(np.array([0.0, motion.duration]))[2], 0.0, atol=1e-12)
+    assert np.max(np.abs(motion.at(np.array([0.05 * motion.duration]))[2])) > 1e-2  # it does accelerate
 
 
 def test_bad_arguments_are_refused_before_planning(planar) -> None:
@@ -213,7 +216,8 @@ def _csv_accelerations(motion, path: Path, rate: float) -> tuple[np.ndarray, np.
 def test_panda_accelerations_from_the_written_samples_have_no_jumps(panda, tmp_path: Path) -> None:
     """Forward differences of the CSV's velocities: between consecutive steps of a law with continuous
     acceleration they change by at most jerk x dt (this motion's jerk is about 1200 rad/s³, bound 2000) and so
-    halve when the rate doubles; a jump (toppra's law on the approach, the rest at the ramps' ends) stays."""
+    halve when the rate doubles; a jump (toppra's law on the approach, its braking to rest where the ramp-up
+    starts from rest with no acceleration) stays."""
     motion = panda[6]
     steps = {}
     for rate in (500.0, 1000.0):

@@ -8,14 +8,15 @@ time law ``s(t)``: :class:`~repik.trajectory.timing.TimeLaw` (toppra's) for the 
    under the limits (toppra); the line is checked, like the loop, with the constraint objects of
    :mod:`repik.constraints` (joint limits, self-collision, obstacles), between its samples too.
 2. ``ramp-up``: one lap of the loop (more where the limits need them) from rest at the entry into the cycle:
-   the cycle's path velocity profile scaled by ``1 - (1 - s)^3`` (:func:`~repik.trajectory.smooth.ramp_law`).
+   the cycle's path velocity profile scaled by ``(1 - (1 - s)^3)^(4/3)`` (:func:`~repik.trajectory.smooth.ramp_law`).
 3. ``cycle 1`` ... ``cycle N``: the periodic cycle of :func:`~repik.time_parametrize`.
 4. ``ramp-down``: the mirror image, from the cycle to rest at the entry.
 5. ``return``: the approach's line back home, rest to rest.
 
 Positions and velocities are continuous everywhere. Accelerations are continuous from the start of the
-ramp-up to the end of the ramp-down (the cycle's law is C2, its seams and the ramps' junctions too); they jump
-where a segment starts or stops at rest and inside the approach and return (toppra's laws, bang-bang). The
+ramp-up to the end of the ramp-down (the cycle's law is C2, its seams and the ramps' junctions too, and the
+ramps leave and reach rest with no acceleration); they jump inside the approach and return (toppra's laws,
+bang-bang) and where these meet the ramps. The
 limits hold at every sample and check point: where a ramp exceeds one it takes more laps, then (a time-optimal
 cycle) the loop's three laws are slowed by one common factor; the approach and return each by their own.
 """

@@ -14,14 +14,18 @@ continuous:
 2. A periodic cubic spline ``X(s)`` through the opened values (``scipy.interpolate.CubicSpline``): ``X`` and
    ``X' = 2 sdd`` are continuous, across the seam too.
 3. The times of the gridpoints, ``t_i = integral of ds / sqrt(X(s))`` (Gauss-Legendre on each step; on a step
-   that starts or ends at rest, after the change of variable ``s = a + h w^2`` that removes the ``1 / sqrt``
-   singularity), and ``s(t)`` the quintic Hermite interpolant of ``(s_i, sd_i, sdd_i)`` at ``t_i``
-   (``scipy.interpolate.BPoly.from_derivatives``): C2 in ``t``, exact at the gridpoints.
+   that starts or ends at rest, after the change of variable ``s = a + h w^3`` that removes the singularity of
+   ``1 / sqrt(x)``, ``x ~ (s - a)^(4/3)`` there), and ``s(t)`` the quintic Hermite interpolant of
+   ``(s_i, sd_i, sdd_i)`` at ``t_i`` (``scipy.interpolate.BPoly.from_derivatives``): C2 in ``t``, exact at the
+   gridpoints.
 
-The law is then slowed uniformly (:meth:`SmoothLaw.scaled`) just enough that every limit holds; the price of
-the smoothness is its cycle time against toppra's. Ramps into and out of a cycle
-(:func:`ramp_law`) scale the cycle's profile by ``beta(s) = 1 - (1 - s / L)^3`` over ``L`` laps (mirrored for
-the ramp down): they start (end) at rest and meet the cycle with its path velocity and acceleration.
+Where the opened law breaks a limit, :func:`lowered_profile` lowers toppra's profile there and it is opened
+again; what is left, the law is slowed uniformly (:meth:`SmoothLaw.scaled`) just enough that every limit holds.
+The price of the smoothness is its cycle time against toppra's. Ramps into and out of a cycle
+(:func:`ramp_law`) scale the cycle's profile by ``beta(s) = (1 - (1 - s / L)^3)^(4/3)`` over ``L`` laps (mirrored
+for the ramp down): they start (end) at rest with no acceleration (``x ~ s^(4/3)``, so ``sdd ~ s^(1/3) -> 0``
+while the time to leave rest, ``integral of s^(-2/3) ds``, stays finite) and meet the cycle with its path
+velocity and acceleration.
 """
 
 from __future__ import annotations
@@ -142,7 +146,8 @@ class SmoothLaw:
 
 def _step_times(s: FloatArray, profile: Profile, rest: tuple[bool, bool]) -> FloatArray:
     """``integral of ds / sqrt(x(s))`` over each step ``(M,)``: Gauss-Legendre in ``w`` on ``[0, 1]``; a step at
-    rest (``x = 0`` at its start or end) as ``s = a + h w^2`` (or ``b - h w^2``), whose integrand is regular."""
+    rest (``x = 0`` at its start or end, ``x ~ (s - a)^(4/3)``) as ``s = a + h w^3`` (or ``b - h w^3``), whose
+    integrand is regular."""
     nodes, weights = (0.5 * (_GAUSS[0] + 1.0), 0.5 * _GAUSS[1])
     a, h = s[:-1, None], np.diff(s)[:, None]
     points = a + h * nodes
@@ -150,8 +155,8 @@ def _step_times(s: FloatArray, profile: Profile, rest: tuple[bool, bool]) -> Flo
     for end, k, sign in ((rest[0], 0, 1.0), (rest[1], -1, -1.0)):
         if end:
             base = s[:-1][k] if sign > 0 else s[1:][k]
-            points[k] = base + sign * h[k] * nodes**2
-            jac[k] = 2.0 * h[k] * nodes
+            points[k] = base + sign * h[k] * nodes**3
+            jac[k] = 3.0 * h[k] * nodes**2
     x = np.asarray(profile(points), dtype=np.float64)
     if not np.all(x > 0):
         raise ValueError("the path velocity profile is not positive inside the law")
@@ -269,8 +274,9 @@ def lowered_profile(
 def ramp_law(cycle: SmoothLaw, *, laps: int, up: bool) -> SmoothLaw:
     """A ramp from rest into a cycle, or from it down to rest.
 
-    ``sd^2 = beta x_cycle`` with ``beta = 1 - (1 - s / laps)^3`` (up; ``1 - (s / laps)^3`` down): at the seam
-    ``beta = 1`` and its first two derivatives are 0, so the path velocity and acceleration meet the cycle's.
+    ``sd^2 = beta x_cycle`` with ``beta = c^(4/3)``, ``c = 1 - (1 - s / laps)^3`` (up; ``1 - (s / laps)^3``
+    down): at the seam ``beta = 1`` and its first two derivatives are 0, so the path velocity and acceleration
+    meet the cycle's; at rest ``beta ~ s^(4/3)``, so the path acceleration starts (ends) at 0.
 
     Parameters
     ----------
@@ -292,12 +298,13 @@ def ramp_law(cycle: SmoothLaw, *, laps: int, up: bool) -> SmoothLaw:
     dxc = np.append(np.tile(dx0, laps), dx0[0])
 
     def beta(p: FloatArray) -> tuple[FloatArray, FloatArray]:
-        g = p / laps
-        return (1.0 - (1.0 - g) ** 3, 3.0 * (1.0 - g) ** 2 / laps) if up else (1.0 - g**3, -3.0 * g**2 / laps)
+        g = np.clip(p / laps, 0.0, 1.0)
+        c, dc = (1.0 - (1.0 - g) ** 3, 3.0 * (1.0 - g) ** 2 / laps) if up else (1.0 - g**3, -3.0 * g**2 / laps)
+        return c ** (4.0 / 3.0), (4.0 / 3.0) * np.cbrt(c) * dc
 
     b, db = beta(s)
     b[-1 if up else 0], db[-1 if up else 0] = 1.0, 0.0
-    b[0 if up else -1] = 0.0
+    b[0 if up else -1], db[0 if up else -1] = 0.0, 0.0
 
     def profile(p: FloatArray) -> FloatArray:
         return beta(p)[0] * cycle.x(p)
