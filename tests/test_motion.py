@@ -78,6 +78,20 @@ def test_accelerations_are_continuous_from_the_ramp_up_to_the_ramp_down(planar) 
     assert np.max(np.abs(motion.at(np.array([0.05 * motion.duration]))[2])) > 1e-2  # it does accelerate
 
 
+def test_ramps_beyond_the_limits_at_constant_tool_speed_say_where(monkeypatch: pytest.MonkeyPatch) -> None:
+    """A cycle at constant tool speed cannot be slowed: ramps that no number of laps brings within the limits
+    (made here twice too fast) fail the motion with the ramp, the limit, the joint, where and by how much."""
+    import repik.trajectory.motion as module
+
+    res = solve(ARM3, LOOP3, np.deg2rad([51.0, -34.0, -52.0]), points=120)
+    real = module.ramp_law
+    monkeypatch.setattr(module, "ramp_law", lambda cycle, **k: real(cycle, **k).scaled(0.5))
+    motion = plan_motion(ARM3, res, loop=LOOP3, tool_speed=0.5, gridpoints=400, **UNIT)
+    assert motion.status is Status.TIMING_FAILED and not motion.segments
+    assert motion.reason.startswith("the ramp-") and "limit of joint" in motion.reason and "times at s = " in motion.reason
+    assert "with 8 laps" in motion.reason
+
+
 def test_bad_arguments_are_refused_before_planning(planar) -> None:
     res, _ = planar
     crossed = np.deg2rad([0.0, 170.0, 170.0])  # links 1 and 3 cross
