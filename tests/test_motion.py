@@ -88,8 +88,8 @@ def test_ramps_beyond_the_limits_at_constant_tool_speed_say_where(monkeypatch: p
     monkeypatch.setattr(module, "ramp_law", lambda cycle, **k: real(cycle, **k).scaled(0.5))
     motion = plan_motion(ARM3, res, loop=LOOP3, tool_speed=0.5, gridpoints=400, **UNIT)
     assert motion.status is Status.TIMING_FAILED and not motion.segments
-    assert motion.reason.startswith("the ramp-") and "limit of joint" in motion.reason and "times at s = " in motion.reason
-    assert "with 8 laps" in motion.reason
+    assert motion.reason.startswith("the ramp-") and " times the acceleration limit of joint" in motion.reason
+    assert " at s = " in motion.reason and "of 8)" in motion.reason
 
 
 def test_bad_arguments_are_refused_before_planning(planar) -> None:

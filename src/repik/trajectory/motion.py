@@ -394,8 +394,8 @@ def _excess(path: Any, law: Law, limits: RateLimits, rate: float, names: tuple[s
     what, ratio = ("velocity", v) if v.max() >= np.sqrt(a.max()) else ("acceleration", a)
     k, j = np.unravel_index(int(np.argmax(ratio)), ratio.shape)
     return (
-        f"the {name} exceeds the {what} limit of {names[j]} {ratio[k, j]:.6g} times at s = {s[k]:.4f} "
-        f"(lap {int(s[k]) + 1})"
+        f"the {name} needs {ratio[k, j]:.6g} times the {what} limit of {names[j]} at s = {s[k]:.4f} "
+        f"(lap {int(s[k]) + 1} of {int(round(law.s[-1]))})"
     )
 
 
@@ -420,8 +420,7 @@ def _loop_laws(
             k_up, k_down = (_slowdown(path, ramp, limits, rate) for ramp in ramps)
             worst, name = (ramps[0], "ramp-up") if k_up >= k_down else (ramps[1], "ramp-down")
             return _excess(path, worst, limits, rate, cycle.joint_names, name) + (
-                f" with {_RAMP_LAPS[-1]} laps to come up to speed and down; the cycle at constant tool speed "
-                "cannot be slowed (a lower tool speed can)"
+                "; the cycle at constant tool speed cannot be slowed (a lower tool speed can)"
             )
         law, scale = law.scaled(k), scale * k
     return "the ramps into and out of the cycle could not be brought within the limits"
