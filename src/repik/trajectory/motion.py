@@ -395,7 +395,7 @@ def _excess(path: Any, law: Law, limits: RateLimits, rate: float, names: tuple[s
     k, j = np.unravel_index(int(np.argmax(ratio)), ratio.shape)
     return (
         f"the {name} needs {ratio[k, j]:.6g} times the {what} limit of {names[j]} at s = {s[k]:.4f} "
-        f"(lap {int(s[k]) + 1} of {int(round(law.s[-1]))})"
+        f"(lap {int(s[k]) + 1} of {round(float(law.s[-1]))})"
     )
 
 
