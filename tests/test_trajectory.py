@@ -368,3 +368,21 @@ def test_a_failed_timing_is_a_status(planar: tuple[object, Trajectory], monkeypa
     assert d["status"] == "timing_failed" and d["cycle_time_s"] is None
     with pytest.raises(RepikError):
         traj.at(0.0)
+
+
+def test_the_smooth_law_s_quintic_hermite_is_scipy_s() -> None:
+    """The Bernstein coefficients written at once equal scipy's ``BPoly.from_derivatives``, values and first two
+    derivatives (to rounding), and are C2 across the breakpoints."""
+    from scipy.interpolate import BPoly
+
+    from repik.trajectory.smooth import _quintic_hermite
+
+    rng = np.random.default_rng(0)
+    t = np.cumsum(rng.uniform(0.1, 1.0, 20))
+    y, dy, ddy = rng.normal(size=(3, 20))
+    ours, scipys = _quintic_hermite(t, y, dy, ddy), BPoly.from_derivatives(t, np.column_stack([y, dy, ddy]))
+    grid = np.linspace(t[0], t[-1], 1001)
+    for order in range(3):
+        np.testing.assert_allclose(ours(grid, order), scipys(grid, order), atol=1e-11)
+        np.testing.assert_allclose(ours(t[1:-1] - 1e-12, order), ours(t[1:-1] + 1e-12, order), atol=1e-6)  # jerk 2e-12
+    np.testing.assert_allclose(np.stack([ours(t, k) for k in range(3)]), np.stack([y, dy, ddy]), atol=1e-11)

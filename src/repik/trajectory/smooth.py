@@ -193,8 +193,20 @@ def law_from_profile(
     """
     t = np.concatenate([[0.0], np.cumsum(_step_times(s, profile, rest))])
     sd = np.sqrt(np.maximum(x, 0.0))
-    poly = BPoly.from_derivatives(t, np.column_stack([s, sd, 0.5 * dx]))
-    return SmoothLaw(s=s, t=t, sd=sd, sdd=0.5 * dx, profile=profile, _poly=poly)
+    return SmoothLaw(s=s, t=t, sd=sd, sdd=0.5 * dx, profile=profile, _poly=_quintic_hermite(t, s, sd, 0.5 * dx))
+
+
+def _quintic_hermite(t: FloatArray, y: FloatArray, dy: FloatArray, ddy: FloatArray) -> BPoly:
+    """The C2 quintic through ``(y, dy, ddy)`` at ``t``, what ``BPoly.from_derivatives`` builds, its Bernstein
+    coefficients written at once for every step (``from_derivatives`` loops over them in Python): on a step of
+    length ``h``, ``c1 = y0 + h dy0 / 5`` and ``c2 = y0 + 2 h dy0 / 5 + h^2 ddy0 / 20``, mirrored at its end."""
+    h = np.diff(t)
+    a, b = slice(None, -1), slice(1, None)
+    c = np.stack([
+        y[a], y[a] + h * dy[a] / 5.0, y[a] + 2.0 * h * dy[a] / 5.0 + h**2 * ddy[a] / 20.0,
+        y[b] - 2.0 * h * dy[b] / 5.0 + h**2 * ddy[b] / 20.0, y[b] - h * dy[b] / 5.0, y[b],
+    ])  # fmt: skip
+    return BPoly(c, t)
 
 
 def _periodic(s: FloatArray, x: FloatArray) -> SmoothLaw:
