@@ -81,7 +81,7 @@ class Segment:
     start: float
     end: float
     path: Any = field(repr=False)
-    law: Law = field(repr=False)
+    law: TimeLaw | SmoothLaw = field(repr=False)
 
     @property
     def duration(self) -> float:
