@@ -156,12 +156,12 @@ def write_ros2_goal(motion: Any, path: str | os.PathLike[str], *, rate: float | 
     Returns
     -------
     Path
-        The file written.
+        ``path``, now holding the goal.
 
     Raises
     ------
     InvalidArgumentError
-        As for :func:`joint_trajectory`.
+        For a failed motion or a bad rate (:func:`joint_trajectory`).
     """
     trajectory = motion if isinstance(motion, JointTrajectory) else joint_trajectory(motion, rate=rate)
     text = goal_yaml(trajectory)

@@ -116,12 +116,8 @@ class TorqueModel:
 
         Parameters
         ----------
-        q : array_like
-            Positions ``(..., n)``, radians.
-        qd : array_like
-            Velocities ``(..., n)``, rad/s.
-        qdd : array_like
-            Accelerations ``(..., n)``, rad/s².
+        q, qd, qdd : array_like
+            The motion's positions, velocities and accelerations ``(..., n)``, as for :meth:`__call__`.
 
         Returns
         -------
@@ -137,12 +133,8 @@ class TorqueModel:
 
         Parameters
         ----------
-        q : ndarray
-            Positions ``(K, n)`` along the motion, radians.
-        qd : ndarray
-            Velocities ``(K, n)``, rad/s.
-        qdd : ndarray
-            Accelerations ``(K, n)``, rad/s².
+        q, qd, qdd : ndarray
+            The samples ``(K, n)`` of the motion to slow down: positions, velocities, accelerations.
 
         Returns
         -------

@@ -140,7 +140,7 @@ def tool_rows(robot: Any) -> slice:
     Parameters
     ----------
     robot : Kinematics
-        The arm.
+        The arm, whose ``position_axes`` (a URDF arm) or kind (a planar arm) say which rows are positions.
 
     Returns
     -------

@@ -189,7 +189,7 @@ class TimedMotion:
         Parameters
         ----------
         t : array_like
-            Times in the motion, seconds (any shape).
+            Seconds from the start of the motion, any shape.
 
         Returns
         -------

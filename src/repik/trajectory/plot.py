@@ -126,7 +126,7 @@ def plot_motion(
     Returns
     -------
     Path
-        The file written.
+        ``path``, the PNG of the whole motion.
 
     Raises
     ------

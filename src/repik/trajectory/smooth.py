@@ -76,7 +76,7 @@ class SmoothLaw:
 
     @property
     def duration(self) -> float:
-        """The duration, seconds."""
+        """How long the law takes, seconds."""
         return float(self.t[-1])
 
     @property
@@ -85,17 +85,17 @@ class SmoothLaw:
         return self.sdd
 
     def scaled(self, k: float) -> SmoothLaw:
-        """The same law ``k`` times slower.
+        """This law run ``k`` times slower (``k > 1``) or faster.
 
         Parameters
         ----------
         k : float
-            The slow-down (> 0).
+            The factor on every time, positive.
 
         Returns
         -------
         SmoothLaw
-            Times times ``k``, ``sd / k``, ``sdd / k^2``.
+            The gridpoints' times times ``k``, ``sd / k``, ``sdd / k^2`` (the same path parameters).
         """
         return replace(self, t=self.t * k, sd=self.sd / k, sdd=self.sdd / k**2, _k=self._k * k)
 
@@ -115,17 +115,17 @@ class SmoothLaw:
         return np.asarray(self.profile(np.asarray(s, dtype=np.float64)), dtype=np.float64) / self._k**2
 
     def __call__(self, tau: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
-        """The law at times ``tau``.
+        """Path parameter, velocity and acceleration at some times, from the quintic ``s(t)``.
 
         Parameters
         ----------
         tau : ndarray
-            Times in ``[0, duration]`` (any shape), seconds.
+            Seconds from the law's start, any shape (clipped to ``[0, duration]``).
 
         Returns
         -------
         tuple of ndarray
-            ``(s, sd, sdd)``, each ``tau.shape``.
+            ``(s, sd, sdd)``, each of ``tau``'s shape.
         """
         w = np.clip(np.asarray(tau, dtype=np.float64) / self._k, 0.0, self.t[-1] / self._k)
         s = np.clip(self._poly(w), self.s[0], self.s[-1])
