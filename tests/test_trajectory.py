@@ -133,7 +133,10 @@ def test_limits_hold_at_every_sample(case: tuple[object, object, Trajectory]) ->
     # time-optimal: some joint is at a limit (it is not merely slow)
     top = max(traj.peak_velocity_ratio.max(), traj.peak_acceleration_ratio.max())
     assert 0.999 <= top <= 1.0 + REL
-    assert traj.time_scale < 1.001
+    # the smoothed law (continuous accelerations) costs a few per cent against toppra's time-optimal one
+    optimum = traj.details["time_optimal_cycle_time_s"]
+    assert traj.cycle_time_s >= optimum and traj.details["smoothness_cost"] < 0.05
+    assert traj.cycle_time_s == pytest.approx(optimum * (1 + traj.details["smoothness_cost"]), rel=1e-12)
     dt = np.diff(traj.t)
     assert traj.t[0] == 0.0 and np.all(dt <= 1e-3 + 1e-15)  # at least 1 kHz
     np.testing.assert_allclose(dt, traj.cycle_time_s / len(traj.t), rtol=1e-9)
@@ -222,8 +225,9 @@ def test_periodic_cycle_is_the_middle_of_three(panda: tuple[object, ...]) -> Non
     consecutive cycles run from rest to rest; stopping at the seam is slower."""
     traj = panda[3]
     middle, seam = _middle_of_three(traj.path, traj.vmax, traj.amax, 1000)
-    assert traj.cycle_time_s == pytest.approx(middle, rel=1e-4)
-    assert seam == pytest.approx(traj.details["seam_path_velocity"] * traj.time_scale, rel=1e-4)
+    assert traj.details["time_optimal_cycle_time_s"] == pytest.approx(middle, rel=1e-4)
+    assert middle < traj.cycle_time_s < 1.05 * middle  # the price of continuous accelerations
+    assert seam == pytest.approx(traj.details["seam_path_velocity"], rel=1e-4)
     assert traj.details["stop_and_go_cycle_time_s"] > 1.05 * traj.cycle_time_s
 
 
@@ -238,8 +242,9 @@ def test_periodic_cycle_where_the_seam_velocity_binds() -> None:
     traj = time_parametrize(ARM3, path, gridpoints=600, **UNIT)
     assert traj.details["seam_passes"] > 1
     middle, seam = _middle_of_three(traj.path, traj.vmax, traj.amax, 600)
-    assert traj.cycle_time_s == pytest.approx(middle, rel=1e-4)
-    assert seam == pytest.approx(traj.details["seam_path_velocity"] * traj.time_scale, rel=1e-4)
+    assert traj.details["time_optimal_cycle_time_s"] == pytest.approx(middle, rel=1e-4)
+    assert middle < traj.cycle_time_s < 1.06 * middle  # the price of continuous accelerations
+    assert seam == pytest.approx(traj.details["seam_path_velocity"], rel=1e-4)
     start, end = traj.at(0.0), traj.at(traj.cycle_time_s * (1 - 1e-14))
     assert np.max(np.abs(end[1] - start[1])) <= 1e-6
 
@@ -348,7 +353,7 @@ def test_cycle_times_of_a_batch(planar: tuple[object, Trajectory]) -> None:
     paths = np.stack([res.path, res.path, np.full_like(res.path, np.nan)])
     times = cycle_times(ARM3, paths, mask=[True, False, True], gridpoints=600, **UNIT)
     assert times.shape == (3,)
-    assert times[0] == pytest.approx(traj.cycle_time_s / traj.time_scale, rel=1e-12)
+    assert times[0] == pytest.approx(traj.details["time_optimal_cycle_time_s"], rel=1e-12)
     assert np.isnan(times[1]) and np.isnan(times[2])
 
 
@@ -363,3 +368,21 @@ def test_a_failed_timing_is_a_status(planar: tuple[object, Trajectory], monkeypa
     assert d["status"] == "timing_failed" and d["cycle_time_s"] is None
     with pytest.raises(RepikError):
         traj.at(0.0)
+
+
+def test_the_smooth_law_s_quintic_hermite_is_scipy_s() -> None:
+    """The Bernstein coefficients written at once equal scipy's ``BPoly.from_derivatives``, values and first two
+    derivatives (to rounding), and are C2 across the breakpoints."""
+    from scipy.interpolate import BPoly
+
+    from repik.trajectory.smooth import _quintic_hermite
+
+    rng = np.random.default_rng(0)
+    t = np.cumsum(rng.uniform(0.1, 1.0, 20))
+    y, dy, ddy = rng.normal(size=(3, 20))
+    ours, scipys = _quintic_hermite(t, y, dy, ddy), BPoly.from_derivatives(t, np.column_stack([y, dy, ddy]))
+    grid = np.linspace(t[0], t[-1], 1001)
+    for order in range(3):
+        np.testing.assert_allclose(ours(grid, order), scipys(grid, order), atol=1e-11)
+        np.testing.assert_allclose(ours(t[1:-1] - 1e-12, order), ours(t[1:-1] + 1e-12, order), atol=1e-6)  # jerk 2e-12
+    np.testing.assert_allclose(np.stack([ours(t, k) for k in range(3)]), np.stack([y, dy, ddy]), atol=1e-11)

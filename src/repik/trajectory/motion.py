@@ -1,23 +1,24 @@
 """The whole timed motion a robot runs: from home to the loop's entry, up to speed, N cycles, down to rest, home.
 
 :func:`plan_motion` returns a :class:`TimedMotion`, a sequence of :class:`Segment` s, each a path ``q(s)`` and a
-time law ``s(t)`` (:class:`~repik.trajectory.timing.TimeLaw`):
+time law ``s(t)``: :class:`~repik.trajectory.timing.TimeLaw` (toppra's) for the approach and return,
+:class:`~repik.trajectory.smooth.SmoothLaw` (C2) for the ramps and cycles:
 
 1. ``approach``: home to the entry along the straight line in joint space, at rest at both ends, time-optimal
    under the limits (toppra); the line is checked, like the loop, with the constraint objects of
    :mod:`repik.constraints` (joint limits, self-collision, obstacles), between its samples too.
-2. ``ramp-up``: one lap of the loop from rest at the entry to the cycle's path velocity at the seam, the fastest
-   law that ends there (toppra with ``sd(0) = 0``, ``sd(1) = v*``).
+2. ``ramp-up``: one lap of the loop (more where the limits need them) from rest at the entry into the cycle:
+   the cycle's path velocity profile scaled by ``(1 - (1 - s)^3)^(4/3)`` (:func:`~repik.trajectory.smooth.ramp_law`).
 3. ``cycle 1`` ... ``cycle N``: the periodic cycle of :func:`~repik.time_parametrize`.
-4. ``ramp-down``: one lap from the seam velocity to rest at the entry.
+4. ``ramp-down``: the mirror image, from the cycle to rest at the entry.
 5. ``return``: the approach's line back home, rest to rest.
 
-Positions and velocities are continuous everywhere (the ramps meet the cycle at the seam with its path
-velocity; every other junction is at rest); accelerations are continuous within the cycles and across their
-seams, and jump where a segment starts or stops at rest and where a ramp meets the cycle. The limits hold at
-every sample and at the start, middle and end of every toppra segment: where toppra (which enforces them at its
-gridpoints) exceeds one between them, the loop's three laws are slowed by one common factor (the seam velocities
-stay equal) and the approach and return each by their own.
+Positions and velocities are continuous everywhere. Accelerations are continuous from the start of the
+ramp-up to the end of the ramp-down (the cycle's law is C2, its seams and the ramps' junctions too, and the
+ramps leave and reach rest with no acceleration); they jump inside the approach and return (toppra's laws,
+bang-bang) and where these meet the ramps. The
+limits hold at every sample and check point: where a ramp exceeds one it takes more laps, then (a time-optimal
+cycle) the loop's three laws are slowed by one common factor; the approach and return each by their own.
 """
 
 from __future__ import annotations
@@ -32,67 +33,75 @@ from numpy.typing import ArrayLike, NDArray
 
 from repik._atomic import atomic_write
 from repik._validation import positive_float, positive_int
-from repik.constraints.apply import check_entries, resolve_constraints
+from repik.constraints.apply import resolve_constraints
 from repik.constraints.base import check_all
 from repik.errors import InvalidArgumentError, RepikError
 from repik.status import Status
-from repik.trajectory.limits import RateLimits, tool_rows
+from repik.trajectory.dynamics import TorqueModel
+from repik.trajectory.limits import RateLimits, resolve_limits
+from repik.trajectory.line import LinePath, check_home
 from repik.trajectory.parametrize import time_parametrize
 from repik.trajectory.result import Trajectory, joint_rates
+from repik.trajectory.smooth import SmoothLaw, ramp_law
 from repik.trajectory.timing import TimeLaw, time_optimal_law
 
 __all__ = ["LinePath", "Segment", "TimedMotion", "check_home", "plan_motion"]
 
 FloatArray = NDArray[np.float64]
 
-#: the approach line is checked for collision at samples at most this far apart (largest joint step, rad)
-APPROACH_STEP = np.deg2rad(0.5)
 _ROUNDS = 4
-
-
-class LinePath:
-    """The straight joint-space line ``q(s) = a + s (b - a)``, ``s`` in ``[0, 1]``, as a path for toppra."""
-
-    def __init__(self, a: ArrayLike, b: ArrayLike) -> None:
-        self.a = np.asarray(a, dtype=np.float64)
-        self.b = np.asarray(b, dtype=np.float64)
-        self.d = self.b - self.a
-
-    @property
-    def n(self) -> int:
-        return int(self.a.shape[0])
-
-    def __call__(self, s: ArrayLike, order: int = 0) -> FloatArray:
-        s = np.clip(np.asarray(s, dtype=np.float64), 0.0, 1.0)
-        if order == 0:
-            return self.a + s[..., None] * self.d
-        return np.broadcast_to(self.d if order == 1 else np.zeros(self.n), s.shape + (self.n,)).copy()
-
-    def samples(self, step: float = APPROACH_STEP) -> FloatArray:
-        """Configurations along the line, at most ``step`` apart in every joint (both ends included)."""
-        count = max(int(np.ceil(float(np.max(np.abs(self.d))) / step)), 1) + 1
-        return self(np.linspace(0.0, 1.0, count))
+#: the ramps into and out of the cycle take this many laps, the fewest within the limits
+_RAMP_LAPS = (1, 2, 3, 4, 6, 8)
+Law = TimeLaw | SmoothLaw
 
 
 @dataclass(frozen=True)
 class Segment:
-    """One part of a :class:`TimedMotion`: ``name`` (``approach``, ``ramp-up``, ``cycle 3``, ``ramp-down``,
-    ``return``), ``kind`` (the same without the cycle's number), its times ``start`` .. ``end`` (s) in the
-    motion, the path ``q(s)`` and the time law ``s(t - start)``."""
+    """One part of a :class:`TimedMotion`: a path ``q(s)`` run by a time law ``s(t - start)``.
+
+    Attributes
+    ----------
+    name : str
+        ``approach``, ``ramp-up``, ``cycle 1`` .. ``cycle N``, ``ramp-down`` or ``return``.
+    kind : str
+        The name without the cycle's number (``cycle``).
+    start : float
+        When the segment starts in the motion, seconds.
+    end : float
+        When it ends, seconds.
+    path : PeriodicJointPath or LinePath
+        Its path ``q(s)``: the loop's spline (``s`` over one or more laps), or the line to or from home.
+    law : SmoothLaw or TimeLaw
+        Its time law: C2 (:class:`~repik.trajectory.smooth.SmoothLaw`) on the loop, toppra's
+        (:class:`~repik.trajectory.timing.TimeLaw`) on the lines.
+    """
 
     name: str
     kind: str
     start: float
     end: float
     path: Any = field(repr=False)
-    law: TimeLaw = field(repr=False)
+    law: TimeLaw | SmoothLaw = field(repr=False)
 
     @property
     def duration(self) -> float:
+        """``end - start``, seconds."""
         return self.end - self.start
 
     def at(self, t: ArrayLike) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
-        """``(s, q, qd, qdd)`` at motion times ``t`` (clipped to the segment)."""
+        """The segment at motion times ``t`` (clipped to the segment).
+
+        Parameters
+        ----------
+        t : array_like
+            Times in the motion, seconds (any shape).
+
+        Returns
+        -------
+        tuple of ndarray
+            ``(s, q, qd, qdd)``: the path parameter ``t.shape``, and positions, velocities, accelerations
+            ``t.shape + (n,)``.
+        """
         tau = np.clip(np.asarray(t, dtype=np.float64) - self.start, 0.0, self.law.duration)
         s, sd, u = self.law(tau)
         return (s, *joint_rates(self.path, s, sd, u))
@@ -100,14 +109,43 @@ class Segment:
 
 @dataclass(frozen=True)
 class TimedMotion:
-    """The whole motion (module docstring). ``segments`` in time order from ``t = 0`` to ``duration``;
-    ``cycle``: the periodic cycle on its own (:class:`~repik.Trajectory`), ``cycle_time_s`` its period in the
-    motion (``cycle.cycle_time_s`` times ``time_scale``, the common slow-down of the loop's laws, typically
-    within 1e-4 of 1); ``kinematic_cycle_time_s``: without torque limits (``None`` when they are off).
-    ``peak_velocity_ratio`` ``(n,)``, ``peak_acceleration_ratio`` and ``peak_torque_ratio`` (NaN without torque
-    limits): the largest ``|qd|/vmax`` etc. over every segment. ``approach_clearance_m``: the smallest distance
-    of the approach line to a collision (NaN where nothing measures one). ``status``: ``Status.OK``, or why
-    the motion could not be planned (``reason``; no segments then)."""
+    """The whole motion (module docstring): segments in time order from ``t = 0`` to :attr:`duration`.
+
+    Attributes
+    ----------
+    status : Status
+        ``Status.OK``, or why the motion could not be planned (no segments then).
+    reason : str
+        Why not, in words (``""`` when ok).
+    segments : tuple of Segment
+        The segments in time order, each starting where the one before ends.
+    joint_names : tuple of str
+        The joints' names (the URDF's).
+    cycles : int
+        The number of cycles.
+    home : ndarray or None
+        Home ``(n,)`` radians (``None``: the motion starts and ends at the entry).
+    entry : ndarray
+        The loop's entry ``(n,)`` radians.
+    cycle : Trajectory
+        The periodic cycle on its own (:func:`~repik.time_parametrize`).
+    limits : RateLimits
+        The limits the motion respects.
+    cycle_time_s : float
+        The cycle's period in the motion: ``cycle.cycle_time_s`` times any common slow-down of the loop's laws.
+    kinematic_cycle_time_s : float or None
+        The cycle time without the torque limits (``None`` when they are off).
+    time_scale : float
+        The cycle's slow-down in the motion (``cycle.time_scale``, times the common factor of the ramps).
+    peak_velocity_ratio : ndarray
+        The largest ``|qd_i| / vmax_i`` over every segment ``(n,)``.
+    peak_acceleration_ratio : ndarray
+        The largest ``|qdd_i| / amax_i`` over every segment ``(n,)``.
+    peak_torque_ratio : ndarray
+        The largest ``|tau_i| / effort_i`` ``(n,)`` (NaN without torque limits).
+    approach_clearance_m : float
+        The approach line's smallest distance to a collision, metres (NaN where nothing measures one).
+    """
 
     status: Status
     reason: str
@@ -128,14 +166,17 @@ class TimedMotion:
 
     @property
     def ok(self) -> bool:
+        """Whether the motion was planned."""
         return self.status is Status.OK
 
     @property
     def n(self) -> int:
+        """The number of joints."""
         return len(self.joint_names)
 
     @property
     def duration(self) -> float:
+        """The whole motion's duration, seconds (NaN when it failed)."""
         return self.segments[-1].end if self.segments else float("nan")
 
     def _require(self) -> None:
@@ -143,13 +184,45 @@ class TimedMotion:
             raise RepikError(f"the motion failed ({self.status}: {self.reason}): nothing to sample")
 
     def segment_index(self, t: ArrayLike) -> NDArray[np.intp]:
-        """The segment each time ``t`` falls in (a junction belongs to the segment it starts)."""
+        """The segment each time falls in (a junction belongs to the segment it starts).
+
+        Parameters
+        ----------
+        t : array_like
+            Seconds from the start of the motion, any shape.
+
+        Returns
+        -------
+        ndarray
+            Indices into :attr:`segments`, ``t.shape``.
+
+        Raises
+        ------
+        RepikError
+            For a motion that failed.
+        """
         self._require()
         starts = np.array([seg.start for seg in self.segments])
         return np.clip(np.searchsorted(starts, np.asarray(t, dtype=np.float64), side="right") - 1, 0, len(starts) - 1)
 
     def at(self, t: ArrayLike) -> tuple[FloatArray, FloatArray, FloatArray]:
-        """``(q, qd, qdd)``, each ``(..., n)``, at times ``t`` ``(...)`` in ``[0, duration]``."""
+        """The motion at times ``t``.
+
+        Parameters
+        ----------
+        t : array_like
+            Times ``(...)`` in ``[0, duration]``, seconds.
+
+        Returns
+        -------
+        tuple of ndarray
+            ``(q, qd, qdd)``, each ``(..., n)``: radians, rad/s, rad/s².
+
+        Raises
+        ------
+        RepikError
+            For a motion that failed.
+        """
         t = np.asarray(t, dtype=np.float64)
         index = self.segment_index(t)
         out = [np.empty(t.shape + (self.n,)) for _ in range(3)]
@@ -161,8 +234,25 @@ class TimedMotion:
         return out[0], out[1], out[2]
 
     def sample_times(self, rate: float | str = 100.0) -> FloatArray:
-        """Times from 0 to ``duration`` (both included, strictly increasing): every ``1 / rate`` s, or at every
-        gridpoint of every segment's time law (``rate="knots"``)."""
+        """Sample times from 0 to ``duration``, both included, strictly increasing.
+
+        Parameters
+        ----------
+        rate : float or "knots"
+            Samples per second (every ``1 / rate`` s), or ``"knots"``: every gridpoint of every segment's law.
+
+        Returns
+        -------
+        ndarray
+            The times, seconds.
+
+        Raises
+        ------
+        InvalidArgumentError
+            Naming ``rate`` for a rate that is not positive or a string other than ``"knots"``.
+        RepikError
+            For a motion that failed.
+        """
         self._require()
         if isinstance(rate, str):
             if rate != "knots":
@@ -180,7 +270,20 @@ class TimedMotion:
     def write_csv(self, path: str | os.PathLike[str], *, rate: float | str = 100.0) -> Path:
         """The whole motion as CSV (written under a temporary name, then renamed): a header ``t, segment,
         q_<joint>..., qd_<joint>..., qdd_<joint>...`` with the URDF's joint names, one row per sample (s, the
-        segment's name, rad, rad/s, rad/s²; full double precision)."""
+        segment's name, rad, rad/s, rad/s²; full double precision).
+
+        Parameters
+        ----------
+        path : str or path-like
+            The CSV to write.
+        rate : float or "knots"
+            As for :meth:`sample_times`.
+
+        Returns
+        -------
+        Path
+            The file written.
+        """
         t = self.sample_times(rate)
         q, qd, qdd = self.at(t)
         names = [self.segments[i].name for i in self.segment_index(t)]
@@ -194,7 +297,13 @@ class TimedMotion:
         return out
 
     def to_dict(self) -> dict[str, Any]:
-        """JSON-able summary (seconds, radians)."""
+        """A JSON-able summary (seconds, radians).
+
+        Returns
+        -------
+        dict
+            The status, the segments with their times, the cycle and motion times, the peak ratios, home and entry.
+        """
 
         def num(v: Any) -> Any:
             return None if v is None or not np.isfinite(v) else float(v)
@@ -217,7 +326,7 @@ class TimedMotion:
         }
 
 
-def _ratios(path: Any, law: TimeLaw, limits: RateLimits, rate: float) -> tuple[FloatArray, FloatArray, FloatArray]:
+def _ratios(path: Any, law: Law, limits: RateLimits, rate: float) -> tuple[FloatArray, FloatArray, FloatArray]:
     """``|qd|/vmax``, ``|qdd|/amax`` and ``|tau|/effort`` (zeros without torque limits), each ``(K, n)``, at
     ``rate`` Hz samples of the law and at its check points."""
     count = max(int(np.ceil(law.duration * rate)), 8)
@@ -233,7 +342,7 @@ def _ratios(path: Any, law: TimeLaw, limits: RateLimits, rate: float) -> tuple[F
     return v, a, torque
 
 
-def _slowdown(path: Any, law: TimeLaw, limits: RateLimits, rate: float) -> float:
+def _slowdown(path: Any, law: Law, limits: RateLimits, rate: float) -> float:
     """The factor ``k >= 1`` that brings every sample and check point of the law within the limits."""
     v, a, _ = _ratios(path, law, limits, rate)
     k = max(1.0, float(v.max()), float(np.sqrt(a.max())))
@@ -246,20 +355,6 @@ def _slowdown(path: Any, law: TimeLaw, limits: RateLimits, rate: float) -> float
 
 def _failed(status: Status, reason: str, base: dict[str, Any]) -> TimedMotion:
     return TimedMotion(status=status, reason=reason, segments=(), **base)
-
-
-def check_home(robot: Any, home: ArrayLike | None, constraints: tuple[Any, ...]) -> FloatArray | None:
-    """``home`` as an array, within the joint limits and free of collision (else an error naming ``home``)."""
-    if home is None:
-        return None
-    h = np.asarray(home, dtype=np.float64)
-    if h.shape != (robot.n,) or not np.all(np.isfinite(h)):
-        raise InvalidArgumentError("home", f"expected {robot.n} finite joint values, got shape {h.shape}")
-    check_entries(constraints, h, argument="home")
-    v = check_all(constraints, np.stack([h, h]))
-    if str(v.status) != "ok":
-        raise InvalidArgumentError("home", f"is not a valid configuration: {v.reason}")
-    return h
 
 
 def _approach(
@@ -291,33 +386,72 @@ def _approach(
     return laws[0], laws[1], "", Status.OK, clearance
 
 
+def _excess(path: Any, law: Law, limits: RateLimits, rate: float, names: tuple[str, ...], name: str) -> str:
+    """Where ``law`` exceeds a limit most and by how much, in words."""
+    count = max(int(np.ceil(law.duration * rate)), 8)
+    s = np.concatenate([law(np.linspace(0.0, law.duration, count + 1))[0], law.check_points()[0]])
+    v, a, _ = _ratios(path, law, limits, rate)
+    what, ratio = ("velocity", v) if v.max() >= np.sqrt(a.max()) else ("acceleration", a)
+    k, j = np.unravel_index(int(np.argmax(ratio)), ratio.shape)
+    return (
+        f"the {name} needs {ratio[k, j]:.6g} times the {what} limit of {names[j]} at s = {s[k]:.4f} "
+        f"(lap {int(s[k]) + 1} of {round(float(law.s[-1]))})"
+    )
+
+
 def _loop_laws(
-    path: Any, cycle: Trajectory, limits: RateLimits, grid: int, rate: float, tool_rate: Any, *, fixed: bool
-) -> tuple[TimeLaw, TimeLaw, TimeLaw, float] | str:
-    """The ramp-up, cycle and ramp-down laws with the same seam velocity, within the limits at every check, and
-    the cycle's slow-down in the motion; or why not. A time-optimal cycle and its ramps are slowed together by
-    one factor; a cycle at constant tool speed (``fixed``) keeps its law, and its ramps are timed again under
-    tighter limits until they pass."""
+    path: Any, cycle: Trajectory, limits: RateLimits, rate: float, *, fixed: bool
+) -> tuple[SmoothLaw, SmoothLaw, SmoothLaw, float] | str:
+    """The ramp-up, cycle and ramp-down laws (:func:`~repik.trajectory.smooth.ramp_law`: they meet the cycle
+    with its path velocity and acceleration), within the limits at every check, and the cycle's slow-down in
+    the motion; or why not. The ramps take as many laps as the limits need (up to the last of ``_RAMP_LAPS``);
+    beyond that a time-optimal cycle is slowed with its ramps by one factor, while a cycle at constant tool
+    speed (``fixed``) keeps its law and the motion fails with where a ramp exceeds a limit and by how much."""
     assert cycle.law is not None
-    raw = cycle.law.scaled(1.0 / cycle.time_scale)
-    v_seam = float(raw.sd[0])
-    tight, scale = limits, cycle.time_scale
+    law, scale = cycle.law, cycle.time_scale
     for _ in range(_ROUNDS):
-        ramps = []
-        for name, a, b in (("ramp-up", 0.0, v_seam), ("ramp-down", v_seam, 0.0)):
-            law, why = time_optimal_law(path, tight, gridpoints=grid, sd_start=a, sd_end=b, tool_speed=tool_rate)
-            if law is None:
-                return f"the {name}: {why}"
-            ramps.append(law)
-        checked = ramps if fixed else [*ramps, raw]  # a constant-speed cycle passed its own check
-        k = max(_slowdown(path, law.scaled(scale), limits, rate) for law in checked)
-        if k <= 1.0:
-            return ramps[0].scaled(scale), raw.scaled(scale), ramps[1].scaled(scale), scale
+        k, ramps = 1.0, (law, law)
+        for laps in _RAMP_LAPS if fixed else _RAMP_LAPS[:2]:
+            ramps = (ramp_law(law, laps=laps, up=True), ramp_law(law, laps=laps, up=False))
+            k = max(_slowdown(path, ramp, limits, rate) for ramp in ramps)
+            if k <= 1.0:
+                return ramps[0], law, ramps[1], scale
         if fixed:
-            tight = replace(tight, velocity=tight.velocity / k, acceleration=tight.acceleration / k**2)
-        else:
-            scale *= k
+            k_up, k_down = (_slowdown(path, ramp, limits, rate) for ramp in ramps)
+            worst, name = (ramps[0], "ramp-up") if k_up >= k_down else (ramps[1], "ramp-down")
+            return _excess(path, worst, limits, rate, cycle.joint_names, name) + (
+                "; the cycle at constant tool speed cannot be slowed (a lower tool speed can)"
+            )
+        law, scale = law.scaled(k), scale * k
     return "the ramps into and out of the cycle could not be brought within the limits"
+
+
+def _segments(
+    jpath: Any, home: FloatArray | None, entry: FloatArray, laws: tuple[Any, ...], cycles: int
+) -> tuple[Segment, ...]:
+    """The segments in time order from the laws ``(approach, ramp-up, cycle, ramp-down, return)`` (the
+    approach and return ``None`` without a home)."""
+    approach, up, loop_law, down, back = laws
+    parts: list[tuple[str, str, Any, Law]] = []
+    if approach is not None and home is not None:
+        parts.append(("approach", "approach", LinePath(home, entry), approach))
+    parts.append(("ramp-up", "ramp-up", jpath, up))
+    parts += [(f"cycle {c + 1}", "cycle", jpath, loop_law) for c in range(cycles)]
+    parts.append(("ramp-down", "ramp-down", jpath, down))
+    if back is not None and home is not None:
+        parts.append(("return", "return", LinePath(entry, home), back))
+    segments, t0 = [], 0.0
+    for name, kind, p, law in parts:
+        segments.append(Segment(name, kind, t0, t0 + law.duration, p, law))
+        t0 += law.duration
+    return tuple(segments)
+
+
+def _peaks(segments: tuple[Segment, ...], limits: RateLimits, rate: float) -> list[FloatArray]:
+    """The largest velocity, acceleration and torque ratios ``(n,)`` over the segments (one cycle for all)."""
+    distinct = [seg for seg in segments if seg.kind != "cycle" or seg.name == "cycle 1"]
+    peaks = [_ratios(seg.path, seg.law, limits, rate) for seg in distinct]
+    return [np.max(np.concatenate([p[i] for p in peaks]), axis=0) for i in range(3)]
 
 
 def plan_motion(
@@ -337,72 +471,83 @@ def plan_motion(
     sample_rate: float = 1000.0,
     closure_tol: float = 1e-6,
 ) -> TimedMotion:
-    """Plan the whole motion (module docstring) of ``cycles`` repetitions of the closed loop ``path`` (what
-    :func:`~repik.time_parametrize` takes: a :class:`~repik.SolveResult` or ``(S, n)`` radians), from and
-    back to ``home`` ``(n,)`` radians (``None``: start and end at rest at the entry, no approach).
+    """Plan the whole motion (module docstring): home, the loop's entry, ``cycles`` cycles, home.
 
-    ``constraints``: as for the trackers (the robot's joint limits are added); the approach is checked with
-    them. Limits (``vmax``, ``amax``, ``max_tool_speed``, ``torque_limits``), ``gridpoints``, ``sample_rate``
-    and ``closure_tol``: as for :func:`~repik.time_parametrize`; the approach and return lines ignore the tool
-    speed. Bad arguments (``cycles < 1``, a home outside the limits or in collision) raise
-    :class:`~repik.InvalidArgumentError` before any planning; an approach that collides gives the motion
-    that status with the reason."""
+    Parameters
+    ----------
+    robot : Kinematics
+        The arm.
+    path : array_like or SolveResult or TrackResult
+        The closed loop, as :func:`~repik.time_parametrize` takes it: ``(S, n)`` radians or a successful result.
+    loop : Loop, optional
+        The task loop the path tracks (for the task error, as in :func:`~repik.time_parametrize`).
+    cycles : int
+        Repetitions of the cycle, at least 1.
+    home : array_like, optional
+        Home ``(n,)`` radians; ``None``: start and end at rest at the entry, no approach.
+    constraints : sequence, optional
+        As for the trackers (the robot's joint limits are added); the approach line is checked with them.
+    vmax : float or array_like, optional
+        Joint velocity limits, as for :func:`~repik.time_parametrize`.
+    amax : float or array_like, optional
+        Joint acceleration limits, likewise.
+    max_tool_speed : float, optional
+        An upper bound on the tool's speed on the loop (the approach and return lines ignore it).
+    tool_speed : float, optional
+        A constant tool speed on the cycles instead of the time-optimal law.
+    torque_limits : bool
+        Limit the joint torques too (Pinocchio's inverse dynamics, the URDF's efforts).
+    gridpoints : int
+        toppra's steps, on the loop and on each line.
+    sample_rate : float
+        Rate of the dense check of the limits, Hz.
+    closure_tol : float
+        How far (radians) the loop's last sample may be from its first.
+
+    Returns
+    -------
+    TimedMotion
+        The motion; a failed one (no segments) says why: ``timing_failed`` (no law, or a ramp at constant tool
+        speed beyond a limit: which, where, how much), ``collision`` or ``self_collision`` (the approach).
+
+    Raises
+    ------
+    InvalidArgumentError
+        Before any planning, for a bad argument, named (``cycles < 1``, a home outside the limits or in
+        collision, limits of the wrong size, a constant tool speed a joint cannot keep on the cycle).
+    """
     cycles = positive_int(cycles, "cycles", minimum=1)
     items = resolve_constraints(robot, constraints)
     h = check_home(robot, home, items)
     cycle = time_parametrize(
         robot, path, loop=loop, vmax=vmax, amax=amax, max_tool_speed=max_tool_speed, tool_speed=tool_speed,
-        gridpoints=gridpoints,
-        sample_rate=sample_rate, closure_tol=closure_tol, torque_limits=torque_limits,
+        gridpoints=gridpoints, sample_rate=sample_rate, closure_tol=closure_tol, torque_limits=torque_limits,
     )  # fmt: skip
     jpath = cycle.path
     entry = np.asarray(jpath.samples[0] if jpath is not None else np.full(robot.n, np.nan))
-    from repik.trajectory.dynamics import TorqueModel
-    from repik.trajectory.limits import resolve_limits
-
     limits = resolve_limits(
         robot, vmax=vmax, amax=amax, max_tool_speed=max_tool_speed,
         torques=TorqueModel(robot) if torque_limits else None,
     )  # fmt: skip
-    base: dict[str, Any] = dict(
-        joint_names=cycle.joint_names, cycles=cycles, home=h, entry=entry, cycle=cycle, limits=limits
-    )
+    base: dict[str, Any] = dict(joint_names=cycle.joint_names, cycles=cycles, home=h, entry=entry, cycle=cycle)
+    base["limits"] = limits
     if not cycle.ok or cycle.law is None or jpath is None:
         return _failed(cycle.status, cycle.reason, base)
-    rows = tool_rows(robot)
-
-    def tool_rate(grid: FloatArray) -> FloatArray:
-        return np.linalg.norm(jpath.tool_derivative(robot, grid, rows), axis=-1)
-
-    laws = _loop_laws(jpath, cycle, limits, gridpoints, sample_rate, tool_rate, fixed=tool_speed is not None)
+    laws = _loop_laws(jpath, cycle, limits, sample_rate, fixed=tool_speed is not None)
     if isinstance(laws, str):
         return _failed(Status.TIMING_FAILED, laws, base)
     up, loop_law, down, scale = laws
-    approach = back = None
-    clearance = float("nan")
+    approach, back, clearance = None, None, float("nan")
     if h is not None and np.max(np.abs(h - entry)) > 1e-12:
         approach, back, why, status, clearance = _approach(
             robot, h, entry, items, replace(limits, tool_speed=None), gridpoints, sample_rate
         )
         if approach is None:
             return _failed(status, why, {**base, "approach_clearance_m": clearance})
-    parts: list[tuple[str, str, Any, TimeLaw]] = []
-    if approach is not None:
-        parts.append(("approach", "approach", LinePath(h, entry), approach))  # pyright: ignore[reportArgumentType]  # h set with the approach
-    parts.append(("ramp-up", "ramp-up", jpath, up))
-    parts += [(f"cycle {c + 1}", "cycle", jpath, loop_law) for c in range(cycles)]
-    parts.append(("ramp-down", "ramp-down", jpath, down))
-    if back is not None:
-        parts.append(("return", "return", LinePath(entry, h), back))  # pyright: ignore[reportArgumentType]  # h set with the return
-    segments, t0 = [], 0.0
-    for name, kind, p, law in parts:
-        segments.append(Segment(name, kind, t0, t0 + law.duration, p, law))
-        t0 += law.duration
-    distinct = [seg for seg in segments if seg.kind != "cycle" or seg.name == "cycle 1"]
-    peaks = [_ratios(seg.path, seg.law, limits, sample_rate) for seg in distinct]
-    peak = [np.max(np.concatenate([p[i] for p in peaks]), axis=0) for i in range(3)]
+    segments = _segments(jpath, h, entry, (approach, up, loop_law, down, back), cycles)
+    peak = _peaks(segments, limits, sample_rate)
     return TimedMotion(
-        status=Status.OK, reason="", segments=tuple(segments), cycle_time_s=loop_law.duration,
+        status=Status.OK, reason="", segments=segments, cycle_time_s=loop_law.duration,
         kinematic_cycle_time_s=cycle.details.get("kinematic_cycle_time_s"), time_scale=scale,
         peak_velocity_ratio=peak[0], peak_acceleration_ratio=peak[1],
         peak_torque_ratio=peak[2] if torque_limits else np.full(robot.n, np.nan), approach_clearance_m=clearance,
