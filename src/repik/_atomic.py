@@ -22,7 +22,7 @@ from typing import IO, Any
 
 from repik.errors import InvalidArgumentError
 
-__all__ = ["atomic_directory", "atomic_path", "atomic_write", "check_target", "resolve_target"]
+__all__ = ["atomic_directory", "atomic_path", "atomic_write", "check_target", "resolve_target", "save_figure"]
 
 
 def resolve_target(path: str | os.PathLike[str]) -> Path:
@@ -123,3 +123,15 @@ def atomic_directory(path: str | os.PathLike[str]) -> Iterator[Path]:
         os.rename(holder / target.name, target)
     finally:
         shutil.rmtree(holder, ignore_errors=True)
+
+
+def save_figure(fig: Any, path: str | os.PathLike[str], *, dpi: int = 120) -> Path:
+    """The matplotlib figure ``fig`` written to ``path`` (complete or absent: under a temporary name, then
+    renamed) and closed."""
+    import matplotlib.pyplot as plt  # the caller has drawn with it already
+
+    out = Path(path)
+    with atomic_path(out) as tmp:
+        fig.savefig(tmp, dpi=dpi)
+    plt.close(fig)
+    return out

@@ -14,6 +14,7 @@ from concurrent.futures import ThreadPoolExecutor
 from typing import Any
 
 import numba as nb
+import numba.core.config as numba_config
 
 from repik._kernel_cache import compiled_call
 
@@ -27,7 +28,8 @@ def _pool() -> ThreadPoolExecutor:
     """The threads of the batches (numba's thread count, ``NUMBA_NUM_THREADS``), started on first use."""
     with _POOL_LOCK:
         if not _POOL:
-            _POOL.append(ThreadPoolExecutor(max_workers=nb.config.NUMBA_NUM_THREADS, thread_name_prefix="repik"))
+            most = int(getattr(numba_config, "NUMBA_NUM_THREADS", 1))  # numba's ceiling for set_num_threads
+            _POOL.append(ThreadPoolExecutor(max_workers=max(1, most), thread_name_prefix="repik"))
         return _POOL[0]
 
 

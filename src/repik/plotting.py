@@ -16,7 +16,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 from numpy.typing import ArrayLike
 
-from repik._atomic import atomic_path
+from repik._atomic import save_figure
 
 __all__ = ["plot_histogram", "plot_joints", "plot_stroboscopic", "save_stroboscopic"]
 
@@ -73,11 +73,7 @@ def save_stroboscopic(
         plot_stroboscopic(axes[0, i], arm, q, x_loop=x_loop, frames=frames, title=None if titles is None else titles[i])
     axes[0, 0].legend(loc="best", fontsize=8)
     fig.tight_layout()
-    out = Path(path_png)
-    with atomic_path(out) as tmp:
-        fig.savefig(tmp, dpi=120)
-    plt.close(fig)
-    return out
+    return save_figure(fig, path_png)
 
 
 def plot_joints(
@@ -107,11 +103,7 @@ def plot_joints(
     if title:
         fig.suptitle(title, fontsize=10)
     fig.tight_layout()
-    out = Path(path_png)
-    with atomic_path(out) as tmp:
-        fig.savefig(tmp, dpi=120)
-    plt.close(fig)
-    return out
+    return save_figure(fig, path_png)
 
 
 def plot_histogram(ax: Any, values: ArrayLike, *, bins: int = 30, title: str | None = None, xlabel: str = "") -> Any:

@@ -17,7 +17,7 @@ from typing import Any
 
 import numpy as np
 
-from repik._atomic import atomic_path, atomic_write
+from repik._atomic import atomic_path, atomic_write, save_figure
 from repik.studies.compute import RESULT_COLUMNS
 from repik.studies.store import reading
 
@@ -348,9 +348,7 @@ def _plot_lengths(plt: Any, summary: dict[str, Any], path: Path) -> bool:
     ax.grid(True, alpha=0.3)
     ax.legend(fontsize=7)
     fig.tight_layout()
-    with atomic_path(path) as tmp:
-        fig.savefig(tmp, dpi=120)
-    plt.close(fig)
+    save_figure(fig, path)
     return True
 
 
@@ -376,9 +374,7 @@ def _plot_deltas(plt: Any, summary: dict[str, Any], path: Path) -> bool:
     for ax in axes.ravel()[len(deltas) :]:
         ax.axis("off")
     fig.tight_layout()
-    with atomic_path(path) as tmp:
-        fig.savefig(tmp, dpi=120)
-    plt.close(fig)
+    save_figure(fig, path)
     return True
 
 

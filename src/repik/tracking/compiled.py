@@ -117,52 +117,43 @@ def _start(k, q, q0b, path_b, Pb, Ppinvb, w):  # pragma: no cover - compiled
 
 
 @nb.njit(cache=True, inline="always")
-def _jn(J, Nb, M):  # pragma: no cover - compiled
-    """``M = J N`` (m x m)."""
-    m, n = J.shape
-    for i in range(m):
-        for j in range(m):
+def _mul(A, B, C):  # pragma: no cover - compiled
+    """``C = A B`` for small matrices (``A`` or ``B`` may be a transposed view)."""
+    for i in range(A.shape[0]):
+        for j in range(B.shape[1]):
             s = 0.0
-            for c in range(n):
-                s += J[i, c] * Nb[c, j]
-            M[i, j] = s
+            for c in range(A.shape[1]):
+                s += A[i, c] * B[c, j]
+            C[i, j] = s
+
+
+@nb.njit(cache=True, inline="always")
+def _solve_step(M, D, e, q, xi, lin):  # pragma: no cover - compiled
+    """``q += xi D y`` with ``M y = e`` (``D`` (n, m)); False when ``M`` is singular."""
+    y, W, rw = lin[1], lin[4], lin[5]
+    if not solve_small(M, e, y, W, rw):
+        return False
+    for c in range(D.shape[0]):
+        s = 0.0
+        for j in range(D.shape[1]):
+            s += D[c, j] * y[j]
+        q[c] += xi * s
+    return True
 
 
 @nb.njit(cache=True, inline="always")
 def _aug_step(J, Nb, e, q, xi, lin):  # pragma: no cover - compiled
-    """The augmented step of eq. (5), ``q += xi N (J N)^-1 e``; False when ``J N`` is singular."""
-    y, M, W, rw = lin[1], lin[2], lin[4], lin[5]
-    m, n = J.shape
-    _jn(J, Nb, M)
-    if not solve_small(M, e, y, W, rw):
-        return False
-    for c in range(n):
-        s = 0.0
-        for j in range(m):
-            s += Nb[c, j] * y[j]
-        q[c] += xi * s
-    return True
+    """The augmented step of eq. (5), ``q += xi N (J N)^-1 e`` (``J N`` left in ``lin[2]``); False when ``J N``
+    is singular."""
+    _mul(J, Nb, lin[2])
+    return _solve_step(lin[2], Nb, e, q, xi, lin)
 
 
 @nb.njit(cache=True, inline="always")
 def _pinv_step(J, e, q, xi, lin):  # pragma: no cover - compiled
     """The pseudo-inverse step of eq. (4), ``q += xi J^T (J J^T)^-1 e``; False when ``J J^T`` is singular."""
-    y, M, W, rw = lin[1], lin[2], lin[4], lin[5]
-    m, n = J.shape
-    for i in range(m):
-        for j in range(m):
-            s = 0.0
-            for c in range(n):
-                s += J[i, c] * J[j, c]
-            M[i, j] = s
-    if not solve_small(M, e, y, W, rw):
-        return False
-    for c in range(n):
-        s = 0.0
-        for j in range(m):
-            s += J[j, c] * y[j]
-        q[c] += xi * s
-    return True
+    _mul(J, J.T, lin[2])
+    return _solve_step(lin[2], J.T, e, q, xi, lin)
 
 
 @nb.njit(cache=True)
@@ -194,30 +185,6 @@ def _accept(k, code, nrm, q, path_b, jump_bound, o):  # pragma: no cover - compi
 
 
 @nb.njit(cache=True, inline="always")
-def _gram_rows(J, G):  # pragma: no cover - compiled
-    """``G = J J^T``."""
-    m, n = J.shape
-    for i in range(m):
-        for j in range(m):
-            s = 0.0
-            for c in range(n):
-                s += J[i, c] * J[j, c]
-            G[i, j] = s
-
-
-@nb.njit(cache=True, inline="always")
-def _gram_cols(M, G):  # pragma: no cover - compiled
-    """``G = M^T M``."""
-    m = M.shape[0]
-    for i in range(m):
-        for j in range(m):
-            s = 0.0
-            for c in range(m):
-                s += M[c, i] * M[c, j]
-            G[i, j] = s
-
-
-@nb.njit(cache=True, inline="always")
 def _singular_check(lam, singular_tol, singular, o, path_b, k):  # pragma: no cover - compiled
     """The Gram eigenvalue ``lam`` into the record; below ``singular_tol`` (as a singular value) the entry stops
     at ``k`` with the status ``singular`` (False)."""
@@ -240,12 +207,12 @@ def _measure_small(J, Nb, aug, have_jn, singular_tol, singular, lin, o, path_b, 
     ``J N`` when augmented) of a task of at most three rows (closed forms) into the record; below
     ``singular_tol`` (as a singular value) the entry stops at ``k`` with the status ``singular`` (False)."""
     M, G = lin[2], lin[3]
-    _gram_rows(J, G)
+    _mul(J, J.T, G)
     o[_MIN_MANIP] = min(o[_MIN_MANIP], math.sqrt(max(det_small(G), 0.0)))
     if aug:
         if not have_jn:
-            _jn(J, Nb, M)
-        _gram_cols(M, G)
+            _mul(J, Nb, M)
+        _mul(M.T, M, G)
     return _singular_check(lambda_min_small(G), singular_tol, singular, o, path_b, k)
 
 
@@ -255,12 +222,12 @@ def _measure_large(J, Nb, aug, have_jn, singular_tol, singular, lin, o, path_b, 
     eigenvalue (cyclic Jacobi rotations) only where the Cholesky test of ``G - min I`` does not prove it larger
     than the smallest so far."""
     M, G, W = lin[2], lin[3], lin[4]
-    _gram_rows(J, G)
+    _mul(J, J.T, G)
     o[_MIN_MANIP] = min(o[_MIN_MANIP], math.sqrt(max(cholesky_det(G, 0.0, W), 0.0)))
     if aug:
         if not have_jn:
-            _jn(J, Nb, M)
-        _gram_cols(M, G)
+            _mul(J, Nb, M)
+        _mul(M.T, M, G)
     if cholesky_det(G, o[_MIN_LAM], W) != 0.0:
         return True
     return _singular_check(lambda_min_jacobi(G, W), singular_tol, singular, o, path_b, k)

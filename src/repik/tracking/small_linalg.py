@@ -166,16 +166,13 @@ def lambda_min_sym(G, W):  # pragma: no cover - compiled
 @nb.njit(cache=True, inline="always")
 def det_small(G):  # pragma: no cover - compiled
     """Determinant of a matrix of size 1, 2 or 3."""
-    m = G.shape[0]
-    if m == 1:
-        return G[0, 0]
-    if m == 2:
-        return G[0, 0] * G[1, 1] - G[0, 1] * G[1, 0]
-    return (
-        G[0, 0] * (G[1, 1] * G[2, 2] - G[1, 2] * G[2, 1])
-        - G[0, 1] * (G[1, 0] * G[2, 2] - G[1, 2] * G[2, 0])
-        + G[0, 2] * (G[1, 0] * G[2, 1] - G[1, 1] * G[2, 0])
-    )
+    if G.shape[0] == 3:
+        return (
+            G[0, 0] * (G[1, 1] * G[2, 2] - G[1, 2] * G[2, 1])
+            - G[0, 1] * (G[1, 0] * G[2, 2] - G[1, 2] * G[2, 0])
+            + G[0, 2] * (G[1, 0] * G[2, 1] - G[1, 1] * G[2, 0])
+        )
+    return G[0, 0] if G.shape[0] == 1 else G[0, 0] * G[1, 1] - G[0, 1] * G[1, 0]
 
 
 @nb.njit(cache=True)

@@ -34,7 +34,6 @@ __all__ = [
     "model",
     "task_error",
     "task_error_one",
-    "task_eval",
 ]
 
 FloatArray = NDArray[np.float64]
@@ -85,8 +84,8 @@ def _planar_eval(trans, tip_t, pose, q, xk, J):  # pragma: no cover - compiled
 
 @nb.njit(cache=True, inline="always")
 def eval_work(n, m, d):  # pragma: no cover - compiled
-    """Work arrays of :func:`task_eval`: ``xk`` (d,), ``J`` (m, n), origins and axes (n, 3), ``p`` (3,), ``R``,
-    ``T``, ``E`` (3, 3)."""
+    """Work arrays of a task's evaluation (:func:`chain_eval` and the others): ``xk`` (d,), ``J`` (m, n),
+    origins and axes (n, 3), ``p`` (3,), ``R``, ``T``, ``E`` (3, 3)."""
     return (np.empty(d), np.empty((m, n)), np.empty((n, 3)), np.empty((n, 3)), np.empty(3), np.empty((3, 3)),
             np.empty((3, 3)), np.empty((3, 3)))  # fmt: skip
 
@@ -183,23 +182,6 @@ def eval_axis(chain, task, q, w):  # pragma: no cover - compiled
     """:func:`chain_eval` and the tool axis with its two Jacobian rows after the position coordinates."""
     chain_eval(chain, task, q, w)
     _axis_rows(chain[1], w[3], w[5], task[5], task[0].shape[0], w[0], w[1])
-
-
-@nb.njit(cache=True)
-def task_eval(chain, task, q, w):  # pragma: no cover - compiled
-    """Task coordinates ``w[0]`` (d,) and Jacobian ``w[1]`` (m, n) at ``q`` for any task (the mode read at run
-    time; the trackers choose their evaluation when they are compiled instead)."""
-    mode = task[1]
-    if chain[0]:
-        planar_eval(chain, task, q, w)
-    elif mode == ROT_FULL:
-        eval_full(chain, task, q, w)
-    elif mode == ROT_ANGLE:
-        eval_angle(chain, task, q, w)
-    elif mode == ROT_AXIS:
-        eval_axis(chain, task, q, w)
-    else:
-        chain_eval(chain, task, q, w)
 
 
 @nb.njit(cache=True)

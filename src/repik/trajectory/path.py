@@ -12,7 +12,6 @@ from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from scipy.interpolate import CubicSpline
 
 from repik._validation import as_float_array, positive_float
 from repik.errors import InvalidArgumentError
@@ -47,6 +46,7 @@ class PeriodicJointPath:
     """
 
     def __init__(self, path: ArrayLike, *, s: ArrayLike | None = None, closure_tol: float = 1e-6) -> None:
+        from scipy.interpolate import CubicSpline  # lazy: scipy.interpolate costs 0.4 s to import
         q = as_float_array(path, "path", min_ndim=2)
         if q.ndim != 2 or q.shape[0] < 4:
             raise InvalidArgumentError("path", f"expected a closed joint path (S >= 4, n), got shape {q.shape}")

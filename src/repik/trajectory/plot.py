@@ -9,7 +9,7 @@ from typing import Any
 
 import numpy as np
 
-from repik._atomic import atomic_path
+from repik._atomic import save_figure
 from repik.errors import RepikError
 from repik.trajectory.result import Trajectory
 
@@ -91,11 +91,7 @@ def plot_trajectory(
         or f"{trajectory.mode} cycle: T = {T:.4f} s ({cycles} cycles, dotted: seam); "
         f"peak |qd|/vmax = {peak_v:.3f}, |qdd|/amax = {peak_a:.3f}; dashed: limits"
     )
-    out = Path(path)
-    with atomic_path(out) as tmp:
-        fig.savefig(tmp, dpi=110)
-    plt.close(fig)
-    return out
+    return save_figure(fig, path, dpi=110)
 
 
 def plot_motion(

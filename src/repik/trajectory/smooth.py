@@ -32,11 +32,13 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass, field, replace
+from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy.interpolate import BPoly, CubicSpline
-from scipy.ndimage import maximum_filter1d, minimum_filter1d, uniform_filter1d
+
+if TYPE_CHECKING:
+    from scipy.interpolate import BPoly
 
 __all__ = ["SMOOTHING_WINDOW", "SmoothLaw", "law_from_profile", "lowered_profile", "ramp_law", "smooth_periodic_law"]
 
@@ -200,6 +202,7 @@ def _quintic_hermite(t: FloatArray, y: FloatArray, dy: FloatArray, ddy: FloatArr
     """The C2 quintic through ``(y, dy, ddy)`` at ``t``, what ``BPoly.from_derivatives`` builds, its Bernstein
     coefficients written at once for every step (``from_derivatives`` loops over them in Python): on a step of
     length ``h``, ``c1 = y0 + h dy0 / 5`` and ``c2 = y0 + 2 h dy0 / 5 + h^2 ddy0 / 20``, mirrored at its end."""
+    from scipy.interpolate import BPoly  # lazy: scipy.interpolate costs 0.4 s to import
     h = np.diff(t)
     a, b = slice(None, -1), slice(1, None)
     c = np.stack([
@@ -210,6 +213,7 @@ def _quintic_hermite(t: FloatArray, y: FloatArray, dy: FloatArray, ddy: FloatArr
 
 
 def _periodic(s: FloatArray, x: FloatArray) -> SmoothLaw:
+    from scipy.interpolate import CubicSpline  # lazy: scipy.interpolate costs 0.4 s to import
     values = np.asarray(x, dtype=np.float64).copy()
     values[-1] = values[0]
     spline = CubicSpline(s, values, bc_type="periodic")
@@ -240,6 +244,7 @@ def smooth_periodic_law(s: FloatArray, x: FloatArray, *, window: float = SMOOTHI
     SmoothLaw
         The law, nowhere above ``x`` at the gridpoints.
     """
+    from scipy.ndimage import minimum_filter1d, uniform_filter1d  # lazy: imported where used
     r = _half_width(window, len(s) - 1)
     values = np.asarray(x[:-1], dtype=np.float64)
     if r > 0:
@@ -276,6 +281,7 @@ def lowered_profile(
     ndarray
         The lowered target ``(M + 1,)``, nowhere above ``x``.
     """
+    from scipy.ndimage import maximum_filter1d  # lazy: imported where used
     steps = len(x) - 1
     factor = np.ones(steps)
     np.maximum.at(factor, np.round(np.asarray(s) * steps).astype(np.intp) % steps, np.asarray(ratio))
