@@ -20,7 +20,7 @@ from repik.task import project_to_task
 
 FloatArray = NDArray[np.float64]
 
-#: most steps of one walk (with the default step of 2 degrees: 12 full turns of a joint)
+#: most steps of one walk (with the default step of 4 degrees: 22 full turns of a joint)
 MAX_STEPS = 2000
 #: most curves traced (each from a seed that no arc traced before passes near)
 MAX_BRANCHES = 16

@@ -187,7 +187,7 @@ def limited_entries(
     seed: int = 0,
     joint_limits: Any = None,
     margin: float = LIMIT_MARGIN,
-    curve_step_deg: float = 2.0,
+    curve_step_deg: float = 4.0,
     dedupe_tol: float = 1e-6,
 ) -> EntrySet:
     """Candidates on the self-motion manifold of ``x(0)`` inside the joint limits from the start.
