@@ -4,6 +4,8 @@ directions, and how few exact queries remain."""
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 from hypothesis import example, given, settings
@@ -307,3 +309,31 @@ def test_panda_bounded_check_equals_the_exhaustive_one_on_random_paths(panda):
         np.testing.assert_allclose(v.amount, ref[5], atol=1e-9)
         np.testing.assert_allclose(v.min_clearance, ref[6], atol=1e-9)
         assert len(set(v.status)) == 2  # both outcomes met
+
+
+def test_fitted_capsules_are_kept_on_disk_and_read_back(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    """A capsule fitted once is stored (the kernel cache folder) and a later lookup returns it exactly, without
+    fitting again; a cache file that cannot be read is ignored (the fit runs, the file is rewritten)."""
+    from repik import _fit_cache
+    from repik.robots import capsules
+
+    monkeypatch.setattr(_fit_cache, "_file", lambda kind: tmp_path / f"repik-fits-{kind}.json")
+    monkeypatch.setattr(_fit_cache, "_LOADED", {})
+    pts = np.random.default_rng(4).normal(size=(40, 3)) * (0.3, 0.05, 0.05)
+    first = capsules.bounding_capsule(pts, margin=0.01)
+    assert (tmp_path / "repik-fits-capsules.json").exists()
+    monkeypatch.setattr(_fit_cache, "_LOADED", {})  # a new process: read from the file
+    calls: list[int] = []
+    fit = capsules._fitted
+    monkeypatch.setattr(capsules, "_fitted", lambda p, m: calls.append(1))
+    again = capsules.bounding_capsule(pts, margin=0.01)
+    assert not calls
+    np.testing.assert_array_equal(again.a, first.a)
+    np.testing.assert_array_equal(again.b, first.b)
+    assert again.radius == first.radius and again.contains(pts, 0.01)
+    (tmp_path / "repik-fits-capsules.json").write_text("{not json")
+    monkeypatch.setattr(_fit_cache, "_LOADED", {})
+    monkeypatch.setattr(capsules, "_fitted", fit)
+    refit = capsules.bounding_capsule(pts, margin=0.01)
+    np.testing.assert_array_equal(refit.a, first.a)
+    assert _fit_cache.lookup("capsules", _fit_cache.key(np.ascontiguousarray(pts).tobytes(), repr(0.01))) is not None

@@ -106,9 +106,22 @@ def _axis_fit(points: FloatArray, u: FloatArray, margin: float) -> Capsule:
 
 def bounding_capsule(points: Any, margin: float = 0.0) -> Capsule:
     """A small capsule containing the balls of radius ``margin`` about ``points`` ``(N, 3)`` (module docstring)."""
-    points = np.asarray(points, dtype=np.float64).reshape(-1, 3)
+    points = np.ascontiguousarray(points, dtype=np.float64).reshape(-1, 3)
     if len(points) == 1:
         return Capsule(points[0], points[0], margin)
+    from repik import _fit_cache
+
+    k = _fit_cache.key(points.tobytes(), repr(float(margin)))
+    found = _fit_cache.lookup("capsules", k)
+    if found is not None and len(found) == 7:  # fitted by an earlier run (the same points and margin)
+        return Capsule(np.array(found[:3]), np.array(found[3:6]), found[6])
+    best = _fitted(points, margin)
+    _fit_cache.store("capsules", k, [*best.a, *best.b, best.radius])
+    return best
+
+
+def _fitted(points: FloatArray, margin: float) -> Capsule:
+    """:func:`bounding_capsule` of two or more points, fitted."""
     centred = points - points.mean(axis=0)
     axes = [*np.linalg.svd(centred, full_matrices=False)[2], *np.eye(3)]
     best = None
