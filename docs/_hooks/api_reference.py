@@ -100,7 +100,7 @@ def on_page_content(html: str, **_: Any) -> str:
 def _sections(obj: Any) -> dict[DocstringSectionKind, list[Any]]:
     doc = inspect.getdoc(obj) or ""
     out: dict[DocstringSectionKind, list[Any]] = {}
-    for section in Docstring(doc).parse("numpy", warn_unknown_params=False):
+    for section in Docstring(doc).parse("numpy", warn_unknown_params=False, warnings=False):
         out.setdefault(section.kind, []).append(section.value)
     return out
 

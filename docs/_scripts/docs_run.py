@@ -17,6 +17,8 @@ from pathlib import Path
 
 #: a folder for the files the pages' commands write (pictures, pages, CSV): outside the docs tree
 WORK = Path(tempfile.mkdtemp(prefix="repik-docs-"))
+#: the repository's folders that the pages' commands read files from (linked into :data:`WORK`)
+READ_FOLDERS = ("examples", "tests")
 
 
 def img(path: Path, alt: str) -> str:
@@ -57,17 +59,26 @@ def shell(
     variables the command line uses (shown by name, as the reader would have set them).
     """
     env = dict(os.environ, WORK=str(WORK), **(env or {}))
-    cwd = Path.cwd()
-    proc = subprocess.run(
-        ["bash", "-c", command], capture_output=True, text=True, env=env, cwd=cwd, check=False
-    )
-    output = (proc.stdout + proc.stderr).rstrip().replace(str(WORK) + "/", "")
+    shown = command.replace("$WORK/", "")
+    # run in WORK with the command as shown, so that what it prints (a rich table's cells too) names its files
+    # as the reader's command does; the repository's files are reached through links in WORK
+    _link_repository(Path.cwd())
+    proc = subprocess.run(["bash", "-c", shown], capture_output=True, text=True, env=env, cwd=WORK, check=False)
+    output = (proc.stdout + proc.stderr).rstrip()
     if check is not None and proc.returncode != check:
         raise RuntimeError(f"{command!r} exited {proc.returncode} (expected {check}):\n{output}")
-    shown = command.replace("$WORK/", "")
     parts = [f"```console\n$ {shown}\n{output}\n```\n"]
     parts += [_img(WORK / name, alt or name) + "\n" for name in images]
     return "\n".join(parts)
+
+
+def _link_repository(root: Path) -> None:
+    """Links in :data:`WORK` to the repository's folders the commands read (:data:`READ_FOLDERS` of ``root``):
+    ``examples/...`` resolves there as it does in a checkout."""
+    for name in READ_FOLDERS:
+        link = WORK / name
+        if (root / name).is_dir() and not link.is_symlink():
+            link.symlink_to(root / name, target_is_directory=True)
 
 
 def figure(fig: object) -> str:

@@ -160,6 +160,68 @@ class SearchOptions:
     ``objective``: ``"length"`` (eq. 38) or ``"cycle-time"`` (the time-optimal periodic cycle under the rate
     limits of ``timing``: ``vmax``, ``amax``, ``max_tool_speed``, ``gridpoints``). ``polish``: the best loop's
     coefficients then chosen for length (``polish_family``: another family started from the linear loop).
+
+    Attributes
+    ----------
+    family : str
+        The augmenting family of every candidate's run: ``"linear"``, ``"diagonal-quadratic"``,
+        ``"quadratic"``, ``"harmonic"``, or ``"all"`` (each of the four, the shortest acceptable loop kept per
+        entry: four times the work).
+    method : str
+        How the candidates are drawn when no ``entries`` are given: ``"random"`` (``samples`` draws inside the
+        joint limits, projected onto ``x(0)`` by a bounded Newton step), ``"projection"`` (``samples`` draws
+        projected by plain Newton, the limits checked afterwards) or ``"grid"`` (planar arms only, a grid of
+        the first joints with step ``grid_step_deg``).
+    samples : int
+        Draws of ``"random"`` and ``"projection"`` (at least 1); duplicates and draws that do not reach
+        ``x(0)`` are dropped and counted.
+    seed : int
+        Seed of the draws (at least 0): the same seed gives the same candidates.
+    grid_step_deg : float
+        Step of the ``"grid"`` method, degrees (positive).
+    refine : int
+        How many of the best distinct entries the compass search refines (0: none).
+    refine_rounds : int
+        Rounds of the compass search at most, per refined entry (0: none).
+    refine_step_deg : float
+        First step of the compass search along the self-motion manifold, degrees (positive).
+    refine_min_step_deg : float
+        The step is halved after a round without improvement; the search stops below this step, degrees.
+    self_collision : bool
+        Add the robot's own :class:`~repik.constraints.SelfCollision` to the constraints when the list has
+        none (a planar chain's segment test; a URDF arm's collision geometry, or a note in
+        ``SearchResult.unchecked`` when it has none).
+    chunk : int
+        Candidates evaluated together at most (one batch of the algorithm); smaller where memory would not
+        hold the batch.
+    objective : str
+        What the search minimises: ``"length"``, the loop length of eq. (38), or ``"cycle-time"``, the
+        time-optimal periodic cycle of each passed loop under the rate limits of ``timing`` (about 0.1-0.3 s
+        per passed entry on top of the algorithm).
+    timing : Mapping[str, Any] or None
+        The rate limits of ``"cycle-time"``, by name: ``vmax`` (rad/s), ``amax`` (rad/s²),
+        ``max_tool_speed`` (task units/s), ``gridpoints`` (toppra's grid); a limit left out (or ``None``): the
+        robot's own.
+        Other keys are refused.
+    polish : bool
+        Then choose the best loop's coefficients for length (BFGS from the fit of eq. 24, entry and family
+        kept); objective ``"length"`` only.
+    polish_family : str or None
+        With ``polish``: polish in this family instead, started from the linear loop (the search's family
+        must be ``"linear"`` or this one); ``None``: the search's own family.
+
+    Raises
+    ------
+    InvalidArgumentError
+        Naming the field for a value out of range, an unknown method or objective, an unknown ``timing`` key,
+        or ``polish`` with the objective ``"cycle-time"``.
+
+    Examples
+    --------
+    >>> import repik
+    >>> options = repik.SearchOptions(samples=50, refine=0)
+    >>> options.samples, options.method, options.objective
+    (50, 'random', 'length')
     """
 
     family: str = "linear"

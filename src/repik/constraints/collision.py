@@ -268,6 +268,11 @@ class SelfCollision(_Checked):
         Planar chains: the smallest distance allowed between non-adjacent links.
     margin : float
         Anything closer than this counts as a collision (``--clearance-margin``), metres or the arm's unit.
+    between : bool
+        Also check the straight joint motion between consecutive samples (a bound on how far the distances can
+        change along each segment, the undecided segments cut into pieces): a contact there is reported with
+        ``s`` between the two samples. ``False``: the samples only (quicker, and blind to a thin obstacle swept
+        over between two of them).
 
     Raises
     ------
@@ -372,6 +377,9 @@ class Obstacles(_Checked):
         As for :class:`SelfCollision`.
     margin : float
         Anything closer than this to an obstacle counts as a collision (``--clearance-margin``), metres.
+    between : bool
+        As for :class:`SelfCollision`: also check the joint motion between consecutive samples (``False``: the
+        samples only).
 
     Raises
     ------

@@ -47,7 +47,27 @@ def check_segment(constraints: Any, q0: ArrayLike, q1: ArrayLike) -> Violation:
     together): the collisions all along it (:func:`between_samples`), the joint limits at its two ends (a
     straight segment between two configurations inside a box of limits stays inside). For moves that are not
     loops (an approach from a home configuration to a loop's entry): a path ``(..., S, n)`` of several segments
-    goes to :func:`repik.constraints.check_all` as it is."""
+    goes to :func:`repik.constraints.check_all` as it is.
+
+    Parameters
+    ----------
+    constraints : Constraint or iterable of Constraint, optional
+        What to check, as for :func:`~repik.constraints.check_all`; ``None`` or empty: every segment is ok.
+    q0, q1 : array_like
+        The two ends of each segment, ``(..., n)`` radians (metres for a prismatic joint), broadcast together.
+
+    Returns
+    -------
+    Violation
+        The first violation along each segment, with the broadcast batch shape of ``q0`` and ``q1``: ``s`` is
+        the fraction of the way from ``q0`` where it happens (0 and 1: at an end) and ``sample`` the end before
+        it (0, or 1 at ``q1`` itself); the clearances are the smallest distances all along the segment, metres.
+
+    Raises
+    ------
+    InvalidArgumentError
+        Naming ``constraints`` for something that is not a constraint.
+    """
     from repik.constraints.base import check_all
 
     a, b = np.broadcast_arrays(np.asarray(q0, dtype=np.float64), np.asarray(q1, dtype=np.float64))

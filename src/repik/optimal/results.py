@@ -99,9 +99,20 @@ class OptimalResult:
     starts : tuple of StartRecord
         Every start.
     min_clearance_m : float
-        Smallest distance between watched bodies, metres (NaN: none measured).
+        Smallest distance between watched bodies, metres (NaN: none measured); the smaller of the self and
+        obstacle clearances below.
     unchecked : str
-        What a constraint could not check.
+        What a constraint could not check, ``""`` when all were checked.
+    min_self_clearance_m : float
+        Smallest distance between two bodies of the robot along the loop, metres (NaN: no self-collision
+        constraint measured one).
+    self_clearance_bodies : tuple of str or None
+        The names of those two bodies (``None``: not measured).
+    min_obstacle_clearance_m : float
+        Smallest distance between a body the chain moves and an obstacle along the loop, metres (NaN: no
+        obstacle constraint measured one).
+    obstacle_clearance_bodies : tuple of str or None
+        That body and that obstacle, by name (``None``: not measured).
     """
 
     path: FloatArray

@@ -56,35 +56,7 @@ def optimal_loop(
 ) -> OptimalResult:
     """Shortest closed Q-loop tracing ``loop`` (a local optimum of eq. 38 subject to eq. 3), by direct transcription.
 
-    ``points`` equal steps in ``s`` (``points + 1`` samples, the last equal to the first). ``starts``:
-
-    - ``None``: ``search_entries`` (default 32) random configurations (``seed``; uniform in the joint limits,
-      or in ``[-pi, pi)``) projected onto the self-motion manifold at ``x(0)``, those within the joint limits
-      each giving two closed loops as an entry does (below); with ``starts`` given, ``search_entries``
-      (default 0) adds such entries;
-    - entry configurations ``(n,)`` or ``(B, n)`` radians (projected onto ``x(0)`` if slightly off): each gives
-      the repeatable loop of the section-4 algorithm with ``family`` and its pseudo-inverse loop (eq. 4)
-      closed up by :func:`~repik.optimal.starts.close_up`;
-    - closed paths ``(points + 1, n)`` (in a list) or ``(B, points + 1, n)``, or result objects with a
-      ``path`` (``TrackResult``, ``SolveResult``, ``OptimalResult``); each sample is first projected onto its
-      X-loop point;
-    - a list mixing these.
-
-    Every start given is optimised, and the shortest of the search entries' up to ``max_starts`` starts in all;
-    the shortest result is returned, its periodic joints
-    shifted by whole turns as :func:`~repik.entry.manifold.wrap_entries` places ``q(0)`` (into ``[-pi, pi)``,
-    or into the joint limits). With ``fix_entry=True`` the first sample stays at the start's entry (the
-    shortest closed loop *through* that entry). The descent stops when the projected gradient's 2-norm is at
-    most ``gtol`` or after ``max_iterations`` Newton iterations per start; every sample satisfies forward
-    kinematics to ``tol``.
-
-    The joint limits of ``constraints`` are bounds of the optimisation. A start loop that leaves them is pushed
-    inside (every sample projected onto its X-loop point within the limits,
-    :func:`~repik.optimal.starts.push_inside`) and descends from there; one that cannot be pushed inside is
-    recorded with the status ``joint_limit`` and how far outside it stayed, and when no start is left the
-    result has that status and says so. A logarithmic barrier of weight
-    :data:`~repik.optimal.problem.BARRIER_WEIGHT` keeps every iterate strictly inside (see
-    :mod:`repik.optimal.problem`); the other constraints are checked on the returned loop.
+    A Riemannian Newton descent on the samples' self-motion manifolds from each start; the shortest is returned.
 
     Parameters
     ----------
@@ -93,33 +65,50 @@ def optimal_loop(
     loop : Loop or array_like
         The X-loop the optimum traces, or its samples ``(points + 1, m)``.
     points : int
-        Equal steps in ``s``.
+        Equal steps in ``s``: ``points + 1`` samples, the last equal to the first (at least 4).
     starts : array_like or list, optional
-        Where the descents start, as listed above; default: random entries.
+        Where the descents start. ``None``: ``search_entries`` random configurations (``seed``; uniform in the
+        joint limits, or in ``[-pi, pi)``) projected onto the self-motion manifold at ``x(0)``, those within
+        the joint limits each giving two closed loops as an entry does. Entry configurations ``(n,)`` or
+        ``(B, n)`` radians (projected onto ``x(0)`` if slightly off): each gives the repeatable loop of the
+        section-4 algorithm with ``family`` and its pseudo-inverse loop (eq. 4) closed up by
+        :func:`~repik.optimal.starts.close_up`. Closed paths ``(points + 1, n)`` (in a list) or ``(B, points +
+        1, n)``, or result objects with a ``path`` (``TrackResult``, ``SolveResult``, ``OptimalResult``): each
+        sample is first projected onto its X-loop point. Or a list mixing these.
     fix_entry : bool
-        Keep the first sample at the start's entry: the shortest closed loop through that entry.
+        Keep the first sample at the start's entry: the shortest closed loop *through* that entry.
     family : str or Family
         Family of the repeatable loop an entry start gives.
     search_entries : int, optional
         Random entries added to the starts (default 32 without ``starts``, 0 with them).
     max_starts : int
-        How many starts are optimised in all: every start given, then the shortest of the search entries'.
+        How many starts are optimised in all: every start given, then the shortest of the search entries' (the
+        others are recorded as skipped).
     seed : int
         Seed of the random entries.
     gtol : float
-        Stop when the projected gradient's 2-norm is at most this.
+        A descent stops when the projected gradient's 2-norm is at most this.
     max_iterations : int
         Newton iterations per start at most.
     tol : float
-        Forward-kinematics tolerance of every sample.
+        Forward-kinematics tolerance of every sample of every iterate.
     constraints : list, optional
         :mod:`repik.constraints` objects; the robot's joint limits always, unless the list brings a
-        :class:`~repik.constraints.JointLimits`.
+        :class:`~repik.constraints.JointLimits`. The joint limits are bounds of the optimisation: a start loop
+        that leaves them is pushed inside (every sample projected onto its X-loop point within the limits,
+        :func:`~repik.optimal.starts.push_inside`), one that cannot be is recorded with the status
+        ``joint_limit`` and how far outside it stayed, and a logarithmic barrier of weight
+        :data:`~repik.optimal.problem.BARRIER_WEIGHT` keeps every iterate strictly inside
+        (:mod:`repik.optimal.problem`). The other constraints are checked on the returned loop.
 
     Returns
     -------
     OptimalResult
-        The shortest loop found (``path``, ``length``, ``closure``), its optimality measures and a status.
+        The shortest loop found (``path``, ``length``, ``closure``; never longer than the loop it started from),
+        its periodic joints shifted by whole turns as :func:`~repik.entry.manifold.wrap_entries` places ``q(0)``
+        (into ``[-pi, pi)``, or into the joint limits); its optimality measures and a status (``joint_limit``,
+        saying so, when no start is left inside the limits; ``self_collision`` or ``collision`` when the loop
+        breaks one of the other constraints).
 
     Raises
     ------
@@ -141,6 +130,32 @@ def optimal_loop(
     max_starts = positive_int(max_starts, "max_starts")
     search_entries = _search_count(search_entries, starts)
     _check_flags(seed, fix_entry)
+    prob, ranked, records, limits, others = _ranked_starts(
+        robot, loop, starts, points=points, family=family, search_entries=search_entries, seed=int(seed), tol=tol,
+        fix_entry=bool(fix_entry), constraints=constraints,
+    )  # fmt: skip
+    best = _descend_shortest(prob, ranked, records, max_starts=max_starts, gtol=gtol, max_iterations=max_iterations)
+    if best is None:
+        return _no_start(prob, records, time.perf_counter() - t0)
+    return _result(prob, *best, records, t0, limits=limits, others=others)
+
+
+def _ranked_starts(
+    robot: Kinematics,
+    loop: Loop | ArrayLike,
+    starts: Any,
+    *,
+    points: int,
+    family: str | Family,
+    search_entries: int,
+    seed: int,
+    tol: float,
+    fix_entry: bool,
+    constraints: Any,
+) -> tuple[Problem, Ranked, list[StartRecord], list[Any], list[Any]]:
+    """The transcription of the problem and its starts, shortest first (after the robot, the sizes and the
+    constraints are checked): the problem, the ranked starts, the records of the starts already dropped, the
+    joint-limit constraint (a list of at most one) and the other constraints."""
     check_kinematics(robot)
     check_optimal("points", points, samples=points + 1, n=robot.n, r=max(robot.n - robot.m, 1))
     if search_entries:
@@ -152,17 +167,12 @@ def optimal_loop(
     x = prepare_loop(robot, complete_loop(robot, loop, _entries_of(starts, robot.n)), points)
     if robot.n - robot.m < 1:
         raise InvalidArgumentError("robot", f"is not redundant (n = {robot.n}, m = {robot.m})")
-
     candidates, records = collect_starts(
-        robot, x, starts, family=fam, search_entries=search_entries, seed=int(seed), tol=tol, limits=limits
+        robot, x, starts, family=fam, search_entries=search_entries, seed=seed, tol=tol, limits=limits
     )
     lower, upper = limits[0].bounds if limits else (None, None)
-    prob = Problem(robot, x[:-1], bool(fix_entry), tol, lower, upper, BARRIER_WEIGHT if limits else 0.0)
-    ranked = _rank(prob, candidates, records)
-    best = _descend_shortest(prob, ranked, records, max_starts=max_starts, gtol=gtol, max_iterations=max_iterations)
-    if best is None:
-        return _no_start(prob, records, time.perf_counter() - t0)
-    return _result(prob, *best, records, t0, limits=limits, others=others)
+    prob = Problem(robot, x[:-1], fix_entry, tol, lower, upper, BARRIER_WEIGHT if limits else 0.0)
+    return prob, _rank(prob, candidates, records), records, limits, others
 
 
 def _search_count(search_entries: int | None, starts: Any) -> int:

@@ -87,9 +87,20 @@ class TrackResult:
     newton_iterations : int or ndarray
         Newton iterations in all.
     min_clearance_m : float or ndarray
-        Smallest distance in metres between the watched bodies (NaN: none measured).
+        Smallest distance in metres between the watched bodies (NaN: none measured); the smaller of the self
+        and obstacle clearances below.
     unchecked : str
         What a constraint could not check, ``""`` when all were checked.
+    min_self_clearance_m : float or ndarray
+        Smallest distance in metres between two bodies of the robot along the loop (NaN: no self-collision
+        constraint measured one).
+    self_clearance_bodies : tuple of str, ndarray or None
+        The names of those two bodies (an object array of them for a batch; ``None``: not measured).
+    min_obstacle_clearance_m : float or ndarray
+        Smallest distance in metres between a body the chain moves and an obstacle along the loop (NaN: no
+        obstacle constraint measured one).
+    obstacle_clearance_bodies : tuple of str, ndarray or None
+        That body and that obstacle, by name (an object array of them for a batch; ``None``: not measured).
     """
 
     path: FloatArray

@@ -102,42 +102,37 @@ def scene_html(
 ) -> str:
     """The page of the animated scene of ``paths``, as text (every asset inlined; :func:`write_html` writes it).
 
-    ``paths``: one joint path ``(S, n)`` radians, a :class:`~repik.tracking.TrackResult`, or a list of them
-    (a failed path is drawn up to its failure). ``loop``: the task loop, a :class:`~repik.loops.Loop` or
-    samples ``(K, d)`` (its position coordinates are drawn). ``obstacles``: shapes, see
-    :mod:`repik.viewer.shapes`. ``duration``: seconds of one pass of the animation (every path spans it);
-    ``fps``: frames a second. ``package_dirs``: folders for ``package://`` URIs of the URDF's meshes (the
-    folders above the URDF are searched too); ``meshes=False`` draws a stick figure. ``mesh_reduction``:
-    fraction of each mesh's triangles removed (default 0.7 when the ``fast-simplification`` package is
-    installed, else 0: the page is then larger). ``ghost``: draw the entry configuration translucent (where a
-    closed loop comes back to and a drifting one does not).
-
     Parameters
     ----------
     robot : Kinematics
         The arm (a URDF arm is drawn with its visual meshes, others as stick figures).
     paths : array_like or TrackResult or list
-        The joint paths to animate.
+        One joint path ``(S, n)`` radians, a :class:`~repik.tracking.TrackResult`, or a list of them (a failed
+        path is drawn up to its failure).
     loop : Loop or array_like, optional
-        The task loop to draw.
+        The task loop to draw: a :class:`~repik.loops.Loop` or samples ``(K, d)`` (its position coordinates
+        are drawn).
     obstacles : sequence, optional
-        Obstacle shapes to draw.
+        Obstacle shapes to draw, see :mod:`repik.viewer.shapes`.
     path_labels : sequence of str, optional
         A label per path.
     layout : {"side", "overlay"}
-        Paths side by side, or on top of each other.
+        Paths side by side (each with its own loop), or on top of each other (the robots after the first
+        translucent).
     duration : float
-        Seconds of one pass.
+        Seconds of one pass of the animation (every path spans it).
     fps : int
         Frames a second.
     package_dirs : sequence of path-like, optional
-        Folders for ``package://`` URIs.
+        Folders for ``package://`` URIs of the URDF's meshes (the folders above the URDF are searched too).
     meshes : bool
         Draw the URDF's meshes (``False``: a stick figure).
     mesh_reduction : float, optional
-        Fraction of each mesh's triangles removed.
+        Fraction of each mesh's triangles removed (default :data:`DEFAULT_MESH_REDUCTION` when the
+        ``fast-simplification`` package is installed, else 0: the page is then larger).
     ghost : bool
-        Draw the entry configuration translucent.
+        Draw the entry configuration translucent (where a closed loop comes back to and a drifting one does
+        not).
     title : str, optional
         The page's title.
 
@@ -151,30 +146,52 @@ def scene_html(
     InvalidArgumentError
         For a bad argument, named (``layout``, ``paths`` of the wrong shape, ...).
     """
-    import meshcat
     from meshcat.animation import Animation
 
     if layout not in ("side", "overlay"):
         raise InvalidArgumentError("layout", f"expected 'side' or 'overlay', got {layout!r}")
     qs, labels, x_loop = scene_frames(robot, paths, duration=duration, fps=fps, path_labels=path_labels, loop=loop)
     duration, fps = float(duration), int(fps)
-    frames = len(qs[0])
     obstacle_list = obstacle_parts(obstacles)
-    dirs = None if package_dirs is None else list(package_dirs)
     planar = not hasattr(robot, "joint_origins") or bool(getattr(robot, "planar", False))
-
     colors = _colors(len(qs))
     if mesh_reduction is None:
         mesh_reduction = DEFAULT_MESH_REDUCTION if importlib.util.find_spec("fast_simplification") else 0.0
+    dirs = None if package_dirs is None else list(package_dirs)
     bodies = robot_bodies(robot, qs, package_dirs=dirs, meshes=meshes, mesh_reduction=mesh_reduction, colors=colors)
     mesh_robot = any(p.kind == "mesh" for bs in bodies for b in bs for p in b.parts)
     tips = [tip_positions(robot, q) for q in qs]
     offsets = _offsets(bodies, tips, x_loop, layout, planar)
-
     lo, hi = _scene_box(bodies, offsets, tips, x_loop, obstacle_list, planar)
+    rec, vis, root, diag = _empty_scene(lo, hi, planar)
+    anim = Animation(default_framerate=fps)
+    for i, (bs, off, tip, color) in enumerate(zip(bodies, offsets, tips, colors, strict=True)):
+        node = root[f"path{i}"]
+        node.set_transform(_translation(off))
+        if mesh_robot:  # a marker on the tip (a stick figure has one)
+            bs = [*bs, Body("tip", (Part("sphere", color, radius=0.012 * diag),), _translation(tip))]
+        _set_robot(node, bs, fade=0.45 if layout == "overlay" and i > 0 else 1.0, ghost=ghost)
+        _set_line(node["trace"], tip, color)
+        if layout == "side" or i == 0:
+            _set_still(node, x_loop, loop_directions(robot, loop), obstacle_list, diag)
+        _animate_robot(anim, vis, f"path{i}", bs, len(qs[0]))
+    # meshcat annotates an int; three.js takes Infinity for a loop without end
+    vis.set_animation(anim, play=True, repetitions=math.inf)  # pyright: ignore[reportArgumentType]
+    legend = list(zip(labels, colors, strict=True))
+    note = "left to right: " if layout == "side" and len(qs) > 1 else ""
+    return _page(
+        rec.commands(), legend=legend, title=title or "repik: joint path", duration=duration, ghost=ghost, note=note
+    )
+
+
+def _empty_scene(lo: FloatArray, hi: FloatArray, planar: bool) -> tuple[_Recorder, Any, Any, float]:
+    """A recorded meshcat scene with nothing of the paths yet: white-to-grey background, meshcat's grid and
+    axes hidden, the ``repik`` node centred on the box ``lo``-``hi``, a floor grid under it and the camera.
+    Returns the recorder, the visualizer, the ``repik`` node and the box's diagonal."""
+    import meshcat
+
     center = 0.5 * (lo + hi)
     diag = float(np.linalg.norm(hi - lo)) or 1.0
-
     rec = _Recorder()
     vis = meshcat.Visualizer(window=rec)
     for name in ("/Grid", "/Axes"):
@@ -186,40 +203,33 @@ def scene_html(
     floor_z = min(0.0, float(lo[2])) - (0.01 * diag if planar else 0.0)  # below a planar arm's plane
     _set_floor(root["floor"], lo, hi, floor_z, diag)
     _set_camera(vis, planar, diag)
+    return rec, vis, root, diag
 
-    anim = Animation(default_framerate=fps)
-    for i, (bs, off, tip, color) in enumerate(zip(bodies, offsets, tips, colors, strict=True)):
-        node = root[f"path{i}"]
-        node.set_transform(_translation(off))
-        fade = 0.45 if layout == "overlay" and i > 0 else 1.0
-        if mesh_robot:  # a marker on the tip (a stick figure has one)
-            bs = [*bs, Body("tip", (Part("sphere", color, radius=0.012 * diag),), _translation(tip))]
-        for b in bs:
-            for j, part in enumerate(b.parts):
-                _set_part(node["robot"][b.name][f"p{j}"], part, opacity=part.opacity * fade)
-                if ghost:  # the entry configuration, translucent and still
-                    g = node["entry"][b.name]
-                    _set_part(g[f"p{j}"], part, opacity=0.22 * fade)
-                    g.set_transform(b.poses[0])
-                    if b.scale is not None:
-                        g.set_property("scale", [float(v) for v in b.scale[0]])
-        _set_line(node["trace"], tip, color)
-        if layout == "side" or i == 0:
-            _set_still(node, x_loop, loop_directions(robot, loop), obstacle_list, diag)
-        for f in range(frames):
-            with anim.at_frame(vis, f) as frame:
-                for b in bs:
-                    fr = frame["repik"][f"path{i}"]["robot"][b.name]
-                    fr.set_transform(b.poses[f])
-                    if b.scale is not None:
-                        fr.set_property("scale", "vector3", [float(v) for v in b.scale[f]])
-    # meshcat annotates an int; three.js takes Infinity for a loop without end
-    vis.set_animation(anim, play=True, repetitions=math.inf)  # pyright: ignore[reportArgumentType]
-    legend = list(zip(labels, colors, strict=True))
-    note = "left to right: " if layout == "side" and len(qs) > 1 else ""
-    return _page(
-        rec.commands(), legend=legend, title=title or "repik: joint path", duration=duration, ghost=ghost, note=note
-    )
+
+def _set_robot(node: Any, bodies: list[Body], *, fade: float, ghost: bool) -> None:
+    """The parts of one path's robot under ``node["robot"]`` (opacity times ``fade``); with ``ghost`` the same
+    parts again under ``node["entry"]``, translucent and still at the entry configuration."""
+    for b in bodies:
+        for j, part in enumerate(b.parts):
+            _set_part(node["robot"][b.name][f"p{j}"], part, opacity=part.opacity * fade)
+            if ghost:
+                g = node["entry"][b.name]
+                _set_part(g[f"p{j}"], part, opacity=0.22 * fade)
+                g.set_transform(b.poses[0])
+                if b.scale is not None:
+                    g.set_property("scale", [float(v) for v in b.scale[0]])
+
+
+def _animate_robot(anim: Any, vis: Any, path_node: str, bodies: list[Body], frames: int) -> None:
+    """The keyframes of one path's robot (node ``repik/<path_node>/robot``): every body's pose (and scale) at
+    each of ``frames`` frames."""
+    for f in range(frames):
+        with anim.at_frame(vis, f) as frame:
+            for b in bodies:
+                fr = frame["repik"][path_node]["robot"][b.name]
+                fr.set_transform(b.poses[f])
+                if b.scale is not None:
+                    fr.set_property("scale", "vector3", [float(v) for v in b.scale[f]])
 
 
 def _set_camera(vis: Any, planar: bool, diag: float) -> None:
