@@ -7,7 +7,10 @@ hook
   that no named submodule exports, and a table that points to the submodule pages for the others;
 * warns (an error under ``mkdocs build --strict``) for a public name without a docstring, a parameter of its
   signature missing from the docstring's *Parameters* (numpy style), a function without *Returns*, and a public
-  name that no reference page renders.
+  name that no reference page renders;
+* turns the Sphinx roles some docstrings use (``:class:`~repik.robots.UrdfArm` ``, ``:func:`check_all` ``),
+  which Markdown leaves as text, into code that links to the name's reference entry where the site has one
+  (an optional cross-reference: a name without an entry stays code, with no warning).
 """
 
 from __future__ import annotations
@@ -28,6 +31,12 @@ SUBMODULES = ("robots", "loops", "tasks", "constraints", "trajectory", "viewer",
 
 _SEEN: set[str] = set()
 _ID = re.compile(r'id="(repik(?:\.\w+)+)"')
+#: a Sphinx role as Markdown renders it: ``:func:<code>~repik.x.y</code>``, or ``title <target>`` inside
+_ROLE = re.compile(
+    r":(?:func|class|meth|attr|mod|data|exc|obj):<code>"
+    r"(?:(?P<label>[^<&]+?)\s*&lt;(?P<target>[\w.]+)&gt;|(?P<tilde>~?)(?P<path>[\w.]+)(?P<call>\(\))?)</code>"
+)
+_TARGETS: dict[str, Any] = {}
 
 
 def _available() -> list[str]:
@@ -92,9 +101,69 @@ def on_page_markdown(markdown: str, **_: Any) -> str:
 
 
 def on_page_content(html: str, **_: Any) -> str:
-    """Remember which reference entries the pages render."""
+    """Sphinx roles as links; remember which reference entries the pages render."""
+    html = _ROLE.sub(_role_link, html)
     _SEEN.update(_ID.findall(html))
     return html
+
+
+def _role_link(match: re.Match[str]) -> str:
+    if match["target"]:
+        path, title = match["target"], match["label"]
+    else:
+        path = match["path"]
+        title = (path.rsplit(".", 1)[-1] if match["tilde"] else path) + (match["call"] or "")
+    target = _reference(path)
+    code = f"<code>{title}</code>"
+    return f'<autoref identifier="{target}" optional>{code}</autoref>' if target else code
+
+
+def _targets() -> dict[str, Any]:
+    """The reference entries a role can point to: every public name and its public members, by path."""
+    if not _TARGETS:
+        for path, obj in public_names().items():
+            _TARGETS[path] = obj
+            if inspect.isclass(obj):
+                _TARGETS.update({f"{path}.{m}": getattr(obj, m, None) for m in dir(obj) if not m.startswith("_")})
+        for sub in _available():
+            _TARGETS[f"repik.{sub}"] = importlib.import_module(f"repik.{sub}")
+    return _TARGETS
+
+
+def _reference(path: str) -> str | None:
+    """The entry a role's ``path`` names: itself, the public path of the same object (``repik.tracking.result
+    .TrackResult`` is documented as ``repik.TrackResult``), or the one public path ending in an unqualified
+    name; ``None`` when the site has no entry for it."""
+    targets = _targets()
+    if path in targets:
+        return path
+    if path.startswith("repik."):
+        head, _, member = path.rpartition(".")
+        for obj_path, attr in ((path, ""), (head, member)):
+            obj = _import(obj_path)
+            for public, o in targets.items() if obj is not None else ():
+                if o is obj and (not attr or f"{public}.{attr}" in targets):
+                    return f"{public}.{attr}" if attr else public
+    parts = path.split(".")  # unqualified, or a path that has moved since: the one entry ending the same way
+    for tail in (".".join(parts[-2:]), parts[-1]):
+        ends = [t for t in targets if t.endswith("." + tail)]
+        if len(ends) == 1:
+            return ends[0]
+    return None
+
+
+def _import(path: str) -> Any:
+    """The object at a dotted ``path`` (a module, then attributes), or ``None``."""
+    parts = path.split(".")
+    for k in range(len(parts), 0, -1):
+        try:
+            obj: Any = importlib.import_module(".".join(parts[:k]))
+        except ImportError:
+            continue
+        for name in parts[k:]:
+            obj = getattr(obj, name, None)
+        return obj
+    return None
 
 
 def _sections(obj: Any) -> dict[DocstringSectionKind, list[Any]]:

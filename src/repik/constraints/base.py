@@ -197,12 +197,34 @@ def _boxed(v: Any) -> Any:
 
 @runtime_checkable
 class Constraint(Protocol):
-    """A condition on the configurations of a path: ``check(path (..., S, n)) -> Violation``."""
+    """A condition on the configurations of a path: ``check(path (..., S, n)) -> Violation``.
+
+    Any object with a ``status`` and such a ``check`` is one (:class:`JointLimits`, :class:`SelfCollision`,
+    :class:`Obstacles`, or one of your own); the trackers, the search and the optimum take a list of them.
+
+    Attributes
+    ----------
+    status : str
+        The status a path that breaks it gets (``joint_limit``, ``self_collision``, ``collision``).
+    """
 
     #: the status a path that breaks it gets (``joint_limit``, ``self_collision``, ``collision``)
     status: str
 
-    def check(self, path: ArrayLike) -> Violation: ...
+    def check(self, path: ArrayLike) -> Violation:
+        """The first violation along each path.
+
+        Parameters
+        ----------
+        path : array_like
+            Joint paths ``(..., S, n)``, radians (metres for a prismatic joint).
+
+        Returns
+        -------
+        Violation
+            With the batch shape of ``path``: ``"ok"`` where the condition holds at every sample.
+        """
+        ...
 
 
 def is_constraint(obj: Any) -> bool:
