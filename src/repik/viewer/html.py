@@ -23,7 +23,7 @@ import os
 from collections.abc import Sequence
 from importlib import resources
 from pathlib import Path
-from typing import Any, Literal
+from typing import TYPE_CHECKING, Any, Literal
 
 import numpy as np
 from numpy.typing import NDArray
@@ -33,6 +33,9 @@ from repik.errors import InvalidArgumentError
 from repik.viewer.bodies import TOOL_COLOR, Body, Part, robot_bodies, tip_positions
 from repik.viewer.frames import check_out, loop_directions, scene_frames
 from repik.viewer.shapes import obstacle_parts
+
+if TYPE_CHECKING:
+    from meshcat import Visualizer
 
 __all__ = ["PATH_COLORS", "scene_html", "write_html"]
 
@@ -184,7 +187,7 @@ def scene_html(
     )
 
 
-def _empty_scene(lo: FloatArray, hi: FloatArray, planar: bool) -> tuple[_Recorder, Any, Any, float]:
+def _empty_scene(lo: FloatArray, hi: FloatArray, planar: bool) -> tuple[_Recorder, Visualizer, Any, float]:
     """A recorded meshcat scene with nothing of the paths yet: white-to-grey background, meshcat's grid and
     axes hidden, the ``repik`` node centred on the box ``lo``-``hi``, a floor grid under it and the camera.
     Returns the recorder, the visualizer, the ``repik`` node and the box's diagonal."""
