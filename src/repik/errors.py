@@ -25,6 +25,13 @@ class InvalidArgumentError(RepikError, ValueError):
     message : str
         What is wrong with it.
 
+    Attributes
+    ----------
+    argument : str
+        As given: the library's name of the argument (the command line maps it to the option).
+    message : str
+        As given, without the name.
+
     Examples
     --------
     >>> import repik

@@ -13,39 +13,60 @@ __all__ = ["TRACKER_CODES", "Status"]
 
 
 class Status(StrEnum):
-    """Outcome of a tracker, of the region algorithm, of an entry candidate or of the optimum."""
+    """Outcome of a tracker, of the region algorithm, of an entry candidate or of the optimum.
 
-    #: a closed loop was found (trackers, algorithm) or the optimum converged (``optimal_loop``)
+    Attributes
+    ----------
+    OK : str
+        ``"ok"``: a closed loop was found (trackers, algorithm) or the optimum converged (``optimal_loop``).
+    NO_CONVERGENCE : str
+        ``"no_convergence"``: Newton did not reach the tolerance at a sample within its iteration cap.
+    SINGULAR_JACOBIAN : str
+        ``"singular_jacobian"``: the smallest singular value of J fell below the singularity threshold.
+    SINGULAR_AUGMENTED_JACOBIAN : str
+        ``"singular_augmented_jacobian"``: the augmented Jacobian [J; dk_add/dq] became singular (an algorithmic
+        singularity).
+    JOINT_JUMP : str
+        ``"joint_jump"``: the configuration moved farther than the jump bound between two samples.
+    NOT_CLOSED : str
+        ``"not_closed"``: an augmented loop came back on another branch of the augmented kinematics.
+    MAX_ITERATIONS : str
+        ``"max_iterations"``: the optimum stopped at its iteration cap before the optimality tolerance.
+    STALLED : str
+        ``"stalled"``: the optimum found no descent step before the optimality tolerance.
+    FAILED : str
+        ``"failed"``: no closed loop could be built from a start of the optimum.
+    NO_START : str
+        ``"no_start"``: the optimum had no start at all (no entry reaches x(0) within the joint limits).
+    TIMING_FAILED : str
+        ``"timing_failed"``: no time law was found for a closed loop (time parametrisation).
+    JOINT_LIMIT : str
+        ``"joint_limit"``: the loop leaves the joint limits (``reason``: the joint, the first s, by how much).
+    SELF_COLLISION : str
+        ``"self_collision"``: two bodies of the robot touch along the loop (``reason``: the bodies and s).
+    COLLISION : str
+        ``"collision"``: a body of the robot touches an obstacle along the loop (``reason``: the body, the
+        obstacle and s).
+    """
+
     OK = "ok"
-    #: Newton did not reach the tolerance at a sample within its iteration cap
     NO_CONVERGENCE = "no_convergence"
-    #: the smallest singular value of J fell below the singularity threshold
     SINGULAR_JACOBIAN = "singular_jacobian"
-    #: the augmented Jacobian [J; dk_add/dq] became singular (an algorithmic singularity)
     SINGULAR_AUGMENTED_JACOBIAN = "singular_augmented_jacobian"
-    #: the configuration moved farther than the jump bound between two samples
     JOINT_JUMP = "joint_jump"
-    #: an augmented loop came back on another branch of the augmented kinematics
     NOT_CLOSED = "not_closed"
-    #: the optimum stopped at its iteration cap before the optimality tolerance
     MAX_ITERATIONS = "max_iterations"
-    #: the optimum found no descent step before the optimality tolerance
     STALLED = "stalled"
-    #: no closed loop could be built from a start of the optimum
     FAILED = "failed"
-    #: the optimum had no start at all (no entry reaches x(0) within the joint limits)
     NO_START = "no_start"
-    #: no time law was found for a closed loop (time parametrisation)
     TIMING_FAILED = "timing_failed"
-    #: the loop leaves the joint limits (``reason``: the joint, the first s, by how much)
     JOINT_LIMIT = "joint_limit"
-    #: two bodies of the robot touch along the loop (``reason``: the bodies and s)
     SELF_COLLISION = "self_collision"
-    #: a body of the robot touches an obstacle along the loop (``reason``: the body, the obstacle and s)
     COLLISION = "collision"
 
     @property
     def ok(self) -> bool:
+        """Whether this is :attr:`Status.OK`."""
         return self is Status.OK
 
 

@@ -119,6 +119,7 @@ class Violation:
     def from_arrays(
         cls, batch_shape: tuple[int, ...], *, checked: bool = True, note: str = "", **arrays: Any
     ) -> Violation:
+        """A violation from its fields as arrays (reshaped to ``batch_shape``; scalars for one path)."""
         return cls(
             **{k: scalar_value(np.asarray(v).reshape(batch_shape)) for k, v in arrays.items()},
             checked=checked,

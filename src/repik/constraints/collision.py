@@ -274,6 +274,31 @@ class SelfCollision(_Checked):
         ``s`` between the two samples. ``False``: the samples only (quicker, and blind to a thin obstacle swept
         over between two of them).
 
+    Attributes
+    ----------
+    status : str
+        ``"self_collision"``: the status of a path on which two bodies touch.
+    what : str
+        ``"self-collision"``, the word its reasons start with.
+    robot : Kinematics
+        The arm.
+    clearance : float
+        As given.
+    margin : float
+        As given, metres (or the arm's unit).
+    between : bool
+        As given.
+    geometry : CollisionGeometry or None
+        The collision model in use (``None`` for a planar chain).
+    mode : str
+        How it checks: ``"coal"`` (coal's distances between the URDF's collision shapes), ``"capsules"``
+        (bounding capsules), ``"segments"`` (a planar chain's links) or ``"none"`` (nothing to check with).
+    pairs : list of tuple of str
+        The pairs of bodies checked, by name (URDF arms with collision geometry; the SRDF's disabled pairs and
+        adjacent links left out).
+    note : str
+        Why nothing is checked (``mode == "none"``), else ``""``.
+
     Raises
     ------
     InvalidArgumentError
@@ -380,6 +405,31 @@ class Obstacles(_Checked):
     between : bool
         As for :class:`SelfCollision`: also check the joint motion between consecutive samples (``False``: the
         samples only).
+
+    Attributes
+    ----------
+    status : str
+        ``"collision"``: the status of a path on which a body touches an obstacle.
+    what : str
+        ``"collision"``, the word its reasons start with.
+    robot : Kinematics
+        The arm.
+    obstacles : tuple of Obstacle
+        The shapes, as given.
+    margin : float
+        As given, metres.
+    between : bool
+        As given.
+    geometry : CollisionGeometry or None
+        The collision model in use (``None`` for a planar chain or without solids).
+    mode : str
+        How it checks: ``"coal"``, ``"capsules"`` (as for :class:`SelfCollision`), ``"circles"`` (a planar
+        chain against circles), ``"empty"`` (no obstacles) or ``"none"`` (no collision geometry).
+    static_clearance : float
+        The smallest distance, metres, between an obstacle and a body the chain does not move (NaN: none
+        measured).
+    note : str
+        Why nothing is checked (``mode == "none"``), else ``""``.
 
     Raises
     ------

@@ -30,11 +30,26 @@ class JointLimits:
     upper : array_like
         Upper bounds ``(n,)``; ``inf`` for none.
     names : sequence of str, optional
-        Joint names for messages (default ``joint1``, ...).
+        Joint names for messages (default ``joint 1``, ``joint 2``, ...).
     prismatic : array_like, optional
         Booleans ``(n,)``: which joints are prismatic (their amounts in metres, not degrees).
     margin : float or array_like
         Shrinks every interval by this much at both ends, in the joints' own units.
+
+    Attributes
+    ----------
+    status : str
+        ``"joint_limit"``: the status of a path that leaves the limits.
+    lower : ndarray
+        The lower bounds in use ``(n,)``: the given ones raised by ``margin``.
+    upper : ndarray
+        The upper bounds in use ``(n,)``: the given ones lowered by ``margin``.
+    names : tuple of str
+        The joints' names in messages.
+    prismatic : ndarray
+        Booleans ``(n,)``: the prismatic joints.
+    margin : ndarray
+        The margin of each joint ``(n,)``, in its own units.
 
     Raises
     ------
