@@ -124,10 +124,8 @@ def optimal_loop(
     """
     t0 = time.perf_counter()
     points = positive_int(points, "points", minimum=4)
-    gtol = positive_float(gtol, "gtol")
-    tol = positive_float(tol, "tol")
-    max_iterations = positive_int(max_iterations, "max_iterations")
-    max_starts = positive_int(max_starts, "max_starts")
+    gtol, tol = positive_float(gtol, "gtol"), positive_float(tol, "tol")
+    max_iterations, max_starts = positive_int(max_iterations, "max_iterations"), positive_int(max_starts, "max_starts")
     search_entries = _search_count(search_entries, starts)
     _check_flags(seed, fix_entry)
     prob, ranked, records, limits, others = _ranked_starts(
