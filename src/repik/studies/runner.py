@@ -40,6 +40,11 @@ class SweepInterrupted(KeyboardInterrupt):
     ----------
     signal_name : str
         ``"SIGINT"`` or ``"SIGTERM"``.
+
+    Attributes
+    ----------
+    signal_name : str
+        As given.
     """
 
     def __init__(self, signal_name: str) -> None:
@@ -48,6 +53,7 @@ class SweepInterrupted(KeyboardInterrupt):
 
     @property
     def signal_number(self) -> int:
+        """The signal's number (``signal.SIGINT``, ``signal.SIGTERM``), e.g. for the exit code 128 + number."""
         return int(getattr(signal, self.signal_name))
 
 
@@ -149,17 +155,22 @@ class SweepReport:
 
     @property
     def chunks_done(self) -> int:
+        """Chunks in the database now: those before this run and those it committed."""
         return self.chunks_before + self.chunks_run
 
     @property
     def complete(self) -> bool:
+        """Whether every chunk of the study is in the database."""
         return self.chunks_done == self.chunks_total
 
     @property
     def entries_per_second(self) -> float:
+        """Entries committed by this run per second of its wall time (NaN for a run of no time)."""
         return self.entries_run / self.seconds if self.seconds > 0 else float("nan")
 
     def as_dict(self) -> dict[str, Any]:
+        """The report as plain values, the JSON of ``repik sweep --json``: its fields (but ``stopped_by``) and
+        properties."""
         return {
             "db": self.db,
             "study": self.study,
