@@ -14,14 +14,18 @@ continuous:
 2. A periodic cubic spline ``X(s)`` through the opened values (``scipy.interpolate.CubicSpline``): ``X`` and
    ``X' = 2 sdd`` are continuous, across the seam too.
 3. The times of the gridpoints, ``t_i = integral of ds / sqrt(X(s))`` (Gauss-Legendre on each step; on a step
-   that starts or ends at rest, after the change of variable ``s = a + h w^2`` that removes the ``1 / sqrt``
-   singularity), and ``s(t)`` the quintic Hermite interpolant of ``(s_i, sd_i, sdd_i)`` at ``t_i``
-   (``scipy.interpolate.BPoly.from_derivatives``): C2 in ``t``, exact at the gridpoints.
+   that starts or ends at rest, after the change of variable ``s = a + h w^3`` that removes the singularity of
+   ``1 / sqrt(x)``, ``x ~ (s - a)^(4/3)`` there), and ``s(t)`` the quintic Hermite interpolant of
+   ``(s_i, sd_i, sdd_i)`` at ``t_i`` (``scipy.interpolate.BPoly.from_derivatives``): C2 in ``t``, exact at the
+   gridpoints.
 
-The law is then slowed uniformly (:meth:`SmoothLaw.scaled`) just enough that every limit holds; the price of
-the smoothness is its cycle time against toppra's. Ramps into and out of a cycle
-(:func:`ramp_law`) scale the cycle's profile by ``beta(s) = 1 - (1 - s / L)^3`` over ``L`` laps (mirrored for
-the ramp down): they start (end) at rest and meet the cycle with its path velocity and acceleration.
+Where the opened law breaks a limit, :func:`lowered_profile` lowers toppra's profile there and it is opened
+again; what is left, the law is slowed uniformly (:meth:`SmoothLaw.scaled`) just enough that every limit holds.
+The price of the smoothness is its cycle time against toppra's. Ramps into and out of a cycle
+(:func:`ramp_law`) scale the cycle's profile by ``beta(s) = (1 - (1 - s / L)^3)^(4/3)`` over ``L`` laps (mirrored
+for the ramp down): they start (end) at rest with no acceleration (``x ~ s^(4/3)``, so ``sdd ~ s^(1/3) -> 0``
+while the time to leave rest, ``integral of s^(-2/3) ds``, stays finite) and meet the cycle with its path
+velocity and acceleration.
 """
 
 from __future__ import annotations
@@ -32,9 +36,9 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 from numpy.typing import NDArray
 from scipy.interpolate import BPoly, CubicSpline
-from scipy.ndimage import minimum_filter1d, uniform_filter1d
+from scipy.ndimage import maximum_filter1d, minimum_filter1d, uniform_filter1d
 
-__all__ = ["SMOOTHING_WINDOW", "SmoothLaw", "law_from_profile", "ramp_law", "smooth_periodic_law"]
+__all__ = ["SMOOTHING_WINDOW", "SmoothLaw", "law_from_profile", "lowered_profile", "ramp_law", "smooth_periodic_law"]
 
 FloatArray = NDArray[np.float64]
 Profile = Callable[[FloatArray], FloatArray]
@@ -142,7 +146,8 @@ class SmoothLaw:
 
 def _step_times(s: FloatArray, profile: Profile, rest: tuple[bool, bool]) -> FloatArray:
     """``integral of ds / sqrt(x(s))`` over each step ``(M,)``: Gauss-Legendre in ``w`` on ``[0, 1]``; a step at
-    rest (``x = 0`` at its start or end) as ``s = a + h w^2`` (or ``b - h w^2``), whose integrand is regular."""
+    rest (``x = 0`` at its start or end, ``x ~ (s - a)^(4/3)``) as ``s = a + h w^3`` (or ``b - h w^3``), whose
+    integrand is regular."""
     nodes, weights = (0.5 * (_GAUSS[0] + 1.0), 0.5 * _GAUSS[1])
     a, h = s[:-1, None], np.diff(s)[:, None]
     points = a + h * nodes
@@ -150,8 +155,8 @@ def _step_times(s: FloatArray, profile: Profile, rest: tuple[bool, bool]) -> Flo
     for end, k, sign in ((rest[0], 0, 1.0), (rest[1], -1, -1.0)):
         if end:
             base = s[:-1][k] if sign > 0 else s[1:][k]
-            points[k] = base + sign * h[k] * nodes**2
-            jac[k] = 2.0 * h[k] * nodes
+            points[k] = base + sign * h[k] * nodes**3
+            jac[k] = 3.0 * h[k] * nodes**2
     x = np.asarray(profile(points), dtype=np.float64)
     if not np.all(x > 0):
         raise ValueError("the path velocity profile is not positive inside the law")
@@ -188,8 +193,20 @@ def law_from_profile(
     """
     t = np.concatenate([[0.0], np.cumsum(_step_times(s, profile, rest))])
     sd = np.sqrt(np.maximum(x, 0.0))
-    poly = BPoly.from_derivatives(t, np.column_stack([s, sd, 0.5 * dx]))
-    return SmoothLaw(s=s, t=t, sd=sd, sdd=0.5 * dx, profile=profile, _poly=poly)
+    return SmoothLaw(s=s, t=t, sd=sd, sdd=0.5 * dx, profile=profile, _poly=_quintic_hermite(t, s, sd, 0.5 * dx))
+
+
+def _quintic_hermite(t: FloatArray, y: FloatArray, dy: FloatArray, ddy: FloatArray) -> BPoly:
+    """The C2 quintic through ``(y, dy, ddy)`` at ``t``, what ``BPoly.from_derivatives`` builds, its Bernstein
+    coefficients written at once for every step (``from_derivatives`` loops over them in Python): on a step of
+    length ``h``, ``c1 = y0 + h dy0 / 5`` and ``c2 = y0 + 2 h dy0 / 5 + h^2 ddy0 / 20``, mirrored at its end."""
+    h = np.diff(t)
+    a, b = slice(None, -1), slice(1, None)
+    c = np.stack([
+        y[a], y[a] + h * dy[a] / 5.0, y[a] + 2.0 * h * dy[a] / 5.0 + h**2 * ddy[a] / 20.0,
+        y[b] - 2.0 * h * dy[b] / 5.0 + h**2 * ddy[b] / 20.0, y[b] - h * dy[b] / 5.0, y[b],
+    ])  # fmt: skip
+    return BPoly(c, t)
 
 
 def _periodic(s: FloatArray, x: FloatArray) -> SmoothLaw:
@@ -223,7 +240,7 @@ def smooth_periodic_law(s: FloatArray, x: FloatArray, *, window: float = SMOOTHI
     SmoothLaw
         The law, nowhere above ``x`` at the gridpoints.
     """
-    r = 2 * int(np.ceil(0.5 * window * (len(s) - 1)))  # even, so that the running means are centred
+    r = _half_width(window, len(s) - 1)
     values = np.asarray(x[:-1], dtype=np.float64)
     if r > 0:
         values = minimum_filter1d(values, 2 * r + 1, mode="wrap")
@@ -232,11 +249,46 @@ def smooth_periodic_law(s: FloatArray, x: FloatArray, *, window: float = SMOOTHI
     return _periodic(s, np.append(values, values[0]))
 
 
+def _half_width(window: float, steps: int) -> int:
+    return 2 * int(np.ceil(0.5 * window * steps))  # even, so that the running means are centred
+
+
+def lowered_profile(
+    x: FloatArray, s: FloatArray, ratio: FloatArray, *, window: float = SMOOTHING_WINDOW
+) -> FloatArray:
+    """The profile ``x`` ``(M + 1,)`` at equal steps over ``[0, 1]`` divided, around every place where a law
+    opened from it needs ``ratio > 1`` times less ``sd^2`` (``ratio`` ``(K,)`` at path parameters ``s``), by
+    that ratio, spread over the opening's window (a running maximum, wrapping round the loop).
+
+    Parameters
+    ----------
+    x : ndarray
+        The target profile ``sd^2`` ``(M + 1,)``, ``x[-1]`` equal to ``x[0]``.
+    s : ndarray
+        Path parameters ``(K,)`` in ``[0, 1]`` where the law was checked.
+    ratio : ndarray
+        How many times too large ``sd^2`` is there ``(K,)`` (at most 1 where it is within the limits).
+    window : float
+        The opening's half-width, a fraction of ``s``.
+
+    Returns
+    -------
+    ndarray
+        The lowered target ``(M + 1,)``, nowhere above ``x``.
+    """
+    steps = len(x) - 1
+    factor = np.ones(steps)
+    np.maximum.at(factor, np.round(np.asarray(s) * steps).astype(np.intp) % steps, np.asarray(ratio))
+    factor = maximum_filter1d(factor, 2 * _half_width(window, steps) + 1, mode="wrap")
+    return np.asarray(x, dtype=np.float64) / np.append(factor, factor[0])
+
+
 def ramp_law(cycle: SmoothLaw, *, laps: int, up: bool) -> SmoothLaw:
     """A ramp from rest into a cycle, or from it down to rest.
 
-    ``sd^2 = beta x_cycle`` with ``beta = 1 - (1 - s / laps)^3`` (up; ``1 - (s / laps)^3`` down): at the seam
-    ``beta = 1`` and its first two derivatives are 0, so the path velocity and acceleration meet the cycle's.
+    ``sd^2 = beta x_cycle`` with ``beta = c^(4/3)``, ``c = 1 - (1 - s / laps)^3`` (up; ``1 - (s / laps)^3``
+    down): at the seam ``beta = 1`` and its first two derivatives are 0, so the path velocity and acceleration
+    meet the cycle's; at rest ``beta ~ s^(4/3)``, so the path acceleration starts (ends) at 0.
 
     Parameters
     ----------
@@ -258,12 +310,13 @@ def ramp_law(cycle: SmoothLaw, *, laps: int, up: bool) -> SmoothLaw:
     dxc = np.append(np.tile(dx0, laps), dx0[0])
 
     def beta(p: FloatArray) -> tuple[FloatArray, FloatArray]:
-        g = p / laps
-        return (1.0 - (1.0 - g) ** 3, 3.0 * (1.0 - g) ** 2 / laps) if up else (1.0 - g**3, -3.0 * g**2 / laps)
+        g = np.clip(p / laps, 0.0, 1.0)
+        c, dc = (1.0 - (1.0 - g) ** 3, 3.0 * (1.0 - g) ** 2 / laps) if up else (1.0 - g**3, -3.0 * g**2 / laps)
+        return c ** (4.0 / 3.0), (4.0 / 3.0) * np.cbrt(c) * dc
 
     b, db = beta(s)
     b[-1 if up else 0], db[-1 if up else 0] = 1.0, 0.0
-    b[0 if up else -1] = 0.0
+    b[0 if up else -1], db[0 if up else -1] = 0.0, 0.0
 
     def profile(p: FloatArray) -> FloatArray:
         return beta(p)[0] * cycle.x(p)
