@@ -81,7 +81,7 @@ class Segment:
     start: float
     end: float
     path: Any = field(repr=False)
-    law: Law = field(repr=False)
+    law: TimeLaw | SmoothLaw = field(repr=False)
 
     @property
     def duration(self) -> float:
@@ -189,7 +189,7 @@ class TimedMotion:
         Parameters
         ----------
         t : array_like
-            Times in the motion, seconds (any shape).
+            Seconds from the start of the motion, any shape.
 
         Returns
         -------
