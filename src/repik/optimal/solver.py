@@ -123,9 +123,7 @@ def optimal_loop(
     ok 238.1
     """
     t0 = time.perf_counter()
-    points = positive_int(points, "points", minimum=4)
-    gtol, tol = positive_float(gtol, "gtol"), positive_float(tol, "tol")
-    max_iterations, max_starts = positive_int(max_iterations, "max_iterations"), positive_int(max_starts, "max_starts")
+    points, gtol, tol, max_iterations, max_starts = _checked(points, gtol, tol, max_iterations, max_starts)
     search_entries = _search_count(search_entries, starts)
     _check_flags(seed, fix_entry)
     prob, ranked, records, limits, others = _ranked_starts(
@@ -177,6 +175,19 @@ def _search_count(search_entries: int | None, starts: Any) -> int:
     if search_entries is None:
         return DEFAULT_SEARCH_ENTRIES if starts is None else 0
     return positive_int(search_entries, "search_entries", minimum=0 if starts is not None else 1)
+
+
+def _checked(
+    points: Any, gtol: Any, tol: Any, max_iterations: Any, max_starts: Any
+) -> tuple[int, float, float, int, int]:
+    """The numeric settings of :func:`optimal_loop`, each checked (the argument named where one is bad)."""
+    return (
+        positive_int(points, "points", minimum=4),
+        positive_float(gtol, "gtol"),
+        positive_float(tol, "tol"),
+        positive_int(max_iterations, "max_iterations"),
+        positive_int(max_starts, "max_starts"),
+    )
 
 
 def _check_flags(seed: Any, fix_entry: Any) -> None:
