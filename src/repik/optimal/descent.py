@@ -13,7 +13,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-import scipy.linalg as sla
 from numpy.typing import NDArray
 
 from repik.optimal.problem import Geometry, Problem, min_eigen
@@ -38,6 +37,7 @@ class Descent:
 
 def descend(prob: Problem, Q: FloatArray, *, gtol: float, max_iterations: int) -> Descent:
     """Riemannian Newton with Levenberg-Marquardt damping from a closed loop ``Q`` ``(S, n)`` on the manifolds."""
+    import scipy.linalg as sla  # lazy: 0.2 s to import, for the optimum only
     geo = prob.evaluate(Q)
     S, r = geo.G.shape
     scale = float(np.mean(np.abs(np.diagonal(geo.diag, axis1=-2, axis2=-1))))

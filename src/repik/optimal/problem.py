@@ -32,7 +32,6 @@ from functools import lru_cache
 from typing import Any
 
 import numpy as np
-import scipy.linalg as sla
 from numpy.typing import NDArray
 
 from repik.robots.base import Kinematics
@@ -248,6 +247,7 @@ def decrease(Q: FloatArray, Qn: FloatArray, geo: Geometry) -> float:
 
 def min_eigen(prob: Problem, geo: Geometry, *, vector: bool = False) -> tuple[float, FloatArray | None]:
     """Smallest eigenvalue of the reduced Hessian (and its eigenvector, which costs O(N^2), on request)."""
+    import scipy.linalg as sla  # lazy: 0.2 s to import, for the optimum only
     S, r, _ = geo.diag.shape
     ab = prob.band(geo, 0.0)
     if not vector:
