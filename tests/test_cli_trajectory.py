@@ -170,3 +170,37 @@ def test_packaged_panda_at_a_constant_tool_speed_with_ramps(capsys: pytest.Captu
     assert max(max(motion["peak_velocity_ratio"]), max(motion["peak_acceleration_ratio"])) <= 1.0 + 1e-6
     assert payload["tool_speed_range"] == pytest.approx([0.4, 0.4], rel=1e-6)
     assert payload["cycle_time_s"] == pytest.approx(2 * np.pi * 0.1 / 0.4, rel=1e-6)
+
+
+def test_torque_limits_refused_for_a_urdf_without_inertias(capsys: pytest.CaptureFixture[str]) -> None:
+    """The packaged Panda's URDF has no <inertial> elements: every joint torque would be zero and any law within
+    the efforts, so --torque-limits is refused (exit 2, one line, the option named), not silently met."""
+    code, out, err = run(capsys, ["trajectory", "--urdf", "panda", "--tip", "panda_link8", "--circle3d",
+                                  "0.206890567,0,0.590282052,0,0,1,0.1", "--q-init", "0,-45,0,-135,0,90,45",
+                                  "--torque-limits"])  # fmt: skip
+    assert code == 2 and out == ""
+    assert err.count("\n") == 1 and "--torque-limits" in err and "inertias" in err
+
+
+def test_a_home_a_hair_from_the_entry_is_still_approached(capsys: pytest.CaptureFixture[str]) -> None:
+    """The Panda by name from its SRDF's ready state, entry the ready pose typed in degrees (1e-4 rad away):
+    toppra's solver finds no law on so short a line under torque limits; the closed-form law on the line, slowed
+    for the torques, moves the arm there (before, the run failed with timing_failed)."""
+    from repik.errors import InvalidArgumentError
+    from repik.robots.geometry import example_robot_data
+
+    try:
+        example_robot_data("panda")
+    except InvalidArgumentError as exc:
+        pytest.skip(f"example-robot-data's Panda not available: {exc.message}")
+    code, out, err = run(capsys, ["trajectory", "--robot", "panda", "--circle3d", "0.206890567,0,0.590282052,0,0,1,0.1",
+                                  "--q-init", "0,-45,0,-135,0,90,45", "--torque-limits",
+                                  "--amax", "150,75,100,125,150,200,200", "--json"])  # fmt: skip
+    assert code == 0, err
+    payload = json.loads(out)
+    motion = payload["motion"]
+    names = [seg["name"] for seg in motion["segments"]]
+    assert names[0] == "approach" and names[-1] == "return" and motion["status"] == "ok"
+    assert 0.0 < motion["segments"][0]["end_s"] < 0.1
+    assert max(motion["peak_velocity_ratio"]) <= 1.0 + 1e-6 and max(motion["peak_acceleration_ratio"]) <= 1.0 + 1e-6
+    assert max(motion["peak_torque_ratio"]) <= 1.0 + 1e-6

@@ -41,7 +41,8 @@ class TorqueModel:
     Raises
     ------
     InvalidArgumentError
-        Naming ``torque_limits`` for a robot without a URDF or a joint of the chain without an effort limit.
+        Naming ``torque_limits`` for a robot without a URDF, a joint of the chain without an effort limit, or a
+        URDF without inertias (every torque would be zero).
     """
 
     def __init__(self, robot: Any) -> None:
@@ -57,6 +58,11 @@ class TorqueModel:
         bad = [name for name, e in zip(robot.joint_names, effort, strict=True) if not (np.isfinite(e) and e > 0)]
         if bad:
             raise InvalidArgumentError("torque_limits", f"the URDF gives no effort limit for {', '.join(bad)}")
+        mass = sum(float(self.model.inertias[j].mass) for j in range(1, self.model.njoints))
+        if not mass > 0.0:  # without inertias every torque is zero: the limits would hold whatever the law
+            raise InvalidArgumentError(
+                "torque_limits", "the URDF gives no inertias (no <inertial> masses): no joint torques to limit"
+            )
         self.effort: FloatArray = effort
         self.effort.setflags(write=False)
         self._rnea = pin.rnea  # pyright: ignore[reportAttributeAccessIssue]  # pinocchio ships no types for rnea

@@ -375,6 +375,8 @@ def _approach(
     laws = []
     for path in (line, LinePath(entry, home)):
         law, why = time_optimal_law(path, limits, gridpoints=grid, sd_start=0.0, sd_end=0.0)
+        if law is None:  # toppra's solver fails on very short lines (a home 1e-4 rad from the entry)
+            law = _line_law(path, limits, grid)
         if law is None:
             return None, None, f"the approach: {why}", Status.TIMING_FAILED, clearance
         for _ in range(_ROUNDS):
@@ -384,6 +386,25 @@ def _approach(
             law = law.scaled(k)
         laws.append(law)
     return laws[0], laws[1], "", Status.OK, clearance
+
+
+def _line_law(line: LinePath, limits: RateLimits, grid: int) -> TimeLaw | None:
+    """The time-optimal rest-to-rest law on a straight joint line under the velocity and acceleration limits alone,
+    in closed form (accelerate at the path's acceleration bound, cruise at its velocity bound, brake): where
+    toppra's solver fails on a very short line. The torques, where limited, are then met by the slowdown of the
+    dense check. ``None`` when the line has no length or no joint has a finite acceleration limit."""
+    d = np.abs(line.d)
+    moving = d > 0.0
+    if not moving.any():
+        return None
+    v = float(np.min(np.asarray(limits.velocity)[moving] / d[moving]))
+    amax = np.asarray(limits.acceleration)[moving] / d[moving]
+    if not np.any(np.isfinite(amax)):
+        return None
+    a = float(np.min(amax))
+    s = np.linspace(0.0, 1.0, grid + 1)
+    x = np.minimum(np.minimum(2.0 * a * s, 2.0 * a * (1.0 - s)), v * v)
+    return TimeLaw.from_velocities(s, np.sqrt(np.maximum(x, 0.0)))
 
 
 def _excess(path: Any, law: Law, limits: RateLimits, rate: float, names: tuple[str, ...], name: str) -> str:
