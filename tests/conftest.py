@@ -6,6 +6,8 @@ is deterministic. The paper's tables are fixtures so that tests parametrize over
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 from hypothesis import HealthCheck, settings
@@ -19,6 +21,19 @@ settings.register_profile(
     suppress_health_check=[HealthCheck.too_slow],
 )
 settings.load_profile("repik")
+
+
+@pytest.fixture(scope="session")
+def panda_files() -> tuple[Path, Path, Path]:
+    """example-robot-data's Panda: its URDF, its SRDF and the share folder the package installs; a test that asks
+    for it skips, saying why, where example-robot-data is not installed."""
+    from repik.errors import InvalidArgumentError
+    from repik.robots.geometry import example_robot_data
+
+    try:
+        return example_robot_data("panda")
+    except InvalidArgumentError as exc:
+        pytest.skip(f"example-robot-data's Panda not available: {exc.message}")
 
 
 @pytest.fixture(autouse=True, scope="session")

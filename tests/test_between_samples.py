@@ -4,6 +4,7 @@ configurations; a clearance margin counts anything closer as a collision."""
 from __future__ import annotations
 
 import json
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -16,7 +17,7 @@ from repik.constraints import Box, Obstacles, SelfCollision, Sphere, check_all, 
 from repik.constraints.obstacles import Circle as Disc
 from repik.loops import Circle
 from repik.robots import PlanarArm, UrdfArm
-from repik.robots.geometry import CollisionGeometry, example_robot_data
+from repik.robots.geometry import CollisionGeometry
 from repik.robots.sweep import reach_coefficients
 
 # a one-joint arm whose link carries a ball of radius 0.05 at 0.5 m on its x axis (turns about z)
@@ -30,11 +31,8 @@ READY = np.array([0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785])
 
 
 @pytest.fixture(scope="module")
-def panda():
-    try:
-        urdf, srdf, _ = example_robot_data("panda")
-    except InvalidArgumentError as exc:
-        pytest.skip(f"example-robot-data's Panda not available: {exc.message}")
+def panda(panda_files: tuple[Path, Path, Path]):
+    urdf, srdf, _ = panda_files
     arm = UrdfArm(urdf, "panda_hand_tcp")
     return arm, srdf, CollisionGeometry(arm, srdf=srdf)
 

@@ -12,7 +12,7 @@ from hypothesis import example, given, settings
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
-from repik import InvalidArgumentError, track_pinv
+from repik import track_pinv
 from repik.constraints import Box, Capsule, Obstacles, SelfCollision, Sphere
 from repik.loops import Circle3D
 from repik.robots import UrdfArm
@@ -24,7 +24,7 @@ from repik.robots.capsules import (
     shape_capsule,
     shape_support,
 )
-from repik.robots.geometry import CollisionGeometry, example_robot_data
+from repik.robots.geometry import CollisionGeometry
 from repik.robots.sweep import lower_bounds, obstacle_frames
 
 coords = st.floats(-2.0, 2.0, allow_nan=False, allow_infinity=False)
@@ -154,11 +154,8 @@ OBSTACLES = [Box((0.4, 0.0, -0.011), (1.0, 1.2, 0.02), rpy_deg=(0.0, 0.0, 20.0),
 
 
 @pytest.fixture(scope="module")
-def panda():
-    try:
-        urdf, srdf, _ = example_robot_data("panda")
-    except InvalidArgumentError as exc:
-        pytest.skip(f"example-robot-data's Panda not available: {exc.message}")
+def panda(panda_files: tuple[Path, Path, Path]):
+    urdf, srdf, _ = panda_files
     arm = UrdfArm(urdf, "panda_hand_tcp")
     return arm, CollisionGeometry(arm, srdf=srdf)
 

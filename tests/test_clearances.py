@@ -4,25 +4,22 @@
 from __future__ import annotations
 
 import json
+from pathlib import Path
 
 import numpy as np
 import pytest
 
-from repik import InvalidArgumentError
 from repik.cli import main
 from repik.constraints import Box, Obstacles, SelfCollision, Sphere, check_all
 from repik.robots import UrdfArm
-from repik.robots.geometry import CollisionGeometry, example_robot_data
+from repik.robots.geometry import CollisionGeometry
 
 READY = np.array([0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785])
 
 
 @pytest.fixture(scope="module")
-def panda():
-    try:
-        urdf, srdf, _ = example_robot_data("panda")
-    except InvalidArgumentError as exc:
-        pytest.skip(f"example-robot-data's Panda not available: {exc.message}")
+def panda(panda_files: tuple[Path, Path, Path]):
+    urdf, srdf, _ = panda_files
     arm = UrdfArm(urdf, "panda_hand_tcp")
     return arm, srdf, CollisionGeometry(arm, srdf=srdf)
 

@@ -182,17 +182,13 @@ def test_torque_limits_refused_for_a_urdf_without_inertias(capsys: pytest.Captur
     assert err.count("\n") == 1 and "--torque-limits" in err and "inertias" in err
 
 
-def test_a_home_a_hair_from_the_entry_is_still_approached(capsys: pytest.CaptureFixture[str]) -> None:
+def test_a_home_a_hair_from_the_entry_is_still_approached(
+    panda_files: tuple[Path, Path, Path], capsys: pytest.CaptureFixture[str]
+) -> None:
     """The Panda by name from its SRDF's ready state, entry the ready pose typed in degrees (1e-4 rad away):
     toppra's solver finds no law on so short a line under torque limits; the closed-form law on the line, slowed
     for the torques, moves the arm there (before, the run failed with timing_failed)."""
-    from repik.errors import InvalidArgumentError
-    from repik.robots.geometry import example_robot_data
 
-    try:
-        example_robot_data("panda")
-    except InvalidArgumentError as exc:
-        pytest.skip(f"example-robot-data's Panda not available: {exc.message}")
     code, out, err = run(capsys, ["trajectory", "--robot", "panda", "--circle3d", "0.206890567,0,0.590282052,0,0,1,0.1",
                                   "--q-init", "0,-45,0,-135,0,90,45", "--torque-limits",
                                   "--amax", "150,75,100,125,150,200,200", "--json"])  # fmt: skip

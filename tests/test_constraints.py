@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -20,7 +22,7 @@ from repik.constraints import (
     parse_obstacles,
 )
 from repik.robots import PlanarArm, UrdfArm, packaged_urdf
-from repik.robots.geometry import CollisionGeometry, example_robot_data
+from repik.robots.geometry import CollisionGeometry
 
 # a one-joint arm whose link carries a collision sphere of radius 0.05 at 0.5 m on its x axis (turns about z)
 SPHERE_ARM = """<robot name="ball">
@@ -40,11 +42,8 @@ def _ball_centres(q: np.ndarray) -> np.ndarray:
 
 
 @pytest.fixture(scope="module")
-def panda():
-    try:
-        urdf, srdf, share = example_robot_data("panda")
-    except InvalidArgumentError as exc:
-        pytest.skip(f"example-robot-data's Panda not available: {exc.message}")
+def panda(panda_files: tuple[Path, Path, Path]):
+    urdf, srdf, share = panda_files
     arm = UrdfArm(urdf, "panda_hand_tcp")
     return arm, srdf, share
 

@@ -90,19 +90,15 @@ def test_the_table_of_robots_known_by_name() -> None:
     assert ready_configuration(("a", "b"), name="panda") is None
 
 
-def test_a_robot_loaded_by_name_takes_the_table(tmp_path: Path) -> None:
+def test_a_robot_loaded_by_name_takes_the_table(panda_files: tuple[Path, Path, Path], tmp_path: Path) -> None:
     """The command's limits for a robot known by name whose URDF has no acceleration limits (example-robot-data's
     Panda; ``--robot NAME`` is how the command names such a robot)."""
     from repik.cli._motion import Limits, Timing
     from repik.cli.options import Problem
     from repik.cli.trajectory import resolved_limits
     from repik.robots import UrdfArm
-    from repik.robots.geometry import example_robot_data
 
-    try:
-        urdf, _, _ = example_robot_data("panda")
-    except InvalidArgumentError as exc:
-        pytest.skip(f"example-robot-data's Panda not available: {exc.message}")
+    urdf, _, _ = panda_files
     arm = UrdfArm(urdf, "panda_link8")
     assert np.all(np.isinf(arm.acceleration_limits))
     problem = Problem(urdf=str(urdf), tip="panda_link8")
@@ -116,18 +112,16 @@ def test_a_robot_loaded_by_name_takes_the_table(tmp_path: Path) -> None:
 
 
 @pytest.mark.slow
-def test_trajectory_command_on_the_example_robot_data_panda(capsys: pytest.CaptureFixture[str], tmp_path: Path) -> None:
+def test_trajectory_command_on_the_example_robot_data_panda(
+    panda_files: tuple[Path, Path, Path], capsys: pytest.CaptureFixture[str], tmp_path: Path
+) -> None:
     """The solve options (--srdf: its ready state is the home) and the ROS 2 outputs, from the command line."""
     yaml = pytest.importorskip("yaml", reason="PyYAML reads the goal back")
     from rosbags.highlevel import AnyReader
 
     from repik.cli import main
-    from repik.robots.geometry import example_robot_data
 
-    try:
-        urdf, srdf, _ = example_robot_data("panda")
-    except InvalidArgumentError as exc:
-        pytest.skip(f"example-robot-data's Panda not available: {exc.message}")
+    urdf, srdf, _ = panda_files
     goal, bag = tmp_path / "goal.yaml", tmp_path / "bag"
     args = [
         "trajectory", "--urdf", str(urdf), "--srdf", str(srdf), "--tip", "panda_link8",

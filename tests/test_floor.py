@@ -4,6 +4,7 @@
 from __future__ import annotations
 
 import json
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -15,18 +16,15 @@ from repik.cli import main
 from repik.constraints import HalfSpace, Obstacles, parse_obstacles
 from repik.loops import Circle3D
 from repik.robots import UrdfArm
-from repik.robots.geometry import CollisionGeometry, example_robot_data
+from repik.robots.geometry import CollisionGeometry
 
 ELBOW_DOWN = np.deg2rad([0.0, 60.0, 0.0, -90.0, 0.0, 0.0])  # shoulder lifted down: elbow 0.28 m under the base
 UPRIGHT = np.deg2rad([0.0, -90.0, 0.0, -90.0, 0.0, 0.0])
 
 
 @pytest.fixture(scope="module")
-def ur5():
-    try:
-        _, _, share = example_robot_data("panda")
-    except InvalidArgumentError as exc:
-        pytest.skip(f"example-robot-data not available: {exc.message}")
+def ur5(panda_files: tuple[Path, Path, Path]):
+    _, _, share = panda_files
     d = share / "example-robot-data" / "robots" / "ur_description"
     arm = UrdfArm(d / "urdf" / "ur5_robot.urdf", "tool0")
     srdf = d / "srdf" / "ur5.srdf"

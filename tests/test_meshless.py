@@ -76,15 +76,12 @@ def test_the_obstacles_still_need_the_meshes(capsys: pytest.CaptureFixture[str],
 
 
 def test_example_robot_data_panda_with_its_meshes_out_of_reach(
+    panda_files: tuple[Path, Path, Path],
     capsys: pytest.CaptureFixture[str], tmp_path: Path
 ) -> None:
     """The Panda of example-robot-data, its URDF copied where no mesh package is found."""
-    from repik.robots.geometry import example_robot_data
 
-    try:
-        urdf, _, _ = example_robot_data("panda")
-    except repik.InvalidArgumentError as exc:
-        pytest.skip(f"example-robot-data is not installed ({exc.message})")
+    urdf, _, _ = panda_files
     copy = tmp_path / "panda.urdf"
     shutil.copy(urdf, copy)
     args = ["solve", "--urdf", str(copy), "--tip", "panda_hand_tcp", "--circle3d", "0.307,-0.15,0.437,1,0,0,0.15",

@@ -124,13 +124,10 @@ def test_an_approach_through_an_obstacle_is_a_failed_motion(planar) -> None:
 
 # -- the Panda of example-robot-data, with its SRDF -------------------------------------------------------
 @pytest.fixture(scope="module")
-def panda():
-    from repik.robots.geometry import CollisionGeometry, example_robot_data
+def panda(panda_files: tuple[Path, Path, Path]):
+    from repik.robots.geometry import CollisionGeometry
 
-    try:
-        urdf, srdf, _ = example_robot_data("panda")
-    except InvalidArgumentError as exc:
-        pytest.skip(f"example-robot-data's Panda not available: {exc.message}")
+    urdf, srdf, _ = panda_files
     arm = UrdfArm(urdf, "panda_link8")
     constraints = [SelfCollision(arm, geometry=CollisionGeometry(arm, srdf=srdf))]
     home = srdf_ready_configuration(srdf, arm.joint_names)
@@ -319,20 +316,17 @@ def rnea_worst(xml: str, joint_names: tuple[str, ...], samples) -> float:
 
 # -- the UR5 with a bent torch (tool-axis task), torque limits only ----------------------------------------
 @pytest.mark.slow
-def test_ur5_tool_axis_motion_under_torque_limits(tmp_path: Path) -> None:
+def test_ur5_tool_axis_motion_under_torque_limits(panda_files: tuple[Path, Path, Path], tmp_path: Path) -> None:
     """Universal Robots publish no joint acceleration limits (the table leaves the UR5 out): the URDF's efforts
     bound the accelerations instead. Home -> entry -> 5 cycles -> home, the goal and the bag read back."""
     from rosbags.highlevel import AnyReader
 
     from repik.constraints.apply import resolve_constraints
     from repik.export import write_bag, write_ros2_goal
-    from repik.robots.geometry import CollisionGeometry, example_robot_data
+    from repik.robots.geometry import CollisionGeometry
     from repik.tasks import ToolAxis
 
-    try:
-        _, _, share = example_robot_data("panda")
-    except InvalidArgumentError as exc:
-        pytest.skip(f"example-robot-data not available: {exc.message}")
+    _, _, share = panda_files
     desc = share / "example-robot-data" / "robots" / "ur_description"
     urdf, srdf = desc / "urdf" / "ur5_robot.urdf", desc / "srdf" / "ur5.srdf"
     torch = (0.0, 0.0, 0.2, np.deg2rad(45.0), 0.0, 0.0)  # 0.2 m beyond tool0, tilted 45 deg
