@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import copy
 from pathlib import Path
 
 import numpy as np
@@ -386,3 +387,11 @@ def test_bounded_check_equals_every_pair_at_every_sample(panda):
         assert [tuple(b) if b is not None else None for b in v.bodies] == list(ref[4])
         np.testing.assert_allclose(v.amount, ref[5], atol=1e-9)
         np.testing.assert_allclose(v.min_clearance, ref[6], atol=1e-9)
+        # contacts only (a search's candidates): the same contacts and depths, no clearance measured
+        quick = copy.copy(c)
+        quick.measure_clearance = False
+        q = quick.check(paths)
+        assert list(q.status) == list(ref[0]) and list(q.sample) == list(ref[2])
+        assert [tuple(b) if b is not None else None for b in q.bodies] == list(ref[4])
+        np.testing.assert_allclose(q.amount, ref[5], atol=1e-9)
+        assert np.all(np.isnan(q.min_clearance))

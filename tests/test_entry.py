@@ -86,6 +86,26 @@ def test_dedupe_modulo_two_pi(q: list[float], turns: int) -> None:
     assert len(out) == 2
 
 
+def test_dedupe_direct_and_k_d_tree_agree(monkeypatch: pytest.MonkeyPatch) -> None:
+    """The direct comparison of every pair (small sets) and the periodic k-d tree (large ones) keep the same
+    configurations: duplicates within the tolerance, a full turn apart on periodic joints, chains of them."""
+    import repik.entry.manifold as manifold
+
+    rng = np.random.default_rng(5)
+    q = rng.uniform(-np.pi, np.pi, size=(200, 4))
+    near = q[rng.integers(0, 200, 80)] + rng.uniform(-2e-7, 2e-7, size=(80, 4))
+    near[:20, 1] += 2 * np.pi  # a full turn away on a joint
+    q = np.concatenate([q, near])[rng.permutation(280)]
+    for per in (None, np.array([True, True, False, True])):
+        direct = dedupe(q, periodic=per)
+        monkeypatch.setattr(manifold, "DIRECT_DEDUPE", 0)
+        tree = dedupe(q, periodic=per)
+        monkeypatch.undo()
+        np.testing.assert_array_equal(direct, tree)
+        assert len(direct) < len(q)
+    assert len(dedupe(q)) == 200
+
+
 def test_given_entries_are_projected_and_far_ones_rejected() -> None:
     arm = PlanarArm((1.0, 1.0, 1.0))
     e = given_entries(arm, X0, np.deg2rad([[51, -34, -52]]))

@@ -84,3 +84,30 @@ def test_search_on_the_panda_tracks_most_candidates() -> None:
     res = search(arm, loop, samples=40, refine=0)
     assert res.sampling["method"] == "bounded projection" and res.sampling["draws"] == 40
     assert res.accepted >= 20 and res.passed >= 1
+
+
+@pytest.mark.parametrize("which", ["planar position", "panda pose", "panda tool-axis"])
+def test_compiled_walk_gives_the_arcs_of_the_numpy_walk(which: str) -> None:
+    """The compiled continuation (one kernel call per seed) against the numpy one (a few numpy calls per step):
+    the same arcs, point for point, for open arcs (ends at the limits) and closed ones (the walks meet)."""
+    from repik.entry.curve import _apart, _walk, walk_numpy
+
+    if which == "planar position":
+        arm, x0 = PlanarArm((1.0, 1.0, 1.0), joint_limits=LIMITS), X0
+    else:
+        task = which.split()[1]
+        arm = UrdfArm(packaged_urdf("panda"), "panda_link8", task=task)
+        x0 = arm.fk(np.deg2rad([0.0, -45.0, 0.0, -135.0, 0.0, 90.0, 45.0]))
+    lo, hi = joint_limit_arrays(arm, None)
+    per = periodic_joints(arm)
+    found = limited_entries(arm, x0, samples=60, seed=2)
+    step = np.deg2rad(4.0)
+    seeds = _apart(found.q, 6, 10 * step, per)
+    fast, slow = _walk(arm, x0, seeds, (lo, hi, per), step), walk_numpy(arm, x0, seeds, (lo, hi, per), step)
+    assert len(fast) == len(slow) == len(seeds)
+    assert sum(len(a) for a in fast) > 3 * len(seeds)  # arcs, not single points
+    for a, b in zip(fast, slow, strict=True):
+        assert a.shape == b.shape
+        np.testing.assert_allclose(a, b, atol=1e-9)
+    err = np.linalg.norm(arm.task_error(x0, arm.fk(np.concatenate(fast))), axis=-1)
+    assert np.max(err) < 1e-10

@@ -97,9 +97,11 @@ def test_panda_meshes_are_drawn_and_move(tmp_path: Path) -> None:
     )
     a, b = shots(page, "panda", (700, 2500))
     box = ((0.2, 0.75), (0.1, 0.95))
+    arm_box = ((0.4, 0.6), (0.3, 0.7))  # where the arm stands, whatever the time of the animation
     for img in (a, b):
-        r = region(img, *box)
-        # the meshes are neutral grey, lit; the background is white above and blue-grey below
+        # the meshes are neutral grey, lit; the background is white above and blue-grey below, its grid lines
+        # grey but thin (1 to 2 % of the pixels of a box without the arm)
+        r = region(img, *arm_box)
         grey = (np.abs(r[..., 2] - r[..., 0]) < 8) & (r.max(axis=-1) < 235)
-        assert grey.mean() > 0.03, grey.mean()
+        assert grey.mean() > 0.08, grey.mean()
     assert changed(region(a, *box), region(b, *box)) > 2e-3

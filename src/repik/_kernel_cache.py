@@ -98,6 +98,7 @@ COMPILE_SECONDS = {
     "_polar_newton": 1.5,
     "_null_rows": 1.3,
     "_batch": 2.0,
+    "walk_range": 8.0,
 }
 _OTHER_SECONDS = 1.0
 #: kernels every run on a robot needs (module, name[, arguments of a factory that gives it]): the cold ones among

@@ -90,12 +90,28 @@ def _collision() -> None:
     SelfCollision(arm).check(np.asarray(res.path)[None])
 
 
+def _walks() -> None:
+    """The continuation walk of a curve-shaped self-motion manifold (``r = 1``) for the tool-axis and the pose
+    tasks: a 6-axis arm with a rotationally symmetric tool, a 7-axis arm with a full pose."""
+    from repik.entry.curve import trace_curves
+    from repik.entry.manifold import joint_limit_arrays, periodic_joints
+    from repik.robots import UrdfArm
+    from repik.robots.urdf import packaged_urdf
+
+    q0 = np.deg2rad([0.0, -45.0, 0.0, -135.0, 0.0, 90.0, 45.0])
+    for task in ("tool-axis", "pose"):
+        arm = UrdfArm(packaged_urdf("panda"), "panda_link8", task=task)
+        lo, hi = joint_limit_arrays(arm, None)
+        trace_curves(arm, arm.fk(q0), q0[None], (lo, hi, periodic_joints(arm)), step=np.deg2rad(4.0))
+
+
 STAGES: tuple[tuple[str, Callable[[], Any]], ...] = (
     ("planar arms (solve, pseudo-inverse tracker)", _planar),
     ("URDF arm, position task", lambda: _panda("position")),
     ("URDF arm, pose task", lambda: _panda("pose")),
     ("URDF arm, tool-axis task", lambda: _panda("tool-axis")),
     ("self-collision check", _collision),
+    ("continuation walks (tool-axis and pose tasks)", _walks),
 )
 
 

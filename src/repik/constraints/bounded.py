@@ -472,6 +472,8 @@ def bounded_contact(
     status: str,
     what: str,
     separation: tuple[Any, ...] | None = None,
+    *,
+    clearance: bool = True,
 ) -> tuple[Any, ...]:
     """The result of :func:`first_contact` for one path (status, reason, sample, s, bodies, depth, clearance, the
     pair of the clearance)
@@ -479,7 +481,9 @@ def bounded_contact(
     not exist, at least one sample that does), the motion bounds ``motion(pairs)`` ``(S - 1, len(pairs))`` of
     the pairs asked for and the exact distances on demand (module docstring). ``separation``: the bodies as
     support sets, for the separation bounds (``exact`` keeps its normals), ``(R, p, joint, points, offsets,
-    radii, pair_bodies)`` as :func:`_separation` takes them; ``None``: no separation bounds."""
+    radii, pair_bodies)`` as :func:`_separation` takes them; ``None``: no separation bounds. ``clearance=False``:
+    the first contact only (questions 2 and 3 of the module docstring, no minimum clearance searched for; the
+    clearance and its pair are NaN and ``None``), a fraction of the queries where nothing touches."""
     lb = volume.lb
     S, P = lb.shape
     ok = ("ok", "", -1, float("nan"), None, float("nan"), float("nan"), None)
@@ -489,10 +493,10 @@ def bounded_contact(
     # the pairs' most likely closest cells first (among the samples where every volume bound is known), in the
     # order of their bounds, while a bound is below the smallest distance found: they set the bar the other
     # cells' bounds must reach; then the volume bounds of the cells below that bar, or touching
-    best, i = np.inf, P
+    best, i = (np.inf if clearance else 0.0), P
     rows = order = np.zeros(0, dtype=np.intp)
     least = np.zeros(0)
-    if volume.rows.size:  # (none when no coarse sample exists: no seed)
+    if clearance and volume.rows.size:  # (none when no coarse sample exists: no seed)
         rows, order, least = compiled_call(_seeds, lb, volume.rows)
         i = 0
     while i < P and least[i] < best:
@@ -513,7 +517,7 @@ def bounded_contact(
     else:
         sep = (exact.normals, np.full((S, cols.size), np.nan), *separation)
     search = (lb, values, np.full((S, cols.size), np.nan), travel, at, sep)
-    if closer.size:
+    if clearance and closer.size:
         best = _least(search, closer, best, exact)
     margin = exact.margin
     if best > 0.0:
@@ -522,13 +526,17 @@ def bounded_contact(
         k, touch, js = compiled_call(_first_touch, *search[:5], touching, *sep)
         if touch:
             break
+        if k < 0 and not clearance:  # no cell may touch: no contact
+            return (*ok[:6], float("nan"), None)
         if k < 0:  # cannot happen: the cell of the smallest distance, not positive, is known
             raise RuntimeError("bounded_contact: a contact was found but not its sample")
         exact.query(np.full(js.size, k), js)
     j = int(np.argmin(np.where(values[k] <= 0.0, values[k], np.inf)))
     depth = float(np.nanmin(values[:, j]))
-    if depth > best:  # another pair holds the smallest distance: this one's smallest, searched for
+    if depth > best or not clearance:  # this pair's smallest distance (another pair's was the minimum), searched for
         depth = _least(search, np.array([j]), depth, exact)
+    if not clearance:
+        return (*_contact(k, S, names[j], -depth, status, what, margin), float("nan"), None)
     return (*_contact(k, S, names[j], -depth, status, what, margin), best + margin, _closest(values, names))
 
 

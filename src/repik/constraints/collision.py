@@ -70,6 +70,7 @@ def _coal_check(
     workspace: dict[str, Any],
     bodies: tuple[Any, ...] | None = None,
     margin: float = 0.0,
+    clearance: bool = True,
 ) -> Any:
     """Per path of ``p`` ``(B, S, n)``: the sweep of the placements (shared between checks of the same path),
     the volume bounds and motion bounds of the ``pairs`` ``(ia, ib, frames)`` (:mod:`repik.robots.sweep`: robot
@@ -77,7 +78,8 @@ def _coal_check(
     distances of ``model``'s pairs (the same, in order) where the bounds cannot decide. ``workspace``: the
     caller's, where the Pinocchio data of ``model`` is kept between calls. ``bodies``: the pairs' bodies as
     support sets (:func:`_support_bodies`, their radii grown by the ``margin``), for separation bounds.
-    ``margin``: closer than this is a contact."""
+    ``margin``: closer than this is a contact. ``clearance=False``: the contacts only, no clearance measured
+    (:func:`~repik.constraints.bounded.bounded_contact`)."""
     ia, ib, frames = pairs
     parts = []
     static = bool(np.all(ib < 0))  # against obstacles, which do not move
@@ -97,7 +99,7 @@ def _coal_check(
         )
         workspace["data"] = exact.workspace
         separation = None if bodies is None else (sweep.R, sweep.p, *bodies)
-        parts.append(bounded_contact(volume, motion, exact, names, status, what, separation))
+        parts.append(bounded_contact(volume, motion, exact, names, status, what, separation, clearance=clearance))
     return _stack(parts)
 
 
@@ -168,6 +170,10 @@ class _Checked:
     margin: float
     between: bool
     what: str
+    #: whether a check measures the clearance (the smallest distance along the path) besides the contacts; a
+    #: search turns it off for its candidates (mesh geometry: a fraction of the exact queries) and measures it
+    #: on the loops it returns
+    measure_clearance: bool = True
 
     def _sample_parts(self, p: FloatArray) -> tuple[NDArray[Any], ...]:  # pragma: no cover - overridden
         raise NotImplementedError
@@ -358,7 +364,7 @@ class SelfCollision(_Checked):
                 self._workspace["bodies"] = _grown(bodies, self.geometry.robot_objects, self.margin / 2)
             return _coal_check(
                 self.geometry, p, self._pairs, self._gm, self.pairs, self.status, self.what, self._workspace,
-                self._workspace["bodies"], self.margin,
+                self._workspace["bodies"], self.margin, self.measure_clearance,
             )  # fmt: skip
         finite = np.all(np.isfinite(p), axis=-1)
         pts = self.robot.joint_positions(np.where(finite[..., None], p, 0.0))
@@ -538,7 +544,7 @@ class Obstacles(_Checked):
                     self._workspace["bodies"] = _grown(bodies, self.geometry.robot_objects, self.margin)
                 parts = _coal_check(
                     self.geometry, p, self._bound_pairs(), self._gm, self.pairs, self.status, self.what,
-                    self._workspace, self._workspace["bodies"], self.margin,
+                    self._workspace, self._workspace["bodies"], self.margin, self.measure_clearance,
                 )  # fmt: skip
             st, reason, sample, s, bodies, amount, *_ = self._static
             if st[0] != "ok":  # a body fixed to the base in an obstacle: every existing loop collides at s = 0

@@ -26,6 +26,9 @@ MAX_STEPS = 2000
 MAX_BRANCHES = 16
 #: seeds walked in the same round are at least this many steps apart (joint-space distance)
 SEED_APART = 10.0
+#: the corrector of a step: pseudo-inverse Newton onto x(0), at most this many evaluations, to this residual
+NEWTON_EVALUATIONS = 20
+PROJECTION_TOL = 1e-10
 
 
 @dataclass(frozen=True)
@@ -63,6 +66,25 @@ def _walk(
     box: tuple[FloatArray, FloatArray, NDArray[np.bool_]],
     step: float,
 ) -> list[FloatArray]:
+    """The arcs through ``seeds`` ``(K, n)``: compiled (:mod:`repik.entry.walk`) for a robot of the tracking
+    kernels, else :func:`walk_numpy`."""
+    from repik.tracking.task_kernels import kernel_model
+
+    if kernel_model(robot) is None:
+        return walk_numpy(robot, x0, seeds, box, step)
+    from repik.entry.walk import walk_compiled
+
+    return walk_compiled(robot, x0, seeds, _tangent(robot, seeds, None), box, step, max_steps=MAX_STEPS,
+                         newton=NEWTON_EVALUATIONS, tol=PROJECTION_TOL)  # fmt: skip
+
+
+def walk_numpy(
+    robot: Kinematics,
+    x0: FloatArray,
+    seeds: FloatArray,
+    box: tuple[FloatArray, FloatArray, NDArray[np.bool_]],
+    step: float,
+) -> list[FloatArray]:
     """Both directions from each of the ``seeds`` ``(K, n)`` at once, until each walk leaves ``[lo, hi]``, fails
     to converge or meets its partner: the points of each seed's arc in order, ``(k, n)`` each."""
     lo, hi, periodic = box
@@ -78,7 +100,8 @@ def _walk(
         if idx.size == 0:
             break
         t[idx] = _tangent(robot, q[idx], t[idx])
-        new, conv = project_to_task(robot, q[idx] + step * t[idx], x0, max_iterations=20)
+        new, conv = project_to_task(robot, q[idx] + step * t[idx], x0, tol=PROJECTION_TOL,
+                                    max_iterations=NEWTON_EVALUATIONS)  # fmt: skip
         inside = np.all((new >= lo) & (new <= hi), axis=-1)
         moved = np.linalg.norm(new - q[idx], axis=-1) < 2.0 * step  # not jumped to another branch
         keep = conv & inside & moved

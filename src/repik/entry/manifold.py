@@ -60,23 +60,21 @@ def wrap_entries(robot: Kinematics, q: ArrayLike, *, joint_limits: Any = None) -
     return np.where(was_inside & ((wrapped < lo) | (wrapped > hi)), q, wrapped)
 
 
+#: up to this many configurations, :func:`dedupe` compares every pair directly (numpy; no k-d tree to build and
+#: no scipy.spatial to import, 0.25 s of a command's start)
+DIRECT_DEDUPE = 1024
+
+
 def dedupe(q: ArrayLike, *, tol: float = 1e-6, periodic: ArrayLike | None = None) -> FloatArray:
     """Remove configurations equal to an earlier one within ``tol`` (max-norm); angles of the ``periodic``
-    joints (default: all) are compared modulo 2 pi. Uses a periodic k-d tree (scipy), so it scales to large
-    candidate sets; the first of each group of duplicates is kept, order preserved."""
-    from scipy.spatial import KDTree
-
+    joints (default: all) are compared modulo 2 pi. Up to :data:`DIRECT_DEDUPE` configurations every pair is
+    compared; beyond, a periodic k-d tree (scipy) finds the close pairs, so it scales to large candidate sets.
+    The first of each group of duplicates is kept, order preserved."""
     q = np.asarray(q, dtype=np.float64)
     if len(q) <= 1:
         return q
     per = np.ones(q.shape[-1], dtype=bool) if periodic is None else np.asarray(periodic, dtype=bool)
-    two_pi = 2.0 * np.pi
-    lo = q.min(axis=0)
-    span = q.max(axis=0) - lo
-    data = np.where(per, np.mod(q, two_pi), q - lo)
-    box = np.where(per, two_pi, span + 4.0 * tol + 1.0)
-    data = np.where(data >= box, data - box, data)
-    pairs = KDTree(data, boxsize=box).query_pairs(r=tol, p=np.inf, output_type="ndarray")
+    pairs = _close_pairs(q, per, tol)
     keep = np.ones(len(q), dtype=bool)
     if len(pairs):
         pairs = np.sort(pairs, axis=1)
@@ -85,6 +83,25 @@ def dedupe(q: ArrayLike, *, tol: float = 1e-6, periodic: ArrayLike | None = None
             if keep[i]:
                 keep[j] = False
     return q[keep]
+
+
+def _close_pairs(q: FloatArray, per: NDArray[np.bool_], tol: float) -> NDArray[np.intp]:
+    """The pairs ``(i, j)``, ``i < j``, of configurations ``q`` within ``tol`` of each other (max-norm, the
+    ``per`` joints modulo 2 pi)."""
+    two_pi = 2.0 * np.pi
+    if len(q) <= DIRECT_DEDUPE:
+        d = q[:, None, :] - q[None, :, :]
+        d = np.where(per, np.abs(d - two_pi * np.round(d / two_pi)), np.abs(d))
+        i, j = np.nonzero(np.triu(np.max(d, axis=-1) <= tol, k=1))
+        return np.stack([i, j], axis=1)
+    from scipy.spatial import KDTree
+
+    lo = q.min(axis=0)
+    span = q.max(axis=0) - lo
+    data = np.where(per, np.mod(q, two_pi), q - lo)
+    box = np.where(per, two_pi, span + 4.0 * tol + 1.0)
+    data = np.where(data >= box, data - box, data)
+    return KDTree(data, boxsize=box).query_pairs(r=tol, p=np.inf, output_type="ndarray")
 
 
 def _two_link(p: FloatArray, target: FloatArray, a1: float, a2: float, base_angle: FloatArray) -> list[FloatArray]:

@@ -4,11 +4,14 @@ A collision constraint checks the samples of a loop and the joint segments betwe
 (:mod:`repik.constraints.motion`). The second part costs far more than the first when a loop comes close to a
 body somewhere (its segments are subdivided), and a search evaluates hundreds of candidate loops of which it
 returns one or two. So the search evaluates and ranks its candidates with the samples checked
-(:func:`samples_only`), and a :class:`Verifier` checks the motion between the samples of each loop it is about
+(:func:`samples_only`; the clearance, the smallest distance along a loop, is not measured on them either: a
+check that only asks whether bodies touch needs a fraction of the exact distance queries), and a
+:class:`Verifier` checks the motion between the samples of each loop it is about
 to return, best first: a loop that fails there is dropped with its status and reason, and the next one in the
-ranking is checked instead. The loops returned are checked exactly as with the full constraints; the counts of
-the other candidates say "acceptable at their samples", and the search says how many loops it checked between
-samples and how many of them failed (:attr:`repik.entry.SearchResult.between_samples`).
+ranking is checked instead. The loops returned are checked exactly as with the full constraints (their
+clearances measured); the counts of the other candidates say "acceptable at their samples", and the search says
+how many loops it checked between samples and how many of them failed
+(:attr:`repik.entry.SearchResult.between_samples`).
 """
 
 from __future__ import annotations
@@ -30,13 +33,16 @@ FloatArray = NDArray[np.float64]
 
 
 def samples_only(constraints: tuple[Any, ...]) -> tuple[tuple[Any, ...], bool]:
-    """``constraints`` with the checks of the motion between samples turned off (copies of the constraints that
-    have them; the others as they are), and whether any was turned off."""
+    """``constraints`` with the checks of the motion between samples and the measure of the clearance turned off
+    (copies of the constraints that have them; the others as they are), and whether any was turned off: the
+    candidates need to know whether they touch, not how far apart they stay, and the loops returned are checked
+    again in full."""
     out, deferred = [], False
     for c in constraints:
-        if getattr(c, "between", False):
+        if getattr(c, "between", False) or getattr(c, "measure_clearance", False):
             c = copy.copy(c)
             c.between = False
+            c.measure_clearance = False
             deferred = True
         out.append(c)
     return tuple(out), deferred

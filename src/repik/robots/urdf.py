@@ -510,13 +510,14 @@ def tcp_transform(tcp: ArrayLike | None) -> FloatArray:
     """The tool centre point relative to the tip frame as a 4 x 4 transform: ``None`` (the tip frame itself),
     ``(x, y, z, roll, pitch, yaw)`` (metres, radians, URDF roll-pitch-yaw: ``Rz(yaw) Ry(pitch) Rx(roll)``) or a
     4 x 4 homogeneous transform (its rotation checked). Errors name ``tcp``."""
-    from scipy.spatial.transform import Rotation  # lazy: scipy.spatial costs 0.6 s to import
+    import pinocchio as pin  # lazy like the rest of the module's Pinocchio use (scipy's rotations cost 0.5 s)
+
     if tcp is None:
         return np.eye(4)
     v = as_float_array(tcp, "tcp")
     if v.shape == (6,):
         T = np.eye(4)
-        T[:3, :3] = Rotation.from_euler("xyz", v[3:]).as_matrix()
+        T[:3, :3] = pin.rpy.rpyToMatrix(float(v[3]), float(v[4]), float(v[5]))  # pyright: ignore[reportAttributeAccessIssue]  # pinocchio's stubs lack the rpy submodule
         T[:3, 3] = v[:3]
         return T
     if v.shape == (4, 4):
@@ -524,7 +525,9 @@ def tcp_transform(tcp: ArrayLike | None) -> FloatArray:
         if np.abs(R @ R.T - np.eye(3)).max() > 1e-6 or np.linalg.det(R) <= 0 or np.any(v[3] != (0, 0, 0, 1)):
             raise InvalidArgumentError("tcp", "a 4 x 4 transform needs a rotation block and a last row 0, 0, 0, 1")
         T = v.copy()
-        T[:3, :3] = Rotation.from_matrix(R).as_matrix()
+        if np.abs(R @ R.T - np.eye(3)).max() > 1e-12:  # the nearest rotation (the block is within 1e-6 of one)
+            u, _, vt = np.linalg.svd(R)
+            T[:3, :3] = u @ vt
         return T
     raise InvalidArgumentError("tcp", f"expected (x, y, z, roll, pitch, yaw) or a 4 x 4 transform, got shape {v.shape}")
 

@@ -34,24 +34,7 @@ import repik._kernel_cache  # noqa: F401  (chooses numba's cache folder before a
 from repik._linalg_kernels import cholesky_det
 from repik._threads import run_chunks
 from repik.tracking.small_linalg import det_small, lambda_min_jacobi, lambda_min_small, solve_small, symmetric_measures
-from repik.tracking.task_kernels import (
-    ROT_ANGLE,
-    ROT_AXIS,
-    ROT_FULL,
-    chain_eval,
-    contiguous,
-    error_angle,
-    error_axis,
-    error_full,
-    error_position,
-    eval_angle,
-    eval_axis,
-    eval_full,
-    eval_work,
-    kernel_model,
-    model,
-    planar_eval,
-)
+from repik.tracking.task_kernels import contiguous, eval_work, evaluate, kernel_model, model, residual
 
 __all__ = ["kernel_model", "symmetric_measures", "track", "tracker_kernel", "warm_up"]
 
@@ -258,26 +241,10 @@ def _make_tracker(planar: bool, mode: int, aug: bool, small: bool) -> Any:
                 nrm = 0.0
                 have_jn = False
                 for it in range(max_newton + 1 if k > 0 else 1):
-                    if planar:
-                        planar_eval(chain, task, q, ev)
-                    elif mode == ROT_FULL:
-                        eval_full(chain, task, q, ev)
-                    elif mode == ROT_AXIS:
-                        eval_axis(chain, task, q, ev)
-                    elif mode == ROT_ANGLE:
-                        eval_angle(chain, task, q, ev)
-                    else:
-                        chain_eval(chain, task, q, ev)
+                    evaluate(planar, mode, chain, task, q, ev)
                     if k == 0:
                         break
-                    if mode == ROT_FULL:
-                        nrm = error_full(task, x[k], xk, e, M3)
-                    elif mode == ROT_AXIS:
-                        nrm = error_axis(task, x[k], xk, e, M3)
-                    elif mode == ROT_ANGLE:
-                        nrm = error_angle(task, x[k], xk, e, M3)
-                    else:
-                        nrm = error_position(task, x[k], xk, e, M3)
+                    nrm = residual(mode, task, x[k], xk, e, M3)
                     if nrm < tol:
                         if aug and nrm > 0.0:
                             # polish with the Jacobian already at hand (no new evaluation): the residual drops to

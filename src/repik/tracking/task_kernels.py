@@ -30,8 +30,10 @@ __all__ = [
     "ROT_NONE",
     "contiguous",
     "eval_work",
+    "evaluate",
     "kernel_model",
     "model",
+    "residual",
     "task_error",
     "task_error_one",
 ]
@@ -293,18 +295,41 @@ def error_axis(task, xt, xc, e, M):  # pragma: no cover - compiled
     return norm(e)
 
 
-@nb.njit(cache=True)
-def task_error(task, xt, xc, e, M):  # pragma: no cover - compiled
-    """Newton residual ``e`` (m,) of the target ``xt`` (d,) at ``xc`` (d,) for any task (the mode read at run
-    time); returns its 2-norm (``M`` a (3, 3) work array)."""
-    mode = task[1]
-    if mode == ROT_ANGLE:
-        return error_angle(task, xt, xc, e, M)
+@nb.njit(cache=True, inline="always")
+def evaluate(planar, mode, chain, task, q, w):  # pragma: no cover - compiled
+    """The task's coordinates ``w[0]`` and Jacobian ``w[1]`` at ``q`` for a planar chain (``planar``) or a
+    spatial one and a rotation ``mode``: inlined where ``planar`` and ``mode`` are constants of the caller (a
+    kernel factory's), so that only the kind asked for is compiled."""
+    if planar:
+        planar_eval(chain, task, q, w)
+    elif mode == ROT_FULL:
+        eval_full(chain, task, q, w)
+    elif mode == ROT_AXIS:
+        eval_axis(chain, task, q, w)
+    elif mode == ROT_ANGLE:
+        eval_angle(chain, task, q, w)
+    else:
+        chain_eval(chain, task, q, w)
+
+
+@nb.njit(cache=True, inline="always")
+def residual(mode, task, xt, xc, e, M):  # pragma: no cover - compiled
+    """The Newton residual of the rotation ``mode`` (a constant of the caller, as in :func:`evaluate`); returns
+    its norm."""
     if mode == ROT_FULL:
         return error_full(task, xt, xc, e, M)
     if mode == ROT_AXIS:
         return error_axis(task, xt, xc, e, M)
+    if mode == ROT_ANGLE:
+        return error_angle(task, xt, xc, e, M)
     return error_position(task, xt, xc, e, M)
+
+
+@nb.njit(cache=True)
+def task_error(task, xt, xc, e, M):  # pragma: no cover - compiled
+    """Newton residual ``e`` (m,) of the target ``xt`` (d,) at ``xc`` (d,) for any task (the mode read at run
+    time); returns its 2-norm (``M`` a (3, 3) work array)."""
+    return residual(task[1], task, xt, xc, e, M)
 
 
 def contiguous(*arrays: Any) -> tuple[FloatArray, ...]:
