@@ -12,7 +12,9 @@ along -x from it), the tool axis held at its direction at q0, 360 points.
 * pink (``pin-pink``): a FrameTask on the TCP frame (added to a Pinocchio model of the UR5 as an operational frame)
   whose orientation cost in the frame's own axes is (1, 1, 0): the spin about the tool axis costs nothing; a
   PostureTask pulling to q0 (cost 1e-4); QP solver daqp, dt = 1, pink's default limits; at each point iterated
-  until the same residual is below 1e-6;
+  until the same residual is below 1e-6, and (two cycles, ~15 s each) below 1e-10 as repik's default: its
+  closure stays about 2e-9 deg at either tolerance (where the posture task settles), its QP iterations grow
+  a hundredfold;
 * mink, where it installs: a FrameTask on the TCP site (position only), an AxisAlignTask aligning the site's z
   axis with the target direction, a PostureTask to q0 (cost 1e-4), daqp, dt = 1, mink's default limits; the same
   stopping test. The MuJoCo model is the same URDF (geometry left out: only the kinematics matter here) with the
@@ -51,6 +53,8 @@ TCP = (0.0, 0.0, 0.2, np.pi / 4, 0.0, 0.0)
 RADIUS = 0.1
 POINTS = 360
 POINT_TOL = 1e-6
+#: cycles of pink with each point to 1e-10 (the closure after the first and the second)
+PINK_TIGHT_CYCLES = 2
 CYCLES = 10
 TIP = "tool0"
 
@@ -138,8 +142,11 @@ def pink_model(arm: UrdfArm) -> Any:
     return model
 
 
-def pink_row(arm: UrdfArm, q0: np.ndarray, targets: np.ndarray, cycles: int) -> dict[str, Any]:
-    """pink on the same points (see the module docstring)."""
+def pink_row(
+    arm: UrdfArm, q0: np.ndarray, targets: np.ndarray, cycles: int, tol: float = POINT_TOL
+) -> dict[str, Any]:
+    """pink on the same points (see the module docstring), each point iterated until the residual is below
+    ``tol``."""
     import pink
     from pink.tasks import FrameTask, PostureTask
 
@@ -166,7 +173,7 @@ def pink_row(arm: UrdfArm, q0: np.ndarray, targets: np.ndarray, cycles: int) -> 
 
     def one(q: np.ndarray) -> tuple[np.ndarray, dict[str, Any]]:
         path, worst, steps = track_points(aim, error, step, lambda: configuration.q[cols].copy(), len(targets) - 1,
-                                          POINT_TOL)  # fmt: skip
+                                          tol)  # fmt: skip
         return path[-1], {"max_error": worst, "qp_solves": steps}
 
     return cycles_row(one, q0, cycles)
@@ -280,6 +287,8 @@ def run(*, quick: bool = False) -> dict[str, Any]:
     rec["repik_tol1e-6"] = repik_row(arm, q0, loop, POINT_TOL, cycles, POINTS)
     rec["repik_tol1e-10"] = repik_row(arm, q0, loop, 1e-10, cycles, POINTS)
     rec["pink"] = pink_row(arm, q0, targets, cycles)
+    if not quick:  # pink to repik's default tolerance: ~15 s a cycle (its QP iterations), two cycles
+        rec["pink_tol1e-10"] = pink_row(arm, q0, targets, PINK_TIGHT_CYCLES, tol=1e-10)
     try:
         import mink  # noqa: F401
         import mujoco  # noqa: F401
@@ -310,6 +319,8 @@ def print_table(rec: dict[str, Any], console: Any) -> None:
     table.add_row("repik augmented (linear family at q0)", _peer(rec["repik_tol1e-6"]), "")
     table.add_row("repik, to 1e-10 (default)", _peer(rec["repik_tol1e-10"]), "")
     table.add_row(f"pink {v['pin-pink']}, FrameTask costs (1,1,0) + posture", _peer(rec["pink"]), "")
+    if "pink_tol1e-10" in rec:
+        table.add_row(f"pink {v['pin-pink']}, the same, each point to 1e-10", _peer(rec["pink_tol1e-10"]), "")
     mink = rec["mink"]
     if "unavailable" in mink:
         table.add_row("mink AxisAlignTask + position + posture", mink["unavailable"], "")
@@ -331,6 +342,15 @@ def print_table(rec: dict[str, Any], console: Any) -> None:
                 f"{closure_n:.1e}x after {n}",
                 ">= 20x, >= 1,000x" if name == "pink" else "",
             )
+    if "pink_tol1e-10" in rec:  # the same tolerance on both sides
+        rp, peer = rec["repik_tol1e-10"], rec["pink_tol1e-10"]
+        table.add_row(
+            "repik (to 1e-10) vs pink (to 1e-10)",
+            f"{peer['seconds'] / rp['seconds']:.0f}x faster (cpu "
+            f"{peer['cpu_seconds'] / max(rp['cpu_seconds'], 1e-9):.0f}x); closure "
+            f"{peer['closure_1_deg'] / max(rp['closure_1_deg'], 1e-300):.1e}x smaller after 1",
+            ">= 20x, >= 1,000x",
+        )
     e = rec["engine"]
     for part, label in (("cycle", "track_augmented"), ("kernel", "the kernel alone")):
         c = e[part]
