@@ -98,3 +98,40 @@ def test_a_compile_failure_is_one_clear_error() -> None:
     message = str(exc.value)
     assert "\n" not in message
     assert message.startswith("numba could not compile repik's kernel broken:")
+
+
+@pytest.mark.parametrize("in_tree", [True, False])
+def test_kernels_compiled_from_other_sources_are_dropped(tmp_path: Path, in_tree: bool) -> None:
+    """numba checks a cached kernel against its own file only; repik's kernels inline other modules' functions,
+    so a change to any kernel module drops every cached kernel of the package (and only those), once."""
+    from repik._kernel_cache import FINGERPRINT_FILE, _cache_folder, drop_stale_kernels
+
+    root = tmp_path / "pkg"
+    (root / "sub").mkdir(parents=True)
+    (root / "kern.py").write_text("import numba as nb\n@nb.njit(cache=True)\ndef f(x):\n    return x\n")
+    (root / "sub" / "chain.py").write_text("import numba as nb\n@nb.njit\ndef g(x):\n    return x\n")
+    (root / "plain.py").write_text("x = 1\n")
+    cache = None if in_tree else str(tmp_path / "cache")
+    stale = [_cache_folder(root, cache) / "kern.f-3.py311.nbi", _cache_folder(root, cache) / "kern.f-3.py311.1.nbc",
+             _cache_folder(root, cache) / "kern.f-3.py311.nbi.chain-mode0", _cache_folder(root / "sub", cache) /
+             "chain.g-3.py311.nbi"]  # fmt: skip
+    kept = [_cache_folder(root, cache) / "plain.cpython-311.pyc", _cache_folder(root, cache) / "repik-fits.json"]
+
+    def populate() -> None:
+        for f in stale + kept:
+            f.parent.mkdir(parents=True, exist_ok=True)
+            f.write_text("x")
+
+    populate()
+    assert drop_stale_kernels(cache, root)  # no fingerprint yet: whatever is there may be stale
+    assert not any(f.exists() for f in stale) and all(f.exists() for f in kept)
+    assert (_cache_folder(root, cache) / FINGERPRINT_FILE).exists()
+    populate()
+    assert not drop_stale_kernels(cache, root)  # the same sources: the cache stays
+    assert all(f.exists() for f in stale)
+    (root / "sub" / "chain.py").write_text("import numba as nb\n@nb.njit\ndef g(x):\n    return 2 * x\n")
+    assert drop_stale_kernels(cache, root)  # an inlined module changed: the kernels of every module go
+    assert not any(f.exists() for f in stale) and all(f.exists() for f in kept)
+    (root / "plain.py").write_text("x = 2\n")
+    populate()
+    assert not drop_stale_kernels(cache, root)  # a module without kernels does not count

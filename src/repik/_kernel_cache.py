@@ -11,11 +11,13 @@ imported first) and the cache goes, in this order, to:
 4. ``~/.cache/numba`` style user folder when the home directory is writable (numba's default fallback);
 5. otherwise a folder ``repik-numba-<uid>`` in the system's temporary directory, said in one line on stderr.
 
+Kernels compiled from other sources than the installed ones are dropped on import (:func:`drop_stale_kernels`).
 :func:`compiled_call` turns a numba compile error into :class:`KernelCompileError`, a one-line message.
 """
 
 from __future__ import annotations
 
+import hashlib
 import os
 import sys
 import tempfile
@@ -83,6 +85,53 @@ def _configure() -> str | None:
 
 
 _CACHE_DIR = _configure()
+
+#: next to the cached kernels: the fingerprint of the kernel sources they were compiled from
+FINGERPRINT_FILE = "repik-kernels.sha256"
+
+
+def _cache_folder(source_dir: Path, cache_dir: str | None) -> Path:
+    """Where numba caches the kernels of the modules in ``source_dir``: its ``__pycache__`` (``cache_dir`` None,
+    numba's in-tree locator) or the subfolder of ``cache_dir`` numba's user-provided locator names after it."""
+    if cache_dir is None:
+        return source_dir / "__pycache__"
+    digest = hashlib.sha1(str(source_dir).encode()).hexdigest()
+    return Path(cache_dir) / f"{source_dir.name}_{digest}"
+
+
+def drop_stale_kernels(cache_dir: str | None, root: Path | None = None) -> bool:
+    """Remove repik's cached kernels when they were compiled from other sources than these; True when it did.
+
+    numba checks a cached kernel against its own source file only, while repik's kernels inline functions of
+    other modules (the chain's evaluation into every tracker): after an edit or an upgrade that changes only
+    those, numba would load machine code compiled from the old ones. So the cache keeps the SHA-256 of every
+    kernel module of the package (the modules that define numba functions) in :data:`FINGERPRINT_FILE`; when it
+    differs, the kernels cached for those modules are removed (numba compiles them again, once) and the new
+    fingerprint is written first, so that a process started at the same time does not remove them again. A
+    cache that cannot be written is left as it is."""
+    root = root or Path(os.path.abspath(os.path.dirname(__file__)))
+    modules = sorted(p for p in root.rglob("*.py") if b"njit" in p.read_bytes())
+    digest = hashlib.sha256()
+    for m in modules:
+        digest.update(m.relative_to(root).as_posix().encode() + b"\0" + m.read_bytes())
+    marker = _cache_folder(root, cache_dir) / FINGERPRINT_FILE
+    try:
+        if marker.read_text().strip() == digest.hexdigest():
+            return False
+    except OSError:
+        pass
+    try:
+        marker.parent.mkdir(parents=True, exist_ok=True)
+        marker.write_text(digest.hexdigest() + "\n")
+    except OSError:
+        return False
+    for m in modules:
+        for cached in _cache_folder(m.parent, cache_dir).glob(f"{m.stem}.*.nb[ic]*"):
+            cached.unlink(missing_ok=True)
+    return True
+
+
+drop_stale_kernels(_CACHE_DIR)
 
 
 def cache_dir() -> str | None:

@@ -144,6 +144,17 @@ def chain_state(
         for a in range(3):
             for b in range(3):
                 T[a, b] = R[a, 0] * rot[i, 0, b] + R[a, 1] * rot[i, 1, b] + R[a, 2] * rot[i, 2, b]
+        if revolute[i] != 0.0 and axis[i, 0] == 0.0 and axis[i, 1] == 0.0 and axis[i, 2] == 1.0:
+            # the usual URDF joint, about its frame's z: R = T Rz(q), the axis T's third column (half the work)
+            c = math.cos(q[i])
+            s = math.sin(q[i])
+            for a in range(3):
+                origins[i, a] = p[a]
+                zs[i, a] = T[a, 2]
+                R[a, 0] = c * T[a, 0] + s * T[a, 1]
+                R[a, 1] = c * T[a, 1] - s * T[a, 0]
+                R[a, 2] = T[a, 2]
+            continue
         for a in range(3):
             origins[i, a] = p[a]
             zs[i, a] = T[a, 0] * axis[i, 0] + T[a, 1] * axis[i, 1] + T[a, 2] * axis[i, 2]
