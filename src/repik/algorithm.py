@@ -265,7 +265,7 @@ class _Best:
 
     def __init__(self, B: int, S: int, n: int, r: int, P: int) -> None:
         self.length = np.full(B, np.inf)
-        self.path = np.full((B, S, n), np.nan)
+        self.path = np.full((0, S, n), np.nan)  # the first iteration's paths, every entry's, from its update
         self.coeffs = np.full((B, r, P), np.nan)
         self.track: dict[str, Any] = {}  # the TrackResult fields by name (arrays of their types)
 
@@ -274,10 +274,12 @@ class _Best:
         better = ok & (length < self.length[ids])
         bi = ids[better]
         self.length[bi] = length[better]
-        if c == 0:
-            self.path[ids] = tr.path  # a failed first iteration keeps its path (NaN after the failure)
+        if c == 0:  # every entry runs the first iteration; a failed one keeps its path (NaN after the failure)
+            first = np.asarray(tr.path)
+            self.path = first if first.flags.writeable and first.flags.owndata else first.copy()
             self.coeffs[ids[~ok]] = aug.coefficients[~ok]
-        self.path[bi] = tr.path[better]
+        else:
+            self.path[bi] = tr.path[better]
         self.coeffs[bi] = aug.coefficients[better]
         for name in _TRACK_FIELDS:
             vals = np.asarray(getattr(tr, name))
@@ -337,9 +339,11 @@ def _solve_batch(
         stop_reason[ids[ok & stop]] = "delta"
         active[ids[stop]] = False
         L_prev[ids] = np.where(ok, length, L_prev[ids])
-        # Step 7: the next region from the current loop
-        region = np.full((B, aopts.region_size, n), np.nan)
-        region[ids] = resample_loop(np.where(ok[:, None, None], tr.path, 0.0), aopts.region_size)
+        # Step 7: the next region from the current loop, for the entries that go on (the others' rows are not
+        # read again)
+        if c == 0:  # (the first region is a view of the entries: not written into)
+            region = np.full((B, aopts.region_size, n), np.nan)
+        region[ids[~stop]] = resample_loop(tr.path[~stop], aopts.region_size)
         full_coeffs = np.full((B, r, P), np.nan)
         full_coeffs[ids] = aug.coefficients
         prev_aug = Augmentation(fam, full_coeffs)
