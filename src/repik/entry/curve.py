@@ -19,6 +19,8 @@ from repik.robots.base import Kinematics, wrap_angle
 from repik.task import project_to_task
 
 FloatArray = NDArray[np.float64]
+#: the joint box of a walk: lower and upper limits ``(n,)`` and which joints are periodic
+Box = tuple[FloatArray, FloatArray, NDArray[np.bool_]]
 
 #: most steps of one walk (with the default step of 4 degrees: 22 full turns of a joint)
 MAX_STEPS = 2000
@@ -59,13 +61,7 @@ def _gap(a: FloatArray, b: FloatArray, periodic: NDArray[np.bool_]) -> FloatArra
     return np.linalg.norm(np.where(periodic, wrap_angle(d), d), axis=-1)
 
 
-def _walk(
-    robot: Kinematics,
-    x0: FloatArray,
-    seeds: FloatArray,
-    box: tuple[FloatArray, FloatArray, NDArray[np.bool_]],
-    step: float,
-) -> list[FloatArray]:
+def _walk(robot: Kinematics, x0: FloatArray, seeds: FloatArray, box: Box, step: float) -> list[FloatArray]:
     """The arcs through ``seeds`` ``(K, n)``: compiled (:mod:`repik.entry.walk`) for a robot of the tracking
     kernels, else :func:`walk_numpy`."""
     from repik.tracking.task_kernels import kernel_model
@@ -78,13 +74,7 @@ def _walk(
                          newton=NEWTON_EVALUATIONS, tol=PROJECTION_TOL)  # fmt: skip
 
 
-def walk_numpy(
-    robot: Kinematics,
-    x0: FloatArray,
-    seeds: FloatArray,
-    box: tuple[FloatArray, FloatArray, NDArray[np.bool_]],
-    step: float,
-) -> list[FloatArray]:
+def walk_numpy(robot: Kinematics, x0: FloatArray, seeds: FloatArray, box: Box, step: float) -> list[FloatArray]:
     """Both directions from each of the ``seeds`` ``(K, n)`` at once, until each walk leaves ``[lo, hi]``, fails
     to converge or meets its partner: the points of each seed's arc in order, ``(k, n)`` each."""
     lo, hi, periodic = box
