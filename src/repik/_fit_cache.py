@@ -2,8 +2,9 @@
 collision meshes (:func:`repik.robots.capsules.bounding_capsule`: six Nelder-Mead fits a shape, about 40 ms, the
 same at every run), so that a second process loads a mesh robot's capsules instead of fitting them again.
 
-Each kind of fit is one JSON file ``repik-fits-<kind>.json`` in the kernel cache folder
-(:func:`repik._kernel_cache.cache_dir`, else the package's ``__pycache__``) mapping a SHA-256 of the fit's inputs
+Each kind of fit is one JSON file ``repik-fits-<kind>.json`` beside the kernels of the package's top-level modules
+(:func:`repik._kernel_cache.package_cache_folder`: the package's ``__pycache__`` or its folder in the kernel
+cache) mapping a SHA-256 of the fit's inputs
 (and :data:`VERSION`) to the numbers of its result, written complete or not at all. A folder that cannot be
 written or a file that cannot be read costs nothing but the fit: the cache is skipped.
 """
@@ -17,7 +18,7 @@ from pathlib import Path
 from typing import Any
 
 from repik._atomic import atomic_write
-from repik._kernel_cache import cache_dir
+from repik._kernel_cache import package_cache_folder
 
 __all__ = ["VERSION", "key", "lookup", "store"]
 
@@ -29,9 +30,7 @@ _LOCK = threading.Lock()
 
 
 def _file(kind: str) -> Path:
-    folder = cache_dir()
-    root = Path(folder) if folder else Path(__file__).resolve().parent / "__pycache__"
-    return root / f"repik-fits-{kind}.json"
+    return package_cache_folder() / f"repik-fits-{kind}.json"
 
 
 def _table(kind: str) -> dict[str, list[float]]:

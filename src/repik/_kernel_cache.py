@@ -88,6 +88,8 @@ _CACHE_DIR = _configure()
 
 #: next to the cached kernels: the fingerprint of the kernel sources they were compiled from
 FINGERPRINT_FILE = "repik-kernels.sha256"
+#: the package's folder, as numba names the source files of its kernels
+PACKAGE_ROOT = Path(os.path.abspath(os.path.dirname(__file__)))
 
 
 def _cache_folder(source_dir: Path, cache_dir: str | None) -> Path:
@@ -109,11 +111,12 @@ def drop_stale_kernels(cache_dir: str | None, root: Path | None = None) -> bool:
     differs, the kernels cached for those modules are removed (numba compiles them again, once) and the new
     fingerprint is written first, so that a process started at the same time does not remove them again. A
     cache that cannot be written is left as it is."""
-    root = root or Path(os.path.abspath(os.path.dirname(__file__)))
-    modules = sorted(p for p in root.rglob("*.py") if b"njit" in p.read_bytes())
+    root = root or PACKAGE_ROOT
+    sources = {p: p.read_bytes() for p in sorted(root.rglob("*.py"))}
+    modules = [p for p, text in sources.items() if b"njit" in text]
     digest = hashlib.sha256()
     for m in modules:
-        digest.update(m.relative_to(root).as_posix().encode() + b"\0" + m.read_bytes())
+        digest.update(m.relative_to(root).as_posix().encode() + b"\0" + sources[m])
     marker = _cache_folder(root, cache_dir) / FINGERPRINT_FILE
     try:
         if marker.read_text().strip() == digest.hexdigest():
@@ -132,6 +135,12 @@ def drop_stale_kernels(cache_dir: str | None, root: Path | None = None) -> bool:
 
 
 drop_stale_kernels(_CACHE_DIR)
+
+
+def package_cache_folder() -> Path:
+    """Where the kernels of the package's top-level modules are cached: the folder for repik's other cached
+    files (:mod:`repik._fit_cache`, the kernel fingerprint)."""
+    return _cache_folder(PACKAGE_ROOT, _CACHE_DIR)
 
 
 def cache_dir() -> str | None:

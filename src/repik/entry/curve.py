@@ -70,8 +70,8 @@ def _walk(robot: Kinematics, x0: FloatArray, seeds: FloatArray, box: Box, step: 
         return walk_numpy(robot, x0, seeds, box, step)
     from repik.entry.walk import walk_compiled
 
-    return walk_compiled(robot, x0, seeds, _tangent(robot, seeds, None), box, step, max_steps=MAX_STEPS,
-                         newton=NEWTON_EVALUATIONS, tol=PROJECTION_TOL)  # fmt: skip
+    return walk_compiled(robot, x0, seeds, box, step, max_steps=MAX_STEPS, newton=NEWTON_EVALUATIONS,
+                         tol=PROJECTION_TOL)  # fmt: skip
 
 
 def walk_numpy(robot: Kinematics, x0: FloatArray, seeds: FloatArray, box: Box, step: float) -> list[FloatArray]:
@@ -129,7 +129,7 @@ def trace_curves(
     robot: Kinematics,
     x0: FloatArray,
     seeds: FloatArray,
-    box: tuple[FloatArray, FloatArray, NDArray[np.bool_]],
+    box: Box,
     *,
     step: float,
 ) -> Arcs:

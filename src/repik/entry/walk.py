@@ -24,6 +24,8 @@ from numpy.typing import NDArray
 
 import repik._kernel_cache  # noqa: F401  (chooses numba's cache folder before any kernel is defined)
 from repik._threads import run_chunks
+from repik.entry.curve import Box
+from repik.nullspace import null_space_rows
 from repik.tracking.compiled import _pinv_step, _work
 from repik.tracking.task_kernels import contiguous, evaluate, model, residual
 
@@ -160,8 +162,7 @@ def walk_compiled(
     robot: Any,
     x0: FloatArray,
     seeds: FloatArray,
-    t0: FloatArray,
-    box: tuple[FloatArray, FloatArray, NDArray[np.bool_]],
+    box: Box,
     step: float,
     *,
     max_steps: int,
@@ -169,7 +170,8 @@ def walk_compiled(
     tol: float,
 ) -> list[FloatArray]:
     """Each seed's arc ``(k, n)`` in order (the second direction's points reversed, the seed, the first
-    direction's): the walks of :mod:`repik.entry.walk` from ``seeds`` ``(K, n)`` with tangents ``t0``."""
+    direction's): the walks of :mod:`repik.entry.walk` from ``seeds`` ``(K, n)``, the first along the unit null
+    vector of the Jacobian at the seed (its orientation as :func:`repik.nullspace.null_space_rows` gives it)."""
     chain, task = model(robot)
     K, n = seeds.shape
     lo, hi, periodic = box
@@ -177,6 +179,7 @@ def walk_compiled(
     count = np.zeros((K, 2), dtype=np.int64)
     kernel = walker_kernel(chain.planar, task[1])
     J0 = robot.jacobian(seeds)
+    t0 = null_space_rows(J0)[:, 0, :]
     args = (chain.arrays, task, *contiguous(x0, seeds, t0, J0, lo, hi), np.ascontiguousarray(periodic, np.bool_),
             float(step), float(tol), int(newton), path, count)  # fmt: skip
     run_chunks(kernel, args, K, chunk=1)

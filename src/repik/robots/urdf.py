@@ -522,10 +522,11 @@ def tcp_transform(tcp: ArrayLike | None) -> FloatArray:
         return T
     if v.shape == (4, 4):
         R = v[:3, :3]
-        if np.abs(R @ R.T - np.eye(3)).max() > 1e-6 or np.linalg.det(R) <= 0 or np.any(v[3] != (0, 0, 0, 1)):
+        defect = np.abs(R @ R.T - np.eye(3)).max()
+        if defect > 1e-6 or np.linalg.det(R) <= 0 or np.any(v[3] != (0, 0, 0, 1)):
             raise InvalidArgumentError("tcp", "a 4 x 4 transform needs a rotation block and a last row 0, 0, 0, 1")
         T = v.copy()
-        if np.abs(R @ R.T - np.eye(3)).max() > 1e-12:  # the nearest rotation (the block is within 1e-6 of one)
+        if defect > 1e-12:  # the nearest rotation (the block is within 1e-6 of one)
             u, _, vt = np.linalg.svd(R)
             T[:3, :3] = u @ vt
         return T
